@@ -1,0 +1,72 @@
+// SPDX-License-Identifier: MIT
+// Plain value types that pass between modules and into the run file: grain fields, projectile
+// trajectories, elevation maps, classifications. Frame and units: ../shared/DESIGN.md.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace cratersim {
+
+/// Index of a grain. 32 bits: up to 4e9 grains, far above the paper's 1e6.
+using GrainIndex = std::uint32_t;
+
+/// State of N spheres at one instant, one column per grain (structure of arrays).
+struct GrainField {
+    double time_s = 0.0;
+    Eigen::Matrix3Xd position_m;              ///< centres, scene frame (y down)
+    Eigen::Matrix3Xd velocity_m_s;
+    Eigen::Matrix3Xd angular_velocity_rad_s;
+    Eigen::VectorXd radius_m;
+    std::vector<std::uint8_t> material_id;    ///< index into `material_names`
+    std::vector<std::string> material_names;  ///< e.g. {"sand"}
+
+    std::size_t size() const { return static_cast<std::size_t>(radius_m.size()); }
+    /// Allocates n grains, zero-filled.
+    void resize(std::size_t n);
+    bool operator==(const GrainField& o) const;
+};
+
+/// The projectile's path, sampled every few steps.
+struct Trajectory {
+    std::vector<double> time_s;
+    Eigen::Matrix3Xd position_m;
+    Eigen::Matrix3Xd velocity_m_s;
+    Eigen::Matrix3Xd angular_velocity_rad_s;
+
+    std::size_t size() const { return time_s.size(); }
+    bool operator==(const Trajectory& o) const;
+};
+
+/// Elevation (up positive, -y) on a regular grid in the horizontal (x, z) plane. Cell (i, j) is
+/// row i (z index), column j (x index); its centre is at x = origin_x_m + (j + 0.5) cell_size_m,
+/// z = origin_z_m + (i + 0.5) cell_size_m. No-data cells hold NaN.
+struct ElevationMap {
+    int rows = 0;  ///< along z
+    int cols = 0;  ///< along x
+    double cell_size_m = 0.0;
+    double origin_x_m = 0.0;
+    double origin_z_m = 0.0;
+    double reference_level_m = 0.0;  ///< undisturbed surface, as elevation in the scene frame
+    std::vector<float> elevation_m;  ///< rows * cols, row-major
+
+    float at(int row, int col) const { return elevation_m[static_cast<std::size_t>(row) * cols + col]; }
+    bool operator==(const ElevationMap& o) const;
+};
+
+/// A class decision with the features it rests on and its distance to the nearest boundary.
+struct Classification {
+    std::string label;
+    double margin = 0.0;  ///< >= 0; small means near a class boundary
+    std::vector<std::pair<std::string, double>> features;
+    bool operator==(const Classification&) const = default;
+};
+
+/// Named scalar results (snake_case keys with SI unit suffixes, e.g. `area_m2`).
+using Metrics = std::vector<std::pair<std::string, double>>;
+
+}  // namespace cratersim

@@ -1,0 +1,39 @@
+// SPDX-License-Identifier: MIT
+// Results of a command as an ordered tree of named values, printed either as aligned text for a
+// person or as one JSON object for scripts (`--json`). Keys are snake_case with SI unit suffixes.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <utility>
+#include <variant>
+#include <vector>
+
+namespace cratersim {
+
+class Report {
+public:
+    Report& add(const std::string& key, double value);
+    Report& add(const std::string& key, std::int64_t value);
+    Report& add(const std::string& key, int value) { return add(key, static_cast<std::int64_t>(value)); }
+    Report& add(const std::string& key, bool value);
+    Report& add(const std::string& key, const std::string& value);
+    Report& add(const std::string& key, const char* value) { return add(key, std::string(value)); }
+    Report& add(const std::string& key, const std::vector<double>& values);
+    /// A nested object; the returned reference stays valid while this report lives.
+    Report& child(const std::string& key);
+
+    /// One JSON object (RFC 8259); non-finite numbers become null.
+    std::string to_json() const;
+    /// Indented `key: value` lines.
+    std::string to_text() const;
+
+private:
+    using Value = std::variant<double, std::int64_t, bool, std::string, std::vector<double>, std::unique_ptr<Report>>;
+    void json(std::string& out, int indent) const;
+    void text(std::string& out, int indent) const;
+    std::vector<std::pair<std::string, Value>> entries_;
+};
+
+}  // namespace cratersim

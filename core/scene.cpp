@@ -1,0 +1,1008 @@
+// SPDX-License-Identifier: MIT
+// Scene files: TOML parsing (toml++), include resolution, validation with file:line messages,
+// and the inverse (resolved scene back to TOML). One field list drives both directions.
+#include "core/scene.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <numbers>
+#include <set>
+#include <sstream>
+
+#include <toml++/toml.h>
+
+#include "core/embedded.h"
+#include "core/errors.h"
+#include "core/format.h"
+
+namespace cratersim {
+
+namespace fs = std::filesystem;
+
+// ---------------------------------------------------------------------------------------------
+// Small value helpers
+
+std::vector<double> GrainSpec::number_fractions() const
+{
+    double sum = 0.0;
+    for (double w : number_weights) sum += w;
+    std::vector<double> f(number_weights.size());
+    for (std::size_t i = 0; i < f.size(); ++i) f[i] = number_weights[i] / sum;
+    return f;
+}
+
+double GrainSpec::mean_diameter_m() const
+{
+    const auto f = number_fractions();
+    double d = 0.0;
+    for (std::size_t i = 0; i < f.size(); ++i) d += f[i] * diameters_m[i];
+    return d;
+}
+
+double GrainSpec::mean_volume_m3() const
+{
+    const auto f = number_fractions();
+    double v = 0.0;
+    for (std::size_t i = 0; i < f.size(); ++i)
+        v += f[i] * std::numbers::pi / 6.0 * std::pow(diameters_m[i], 3);
+    return v;
+}
+
+double GrainSpec::min_diameter_m() const
+{
+    return *std::min_element(diameters_m.begin(), diameters_m.end());
+}
+
+double GrainSpec::max_diameter_m() const
+{
+    return *std::max_element(diameters_m.begin(), diameters_m.end());
+}
+
+double Scene::impact_speed_m_s() const
+{
+    if (impact.speed_m_s) return *impact.speed_m_s;
+    return std::sqrt(2.0 * gravity_m_s2 * impact.fall_height_m.value_or(0.0));
+}
+
+Vec3 Scene::impact_velocity_m_s() const
+{
+    const double a = impact.alpha_deg * std::numbers::pi / 180.0;
+    const double v = impact_speed_m_s();
+    return {v * std::cos(a), v * std::sin(a), 0.0};
+}
+
+Vec3 Scene::spin_rad_s() const
+{
+    const SpinSpec& s = impact.spin;
+    if (s.axis == SpinAxis::Vector) return s.vector_rad_s;
+    double rate = 0.0;
+    if (s.rate_rad_s) rate = *s.rate_rad_s;
+    else if (s.nu) rate = *s.nu * impact_speed_m_s() / grains.mean_diameter_m();
+    const double a = impact.alpha_deg * std::numbers::pi / 180.0;
+    switch (s.axis) {
+    case SpinAxis::Transverse: return {0.0, 0.0, rate};
+    case SpinAxis::Vertical: return {0.0, rate, 0.0};
+    case SpinAxis::ImpactDirection: return {rate * std::cos(a), rate * std::sin(a), 0.0};
+    case SpinAxis::Vector: break;
+    }
+    return s.vector_rad_s;
+}
+
+bool Scene::operator==(const Scene& o) const
+{
+    return materials == o.materials && bed == o.bed && grains == o.grains &&
+           projectile == o.projectile && impact == o.impact && rolling_model == o.rolling_model &&
+           grain_grain == o.grain_grain && grain_projectile == o.grain_projectile &&
+           grain_wall == o.grain_wall && projectile_wall == o.projectile_wall && run == o.run &&
+           output == o.output && gravity_m_s2 == o.gravity_m_s2;
+}
+
+const char* to_string(RollingModel m)
+{
+    switch (m) {
+    case RollingModel::None: return "none";
+    case RollingModel::Cdt: return "cdt";
+    case RollingModel::Epsd2: return "epsd2";
+    }
+    return "?";
+}
+
+const char* to_string(SpinAxis a)
+{
+    switch (a) {
+    case SpinAxis::Vector: return "vector";
+    case SpinAxis::Transverse: return "transverse";
+    case SpinAxis::Vertical: return "vertical";
+    case SpinAxis::ImpactDirection: return "impact_direction";
+    }
+    return "?";
+}
+
+// ---------------------------------------------------------------------------------------------
+// Derived numbers
+
+namespace {
+
+std::string spin_sense(const Scene& s, const Vec3& w)
+{
+    // Frame: x along the motion, y down, z to the left. Transverse omega_z > 0 moves the bottom of
+    // the sphere rearwards (omega_z z x R y = -omega_z R x): the sense of forward rolling, topspin.
+    // Vertical omega_y > 0 points down: clockwise seen from above, front surface moving right.
+    const double a = s.impact.alpha_deg * std::numbers::pi / 180.0;
+    const double along = w[0] * std::cos(a) + w[1] * std::sin(a);
+    const double tol = 1e-12 * (std::abs(w[0]) + std::abs(w[1]) + std::abs(w[2]) + 1e-300);
+    std::vector<std::string> parts;
+    if (std::abs(w[2]) > tol)
+        parts.push_back(w[2] > 0 ? "topspin (omega_z > 0: bottom surface moves rearwards, as in forward rolling)"
+                                 : "backspin (omega_z < 0: bottom surface moves forwards)");
+    if (std::abs(w[1]) > tol && s.impact.spin.axis != SpinAxis::ImpactDirection)
+        parts.push_back(w[1] > 0 ? "clockwise seen from above (omega_y > 0: front surface moves right)"
+                                 : "counter-clockwise seen from above (omega_y < 0: front surface moves left)");
+    if (s.impact.spin.axis == SpinAxis::ImpactDirection && std::abs(along) > tol)
+        parts.push_back(along > 0 ? "spiral, clockwise seen from behind (omega along the impact direction)"
+                                  : "spiral, counter-clockwise seen from behind (omega against the impact direction)");
+    if (parts.empty()) return "none";
+    std::string out = parts[0];
+    for (std::size_t i = 1; i < parts.size(); ++i) out += "; " + parts[i];
+    return out;
+}
+
+double sign_of_spin(const Scene& s, const Vec3& w)
+{
+    switch (s.impact.spin.axis) {
+    case SpinAxis::Transverse: return w[2] < 0 ? -1.0 : 1.0;
+    case SpinAxis::Vertical: return w[1] < 0 ? -1.0 : 1.0;
+    case SpinAxis::ImpactDirection: return w[1] < 0 ? -1.0 : 1.0;  // sign of the j component (paper)
+    case SpinAxis::Vector: break;
+    }
+    return 1.0;  // a general vector has no named component: nu is reported unsigned
+}
+
+}  // namespace
+
+SceneDerived derive(const Scene& s)
+{
+    SceneDerived d;
+    const Material& grain = s.grain_material();
+    const Material& proj = s.projectile_material();
+    d.impact_speed_m_s = s.impact_speed_m_s();
+    d.fall_height_m = d.impact_speed_m_s * d.impact_speed_m_s / (2.0 * s.gravity_m_s2);
+    d.froude = d.impact_speed_m_s * d.impact_speed_m_s / (s.gravity_m_s2 * s.projectile.diameter_m);
+    d.spin_rad_s = s.spin_rad_s();
+    const double wmag = std::hypot(d.spin_rad_s[0], d.spin_rad_s[1], d.spin_rad_s[2]);
+    const double dmean = s.grains.mean_diameter_m();
+    d.spin_nu = d.impact_speed_m_s > 0 ? sign_of_spin(s, d.spin_rad_s) * wmag * dmean / d.impact_speed_m_s : 0.0;
+    d.spin_sense = spin_sense(s, d.spin_rad_s);
+
+    d.rayleigh_time_grain_s = rayleigh_time(grain, 0.5 * s.grains.min_diameter_m());
+    d.rayleigh_time_projectile_s = rayleigh_time(proj, 0.5 * s.projectile.diameter_m);
+    d.rayleigh_time_critical_s = std::min(d.rayleigh_time_grain_s, d.rayleigh_time_projectile_s);
+    d.dt_over_rayleigh = s.run.dt_s / d.rayleigh_time_critical_s;
+
+    const double rg = 0.5 * dmean;
+    const double mg = grain.density_kg_m3 * std::numbers::pi / 6.0 * dmean * dmean * dmean;
+    const double rp = 0.5 * s.projectile.diameter_m;
+    const double mp = proj.density_kg_m3 * std::numbers::pi / 6.0 * std::pow(s.projectile.diameter_m, 3);
+    if (d.impact_speed_m_s > 0) {
+        d.hertz_time_grain_grain_s = hertz_contact_time(0.5 * mg, 0.5 * rg,
+                                                        effective_youngs_modulus(grain, grain),
+                                                        d.impact_speed_m_s);
+        d.hertz_time_grain_projectile_s = hertz_contact_time(mg * mp / (mg + mp), rg * rp / (rg + rp),
+                                                             effective_youngs_modulus(grain, proj),
+                                                             d.impact_speed_m_s);
+    }
+    const double bed_volume = std::numbers::pi / 4.0 * s.bed.diameter_m * s.bed.diameter_m * s.bed.height_m;
+    d.expected_grain_count = s.bed.packing_fraction * bed_volume / s.grains.mean_volume_m3();
+
+    // Uehara et al. (paper eq. 4): D_c = 0.90 (rho_p / (rho mu_rep^2))^(1/4) D_p^(3/4) H^(1/4).
+    const double mu_rep = std::tan(s.bed.repose_angle_deg * std::numbers::pi / 180.0);
+    d.uehara_crater_diameter_m = 0.90 *
+                                 std::pow(proj.density_kg_m3 / (grain.density_kg_m3 * mu_rep * mu_rep), 0.25) *
+                                 std::pow(s.projectile.diameter_m, 0.75) * std::pow(d.fall_height_m, 0.25);
+    return d;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Ranges
+
+namespace {
+
+struct Range {
+    double lo = -HUGE_VAL, hi = HUGE_VAL;
+    bool lo_open = true, hi_open = true;
+    const char* unit = "";
+
+    bool contains(double v) const
+    {
+        if (!std::isfinite(v)) return false;
+        if (lo_open ? !(v > lo) : !(v >= lo)) return false;
+        if (hi_open ? !(v < hi) : !(v <= hi)) return false;
+        return true;
+    }
+    std::string describe() const
+    {
+        std::string s;
+        s += lo_open ? "(" : "[";
+        s += std::isinf(lo) ? "-inf" : format_number(lo);
+        s += ", ";
+        s += std::isinf(hi) ? "inf" : format_number(hi);
+        s += hi_open ? ")" : "]";
+        if (*unit) s += std::string(" ") + unit;
+        return s;
+    }
+};
+
+Range positive(const char* unit) { return Range{0.0, HUGE_VAL, true, true, unit}; }
+Range non_negative(const char* unit) { return Range{0.0, HUGE_VAL, false, true, unit}; }
+Range any_finite(const char* unit) { return Range{-HUGE_VAL, HUGE_VAL, true, true, unit}; }
+
+const Range kRestitution{0.0, 1.0, true, false, ""};
+const Range kPoisson{0.0, 0.5, false, true, ""};
+const Range kPacking{0.50, 0.66, true, true, ""};
+const Range kAlpha{0.0, 90.0, true, false, "degrees"};
+const Range kRepose{0.0, 90.0, true, true, "degrees"};
+
+std::size_t edit_distance(std::string_view a, std::string_view b)
+{
+    std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+    for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i) {
+        cur[0] = i;
+        for (std::size_t j = 1; j <= b.size(); ++j)
+            cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+        std::swap(prev, cur);
+    }
+    return prev[b.size()];
+}
+
+std::string closest(std::string_view word, const std::set<std::string>& candidates)
+{
+    std::string best;
+    std::size_t best_d = std::max<std::size_t>(2, word.size() / 3) + 1;
+    for (const auto& c : candidates) {
+        const std::size_t d = edit_distance(word, c);
+        if (d < best_d) best_d = d, best = c;
+    }
+    return best;
+}
+
+std::string node_text(const toml::node& n)
+{
+    if (auto s = n.value<std::string>()) return "\"" + *s + "\"";
+    if (n.is_integer()) return std::to_string(*n.value<std::int64_t>());
+    if (n.is_floating_point()) return format_number(*n.value<double>());
+    if (n.is_boolean()) return *n.value<bool>() ? "true" : "false";
+    if (n.is_array()) return "[...]";
+    if (n.is_table()) return "{...}";
+    return "(a date or time)";
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reading: loads the merged table into a Scene, collecting every diagnostic.
+
+class Reader {
+public:
+    Reader(const toml::table& root, std::vector<Diagnostic>& errors, std::vector<std::string> files)
+        : root_(root), errors_(errors), files_(std::move(files))
+    {
+    }
+
+    // Location and resolution level (index in the include chain) of a node.
+    Diagnostic at(const toml::node* n, const std::string& key, const std::string& message) const
+    {
+        Diagnostic d;
+        d.key = key;
+        d.message = message;
+        if (n && n->source().path) {
+            d.file = *n->source().path;
+            d.line = static_cast<int>(n->source().begin.line);
+        }
+        return d;
+    }
+    int level(const toml::node* n) const
+    {
+        if (!n || !n->source().path) return -1;
+        const auto it = std::find(files_.begin(), files_.end(), *n->source().path);
+        return static_cast<int>(it - files_.begin());
+    }
+    void error(const toml::node* n, const std::string& key, const std::string& message)
+    {
+        errors_.push_back(at(n, key, message));
+    }
+
+    const toml::node* find(const std::string& section, const std::string& key)
+    {
+        known_[section].insert(key);
+        const toml::node* t = section.empty() ? &root_ : root_.at_path(section).node();
+        if (!t || !t->is_table()) return nullptr;
+        return t->as_table()->get(key);
+    }
+    static std::string path(const std::string& section, const std::string& key)
+    {
+        return section.empty() ? key : section + "." + key;
+    }
+
+    const toml::node* require(const std::string& section, const std::string& key)
+    {
+        const toml::node* n = find(section, key);
+        if (!n) {
+            Diagnostic d;
+            d.file = files_.empty() ? "" : files_.back();
+            d.key = path(section, key);
+            d.message = "missing (no default either)";
+            errors_.push_back(d);
+        }
+        return n;
+    }
+
+    bool number_from(const toml::node* n, const std::string& key, double& out, const Range& r)
+    {
+        if (!(n->is_floating_point() || n->is_integer())) {
+            error(n, key + " = " + node_text(*n), std::string("wrong type: expected a number") +
+                                                       (*r.unit ? std::string(" in ") + r.unit : ""));
+            return false;
+        }
+        const double v = *n->value<double>();
+        if (!r.contains(v)) {
+            error(n, key + " = " + node_text(*n), "out of range: allowed " + r.describe());
+            return false;
+        }
+        out = v;
+        return true;
+    }
+
+    void number(const std::string& section, const std::string& key, double& out, const Range& r)
+    {
+        if (const toml::node* n = require(section, key)) number_from(n, path(section, key), out, r);
+    }
+
+    void optional_number(const std::string& section, const std::string& key, std::optional<double>& out,
+                         const Range& r)
+    {
+        out.reset();
+        if (const toml::node* n = find(section, key)) {
+            double v = 0.0;
+            if (number_from(n, path(section, key), v, r)) out = v;
+        }
+    }
+
+    template <class Int>
+    void integer(const std::string& section, const std::string& key, Int& out, std::int64_t lo,
+                 std::int64_t hi)
+    {
+        const toml::node* n = require(section, key);
+        if (!n) return;
+        const std::string k = path(section, key);
+        if (!n->is_integer()) {
+            error(n, k + " = " + node_text(*n), "wrong type: expected an integer");
+            return;
+        }
+        const std::int64_t v = *n->value<std::int64_t>();
+        if (v < lo || v > hi) {
+            error(n, k + " = " + node_text(*n),
+                  "out of range: allowed [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+            return;
+        }
+        out = static_cast<Int>(v);
+    }
+
+    void string(const std::string& section, const std::string& key, std::string& out)
+    {
+        const toml::node* n = require(section, key);
+        if (!n) return;
+        if (!n->is_string()) {
+            error(n, path(section, key) + " = " + node_text(*n), "wrong type: expected a string");
+            return;
+        }
+        out = *n->value<std::string>();
+    }
+
+    template <class E>
+    void enumeration(const std::string& section, const std::string& key, E& out,
+                     const std::vector<std::pair<std::string, E>>& names)
+    {
+        std::string s;
+        const toml::node* n = find(section, key);
+        string(section, key, s);
+        if (!n || !n->is_string()) return;
+        std::string allowed;
+        for (const auto& [name, value] : names) {
+            if (name == s) {
+                out = value;
+                return;
+            }
+            allowed += (allowed.empty() ? "\"" : ", \"") + name + "\"";
+        }
+        error(n, path(section, key) + " = \"" + s + "\"", "unknown value: allowed " + allowed);
+    }
+
+    void number_array(const std::string& section, const std::string& key, std::vector<double>& out,
+                      const Range& r, std::size_t fixed_size = 0)
+    {
+        const toml::node* n = require(section, key);
+        if (!n) return;
+        const std::string k = path(section, key);
+        const toml::array* a = n->as_array();
+        if (!a) {
+            error(n, k + " = " + node_text(*n), "wrong type: expected an array of numbers");
+            return;
+        }
+        if (fixed_size && a->size() != fixed_size) {
+            error(n, k, "expected " + std::to_string(fixed_size) + " numbers, got " + std::to_string(a->size()));
+            return;
+        }
+        if (a->empty()) {
+            error(n, k, "expected at least one number");
+            return;
+        }
+        std::vector<double> values;
+        bool ok = true;
+        for (std::size_t i = 0; i < a->size(); ++i) {
+            double v = 0.0;
+            ok = number_from(a->get(i), k + "[" + std::to_string(i) + "]", v, r) && ok;
+            values.push_back(v);
+        }
+        if (ok) out = std::move(values);
+    }
+
+    void boolean_flag(const std::string& section, const std::string& key, bool& out)
+    {
+        const toml::node* n = require(section, key);
+        if (!n) return;
+        if (!n->is_boolean()) {
+            error(n, path(section, key) + " = " + node_text(*n), "wrong type: expected true or false");
+            return;
+        }
+        out = *n->value<bool>();
+    }
+
+    void mark_known(const std::string& section, const std::string& key) { known_[section].insert(key); }
+    void mark_open(const std::string& section) { open_.insert(section); }
+
+    // Every key present in the merged table that no field asked for.
+    void report_unknown() { walk_unknown(root_, ""); }
+
+private:
+    void walk_unknown(const toml::table& t, const std::string& section)
+    {
+        for (const auto& [k, node] : t) {
+            const std::string key(k.str());
+            const std::string full = path(section, key);
+            const bool is_known = known_[section].count(key) > 0 || open_.count(section) > 0;
+            if (!is_known) {
+                std::string msg = "unknown key";
+                const std::string guess = closest(key, known_[section]);
+                if (!guess.empty()) msg += " (did you mean '" + guess + "'?)";
+                else if (!known_[section].empty()) {
+                    msg += "; known here:";
+                    for (const auto& c : known_[section]) msg += " " + c;
+                }
+                error(&node, full, msg);
+                continue;
+            }
+            if (const toml::table* sub = node.as_table()) walk_unknown(*sub, full);
+        }
+    }
+
+    const toml::table& root_;
+    std::vector<Diagnostic>& errors_;
+    std::vector<std::string> files_;
+    std::map<std::string, std::set<std::string>> known_;
+    std::set<std::string> open_;  // sections whose keys are names (materials)
+};
+
+const std::vector<std::pair<std::string, RollingModel>> kRollingNames = {
+    {"epsd2", RollingModel::Epsd2}, {"cdt", RollingModel::Cdt}, {"none", RollingModel::None}};
+const std::vector<std::pair<std::string, SpinAxis>> kSpinNames = {
+    {"vector", SpinAxis::Vector},
+    {"transverse", SpinAxis::Transverse},
+    {"vertical", SpinAxis::Vertical},
+    {"impact_direction", SpinAxis::ImpactDirection}};
+
+void read_contact(Reader& r, const std::string& role, ContactCoefficients& c)
+{
+    const std::string sec = "contact." + role;
+    r.mark_known("contact", role);
+    r.number(sec, "restitution", c.restitution, kRestitution);
+    r.number(sec, "friction", c.friction, non_negative(""));
+    r.number(sec, "rolling_friction", c.rolling_friction, non_negative(""));
+}
+
+// Cross-field checks; only run on fields that read cleanly.
+void check_scene(Reader& r, const toml::table& root, Scene& s, std::vector<Diagnostic>& errors)
+{
+    const auto node = [&](const std::string& p) { return root.at_path(p).node(); };
+    const std::size_t before = errors.size();
+
+    for (const auto& [role, name] : {std::pair<std::string, std::string>{"grains.material", s.grains.material},
+                                     {"projectile.material", s.projectile.material},
+                                     {"bed.wall_material", s.bed.wall_material}}) {
+        if (name.empty() || s.materials.count(name)) continue;
+        std::set<std::string> names;
+        for (const auto& [n, m] : s.materials) names.insert(n);
+        std::string msg = "no material named \"" + name + "\" in [materials]";
+        const std::string guess = closest(name, names);
+        if (!guess.empty()) msg += " (did you mean '" + guess + "'?)";
+        r.error(node(role), role + " = \"" + name + "\"", msg);
+    }
+
+    if (s.grains.diameters_m.size() != s.grains.number_weights.size() && !s.grains.number_weights.empty())
+        r.error(node("grains.number_weights"), "grains.number_weights",
+                "has " + std::to_string(s.grains.number_weights.size()) + " entries for " +
+                    std::to_string(s.grains.diameters_m.size()) + " diameters: give one weight per diameter");
+    else if (!s.grains.number_weights.empty()) {
+        double sum = 0.0;
+        for (double w : s.grains.number_weights) sum += w;
+        if (!(sum > 0.0)) r.error(node("grains.number_weights"), "grains.number_weights", "weights sum to 0: at least one must be positive");
+    }
+
+    // Speed or fall height: exactly one, the most specific file winning when they come from two files.
+    const toml::node* sp = node("impact.speed_m_s");
+    const toml::node* fh = node("impact.fall_height_m");
+    if (sp && fh) {
+        if (r.level(sp) == r.level(fh))
+            r.error(fh, "impact.fall_height_m", "given together with impact.speed_m_s: give one of the two");
+        else if (r.level(fh) > r.level(sp))
+            s.impact.speed_m_s.reset();
+        else
+            s.impact.fall_height_m.reset();
+    } else if (!sp && !fh) {
+        r.error(nullptr, "impact.speed_m_s", "missing: give impact.speed_m_s or impact.fall_height_m");
+    }
+
+    const SpinSpec& spin = s.impact.spin;
+    const toml::node* rate = node("impact.spin.rate_rad_s");
+    const toml::node* nu = node("impact.spin.nu");
+    if (spin.axis == SpinAxis::Vector) {
+        if (rate) r.error(rate, "impact.spin.rate_rad_s", "needs a named axis: set impact.spin.axis to \"transverse\", \"vertical\" or \"impact_direction\"");
+        if (nu) r.error(nu, "impact.spin.nu", "needs a named axis: set impact.spin.axis to \"transverse\", \"vertical\" or \"impact_direction\"");
+    } else {
+        if (rate && nu) {
+            if (r.level(rate) == r.level(nu))
+                r.error(nu, "impact.spin.nu", "given together with impact.spin.rate_rad_s: give one of the two");
+            else if (r.level(nu) > r.level(rate))
+                s.impact.spin.rate_rad_s.reset();
+            else
+                s.impact.spin.nu.reset();
+        } else if (!rate && !nu) {
+            r.error(node("impact.spin.axis"), "impact.spin.axis = \"" + std::string(to_string(spin.axis)) + "\"",
+                    "needs impact.spin.rate_rad_s or impact.spin.nu");
+        }
+        const Vec3& v = spin.vector_rad_s;
+        if (v[0] != 0.0 || v[1] != 0.0 || v[2] != 0.0)
+            r.error(node("impact.spin.vector_rad_s"), "impact.spin.vector_rad_s",
+                    "non-zero together with a named axis: set one or the other");
+    }
+
+    const double dp = s.projectile.diameter_m;
+    if (dp > 0) {
+        if (s.bed.diameter_m > 0 && s.bed.diameter_m <= dp)
+            r.error(node("bed.diameter_m"), "bed.diameter_m = " + format_number(s.bed.diameter_m),
+                    "bed smaller than the projectile: allowed (" + format_number(dp) + ", inf) m (projectile.diameter_m)");
+        if (s.bed.height_m > 0 && s.bed.height_m <= dp)
+            r.error(node("bed.height_m"), "bed.height_m = " + format_number(s.bed.height_m),
+                    "bed shallower than the projectile: allowed (" + format_number(dp) + ", inf) m (projectile.diameter_m)");
+    }
+    if (!s.grains.diameters_m.empty() && s.bed.diameter_m > 0 &&
+        s.bed.diameter_m <= 4.0 * s.grains.max_diameter_m())
+        r.error(node("bed.diameter_m"), "bed.diameter_m = " + format_number(s.bed.diameter_m),
+                "bed narrower than 4 grains: allowed (" + format_number(4.0 * s.grains.max_diameter_m()) + ", inf) m");
+
+    if (errors.size() != before) return;
+
+    // The time step against the Rayleigh time (needs valid materials and sizes).
+    const double tr = std::min(rayleigh_time(s.grain_material(), 0.5 * s.grains.min_diameter_m()),
+                               rayleigh_time(s.projectile_material(), 0.5 * dp));
+    if (s.run.dt_s > kMaxDtOverRayleigh * tr) {
+        r.error(node("run.dt_s"), "run.dt_s = " + format_number(s.run.dt_s),
+                "above " + format_number(100 * kMaxDtOverRayleigh) + " % of the Rayleigh time " +
+                    format_number(tr) + " s of the softest contact: allowed (0, " +
+                    format_number(kMaxDtOverRayleigh * tr) + "] s");
+    }
+}
+
+Scene read_scene(const toml::table& root, const std::vector<std::string>& files)
+{
+    std::vector<Diagnostic> errors;
+    Reader r(root, errors, files);
+    Scene s;
+    s.sources = files;
+
+    r.mark_known("", "include");
+    r.number("", "gravity_m_s2", s.gravity_m_s2, positive("m/s^2"));
+
+    // Materials: any names, three properties each.
+    r.mark_known("", "materials");
+    r.mark_open("materials");
+    if (const toml::node* mats = root.get("materials")) {
+        if (const toml::table* t = mats->as_table()) {
+            for (const auto& [k, node] : *t) {
+                const std::string name(k.str());
+                const std::string sec = "materials." + name;
+                if (!node.is_table()) {
+                    r.error(&node, sec, "wrong type: expected a table [materials." + name + "]");
+                    continue;
+                }
+                Material m;
+                m.name = name;
+                r.number(sec, "youngs_modulus_pa", m.youngs_modulus_pa, positive("Pa"));
+                r.number(sec, "poisson_ratio", m.poisson_ratio, kPoisson);
+                r.number(sec, "density_kg_m3", m.density_kg_m3, positive("kg/m^3"));
+                s.materials[name] = m;
+            }
+        } else {
+            r.error(mats, "materials", "wrong type: expected tables [materials.NAME]");
+        }
+    }
+
+    r.mark_known("", "contact");
+    r.enumeration("contact", "rolling_model", s.rolling_model, kRollingNames);
+    read_contact(r, "grain_grain", s.grain_grain);
+    read_contact(r, "grain_projectile", s.grain_projectile);
+    read_contact(r, "grain_wall", s.grain_wall);
+    read_contact(r, "projectile_wall", s.projectile_wall);
+
+    r.mark_known("", "grains");
+    r.string("grains", "material", s.grains.material);
+    r.number_array("grains", "diameters_m", s.grains.diameters_m, positive("m"));
+    r.number_array("grains", "number_weights", s.grains.number_weights, non_negative(""));
+
+    r.mark_known("", "projectile");
+    r.string("projectile", "material", s.projectile.material);
+    r.number("projectile", "diameter_m", s.projectile.diameter_m, positive("m"));
+
+    r.mark_known("", "bed");
+    r.number("bed", "diameter_m", s.bed.diameter_m, positive("m"));
+    r.number("bed", "height_m", s.bed.height_m, positive("m"));
+    r.number("bed", "packing_fraction", s.bed.packing_fraction, kPacking);
+    r.string("bed", "wall_material", s.bed.wall_material);
+    r.optional_number("bed", "settling_friction", s.bed.settling_friction, non_negative(""));
+    r.number("bed", "settle_kinetic_energy_j", s.bed.settle_kinetic_energy_j, positive("J"));
+    r.number("bed", "relax_time_s", s.bed.relax_time_s, non_negative("s"));
+    r.number("bed", "repose_angle_deg", s.bed.repose_angle_deg, kRepose);
+
+    r.mark_known("", "impact");
+    r.number("impact", "alpha_deg", s.impact.alpha_deg, kAlpha);
+    r.optional_number("impact", "speed_m_s", s.impact.speed_m_s, positive("m/s"));
+    r.optional_number("impact", "fall_height_m", s.impact.fall_height_m, positive("m"));
+    {
+        std::vector<double> p;
+        r.number_array("impact", "point_m", p, any_finite("m"), 2);
+        if (p.size() == 2) s.impact.point_m = {p[0], p[1]};
+    }
+    r.mark_known("impact", "spin");
+    r.enumeration("impact.spin", "axis", s.impact.spin.axis, kSpinNames);
+    {
+        std::vector<double> w;
+        r.number_array("impact.spin", "vector_rad_s", w, any_finite("rad/s"), 3);
+        if (w.size() == 3) s.impact.spin.vector_rad_s = {w[0], w[1], w[2]};
+    }
+    r.optional_number("impact.spin", "rate_rad_s", s.impact.spin.rate_rad_s, any_finite("rad/s"));
+    r.optional_number("impact.spin", "nu", s.impact.spin.nu, any_finite(""));
+
+    r.mark_known("", "run");
+    r.number("run", "dt_s", s.run.dt_s, positive("s"));
+    r.number("run", "end_time_s", s.run.end_time_s, positive("s"));
+    r.number("run", "rest_speed_m_s", s.run.rest_speed_m_s, positive("m/s"));
+    r.number("run", "rest_hold_s", s.run.rest_hold_s, non_negative("s"));
+    r.integer("run", "threads", s.run.threads, 0, 1024);
+    r.integer("run", "seed", s.run.seed, 0, std::numeric_limits<std::int64_t>::max());
+    r.integer("run", "trajectory_every_steps", s.run.trajectory_every_steps, 1, 1000000000);
+
+    r.mark_known("", "output");
+    r.string("output", "path", s.output.path);
+    if (s.output.path.empty()) r.error(root.at_path("output.path").node(), "output.path = \"\"", "empty: give a file name");
+    r.number("output", "snapshot_interval_s", s.output.snapshot_interval_s, non_negative("s"));
+
+    r.report_unknown();
+    if (errors.empty()) check_scene(r, root, s, errors);
+    if (!errors.empty()) throw InputError(std::move(errors));
+    return s;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Loading and include resolution
+
+constexpr const char* kDefaultsPath = "defaults/paper.toml";
+constexpr const char* kDefaultScenePath = "scenes/default.toml";
+
+void merge_into(toml::table& dst, toml::table&& src)
+{
+    for (auto&& [k, node] : src) {
+        toml::node* existing = dst.get(k);
+        if (existing && existing->is_table() && node.is_table()) {
+            merge_into(*existing->as_table(), std::move(*node.as_table()));
+        } else {
+            dst.insert_or_assign(k, std::move(node));
+        }
+    }
+}
+
+toml::table parse_text(const std::string& text, const std::string& name)
+{
+    try {
+        return toml::parse(text, std::string_view(name));
+    } catch (const toml::parse_error& e) {
+        Diagnostic d;
+        d.file = name;
+        d.line = static_cast<int>(e.source().begin.line);
+        d.message = "TOML syntax error: " + std::string(e.description());
+        throw InputError(std::vector<Diagnostic>{d});
+    }
+}
+
+std::string read_file(const std::string& path)
+{
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw IoError("cannot read scene file '" + path + "'");
+    std::ostringstream os;
+    os << in.rdbuf();
+    return os.str();
+}
+
+// One source in the resolution chain: its name (for messages) and its text.
+struct Source {
+    std::string name;
+    std::string text;
+};
+
+// Finds an included file: relative to the including file's folder, else in the embedded datasets.
+Source resolve_include(const std::string& include, const std::string& from, const toml::node* where)
+{
+    if (!from.empty() && from.front() != '<') {
+        const fs::path candidate = fs::path(from).parent_path() / include;
+        if (fs::exists(candidate)) return {candidate.string(), read_file(candidate.string())};
+    } else if (fs::exists(include)) {
+        return {include, read_file(include)};
+    }
+    if (const EmbeddedFile* e = find_embedded(include))
+        return {"<datasets>/" + std::string(e->path), std::string(e->text)};
+    Diagnostic d;
+    if (where && where->source().path) {
+        d.file = *where->source().path;
+        d.line = static_cast<int>(where->source().begin.line);
+    }
+    d.key = "include = \"" + include + "\"";
+    d.message = "no such file next to the scene, nor in the embedded datasets (e.g. \"defaults/paper.toml\")";
+    throw InputError(std::vector<Diagnostic>{d});
+}
+
+// Appends `src` and, before it, everything it includes (depth first), to the chain.
+void collect(Source src, std::vector<Source>& chain, std::vector<std::string>& stack)
+{
+    if (std::find(stack.begin(), stack.end(), src.name) != stack.end())
+        throw InputError(std::vector<Diagnostic>{Diagnostic{src.name, 0, "include", "includes itself (cycle)"}});
+    stack.push_back(src.name);
+    toml::table t = parse_text(src.text, src.name);
+    if (const toml::node* inc = t.get("include")) {
+        std::vector<const toml::node*> items;
+        if (const toml::array* a = inc->as_array())
+            for (const auto& item : *a) items.push_back(&item);
+        else
+            items.push_back(inc);
+        for (const toml::node* item : items) {
+            auto s = item->value<std::string>();
+            if (!s) {
+                throw InputError(std::vector<Diagnostic>{Diagnostic{
+                    src.name, static_cast<int>(item->source().begin.line), "include",
+                    "wrong type: expected a file name or an array of file names"}});
+            }
+            collect(resolve_include(*s, src.name, item), chain, stack);
+        }
+    }
+    stack.pop_back();
+    chain.push_back(std::move(src));
+}
+
+Scene load_chain(Source top)
+{
+    std::vector<Source> chain;
+    std::vector<std::string> stack;
+    const EmbeddedFile* defaults = find_embedded(kDefaultsPath);
+    if (!defaults) throw IoError("the embedded defaults (datasets/defaults/paper.toml) are missing from this build");
+    collect({"<datasets>/" + std::string(kDefaultsPath), std::string(defaults->text)}, chain, stack);
+    collect(std::move(top), chain, stack);
+
+    toml::table merged;
+    std::vector<std::string> files;
+    for (auto& src : chain) {
+        if (std::find(files.begin(), files.end(), src.name) != files.end()) continue;  // included twice
+        toml::table t = parse_text(src.text, src.name);
+        t.erase("include");
+        merge_into(merged, std::move(t));
+        files.push_back(src.name);
+    }
+    return read_scene(merged, files);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Writing
+
+class Writer {
+public:
+    void section(const std::string& name)
+    {
+        if (!out_.empty()) out_ += "\n";
+        out_ += "[" + name + "]\n";
+    }
+    void number(const std::string& key, double v) { out_ += key + " = " + toml_float(v) + "\n"; }
+    void integer(const std::string& key, std::int64_t v) { out_ += key + " = " + std::to_string(v) + "\n"; }
+    void string(const std::string& key, const std::string& v) { out_ += key + " = " + quote(v) + "\n"; }
+    template <class Seq>
+    void array(const std::string& key, const Seq& values)
+    {
+        out_ += key + " = [";
+        bool first = true;
+        for (double v : values) {
+            out_ += (first ? "" : ", ") + toml_float(v);
+            first = false;
+        }
+        out_ += "]\n";
+    }
+    void raw(const std::string& line) { out_ += line + "\n"; }
+    std::string str() const { return out_; }
+
+    static std::string toml_float(double v)
+    {
+        std::string s = format_number(v);
+        if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+        return s;
+    }
+    static std::string quote(const std::string& v)
+    {
+        std::string q = "\"";
+        for (char c : v) {
+            if (c == '"' || c == '\\') q += '\\';
+            q += c;
+        }
+        return q + "\"";
+    }
+
+private:
+    std::string out_;
+};
+
+void write_contact(Writer& w, const std::string& role, const ContactCoefficients& c)
+{
+    w.section("contact." + role);
+    w.number("restitution", c.restitution);
+    w.number("friction", c.friction);
+    w.number("rolling_friction", c.rolling_friction);
+}
+
+void table_to_report(const toml::table& t, Report& r)
+{
+    for (const auto& [k, node] : t) {
+        const std::string key(k.str());
+        if (const toml::table* sub = node.as_table()) {
+            table_to_report(*sub, r.child(key));
+        } else if (const toml::array* a = node.as_array()) {
+            std::vector<double> v;
+            for (const auto& item : *a) v.push_back(item.value<double>().value_or(0.0));
+            r.add(key, v);
+        } else if (node.is_integer()) {
+            r.add(key, *node.value<std::int64_t>());
+        } else if (node.is_floating_point()) {
+            r.add(key, *node.value<double>());
+        } else if (node.is_boolean()) {
+            r.add(key, *node.value<bool>());
+        } else if (auto s = node.value<std::string>()) {
+            r.add(key, *s);
+        }
+    }
+}
+
+}  // namespace
+
+Report scene_report(const Scene& scene)
+{
+    Report r;
+    table_to_report(toml::parse(to_toml(scene), std::string_view("<resolved>")), r);
+    return r;
+}
+
+Report derived_report(const SceneDerived& d)
+{
+    Report r;
+    r.add("impact_speed_m_s", d.impact_speed_m_s);
+    r.add("fall_height_m", d.fall_height_m);
+    r.add("froude", d.froude);
+    r.add("spin_rad_s", std::vector<double>(d.spin_rad_s.begin(), d.spin_rad_s.end()));
+    r.add("spin_nu", d.spin_nu);
+    r.add("spin_sense", d.spin_sense);
+    r.add("rayleigh_time_grain_s", d.rayleigh_time_grain_s);
+    r.add("rayleigh_time_projectile_s", d.rayleigh_time_projectile_s);
+    r.add("rayleigh_time_critical_s", d.rayleigh_time_critical_s);
+    r.add("dt_over_rayleigh", d.dt_over_rayleigh);
+    r.add("hertz_time_grain_grain_s", d.hertz_time_grain_grain_s);
+    r.add("hertz_time_grain_projectile_s", d.hertz_time_grain_projectile_s);
+    r.add("expected_grain_count", d.expected_grain_count);
+    r.add("uehara_crater_diameter_m", d.uehara_crater_diameter_m);
+    return r;
+}
+
+Scene load_scene(const std::string& path)
+{
+    return load_chain({path, read_file(path)});
+}
+
+Scene load_scene_text(const std::string& text, const std::string& name)
+{
+    return load_chain({name, text});
+}
+
+Scene load_default_scene()
+{
+    const EmbeddedFile* e = find_embedded(kDefaultScenePath);
+    if (!e) throw IoError("the embedded default scene (datasets/scenes/default.toml) is missing from this build");
+    return load_chain({"<datasets>/" + std::string(kDefaultScenePath), std::string(e->text)});
+}
+
+std::string to_toml(const Scene& s)
+{
+    Writer w;
+    w.raw("# Resolved cratersim scene: every default filled in.");
+    w.number("gravity_m_s2", s.gravity_m_s2);
+    for (const auto& [name, m] : s.materials) {
+        w.section("materials." + name);
+        w.number("youngs_modulus_pa", m.youngs_modulus_pa);
+        w.number("poisson_ratio", m.poisson_ratio);
+        w.number("density_kg_m3", m.density_kg_m3);
+    }
+    w.section("contact");
+    w.string("rolling_model", to_string(s.rolling_model));
+    write_contact(w, "grain_grain", s.grain_grain);
+    write_contact(w, "grain_projectile", s.grain_projectile);
+    write_contact(w, "grain_wall", s.grain_wall);
+    write_contact(w, "projectile_wall", s.projectile_wall);
+
+    w.section("grains");
+    w.string("material", s.grains.material);
+    w.array("diameters_m", s.grains.diameters_m);
+    w.array("number_weights", s.grains.number_weights);
+
+    w.section("projectile");
+    w.string("material", s.projectile.material);
+    w.number("diameter_m", s.projectile.diameter_m);
+
+    w.section("bed");
+    w.number("diameter_m", s.bed.diameter_m);
+    w.number("height_m", s.bed.height_m);
+    w.number("packing_fraction", s.bed.packing_fraction);
+    w.string("wall_material", s.bed.wall_material);
+    if (s.bed.settling_friction) w.number("settling_friction", *s.bed.settling_friction);
+    w.number("settle_kinetic_energy_j", s.bed.settle_kinetic_energy_j);
+    w.number("relax_time_s", s.bed.relax_time_s);
+    w.number("repose_angle_deg", s.bed.repose_angle_deg);
+
+    w.section("impact");
+    w.number("alpha_deg", s.impact.alpha_deg);
+    if (s.impact.speed_m_s) w.number("speed_m_s", *s.impact.speed_m_s);
+    if (s.impact.fall_height_m) w.number("fall_height_m", *s.impact.fall_height_m);
+    w.array("point_m", s.impact.point_m);
+    w.section("impact.spin");
+    w.string("axis", to_string(s.impact.spin.axis));
+    w.array("vector_rad_s", s.impact.spin.vector_rad_s);
+    if (s.impact.spin.rate_rad_s) w.number("rate_rad_s", *s.impact.spin.rate_rad_s);
+    if (s.impact.spin.nu) w.number("nu", *s.impact.spin.nu);
+
+    w.section("run");
+    w.number("dt_s", s.run.dt_s);
+    w.number("end_time_s", s.run.end_time_s);
+    w.number("rest_speed_m_s", s.run.rest_speed_m_s);
+    w.number("rest_hold_s", s.run.rest_hold_s);
+    w.integer("threads", s.run.threads);
+    w.integer("seed", static_cast<std::int64_t>(s.run.seed));
+    w.integer("trajectory_every_steps", s.run.trajectory_every_steps);
+
+    w.section("output");
+    w.string("path", s.output.path);
+    w.number("snapshot_interval_s", s.output.snapshot_interval_s);
+    return w.str();
+}
+
+}  // namespace cratersim

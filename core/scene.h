@@ -1,0 +1,186 @@
+// SPDX-License-Identifier: MIT
+// The scene: everything that determines a run, read from TOML, resolved against the paper's
+// defaults (datasets/defaults/paper.toml) and validated. Frame and units: ../shared/DESIGN.md
+// (SI; x along the impact, y down, z = x cross y; degrees only in `alpha_deg`).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/material.h"
+#include "core/report.h"
+
+namespace cratersim {
+
+using Vec3 = std::array<double, 3>;
+
+/// Rolling-resistance sub-model, as LIGGGHTS `rolling_friction` (../shared/LIGGGHTS-CONTACT.md 5.5).
+enum class RollingModel { None, Cdt, Epsd2 };
+
+/// Coefficients of one kind of contact (paper, table III).
+struct ContactCoefficients {
+    double restitution = 0.0;       ///< e, in (0, 1]
+    double friction = 0.0;          ///< Coulomb mu, >= 0
+    double rolling_friction = 0.0;  ///< mu_r, >= 0
+    bool operator==(const ContactCoefficients&) const = default;
+};
+
+/// The granular bed and its preparation protocol (paper, section II).
+struct BedSpec {
+    double diameter_m = 0.0;          ///< container (cylinder) inner diameter
+    double height_m = 0.0;           ///< h_bed: grains above are deleted after settling
+    double packing_fraction = 0.0;  ///< target phi, in (0.50, 0.66)
+    std::string wall_material;
+    std::optional<double> settling_friction;  ///< grain-grain mu while settling; unset: calibrated from phi
+    double settle_kinetic_energy_j = 0.0;   ///< settled when the mean kinetic energy per grain is below this
+    double relax_time_s = 0.0;               ///< relaxation after the flat cut
+    double repose_angle_deg = 0.0;  ///< macroscopic friction mu_rep = tan(angle), for the Uehara law
+    bool operator==(const BedSpec&) const = default;
+};
+
+/// Grain material and size distribution (paper, table I).
+struct GrainSpec {
+    std::string material;
+    std::vector<double> diameters_m;      ///< discrete diameters
+    std::vector<double> number_weights;   ///< relative number of grains of each diameter (any scale)
+
+    /// Number fractions (weights normalised to sum 1).
+    std::vector<double> number_fractions() const;
+    /// Number-mean diameter, in m.
+    double mean_diameter_m() const;
+    /// Mean grain volume, in m^3.
+    double mean_volume_m3() const;
+    double min_diameter_m() const;
+    double max_diameter_m() const;
+    bool operator==(const GrainSpec&) const = default;
+};
+
+struct ProjectileSpec {
+    std::string material;
+    double diameter_m = 0.0;  ///< D_p
+    bool operator==(const ProjectileSpec&) const = default;
+};
+
+/// Named spin components of the paper: transverse (omega_z), vertical (omega_y), along the impact
+/// direction (omega_xy, i.e. omega_xy (cos a, sin a, 0)); or a full vector.
+enum class SpinAxis { Vector, Transverse, Vertical, ImpactDirection };
+
+struct SpinSpec {
+    SpinAxis axis = SpinAxis::Vector;
+    Vec3 vector_rad_s{0.0, 0.0, 0.0};  ///< used when axis == Vector
+    std::optional<double> rate_rad_s;  ///< signed component, for a named axis
+    std::optional<double> nu;          ///< signed normalised spin |omega| d / V_p, for a named axis
+    bool operator==(const SpinSpec&) const = default;
+};
+
+struct ImpactSpec {
+    double alpha_deg = 0.0;               ///< impact angle from the horizontal, in (0, 90]
+    std::optional<double> speed_m_s;       ///< V_p; exactly one of speed and fall height is set
+    std::optional<double> fall_height_m;   ///< h, V_p = sqrt(2 g h)
+    std::array<double, 2> point_m{0.0, 0.0};  ///< impact point (x, z) on the surface
+    SpinSpec spin;
+    bool operator==(const ImpactSpec&) const = default;
+};
+
+struct RunSpec {
+    double dt_s = 0.0;
+    double end_time_s = 0.0;             ///< time cap
+    double rest_speed_m_s = 0.0;        ///< projectile at rest below this speed...
+    double rest_hold_s = 0.0;           ///< ...held this long
+    int threads = 0;                     ///< OpenMP threads, 0 = all cores
+    std::uint64_t seed = 0;
+    int trajectory_every_steps = 0;     ///< trajectory sample interval
+    bool operator==(const RunSpec&) const = default;
+};
+
+struct OutputSpec {
+    std::string path;        ///< run file (relative to the working directory)
+    double snapshot_interval_s = 0.0;   ///< grain snapshots every this long; 0 = none
+    bool operator==(const OutputSpec&) const = default;
+};
+
+/// A fully resolved scene: every value set, every range checked. Members carry no defaults of
+/// their own: the defaults are data, in datasets/defaults/paper.toml.
+struct Scene {
+    std::map<std::string, Material> materials;  ///< by name
+    BedSpec bed;
+    GrainSpec grains;
+    ProjectileSpec projectile;
+    ImpactSpec impact;
+    RollingModel rolling_model = RollingModel::None;
+    ContactCoefficients grain_grain, grain_projectile, grain_wall, projectile_wall;
+    RunSpec run;
+    OutputSpec output;
+    double gravity_m_s2 = 0.0;
+
+    /// The files this scene was read from, outermost last (for messages; not compared).
+    std::vector<std::string> sources;
+
+    const Material& grain_material() const { return materials.at(grains.material); }
+    const Material& projectile_material() const { return materials.at(projectile.material); }
+    const Material& wall_material() const { return materials.at(bed.wall_material); }
+
+    /// Impact speed V_p, in m/s (from the speed or the fall height).
+    double impact_speed_m_s() const;
+    /// Impact velocity V_p (cos a, sin a, 0), in m/s.
+    Vec3 impact_velocity_m_s() const;
+    /// Initial angular velocity of the projectile, in rad/s, in the scene frame.
+    Vec3 spin_rad_s() const;
+
+    bool operator==(const Scene& o) const;
+};
+
+/// Numbers derived from a scene, printed by `cratersim check` and stored in run files.
+struct SceneDerived {
+    double impact_speed_m_s = 0.0;
+    double fall_height_m = 0.0;          ///< h = V_p^2 / (2 g)
+    double froude = 0.0;                 ///< Fr = V_p^2 / (g D_p)
+    Vec3 spin_rad_s{0, 0, 0};
+    double spin_nu = 0.0;                ///< signed |omega| d / V_p (paper eq. 3)
+    std::string spin_sense;            ///< plain words: topspin/backspin, clockwise seen from above...
+    double rayleigh_time_grain_s = 0.0;       ///< at the smallest grain radius
+    double rayleigh_time_projectile_s = 0.0;
+    double rayleigh_time_critical_s = 0.0;    ///< the smallest: bounds the time step
+    double dt_over_rayleigh = 0.0;
+    double hertz_time_grain_grain_s = 0.0;       ///< mean grains, approach speed V_p
+    double hertz_time_grain_projectile_s = 0.0;  ///< mean grain on projectile, approach speed V_p
+    double expected_grain_count = 0.0;           ///< phi V_bed / <V_grain>
+    double uehara_crater_diameter_m = 0.0;       ///< paper eq. 4 with H = h (penetration not yet known)
+};
+
+SceneDerived derive(const Scene& scene);
+
+/// Largest dt accepted by validation, as a fraction of the critical Rayleigh time.
+inline constexpr double kMaxDtOverRayleigh = 0.2;
+
+/// Reads, resolves and validates a scene file. Resolution order: the embedded paper defaults,
+/// then each file of the scene's top-level `include = [...]` (relative to the scene's folder, else
+/// an embedded datasets/ path), then the scene itself; later values win.
+/// \throws InputError listing every problem, one line each (file:line: key = value: reason).
+/// \throws IoError when the file cannot be read.
+Scene load_scene(const std::string& path);
+
+/// Same as load_scene for TOML text; `name` is used in messages and to resolve includes
+/// (relative to its folder). Use name "<default>" for the embedded default scene.
+Scene load_scene_text(const std::string& text, const std::string& name);
+
+/// The embedded default scene (datasets/scenes/default.toml).
+Scene load_default_scene();
+
+/// The resolved scene as TOML, every key written; load_scene_text(to_toml(s)) == s.
+std::string to_toml(const Scene& scene);
+
+/// The resolved scene as a report tree (sections as children), for `--json` output.
+Report scene_report(const Scene& scene);
+
+/// The derived numbers as a report, keys with SI unit suffixes.
+Report derived_report(const SceneDerived& d);
+
+const char* to_string(RollingModel m);
+const char* to_string(SpinAxis a);
+
+}  // namespace cratersim
