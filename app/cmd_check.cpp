@@ -1,0 +1,63 @@
+// SPDX-License-Identifier: MIT
+// `cratersim check`: resolve and validate a scene, print it with its derived numbers.
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "app/command.h"
+#include "core/report.h"
+#include "core/scene.h"
+
+namespace cratersim::app {
+
+namespace {
+
+struct CheckOptions {
+    std::string scene_path;  // empty: the embedded default scene
+    bool json = false;
+};
+
+int check(const CheckOptions& o)
+{
+    const Scene scene = o.scene_path.empty() ? load_default_scene() : load_scene(o.scene_path);
+    const SceneDerived derived = derive(scene);
+    const std::string name = o.scene_path.empty() ? "<default>" : o.scene_path;
+    std::string sources;
+    for (const auto& f : scene.sources) sources += (sources.empty() ? "" : ", ") + f;
+
+    if (o.json) {
+        Report r;
+        r.add("scene_file", name);
+        r.add("valid", true);
+        r.add("resolved_from", sources);
+        r.child("derived") = derived_report(derived);
+        r.child("scene") = scene_report(scene);
+        std::fputs(r.to_json().c_str(), stdout);
+        return 0;
+    }
+    std::printf("# scene %s: valid\n# resolved from: %s\n\n%s\n", name.c_str(), sources.c_str(),
+                to_toml(scene).c_str());
+    std::printf("# derived\n%s", derived_report(derived).to_text().c_str());
+    return 0;
+}
+
+}  // namespace
+
+void add_check_command(CLI::App& cli, Registry& registry)
+{
+    auto o = std::make_shared<CheckOptions>();
+    CLI::App* sub = cli.add_subcommand(
+        "check", "Resolve a scene against the paper's defaults, validate it, and print it with its "
+                 "derived numbers (Fr, nu, Rayleigh time, dt/T_R, grain count, Uehara crater size)");
+    sub->add_option("scene", o->scene_path, "Scene file (TOML); default: the embedded default scene")
+        ->check(CLI::ExistingFile);
+    sub->add_flag("--json", o->json, "Print one JSON object on stdout");
+    registry.push_back({sub, [o] { return check(*o); }});
+}
+
+int run_default_job()
+{
+    return check(CheckOptions{});
+}
+
+}  // namespace cratersim::app

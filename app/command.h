@@ -1,0 +1,26 @@
+// SPDX-License-Identifier: MIT
+// How subcommands plug into the command line: each cmd_*.cpp adds its CLI11 subcommand and the
+// function that runs it. The function returns the exit code (0 success, 1 failure, 2 bad input)
+// or throws a cratersim exception that main() maps to one.
+#pragma once
+
+#include <functional>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+namespace cratersim::app {
+
+struct Command {
+    CLI::App* subcommand = nullptr;
+    std::function<int()> run;
+};
+using Registry = std::vector<Command>;
+
+/// `cratersim check [SCENE] [--json]` (cmd_check.cpp).
+void add_check_command(CLI::App& cli, Registry& registry);
+
+/// Runs the main job on the embedded default scene: what `cratersim` does with no subcommand.
+int run_default_job();
+
+}  // namespace cratersim::app

@@ -1,0 +1,30 @@
+# SPDX-License-Identifier: MIT
+# One GoogleTest runner per module (tests/<module>/), registered with ctest.
+# Labels: `unit` (fast, every run, also under sanitizers), `physics` (long physics checks).
+include(GoogleTest)
+
+set(CRATERSIM_TEST_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/data")
+
+# cratersim_add_test_suite(NAME SOURCES a.cpp b.cpp LIBS lib1 lib2 [LABELS unit] [TIMEOUT s])
+function(cratersim_add_test_suite name)
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  if(NOT ARG_LABELS)
+    set(ARG_LABELS unit)
+  endif()
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 300)
+  endif()
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main cratersim::flags)
+  target_compile_definitions(${name} PRIVATE
+    CRATERSIM_TEST_DATA_DIR="${CRATERSIM_TEST_DATA_DIR}"
+    CRATERSIM_BINARY="$<TARGET_FILE:cratersim>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT})
+endfunction()
+
+foreach(module core io sim morphology render app)
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt")
+    add_subdirectory(${module})
+  endif()
+endforeach()
