@@ -261,6 +261,9 @@ std::size_t edit_distance(std::string_view a, std::string_view b)
 
 std::string closest(std::string_view word, const std::set<std::string>& candidates)
 {
+    // A key missing its unit suffix ("density" for "density_kg_m3") is the commonest slip.
+    for (const auto& c : candidates)
+        if (c.size() > word.size() && c.compare(0, word.size(), word) == 0 && c[word.size()] == '_') return c;
     std::string best;
     std::size_t best_d = std::max<std::size_t>(2, word.size() / 3) + 1;
     for (const auto& c : candidates) {
@@ -274,7 +277,11 @@ std::string node_text(const toml::node& n)
 {
     if (auto s = n.value<std::string>()) return "\"" + *s + "\"";
     if (n.is_integer()) return std::to_string(*n.value<std::int64_t>());
-    if (n.is_floating_point()) return format_number(*n.value<double>());
+    if (n.is_floating_point()) {
+        std::string t = format_number(*n.value<double>());
+        if (t.find_first_of(".eEn") == std::string::npos) t += ".0";  // as TOML writes a float
+        return t;
+    }
     if (n.is_boolean()) return *n.value<bool>() ? "true" : "false";
     if (n.is_array()) return "[...]";
     if (n.is_table()) return "{...}";
@@ -700,7 +707,16 @@ Scene read_scene(const toml::table& root, const std::vector<std::string>& files)
 
     r.report_unknown();
     if (errors.empty()) check_scene(r, root, s, errors);
-    if (!errors.empty()) throw InputError(std::move(errors));
+    if (!errors.empty()) {
+        // In file order (defaults first, the scene last), then by line.
+        const auto rank = [&](const Diagnostic& d) {
+            const auto it = std::find(files.begin(), files.end(), d.file);
+            return std::pair<long, int>(it - files.begin(), d.line);
+        };
+        std::stable_sort(errors.begin(), errors.end(),
+                         [&](const Diagnostic& a, const Diagnostic& b) { return rank(a) < rank(b); });
+        throw InputError(std::move(errors));
+    }
     return s;
 }
 

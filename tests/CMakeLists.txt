@@ -5,6 +5,12 @@ include(GoogleTest)
 
 set(CRATERSIM_TEST_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/data")
 
+# Scratch folders and child-process helpers shared by all suites.
+add_library(cratersim_test_support STATIC support/test_support.cpp)
+target_include_directories(cratersim_test_support PUBLIC "${PROJECT_SOURCE_DIR}")
+target_compile_definitions(cratersim_test_support PRIVATE CRATERSIM_BINARY="$<TARGET_FILE:cratersim>")
+target_link_libraries(cratersim_test_support PUBLIC cratersim::flags)
+
 # cratersim_add_test_suite(NAME SOURCES a.cpp b.cpp LIBS lib1 lib2 [LABELS unit] [TIMEOUT s])
 function(cratersim_add_test_suite name)
   cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
@@ -15,7 +21,8 @@ function(cratersim_add_test_suite name)
     set(ARG_TIMEOUT 300)
   endif()
   add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main cratersim::flags)
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} cratersim_test_support GTest::gtest GTest::gtest_main)
+  add_dependencies(${name} cratersim)
   target_compile_definitions(${name} PRIVATE
     CRATERSIM_TEST_DATA_DIR="${CRATERSIM_TEST_DATA_DIR}"
     CRATERSIM_BINARY="$<TARGET_FILE:cratersim>")

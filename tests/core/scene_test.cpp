@@ -1,0 +1,329 @@
+// SPDX-License-Identifier: MIT
+// Scene files: defaults from the paper, every rejection with its message, includes, round trips,
+// and the derived numbers.
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "core/errors.h"
+#include "core/format.h"
+#include "core/scene.h"
+#include "tests/support/test_support.h"
+
+namespace cratersim {
+namespace {
+
+using testing::TempDir;
+
+// Loads `text` as scene file `scene.toml` in a fresh folder; returns the one-line diagnostics
+// joined, or "" when the scene is valid.
+std::string rejection(const std::string& text)
+{
+    TempDir dir;
+    const std::string path = dir.write("scene.toml", text);
+    try {
+        load_scene(path);
+    } catch (const InputError& e) {
+        std::string out;
+        for (const auto& d : e.diagnostics()) {
+            std::string line = d.to_string();
+            // Messages name the file by its full path; tests compare from the file name on.
+            const auto pos = line.find("scene.toml");
+            if (pos != std::string::npos) line = line.substr(pos);
+            out += (out.empty() ? "" : "\n") + line;
+        }
+        return out;
+    }
+    return "";
+}
+
+TEST(Scene, DefaultsAreThePapersTables)
+{
+    const Scene s = load_scene_text("", "empty.toml");
+    EXPECT_EQ(s.grain_material().youngs_modulus_pa, 1.0e8);
+    EXPECT_EQ(s.grain_material().density_kg_m3, 2600.0);
+    EXPECT_EQ(s.projectile_material().youngs_modulus_pa, 2.0e10);
+    EXPECT_EQ(s.projectile_material().density_kg_m3, 7865.0);
+    EXPECT_EQ(s.wall_material().youngs_modulus_pa, 2.0e11);
+    EXPECT_EQ(s.projectile.diameter_m, 0.025);
+    EXPECT_EQ(s.grain_grain, (ContactCoefficients{0.6, 0.52, 0.3}));
+    EXPECT_EQ(s.grain_projectile, (ContactCoefficients{0.6, 0.5, 0.05}));
+    EXPECT_EQ(s.grain_wall, (ContactCoefficients{0.6, 0.5, 0.05}));
+    EXPECT_EQ(s.run.dt_s, 2e-6);
+    EXPECT_EQ(s.bed.diameter_m, 0.4);
+    EXPECT_EQ(s.bed.packing_fraction, 0.559);
+    ASSERT_EQ(s.grains.diameters_m.size(), 5u);
+    // Table I: 2.5 mm is 68 % of the grains; the number-mean diameter is 2.5 mm by symmetry.
+    EXPECT_NEAR(s.grains.number_fractions()[2], 750128.0 / 1098702.0, 1e-15);
+    EXPECT_NEAR(s.grains.mean_diameter_m(), 2.5e-3, 2e-6);
+}
+
+TEST(Scene, SceneOverridesDefaults)
+{
+    const Scene s = load_scene_text("[impact]\nalpha_deg = 15\nspeed_m_s = 5.0\n[bed]\npacking_fraction = 0.638\n",
+                                    "s.toml");
+    EXPECT_EQ(s.impact.alpha_deg, 15.0);  // an integer is accepted for a number
+    EXPECT_EQ(s.bed.packing_fraction, 0.638);
+    EXPECT_EQ(s.bed.diameter_m, 0.4);  // untouched default
+}
+
+TEST(SceneRejects, UnknownKeyWithSuggestion)
+{
+    EXPECT_EQ(rejection("[impact]\nalpah_deg = 30\n"),
+              "scene.toml:2: impact.alpah_deg: unknown key (did you mean 'alpha_deg'?)");
+}
+
+TEST(SceneRejects, UnknownSectionWithSuggestion)
+{
+    EXPECT_EQ(rejection("[impcat]\nalpha_deg = 30\n"), "scene.toml:1: impcat: unknown key (did you mean 'impact'?)");
+}
+
+TEST(SceneRejects, UnknownKeyInMaterial)
+{
+    EXPECT_EQ(rejection("[materials.sand]\ndensity = 2500.0\n"),
+              "scene.toml:2: materials.sand.density: unknown key (did you mean 'density_kg_m3'?)");
+}
+
+TEST(SceneRejects, WrongType)
+{
+    EXPECT_EQ(rejection("[impact]\nalpha_deg = \"thirty\"\n"),
+              "scene.toml:2: impact.alpha_deg = \"thirty\": wrong type: expected a number in degrees");
+    EXPECT_EQ(rejection("[run]\nthreads = 2.5\n"), "scene.toml:2: run.threads = 2.5: wrong type: expected an integer");
+    EXPECT_EQ(rejection("[grains]\ndiameters_m = 0.0025\n"),
+              "scene.toml:2: grains.diameters_m = 0.0025: wrong type: expected an array of numbers");
+}
+
+TEST(SceneRejects, NonPositiveSizes)
+{
+    EXPECT_EQ(rejection("[projectile]\ndiameter_m = -0.01\n"),
+              "scene.toml:2: projectile.diameter_m = -0.01: out of range: allowed (0, inf) m");
+    EXPECT_EQ(rejection("[grains]\ndiameters_m = [0.0021, 0.0]\nnumber_weights = [1.0, 1.0]\n"),
+              "scene.toml:2: grains.diameters_m[1] = 0.0: out of range: allowed (0, inf) m");
+    EXPECT_EQ(rejection("[bed]\nheight_m = 0\n"), "scene.toml:2: bed.height_m = 0: out of range: allowed (0, inf) m");
+}
+
+TEST(SceneRejects, RestitutionOutsideZeroOne)
+{
+    EXPECT_EQ(rejection("[contact.grain_grain]\nrestitution = 0.0\n"),
+              "scene.toml:2: contact.grain_grain.restitution = 0.0: out of range: allowed (0, 1]");
+    EXPECT_EQ(rejection("[contact.grain_wall]\nrestitution = 1.2\n"),
+              "scene.toml:2: contact.grain_wall.restitution = 1.2: out of range: allowed (0, 1]");
+    EXPECT_EQ(rejection("[contact.grain_wall]\nrestitution = 1.0\n"), "");
+}
+
+TEST(SceneRejects, NegativeFriction)
+{
+    EXPECT_EQ(rejection("[contact.grain_projectile]\nfriction = -0.1\n"),
+              "scene.toml:2: contact.grain_projectile.friction = -0.1: out of range: allowed [0, inf)");
+    EXPECT_EQ(rejection("[contact.grain_grain]\nrolling_friction = -1e-3\n"),
+              "scene.toml:2: contact.grain_grain.rolling_friction = -0.001: out of range: allowed [0, inf)");
+    EXPECT_EQ(rejection("[contact.grain_grain]\nfriction = 0.0\n"), "");
+}
+
+TEST(SceneRejects, AlphaOutsideZeroNinety)
+{
+    EXPECT_EQ(rejection("[impact]\nalpha_deg = 0.0\n"),
+              "scene.toml:2: impact.alpha_deg = 0.0: out of range: allowed (0, 90] degrees");
+    EXPECT_EQ(rejection("[impact]\nalpha_deg = 95.0\n"),
+              "scene.toml:2: impact.alpha_deg = 95.0: out of range: allowed (0, 90] degrees");
+    EXPECT_EQ(rejection("[impact]\nalpha_deg = 90.0\n"), "");
+}
+
+TEST(SceneRejects, PackingFractionOutsideRange)
+{
+    EXPECT_EQ(rejection("[bed]\npacking_fraction = 0.50\n"),
+              "scene.toml:2: bed.packing_fraction = 0.5: out of range: allowed (0.5, 0.66)");
+    EXPECT_EQ(rejection("[bed]\npacking_fraction = 0.66\n"),
+              "scene.toml:2: bed.packing_fraction = 0.66: out of range: allowed (0.5, 0.66)");
+    EXPECT_EQ(rejection("[bed]\npacking_fraction = 0.638\n"), "");
+}
+
+TEST(SceneRejects, TimeStepAboveTwentyPercentOfRayleighTime)
+{
+    // The critical Rayleigh time is the smallest sand grain's (R = 1.05 mm): 2.93e-5 s.
+    const double tr = rayleigh_time(Material{"sand", 1.0e8, 0.3, 2600.0}, 1.05e-3);
+    const std::string msg = rejection("[run]\ndt_s = 1e-5\n");
+    EXPECT_EQ(msg.rfind("scene.toml:2: run.dt_s = 1e-05: above 20 % of the Rayleigh time ", 0), 0u) << msg;
+    EXPECT_NE(msg.find("allowed (0, " + format_number(0.2 * tr) + "] s"), std::string::npos) << msg;
+    EXPECT_EQ(rejection("[run]\ndt_s = " + format_number(0.19 * tr) + "\n"), "");
+}
+
+TEST(SceneRejects, BedSmallerThanProjectile)
+{
+    EXPECT_EQ(rejection("[bed]\ndiameter_m = 0.02\n"),
+              "scene.toml:2: bed.diameter_m = 0.02: bed smaller than the projectile: allowed (0.025, inf) m "
+              "(projectile.diameter_m)");
+    EXPECT_EQ(rejection("[bed]\nheight_m = 0.02\n"),
+              "scene.toml:2: bed.height_m = 0.02: bed shallower than the projectile: allowed (0.025, inf) m "
+              "(projectile.diameter_m)");
+}
+
+TEST(SceneRejects, PoissonRatioAndModulus)
+{
+    EXPECT_EQ(rejection("[materials.sand]\npoisson_ratio = 0.5\n"),
+              "scene.toml:2: materials.sand.poisson_ratio = 0.5: out of range: allowed [0, 0.5)");
+    EXPECT_EQ(rejection("[materials.sand]\nyoungs_modulus_pa = 0.0\n"),
+              "scene.toml:2: materials.sand.youngs_modulus_pa = 0.0: out of range: allowed (0, inf) Pa");
+}
+
+TEST(SceneRejects, EveryProblemOnItsOwnLine)
+{
+    EXPECT_EQ(rejection("[impact]\nalpha_deg = 120.0\n[contact.grain_grain]\nfriction = -1.0\nfrcition = 0.3\n"),
+              "scene.toml:2: impact.alpha_deg = 120.0: out of range: allowed (0, 90] degrees\n"
+              "scene.toml:4: contact.grain_grain.friction = -1.0: out of range: allowed [0, inf)\n"
+              "scene.toml:5: contact.grain_grain.frcition: unknown key (did you mean 'friction'?)");
+}
+
+TEST(SceneRejects, SyntaxError)
+{
+    const std::string msg = rejection("[impact]\nalpha_deg = = 3\n");
+    EXPECT_EQ(msg.rfind("scene.toml:2: TOML syntax error: ", 0), 0u) << msg;
+}
+
+TEST(SceneRejects, UnknownMaterialWithSuggestion)
+{
+    EXPECT_EQ(rejection("[grains]\nmaterial = \"snad\"\n"),
+              "scene.toml:2: grains.material = \"snad\": no material named \"snad\" in [materials] (did you mean "
+              "'sand'?)");
+}
+
+TEST(SceneRejects, UnknownEnumValue)
+{
+    EXPECT_EQ(rejection("[contact]\nrolling_model = \"epsd\"\n"),
+              "scene.toml:2: contact.rolling_model = \"epsd\": unknown value: allowed \"epsd2\", \"cdt\", \"none\"");
+}
+
+TEST(SceneRejects, WeightsDoNotMatchDiameters)
+{
+    EXPECT_EQ(rejection("[grains]\ndiameters_m = [0.002, 0.003]\n"),
+              "<datasets>/defaults/paper.toml:53: grains.number_weights: has 5 entries for 2 diameters: give one "
+              "weight per diameter");
+}
+
+TEST(SceneImpact, SpeedOrFallHeight)
+{
+    EXPECT_EQ(rejection("[impact]\nspeed_m_s = 2.0\nfall_height_m = 0.3\n"),
+              "scene.toml:3: impact.fall_height_m: given together with impact.speed_m_s: give one of the two");
+    // A fall height in the scene replaces the defaults' speed: V = sqrt(2 g h).
+    const Scene s = load_scene_text("[impact]\nfall_height_m = 0.5\n", "h.toml");
+    EXPECT_FALSE(s.impact.speed_m_s.has_value());
+    EXPECT_DOUBLE_EQ(s.impact_speed_m_s(), std::sqrt(2.0 * 9.81 * 0.5));
+}
+
+TEST(SceneImpact, NamedSpinNeedsOneRate)
+{
+    EXPECT_EQ(rejection("[impact.spin]\naxis = \"vertical\"\n"),
+              "scene.toml:2: impact.spin.axis = \"vertical\": needs impact.spin.rate_rad_s or impact.spin.nu");
+    EXPECT_EQ(rejection("[impact.spin]\nrate_rad_s = 900.0\n"),
+              "scene.toml:2: impact.spin.rate_rad_s: needs a named axis: set impact.spin.axis to \"transverse\", "
+              "\"vertical\" or \"impact_direction\"");
+    EXPECT_EQ(rejection("[impact.spin]\naxis = \"vertical\"\nrate_rad_s = 900.0\nnu = 0.4\n"),
+              "scene.toml:4: impact.spin.nu: given together with impact.spin.rate_rad_s: give one of the two");
+}
+
+TEST(SceneIncludes, RelativeAndEmbedded)
+{
+    TempDir dir;
+    dir.write("glass.toml", "[materials.glass]\nyoungs_modulus_pa = 6.3e10\npoisson_ratio = 0.22\n"
+                            "density_kg_m3 = 2500.0\n[grains]\nmaterial = \"glass\"\n"
+                            "[run]\ndt_s = 2e-7\n");  // stiff glass: T_R is 1.1e-6 s
+    const std::string path =
+        dir.write("scene.toml", "include = [\"glass.toml\", \"scenes/default.toml\"]\n[impact]\nalpha_deg = 45.0\n");
+    const Scene s = load_scene(path);
+    EXPECT_EQ(s.grains.material, "glass");
+    EXPECT_EQ(s.grain_material().poisson_ratio, 0.22);
+    EXPECT_EQ(s.bed.diameter_m, 0.14);      // from the embedded default scene
+    EXPECT_EQ(s.impact.alpha_deg, 45.0);    // the scene itself wins
+    ASSERT_EQ(s.sources.size(), 4u);
+    EXPECT_EQ(s.sources.front(), "<datasets>/defaults/paper.toml");
+    EXPECT_EQ(s.sources.back(), path);
+}
+
+TEST(SceneIncludes, MissingIncludeNamesTheFile)
+{
+    const std::string msg = rejection("include = \"nothere.toml\"\n");
+    EXPECT_EQ(msg.rfind("scene.toml:1: include = \"nothere.toml\": no such file", 0), 0u) << msg;
+}
+
+TEST(SceneIncludes, CycleIsRefused)
+{
+    TempDir dir;
+    dir.write("a.toml", "include = \"b.toml\"\n");
+    dir.write("b.toml", "include = \"a.toml\"\n");
+    EXPECT_THROW(load_scene(dir.path() + "/a.toml"), InputError);
+}
+
+TEST(SceneIo, MissingFileIsAnIoError)
+{
+    EXPECT_THROW(load_scene("/nonexistent/scene.toml"), IoError);
+}
+
+TEST(SceneRoundTrip, ResolveWriteReadGivesTheSameScene)
+{
+    for (const std::string& text : {
+             std::string(""),
+             std::string("[impact]\nalpha_deg = 15.0\nfall_height_m = 1.2742\npoint_m = [0.01, -0.02]\n"
+                         "[impact.spin]\naxis = \"vertical\"\nrate_rad_s = -900.0\n"),
+             std::string("[impact.spin]\naxis = \"impact_direction\"\nnu = 0.3\n[bed]\nsettling_friction = 0.1\n"
+                         "[contact]\nrolling_model = \"cdt\"\n[run]\nseed = 123456789012\ndt_s = 1.7e-6\n"
+                         "[output]\npath = \"a \\\"quoted\\\" name.h5\"\n"),
+         }) {
+        const Scene a = load_scene_text(text, "a.toml");
+        const std::string written = to_toml(a);
+        const Scene b = load_scene_text(written, "b.toml");
+        EXPECT_EQ(a, b) << written;
+        EXPECT_EQ(written, to_toml(b));
+    }
+    const Scene d = load_default_scene();
+    EXPECT_EQ(d, load_scene_text(to_toml(d), "d.toml"));
+}
+
+TEST(SceneDerived, DimensionlessGroups)
+{
+    const Scene s = load_scene_text("[impact]\nalpha_deg = 15.0\nspeed_m_s = 5.0\n"
+                                    "[impact.spin]\naxis = \"vertical\"\nrate_rad_s = 900.0\n",
+                                    "s.toml");
+    const SceneDerived d = derive(s);
+    EXPECT_DOUBLE_EQ(d.froude, 25.0 / (9.81 * 0.025));  // the paper's Fr = 102 for 5 m/s
+    EXPECT_NEAR(d.froude, 102.0, 0.5);
+    EXPECT_DOUBLE_EQ(d.fall_height_m, 25.0 / (2 * 9.81));
+    EXPECT_NEAR(d.spin_nu, 900.0 * s.grains.mean_diameter_m() / 5.0, 1e-12);
+    EXPECT_EQ(d.spin_rad_s, (Vec3{0.0, 900.0, 0.0}));
+    EXPECT_EQ(d.spin_sense.rfind("clockwise seen from above", 0), 0u) << d.spin_sense;
+    EXPECT_NEAR(d.dt_over_rayleigh, 2e-6 / d.rayleigh_time_grain_s, 1e-15);
+    // Uehara et al. with mu_rep = tan 30 deg and H = h.
+    const double mu = std::tan(std::numbers::pi / 6);
+    EXPECT_NEAR(d.uehara_crater_diameter_m,
+                0.9 * std::pow(7865.0 / (2600.0 * mu * mu), 0.25) * std::pow(0.025, 0.75) *
+                    std::pow(25.0 / (2 * 9.81), 0.25),
+                1e-15);
+    // phi V_bed / <V_grain>: about 8e5 grains in the paper's 400 mm x 120 mm bed at phi = 0.559.
+    EXPECT_NEAR(d.expected_grain_count, 0.559 * M_PI * 0.2 * 0.2 * 0.12 / s.grains.mean_volume_m3(), 1e-6);
+}
+
+TEST(SceneDerived, TransverseSpinSense)
+{
+    const Scene top = load_scene_text("[impact.spin]\naxis = \"transverse\"\nrate_rad_s = 300.0\n", "s.toml");
+    EXPECT_EQ(derive(top).spin_sense.rfind("topspin", 0), 0u);
+    EXPECT_EQ(top.spin_rad_s(), (Vec3{0.0, 0.0, 300.0}));
+    const Scene back = load_scene_text("[impact.spin]\naxis = \"transverse\"\nnu = -0.5\n", "s.toml");
+    EXPECT_EQ(derive(back).spin_sense.rfind("backspin", 0), 0u);
+    EXPECT_NEAR(derive(back).spin_nu, -0.5, 1e-12);
+}
+
+TEST(SceneDerived, ImpactDirectionSpinIsAlongTheVelocity)
+{
+    const Scene s = load_scene_text("[impact]\nalpha_deg = 30.0\n[impact.spin]\naxis = \"impact_direction\"\n"
+                                    "rate_rad_s = 100.0\n",
+                                    "s.toml");
+    const Vec3 w = s.spin_rad_s();
+    const Vec3 v = s.impact_velocity_m_s();
+    EXPECT_NEAR(w[0] * v[1] - w[1] * v[0], 0.0, 1e-9);  // parallel
+    EXPECT_NEAR(std::hypot(w[0], w[1]), 100.0, 1e-12);
+    EXPECT_GT(derive(s).spin_nu, 0.0);
+}
+
+}  // namespace
+}  // namespace cratersim

@@ -1,0 +1,37 @@
+// SPDX-License-Identifier: MIT
+// Helpers shared by the test suites: scratch folders and running the `cratersim` binary.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace cratersim::testing {
+
+/// A fresh folder under the system temp dir, removed with everything in it on destruction.
+class TempDir {
+public:
+    TempDir();
+    ~TempDir();
+    TempDir(const TempDir&) = delete;
+    TempDir& operator=(const TempDir&) = delete;
+
+    const std::string& path() const { return path_; }
+    /// Writes `text` to `name` inside the folder and returns the file's path.
+    std::string write(const std::string& name, const std::string& text) const;
+    /// Names of the entries in the folder, sorted.
+    std::vector<std::string> entries() const;
+
+private:
+    std::string path_;
+};
+
+struct CommandResult {
+    int exit_code = -1;
+    std::string out;  ///< stdout
+    std::string err;  ///< stderr
+};
+
+/// Runs the built `cratersim` binary with `args` (no shell), in `cwd` when given.
+CommandResult run_cratersim(const std::vector<std::string>& args, const std::string& cwd = "");
+
+}  // namespace cratersim::testing
