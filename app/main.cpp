@@ -56,6 +56,9 @@ int main(int argc, char** argv)
     } catch (const IoError& e) {
         print_error(e.what());
         return kExitFailure;
+    } catch (const RenderError& e) {
+        print_error(e.what());
+        return kExitFailure;
     } catch (const NumericalError& e) {
         print_error(e.what());
         return kExitFailure;

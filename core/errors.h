@@ -41,4 +41,10 @@ public:
     using std::runtime_error::runtime_error;
 };
 
+/// Off-screen rendering failed (no OpenGL context, a GL error, a shader that does not compile).
+class RenderError : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
 }  // namespace cratersim
