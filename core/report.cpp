@@ -21,6 +21,13 @@ Report& Report::child(const std::string& key)
     return *std::get<std::unique_ptr<Report>>(entries_.back().second);
 }
 
+Report& Report::append(Report&& other)
+{
+    for (auto& entry : other.entries_) entries_.push_back(std::move(entry));
+    other.entries_.clear();
+    return *this;
+}
+
 namespace {
 
 std::string json_string(const std::string& s)
