@@ -1,0 +1,66 @@
+// SPDX-License-Identifier: MIT
+// Write-then-rename files (POSIX): fsync the data, rename, fsync the folder.
+#include "io/detail/atomic_file.h"
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <utility>
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include "core/errors.h"
+
+namespace cratersim::io::detail {
+
+namespace {
+
+std::string errno_text(int error) { return std::strerror(error); }
+
+/// fsync of a file or folder. File systems that cannot sync (EINVAL) are let through: the rename
+/// still protects readers from a half-written file, only not against power loss.
+int sync_path(const std::string& path, int flags)
+{
+    const int fd = ::open(path.c_str(), flags | O_CLOEXEC);
+    if (fd < 0) return errno;
+    const int status = ::fsync(fd) == 0 || errno == EINVAL ? 0 : errno;
+    ::close(fd);
+    return status;
+}
+
+}  // namespace
+
+AtomicFile::AtomicFile(std::string final_path)
+    : final_path_(std::move(final_path)), temp_path_(final_path_ + ".tmp-" + std::to_string(::getpid()))
+{
+}
+
+AtomicFile::~AtomicFile()
+{
+    if (!committed_) std::remove(temp_path_.c_str());
+}
+
+void AtomicFile::commit()
+{
+    if (const int error = sync_path(temp_path_, O_RDONLY))
+        throw IoError("cannot flush " + temp_path_ + " to disk: " + errno_text(error));
+    if (std::rename(temp_path_.c_str(), final_path_.c_str()) != 0)
+        throw IoError("cannot rename " + temp_path_ + " to " + final_path_ + ": " + errno_text(errno));
+    committed_ = true;
+    // Makes the rename itself durable; the file is complete either way, so a failure is not fatal.
+    const std::string folder = std::filesystem::path(final_path_).parent_path().string();
+    sync_path(folder.empty() ? "." : folder, O_RDONLY | O_DIRECTORY);
+}
+
+void write_text_file(const std::string& path, const std::string& text)
+{
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    out << text;
+    out.close();
+    if (!out) throw IoError("cannot write " + path + ": " + errno_text(errno));
+}
+
+}  // namespace cratersim::io::detail

@@ -1,0 +1,6 @@
+# SPDX-License-Identifier: MIT
+# The run file: round trips, refusals of damaged files, crash safety.
+# The tests damage files with raw HDF5, so they link it themselves (cratersim::io keeps it private).
+cratersim_add_test_suite(io_tests
+  SOURCES support.cpp run_file_test.cpp refusal_test.cpp crash_test.cpp
+  LIBS cratersim::io HDF5::HDF5)

@@ -1,0 +1,160 @@
+// SPDX-License-Identifier: MIT
+// read_run_file refuses damaged and foreign files with one clear line naming the file, and
+// HDF5 prints nothing.
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "core/errors.h"
+#include "tests/io/support.h"
+
+namespace cratersim {
+namespace {
+
+namespace fs = std::filesystem;
+using test::ScratchDir;
+
+/// The message of the InputError that reading `path` throws (fails the test if none or another).
+std::string refusal(const std::string& path)
+{
+    ::testing::internal::CaptureStderr();
+    ::testing::internal::CaptureStdout();
+    std::string message;
+    try {
+        read_run_file(path);
+        ADD_FAILURE() << path << " was read";
+    } catch (const InputError& e) {
+        message = e.what();
+    }
+    EXPECT_EQ(::testing::internal::GetCapturedStdout(), "");
+    EXPECT_EQ(::testing::internal::GetCapturedStderr(), "") << "HDF5 printed its error stack";
+    EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+    return message;
+}
+
+/// Writes the sample run to `name` in `dir` and returns its path.
+std::string written(const ScratchDir& dir, const std::string& name = "run.h5")
+{
+    const std::string path = dir.file(name);
+    write_run_file(path, test::sample_run());
+    return path;
+}
+
+void overwrite(const std::string& path, std::streamoff offset, const std::string& bytes)
+{
+    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(offset);
+    f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+}
+
+TEST(Refusal, MissingFile)
+{
+    const ScratchDir dir;
+    EXPECT_EQ(refusal(dir.file("absent.h5")), dir.file("absent.h5") + ": no such file");
+}
+
+TEST(Refusal, TextFile)
+{
+    const ScratchDir dir;
+    std::ofstream(dir.file("scene.toml")) << "[impact]\nalpha_deg = 60.0\n";
+    EXPECT_EQ(refusal(dir.file("scene.toml")),
+              dir.file("scene.toml") + ": not an HDF5 file (no HDF5 signature; is it a run file?)");
+}
+
+TEST(Refusal, EmptyFileAndFolder)
+{
+    const ScratchDir dir;
+    std::ofstream(dir.file("empty.h5")).close();
+    EXPECT_EQ(refusal(dir.file("empty.h5")), dir.file("empty.h5") + ": empty file (0 bytes), not a run file");
+    EXPECT_EQ(refusal(dir.path().string()), dir.path().string() + ": is a folder, not a run file");
+}
+
+TEST(Refusal, TruncatedFile)
+{
+    const ScratchDir dir;
+    const std::string path = written(dir);
+    fs::resize_file(path, fs::file_size(path) / 2);
+    EXPECT_EQ(refusal(path),
+              path + ": truncated file (shorter than its HDF5 header says: cut off while being written or copied?)");
+}
+
+TEST(Refusal, OverwrittenSignature)
+{
+    const ScratchDir dir;
+    const std::string path = written(dir);
+    overwrite(path, 0, "garbage!");
+    EXPECT_EQ(refusal(path), path + ": not an HDF5 file (no HDF5 signature; is it a run file?)");
+}
+
+TEST(Refusal, CorruptedSuperblock)
+{
+    const ScratchDir dir;
+    const std::string path = written(dir);
+    // Keep the 8-byte signature, damage the superblock after it (version 2: checksummed).
+    overwrite(path, 8, std::string(32, '\x5a'));
+    const std::string message = refusal(path);
+    EXPECT_EQ(message.rfind(path + ": corrupt HDF5 file: ", 0), 0u) << message;
+}
+
+TEST(Refusal, DamagedDataChunk)
+{
+    const ScratchDir dir;
+    const std::string path = written(dir);
+    const auto [offset, size] = test::first_chunk(path, "/grains/velocity_m_s");
+    ASSERT_GT(size, 64u);
+    // Flip bytes in the middle of the compressed chunk: the chunk checksum no longer matches.
+    std::string bytes = test::read_bytes(path).substr(offset + size / 2, 16);
+    for (char& c : bytes) c = static_cast<char>(~c);
+    overwrite(path, static_cast<std::streamoff>(offset + size / 2), bytes);
+    const std::string message = refusal(path);
+    EXPECT_EQ(message.rfind(path + ": /grains/velocity_m_s: cannot read dataset: ", 0), 0u) << message;
+}
+
+TEST(Refusal, AnotherSchema)
+{
+    const ScratchDir dir;
+    const std::string path = written(dir);
+    test::set_root_string_attribute(path, "schema", "someone-else");
+    EXPECT_EQ(refusal(path), path + ": not a cratersim run file: its schema is \"someone-else\", expected \"cratersim-run\"");
+}
+
+TEST(Refusal, HdfFileOfAnotherProgram)
+{
+    const ScratchDir dir;
+    const std::string path = dir.file("other.h5");
+    test::create_plain_hdf5(path);
+    EXPECT_EQ(refusal(path), path + ": not a cratersim run file (no `schema` attribute)");
+}
+
+TEST(Refusal, NewerSchemaVersion)
+{
+    const ScratchDir dir;
+    const std::string path = written(dir);
+    test::set_root_int_attribute(path, "schema_version", kRunSchemaVersion + 1);
+    EXPECT_EQ(refusal(path), path + ": schema version 2 is newer than this cratersim reads (1): read it with a newer cratersim");
+}
+
+TEST(Refusal, MissingDataset)
+{
+    const ScratchDir dir;
+    const std::string path = written(dir);
+    test::delete_object(path, "/grains/radius_m");
+    EXPECT_EQ(refusal(path), path + ": /grains/radius_m: missing dataset");
+}
+
+TEST(Refusal, InvalidStoredSceneIsRevalidated)
+{
+    const ScratchDir dir;
+    const std::string path = written(dir);
+    std::string toml = to_toml(test::sample_run().scene);
+    const std::string key = "alpha_deg = 60.0";
+    toml.replace(toml.find(key), key.size(), "alpha_deg = 120.0");
+    test::set_root_string_attribute(path, "scene_toml", toml);
+    const std::string message = refusal(path);
+    EXPECT_EQ(message.rfind(path + ":/scene_toml:", 0), 0u) << message;
+    EXPECT_NE(message.find("impact.alpha_deg = 120"), std::string::npos) << message;
+}
+
+}  // namespace
+}  // namespace cratersim
