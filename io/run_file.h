@@ -105,8 +105,9 @@ std::string xdmf_path(const std::string& run_path);
 /// final name: a crash never leaves a file that looks finished, and an existing file stays intact
 /// until the new one is complete. The run file is renamed first; the sidecar names it by its
 /// relative file name, so the pair can be moved together.
-/// \throws IoError naming `path` on any failure (inconsistent sizes in `run`, disk full, no
-///         permission); temporary files are removed.
+/// \throws IoError naming `path` on any failure (inconsistent sizes or duplicate keys in `run`,
+///         disk full, no permission); temporary files are removed. Should only the sidecar's
+///         final rename fail, the run file is already in place.
 void write_run_file(const std::string& path, const RunFile& run, const WriteOptions& options = {});
 
 /// Reads a run file whole. The stored scene is revalidated through load_scene_text(scene_toml,
