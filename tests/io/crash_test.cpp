@@ -16,7 +16,7 @@ namespace cratersim {
 namespace {
 
 namespace fs = std::filesystem;
-using test::ScratchDir;
+using testing::TempDir;
 
 /// Forks a child that writes `run` to `path` and stops inside the write, right after the first
 /// dataset of /grains; kills it there with SIGKILL. Returns the child's temporary file name.
@@ -65,7 +65,7 @@ RunFile large_run()
 
 TEST(Crash, KilledWriterLeavesNoFinishedLookingFile)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     const std::string path = dir.file("run.h5");
     const std::string temp = write_and_kill(path, large_run());
     EXPECT_FALSE(fs::exists(path));
@@ -81,7 +81,7 @@ TEST(Crash, KilledWriterLeavesNoFinishedLookingFile)
 
 TEST(Crash, KilledWriterLeavesThePreviousFileIntact)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     const std::string path = dir.file("run.h5");
     const RunFile before = test::sample_run();
     write_run_file(path, before);

@@ -13,7 +13,7 @@ namespace cratersim {
 namespace {
 
 namespace fs = std::filesystem;
-using test::ScratchDir;
+using testing::TempDir;
 
 /// The message of the InputError that reading `path` throws (fails the test if none or another).
 std::string refusal(const std::string& path)
@@ -34,7 +34,7 @@ std::string refusal(const std::string& path)
 }
 
 /// Writes the sample run to `name` in `dir` and returns its path.
-std::string written(const ScratchDir& dir, const std::string& name = "run.h5")
+std::string written(const TempDir& dir, const std::string& name = "run.h5")
 {
     const std::string path = dir.file(name);
     write_run_file(path, test::sample_run());
@@ -50,13 +50,13 @@ void overwrite(const std::string& path, std::streamoff offset, const std::string
 
 TEST(Refusal, MissingFile)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     EXPECT_EQ(refusal(dir.file("absent.h5")), dir.file("absent.h5") + ": no such file");
 }
 
 TEST(Refusal, TextFile)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     std::ofstream(dir.file("scene.toml")) << "[impact]\nalpha_deg = 60.0\n";
     EXPECT_EQ(refusal(dir.file("scene.toml")),
               dir.file("scene.toml") + ": not an HDF5 file (no HDF5 signature; is it a run file?)");
@@ -64,15 +64,15 @@ TEST(Refusal, TextFile)
 
 TEST(Refusal, EmptyFileAndFolder)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     std::ofstream(dir.file("empty.h5")).close();
     EXPECT_EQ(refusal(dir.file("empty.h5")), dir.file("empty.h5") + ": empty file (0 bytes), not a run file");
-    EXPECT_EQ(refusal(dir.path().string()), dir.path().string() + ": is a folder, not a run file");
+    EXPECT_EQ(refusal(dir.path()), dir.path() + ": is a folder, not a run file");
 }
 
 TEST(Refusal, TruncatedFile)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     const std::string path = written(dir);
     fs::resize_file(path, fs::file_size(path) / 2);
     EXPECT_EQ(refusal(path),
@@ -81,7 +81,7 @@ TEST(Refusal, TruncatedFile)
 
 TEST(Refusal, OverwrittenSignature)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     const std::string path = written(dir);
     overwrite(path, 0, "garbage!");
     EXPECT_EQ(refusal(path), path + ": not an HDF5 file (no HDF5 signature; is it a run file?)");
@@ -89,7 +89,7 @@ TEST(Refusal, OverwrittenSignature)
 
 TEST(Refusal, CorruptedSuperblock)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     const std::string path = written(dir);
     // Keep the 8-byte signature, damage the superblock after it (version 2: checksummed).
     overwrite(path, 8, std::string(32, '\x5a'));
@@ -99,7 +99,7 @@ TEST(Refusal, CorruptedSuperblock)
 
 TEST(Refusal, DamagedDataChunk)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     const std::string path = written(dir);
     const auto [offset, size] = test::first_chunk(path, "/grains/velocity_m_s");
     ASSERT_GT(size, 64u);
@@ -113,7 +113,7 @@ TEST(Refusal, DamagedDataChunk)
 
 TEST(Refusal, AnotherSchema)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     const std::string path = written(dir);
     test::set_root_string_attribute(path, "schema", "someone-else");
     EXPECT_EQ(refusal(path), path + ": not a cratersim run file: its schema is \"someone-else\", expected \"cratersim-run\"");
@@ -121,7 +121,7 @@ TEST(Refusal, AnotherSchema)
 
 TEST(Refusal, HdfFileOfAnotherProgram)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     const std::string path = dir.file("other.h5");
     test::create_plain_hdf5(path);
     EXPECT_EQ(refusal(path), path + ": not a cratersim run file (no `schema` attribute)");
@@ -129,7 +129,7 @@ TEST(Refusal, HdfFileOfAnotherProgram)
 
 TEST(Refusal, NewerSchemaVersion)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     const std::string path = written(dir);
     test::set_root_int_attribute(path, "schema_version", kRunSchemaVersion + 1);
     EXPECT_EQ(refusal(path), path + ": schema version 2 is newer than this cratersim reads (1): read it with a newer cratersim");
@@ -137,7 +137,7 @@ TEST(Refusal, NewerSchemaVersion)
 
 TEST(Refusal, MissingDataset)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     const std::string path = written(dir);
     test::delete_object(path, "/grains/radius_m");
     EXPECT_EQ(refusal(path), path + ": /grains/radius_m: missing dataset");
@@ -145,7 +145,7 @@ TEST(Refusal, MissingDataset)
 
 TEST(Refusal, InvalidStoredSceneIsRevalidated)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     const std::string path = written(dir);
     std::string toml = to_toml(test::sample_run().scene);
     const std::string key = "alpha_deg = 60.0";

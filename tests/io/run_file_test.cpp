@@ -15,7 +15,7 @@ namespace cratersim {
 namespace {
 
 namespace fs = std::filesystem;
-using test::ScratchDir;
+using testing::TempDir;
 
 /// Metrics compared bit for bit, so that NaN equals itself and -0.0 differs from 0.0.
 void expect_same_bits(const Metrics& a, const Metrics& b)
@@ -48,7 +48,7 @@ void expect_same_run(const RunFile& a, const RunFile& b)
 
 TEST(RunFile, RoundTripsEveryPartBitForBit)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     const RunFile run = test::sample_run();
     const std::string path = dir.file("run.h5");
     write_run_file(path, run);
@@ -64,7 +64,7 @@ TEST(RunFile, RoundTripsEveryPartBitForBit)
 
 TEST(RunFile, RoundTripsWithoutCompressionToo)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     const RunFile run = test::sample_run();
     write_run_file(dir.file("run.h5"), run, WriteOptions{0, {}});
     expect_same_run(run, read_run_file(dir.file("run.h5")));
@@ -75,7 +75,7 @@ TEST(RunFile, RoundTripsWithoutCompressionToo)
 
 TEST(RunFile, AbsentOptionalsStayAbsent)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     RunFile run;
     run.scene = load_default_scene();
     run.created_utc = "2026-03-01T12:00:00Z";
@@ -88,7 +88,7 @@ TEST(RunFile, AbsentOptionalsStayAbsent)
 
 TEST(RunFile, EmptyFieldsRoundTrip)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     RunFile run;
     run.scene = load_default_scene();
     run.created_utc = "2026-03-01T12:00:00Z";
@@ -105,7 +105,7 @@ TEST(RunFile, EmptyFieldsRoundTrip)
 
 TEST(RunFile, StampsCreationTimeAndProvenanceWhenNotGiven)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     RunFile run;
     run.scene = load_default_scene();
     write_run_file(dir.file("run.h5"), run);
@@ -120,7 +120,7 @@ TEST(RunFile, StampsCreationTimeAndProvenanceWhenNotGiven)
 
 TEST(RunFile, SceneIsFlattenedIntoAttributesAndDatasetsAreCompressed)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     const RunFile run = test::sample_run();
     const std::string path = dir.file("run.h5");
     write_run_file(path, run);
@@ -138,18 +138,18 @@ TEST(RunFile, SceneIsFlattenedIntoAttributesAndDatasetsAreCompressed)
 
 TEST(RunFile, OverwritesAnExistingFile)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     RunFile run = test::sample_run();
     write_run_file(dir.file("run.h5"), run);
     run.grains = test::sample_grains(9, 1.0, 7);
     write_run_file(dir.file("run.h5"), run);
     EXPECT_EQ(read_run_file(dir.file("run.h5")).grains, run.grains);
-    EXPECT_EQ(test::file_count(dir.path()), 2u);  // run.h5 and run.xmf, no temporaries
+    EXPECT_EQ(dir.entries().size(), 2u);  // run.h5 and run.xmf, no temporaries
 }
 
 TEST(RunFile, ProgressHookSeesEveryDatasetInOrder)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     std::vector<std::string> seen;
     WriteOptions options;
     options.progress = [&](std::string_view object) { seen.emplace_back(object); };
@@ -165,18 +165,18 @@ TEST(RunFile, ProgressHookSeesEveryDatasetInOrder)
 
 TEST(RunFile, ExceptionFromTheHookLeavesNothingBehind)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     WriteOptions options;
     options.progress = [](std::string_view object) {
         if (object == "/grains/velocity_m_s") throw std::runtime_error("cancelled");
     };
     EXPECT_THROW(write_run_file(dir.file("run.h5"), test::sample_run(), options), std::runtime_error);
-    EXPECT_EQ(test::file_count(dir.path()), 0u);
+    EXPECT_EQ(dir.entries().size(), 0u);
 }
 
 TEST(RunFile, InconsistentSizesAreRefusedWithoutWritingAnything)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     RunFile run = test::sample_run();
     run.grains->velocity_m_s.resize(3, 4);
     try {
@@ -191,12 +191,12 @@ TEST(RunFile, InconsistentSizesAreRefusedWithoutWritingAnything)
     run = test::sample_run();
     run.elevation->elevation_m.pop_back();
     EXPECT_THROW(write_run_file(dir.file("run.h5"), run), IoError);
-    EXPECT_EQ(test::file_count(dir.path()), 0u);
+    EXPECT_EQ(dir.entries().size(), 0u);
 }
 
 TEST(RunFile, DuplicateKeysAreRefused)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     RunFile run = test::sample_run();
     run.crater_metrics.emplace_back("area_m2", 1.0);
     try {
@@ -211,12 +211,12 @@ TEST(RunFile, DuplicateKeysAreRefused)
     run = test::sample_run();
     run.run_notes.emplace_back("wall_time_s", "a note named like a metric");
     EXPECT_THROW(write_run_file(dir.file("run.h5"), run), IoError);
-    EXPECT_EQ(test::file_count(dir.path()), 0u);
+    EXPECT_EQ(dir.entries().size(), 0u);
 }
 
 TEST(RunFile, UnwritableFolderIsAnIoErrorNamingThePath)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     const std::string path = dir.file("no/such/folder/run.h5");
     try {
         write_run_file(path, test::sample_run());
@@ -255,13 +255,13 @@ std::string xml_problem(const std::string& xml)
 
 TEST(Xdmf, SidecarDescribesTheGrainFieldsByRelativeName)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     const RunFile run = test::sample_run();
     write_run_file(dir.file("crater run.h5"), run);
     ASSERT_EQ(xdmf_path(dir.file("crater run.h5")), dir.file("crater run.xmf"));
     const std::string xml = test::read_bytes(dir.file("crater run.xmf"));
     EXPECT_EQ(xml_problem(xml), "");
-    EXPECT_EQ(xml.find(dir.path().string()), std::string::npos) << "absolute path in the sidecar";
+    EXPECT_EQ(xml.find(dir.path()), std::string::npos) << "absolute path in the sidecar";
     for (const char* dataset : {"position_m", "velocity_m_s", "angular_velocity_rad_s", "radius_m", "material_id"}) {
         EXPECT_NE(xml.find(std::string(">crater run.h5:/grains/") + dataset + "<"), std::string::npos) << dataset;
         EXPECT_NE(xml.find(std::string(">crater run.h5:/bed/") + dataset + "<"), std::string::npos) << dataset;
@@ -279,7 +279,7 @@ TEST(Xdmf, SidecarDescribesTheGrainFieldsByRelativeName)
 
 TEST(Xdmf, RunWithoutGrainsGivesAnEmptyButWellFormedDomain)
 {
-    const ScratchDir dir;
+    const TempDir dir;
     RunFile run;
     run.scene = load_default_scene();
     write_run_file(dir.file("bare.h5"), run);

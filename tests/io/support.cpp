@@ -17,24 +17,6 @@ namespace cratersim::test {
 
 namespace fs = std::filesystem;
 
-ScratchDir::ScratchDir()
-{
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    std::string name = "cratersim-io-" + std::to_string(::getpid());
-    if (info) name += std::string("-") + info->test_suite_name() + "-" + info->name();
-    path_ = fs::temp_directory_path() / name;
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-}
-
-ScratchDir::~ScratchDir()
-{
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-}
-
-std::string ScratchDir::file(const std::string& name) const { return (path_ / name).string(); }
-
 GrainField sample_grains(std::size_t n, double time_s, std::uint64_t seed)
 {
     std::mt19937_64 rng(seed);
@@ -108,12 +90,6 @@ std::string read_bytes(const std::string& path)
     return out.str();
 }
 
-std::size_t file_count(const fs::path& folder)
-{
-    std::size_t n = 0;
-    for ([[maybe_unused]] const auto& entry : fs::directory_iterator(folder)) ++n;
-    return n;
-}
 
 namespace {
 

@@ -8,24 +8,9 @@
 #include <string>
 
 #include "io/run_file.h"
+#include "tests/support/test_support.h"
 
 namespace cratersim::test {
-
-/// A fresh folder under the system temporary folder, named after the running test and removed
-/// with everything in it when the object goes.
-class ScratchDir {
-public:
-    ScratchDir();
-    ~ScratchDir();
-    ScratchDir(const ScratchDir&) = delete;
-    ScratchDir& operator=(const ScratchDir&) = delete;
-    /// `folder/name` as a string.
-    std::string file(const std::string& name) const;
-    const std::filesystem::path& path() const { return path_; }
-
-private:
-    std::filesystem::path path_;
-};
 
 /// `n` grains with deterministic values (fixed seed), including negative zero and subnormal
 /// numbers, of two materials whose names hold a quote and a backslash.
@@ -38,9 +23,6 @@ RunFile sample_run();
 
 /// The whole file as bytes.
 std::string read_bytes(const std::string& path);
-
-/// Number of files in `folder`.
-std::size_t file_count(const std::filesystem::path& folder);
 
 /// Raw HDF5 edits of a written file (no cratersim code involved).
 void create_plain_hdf5(const std::string& path);

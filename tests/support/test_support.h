@@ -16,6 +16,8 @@ public:
     TempDir& operator=(const TempDir&) = delete;
 
     const std::string& path() const { return path_; }
+    /// `folder/name` (the file need not exist).
+    std::string file(const std::string& name) const;
     /// Writes `text` to `name` inside the folder and returns the file's path.
     std::string write(const std::string& name, const std::string& text) const;
     /// Names of the entries in the folder, sorted.
