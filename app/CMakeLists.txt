@@ -1,4 +1,4 @@
 # SPDX-License-Identifier: MIT
 # app: the `cratersim` command. Parses arguments and calls the libraries; no logic of its own.
-add_executable(cratersim main.cpp cmd_check.cpp cmd_info.cpp)
-target_link_libraries(cratersim PRIVATE cratersim::core cratersim::io CLI11::CLI11)
+add_executable(cratersim main.cpp cmd_check.cpp cmd_info.cpp cmd_render.cpp)
+target_link_libraries(cratersim PRIVATE cratersim::core cratersim::io cratersim::render CLI11::CLI11)

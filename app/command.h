@@ -23,6 +23,9 @@ void add_check_command(CLI::App& cli, Registry& registry);
 /// `cratersim info RUN.h5 [--json]` (cmd_info.cpp).
 void add_info_command(CLI::App& cli, Registry& registry);
 
+/// `cratersim render RUN.h5 [--view ...] [--size WxH] [--out FILE] [--json]` (cmd_render.cpp).
+void add_render_command(CLI::App& cli, Registry& registry);
+
 /// Runs the main job on the embedded default scene: what `cratersim` does with no subcommand.
 int run_default_job();
 

@@ -34,6 +34,7 @@ int main(int argc, char** argv)
     app::Registry commands;
     app::add_check_command(cli, commands);
     app::add_info_command(cli, commands);
+    app::add_render_command(cli, commands);
 
     try {
         cli.parse(argc, argv);

@@ -1,0 +1,87 @@
+// SPDX-License-Identifier: MIT
+// `cratersim render` as users run it: PNGs of the requested size beside the run file, exit code 2
+// and nothing written for bad input.
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "io/run_file.h"
+#include "render/image.h"
+#include "tests/render/synthetic_bed.h"
+#include "tests/support/test_support.h"
+
+namespace cratersim {
+namespace {
+
+using testing::run_cratersim;
+using testing::TempDir;
+
+RunFile small_run(bool with_trajectory)
+{
+    RunFile run;
+    run.scene = load_default_scene();
+    run.grains = testing::synthetic_bed(0.03, 1.25e-3, 3, 0.012, 0.005);
+    if (with_trajectory) {
+        Trajectory t;
+        const int n = 10;
+        t.time_s.resize(n);
+        t.position_m.resize(3, n);
+        t.velocity_m_s.setZero(3, n);
+        t.angular_velocity_rad_s.setZero(3, n);
+        for (int k = 0; k < n; ++k) {
+            t.time_s[static_cast<std::size_t>(k)] = 1e-3 * k;
+            t.position_m.col(k) << -0.02 + 0.002 * k, -0.0125 + 0.001 * k, 0.0;
+        }
+        run.trajectory = t;
+    }
+    return run;
+}
+
+TEST(RenderCli, WritesEachViewAtTheRequestedSize)
+{
+    TempDir dir;
+    const std::string path = dir.file("run.h5");
+    write_run_file(path, small_run(true));
+    for (const std::vector<std::string>& extra :
+         {std::vector<std::string>{"--view", "top"}, {"--view", "oblique"}, {"--view", "trajectory", "--plane", "side"}}) {
+        std::vector<std::string> args{"render", path, "--size", "320x240"};
+        args.insert(args.end(), extra.begin(), extra.end());
+        const auto r = run_cratersim(args);
+        EXPECT_EQ(r.exit_code, 0) << r.err;
+    }
+    for (const char* name : {"run_top.png", "run_oblique.png", "run_trajectory_side.png"}) {
+        const render::Image img = render::read_png(dir.file(name));
+        EXPECT_EQ(img.width, 320) << name;
+        EXPECT_EQ(img.height, 240) << name;
+    }
+    const auto j = run_cratersim({"render", path, "--json", "--out", dir.file("x.png")});
+    EXPECT_EQ(j.exit_code, 0) << j.err;
+    EXPECT_NE(j.out.find("\"width_px\": 1024"), std::string::npos) << j.out;
+    EXPECT_TRUE(std::filesystem::exists(dir.file("x.png")));
+}
+
+TEST(RenderCli, BadInputExitsTwoAndWritesNothing)
+{
+    TempDir dir;
+    const std::string path = dir.file("run.h5");
+    write_run_file(path, small_run(false));
+    const auto before = dir.entries();
+
+    const auto size = run_cratersim({"render", path, "--size", "10x5000000"});
+    EXPECT_EQ(size.exit_code, 2);
+    EXPECT_EQ(size.err.rfind("cratersim: error: image size 10x5000000 is not supported", 0), 0u) << size.err;
+
+    const auto malformed = run_cratersim({"render", path, "--size", "big"});
+    EXPECT_EQ(malformed.exit_code, 2);
+    EXPECT_EQ(malformed.err, "cratersim: error: --size big: expected WIDTHxHEIGHT in pixels, e.g. 1024x768\n");
+
+    const auto traj = run_cratersim({"render", path, "--view", "trajectory"});
+    EXPECT_EQ(traj.exit_code, 2);
+    EXPECT_EQ(traj.err, "cratersim: error: " + path + ": holds no projectile trajectory (/trajectory): nothing to draw\n");
+
+    EXPECT_EQ(run_cratersim({"render", path, "--view", "sideways"}).exit_code, 2);
+    EXPECT_EQ(dir.entries(), before);
+}
+
+}  // namespace
+}  // namespace cratersim
