@@ -13,6 +13,7 @@ endif()
 
 option(CRATERSIM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(CRATERSIM_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(CRATERSIM_BUILD_BENCH "Build the benchmarks (bench/)" ON)
 option(CRATERSIM_USE_CCACHE "Compile through ccache when it is installed" ON)
 
 if(CRATERSIM_USE_CCACHE)
@@ -34,6 +35,10 @@ foreach(module core io sim morphology render app)
     add_subdirectory(${module})
   endif()
 endforeach()
+
+if(CRATERSIM_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
 
 if(CRATERSIM_BUILD_TESTS)
   enable_testing()
