@@ -32,6 +32,12 @@ endif()
 set(CGAL_DO_NOT_WARN_ABOUT_CMAKE_BUILD_TYPE TRUE)
 find_package(CGAL 5.5 REQUIRED)
 
+# GDAL (Debian: libgdal-dev) reads and writes GeoTIFF elevation maps; morphology/dem_io.cpp only.
+find_package(GDAL CONFIG QUIET)
+if(NOT GDAL_FOUND)
+  find_package(GDAL 3 REQUIRED)
+endif()
+
 if(CRATERSIM_BUILD_TESTS)
   find_package(GTest 1.12 REQUIRED)
 endif()

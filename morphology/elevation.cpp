@@ -1,0 +1,166 @@
+// SPDX-License-Identifier: MIT
+// Top-surface rasterisation of sphere packings and the far-field reference level.
+#include "morphology/elevation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include <opencv2/imgproc.hpp>
+
+#include "core/errors.h"
+#include "morphology/detail/text.h"
+#include "morphology/detail/cv_adapters.h"
+
+namespace cratersim::morphology {
+
+double mean_grain_diameter(const GrainField& grains)
+{
+    return grains.size() == 0 ? 0.0 : 2.0 * grains.radius_m.mean();
+}
+
+ElevationMap rasterize_top_surface(const GrainField& grains, const RasterOptions& options)
+{
+    const std::size_t n = grains.size();
+    if (n == 0) throw InputError("rasterize_top_surface: the grain field is empty");
+    if (grains.radius_m.minCoeff() <= 0.0 || !std::isfinite(grains.radius_m.maxCoeff()))
+        throw InputError("rasterize_top_surface: grain radii must be positive and finite");
+    if (!grains.position_m.allFinite()) throw InputError("rasterize_top_surface: non-finite grain position");
+    const double cell = options.cell_size_m > 0.0 ? options.cell_size_m : mean_grain_diameter(grains) / 4.0;
+    if (!(cell > 0.0) || !std::isfinite(cell)) throw InputError("rasterize_top_surface: cell size must be positive");
+
+    const auto& p = grains.position_m;
+    const auto& r = grains.radius_m;
+    const double x0 = options.x_min_m.value_or((p.row(0).transpose() - r).minCoeff());
+    const double x1 = options.x_max_m.value_or((p.row(0).transpose() + r).maxCoeff());
+    const double z0 = options.z_min_m.value_or((p.row(2).transpose() - r).minCoeff());
+    const double z1 = options.z_max_m.value_or((p.row(2).transpose() + r).maxCoeff());
+    if (!(x1 > x0) || !(z1 > z0)) throw InputError("rasterize_top_surface: empty horizontal window");
+    const double cols_d = std::ceil((x1 - x0) / cell), rows_d = std::ceil((z1 - z0) / cell);
+    if (cols_d * rows_d > 2e8)
+        throw InputError(detail::sformat("rasterize_top_surface: %.0f x %.0f cells is too many; raise the cell size (%g m)",
+                                rows_d, cols_d, cell));
+
+    ElevationMap map;
+    map.cols = static_cast<int>(cols_d);
+    map.rows = static_cast<int>(rows_d);
+    map.cell_size_m = cell;
+    map.origin_x_m = x0;
+    map.origin_z_m = z0;
+    map.reference_level_m = 0.0;
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    map.elevation_m.assign(static_cast<std::size_t>(map.rows) * map.cols, nan);
+
+    for (std::size_t g = 0; g < n; ++g) {
+        const auto gi = static_cast<Eigen::Index>(g);
+        const double gx = p(0, gi), top_centre = -p(1, gi), gz = p(2, gi), rad = r(gi);
+        const int c_lo = std::max(0, static_cast<int>(std::floor((gx - rad - x0) / cell)));
+        const int c_hi = std::min(map.cols - 1, static_cast<int>(std::floor((gx + rad - x0) / cell)));
+        const int r_lo = std::max(0, static_cast<int>(std::floor((gz - rad - z0) / cell)));
+        const int r_hi = std::min(map.rows - 1, static_cast<int>(std::floor((gz + rad - z0) / cell)));
+        for (int row = r_lo; row <= r_hi; ++row) {
+            // Closest point of the cell's footprint to the sphere's axis: the cap is highest there.
+            const double cz0 = z0 + row * cell;
+            const double dz = gz - std::clamp(gz, cz0, cz0 + cell);
+            for (int col = c_lo; col <= c_hi; ++col) {
+                const double cx0 = x0 + col * cell;
+                const double dx = gx - std::clamp(gx, cx0, cx0 + cell);
+                const double d2 = dx * dx + dz * dz;
+                if (d2 > rad * rad) continue;
+                const auto h = static_cast<float>(top_centre + std::sqrt(rad * rad - d2));
+                float& v = map.elevation_m[static_cast<std::size_t>(row) * map.cols + col];
+                if (std::isnan(v) || h > v) v = h;
+            }
+        }
+    }
+    return map;
+}
+
+namespace {
+
+double median_of(std::vector<double>& v)
+{
+    const std::size_t mid = v.size() / 2;
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid), v.end());
+    double m = v[mid];
+    if (v.size() % 2 == 0) m = 0.5 * (m + *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid)));
+    return m;
+}
+
+}  // namespace
+
+ReferenceLevel measure_reference_level(const ElevationMap& map, const ReferenceOptions& options)
+{
+    ReferenceLevel out;
+    if (map.rows <= 0 || map.cols <= 0 || map.elevation_m.empty()) {
+        out.message = "empty elevation map";
+        return out;
+    }
+    const double cell = map.cell_size_m;
+    const PlanePoint c = options.centre.value_or(
+        PlanePoint{map.origin_x_m + 0.5 * map.cols * cell, map.origin_z_m + 0.5 * map.rows * cell});
+    const double r_avail = std::min({c.x_m - map.origin_x_m, map.origin_x_m + map.cols * cell - c.x_m,
+                                     c.z_m - map.origin_z_m, map.origin_z_m + map.rows * cell - c.z_m});
+    if (!(r_avail > 0.0)) {
+        out.message = "the annulus centre lies outside the map";
+        return out;
+    }
+    // Distance of every cell to the nearest no-data cell or map edge (walls show as no-data).
+    const cv::Mat dist = detail::distance_to_invalid(map);
+    const double margin = options.wall_margin_m > 0.0 ? options.wall_margin_m : std::max(3.0 * cell, 0.05 * r_avail);
+
+    std::vector<double> values;
+    for (double shrink = 1.0; shrink >= 0.25 && values.empty(); shrink *= 0.5) {
+        const double r_in = options.inner_fraction * r_avail * shrink;
+        const double r_out = options.outer_fraction * r_avail * shrink;
+        for (int row = 0; row < map.rows; ++row) {
+            for (int col = 0; col < map.cols; ++col) {
+                const float v = map.at(row, col);
+                if (std::isnan(v) || dist.at<float>(row, col) * cell < margin) continue;
+                const PlanePoint q = cell_centre(map, row, col);
+                const double rr = std::hypot(q.x_m - c.x_m, q.z_m - c.z_m);
+                if (rr >= r_in && rr <= r_out) values.push_back(v);
+            }
+        }
+        out.inner_radius_m = r_in;
+        out.outer_radius_m = r_out;
+    }
+    if (values.empty()) {
+        out.message = "no data in the far-field annulus (all no-data, or too close to walls)";
+        return out;
+    }
+    out.cells = static_cast<long>(values.size());
+    out.level_m = median_of(values);
+    for (double& v : values) v = std::abs(v - out.level_m);
+    out.roughness_m = 1.4826 * median_of(values);
+    out.valid = true;
+    return out;
+}
+
+void level_map(ElevationMap& map, const ReferenceLevel& level)
+{
+    if (!level.valid) return;
+    const auto shift = static_cast<float>(level.level_m);
+    for (float& v : map.elevation_m) v -= shift;  // NaN stays NaN
+    map.reference_level_m += level.level_m;
+}
+
+std::string to_string(const ElevationMap& map)
+{
+    long valid = 0;
+    float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+    for (float v : map.elevation_m) {
+        if (std::isnan(v)) continue;
+        ++valid;
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+    }
+    const double total = std::max<double>(1.0, static_cast<double>(map.elevation_m.size()));
+    return detail::sformat("ElevationMap %d x %d cells of %g m at (%g, %g) m, %.1f %% valid, elevation %g..%g m, "
+                  "reference level %g m",
+                  map.rows, map.cols, map.cell_size_m, map.origin_x_m, map.origin_z_m, 100.0 * static_cast<double>(valid) / total,
+                  valid ? lo : 0.0f, valid ? hi : 0.0f, map.reference_level_m);
+}
+
+}  // namespace cratersim::morphology
