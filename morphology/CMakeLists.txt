@@ -2,10 +2,13 @@
 # morphology: elevation maps, crater extraction, metrics, shape classes, DEM files.
 # OpenCV, CGAL and GDAL stay inside the .cpp files; the public headers use our own types only.
 add_library(cratersim_morphology STATIC
+  analyze.cpp
   crater.cpp
   cv_adapters.cpp
   elevation.cpp
   polygon.cpp
+  shape_class.cpp
+  stability.cpp
   synthetic.cpp)
 add_library(cratersim::morphology ALIAS cratersim_morphology)
 target_link_libraries(cratersim_morphology

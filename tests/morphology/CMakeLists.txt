@@ -1,4 +1,8 @@
 # SPDX-License-Identifier: MIT
 cratersim_add_test_suite(morphology_tests
-  SOURCES crater_test.cpp elevation_test.cpp
+  SOURCES crater_test.cpp elevation_test.cpp shape_class_test.cpp
   LIBS cratersim::morphology)
+cratersim_add_test_suite(morphology_physics_tests
+  SOURCES stability_sweep_test.cpp
+  LIBS cratersim::morphology
+  LABELS physics)

@@ -1,0 +1,80 @@
+// SPDX-License-Identifier: MIT
+// The morphology pipeline (see analyze.h).
+#include "morphology/analyze.h"
+
+namespace cratersim::morphology {
+
+CraterAnalysis analyze(const GrainField& grains, const AnalysisOptions& options)
+{
+    AnalysisOptions o = options;
+    if (!(o.crater.grain_diameter_m > 0)) o.crater.grain_diameter_m = mean_grain_diameter(grains);
+    if (!o.crater.impact_point) o.crater.impact_point = PlanePoint{0.0, 0.0};
+    return analyze(rasterize_top_surface(grains, o.raster), o);
+}
+
+CraterAnalysis analyze(ElevationMap map, const AnalysisOptions& options)
+{
+    CraterAnalysis a;
+    ReferenceOptions ro = options.reference;
+    if (!ro.centre) ro.centre = options.crater.impact_point;
+    a.reference = measure_reference_level(map, ro);
+    a.map = std::move(map);
+    if (!a.reference.valid) {
+        a.crater.status = CraterStatus::NoData;
+        a.crater.message = "undisturbed level not measurable: " + a.reference.message;
+        return a;
+    }
+    level_map(a.map, a.reference);
+    CraterOptions co = options.crater;
+    if (!(co.roughness_m > 0)) co.roughness_m = a.reference.roughness_m;
+    a.crater = measure_crater(a.map, co);
+    if (a.crater.status == CraterStatus::Found) a.shape = classify_shape(a.crater.metrics, options.shape);
+    return a;
+}
+
+Metrics CraterAnalysis::metrics() const
+{
+    Metrics m = {{"reference_level_m", reference.level_m}, {"reference_roughness_m", reference.roughness_m}};
+    if (crater.status != CraterStatus::Found) return m;
+    for (auto& kv : to_metrics(crater.metrics)) m.push_back(std::move(kv));
+    return m;
+}
+
+Classification CraterAnalysis::classification() const
+{
+    Classification c = shape.to_classification();
+    if (crater.status != CraterStatus::Found) c.label = to_string(ShapeClass::None);
+    return c;
+}
+
+Report analysis_report(const CraterAnalysis& a)
+{
+    Report r;
+    r.add("status", to_string(a.crater.status));
+    r.add("message", a.crater.message);
+    r.add("shape_class", a.classification().label);
+    r.add("shape_margin", a.shape.margin);
+    r.add("nearest_boundary", a.shape.nearest_boundary);
+    for (const auto& [k, v] : a.metrics()) r.add(k, v);
+    Report& map = r.child("map");
+    map.add("rows", a.map.rows);
+    map.add("cols", a.map.cols);
+    map.add("cell_size_m", a.map.cell_size_m);
+    map.add("origin_x_m", a.map.origin_x_m);
+    map.add("origin_z_m", a.map.origin_z_m);
+    map.add("reference_inner_radius_m", a.reference.inner_radius_m);
+    map.add("reference_outer_radius_m", a.reference.outer_radius_m);
+    map.add("reference_cells", static_cast<std::int64_t>(a.reference.cells));
+    if (a.crater.status == CraterStatus::Found) {
+        Report& f = r.child("shape_features");
+        for (const auto& [k, v] : a.classification().features) f.add(k, v);
+        Report& p = r.child("width_profile");
+        p.add("axis_x", a.crater.metrics.profile.axis_x);
+        p.add("axis_z", a.crater.metrics.profile.axis_z);
+        p.add("s_m", a.crater.metrics.profile.s_m);
+        p.add("width_m", a.crater.metrics.profile.width_m);
+    }
+    return r;
+}
+
+}  // namespace cratersim::morphology

@@ -1,0 +1,50 @@
+// SPDX-License-Identifier: MIT
+// The whole morphology pipeline in one call: grain field or elevation map -> levelled map ->
+// crater -> metrics -> shape class. What `cratersim analyze` runs, for run files and external DEMs.
+#pragma once
+
+#include <string>
+
+#include "core/fields.h"
+#include "core/report.h"
+#include "morphology/crater.h"
+#include "morphology/elevation.h"
+#include "morphology/shape_class.h"
+
+namespace cratersim::morphology {
+
+struct AnalysisOptions {
+    RasterOptions raster;        ///< grain fields only
+    ReferenceOptions reference;  ///< centre unset: the impact point (grain fields: the origin; maps: the centre)
+    CraterOptions crater;        ///< grain_diameter_m unset: the field's mean diameter (grain fields)
+    ShapeThresholds shape;
+};
+
+/// Everything the pipeline found. `map` is levelled: cells relative to the measured undisturbed
+/// surface, whose absolute elevation is `map.reference_level_m`.
+struct CraterAnalysis {
+    ElevationMap map;
+    ReferenceLevel reference;
+    CraterMeasurement crater;
+    ShapeDecision shape;
+
+    /// Crater metrics plus the reference level, as named scalars (for the run file).
+    Metrics metrics() const;
+    /// The shape class as the core value type (label "none" when no crater was found).
+    Classification classification() const;
+};
+
+/// Rasterises the grains' top surface, then as `analyze(ElevationMap, ...)`. The impact point
+/// defaults to the scene origin (x = z = 0, the container's centre).
+/// \throws InputError for an empty field or an impossible raster (see rasterize_top_surface).
+CraterAnalysis analyze(const GrainField& grains, const AnalysisOptions& options = {});
+
+/// Levels the map at its far field and finds, measures and classifies the crater. Degenerate
+/// maps (all no-data, flat, a tiny dent) give a status, never an exception.
+CraterAnalysis analyze(ElevationMap map, const AnalysisOptions& options = {});
+
+/// The result as a report: `status`, `shape_class`, `area_m2`, `perimeter_m`, `d_eq_m`, `l_x_m`,
+/// `l_z_m`, `max_depth_m`, ... at the top level, the profile and features in children.
+Report analysis_report(const CraterAnalysis& a);
+
+}  // namespace cratersim::morphology

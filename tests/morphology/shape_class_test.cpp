@@ -1,0 +1,110 @@
+// SPDX-License-Identifier: MIT
+// Shape classes of the analytic prototypes, small margins on the boundaries, and the stability
+// criterion: the class unchanged in >= 95 % of rotated, resampled (0.5x-4x), roughened, shifted
+// variants away from boundaries. Also the pipeline on degenerate maps and on a grain bed.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "morphology/analyze.h"
+#include "morphology/stability.h"
+#include "stability_expect.h"
+
+namespace cratersim::morphology {
+namespace {
+
+TEST(ShapeClass, PrototypesAndBoundaries)
+{
+    for (const StabilityCase& c : stability_cases()) {
+        AnalysisOptions o;
+        o.crater.grain_diameter_m = c.crater.grain_diameter_m;
+        const CraterAnalysis a = analyze(render_synthetic(c.crater), o);
+        ASSERT_EQ(a.crater.status, CraterStatus::Found) << c.name;
+        EXPECT_EQ(a.shape.shape, c.expected) << c.name;
+        EXPECT_EQ(a.classification().label, to_string(c.expected));
+        if (c.near_boundary)
+            EXPECT_LT(a.shape.margin, 0.05) << c.name;  // the classifier knows it is unsure
+        else
+            EXPECT_GT(a.shape.margin, 0.7) << c.name;
+    }
+}
+
+TEST(ShapeClass, HeadDirectionFollowsRotation)
+{
+    SyntheticCrater c;
+    c.shape.family = OutlineFamily::Tadpole;
+    AnalysisOptions o;
+    o.crater.grain_diameter_m = c.grain_diameter_m;
+    EXPECT_EQ(analyze(render_synthetic(c), o).shape.features.head_x_sign, -1);  // head at u = -1: uprange
+    c.rotation_rad = M_PI;
+    EXPECT_EQ(analyze(render_synthetic(c), o).shape.features.head_x_sign, 1);
+}
+
+TEST(ShapeClass, NoProfileIsNone)
+{
+    EXPECT_EQ(classify_shape(CraterMetrics{}).shape, ShapeClass::None);
+    ElevationMap flat;
+    flat.rows = flat.cols = 50;
+    flat.cell_size_m = 1e-3;
+    flat.elevation_m.assign(2500, 0.0f);
+    const CraterAnalysis a = analyze(flat);
+    EXPECT_EQ(a.crater.status, CraterStatus::NoCrater);
+    EXPECT_EQ(a.classification().label, "none");
+    for (float& v : flat.elevation_m) v = std::nanf("");
+    const CraterAnalysis b = analyze(flat);
+    EXPECT_EQ(b.crater.status, CraterStatus::NoData);
+    EXPECT_EQ(b.classification().label, "none");
+    EXPECT_NE(analysis_report(b).to_json().find("\"shape_class\": \"none\""), std::string::npos);
+}
+
+TEST(ShapeStability, ClassUnchangedInPerturbedVariants)
+{
+    StabilityOptions o;
+    o.variants = 20;  // rotations, 0.5x/1x/2x/4x, roughness on 3 in 4, shifts up to 3 d
+    expect_stable(run_stability(o));
+}
+
+TEST(ShapeStability, CsvAndReportHaveEveryCase)
+{
+    StabilityOptions o;
+    o.variants = 1;
+    o.resolutions = {1.0};
+    const auto rows = run_stability(o);
+    const std::string csv = stability_csv(rows);
+    for (const auto& c : stability_cases()) EXPECT_NE(csv.find(c.name + ","), std::string::npos);
+    EXPECT_NE(stability_report(rows).to_json().find("fraction_unchanged"), std::string::npos);
+}
+
+TEST(AnalyzeGrains, BowlInASphereBedIsACircle)
+{
+    // Simple-cubic bed (d = 2.5 mm, 5 layers, tops at y = 0) with the grains above a paraboloid
+    // bowl (radius 24 mm, depth 10 mm) removed.
+    const double d = 2.5e-3, r = d / 2, R = 0.024, H = 0.010, half = 0.06;
+    std::vector<Eigen::Vector3d> centres;
+    const int n = static_cast<int>(half / d);
+    for (int layer = 0; layer < 6; ++layer)
+        for (int i = -n; i <= n; ++i)
+            for (int k = -n; k <= n; ++k) {
+                const double x = i * d, z = k * d, y = r + layer * d, rho2 = (x * x + z * z) / (R * R);
+                if (rho2 < 1 && y - r < H * (1 - rho2)) continue;
+                centres.emplace_back(x, y, z);
+            }
+    GrainField g;
+    g.resize(centres.size());
+    for (std::size_t i = 0; i < centres.size(); ++i) {
+        g.position_m.col(static_cast<Eigen::Index>(i)) = centres[i];
+        g.radius_m(static_cast<Eigen::Index>(i)) = r;
+    }
+    const CraterAnalysis a = analyze(g);
+    ASSERT_EQ(a.crater.status, CraterStatus::Found) << a.crater.message;
+    EXPECT_EQ(a.classification().label, "circle");
+    EXPECT_NEAR(a.map.cell_size_m, d / 4, 1e-15);
+    EXPECT_NEAR(a.reference.level_m, 0.0, 0.25 * d);
+    EXPECT_NEAR(a.crater.metrics.d_eq_m, 2 * R, 0.25 * 2 * R);
+    EXPECT_NEAR(a.crater.metrics.max_depth_m, H, 1.5 * d);
+    const Metrics m = a.metrics();
+    EXPECT_EQ(m.front().first, "reference_level_m");
+}
+
+}  // namespace
+}  // namespace cratersim::morphology
