@@ -4,6 +4,7 @@
 add_library(cratersim_morphology STATIC
   analyze.cpp
   crater.cpp
+  dem_io.cpp
   cv_adapters.cpp
   elevation.cpp
   polygon.cpp
@@ -13,6 +14,6 @@ add_library(cratersim_morphology STATIC
 add_library(cratersim::morphology ALIAS cratersim_morphology)
 target_link_libraries(cratersim_morphology
   PUBLIC cratersim::core
-  PRIVATE ${OpenCV_LIBS} CGAL::CGAL)
+  PRIVATE ${OpenCV_LIBS} CGAL::CGAL GDAL::GDAL)
 # GCC 12 reports a false -Wmaybe-uninitialized inside CGAL's Polygon_2::is_simple instantiation.
 set_source_files_properties(crater.cpp PROPERTIES COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>")
