@@ -20,6 +20,12 @@ using Registry = std::vector<Command>;
 /// `cratersim check [SCENE] [--json]` (cmd_check.cpp).
 void add_check_command(CLI::App& cli, Registry& registry);
 
+/// `cratersim analyze [RUN.h5] [--dem FILE --pixel-size M] [--json] [--out-dir DIR]` (cmd_analyze.cpp).
+void add_analyze_command(CLI::App& cli, Registry& registry);
+
+/// `cratersim morphology-report [--variants N] [--json] [--out FILE.csv]` (cmd_morphology_report.cpp).
+void add_morphology_report_command(CLI::App& cli, Registry& registry);
+
 /// Runs the main job on the embedded default scene: what `cratersim` does with no subcommand.
 int run_default_job();
 

@@ -33,6 +33,8 @@ int main(int argc, char** argv)
 
     app::Registry commands;
     app::add_check_command(cli, commands);
+    app::add_analyze_command(cli, commands);
+    app::add_morphology_report_command(cli, commands);
 
     try {
         cli.parse(argc, argv);
