@@ -14,6 +14,7 @@
 
 #include "morphology/detail/cv_adapters.h"
 #include "morphology/detail/polygon.h"
+#include "morphology/detail/stats.h"
 #include "morphology/detail/text.h"
 
 namespace cratersim::morphology {
@@ -118,14 +119,6 @@ WidthProfile width_profile(const detail::Polygon& outline, const detail::Polygon
         w.width_m.push_back(detail::chord_length(outline, c, w.axis_x, w.axis_z, s));
     }
     return w;
-}
-
-double median(std::vector<double> v)
-{
-    if (v.empty()) return 0.0;
-    const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-    std::nth_element(v.begin(), mid, v.end());
-    return *mid;
 }
 
 }  // namespace
@@ -314,7 +307,7 @@ CraterMeasurement measure_crater(const ElevationMap& map, const CraterOptions& o
     std::vector<double> finite;
     for (double s : sector_max)
         if (std::isfinite(s)) finite.push_back(s);
-    m.rim_height_m = median(finite);
+    m.rim_height_m = detail::median(std::move(finite));
     cv::Mat raised_comp;
     const int n_raised = cv::connectedComponents(raised, raised_comp, 8, CV_32S);
     std::vector<char> touches_rim(static_cast<std::size_t>(n_raised), 0);

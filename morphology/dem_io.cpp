@@ -19,6 +19,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/errors.h"
+#include "morphology/detail/stats.h"
 #include "morphology/detail/text.h"
 
 namespace cratersim::morphology {
@@ -233,20 +234,12 @@ double text_value(const std::string& text, const std::string& key, double fallba
     return fallback;
 }
 
-std::pair<float, float> finite_range(const ElevationMap& map)
-{
-    float lo = std::numeric_limits<float>::infinity(), hi = -lo;
-    for (float v : map.elevation_m)
-        if (!std::isnan(v)) lo = std::min(lo, v), hi = std::max(hi, v);
-    return {lo, hi};
-}
-
 }  // namespace
 
 void write_png16(const ElevationMap& map, const std::string& path)
 {
     check_map(map);
-    auto [lo, hi] = finite_range(map);
+    auto [lo, hi] = detail::finite_range(map);
     if (!std::isfinite(lo)) lo = hi = 0.0f;
     const double scale = hi > lo ? (static_cast<double>(hi) - lo) / 65534.0 : 1e-9;
     const double offset = lo - scale;  // count 1 is the minimum
@@ -324,7 +317,7 @@ cv::Vec3b diverging(double t)
 void write_color_png(const ElevationMap& map, const std::string& path, const std::vector<PlanePoint>& outline)
 {
     check_map(map);
-    auto [lo, hi] = finite_range(map);
+    auto [lo, hi] = detail::finite_range(map);
     const double vmax = std::isfinite(lo) ? std::max({std::abs(static_cast<double>(lo)), std::abs(static_cast<double>(hi)), 1e-9}) : 1e-9;
     const int f = std::clamp(640 / std::max(map.rows, map.cols), 1, 8);
     const int h = map.rows * f, w = map.cols * f, bar = 130, pad = 20;

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
@@ -12,6 +13,7 @@
 #include "core/errors.h"
 #include "morphology/detail/text.h"
 #include "morphology/detail/cv_adapters.h"
+#include "morphology/detail/stats.h"
 
 namespace cratersim::morphology {
 
@@ -77,19 +79,6 @@ ElevationMap rasterize_top_surface(const GrainField& grains, const RasterOptions
     return map;
 }
 
-namespace {
-
-double median_of(std::vector<double>& v)
-{
-    const std::size_t mid = v.size() / 2;
-    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid), v.end());
-    double m = v[mid];
-    if (v.size() % 2 == 0) m = 0.5 * (m + *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid)));
-    return m;
-}
-
-}  // namespace
-
 ReferenceLevel measure_reference_level(const ElevationMap& map, const ReferenceOptions& options)
 {
     ReferenceLevel out;
@@ -131,9 +120,9 @@ ReferenceLevel measure_reference_level(const ElevationMap& map, const ReferenceO
         return out;
     }
     out.cells = static_cast<long>(values.size());
-    out.level_m = median_of(values);
+    out.level_m = detail::median(values);
     for (double& v : values) v = std::abs(v - out.level_m);
-    out.roughness_m = 1.4826 * median_of(values);
+    out.roughness_m = 1.4826 * detail::median(std::move(values));
     out.valid = true;
     return out;
 }
@@ -149,13 +138,8 @@ void level_map(ElevationMap& map, const ReferenceLevel& level)
 std::string to_string(const ElevationMap& map)
 {
     long valid = 0;
-    float lo = std::numeric_limits<float>::infinity(), hi = -lo;
-    for (float v : map.elevation_m) {
-        if (std::isnan(v)) continue;
-        ++valid;
-        lo = std::min(lo, v);
-        hi = std::max(hi, v);
-    }
+    for (float v : map.elevation_m) valid += std::isnan(v) ? 0 : 1;
+    const auto [lo, hi] = detail::finite_range(map);
     const double total = std::max<double>(1.0, static_cast<double>(map.elevation_m.size()));
     return detail::sformat("ElevationMap %d x %d cells of %g m at (%g, %g) m, %.1f %% valid, elevation %g..%g m, "
                   "reference level %g m",

@@ -7,6 +7,7 @@
 #include <random>
 
 #include "morphology/analyze.h"
+#include "morphology/detail/stats.h"
 #include "morphology/detail/text.h"
 
 namespace cratersim::morphology {
@@ -118,9 +119,8 @@ std::vector<StabilityRow> run_stability(const StabilityOptions& options)
         }
         row.fraction_unchanged = row.variants ? static_cast<double>(row.unchanged) / row.variants : 0.0;
         if (!margins.empty()) {
-            std::sort(margins.begin(), margins.end());
-            row.margin_min = margins.front();
-            row.margin_median = margins[margins.size() / 2];
+            row.margin_min = *std::min_element(margins.begin(), margins.end());
+            row.margin_median = detail::median(margins);
         }
         rows.push_back(row);
     }
