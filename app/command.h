@@ -26,6 +26,12 @@ void add_info_command(CLI::App& cli, Registry& registry);
 /// `cratersim render RUN.h5 [--view ...] [--size WxH] [--out FILE] [--json]` (cmd_render.cpp).
 void add_render_command(CLI::App& cli, Registry& registry);
 
+/// `cratersim analyze [RUN.h5] [--dem FILE --pixel-size M] [--json] [--out-dir DIR]` (cmd_analyze.cpp).
+void add_analyze_command(CLI::App& cli, Registry& registry);
+
+/// `cratersim morphology-report [--variants N] [--json] [--out FILE.csv]` (cmd_morphology_report.cpp).
+void add_morphology_report_command(CLI::App& cli, Registry& registry);
+
 /// Runs the main job on the embedded default scene: what `cratersim` does with no subcommand.
 int run_default_job();
 

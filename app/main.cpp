@@ -35,6 +35,8 @@ int main(int argc, char** argv)
     app::add_check_command(cli, commands);
     app::add_info_command(cli, commands);
     app::add_render_command(cli, commands);
+    app::add_analyze_command(cli, commands);
+    app::add_morphology_report_command(cli, commands);
 
     try {
         cli.parse(argc, argv);
