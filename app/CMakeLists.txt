@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: MIT
 # app: the `cratersim` command. Parses arguments and calls the libraries; no logic of its own.
-add_executable(cratersim main.cpp cmd_analyze.cpp cmd_check.cpp cmd_info.cpp cmd_morphology_report.cpp cmd_render.cpp)
+add_executable(cratersim main.cpp cmd_analyze.cpp cmd_check.cpp cmd_info.cpp cmd_morphology_report.cpp cmd_render.cpp
+  run_analysis.cpp)
 target_link_libraries(cratersim PRIVATE
   cratersim::core cratersim::io cratersim::morphology cratersim::render CLI11::CLI11)

@@ -1,5 +1,7 @@
 // SPDX-License-Identifier: MIT
 // `cratersim render`: off-screen PNG views of a run file (top, oblique, trajectory, snapshots).
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -7,6 +9,7 @@
 #include <string>
 
 #include "app/command.h"
+#include "app/run_analysis.h"
 #include "core/errors.h"
 #include "core/format.h"
 #include "core/report.h"
@@ -70,6 +73,32 @@ void describe(Report& images, const std::string& view, const std::string& path, 
     e.add("render_s", r.info.render_s);
 }
 
+// The crater's outline, equivalent ellipse and L_x / L_z arrows (drawn just outside the outline,
+// as in the paper's figure 2b), with the class and main metrics in the legend.
+render::CraterOverlay outline_overlay(const RunFile& run, const morphology::CraterAnalysis& a)
+{
+    const morphology::CraterMetrics& m = a.crater.metrics;
+    render::CraterOverlay ov;
+    double x0 = HUGE_VAL, x1 = -HUGE_VAL, z0 = HUGE_VAL, z1 = -HUGE_VAL;
+    for (const auto& p : a.crater.outline) {
+        ov.outline_m.push_back({p.x_m, p.z_m});
+        x0 = std::min(x0, p.x_m), x1 = std::max(x1, p.x_m), z0 = std::min(z0, p.z_m), z1 = std::max(z1, p.z_m);
+    }
+    ov.ellipse_center_m = std::array<double, 2>{m.centroid_x_m, m.centroid_z_m};
+    ov.ellipse_semi_major_m = m.semi_major_m;
+    ov.ellipse_semi_minor_m = m.semi_minor_m;
+    ov.ellipse_orientation_rad = m.orientation_rad;
+    const double gap = 0.08 * std::max(x1 - x0, z1 - z0);
+    ov.l_x_m = std::array<std::array<double, 2>, 2>{{{x0, z0 - gap}, {x1, z0 - gap}}};
+    const double zc = 0.5 * (z0 + z1);
+    ov.l_z_m = std::array<std::array<double, 2>, 2>{{{x1 + gap, zc - 0.5 * m.l_z_m}, {x1 + gap, zc + 0.5 * m.l_z_m}}};
+    ov.legend.push_back("class: " + a.classification().label + " (margin " + format_sig(a.shape.margin, 2) + ")");
+    ov.legend.push_back("Lx/Lz = " + format_sig(m.aspect_ratio, 3) + ", D_eq = " + format_sig(m.d_eq_m * 1e3, 3) + " mm");
+    ov.legend.push_back("max depth = " + format_sig(m.max_depth_m * 1e3, 3) + " mm");
+    if (run.fate) ov.legend.push_back("fate: " + run.fate->label);
+    return ov;
+}
+
 int run_render(const RenderOptions& o)
 {
     const auto [w, h] = parse_size(o.size);
@@ -105,6 +134,14 @@ int run_render(const RenderOptions& o)
         const std::string suffix = side ? "trajectory_side" : "trajectory_top";
         render::write_png(out_for(suffix), r.image);
         describe(images, suffix, out_for(suffix), r);
+    } else if (o.view == "outline") {
+        const morphology::CraterAnalysis a = analyze_run(run, o.run_path);
+        if (a.crater.status != morphology::CraterStatus::Found)
+            throw InputError(o.run_path + ": no crater to outline: " + a.crater.message);
+        vo.title = "crater outline";
+        const auto r = render::render_outline(crater_grains(run, o.run_path), outline_overlay(run, a), vo);
+        render::write_png(out_for("outline"), r.image);
+        describe(images, "outline", out_for("outline"), r);
     } else if (o.view == "snapshots") {
         if (run.snapshots.empty()) throw InputError(o.run_path + ": holds no grain snapshots (/snapshots): nothing to render");
         if (!o.out.empty()) throw InputError("--out does not apply to --view snapshots (one image per snapshot)");
@@ -138,10 +175,11 @@ void add_render_command(CLI::App& cli, Registry& registry)
     auto o = std::make_shared<RenderOptions>();
     CLI::App* sub = cli.add_subcommand(
         "render", "Render a run file off-screen to PNG: top view coloured by elevation, oblique view with the "
-                  "projectile, trajectory over the bed (top or side), or the grain snapshots as an image sequence");
+                  "projectile, trajectory over the bed (top or side), crater outline with its ellipse and L_x/L_z, "
+                  "or the grain snapshots as an image sequence");
     sub->add_option("run", o->run_path, "Run file (.h5)")->required();
-    sub->add_option("--view", o->view, "top, oblique, trajectory or snapshots")
-        ->check(CLI::IsMember({"top", "oblique", "trajectory", "snapshots"}))
+    sub->add_option("--view", o->view, "top, oblique, trajectory, outline or snapshots")
+        ->check(CLI::IsMember({"top", "oblique", "trajectory", "outline", "snapshots"}))
         ->capture_default_str();
     sub->add_option("--plane", o->plane, "For --view trajectory: top (x, z) or side (x, elevation)")
         ->check(CLI::IsMember({"top", "side"}))

@@ -85,3 +85,41 @@ TEST(RenderCli, BadInputExitsTwoAndWritesNothing)
 
 }  // namespace
 }  // namespace cratersim
+
+namespace cratersim {
+namespace {
+
+TEST(AnalyzeRunCli, WritesMapMetricsAndClassIntoTheRunFile)
+{
+    TempDir dir;
+    const std::string path = dir.file("run.h5");
+    write_run_file(path, small_run(true));
+    const auto r = run_cratersim({"analyze", path, "--json"});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.out.find("\"shape_class\": \"circle\""), std::string::npos) << r.out;
+    const RunFile back = read_run_file(path);
+    ASSERT_TRUE(back.elevation.has_value());
+    ASSERT_TRUE(back.crater_class.has_value());
+    EXPECT_EQ(back.crater_class->label, "circle");
+    EXPECT_FALSE(back.crater_metrics.empty());
+    EXPECT_TRUE(back.grains.has_value());  // the rest of the run is kept
+
+    const auto outline = run_cratersim({"render", path, "--view", "outline", "--size", "400x400"});
+    EXPECT_EQ(outline.exit_code, 0) << outline.err;
+    EXPECT_TRUE(std::filesystem::exists(dir.file("run_outline.png")));
+}
+
+TEST(AnalyzeRunCli, RunWithoutGrainsIsBadInput)
+{
+    TempDir dir;
+    const std::string path = dir.file("empty.h5");
+    RunFile run;
+    run.scene = load_default_scene();
+    write_run_file(path, run);
+    const auto r = run_cratersim({"analyze", path});
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_EQ(r.err, "cratersim: error: " + path + ": holds no grain field (neither /grains nor /bed): nothing to analyse\n");
+}
+
+}  // namespace
+}  // namespace cratersim

@@ -1,0 +1,37 @@
+// SPDX-License-Identifier: MIT
+// Morphology of a run file: which grains, which impact point.
+#include "app/run_analysis.h"
+
+#include "core/errors.h"
+
+namespace cratersim::app {
+
+const GrainField& crater_grains(const RunFile& run, const std::string& path)
+{
+    if (run.grains) return *run.grains;
+    if (run.bed) return *run.bed;
+    throw InputError(path + ": holds no grain field (neither /grains nor /bed): nothing to analyse");
+}
+
+morphology::PlanePoint impact_point(const RunFile& run)
+{
+    if (run.trajectory) {
+        const double r = 0.5 * run.scene.projectile.diameter_m;
+        for (std::size_t k = 0; k < run.trajectory->size(); ++k) {
+            const auto p = run.trajectory->position_m.col(static_cast<Eigen::Index>(k));
+            if (p.y() + r >= 0.0) return {p.x(), p.z()};
+        }
+    }
+    return {run.scene.impact.point_m[0], run.scene.impact.point_m[1]};
+}
+
+morphology::CraterAnalysis analyze_run(const RunFile& run, const std::string& path, morphology::AnalysisOptions options)
+{
+    const morphology::PlanePoint p = impact_point(run);
+    if (!options.crater.impact_point) options.crater.impact_point = p;
+    if (!options.reference.centre) options.reference.centre = p;
+    if (options.crater.grain_diameter_m <= 0.0) options.crater.grain_diameter_m = run.scene.grains.mean_diameter_m();
+    return morphology::analyze(crater_grains(run, path), options);
+}
+
+}  // namespace cratersim::app
