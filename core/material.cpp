@@ -30,8 +30,9 @@ double rayleigh_time(const Material& m, double radius_m)
 double hertz_contact_time(double effective_mass_kg, double effective_radius_m,
                           double effective_modulus_pa, double impact_speed_m_s)
 {
+    // Dimensions: kg^2 / (m Pa^2 m/s) = s^5. (The R*^2 of some write-ups is a typo: it gives s^5/m.)
     const double m2 = effective_mass_kg * effective_mass_kg;
-    const double re2 = effective_radius_m * effective_radius_m * effective_modulus_pa * effective_modulus_pa;
+    const double re2 = effective_radius_m * effective_modulus_pa * effective_modulus_pa;
     return 2.87 * std::pow(m2 / (re2 * impact_speed_m_s), 0.2);
 }
 

@@ -30,7 +30,7 @@ double effective_shear_modulus(const Material& a, const Material& b);
 /// fraction of the smallest one.
 double rayleigh_time(const Material& m, double radius_m);
 
-/// Duration of an elastic Hertz collision, 2.87 (m*^2 / (R*^2 E*^2 v))^(1/5), in s.
+/// Duration of an elastic Hertz collision, 2.87 (m*^2 / (R* E*^2 v))^(1/5), in s.
 /// \param effective_mass_kg m*, \param effective_radius_m R*, \param effective_modulus_pa E*,
 /// \param impact_speed_m_s normal approach speed v (> 0).
 double hertz_contact_time(double effective_mass_kg, double effective_radius_m,

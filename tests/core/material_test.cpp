@@ -36,6 +36,16 @@ TEST(Material, HertzContactTimeScalesAsVelocityToMinusOneFifth)
     EXPECT_NEAR(t1 / t32, 2.0, 1e-12);  // 32^(1/5) = 2
 }
 
+TEST(Material, HertzContactTimeHasUnitsOfTime)
+{
+    // Scaling R* by k with m* and E* fixed changes t by k^(-1/5) (a R*^2 form would give k^(-2/5)).
+    const double t1 = hertz_contact_time(1e-5, 1e-3, 5e7, 1.0);
+    const double t32 = hertz_contact_time(1e-5, 32e-3, 5e7, 1.0);
+    EXPECT_NEAR(t1 / t32, 2.0, 1e-12);
+    // Nondimensional check: m* = 1, E* sqrt(R*) = 3/4 with R* = 1, v = 1 gives 2.87 (16/9)^(1/5).
+    EXPECT_NEAR(hertz_contact_time(1.0, 1.0, 0.75, 1.0), 2.87 * std::pow(16.0 / 9.0, 0.2), 1e-12);
+}
+
 TEST(Material, RestitutionBeta)
 {
     EXPECT_DOUBLE_EQ(restitution_beta(1.0), 0.0);
