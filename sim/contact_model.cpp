@@ -1,0 +1,59 @@
+// SPDX-License-Identifier: MIT
+// Contact table: pair constants from materials and coefficients; the scene's three types.
+#include "sim/contact_model.h"
+
+#include <cmath>
+
+#include "core/errors.h"
+
+namespace cratersim::sim {
+
+ContactTable::ContactTable(std::vector<Material> materials, std::vector<std::string> names)
+    : count_(materials.size()), materials_(std::move(materials)), names_(std::move(names))
+{
+    if (count_ == 0 || count_ > 256) throw InputError("a contact table needs 1 to 256 types");
+    names_.resize(count_);
+    for (std::size_t t = 0; t < count_; ++t) {
+        const Material& m = materials_[t];
+        if (names_[t].empty()) names_[t] = m.name.empty() ? "type" + std::to_string(t) : m.name;
+        // LIGGGHTS's sanity checks (../shared/LIGGGHTS-CONTACT.md 5.2).
+        if (!(m.youngs_modulus_pa >= 5e6) || !(m.poisson_ratio >= 0.0 && m.poisson_ratio <= 0.5) ||
+            !(m.density_kg_m3 > 0.0))
+            throw InputError("material '" + m.name + "' needs E >= 5e6 Pa, 0 <= nu <= 0.5, rho > 0");
+    }
+    params_.assign(count_ * count_, PairParams{});
+    coefficients_.assign(count_ * count_, ContactCoefficients{});
+}
+
+void ContactTable::set(TypeId a, TypeId b, const ContactCoefficients& c)
+{
+    if (a >= count_ || b >= count_) throw InputError("contact type out of range");
+    if (!(c.restitution > 0.05 && c.restitution <= 1.0) || !(c.friction >= 0.0) || !(c.rolling_friction >= 0.0))
+        throw InputError("contact " + names_[a] + "-" + names_[b] +
+                         ": need 0.05 < restitution <= 1, friction >= 0, rolling_friction >= 0");
+    PairParams p;
+    p.youngs_eff_pa = effective_youngs_modulus(materials_[a], materials_[b]);
+    p.shear_eff_pa = effective_shear_modulus(materials_[a], materials_[b]);
+    // LIGGGHTS hard-codes sqrt(5/6) = 0.912870929175...
+    p.damping_factor = -2.0 * std::sqrt(5.0 / 6.0) * restitution_beta(c.restitution);
+    p.friction = c.friction;
+    p.rolling_friction = c.rolling_friction;
+    p.defined = true;
+    for (auto [i, j] : {std::pair{a, b}, std::pair{b, a}}) {
+        params_[i * count_ + j] = p;
+        coefficients_[i * count_ + j] = c;
+    }
+}
+
+ContactTable scene_contact_table(const Scene& s)
+{
+    ContactTable t({s.grain_material(), s.projectile_material(), s.wall_material()}, {"grain", "projectile", "wall"});
+    t.set(kGrainType, kGrainType, s.grain_grain);
+    t.set(kGrainType, kProjectileType, s.grain_projectile);
+    t.set(kProjectileType, kProjectileType, s.grain_projectile);
+    t.set(kGrainType, kWallType, s.grain_wall);
+    t.set(kProjectileType, kWallType, s.projectile_wall);
+    return t;
+}
+
+}  // namespace cratersim::sim

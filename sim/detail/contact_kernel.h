@@ -1,0 +1,173 @@
+// SPDX-License-Identifier: MIT
+// The Hertz-Mindlin contact law of LIGGGHTS 3.8 for one contact (../shared/LIGGGHTS-CONTACT.md
+// 5.1-5.5): normal Hertz spring-dashpot, tangential history spring with Coulomb cap, rolling
+// resistance CDT or EPSD2. Inlined into the solver's loops; the rolling model is a template
+// parameter, chosen once per step, so there is no per-contact dispatch.
+#pragma once
+
+#include <cmath>
+
+#include "core/scene.h"
+#include "sim/contact_model.h"
+
+namespace cratersim::sim::detail {
+
+/// One contact's geometry and kinematics. Particle i is the first body; j is a particle or a wall.
+struct ContactInput {
+    double en[3];      ///< unit normal from j (or the wall) to i
+    double r;          ///< centre distance (wall: centre to wall surface), in m
+    double deltan;     ///< overlap, > 0, in m
+    double vr[3];      ///< v_i - v_j (wall: v_i), in m/s
+    const double* wi;  ///< omega_i
+    const double* wj;  ///< omega_j (wall: nullptr)
+    double ri, rj;     ///< radii (wall: rj unused)
+    double meff;       ///< m* (wall: m_i)
+};
+
+/// Force on i and torques on i and j of one contact.
+struct ContactOutput {
+    double f[3];
+    double ti[3];
+    double tj[3];
+};
+
+inline double dot3(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+/// Evaluates the contact law and updates `hist` (3 shear values, then 3 rolling-torque values for
+/// EPSD2) when `update_history`. `kWall`: j is a wall (R* = R_i, rolling velocity from wr).
+template <RollingModel kRolling, bool kWall>
+inline void hertz_mindlin(const PairParams& p, const ContactInput& c, double* hist, double dt,
+                          bool update_history, ContactOutput& out)
+{
+    const double* en = c.en;
+    const double vn = dot3(c.vr, en);
+    const double vt[3] = {c.vr[0] - vn * en[0], c.vr[1] - vn * en[1], c.vr[2] - vn * en[2]};
+    const double cri = c.ri - 0.5 * c.deltan;
+    const double crj = kWall ? 0.0 : c.rj - 0.5 * c.deltan;
+    // w = cri w_i + crj w_j; tangential velocity at the contact vtr = vt - w x en.
+    double w[3];
+    if constexpr (kWall) {
+        w[0] = cri * c.wi[0];
+        w[1] = cri * c.wi[1];
+        w[2] = cri * c.wi[2];
+    } else {
+        w[0] = cri * c.wi[0] + crj * c.wj[0];
+        w[1] = cri * c.wi[1] + crj * c.wj[1];
+        w[2] = cri * c.wi[2] + crj * c.wj[2];
+    }
+    const double vtr[3] = {vt[0] - (w[1] * en[2] - w[2] * en[1]), vt[1] - (w[2] * en[0] - w[0] * en[2]),
+                           vt[2] - (w[0] * en[1] - w[1] * en[0])};
+
+    // Normal: Hertz spring-dashpot (5.3).
+    const double reff = kWall ? c.ri : c.ri * c.rj / (c.ri + c.rj);
+    const double sqrtval = std::sqrt(reff * c.deltan);
+    const double sn = 2.0 * p.youngs_eff_pa * sqrtval;
+    const double st = 8.0 * p.shear_eff_pa * sqrtval;
+    const double kn = 4.0 / 3.0 * p.youngs_eff_pa * sqrtval;
+    const double kt = st;
+    const double gamman = p.damping_factor * std::sqrt(sn * c.meff);
+    const double gammat = p.damping_factor * std::sqrt(st * c.meff);
+    const double fn = kn * c.deltan - gamman * vn;
+
+    // Tangential: history spring, projected on the contact plane, Coulomb cap (5.4).
+    double* shear = hist;
+    if (update_history) {
+        shear[0] += vtr[0] * dt;
+        shear[1] += vtr[1] * dt;
+        shear[2] += vtr[2] * dt;
+        const double rsht = dot3(shear, en);
+        shear[0] -= rsht * en[0];
+        shear[1] -= rsht * en[1];
+        shear[2] -= rsht * en[2];
+    }
+    const double shrmag = std::sqrt(dot3(shear, shear));
+    double ft[3] = {-kt * shear[0], -kt * shear[1], -kt * shear[2]};
+    const double ft_shear = kt * shrmag;
+    const double ft_friction = p.friction * std::fabs(fn);
+    if (ft_shear > ft_friction) {
+        if (shrmag != 0.0) {
+            const double ratio = ft_friction / ft_shear;
+            for (int d = 0; d < 3; ++d) {
+                ft[d] *= ratio;
+                if (update_history) shear[d] = -ft[d] / kt;
+            }
+        } else {
+            ft[0] = ft[1] = ft[2] = 0.0;
+        }
+    } else {
+        ft[0] -= gammat * vtr[0];
+        ft[1] -= gammat * vtr[1];
+        ft[2] -= gammat * vtr[2];
+    }
+
+    out.f[0] = fn * en[0] + ft[0];
+    out.f[1] = fn * en[1] + ft[1];
+    out.f[2] = fn * en[2] + ft[2];
+    const double tor[3] = {en[1] * ft[2] - en[2] * ft[1], en[2] * ft[0] - en[0] * ft[2],
+                           en[0] * ft[1] - en[1] * ft[0]};
+    for (int d = 0; d < 3; ++d) {
+        out.ti[d] = -cri * tor[d];
+        out.tj[d] = -crj * tor[d];
+    }
+
+    // Rolling resistance (5.5): torque_i -= M_r, torque_j += M_r.
+    if constexpr (kRolling != RollingModel::None) {
+        double wrel[3];
+        if constexpr (kWall) {
+            const double inv_r = 1.0 / c.r;
+            wrel[0] = w[0] * inv_r;
+            wrel[1] = w[1] * inv_r;
+            wrel[2] = w[2] * inv_r;
+        } else {
+            wrel[0] = c.wi[0] - c.wj[0];
+            wrel[1] = c.wi[1] - c.wj[1];
+            wrel[2] = c.wi[2] - c.wj[2];
+        }
+        double mr[3] = {0.0, 0.0, 0.0};
+        if constexpr (kRolling == RollingModel::Cdt) {
+            const double wmag = std::sqrt(dot3(wrel, wrel));
+            if (wmag > 0.0) {
+                // Pair: mu_r kn deltan R*; wall: mu_r kn (R_i - r) cr_i (LIGGGHTS's lever).
+                const double lever = kWall ? cri : reff;
+                const double s = p.rolling_friction * kn * c.deltan * lever / wmag;
+                for (int d = 0; d < 3; ++d) mr[d] = s * wrel[d];
+                const double mn = dot3(mr, en);
+                for (int d = 0; d < 3; ++d) mr[d] -= mn * en[d];
+            }
+        } else {  // Epsd2: incremental spring kr = kt R*^2, capped at mu_r R* |Fn|, no dashpot.
+            const double wn = dot3(wrel, en);
+            const double kr_dt = kt * reff * reff * dt;
+            double* mr_old = hist + 3;
+            for (int d = 0; d < 3; ++d) mr[d] = mr_old[d] + (update_history ? kr_dt * (wrel[d] - wn * en[d]) : 0.0);
+            const double mag = std::sqrt(dot3(mr, mr));
+            const double cap = std::fabs(fn) * reff * p.rolling_friction;
+            if (mag > cap) {
+                const double factor = cap / mag;
+                for (int d = 0; d < 3; ++d) mr[d] *= factor;
+            }
+            if (update_history)
+                for (int d = 0; d < 3; ++d) mr_old[d] = mr[d];
+        }
+        for (int d = 0; d < 3; ++d) {
+            out.ti[d] -= mr[d];
+            out.tj[d] += mr[d];
+        }
+    }
+}
+
+/// Elastic energy stored in one contact, in J: Hertz 2/5 kn deltan^2 plus the tangential spring
+/// 1/2 kt |shear|^2, plus the EPSD2 rolling spring 1/2 |M_r|^2 / kr when `epsd2`.
+template <bool kWall>
+inline double contact_elastic_energy(const PairParams& p, double ri, double rj, double deltan, const double* hist,
+                                     bool epsd2)
+{
+    const double reff = kWall ? ri : ri * rj / (ri + rj);
+    const double sqrtval = std::sqrt(reff * deltan);
+    const double kn = 4.0 / 3.0 * p.youngs_eff_pa * sqrtval;
+    const double kt = 8.0 * p.shear_eff_pa * sqrtval;
+    double e = 0.4 * kn * deltan * deltan + 0.5 * kt * dot3(hist, hist);
+    if (epsd2 && kt > 0.0) e += 0.5 * dot3(hist + 3, hist + 3) / (kt * reff * reff);
+    return e;
+}
+
+}  // namespace cratersim::sim::detail

@@ -1,0 +1,429 @@
+// SPDX-License-Identifier: MIT
+// Cell grid, Verlet lists (CSR) and history carry-over. Every loop here is either sequential or
+// writes only its own row, so lists come out identical for any thread count.
+#include "sim/neighbor_list.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "core/errors.h"
+
+namespace cratersim::sim {
+
+namespace {
+
+double dist2(const Eigen::Matrix3Xd& x, std::size_t i, std::size_t j)
+{
+    const double* a = x.data() + 3 * i;
+    const double* b = x.data() + 3 * j;
+    const double d0 = a[0] - b[0], d1 = a[1] - b[1], d2 = a[2] - b[2];
+    return d0 * d0 + d1 * d1 + d2 * d2;
+}
+
+bool any_nonzero(const double* h, int w)
+{
+    for (int k = 0; k < w; ++k)
+        if (h[k] != 0.0) return true;
+    return false;
+}
+
+/// counts[i] holds row sizes (entry i + 1 of offsets); turns them into offsets in place.
+void prefix_sum(std::vector<std::uint32_t>& offsets)
+{
+    offsets[0] = 0;
+    for (std::size_t i = 1; i < offsets.size(); ++i) offsets[i] += offsets[i - 1];
+}
+
+}  // namespace
+
+void NeighborLists::init(const Particles& p, const NeighborSettings& settings, std::size_t wall_count,
+                         int history_width)
+{
+    if (!(settings.skin_m > 0.0)) throw InputError("neighbour skin must be positive");
+    if (wall_count > 255) throw InputError("at most 255 walls");
+    settings_ = settings;
+    width_ = history_width;
+    n_ = p.size();
+    wall_count_ = wall_count;
+    std::vector<double> radii = p.radius_m;
+    double median = 0.0;
+    if (!radii.empty()) {
+        std::nth_element(radii.begin(), radii.begin() + static_cast<std::ptrdiff_t>(radii.size() / 2), radii.end());
+        median = radii[radii.size() / 2];
+    }
+    is_large_by_id_.assign(n_, 0);
+    small_count_ = large_count_ = 0;
+    small_radius_max_ = 0.0;
+    for (std::size_t i = 0; i < n_; ++i) {
+        const bool large = p.radius_m[i] > settings.large_radius_factor * median;
+        is_large_by_id_[p.id[i]] = large ? 1 : 0;
+        if (large) {
+            ++large_count_;
+        } else {
+            ++small_count_;
+            small_radius_max_ = std::max(small_radius_max_, p.radius_m[i]);
+        }
+    }
+    index_of_id_.resize(n_);
+    for (std::size_t i = 0; i < n_; ++i) index_of_id_[p.id[i]] = static_cast<ParticleIndex>(i);
+    pair_j.clear();
+    pair_history.clear();
+    large_j.clear();
+    large_history.clear();
+    wall_index.clear();
+    wall_history.clear();
+    pair_offsets.assign(n_ + 1, 0);
+    rev_offsets.assign(n_ + 1, 0);
+    wall_offsets.assign(n_ + 1, 0);
+    large_offsets.assign(large_count_ + 1, 0);
+    reference_position_ = p.position_m;
+}
+
+NeighborLists::Displacement NeighborLists::max_displacement(const Particles& p, int threads) const
+{
+    double small = 0.0, large = 0.0;
+    bool bad = false;
+    const auto n = static_cast<std::int64_t>(n_);
+    const auto ns = static_cast<std::int64_t>(small_count_);
+    const double* x = p.position_m.data();
+    const double* r = reference_position_.data();
+#pragma omp parallel for if (n_ >= settings_.parallel_min_particles) num_threads(threads) schedule(static) reduction(max : small) reduction(|| : bad)
+    for (std::int64_t i = 0; i < ns; ++i) {
+        const double d0 = x[3 * i] - r[3 * i], d1 = x[3 * i + 1] - r[3 * i + 1], d2 = x[3 * i + 2] - r[3 * i + 2];
+        const double d = d0 * d0 + d1 * d1 + d2 * d2;
+        if (!std::isfinite(d)) bad = true;
+        small = std::max(small, d);
+    }
+    for (std::int64_t i = ns; i < n; ++i) {
+        const double d = (p.position_m.col(i) - reference_position_.col(i)).squaredNorm();
+        if (!std::isfinite(d)) bad = true;
+        large = std::max(large, d);
+    }
+    return {small, large, !bad};
+}
+
+void NeighborLists::rebuild(Particles& p, const std::vector<Wall>& walls, int threads)
+{
+    if (p.size() != n_) throw InputError("particle count changed without re-initialising the neighbour lists");
+    carry_out_pairs(p);
+    carry_out_large(p);
+    carry_out_walls(p);
+    build_grid_and_sort(p, threads);
+    build_pairs(p, threads);
+    build_walls(p, walls, threads);
+    build_large(p);
+    reference_position_ = p.position_m;
+    merge(carry_pairs_, pair_offsets, pair_j, pair_history);
+    merge(carry_large_, large_offsets, large_j, large_history);
+    merge_walls(carry_walls_);
+    ++stats_.full_rebuilds;
+}
+
+void NeighborLists::rebuild_large(const Particles& p)
+{
+    carry_out_large(p);
+    build_large(p);
+    for (std::size_t i = small_count_; i < n_; ++i)
+        reference_position_.col(static_cast<Eigen::Index>(i)) = p.position_m.col(static_cast<Eigen::Index>(i));
+    merge(carry_large_, large_offsets, large_j, large_history);
+    ++stats_.large_rebuilds;
+}
+
+void NeighborLists::carry_out_pairs(const Particles& p)
+{
+    carry_pairs_.clear();
+    for (std::size_t i = 0; i < n_; ++i)
+        for (std::uint32_t k = pair_offsets[i]; k < pair_offsets[i + 1]; ++k) {
+            const double* h = pair_history.data() + static_cast<std::size_t>(width_) * k;
+            if (!any_nonzero(h, width_)) continue;
+            Carry c{p.id[i], p.id[pair_j[k]], {}};
+            std::copy(h, h + width_, c.h);
+            carry_pairs_.push_back(c);
+        }
+}
+
+void NeighborLists::carry_out_large(const Particles& p)
+{
+    carry_large_.clear();
+    for (std::size_t l = 0; l < large_count_; ++l)
+        for (std::uint32_t k = large_offsets[l]; k < large_offsets[l + 1]; ++k) {
+            const double* h = large_history.data() + static_cast<std::size_t>(width_) * k;
+            if (!any_nonzero(h, width_)) continue;
+            Carry c{static_cast<std::uint32_t>(l), p.id[large_j[k]], {}};
+            std::copy(h, h + width_, c.h);
+            carry_large_.push_back(c);
+        }
+}
+
+void NeighborLists::carry_out_walls(const Particles& p)
+{
+    carry_walls_.clear();
+    for (std::size_t i = 0; i < n_; ++i)
+        for (std::uint32_t k = wall_offsets[i]; k < wall_offsets[i + 1]; ++k) {
+            const double* h = wall_history.data() + static_cast<std::size_t>(width_) * k;
+            if (!any_nonzero(h, width_)) continue;
+            Carry c{p.id[i], wall_index[k], {}};
+            std::copy(h, h + width_, c.h);
+            carry_walls_.push_back(c);
+        }
+}
+
+void NeighborLists::build_grid_and_sort(Particles& p, int threads)
+{
+    (void)threads;
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(HUGE_VAL), hi = Eigen::Vector3d::Constant(-HUGE_VAL);
+    for (std::size_t i = 0; i < n_; ++i) {
+        const auto c = static_cast<Eigen::Index>(i);
+        if (!p.position_m.col(c).allFinite())
+            throw NumericalError("non-finite position of particle " + std::to_string(p.id[i]) +
+                                 " at a neighbour-list rebuild");
+        if (is_large_by_id_[p.id[i]]) continue;
+        lo = lo.cwiseMin(p.position_m.col(c));
+        hi = hi.cwiseMax(p.position_m.col(c));
+    }
+    if (small_count_ == 0) lo = hi = Eigen::Vector3d::Zero();
+    cell_m_ = 2.0 * small_radius_max_ + settings_.skin_m;
+    const double max_cells = std::max(64.0, 4.0 * static_cast<double>(small_count_));
+    for (;;) {
+        double total = 1.0;
+        for (int d = 0; d < 3; ++d) {
+            dims_[d] = static_cast<int>(std::floor((hi[d] - lo[d]) / cell_m_)) + 1;
+            total *= dims_[d];
+        }
+        if (total <= max_cells) break;
+        cell_m_ *= 1.25;  // sparse, far-flung particles: coarser cells, still correct
+    }
+    grid_lo_ = lo;
+    const std::size_t n_cells = static_cast<std::size_t>(dims_[0]) * dims_[1] * dims_[2];
+    cell_start_.assign(n_cells + 1, 0);
+    cell_of_.resize(n_);
+    for (std::size_t i = 0; i < n_; ++i) {
+        if (is_large_by_id_[p.id[i]]) {
+            cell_of_[i] = static_cast<std::uint32_t>(n_cells);  // after every cell
+            continue;
+        }
+        int ix[3];
+        for (int d = 0; d < 3; ++d)
+            ix[d] = std::clamp(static_cast<int>(std::floor((p.position_m(d, static_cast<Eigen::Index>(i)) - lo[d]) / cell_m_)),
+                               0, dims_[d] - 1);
+        const std::uint32_t c = static_cast<std::uint32_t>(ix[0] + dims_[0] * (ix[1] + dims_[1] * ix[2]));
+        cell_of_[i] = c;
+        ++cell_start_[c + 1];
+    }
+    prefix_sum(cell_start_);
+    // Counting sort, stable: small by cell, then large in their current (id) order.
+    counts_.assign(cell_start_.begin(), cell_start_.end() - 1);
+    order_.resize(n_);
+    std::size_t next_large = small_count_;
+    for (std::size_t i = 0; i < n_; ++i) {
+        const std::uint32_t c = cell_of_[i];
+        if (c == n_cells)
+            order_[next_large++] = static_cast<ParticleIndex>(i);
+        else
+            order_[counts_[c]++] = static_cast<ParticleIndex>(i);
+    }
+    // Large particles in id order (stable slots for their lists).
+    std::sort(order_.begin() + static_cast<std::ptrdiff_t>(small_count_), order_.end(),
+              [&](ParticleIndex a, ParticleIndex b) { return p.id[a] < p.id[b]; });
+    p.permute(order_, scratch_);
+    for (std::size_t i = 0; i < n_; ++i) index_of_id_[p.id[i]] = static_cast<ParticleIndex>(i);
+    // cell_of_ in the new order.
+    for (std::size_t c = 0; c < n_cells; ++c)
+        for (std::uint32_t i = cell_start_[c]; i < cell_start_[c + 1]; ++i) cell_of_[i] = static_cast<std::uint32_t>(c);
+}
+
+void NeighborLists::build_pairs(const Particles& p, int threads)
+{
+    const auto ns = static_cast<std::int64_t>(small_count_);
+    const double skin = settings_.skin_m;
+    const double* x = p.position_m.data();
+    const double* rad = p.radius_m.data();
+    std::fill(pair_offsets.begin(), pair_offsets.end(), 0u);
+    // Two passes over the same stencil: count, then fill. Rows come out with j ascending because
+    // particles are sorted by cell and the stencil visits cells in ascending order.
+    for (int pass = 0; pass < 2; ++pass) {
+#pragma omp parallel for if (n_ >= settings_.parallel_min_particles) num_threads(threads) schedule(dynamic, 256)
+        for (std::int64_t i = 0; i < ns; ++i) {
+            const std::uint32_t c = cell_of_[static_cast<std::size_t>(i)];
+            const int cx = static_cast<int>(c % static_cast<std::uint32_t>(dims_[0]));
+            const int cy = static_cast<int>((c / static_cast<std::uint32_t>(dims_[0])) % static_cast<std::uint32_t>(dims_[1]));
+            const int cz = static_cast<int>(c / static_cast<std::uint32_t>(dims_[0] * dims_[1]));
+            std::uint32_t count = 0;
+            std::uint32_t out = pass == 1 ? pair_offsets[static_cast<std::size_t>(i)] : 0;
+            const double* xi = x + 3 * i;
+            for (int z = std::max(cz - 1, 0); z <= std::min(cz + 1, dims_[2] - 1); ++z)
+                for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, dims_[1] - 1); ++y)
+                    for (int xx = std::max(cx - 1, 0); xx <= std::min(cx + 1, dims_[0] - 1); ++xx) {
+                        const std::size_t cc = static_cast<std::size_t>(xx + dims_[0] * (y + dims_[1] * z));
+                        const std::uint32_t jb = std::max(cell_start_[cc], static_cast<std::uint32_t>(i + 1));
+                        for (std::uint32_t j = jb; j < cell_start_[cc + 1]; ++j) {
+                            const double* xj = x + 3 * static_cast<std::size_t>(j);
+                            const double d0 = xi[0] - xj[0], d1 = xi[1] - xj[1], d2 = xi[2] - xj[2];
+                            const double cut = rad[i] + rad[j] + skin;
+                            if (d0 * d0 + d1 * d1 + d2 * d2 < cut * cut) {
+                                if (pass == 0)
+                                    ++count;
+                                else
+                                    pair_j[out++] = j;
+                            }
+                        }
+                    }
+            if (pass == 0) pair_offsets[static_cast<std::size_t>(i) + 1] = count;
+        }
+        if (pass == 0) {
+            prefix_sum(pair_offsets);
+            pair_j.resize(pair_offsets[n_]);
+        }
+    }
+    pair_history.assign(static_cast<std::size_t>(width_) * pair_j.size(), 0.0);
+    // Reverse index (sequential: ascending pair order within each row).
+    std::fill(rev_offsets.begin(), rev_offsets.end(), 0u);
+    for (const ParticleIndex j : pair_j) ++rev_offsets[j + 1];
+    prefix_sum(rev_offsets);
+    rev_pair.resize(pair_j.size());
+    counts_.assign(rev_offsets.begin(), rev_offsets.end() - 1);
+    for (std::size_t k = 0; k < pair_j.size(); ++k) rev_pair[counts_[pair_j[k]]++] = static_cast<std::uint32_t>(k);
+}
+
+void NeighborLists::build_walls(const Particles& p, const std::vector<Wall>& walls, int threads)
+{
+    const auto n = static_cast<std::int64_t>(n_);
+    const double skin = settings_.skin_m;
+    std::fill(wall_offsets.begin(), wall_offsets.end(), 0u);
+    for (int pass = 0; pass < 2; ++pass) {
+#pragma omp parallel for if (n_ >= settings_.parallel_min_particles) num_threads(threads) schedule(static)
+        for (std::int64_t i = 0; i < n; ++i) {
+            const bool large = static_cast<std::size_t>(i) >= small_count_;
+            std::uint32_t count = 0;
+            std::uint32_t out = pass == 1 ? wall_offsets[static_cast<std::size_t>(i)] : 0;
+            for (std::size_t w = 0; w < walls.size(); ++w) {
+                double en[3];
+                const double d = walls[w].distance(p.position_m.data() + 3 * i, en);
+                // Large particles keep every wall: their lists are not rebuilt on their own trigger.
+                if (large || d - p.radius_m[static_cast<std::size_t>(i)] < skin) {
+                    if (pass == 0)
+                        ++count;
+                    else
+                        wall_index[out++] = static_cast<std::uint8_t>(w);
+                }
+            }
+            if (pass == 0) wall_offsets[static_cast<std::size_t>(i) + 1] = count;
+        }
+        if (pass == 0) {
+            prefix_sum(wall_offsets);
+            wall_index.resize(wall_offsets[n_]);
+        }
+    }
+    wall_history.assign(static_cast<std::size_t>(width_) * wall_index.size(), 0.0);
+}
+
+void NeighborLists::build_large(const Particles& p)
+{
+    // Against small particles: they have moved up to skin/2 since the grid was built, and up to
+    // skin since this list's last build; the large particle moves up to skin/2 before its next
+    // rebuild. A cutoff of R_B + R_j + 1.5 skin therefore never misses a contact.
+    const double skin = settings_.skin_m;
+    const double cut_extra = 1.5 * skin;
+    large_j.clear();
+    large_offsets.assign(large_count_ + 1, 0);
+    for (std::size_t l = 0; l < large_count_; ++l) {
+        const std::size_t b = small_count_ + l;
+        const auto bc = static_cast<Eigen::Index>(b);
+        const double rb = p.radius_m[b];
+        if (small_count_ > 0) {
+            const double reach = rb + small_radius_max_ + cut_extra + 0.5 * skin;
+            int lo_i[3], hi_i[3];
+            bool empty = false;
+            for (int d = 0; d < 3; ++d) {
+                const double xb = p.position_m(d, bc);
+                lo_i[d] = static_cast<int>(std::floor(std::clamp((xb - reach - grid_lo_[d]) / cell_m_, -1.0, dims_[d] + 1.0)));
+                hi_i[d] = static_cast<int>(std::floor(std::clamp((xb + reach - grid_lo_[d]) / cell_m_, -1.0, dims_[d] + 1.0)));
+                // Edge cells hold every particle clamped into them.
+                lo_i[d] = std::clamp(lo_i[d], 0, dims_[d] - 1);
+                hi_i[d] = std::clamp(hi_i[d], 0, dims_[d] - 1);
+                if (lo_i[d] > hi_i[d]) empty = true;
+            }
+            if (!empty)
+                for (int z = lo_i[2]; z <= hi_i[2]; ++z)
+                    for (int y = lo_i[1]; y <= hi_i[1]; ++y)
+                        for (int xx = lo_i[0]; xx <= hi_i[0]; ++xx) {
+                            const std::size_t cc = static_cast<std::size_t>(xx + dims_[0] * (y + dims_[1] * z));
+                            for (std::uint32_t j = cell_start_[cc]; j < cell_start_[cc + 1]; ++j) {
+                                const double cut = rb + p.radius_m[j] + cut_extra;
+                                if (dist2(p.position_m, b, j) < cut * cut) large_j.push_back(j);
+                            }
+                        }
+        }
+        // Other large particles with a higher slot (few: brute force among them only).
+        for (std::size_t m = l + 1; m < large_count_; ++m) {
+            const std::size_t c = small_count_ + m;
+            const double cut = rb + p.radius_m[c] + 2.0 * skin;
+            if (dist2(p.position_m, b, c) < cut * cut) large_j.push_back(static_cast<ParticleIndex>(c));
+        }
+        large_offsets[l + 1] = static_cast<std::uint32_t>(large_j.size());
+    }
+    large_history.assign(static_cast<std::size_t>(width_) * large_j.size(), 0.0);
+}
+
+void NeighborLists::merge(std::vector<Carry>& carry, const std::vector<std::uint32_t>& offsets,
+                          const std::vector<ParticleIndex>& cols, std::vector<double>& history) const
+{
+    const bool pairs = &offsets == &pair_offsets;
+    for (Carry& c : carry) {
+        if (pairs) {  // ids -> current indices, normalised to row < col (history is antisymmetric)
+            std::uint32_t a = index_of_id_[c.row], b = index_of_id_[c.col];
+            if (a > b) {
+                std::swap(a, b);
+                for (int k = 0; k < width_; ++k) c.h[k] = -c.h[k];
+            }
+            c.row = a;
+            c.col = b;
+        } else {  // large: row is the slot already
+            c.col = index_of_id_[c.col];
+        }
+    }
+    std::sort(carry.begin(), carry.end());
+    std::size_t q = 0;
+    const std::size_t rows = offsets.size() - 1;
+    for (std::size_t r = 0; r < rows && q < carry.size(); ++r) {
+        std::uint32_t k = offsets[r];
+        const std::uint32_t end = offsets[r + 1];
+        while (q < carry.size() && carry[q].row < r) ++q;  // row no longer listed
+        while (q < carry.size() && carry[q].row == r) {
+            while (k < end && cols[k] < carry[q].col) ++k;
+            if (k < end && cols[k] == carry[q].col)
+                std::copy(carry[q].h, carry[q].h + width_, history.data() + static_cast<std::size_t>(width_) * k);
+            ++q;
+        }
+    }
+}
+
+void NeighborLists::merge_walls(std::vector<Carry>& carry)
+{
+    for (Carry& c : carry) c.row = index_of_id_[c.row];
+    std::sort(carry.begin(), carry.end());
+    std::size_t q = 0;
+    for (std::size_t r = 0; r < n_ && q < carry.size(); ++r) {
+        std::uint32_t k = wall_offsets[r];
+        const std::uint32_t end = wall_offsets[r + 1];
+        while (q < carry.size() && carry[q].row == r) {
+            while (k < end && wall_index[k] < carry[q].col) ++k;
+            if (k < end && wall_index[k] == carry[q].col)
+                std::copy(carry[q].h, carry[q].h + width_, wall_history.data() + static_cast<std::size_t>(width_) * k);
+            ++q;
+        }
+    }
+}
+
+std::size_t NeighborLists::memory_bytes() const
+{
+    auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
+    return bytes(pair_offsets) + bytes(pair_j) + bytes(pair_history) + bytes(rev_offsets) + bytes(rev_pair) +
+           bytes(large_offsets) + bytes(large_j) + bytes(large_history) + bytes(wall_offsets) + bytes(wall_index) +
+           bytes(wall_history) + bytes(is_large_by_id_) + bytes(index_of_id_) + bytes(cell_start_) + bytes(cell_of_) +
+           bytes(order_) + bytes(counts_) + bytes(carry_pairs_) + bytes(carry_large_) + bytes(carry_walls_) +
+           static_cast<std::size_t>(reference_position_.size()) * sizeof(double);
+}
+
+}  // namespace cratersim::sim

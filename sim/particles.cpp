@@ -1,0 +1,153 @@
+// SPDX-License-Identifier: MIT
+// Particle store: insertion, reordering, conversion to and from the grain-field value type.
+#include "sim/particles.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "core/errors.h"
+
+namespace cratersim::sim {
+
+namespace {
+
+template <class T>
+void permute_vector(std::vector<T>& v, const std::vector<ParticleIndex>& order, std::vector<T>& scratch)
+{
+    scratch.resize(v.size());
+    for (std::size_t k = 0; k < order.size(); ++k) scratch[k] = v[order[k]];
+    v.swap(scratch);
+}
+
+void permute_matrix(Eigen::Matrix3Xd& m, const std::vector<ParticleIndex>& order, Eigen::Matrix3Xd& scratch)
+{
+    if (scratch.cols() != m.cols()) scratch.resize(3, m.cols());
+    for (std::size_t k = 0; k < order.size(); ++k) scratch.col(static_cast<Eigen::Index>(k)) = m.col(order[k]);
+    m.swap(scratch);
+}
+
+}  // namespace
+
+void Particles::append(const std::vector<Sphere>& spheres)
+{
+    const std::size_t n0 = size();
+    const std::size_t n = n0 + spheres.size();
+    const auto cols = static_cast<Eigen::Index>(n);
+    for (Eigen::Matrix3Xd* m : {&position_m, &velocity_m_s, &angular_velocity_rad_s, &force_n, &torque_n_m})
+        m->conservativeResize(3, cols);
+    radius_m.resize(n);
+    mass_kg.resize(n);
+    inv_mass_1_kg.resize(n);
+    inv_inertia_1_kg_m2.resize(n);
+    type.resize(n);
+    id.resize(n);
+    for (std::size_t k = 0; k < spheres.size(); ++k) {
+        const Sphere& s = spheres[k];
+        if (!(s.radius_m > 0.0) || !(s.density_kg_m3 > 0.0))
+            throw InputError("particle radius and density must be positive");
+        const std::size_t i = n0 + k;
+        const auto c = static_cast<Eigen::Index>(i);
+        position_m.col(c) = s.position_m;
+        velocity_m_s.col(c) = s.velocity_m_s;
+        angular_velocity_rad_s.col(c) = s.angular_velocity_rad_s;
+        force_n.col(c).setZero();
+        torque_n_m.col(c).setZero();
+        const double r = s.radius_m;
+        const double m = s.density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * r * r * r;
+        radius_m[i] = r;
+        mass_kg[i] = m;
+        inv_mass_1_kg[i] = 1.0 / m;
+        inv_inertia_1_kg_m2[i] = 1.0 / (0.4 * m * r * r);
+        type[i] = s.type;
+        id[i] = static_cast<std::uint32_t>(i);
+    }
+}
+
+std::uint32_t Particles::add(const Sphere& sphere)
+{
+    append({sphere});
+    return static_cast<std::uint32_t>(size() - 1);
+}
+
+void Particles::permute(const std::vector<ParticleIndex>& order, Particles& s)
+{
+    permute_matrix(position_m, order, s.position_m);
+    permute_matrix(velocity_m_s, order, s.velocity_m_s);
+    permute_matrix(angular_velocity_rad_s, order, s.angular_velocity_rad_s);
+    permute_matrix(force_n, order, s.force_n);
+    permute_matrix(torque_n_m, order, s.torque_n_m);
+    permute_vector(radius_m, order, s.radius_m);
+    permute_vector(mass_kg, order, s.mass_kg);
+    permute_vector(inv_mass_1_kg, order, s.inv_mass_1_kg);
+    permute_vector(inv_inertia_1_kg_m2, order, s.inv_inertia_1_kg_m2);
+    permute_vector(type, order, s.type);
+    permute_vector(id, order, s.id);
+}
+
+double Particles::kinetic_energy_j() const
+{
+    constexpr std::size_t kBlock = 4096;
+    const std::size_t n = size();
+    double total = 0.0;
+    for (std::size_t b = 0; b < n; b += kBlock) {
+        double sum = 0.0;
+        for (std::size_t i = b; i < std::min(n, b + kBlock); ++i) {
+            const auto c = static_cast<Eigen::Index>(i);
+            sum += 0.5 * mass_kg[i] * velocity_m_s.col(c).squaredNorm() +
+                   0.5 / inv_inertia_1_kg_m2[i] * angular_velocity_rad_s.col(c).squaredNorm();
+        }
+        total += sum;
+    }
+    return total;
+}
+
+GrainField to_grain_field(const Particles& p, const std::vector<std::string>& type_names, double time_s)
+{
+    GrainField f;
+    f.resize(p.size());
+    f.time_s = time_s;
+    std::vector<int> material_of_type(256, -1);
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        const TypeId t = p.type[i];
+        if (material_of_type[t] < 0) {
+            material_of_type[t] = static_cast<int>(f.material_names.size());
+            f.material_names.push_back(t < type_names.size() ? type_names[t] : "type" + std::to_string(t));
+        }
+    }
+    // Output in id order, so that a field does not depend on the solver's internal sorting.
+    std::vector<std::size_t> by_id(p.size());
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        if (p.id[i] >= p.size()) throw InputError("particle ids must be 0..n-1");
+        by_id[p.id[i]] = i;
+    }
+    for (std::size_t k = 0; k < p.size(); ++k) {
+        const auto i = static_cast<Eigen::Index>(by_id[k]);
+        const auto c = static_cast<Eigen::Index>(k);
+        f.position_m.col(c) = p.position_m.col(i);
+        f.velocity_m_s.col(c) = p.velocity_m_s.col(i);
+        f.angular_velocity_rad_s.col(c) = p.angular_velocity_rad_s.col(i);
+        f.radius_m(c) = p.radius_m[by_id[k]];
+        f.material_id[k] = static_cast<std::uint8_t>(material_of_type[p.type[by_id[k]]]);
+    }
+    return f;
+}
+
+Particles from_grain_field(const GrainField& field, const std::vector<double>& density_by_material,
+                           const std::vector<TypeId>& type_by_material)
+{
+    std::vector<Sphere> spheres(field.size());
+    for (std::size_t k = 0; k < field.size(); ++k) {
+        const std::uint8_t m = field.material_id[k];
+        if (m >= density_by_material.size() || m >= type_by_material.size())
+            throw InputError("grain field material id " + std::to_string(m) + " has no density or type");
+        const auto c = static_cast<Eigen::Index>(k);
+        spheres[k] = Sphere{field.position_m.col(c), field.velocity_m_s.col(c), field.angular_velocity_rad_s.col(c),
+                            field.radius_m(c), density_by_material[m], type_by_material[m]};
+    }
+    Particles p;
+    p.append(spheres);
+    return p;
+}
+
+}  // namespace cratersim::sim

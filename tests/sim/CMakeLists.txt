@@ -1,0 +1,13 @@
+# SPDX-License-Identifier: MIT
+cratersim_add_test_suite(sim_tests
+  SOURCES contact_test.cpp solver_test.cpp
+  LIBS cratersim::sim)
+# Replaces the global operator new to count allocations: its own executable.
+cratersim_add_test_suite(sim_alloc_tests
+  SOURCES alloc_test.cpp
+  LIBS cratersim::sim)
+cratersim_add_test_suite(sim_physics_tests
+  SOURCES physics_test.cpp
+  LIBS cratersim::sim
+  LABELS physics
+  TIMEOUT 900)

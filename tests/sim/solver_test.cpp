@@ -1,0 +1,167 @@
+// SPDX-License-Identifier: MIT
+// Solver mechanics: history carried across neighbour-list rebuilds, bit-identical results for any
+// thread count (race test), the projectile's own lists, blow-up reports, time-scale reports.
+#include <cstring>
+#include <set>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "core/errors.h"
+#include "sim/bed.h"
+#include "sim/solver.h"
+#include "sim_test_util.h"
+
+namespace cratersim::sim {
+namespace {
+
+using test::basic_config;
+using test::grain;
+using Eigen::Vector3d;
+
+TEST(NeighborLists, TangentialHistorySurvivesRebuildAndResort)
+{
+    Particles p;
+    // A chain of touching grains, inserted in reverse x order so that the re-sort permutes them.
+    std::vector<Sphere> g;
+    for (int k = 5; k >= 0; --k) g.push_back(grain({k * 2.4e-3, 0, 0}, Vector3d::Zero()));
+    p.append(g);
+    NeighborLists lists;
+    lists.init(p, {0.3e-3, 2.0}, 0, 6);
+    lists.rebuild(p, {}, 1);
+    ASSERT_EQ(lists.pair_j.size(), 5u);
+    // History value of pair (i, j) as seen from i: id_i * 10 + id_j (antisymmetric by construction).
+    auto value = [](std::uint32_t a, std::uint32_t b) { return static_cast<double>(a) * 10.0 + b - (b * 10.0 + a); };
+    for (std::size_t i = 0; i < p.size(); ++i)
+        for (std::uint32_t k = lists.pair_offsets[i]; k < lists.pair_offsets[i + 1]; ++k)
+            for (int c = 0; c < 6; ++c) lists.pair_history[6 * k + c] = value(p.id[i], p.id[lists.pair_j[k]]) + c * 0.0;
+    // Move everything (new grid), swap two grains' order by moving one, rebuild.
+    for (Eigen::Index c = 0; c < p.position_m.cols(); ++c) p.position_m(0, c) = -p.position_m(0, c) + 1e-2;
+    lists.rebuild(p, {}, 1);
+    ASSERT_EQ(lists.pair_j.size(), 5u);
+    for (std::size_t i = 0; i < p.size(); ++i)
+        for (std::uint32_t k = lists.pair_offsets[i]; k < lists.pair_offsets[i + 1]; ++k)
+            for (int c = 0; c < 6; ++c)
+                EXPECT_EQ(lists.pair_history[6 * k + c], value(p.id[i], p.id[lists.pair_j[k]])) << i << " " << k;
+    EXPECT_EQ(lists.stats().full_rebuilds, 2u);
+}
+
+/// A small bed in a cylinder with a projectile coming in.
+Solver impact_solver(int threads, double dt = 2e-6)
+{
+    SolverConfig c = basic_config(0.6, 0.5, 0.3, RollingModel::Epsd2, dt);
+    c.gravity_m_s2 = Vector3d(0, 9.81, 0);
+    c.threads = threads;
+    c.parallel_min_particles = 0;  // exercise the threads even on this small bed
+    c.walls.push_back(Wall::plane(Vector3d(0, 0.02, 0), -Vector3d::UnitY(), 1));
+    c.walls.push_back(Wall::cylinder(Vector3d::Zero(), Vector3d::UnitY(), 0.015, 1));
+    PackingSpec ps;
+    ps.container_radius_m = 0.015;
+    ps.floor_y_m = 0.02;
+    ps.grain_count = 600;
+    ps.diameters_m = {2.1e-3, 2.5e-3, 2.9e-3};
+    ps.number_weights = {1, 4, 1};
+    ps.density_kg_m3 = 2600;
+    ps.type = 0;
+    Particles p;
+    p.append(lattice_packing(ps));
+    double top = 1.0;
+    for (Eigen::Index i = 0; i < p.position_m.cols(); ++i) top = std::min(top, p.position_m(1, i));
+    // A 12 mm projectile (large: > 2x the median radius) at 2 m/s, with spin.
+    p.add(Sphere{{0.002, top - 0.0077, 0.001}, {0.3, 2.0, 0}, {0, 0, 50}, 0.006, 7865, 2});
+    return Solver(c, p);
+}
+
+TEST(Solver, BitIdenticalForAnyThreadCount)
+{
+    std::vector<Eigen::Matrix3Xd> x, w;
+    for (int threads : {1, 2, 3, 2}) {
+        Solver s = impact_solver(threads);
+        s.step(600);
+        const GrainField f = to_grain_field(s.particles(), {"grain", "wall", "projectile"}, s.time_s());
+        x.push_back(f.position_m);
+        w.push_back(f.angular_velocity_rad_s);
+        EXPECT_GT(s.stats().large_rebuilds + s.stats().full_rebuilds, 1u);
+    }
+    for (std::size_t k = 1; k < x.size(); ++k) {
+        EXPECT_EQ(std::memcmp(x[0].data(), x[k].data(), sizeof(double) * x[0].size()), 0) << "run " << k;
+        EXPECT_EQ(std::memcmp(w[0].data(), w[k].data(), sizeof(double) * w[0].size()), 0) << "run " << k;
+    }
+}
+
+TEST(Solver, ProjectileHasItsOwnListsAndFindsEveryContact)
+{
+    Solver s = impact_solver(2);
+    const NeighborLists& L = s.neighbor_lists();
+    ASSERT_EQ(L.large_count(), 1u);
+    for (int round = 0; round < 6; ++round) {
+        s.step(400);
+        const Particles& p = s.particles();
+        const std::size_t b = s.index_of(600);
+        EXPECT_EQ(b, L.small_count());
+        std::set<std::uint32_t> listed(L.large_j.begin(), L.large_j.end());
+        int touching = 0;
+        for (std::size_t j = 0; j < L.small_count(); ++j) {
+            const double gap = (p.position_m.col(static_cast<Eigen::Index>(j)) - p.position_m.col(static_cast<Eigen::Index>(b))).norm() -
+                               p.radius_m[j] - p.radius_m[b];
+            if (gap < 0) {
+                ++touching;
+                EXPECT_TRUE(listed.count(static_cast<std::uint32_t>(j))) << "missing contact with " << j;
+            }
+        }
+        if (round == 5) {
+            EXPECT_GT(touching, 0);
+        }
+    }
+    EXPECT_GT(s.stats().large_rebuilds, 2u);
+    // The projectile's radius did not set the grid: small-small lists stay short.
+    EXPECT_LT(static_cast<double>(L.pair_j.size()) / static_cast<double>(L.small_count()), 12.0);
+}
+
+TEST(Solver, BlowUpIsDetectedWithCauseAndStableDt)
+{
+    // A stiff grain-on-grain impact at a dt far beyond the contact time.
+    Particles p;
+    p.append({grain({-1.3e-3, 0, 0}, {5, 0, 0}), grain({1.3e-3, 0, 0}, {-5, 0, 0})});
+    SolverConfig c = basic_config(0.9, 0.5, 0.0, RollingModel::None, 4e-5);
+    c.stability.check_interval_steps = 1;
+    Solver s(c, p);
+    try {
+        s.step(100);
+        FAIL() << "no blow-up detected";
+    } catch (const NumericalError& e) {
+        const std::string msg = e.what();
+        EXPECT_TRUE(msg.find("overlap") != std::string::npos || msg.find("energy grew") != std::string::npos) << msg;
+        EXPECT_NE(msg.find("a stable dt would be <="), std::string::npos) << msg;
+    }
+}
+
+TEST(Solver, ReportsTimeScalesOfEveryPair)
+{
+    Solver s = impact_solver(1);
+    std::set<std::string> pairs;
+    for (const PairTimeScales& t : s.time_scales()) {
+        pairs.insert(t.pair);
+        EXPECT_GT(t.rayleigh_time_s, 0.0);
+        EXPECT_GT(t.hertz_time_s, t.rayleigh_time_s);  // at these speeds contacts last longer than T_R
+    }
+    EXPECT_EQ(pairs, (std::set<std::string>{"grain-grain", "grain-projectile", "grain-wall", "projectile-wall"}));
+    const double tr = std::min(rayleigh_time(test::kSand, 1.05e-3), rayleigh_time(test::kSteelProjectile, 0.006));
+    EXPECT_DOUBLE_EQ(s.min_rayleigh_time_s(), tr);
+    EXPECT_NE(s.time_scales_report().to_json().find("grain-grain"), std::string::npos);
+}
+
+TEST(Particles, GrainFieldRoundTrip)
+{
+    Solver s = impact_solver(1);
+    s.step(10);
+    const GrainField f = to_grain_field(s.particles(), {"grain", "wall", "projectile"}, s.time_s());
+    ASSERT_EQ(f.size(), 601u);
+    EXPECT_EQ(f.material_names, (std::vector<std::string>{"grain", "projectile"}));
+    const Particles back = from_grain_field(f, {2600.0, 7865.0}, {0, 2});
+    const GrainField f2 = to_grain_field(back, {"grain", "wall", "projectile"}, s.time_s());
+    EXPECT_TRUE(f == f2);
+}
+
+}  // namespace
+}  // namespace cratersim::sim
