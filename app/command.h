@@ -20,6 +20,9 @@ using Registry = std::vector<Command>;
 /// `cratersim check [SCENE] [--json]` (cmd_check.cpp).
 void add_check_command(CLI::App& cli, Registry& registry);
 
+/// `cratersim bench [--json] [--grains N] [--steps N] [--threads-list 1,2]` (cmd_bench.cpp).
+void add_bench_command(CLI::App& cli, Registry& registry);
+
 /// Runs the main job on the embedded default scene: what `cratersim` does with no subcommand.
 int run_default_job();
 

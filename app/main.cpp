@@ -33,6 +33,7 @@ int main(int argc, char** argv)
 
     app::Registry commands;
     app::add_check_command(cli, commands);
+    app::add_bench_command(cli, commands);
 
     try {
         cli.parse(argc, argv);

@@ -130,43 +130,38 @@ void NeighborLists::rebuild_large(const Particles& p)
     ++stats_.large_rebuilds;
 }
 
+template <class Col, class RowKey, class ColKey>
+void NeighborLists::carry_out(std::size_t rows, const std::vector<std::uint32_t>& offsets, const std::vector<Col>& cols,
+                              const std::vector<double>& history, RowKey row_key, ColKey col_key, std::vector<Carry>& out) const
+{
+    out.clear();
+    for (std::size_t r = 0; r < rows; ++r)
+        for (std::uint32_t k = offsets[r]; k < offsets[r + 1]; ++k) {
+            const double* h = history.data() + static_cast<std::size_t>(width_) * k;
+            if (!any_nonzero(h, width_)) continue;
+            Carry c{row_key(r), col_key(cols[k]), {}};
+            std::copy(h, h + width_, c.h);
+            out.push_back(c);
+        }
+}
+
 void NeighborLists::carry_out_pairs(const Particles& p)
 {
-    carry_pairs_.clear();
-    for (std::size_t i = 0; i < n_; ++i)
-        for (std::uint32_t k = pair_offsets[i]; k < pair_offsets[i + 1]; ++k) {
-            const double* h = pair_history.data() + static_cast<std::size_t>(width_) * k;
-            if (!any_nonzero(h, width_)) continue;
-            Carry c{p.id[i], p.id[pair_j[k]], {}};
-            std::copy(h, h + width_, c.h);
-            carry_pairs_.push_back(c);
-        }
+    auto id = [&](std::size_t i) { return p.id[i]; };
+    carry_out(n_, pair_offsets, pair_j, pair_history, id, id, carry_pairs_);
 }
 
 void NeighborLists::carry_out_large(const Particles& p)
 {
-    carry_large_.clear();
-    for (std::size_t l = 0; l < large_count_; ++l)
-        for (std::uint32_t k = large_offsets[l]; k < large_offsets[l + 1]; ++k) {
-            const double* h = large_history.data() + static_cast<std::size_t>(width_) * k;
-            if (!any_nonzero(h, width_)) continue;
-            Carry c{static_cast<std::uint32_t>(l), p.id[large_j[k]], {}};
-            std::copy(h, h + width_, c.h);
-            carry_large_.push_back(c);
-        }
+    carry_out(large_count_, large_offsets, large_j, large_history,
+              [](std::size_t l) { return static_cast<std::uint32_t>(l); }, [&](std::size_t j) { return p.id[j]; },
+              carry_large_);
 }
 
 void NeighborLists::carry_out_walls(const Particles& p)
 {
-    carry_walls_.clear();
-    for (std::size_t i = 0; i < n_; ++i)
-        for (std::uint32_t k = wall_offsets[i]; k < wall_offsets[i + 1]; ++k) {
-            const double* h = wall_history.data() + static_cast<std::size_t>(width_) * k;
-            if (!any_nonzero(h, width_)) continue;
-            Carry c{p.id[i], wall_index[k], {}};
-            std::copy(h, h + width_, c.h);
-            carry_walls_.push_back(c);
-        }
+    carry_out(n_, wall_offsets, wall_index, wall_history, [&](std::size_t i) { return p.id[i]; },
+              [](std::uint8_t w) { return static_cast<std::uint32_t>(w); }, carry_walls_);
 }
 
 void NeighborLists::build_grid_and_sort(Particles& p, int threads)
@@ -186,12 +181,15 @@ void NeighborLists::build_grid_and_sort(Particles& p, int threads)
     cell_m_ = 2.0 * small_radius_max_ + settings_.skin_m;
     const double max_cells = std::max(64.0, 4.0 * static_cast<double>(small_count_));
     for (;;) {
-        double total = 1.0;
+        double total = 1.0, dims[3];
         for (int d = 0; d < 3; ++d) {
-            dims_[d] = static_cast<int>(std::floor((hi[d] - lo[d]) / cell_m_)) + 1;
-            total *= dims_[d];
+            dims[d] = std::floor((hi[d] - lo[d]) / cell_m_) + 1.0;
+            total *= dims[d];
         }
-        if (total <= max_cells) break;
+        if (total <= max_cells) {
+            for (int d = 0; d < 3; ++d) dims_[d] = static_cast<int>(dims[d]);
+            break;
+        }
         cell_m_ *= 1.25;  // sparse, far-flung particles: coarser cells, still correct
     }
     grid_lo_ = lo;

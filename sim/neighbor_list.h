@@ -88,6 +88,9 @@ private:
     void build_pairs(const Particles& p, int threads);
     void build_walls(const Particles& p, const std::vector<Wall>& walls, int threads);
     void build_large(const Particles& p);
+    template <class Col, class RowKey, class ColKey>
+    void carry_out(std::size_t rows, const std::vector<std::uint32_t>& offsets, const std::vector<Col>& cols,
+                   const std::vector<double>& history, RowKey row_key, ColKey col_key, std::vector<Carry>& out) const;
     void carry_out_pairs(const Particles& p);
     void carry_out_large(const Particles& p);
     void carry_out_walls(const Particles& p);

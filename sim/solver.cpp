@@ -141,31 +141,36 @@ void Solver::setup()
     dirty_ = false;
 }
 
+namespace {
+
+/// Half kick of nve/sphere for particle i: v += dt/2 (f/m + g), omega += dt/2 torque/I.
+inline void half_kick(std::int64_t i, const Particles& p, double dtf, const Eigen::Vector3d& g, double* v, double* w)
+{
+    const auto u = static_cast<std::size_t>(i);
+    const double im = dtf * p.inv_mass_1_kg[u];
+    const double ii = dtf * p.inv_inertia_1_kg_m2[u];
+    const double* f = p.force_n.data() + 3 * i;
+    const double* t = p.torque_n_m.data() + 3 * i;
+    for (int d = 0; d < 3; ++d) {
+        v[3 * i + d] += im * f[d] + dtf * g[d];
+        w[3 * i + d] += ii * t[d];
+    }
+}
+
+}  // namespace
+
 void Solver::initial_integrate()
 {
     Particles& p = particles_;
     const auto n = static_cast<std::int64_t>(p.size());
-    const double dt = config_.dt_s, dtf = 0.5 * config_.dt_s;
-    const double g0 = config_.gravity_m_s2[0], g1 = config_.gravity_m_s2[1], g2 = config_.gravity_m_s2[2];
+    const double dt = config_.dt_s;
     double* x = p.position_m.data();
     double* v = p.velocity_m_s.data();
     double* w = p.angular_velocity_rad_s.data();
-    const double* f = p.force_n.data();
-    const double* t = p.torque_n_m.data();
 #pragma omp parallel for if (particles_.size() >= config_.parallel_min_particles) num_threads(threads_) schedule(static)
     for (std::int64_t i = 0; i < n; ++i) {
-        const double im = dtf * p.inv_mass_1_kg[static_cast<std::size_t>(i)];
-        const double ii = dtf * p.inv_inertia_1_kg_m2[static_cast<std::size_t>(i)];
-        const std::int64_t k = 3 * i;
-        v[k] += im * f[k] + dtf * g0;
-        v[k + 1] += im * f[k + 1] + dtf * g1;
-        v[k + 2] += im * f[k + 2] + dtf * g2;
-        x[k] += dt * v[k];
-        x[k + 1] += dt * v[k + 1];
-        x[k + 2] += dt * v[k + 2];
-        w[k] += ii * t[k];
-        w[k + 1] += ii * t[k + 1];
-        w[k + 2] += ii * t[k + 2];
+        half_kick(i, p, 0.5 * dt, config_.gravity_m_s2, v, w);
+        for (int d = 0; d < 3; ++d) x[3 * i + d] += dt * v[3 * i + d];
     }
 }
 
@@ -173,24 +178,10 @@ void Solver::final_integrate()
 {
     Particles& p = particles_;
     const auto n = static_cast<std::int64_t>(p.size());
-    const double dtf = 0.5 * config_.dt_s;
-    const double g0 = config_.gravity_m_s2[0], g1 = config_.gravity_m_s2[1], g2 = config_.gravity_m_s2[2];
     double* v = p.velocity_m_s.data();
     double* w = p.angular_velocity_rad_s.data();
-    const double* f = p.force_n.data();
-    const double* t = p.torque_n_m.data();
 #pragma omp parallel for if (particles_.size() >= config_.parallel_min_particles) num_threads(threads_) schedule(static)
-    for (std::int64_t i = 0; i < n; ++i) {
-        const double im = dtf * p.inv_mass_1_kg[static_cast<std::size_t>(i)];
-        const double ii = dtf * p.inv_inertia_1_kg_m2[static_cast<std::size_t>(i)];
-        const std::int64_t k = 3 * i;
-        v[k] += im * f[k] + dtf * g0;
-        v[k + 1] += im * f[k + 1] + dtf * g1;
-        v[k + 2] += im * f[k + 2] + dtf * g2;
-        w[k] += ii * t[k];
-        w[k + 1] += ii * t[k + 1];
-        w[k + 2] += ii * t[k + 2];
-    }
+    for (std::int64_t i = 0; i < n; ++i) half_kick(i, p, 0.5 * config_.dt_s, config_.gravity_m_s2, v, w);
 }
 
 void Solver::step(std::uint64_t n)
@@ -201,6 +192,12 @@ void Solver::step(std::uint64_t n)
         initial_integrate();
         const NeighborLists::Displacement d = lists_.max_displacement(particles_, threads_);
         if (!d.finite) fail("non-finite position (NaN or inf)");
+        // Lists are rebuilt at skin/2, so more than 10 skins since the last rebuild means one step
+        // moved a particle by over 9.5 skins: no physical DEM state does that.
+        const double jump2 = 100.0 * lists_.skin_m() * lists_.skin_m();
+        if (d.small_m2 > jump2 || d.large_m2 > jump2)
+            fail("a particle moved " + fmt("%.3g", std::sqrt(std::max(d.small_m2, d.large_m2))) +
+                 " m in one step (speed above " + fmt("%.3g", 9.5 * lists_.skin_m() / config_.dt_s) + " m/s)");
         if (d.small_m2 > half_skin2)
             lists_.rebuild(particles_, config_.walls, threads_);
         else if (d.large_m2 > half_skin2)

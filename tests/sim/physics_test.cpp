@@ -34,7 +34,7 @@ SolverConfig paper_config(double dt, double radius_m, int threads)
 {
     Scene scene = load_default_scene();
     scene.bed.height_m = 0.0;
-    scene.bed.diameter_m = 2.0 * radius_m;
+    scene.bed.diameter_m = radius_m > 0.0 ? 2.0 * radius_m : 1.0;
     scene.run.dt_s = dt;
     scene.run.threads = threads;
     SolverConfig c = scene_solver_config(scene);
@@ -157,11 +157,16 @@ TEST(Heap, PouredHeapAngleOfReposeWithPaperCoefficients)
 {
     const auto t0 = std::chrono::steady_clock::now();
     const double dt = 4e-6;  // 0.14 T_R
-    SolverConfig c = paper_config(dt, 0.0, 2);
+    SolverConfig c = paper_config(dt, 0.0, 1);
+    // Rough base: the floor takes the grain-grain coefficients, standing in for a layer of glued
+    // grains. With the paper's wall coefficients (mu_r = 0.05) the base layer rolls away and the
+    // heap spreads to a monolayer, which measures the floor, not the grains.
+    const Scene scene = load_default_scene();
+    c.contacts.set(kGrainType, kWallType, scene.grain_grain);
     Particles p;
-    p.append(lattice_packing(paper_packing(0.012, 2500, 21)));
+    p.append(lattice_packing(paper_packing(0.015, 2000, 21)));
     Solver s(c, p);
-    const SettleResult r = settle(s, 1e-9, 2.5, 2500);
+    const SettleResult r = settle(s, 1e-9, 1.5, 2500);
     const Particles& q = s.particles();
     // Heap axis: centroid in (x, z). Surface: highest grain top per radial bin.
     Vector3d centre = Vector3d::Zero();

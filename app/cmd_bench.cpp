@@ -1,0 +1,231 @@
+// SPDX-License-Identifier: MIT
+// `cratersim bench`: throughput of the DEM step on a settled bed (paper's materials and contact
+// model), at several thread counts. Speed is reported, never asserted.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "app/command.h"
+#include "core/errors.h"
+#include "core/log.h"
+#include "core/report.h"
+#include "core/scene.h"
+#include "sim/bed.h"
+#include "sim/solver.h"
+
+namespace cratersim::app {
+
+namespace {
+
+struct BenchOptions {
+    bool json = false;
+    std::size_t grains = 100000;
+    std::uint64_t steps = 500;
+    std::string threads_list = "1,2";
+    std::string bed_cache;        // settled bed file (read if present, else written)
+    std::string liggghts_dir;     // write bed.data and bench.vars there for the LIGGGHTS deck
+    double settle_time_s = 0.15;  // simulated settling cap
+};
+
+/// The bench bed: the default scene's grains in a cylinder as wide as the bed is high.
+struct BenchBed {
+    Scene scene;
+    double radius_m = 0.0;
+    double floor_y_m = 0.0;
+};
+
+BenchBed bench_bed(std::size_t grains)
+{
+    BenchBed b;
+    b.scene = load_default_scene();
+    const double v = static_cast<double>(grains) * b.scene.grains.mean_volume_m3() / 0.6;
+    b.radius_m = std::cbrt(v / std::numbers::pi);
+    b.floor_y_m = b.radius_m;  // floor at depth R, bed roughly from y = 0 down to y = R
+    b.scene.bed.diameter_m = 2.0 * b.radius_m;
+    b.scene.bed.height_m = b.floor_y_m;
+    return b;
+}
+
+constexpr char kCacheMagic[8] = {'C', 'R', 'B', 'E', 'D', '0', '0', '1'};
+
+bool read_cache(const std::string& path, std::size_t n, sim::Particles& p)
+{
+    std::ifstream in(path, std::ios::binary);
+    if (!in) return false;
+    char magic[8];
+    std::uint64_t count = 0;
+    in.read(magic, 8);
+    in.read(reinterpret_cast<char*>(&count), sizeof count);
+    if (!in || std::string(magic, 8) != std::string(kCacheMagic, 8) || count != n) return false;
+    std::vector<double> rec(4 * n);
+    in.read(reinterpret_cast<char*>(rec.data()), static_cast<std::streamsize>(rec.size() * sizeof(double)));
+    if (!in) return false;
+    std::vector<sim::Sphere> s(n);
+    const double rho = load_default_scene().grain_material().density_kg_m3;
+    for (std::size_t i = 0; i < n; ++i)
+        s[i] = sim::Sphere{{rec[4 * i], rec[4 * i + 1], rec[4 * i + 2]}, {0, 0, 0}, {0, 0, 0}, rec[4 * i + 3], rho, sim::kGrainType};
+    p = sim::Particles{};
+    p.append(s);
+    return true;
+}
+
+void write_cache(const std::string& path, const sim::Particles& p)
+{
+    std::ofstream out(path + ".tmp", std::ios::binary);
+    const std::uint64_t n = p.size();
+    out.write(kCacheMagic, 8);
+    out.write(reinterpret_cast<const char*>(&n), sizeof n);
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        const double rec[4] = {p.position_m(0, static_cast<Eigen::Index>(i)), p.position_m(1, static_cast<Eigen::Index>(i)),
+                               p.position_m(2, static_cast<Eigen::Index>(i)), p.radius_m[i]};
+        out.write(reinterpret_cast<const char*>(rec), sizeof rec);
+    }
+    out.close();
+    if (!out || std::rename((path + ".tmp").c_str(), path.c_str()) != 0) throw IoError("cannot write " + path);
+}
+
+/// LIGGGHTS `read_data` file (atom_style granular: id type diameter density x y z), grains type 1.
+void write_liggghts_data(const std::string& dir, const BenchBed& b, const sim::Particles& p)
+{
+    const std::string path = dir + "/bed.data";
+    std::ofstream out(path);
+    double top = 0.0;
+    for (Eigen::Index i = 0; i < p.position_m.cols(); ++i) top = std::min(top, p.position_m(1, i));
+    const double r = b.radius_m * 1.001;
+    out << "LIGGGHTS data file: cratersim bench bed, " << p.size() << " grains\n\n";
+    out << p.size() << " atoms\n2 atom types\n\n";
+    out.precision(17);
+    out << -r << " " << r << " xlo xhi\n" << top - 0.01 << " " << b.floor_y_m + 0.001 << " ylo yhi\n"
+        << -r << " " << r << " zlo zhi\n\nAtoms\n\n";
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        const auto c = static_cast<Eigen::Index>(i);
+        out << i + 1 << " 1 " << 2.0 * p.radius_m[i] << " " << p.mass_kg[i] / (4.0 / 3.0 * std::numbers::pi * std::pow(p.radius_m[i], 3))
+            << " " << p.position_m(0, c) << " " << p.position_m(1, c) << " " << p.position_m(2, c) << "\n";
+    }
+    std::ofstream vars(dir + "/bench.vars");
+    vars.precision(17);
+    vars << "variable floor equal " << b.floor_y_m << "\nvariable radius equal " << b.radius_m << "\nvariable dt equal "
+         << b.scene.run.dt_s << "\n";
+    if (!out || !vars) throw IoError("cannot write LIGGGHTS data in " + dir);
+}
+
+std::vector<int> parse_threads(const std::string& s)
+{
+    std::vector<int> out;
+    std::stringstream in(s);
+    std::string item;
+    while (std::getline(in, item, ',')) {
+        const int t = std::atoi(item.c_str());
+        if (t < 1) throw InputError("--threads-list: '" + item + "' is not a thread count >= 1");
+        out.push_back(t);
+    }
+    if (out.empty()) throw InputError("--threads-list is empty");
+    return out;
+}
+
+int bench(const BenchOptions& o)
+{
+    const std::vector<int> threads = parse_threads(o.threads_list);
+    if (o.grains < 10) throw InputError("--grains must be >= 10");
+    BenchBed b = bench_bed(o.grains);
+    sim::SolverConfig config = sim::scene_solver_config(b.scene);
+    sim::Particles bed;
+    double settle_wall_s = 0.0, settle_sim_s = 0.0;
+    bool settled = true;
+    const bool cached = !o.bed_cache.empty() && read_cache(o.bed_cache, o.grains, bed);
+    if (!cached) {
+        sim::PackingSpec ps;
+        ps.container_radius_m = b.radius_m;
+        ps.floor_y_m = b.floor_y_m;
+        ps.grain_count = o.grains;
+        ps.diameters_m = b.scene.grains.diameters_m;
+        ps.number_weights = b.scene.grains.number_weights;
+        ps.density_kg_m3 = b.scene.grain_material().density_kg_m3;
+        ps.seed = b.scene.run.seed;
+        bed.append(sim::lattice_packing(ps));
+        // Settle at 0.17 T_R (inside the validated range) to save time; timing uses the scene's dt.
+        sim::SolverConfig sc = config;
+        sc.dt_s = 5e-6;
+        sc.threads = *std::max_element(threads.begin(), threads.end());
+        const auto t0 = std::chrono::steady_clock::now();
+        sim::Solver s(sc, bed);
+        const sim::SettleResult r = sim::settle(s, b.scene.bed.settle_kinetic_energy_j * 100.0, o.settle_time_s, 1000);
+        settle_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        settle_sim_s = r.time_s;
+        settled = r.settled;
+        bed = s.particles();
+        for (Eigen::Index i = 0; i < bed.velocity_m_s.cols(); ++i) {
+            bed.velocity_m_s.col(i).setZero();
+            bed.angular_velocity_rad_s.col(i).setZero();
+        }
+        if (!o.bed_cache.empty()) write_cache(o.bed_cache, bed);
+        log_info("bench: bed of " + std::to_string(o.grains) + " grains settled in " + std::to_string(settle_wall_s) + " s");
+    }
+    if (!o.liggghts_dir.empty()) write_liggghts_data(o.liggghts_dir, b, bed);
+
+    Report r;
+    r.add("grains", static_cast<std::int64_t>(o.grains));
+    r.add("steps", static_cast<std::int64_t>(o.steps));
+    r.add("dt_s", config.dt_s);
+    r.add("contact_model", std::string("hertz, tangential history, rolling ") + to_string(config.rolling_model));
+    r.add("bed_from_cache", cached);
+    r.add("settle_wall_s", settle_wall_s);
+    r.add("settle_simulated_s", settle_sim_s);
+    r.add("settled", settled);
+    Report& rate = r.child("particle_steps_per_s");
+    Report& rebuild = r.child("neighbor_rebuild_fraction");
+    double bytes_per_grain = 0.0, contacts_per_grain = 0.0;
+    for (const int t : threads) {
+        sim::SolverConfig c = config;
+        c.threads = t;
+        sim::Solver s(c, bed);
+        s.step(20);  // warm-up: lists at size, caches warm
+        const auto before = s.stats();
+        const auto t0 = std::chrono::steady_clock::now();
+        s.step(o.steps);
+        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const auto after = s.stats();
+        const double ps = static_cast<double>(o.grains) * static_cast<double>(o.steps) / wall;
+        rate.add("threads_" + std::to_string(t), ps);
+        rebuild.add("threads_" + std::to_string(t),
+                    static_cast<double>(after.full_rebuilds - before.full_rebuilds) / static_cast<double>(o.steps));
+        bytes_per_grain = static_cast<double>(s.memory_bytes()) / static_cast<double>(o.grains);
+        contacts_per_grain = static_cast<double>(s.neighbor_lists().pair_j.size()) / static_cast<double>(o.grains);
+        log_info("bench: " + std::to_string(t) + " thread(s): " + std::to_string(ps) + " particle-steps/s");
+    }
+    r.add("bytes_per_grain", bytes_per_grain);
+    r.add("neighbor_pairs_per_grain", contacts_per_grain);
+    if (o.json)
+        std::fputs(r.to_json().c_str(), stdout);
+    else
+        std::fputs(r.to_text().c_str(), stdout);
+    return 0;
+}
+
+}  // namespace
+
+void add_bench_command(CLI::App& cli, Registry& registry)
+{
+    auto o = std::make_shared<BenchOptions>();
+    CLI::App* sub = cli.add_subcommand(
+        "bench", "Time the DEM step on a settled bed (paper's materials, Hertz-Mindlin + rolling friction): "
+                 "particle-steps per second per thread count, memory per grain, neighbour rebuild fraction");
+    sub->add_flag("--json", o->json, "Print one JSON object on stdout");
+    sub->add_option("--grains", o->grains, "Grains in the bed")->capture_default_str();
+    sub->add_option("--steps", o->steps, "Timed steps per thread count")->capture_default_str();
+    sub->add_option("--threads-list", o->threads_list, "Thread counts, comma-separated")->capture_default_str();
+    sub->add_option("--bed-cache", o->bed_cache, "Settled-bed file: read if it holds --grains grains, else written");
+    sub->add_option("--write-liggghts-data", o->liggghts_dir,
+                    "Write the bed as a LIGGGHTS data file (bed.data, bench.vars) into this folder")
+        ->check(CLI::ExistingDirectory);
+    sub->add_option("--settle-time", o->settle_time_s, "Simulated settling time cap, in s")->capture_default_str();
+    registry.push_back({sub, [o] { return bench(*o); }});
+}
+
+}  // namespace cratersim::app
