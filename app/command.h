@@ -32,6 +32,9 @@ void add_analyze_command(CLI::App& cli, Registry& registry);
 /// `cratersim morphology-report [--variants N] [--json] [--out FILE.csv]` (cmd_morphology_report.cpp).
 void add_morphology_report_command(CLI::App& cli, Registry& registry);
 
+/// `cratersim bench [--json] [--grains N] [--steps N] [--threads-list 1,2]` (cmd_bench.cpp).
+void add_bench_command(CLI::App& cli, Registry& registry);
+
 /// Runs the main job on the embedded default scene: what `cratersim` does with no subcommand.
 int run_default_job();
 
