@@ -22,16 +22,7 @@ RunFile small_run(bool with_trajectory)
     run.scene = load_default_scene();
     run.grains = testing::synthetic_bed(0.03, 1.25e-3, 3, 0.012, 0.005);
     if (with_trajectory) {
-        Trajectory t;
-        const int n = 10;
-        t.time_s.resize(n);
-        t.position_m.resize(3, n);
-        t.velocity_m_s.setZero(3, n);
-        t.angular_velocity_rad_s.setZero(3, n);
-        for (int k = 0; k < n; ++k) {
-            t.time_s[static_cast<std::size_t>(k)] = 1e-3 * k;
-            t.position_m.col(k) << -0.02 + 0.002 * k, -0.0125 + 0.001 * k, 0.0;
-        }
+        const Trajectory t = testing::straight_trajectory(10, {-0.02, -0.0125, 0.0}, {-0.002, -0.0035, 0.0}, 9e-3);
         run.trajectory = t;
     }
     return run;

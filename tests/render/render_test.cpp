@@ -192,17 +192,8 @@ TEST(RenderOblique, ProjectileIsDrawnInSteelGrey)
 
 TEST(RenderTrajectory, ImpactEmptyCircleFinalFilledCircle)
 {
-    Trajectory t;
-    const int n = 20;
-    t.time_s.resize(n);
-    t.position_m.resize(3, n);
-    t.velocity_m_s.setZero(3, n);
-    t.angular_velocity_rad_s.setZero(3, n);
-    for (int k = 0; k < n; ++k) {
-        const double s = k / double(n - 1);
-        t.time_s[static_cast<std::size_t>(k)] = 0.01 * s;
-        t.position_m.col(k) << -0.05 + 0.1 * s, -0.0125 + 0.01 * s, 0.0;  // touches the surface at k = 0
-    }
+    // Touches the surface (bottom at y = 0) at the first sample.
+    const Trajectory t = testing::straight_trajectory(20, {-0.05, -0.0125, 0.0}, {0.05, -0.0025, 0.0}, 0.01);
     ViewOptions o;
     o.width = 600;
     o.height = 300;

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-// A synthetic bed for render tests: jittered layers of grains in a cylinder, a paraboloid crater
-// cut out of the top and a rim of grains piled around it.
+// Synthetic inputs for render tests: a bed of jittered layers of grains in a cylinder with a
+// paraboloid crater cut out of the top, and straight projectile paths.
 #pragma once
 
 #include <cmath>
@@ -44,6 +44,22 @@ inline GrainField synthetic_bed(double bed_radius, double r, int layers, double 
     }
     g.material_names = {"sand"};
     return g;
+}
+
+/// A straight path of `n` samples from `from` to `to` (m) over `duration_s`, velocities zero.
+inline Trajectory straight_trajectory(int n, const Eigen::Vector3d& from, const Eigen::Vector3d& to, double duration_s)
+{
+    Trajectory t;
+    t.time_s.resize(static_cast<std::size_t>(n));
+    t.position_m.resize(3, n);
+    t.velocity_m_s.setZero(3, n);
+    t.angular_velocity_rad_s.setZero(3, n);
+    for (int k = 0; k < n; ++k) {
+        const double s = n > 1 ? k / double(n - 1) : 0.0;
+        t.time_s[static_cast<std::size_t>(k)] = duration_s * s;
+        t.position_m.col(k) = from + s * (to - from);
+    }
+    return t;
 }
 
 }  // namespace cratersim::testing
