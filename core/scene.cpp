@@ -1,14 +1,14 @@
 // SPDX-License-Identifier: MIT
 // Scene files: TOML parsing (toml++), include resolution, validation with file:line messages,
-// and the inverse (resolved scene back to TOML). One field list drives both directions.
+// and the inverse (resolved scene back to TOML). read_scene() and to_toml() list the same keys;
+// the round-trip tests (tests/core/scene_test.cpp) keep the two in step.
 #include "core/scene.h"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <functional>
+#include <limits>
 #include <numbers>
 #include <set>
 #include <sstream>
