@@ -52,10 +52,7 @@ std::vector<Sphere> lattice_packing(const PackingSpec& spec)
                         Sphere g;
                         g.position_m = Eigen::Vector3d(x + jitter * (2 * rng.uniform() - 1), y + jitter * (2 * rng.uniform() - 1),
                                                        z + jitter * (2 * rng.uniform() - 1));
-                        double u = rng.uniform() * total_w;
-                        std::size_t k = 0;
-                        while (k + 1 < spec.diameters_m.size() && u >= spec.number_weights[k]) u -= spec.number_weights[k++];
-                        g.radius_m = 0.5 * spec.diameters_m[k];
+                        g.radius_m = 0.5 * spec.diameters_m[draw_weighted(spec.number_weights, total_w, rng)];
                         g.density_kg_m3 = spec.density_kg_m3;
                         g.type = spec.type;
                         out.push_back(g);
@@ -63,6 +60,14 @@ std::vector<Sphere> lattice_packing(const PackingSpec& spec)
                     }
     }
     return out;
+}
+
+std::size_t draw_weighted(const std::vector<double>& weights, double total, SplitMix64& rng)
+{
+    double u = rng.uniform() * total;
+    std::size_t k = 0;
+    while (k + 1 < weights.size() && u >= weights[k]) u -= weights[k++];
+    return k;
 }
 
 SettleResult settle(Solver& solver, double ke_per_particle, double max_time_s, std::uint64_t check_steps)

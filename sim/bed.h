@@ -63,4 +63,8 @@ private:
     std::uint64_t state_;
 };
 
+/// Index k drawn with probability weights[k] / total (total: the sum of the weights); one draw of
+/// `rng`. The packings draw grain sizes with it.
+std::size_t draw_weighted(const std::vector<double>& weights, double total, SplitMix64& rng);
+
 }  // namespace cratersim::sim

@@ -42,6 +42,9 @@ void NeighborLists::init(const Particles& p, const NeighborSettings& settings, s
 {
     if (!(settings.skin_m > 0.0)) throw InputError("neighbour skin must be positive");
     if (wall_count > 255) throw InputError("at most 255 walls");
+    // Lists of an earlier init (particles were added since): keep their history for rebuild().
+    carry_out_all();
+    carried_ = true;
     settings_ = settings;
     width_ = history_width;
     n_ = p.size();
@@ -106,10 +109,10 @@ NeighborLists::Displacement NeighborLists::max_displacement(const Particles& p, 
 void NeighborLists::rebuild(Particles& p, const std::vector<Wall>& walls, int threads)
 {
     if (p.size() != n_) throw InputError("particle count changed without re-initialising the neighbour lists");
-    carry_out_pairs(p);
-    carry_out_large(p);
-    carry_out_walls(p);
+    if (!carried_) carry_out_all();
+    carried_ = false;
     build_grid_and_sort(p, threads);
+    id_at_rebuild_ = p.id;
     build_pairs(p, threads);
     build_walls(p, walls, threads);
     build_large(p);
@@ -122,7 +125,7 @@ void NeighborLists::rebuild(Particles& p, const std::vector<Wall>& walls, int th
 
 void NeighborLists::rebuild_large(const Particles& p)
 {
-    carry_out_large(p);
+    carry_out_large();
     build_large(p);
     for (std::size_t i = small_count_; i < n_; ++i)
         reference_position_.col(static_cast<Eigen::Index>(i)) = p.position_m.col(static_cast<Eigen::Index>(i));
@@ -145,23 +148,22 @@ void NeighborLists::carry_out(std::size_t rows, const std::vector<std::uint32_t>
         }
 }
 
-void NeighborLists::carry_out_pairs(const Particles& p)
+void NeighborLists::carry_out_all()
 {
-    auto id = [&](std::size_t i) { return p.id[i]; };
-    carry_out(n_, pair_offsets, pair_j, pair_history, id, id, carry_pairs_);
-}
-
-void NeighborLists::carry_out_large(const Particles& p)
-{
-    carry_out(large_count_, large_offsets, large_j, large_history,
-              [](std::size_t l) { return static_cast<std::uint32_t>(l); }, [&](std::size_t j) { return p.id[j]; },
-              carry_large_);
-}
-
-void NeighborLists::carry_out_walls(const Particles& p)
-{
-    carry_out(n_, wall_offsets, wall_index, wall_history, [&](std::size_t i) { return p.id[i]; },
+    const std::size_t rows = id_at_rebuild_.size() == n_ ? n_ : 0;  // no rebuild yet: nothing to keep
+    auto id = [&](std::size_t i) { return id_at_rebuild_[i]; };
+    carry_out(rows, pair_offsets, pair_j, pair_history, id, id, carry_pairs_);
+    carry_out(rows, wall_offsets, wall_index, wall_history, id,
               [](std::uint8_t w) { return static_cast<std::uint32_t>(w); }, carry_walls_);
+    carry_out_large();
+}
+
+void NeighborLists::carry_out_large()
+{
+    const std::size_t rows = id_at_rebuild_.size() == n_ ? large_count_ : 0;
+    auto id = [&](std::size_t i) { return id_at_rebuild_[i]; };
+    carry_out(rows, large_offsets, large_j, large_history, [&](std::size_t l) { return id(small_count_ + l); }, id,
+              carry_large_);
 }
 
 void NeighborLists::build_grid_and_sort(Particles& p, int threads)
@@ -368,7 +370,13 @@ void NeighborLists::merge(std::vector<Carry>& carry, const std::vector<std::uint
                           const std::vector<ParticleIndex>& cols, std::vector<double>& history) const
 {
     const bool pairs = &offsets == &pair_offsets;
+    const std::size_t rows = offsets.size() - 1;
+    const auto gone = static_cast<std::uint32_t>(rows);  // a row past the last: dropped below
     for (Carry& c : carry) {
+        if (c.row >= n_ || c.col >= n_) {  // an id no longer present
+            c.row = gone;
+            continue;
+        }
         if (pairs) {  // ids -> current indices, normalised to row < col (history is antisymmetric)
             std::uint32_t a = index_of_id_[c.row], b = index_of_id_[c.col];
             if (a > b) {
@@ -377,13 +385,14 @@ void NeighborLists::merge(std::vector<Carry>& carry, const std::vector<std::uint
             }
             c.row = a;
             c.col = b;
-        } else {  // large: row is the slot already
+        } else {  // large: row id -> slot (a particle no longer large has no slot)
+            const std::uint32_t b = index_of_id_[c.row];
+            c.row = b >= small_count_ ? static_cast<std::uint32_t>(b - small_count_) : gone;
             c.col = index_of_id_[c.col];
         }
     }
     std::sort(carry.begin(), carry.end());
     std::size_t q = 0;
-    const std::size_t rows = offsets.size() - 1;
     for (std::size_t r = 0; r < rows && q < carry.size(); ++r) {
         std::uint32_t k = offsets[r];
         const std::uint32_t end = offsets[r + 1];
@@ -399,7 +408,7 @@ void NeighborLists::merge(std::vector<Carry>& carry, const std::vector<std::uint
 
 void NeighborLists::merge_walls(std::vector<Carry>& carry)
 {
-    for (Carry& c : carry) c.row = index_of_id_[c.row];
+    for (Carry& c : carry) c.row = c.row < n_ ? index_of_id_[c.row] : static_cast<std::uint32_t>(n_);
     std::sort(carry.begin(), carry.end());
     std::size_t q = 0;
     for (std::size_t r = 0; r < n_ && q < carry.size(); ++r) {
@@ -419,7 +428,7 @@ std::size_t NeighborLists::memory_bytes() const
     auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
     return bytes(pair_offsets) + bytes(pair_j) + bytes(pair_history) + bytes(rev_offsets) + bytes(rev_pair) +
            bytes(large_offsets) + bytes(large_j) + bytes(large_history) + bytes(wall_offsets) + bytes(wall_index) +
-           bytes(wall_history) + bytes(is_large_by_id_) + bytes(index_of_id_) + bytes(cell_start_) + bytes(cell_of_) +
+           bytes(wall_history) + bytes(is_large_by_id_) + bytes(index_of_id_) + bytes(id_at_rebuild_) + bytes(cell_start_) + bytes(cell_of_) +
            bytes(order_) + bytes(counts_) + bytes(carry_pairs_) + bytes(carry_large_) + bytes(carry_walls_) +
            static_cast<std::size_t>(reference_position_.size()) * sizeof(double);
 }

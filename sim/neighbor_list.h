@@ -32,10 +32,13 @@ struct NeighborStats {
 /// are sorted by cell and the large particles follow, in id order.
 class NeighborLists {
 public:
-    /// Classifies particles and sizes the buffers. `history_width`: values per contact.
+    /// Classifies particles and sizes the buffers. `history_width`: values per contact. Called again
+    /// after particles were added (ids continue, as Particles::append gives them), it keeps the
+    /// contact history of the existing lists, matched by particle id, for the next rebuild().
     void init(const Particles& p, const NeighborSettings& settings, std::size_t wall_count, int history_width);
 
-    /// Re-sorts `p` by cell, rebuilds every list and carries the history of surviving contacts.
+    /// Re-sorts `p` by cell, rebuilds every list and carries the history of surviving contacts
+    /// (matched by particle id).
     /// \throws NumericalError for a non-finite position.
     void rebuild(Particles& p, const std::vector<Wall>& walls, int threads);
     /// Rebuilds the large particles' lists only (against the current grid).
@@ -91,9 +94,9 @@ private:
     template <class Col, class RowKey, class ColKey>
     void carry_out(std::size_t rows, const std::vector<std::uint32_t>& offsets, const std::vector<Col>& cols,
                    const std::vector<double>& history, RowKey row_key, ColKey col_key, std::vector<Carry>& out) const;
-    void carry_out_pairs(const Particles& p);
-    void carry_out_large(const Particles& p);
-    void carry_out_walls(const Particles& p);
+    /// Saves the history of every contact of the current lists, keyed by the ids of the last rebuild.
+    void carry_out_all();
+    void carry_out_large();
     /// Copies carried history into the CSR list (rows ascending, cols ascending per row).
     void merge(std::vector<Carry>& carry, const std::vector<std::uint32_t>& offsets,
                const std::vector<ParticleIndex>& cols, std::vector<double>& history) const;
@@ -106,6 +109,8 @@ private:
     double small_radius_max_ = 0.0;
     std::vector<std::uint8_t> is_large_by_id_;
     std::vector<ParticleIndex> index_of_id_;
+    std::vector<std::uint32_t> id_at_rebuild_;  ///< p.id as the lists last saw it (rows are these)
+    bool carried_ = false;                      ///< init() has already saved the history
     Eigen::Matrix3Xd reference_position_;
     // Grid over small particles.
     Eigen::Vector3d grid_lo_ = Eigen::Vector3d::Zero();

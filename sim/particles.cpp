@@ -49,16 +49,16 @@ void Particles::append(const std::vector<Sphere>& spheres)
         const std::size_t i = n0 + k;
         const auto c = static_cast<Eigen::Index>(i);
         position_m.col(c) = s.position_m;
-        velocity_m_s.col(c) = s.velocity_m_s;
-        angular_velocity_rad_s.col(c) = s.angular_velocity_rad_s;
+        velocity_m_s.col(c) = s.fixed ? Eigen::Vector3d::Zero() : s.velocity_m_s;
+        angular_velocity_rad_s.col(c) = s.fixed ? Eigen::Vector3d::Zero() : s.angular_velocity_rad_s;
         force_n.col(c).setZero();
         torque_n_m.col(c).setZero();
         const double r = s.radius_m;
         const double m = s.density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * r * r * r;
         radius_m[i] = r;
         mass_kg[i] = m;
-        inv_mass_1_kg[i] = 1.0 / m;
-        inv_inertia_1_kg_m2[i] = 1.0 / (0.4 * m * r * r);
+        inv_mass_1_kg[i] = s.fixed ? 0.0 : 1.0 / m;
+        inv_inertia_1_kg_m2[i] = s.fixed ? 0.0 : 1.0 / (0.4 * m * r * r);
         type[i] = s.type;
         id[i] = static_cast<std::uint32_t>(i);
     }
@@ -94,6 +94,7 @@ double Particles::kinetic_energy_j() const
         double sum = 0.0;
         for (std::size_t i = b; i < std::min(n, b + kBlock); ++i) {
             const auto c = static_cast<Eigen::Index>(i);
+            if (fixed(i)) continue;  // at rest by definition (and 1/I is 0)
             sum += 0.5 * mass_kg[i] * velocity_m_s.col(c).squaredNorm() +
                    0.5 / inv_inertia_1_kg_m2[i] * angular_velocity_rad_s.col(c).squaredNorm();
         }

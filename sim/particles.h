@@ -26,6 +26,8 @@ struct Sphere {
     double radius_m = 0.0;
     double density_kg_m3 = 0.0;
     TypeId type = 0;
+    /// Held in place (a glued base grain): see Particles::fixed().
+    bool fixed = false;
 };
 
 /// Spheres as structure of arrays. The solver may reorder particles (sort by cell); `id` is the
@@ -38,12 +40,16 @@ struct Particles {
     Eigen::Matrix3Xd torque_n_m;              ///< contact torque of the last step, in N m
     std::vector<double> radius_m;
     std::vector<double> mass_kg;
-    std::vector<double> inv_mass_1_kg;        ///< 1 / m, in 1/kg
-    std::vector<double> inv_inertia_1_kg_m2;  ///< 1 / I, I = 2/5 m R^2 (solid sphere), in 1/(kg m^2)
+    std::vector<double> inv_mass_1_kg;        ///< 1 / m, in 1/kg; 0 for a fixed particle
+    std::vector<double> inv_inertia_1_kg_m2;  ///< 1 / I, I = 2/5 m R^2 (solid sphere), in 1/(kg m^2); 0 if fixed
     std::vector<TypeId> type;
     std::vector<std::uint32_t> id;
 
     std::size_t size() const { return radius_m.size(); }
+    /// A fixed particle (inv_mass_1_kg = inv_inertia_1_kg_m2 = 0) is held in place, like a grain
+    /// glued to the floor (LIGGGHTS: a frozen particle): neither contacts nor gravity move it, and
+    /// its mass and radius still enter m* and R* of its contacts. Not kept by GrainField conversion.
+    bool fixed(std::size_t i) const { return inv_mass_1_kg[i] == 0.0; }
 
     /// Appends spheres (one resize of every column); ids continue from size().
     void append(const std::vector<Sphere>& spheres);

@@ -149,10 +149,11 @@ inline void half_kick(std::int64_t i, const Particles& p, double dtf, const Eige
     const auto u = static_cast<std::size_t>(i);
     const double im = dtf * p.inv_mass_1_kg[u];
     const double ii = dtf * p.inv_inertia_1_kg_m2[u];
+    const double gk = p.inv_mass_1_kg[u] > 0.0 ? dtf : 0.0;  // a fixed particle feels no gravity
     const double* f = p.force_n.data() + 3 * i;
     const double* t = p.torque_n_m.data() + 3 * i;
     for (int d = 0; d < 3; ++d) {
-        v[3 * i + d] += im * f[d] + dtf * g[d];
+        v[3 * i + d] += im * f[d] + gk * g[d];
         w[3 * i + d] += ii * t[d];
     }
 }

@@ -2,6 +2,8 @@
 // Solver mechanics: history carried across neighbour-list rebuilds, bit-identical results for any
 // thread count (race test), the projectile's own lists, blow-up reports, time-scale reports.
 #include <cstring>
+#include <map>
+#include <utility>
 #include <set>
 #include <string>
 
@@ -44,6 +46,72 @@ TEST(NeighborLists, TangentialHistorySurvivesRebuildAndResort)
             for (int c = 0; c < 6; ++c)
                 EXPECT_EQ(lists.pair_history[6 * k + c], value(p.id[i], p.id[lists.pair_j[k]])) << i << " " << k;
     EXPECT_EQ(lists.stats().full_rebuilds, 2u);
+}
+
+TEST(NeighborLists, HistorySurvivesAddingParticles)
+{
+    Particles p;
+    std::vector<Sphere> g;
+    for (int k = 3; k >= 0; --k) g.push_back(grain({k * 2.4e-3, 0, 0}, Vector3d::Zero()));
+    p.append(g);
+    NeighborLists lists;
+    lists.init(p, {0.3e-3, 2.0}, 1, 6);
+    const std::vector<Wall> walls{Wall::plane({0, 1.2e-3, 0}, -Vector3d::UnitY(), 1)};
+    lists.rebuild(p, walls, 1);
+    ASSERT_EQ(lists.pair_j.size(), 3u);
+    ASSERT_EQ(lists.wall_index.size(), 4u);
+    std::map<std::pair<std::uint32_t, std::uint32_t>, double> before;  // (row id, column id) -> first value
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        for (std::uint32_t k = lists.pair_offsets[i]; k < lists.pair_offsets[i + 1]; ++k) {
+            const double v = 10.0 * p.id[i] + p.id[lists.pair_j[k]];
+            before[{p.id[i], p.id[lists.pair_j[k]]}] = v;
+            for (int c = 0; c < 6; ++c) lists.pair_history[6 * k + c] = v + c;
+        }
+        for (std::uint32_t k = lists.wall_offsets[i]; k < lists.wall_offsets[i + 1]; ++k)
+            lists.wall_history[6 * k] = 100.0 + p.id[i];
+    }
+    // Two grains added: one touching the chain's end, one far away. Re-init (the solver does this
+    // when the count changes), rebuild: old contacts keep their history, new ones start at zero.
+    p.append({grain({-2.4e-3, 0, 0}, Vector3d::Zero()), grain({0, 0, 0.05}, Vector3d::Zero())});
+    lists.init(p, {0.3e-3, 2.0}, 1, 6);
+    lists.rebuild(p, walls, 1);
+    ASSERT_EQ(lists.pair_j.size(), 4u);
+    int kept = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        for (std::uint32_t k = lists.pair_offsets[i]; k < lists.pair_offsets[i + 1]; ++k) {
+            const std::uint32_t a = p.id[i], b = p.id[lists.pair_j[k]];
+            const bool same = before.count({a, b}) > 0, swapped = before.count({b, a}) > 0;
+            for (int c = 0; c < 6; ++c) {
+                const double want = same ? before[{a, b}] + c : swapped ? -(before[{b, a}] + c) : 0.0;
+                EXPECT_EQ(lists.pair_history[6 * k + c], want) << a << "-" << b;
+            }
+            kept += same || swapped;
+        }
+        for (std::uint32_t k = lists.wall_offsets[i]; k < lists.wall_offsets[i + 1]; ++k)
+            EXPECT_EQ(lists.wall_history[6 * k], p.id[i] < 4 ? 100.0 + p.id[i] : 0.0);
+    }
+    EXPECT_EQ(kept, 3);
+}
+
+TEST(Solver, FixedParticleHoldsItsPlaceAndCarriesAGrain)
+{
+    SolverConfig c = basic_config(0.6, 0.5, 0.3, RollingModel::Epsd2, 5e-6);
+    c.gravity_m_s2 = Vector3d(0, 9.81, 0);
+    Sphere base = grain({0, 0, 0}, Vector3d::Zero());
+    base.fixed = true;
+    Particles p;
+    p.append({base, grain({0, -2.6e-3, 0}, {0, 0.2, 0})});
+    ASSERT_TRUE(p.fixed(0));
+    ASSERT_FALSE(p.fixed(1));
+    Solver s(c, p);
+    s.step(40000);  // 0.2 s: the grain lands on the fixed one and comes to rest on top
+    const Particles& q = s.particles();
+    const std::size_t b = s.index_of(0), g = s.index_of(1);
+    EXPECT_EQ(q.position_m.col(b), Vector3d::Zero());
+    EXPECT_EQ(q.velocity_m_s.col(b), Vector3d::Zero());
+    EXPECT_NEAR(q.position_m(1, g), -2.5e-3, 0.02e-3);  // on top, overlap from its weight only
+    EXPECT_LT(q.velocity_m_s.col(g).norm(), 1e-4);
+    EXPECT_GT(q.force_n(1, b), 0.0);  // the fixed grain feels the load but does not move
 }
 
 /// A small bed in a cylinder with a projectile coming in.
