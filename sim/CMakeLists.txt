@@ -5,3 +5,6 @@ add_library(cratersim_sim STATIC
   bed.cpp contact_model.cpp neighbor_list.cpp particles.cpp solver.cpp walls.cpp)
 add_library(cratersim::sim ALIAS cratersim_sim)
 target_link_libraries(cratersim_sim PUBLIC cratersim::core cratersim::flags Eigen3::Eigen OpenMP::OpenMP_CXX)
+# sqrt without the errno branch (results unchanged: no negative arguments reach it, and errno is
+# never read).
+target_compile_options(cratersim_sim PRIVATE -fno-math-errno)

@@ -38,6 +38,9 @@ void ContactTable::set(TypeId a, TypeId b, const ContactCoefficients& c)
     p.damping_factor = -2.0 * std::sqrt(5.0 / 6.0) * restitution_beta(c.restitution);
     p.friction = c.friction;
     p.rolling_friction = c.rolling_friction;
+    p.sn_factor = 2.0 * p.youngs_eff_pa;
+    p.st_factor = 8.0 * p.shear_eff_pa;
+    p.kn_factor = 4.0 / 3.0 * p.youngs_eff_pa;
     p.defined = true;
     for (auto [i, j] : {std::pair{a, b}, std::pair{b, a}}) {
         params_[i * count_ + j] = p;

@@ -20,6 +20,10 @@ struct PairParams {
     double damping_factor = 0.0;  ///< -2 sqrt(5/6) beta (>= 0); gamma = damping_factor sqrt(S m*)
     double friction = 0.0;        ///< Coulomb mu
     double rolling_friction = 0.0;  ///< mu_r
+    // Factors of sqrt(R* deltan) in the contact law, precomputed (same values as computed inline).
+    double sn_factor = 0.0;  ///< 2 E*
+    double st_factor = 0.0;  ///< 8 G* (also kt)
+    double kn_factor = 0.0;  ///< 4/3 E*
     bool defined = false;
 };
 
@@ -35,6 +39,8 @@ public:
     void set(TypeId a, TypeId b, const ContactCoefficients& c);
 
     const PairParams& params(TypeId a, TypeId b) const { return params_[a * count_ + b]; }
+    /// All pairs, row-major: params(a, b) is entry a * type_count() + b.
+    const PairParams* params_data() const { return params_.data(); }
     const ContactCoefficients& coefficients(TypeId a, TypeId b) const { return coefficients_[a * count_ + b]; }
     const Material& material(TypeId t) const { return materials_.at(t); }
     const std::string& name(TypeId t) const { return names_.at(t); }

@@ -83,29 +83,6 @@ void NeighborLists::init(const Particles& p, const NeighborSettings& settings, s
     reference_position_ = p.position_m;
 }
 
-NeighborLists::Displacement NeighborLists::max_displacement(const Particles& p, int threads) const
-{
-    double small = 0.0, large = 0.0;
-    bool bad = false;
-    const auto n = static_cast<std::int64_t>(n_);
-    const auto ns = static_cast<std::int64_t>(small_count_);
-    const double* x = p.position_m.data();
-    const double* r = reference_position_.data();
-#pragma omp parallel for if (n_ >= settings_.parallel_min_particles) num_threads(threads) schedule(static) reduction(max : small) reduction(|| : bad)
-    for (std::int64_t i = 0; i < ns; ++i) {
-        const double d0 = x[3 * i] - r[3 * i], d1 = x[3 * i + 1] - r[3 * i + 1], d2 = x[3 * i + 2] - r[3 * i + 2];
-        const double d = d0 * d0 + d1 * d1 + d2 * d2;
-        if (!std::isfinite(d)) bad = true;
-        small = std::max(small, d);
-    }
-    for (std::int64_t i = ns; i < n; ++i) {
-        const double d = (p.position_m.col(i) - reference_position_.col(i)).squaredNorm();
-        if (!std::isfinite(d)) bad = true;
-        large = std::max(large, d);
-    }
-    return {small, large, !bad};
-}
-
 void NeighborLists::rebuild(Particles& p, const std::vector<Wall>& walls, int threads)
 {
     if (p.size() != n_) throw InputError("particle count changed without re-initialising the neighbour lists");

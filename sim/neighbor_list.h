@@ -45,13 +45,14 @@ public:
     void rebuild_large(const Particles& p);
 
     /// Largest squared displacement since the last rebuild, for small and large particles, and
-    /// whether any position is non-finite. Parallel, deterministic.
+    /// whether any position is non-finite (the solver computes it with the drift).
     struct Displacement {
         double small_m2 = 0.0;
         double large_m2 = 0.0;
         bool finite = true;
     };
-    Displacement max_displacement(const Particles& p, int threads) const;
+    /// Positions at the last rebuild (3 x n, column-major; large particles: at their last rebuild).
+    const double* reference_positions() const { return reference_position_.data(); }
 
     std::size_t small_count() const { return small_count_; }
     std::size_t large_count() const { return large_count_; }

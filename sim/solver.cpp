@@ -18,7 +18,6 @@ namespace cratersim::sim {
 
 namespace {
 
-constexpr int kOut = 9;  // doubles per contact slot
 constexpr std::uint32_t kWallId = std::numeric_limits<std::uint32_t>::max();
 
 std::string fmt(const char* f, double v)
@@ -135,7 +134,7 @@ void Solver::setup()
     if (lists_.pair_offsets.size() != particles_.size() + 1 || lists_initialized_for_ != particles_.size())
         lists_.init(particles_, ns, config_.walls.size(), history_width(config_.rolling_model));
     lists_initialized_for_ = particles_.size();
-    lists_.rebuild(particles_, config_.walls, threads_);
+    rebuild_lists();
     compute_forces(false);
     have_reference_ = false;
     dirty_ = false;
@@ -143,46 +142,130 @@ void Solver::setup()
 
 namespace {
 
-/// Half kick of nve/sphere for particle i: v += dt/2 (f/m + g), omega += dt/2 torque/I.
-inline void half_kick(std::int64_t i, const Particles& p, double dtf, const Eigen::Vector3d& g, double* v, double* w)
-{
-    const auto u = static_cast<std::size_t>(i);
-    const double im = dtf * p.inv_mass_1_kg[u];
-    const double ii = dtf * p.inv_inertia_1_kg_m2[u];
-    const double gk = p.inv_mass_1_kg[u] > 0.0 ? dtf : 0.0;  // a fixed particle feels no gravity
-    const double* f = p.force_n.data() + 3 * i;
-    const double* t = p.torque_n_m.data() + 3 * i;
-    for (int d = 0; d < 3; ++d) {
-        v[3 * i + d] += im * f[d] + gk * g[d];
-        w[3 * i + d] += ii * t[d];
+/// One half kick of nve/sphere: v += dt/2 (f/m + g), omega += dt/2 torque/I.
+struct HalfKick {
+    double dtf;    ///< dt / 2
+    double dg[3];  ///< dt/2 g
+    const double* inv_mass;
+    const double* inv_inertia;
+    const double* f;
+    const double* t;
+    double* v;
+    double* w;
+
+    HalfKick(Particles& p, double dt, const Eigen::Vector3d& g)
+        : dtf(0.5 * dt), dg{dtf * g[0], dtf * g[1], dtf * g[2]}, inv_mass(p.inv_mass_1_kg.data()),
+          inv_inertia(p.inv_inertia_1_kg_m2.data()), f(p.force_n.data()), t(p.torque_n_m.data()),
+          v(p.velocity_m_s.data()), w(p.angular_velocity_rad_s.data())
+    {
     }
-}
+    void operator()(std::size_t i) const
+    {
+        const double im = dtf * inv_mass[i];
+        const double ii = dtf * inv_inertia[i];
+        const bool mobile = inv_mass[i] > 0.0;  // a fixed particle feels no gravity
+        for (int d = 0; d < 3; ++d) {
+            v[3 * i + d] += im * f[3 * i + d] + (mobile ? dg[d] : 0.0);
+            w[3 * i + d] += ii * t[3 * i + d];
+        }
+    }
+};
 
 }  // namespace
 
-void Solver::initial_integrate()
+bool Solver::parallel() const
 {
-    Particles& p = particles_;
-    const auto n = static_cast<std::int64_t>(p.size());
-    const double dt = config_.dt_s;
-    double* x = p.position_m.data();
-    double* v = p.velocity_m_s.data();
-    double* w = p.angular_velocity_rad_s.data();
-#pragma omp parallel for if (particles_.size() >= config_.parallel_min_particles) num_threads(threads_) schedule(static)
-    for (std::int64_t i = 0; i < n; ++i) {
-        half_kick(i, p, 0.5 * dt, config_.gravity_m_s2, v, w);
-        for (int d = 0; d < 3; ++d) x[3 * i + d] += dt * v[3 * i + d];
-    }
+    return threads_ > 1 && particles_.size() >= config_.parallel_min_particles;
 }
 
-void Solver::final_integrate()
+void Solver::rebuild_lists()
+{
+    lists_.rebuild(particles_, config_.walls, threads_);
+    partition_rows();
+}
+
+void Solver::partition_rows()
+{
+    const NeighborLists& L = lists_;
+    const std::size_t ns = L.small_count();
+    // Ranges of about equal work (a pair counts as much as two particles' integration).
+    const std::size_t ranges = parallel() ? static_cast<std::size_t>(threads_) : 1;
+    const auto cost = [&](std::size_t i) { return static_cast<double>(L.pair_offsets[i]) + 0.5 * static_cast<double>(i); };
+    row_begin_.assign(ranges + 1, ns);
+    row_begin_[0] = 0;
+    for (std::size_t r = 1; r < ranges; ++r) {
+        const double target = cost(ns) * static_cast<double>(r) / static_cast<double>(ranges);
+        std::size_t lo = row_begin_[r - 1], hi = ns;  // first row with cost >= target
+        while (lo < hi) {
+            const std::size_t mid = lo + (hi - lo) / 2;
+            if (cost(mid) < target)
+                lo = mid + 1;
+            else
+                hi = mid;
+        }
+        row_begin_[r] = lo;
+    }
+    // Cross pairs: second body in a later range. Listed in pair order; each range's incoming ones
+    // in pair order too (so that every particle sums its contacts in pair order, whatever the split).
+    cross_.clear();
+    cross_in_offsets_.assign(ranges + 1, 0);
+    if (ranges > 1) {
+        for (std::size_t r = 0; r < ranges; ++r)
+            for (std::size_t i = row_begin_[r]; i < row_begin_[r + 1]; ++i)
+                for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k)
+                    if (L.pair_j[k] >= row_begin_[r + 1]) {
+                        cross_.push_back({static_cast<std::uint32_t>(i), k});
+                        const auto to = std::upper_bound(row_begin_.begin(), row_begin_.end(), L.pair_j[k]) - row_begin_.begin() - 1;
+                        ++cross_in_offsets_[static_cast<std::size_t>(to) + 1];
+                    }
+        for (std::size_t r = 0; r < ranges; ++r) cross_in_offsets_[r + 1] += cross_in_offsets_[r];
+        cross_in_.resize(cross_.size());
+        std::vector<std::uint32_t>& next = cross_fill_;
+        next.assign(cross_in_offsets_.begin(), cross_in_offsets_.end() - 1);
+        for (std::size_t c = 0; c < cross_.size(); ++c) {
+            const ParticleIndex j = L.pair_j[cross_[c].k];
+            const auto to = std::upper_bound(row_begin_.begin(), row_begin_.end(), j) - row_begin_.begin() - 1;
+            cross_in_[next[static_cast<std::size_t>(to)]++] = static_cast<std::uint32_t>(c);
+        }
+    } else {
+        cross_in_.clear();
+    }
+    cross_out_.resize(kSlot * cross_.size());
+}
+
+NeighborLists::Displacement Solver::initial_integrate()
 {
     Particles& p = particles_;
     const auto n = static_cast<std::int64_t>(p.size());
-    double* v = p.velocity_m_s.data();
-    double* w = p.angular_velocity_rad_s.data();
-#pragma omp parallel for if (particles_.size() >= config_.parallel_min_particles) num_threads(threads_) schedule(static)
-    for (std::int64_t i = 0; i < n; ++i) half_kick(i, p, 0.5 * config_.dt_s, config_.gravity_m_s2, v, w);
+    const auto ns = static_cast<std::int64_t>(lists_.small_count());
+    const double dt = config_.dt_s;
+    double* x = p.position_m.data();
+    const double* v = p.velocity_m_s.data();
+    const double* ref = lists_.reference_positions();
+    const HalfKick kick(p, dt, config_.gravity_m_s2);
+    double small = 0.0;
+    bool bad = false;
+    // Kick, drift, and the displacement since the last rebuild, in one pass.
+#pragma omp parallel for if (parallel()) num_threads(threads_) schedule(static) reduction(max : small) reduction(|| : bad)
+    for (std::int64_t ii = 0; ii < n; ++ii) {
+        const auto i = static_cast<std::size_t>(ii);
+        kick(i);
+        for (int d = 0; d < 3; ++d) x[3 * i + d] += dt * v[3 * i + d];
+        if (ii < ns) {
+            const double d0 = x[3 * i] - ref[3 * i], d1 = x[3 * i + 1] - ref[3 * i + 1], d2 = x[3 * i + 2] - ref[3 * i + 2];
+            const double d2sum = d0 * d0 + d1 * d1 + d2 * d2;
+            if (!std::isfinite(d2sum)) bad = true;
+            small = std::max(small, d2sum);
+        }
+    }
+    NeighborLists::Displacement d{small, 0.0, !bad};
+    for (std::size_t i = lists_.small_count(); i < p.size(); ++i) {
+        double d2sum = 0.0;
+        for (int k = 0; k < 3; ++k) d2sum += (x[3 * i + k] - ref[3 * i + k]) * (x[3 * i + k] - ref[3 * i + k]);
+        if (!std::isfinite(d2sum)) d.finite = false;
+        d.large_m2 = std::max(d.large_m2, d2sum);
+    }
+    return d;
 }
 
 void Solver::step(std::uint64_t n)
@@ -190,8 +273,7 @@ void Solver::step(std::uint64_t n)
     if (dirty_) setup();
     const double half_skin2 = 0.25 * lists_.skin_m() * lists_.skin_m();
     for (std::uint64_t s = 0; s < n; ++s) {
-        initial_integrate();
-        const NeighborLists::Displacement d = lists_.max_displacement(particles_, threads_);
+        const NeighborLists::Displacement d = initial_integrate();
         if (!d.finite) fail("non-finite position (NaN or inf)");
         // Lists are rebuilt at skin/2, so more than 10 skins since the last rebuild means one step
         // moved a particle by over 9.5 skins: no physical DEM state does that.
@@ -200,11 +282,10 @@ void Solver::step(std::uint64_t n)
             fail("a particle moved " + fmt("%.3g", std::sqrt(std::max(d.small_m2, d.large_m2))) +
                  " m in one step (speed above " + fmt("%.3g", 9.5 * lists_.skin_m() / config_.dt_s) + " m/s)");
         if (d.small_m2 > half_skin2)
-            lists_.rebuild(particles_, config_.walls, threads_);
+            rebuild_lists();
         else if (d.large_m2 > half_skin2)
             lists_.rebuild_large(particles_);
-        compute_forces(true);
-        final_integrate();
+        compute_forces(true);  // and the second half kick
         ++step_;
         time_s_ += config_.dt_s;
         if (step_ % static_cast<std::uint64_t>(config_.stability.check_interval_steps) == 0) check_stability();
@@ -215,151 +296,264 @@ void Solver::step(std::uint64_t n)
     }
 }
 
-void Solver::compute_forces(bool update_history)
+void Solver::compute_forces(bool step)
 {
-    pair_out_.resize(kOut * lists_.pair_j.size());
-    large_out_.resize(kOut * lists_.large_j.size());
+    large_out_.resize(kSlot * lists_.large_j.size());
     switch (config_.rolling_model) {
-        case RollingModel::None: compute_forces_t<RollingModel::None>(update_history); break;
-        case RollingModel::Cdt: compute_forces_t<RollingModel::Cdt>(update_history); break;
-        case RollingModel::Epsd2: compute_forces_t<RollingModel::Epsd2>(update_history); break;
+        case RollingModel::None:
+            step ? compute_forces_t<RollingModel::None, true>() : compute_forces_t<RollingModel::None, false>();
+            break;
+        case RollingModel::Cdt:
+            step ? compute_forces_t<RollingModel::Cdt, true>() : compute_forces_t<RollingModel::Cdt, false>();
+            break;
+        case RollingModel::Epsd2:
+            step ? compute_forces_t<RollingModel::Epsd2, true>() : compute_forces_t<RollingModel::Epsd2, false>();
+            break;
     }
 }
 
-template <RollingModel kRolling>
-void Solver::compute_forces_t(bool update_history)
+// Order of the sums, the same for any split into ranges (so for any thread count): a particle's
+// force and torque start at zero, then take the large particles' contacts (list order), then its
+// pairs as the second body (pair order: cross pairs from earlier ranges come first), then its own
+// row (pair order), then its walls. Large particles: their list entries in order, then walls.
+template <RollingModel kRolling, bool kStep>
+void Solver::compute_forces_t()
 {
+    constexpr int kWidth = history_width(kRolling);
     Particles& p = particles_;
     NeighborLists& L = lists_;
-    const ContactTable& table = config_.contacts;
-    const int width = L.history_width();
+    const PairParams* params = config_.contacts.params_data();
+    const std::size_t n_types = config_.contacts.type_count();
     const double dt = config_.dt_s;
+    const HalfKick kick(p, dt, config_.gravity_m_s2);
     const double* x = p.position_m.data();
-    const double* v = p.velocity_m_s.data();
-    const double* w = p.angular_velocity_rad_s.data();
+    double* v = p.velocity_m_s.data();
+    double* w = p.angular_velocity_rad_s.data();
+    double* f = p.force_n.data();
+    double* t = p.torque_n_m.data();
     const double* rad = p.radius_m.data();
     const double* mass = p.mass_kg.data();
     const TypeId* type = p.type.data();
-    const auto n = static_cast<std::int64_t>(p.size());
-    const auto ns = static_cast<std::int64_t>(L.small_count());
+    const std::size_t ns = L.small_count();
 
-    // One pair -> its own slot of `out`; the history is updated in place.
-    auto pair = [&](std::size_t i, std::size_t j, double* hist, double* out) {
-        const double d0 = x[3 * i] - x[3 * j], d1 = x[3 * i + 1] - x[3 * j + 1], d2 = x[3 * i + 2] - x[3 * j + 2];
-        const double r2 = d0 * d0 + d1 * d1 + d2 * d2;
-        const double rsum = rad[i] + rad[j];
-        if (r2 >= rsum * rsum) {  // not touching: LIGGGHTS resets the history
-            for (int k = 0; k < width; ++k) hist[k] = 0.0;
-            for (int k = 0; k < kOut; ++k) out[k] = 0.0;
-            return;
+    // The first body of a pair, read once per row.
+    struct Body {
+        double x[3], v[3], w[3], r, m;
+        const PairParams* params;  // its row of the pair table
+    };
+    auto body = [&](std::size_t i) {
+        Body b;
+        for (int d = 0; d < 3; ++d) {
+            b.x[d] = x[3 * i + d];
+            b.v[d] = v[3 * i + d];
+            b.w[d] = w[3 * i + d];
         }
+        b.r = rad[i];
+        b.m = mass[i];
+        b.params = params + type[i] * n_types;
+        return b;
+    };
+    // The contact law for a touching pair, from its centre offset d = x_i - x_j and r2 = |d|^2.
+    auto contact = [&](const Body& bi, std::size_t j, const double* dv, double r2, double* hist,
+                       detail::ContactOutput& o) __attribute__((always_inline)) {
+        const double rj = rad[j];
+        const double rsum = bi.r + rj;
         const double r = std::sqrt(r2);
         const double inv_r = 1.0 / r;
         detail::ContactInput c;
-        c.en[0] = d0 * inv_r;
-        c.en[1] = d1 * inv_r;
-        c.en[2] = d2 * inv_r;
+        c.en[0] = dv[0] * inv_r;
+        c.en[1] = dv[1] * inv_r;
+        c.en[2] = dv[2] * inv_r;
         c.r = r;
         c.deltan = rsum - r;
-        for (int k = 0; k < 3; ++k) c.vr[k] = v[3 * i + k] - v[3 * j + k];
-        c.wi = w + 3 * i;
-        c.wj = w + 3 * j;
-        c.ri = rad[i];
-        c.rj = rad[j];
-        c.meff = mass[i] * mass[j] / (mass[i] + mass[j]);
-        detail::ContactOutput o;
-        detail::hertz_mindlin<kRolling, false>(table.params(type[i], type[j]), c, hist, dt, update_history, o);
         for (int k = 0; k < 3; ++k) {
-            out[k] = o.f[k];
-            out[3 + k] = o.ti[k];
-            out[6 + k] = o.tj[k];
+            c.vr[k] = bi.v[k] - v[3 * j + k];
+            c.wi[k] = bi.w[k];
+            c.wj[k] = w[3 * j + k];
+        }
+        c.ri = bi.r;
+        c.rj = rj;
+        const double mj = mass[j];
+        c.meff = bi.m * mj / (bi.m + mj);
+        detail::hertz_mindlin<kRolling, false, kStep>(bi.params[type[j]], c, hist, dt, o);
+    };
+    // One pair: false (and its history cleared) when not touching, as LIGGGHTS resets it.
+    auto pair = [&](const Body& bi, std::size_t j, double* hist, detail::ContactOutput& o) __attribute__((always_inline)) {
+        const double dv[3] = {bi.x[0] - x[3 * j], bi.x[1] - x[3 * j + 1], bi.x[2] - x[3 * j + 2]};
+        const double r2 = dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2];
+        const double rsum = bi.r + rad[j];
+        if (r2 >= rsum * rsum) {
+            for (int k = 0; k < kWidth; ++k) hist[k] = 0.0;
+            return false;
+        }
+        contact(bi, j, dv, r2, hist, o);
+        return true;
+    };
+    // A pair into a slot: force on i, torque on i, torque on j, touching flag.
+    auto pair_to_slot = [&](std::size_t i, std::size_t j, double* hist, double* out) {
+        detail::ContactOutput o;
+        const bool touching = pair(body(i), j, hist, o);
+        for (int k = 0; k < 3; ++k) {
+            out[k] = touching ? o.f[k] : 0.0;
+            out[3 + k] = touching ? o.ti[k] : 0.0;
+            out[6 + k] = touching ? o.tj[k] : 0.0;
+        }
+        out[9] = touching ? 1.0 : 0.0;
+    };
+    // Wall contacts of particle i, added to fi, ti.
+    auto walls = [&](std::size_t i, double* fi, double* ti) {
+        for (std::uint32_t k = L.wall_offsets[i]; k < L.wall_offsets[i + 1]; ++k) {
+            const Wall& wall = config_.walls[L.wall_index[k]];
+            double* hist = L.wall_history.data() + static_cast<std::size_t>(kWidth) * k;
+            detail::ContactInput c;
+            const double dist = wall.distance(x + 3 * i, c.en);
+            const double deltan = rad[i] - dist;
+            if (!(deltan > 0.0)) {
+                for (int q = 0; q < kWidth; ++q) hist[q] = 0.0;
+                continue;
+            }
+            c.r = dist;
+            c.deltan = deltan;
+            for (int d = 0; d < 3; ++d) {
+                c.vr[d] = v[3 * i + d];
+                c.wi[d] = w[3 * i + d];
+                c.wj[d] = 0.0;
+            }
+            c.ri = rad[i];
+            c.rj = 0.0;
+            c.meff = mass[i];
+            detail::ContactOutput o;
+            detail::hertz_mindlin<kRolling, true, kStep>(params[type[i] * n_types + config_.walls[L.wall_index[k]].type],
+                                                         c, hist, dt, o);
+            for (int d = 0; d < 3; ++d) {
+                fi[d] += o.f[d];
+                ti[d] += o.ti[d];
+            }
         }
     };
-
-#pragma omp parallel if (particles_.size() >= config_.parallel_min_particles) num_threads(threads_)
-    {
-#pragma omp for schedule(dynamic, 256)
-        for (std::int64_t i = 0; i < ns; ++i)
-            for (std::uint32_t k = L.pair_offsets[static_cast<std::size_t>(i)]; k < L.pair_offsets[static_cast<std::size_t>(i) + 1]; ++k)
-                pair(static_cast<std::size_t>(i), L.pair_j[k], L.pair_history.data() + static_cast<std::size_t>(width) * k,
-                     pair_out_.data() + kOut * static_cast<std::size_t>(k));
-        const auto n_large_pairs = static_cast<std::int64_t>(L.large_j.size());
-#pragma omp for schedule(static)
-        for (std::int64_t k = 0; k < n_large_pairs; ++k) {
-            // Row of entry k: the slot l with large_offsets[l] <= k < large_offsets[l + 1].
-            const auto it = std::upper_bound(L.large_offsets.begin(), L.large_offsets.end(), static_cast<std::uint32_t>(k));
-            const std::size_t l = static_cast<std::size_t>(it - L.large_offsets.begin()) - 1;
-            pair(L.small_count() + l, L.large_j[static_cast<std::size_t>(k)],
-                 L.large_history.data() + static_cast<std::size_t>(width) * static_cast<std::size_t>(k),
-                 large_out_.data() + kOut * static_cast<std::size_t>(k));
+    // Range r of small particles: everything but the cross and large pairs' evaluation.
+    auto range = [&](std::size_t r) {
+        const std::size_t a = row_begin_[r], b = row_begin_[r + 1];
+        std::fill(f + 3 * a, f + 3 * b, 0.0);
+        std::fill(t + 3 * a, t + 3 * b, 0.0);
+        for (std::size_t k = 0; k < L.large_j.size(); ++k) {
+            const std::size_t j = L.large_j[k];
+            const double* o = large_out_.data() + kSlot * k;
+            if (j < a || j >= b || o[9] == 0.0) continue;
+            for (int d = 0; d < 3; ++d) {
+                f[3 * j + d] -= o[d];
+                t[3 * j + d] += o[6 + d];
+            }
         }
-        // Gather: each particle sums its slots in a fixed order, then its wall contacts.
-        double* f = p.force_n.data();
-        double* t = p.torque_n_m.data();
-#pragma omp for schedule(static)
-        for (std::int64_t ii = 0; ii < n; ++ii) {
-            const auto i = static_cast<std::size_t>(ii);
-            double fi[3] = {0.0, 0.0, 0.0}, ti[3] = {0.0, 0.0, 0.0};
-            for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k) {
-                const double* o = pair_out_.data() + kOut * static_cast<std::size_t>(k);
+        for (std::uint32_t q = cross_in_offsets_[r]; q < cross_in_offsets_[r + 1]; ++q) {
+            const std::uint32_t c = cross_in_[q];
+            const double* o = cross_out_.data() + kSlot * c;
+            if (o[9] == 0.0) continue;
+            const std::size_t j = L.pair_j[cross_[c].k];
+            for (int d = 0; d < 3; ++d) {
+                f[3 * j + d] -= o[d];
+                t[3 * j + d] += o[6 + d];
+            }
+        }
+        std::size_t next_cross = 0;  // this range's cross pairs are a contiguous run of cross_
+        if (!cross_.empty())
+            next_cross = static_cast<std::size_t>(
+                std::lower_bound(cross_.begin(), cross_.end(), a, [](const CrossPair& cp, std::size_t row) { return cp.i < row; }) -
+                cross_.begin());
+        const std::uint32_t* offsets = L.pair_offsets.data();
+        const ParticleIndex* cols = L.pair_j.data();
+        double* history = L.pair_history.data();
+        for (std::size_t i = a; i < b; ++i) {
+            double fi[3] = {f[3 * i], f[3 * i + 1], f[3 * i + 2]};
+            double ti[3] = {t[3 * i], t[3 * i + 1], t[3 * i + 2]};
+            const Body bi = body(i);
+            // Cross pairs (second body in a later range) end the row: j ascends along it.
+            std::size_t row_cross = 0;
+            while (next_cross + row_cross < cross_.size() && cross_[next_cross + row_cross].i == i) ++row_cross;
+            const std::uint32_t local_end = offsets[i + 1] - static_cast<std::uint32_t>(row_cross);
+            for (std::uint32_t k = offsets[i]; k < local_end; ++k) {
+                const std::size_t j = cols[k];
+                detail::ContactOutput o;
+                if (!pair(bi, j, history + static_cast<std::size_t>(kWidth) * k, o)) continue;
+                for (int d = 0; d < 3; ++d) {
+                    fi[d] += o.f[d];
+                    ti[d] += o.ti[d];
+                    f[3 * j + d] -= o.f[d];
+                    t[3 * j + d] += o.tj[d];
+                }
+            }
+            for (std::size_t q = 0; q < row_cross; ++q) {  // evaluated already, into their slots
+                const double* o = cross_out_.data() + kSlot * next_cross++;
+                if (o[9] == 0.0) continue;
                 for (int d = 0; d < 3; ++d) {
                     fi[d] += o[d];
                     ti[d] += o[3 + d];
                 }
             }
-            for (std::uint32_t q = L.rev_offsets[i]; q < L.rev_offsets[i + 1]; ++q) {
-                const double* o = pair_out_.data() + kOut * static_cast<std::size_t>(L.rev_pair[q]);
-                for (int d = 0; d < 3; ++d) {
-                    fi[d] -= o[d];
-                    ti[d] += o[6 + d];
-                }
-            }
-            for (std::uint32_t k = L.wall_offsets[i]; k < L.wall_offsets[i + 1]; ++k) {
-                const Wall& wall = config_.walls[L.wall_index[k]];
-                double* hist = L.wall_history.data() + static_cast<std::size_t>(width) * k;
-                detail::ContactInput c;
-                const double dist = wall.distance(x + 3 * i, c.en);
-                const double deltan = rad[i] - dist;
-                if (!(deltan > 0.0)) {
-                    for (int q = 0; q < width; ++q) hist[q] = 0.0;
-                    continue;
-                }
-                c.r = dist;
-                c.deltan = deltan;
-                for (int d = 0; d < 3; ++d) c.vr[d] = v[3 * i + d];
-                c.wi = w + 3 * i;
-                c.wj = nullptr;
-                c.ri = rad[i];
-                c.rj = 0.0;
-                c.meff = mass[i];
-                detail::ContactOutput o;
-                detail::hertz_mindlin<kRolling, true>(table.params(type[i], wall.type), c, hist, dt, update_history, o);
-                for (int d = 0; d < 3; ++d) {
-                    fi[d] += o.f[d];
-                    ti[d] += o.ti[d];
-                }
-            }
+            if (L.wall_offsets[i] != L.wall_offsets[i + 1]) walls(i, fi, ti);
             for (int d = 0; d < 3; ++d) {
                 f[3 * i + d] = fi[d];
                 t[3 * i + d] = ti[d];
             }
+            if constexpr (kStep) kick(i);  // nothing reads particle i after its row
         }
-    }
-    // Large particles' contacts, in list order (few hundred: sequential keeps the sum order fixed).
-    double* f = p.force_n.data();
-    double* t = p.torque_n_m.data();
-    for (std::size_t l = 0; l < L.large_count(); ++l) {
-        const std::size_t b = L.small_count() + l;
-        for (std::uint32_t k = L.large_offsets[l]; k < L.large_offsets[l + 1]; ++k) {
-            const double* o = large_out_.data() + kOut * static_cast<std::size_t>(k);
-            const std::size_t j = L.large_j[k];
-            for (int d = 0; d < 3; ++d) {
-                f[3 * b + d] += o[d];
-                t[3 * b + d] += o[3 + d];
-                f[3 * j + d] -= o[d];
-                t[3 * j + d] += o[6 + d];
+    };
+    // Large particles: their entries in list order, then walls; then the second half kick.
+    auto large = [&] {
+        for (std::size_t b = ns; b < p.size(); ++b)
+            for (int d = 0; d < 3; ++d) f[3 * b + d] = t[3 * b + d] = 0.0;
+        for (std::size_t l = 0; l < L.large_count(); ++l)
+            for (std::uint32_t k = L.large_offsets[l]; k < L.large_offsets[l + 1]; ++k) {
+                const double* o = large_out_.data() + kSlot * k;
+                if (o[9] == 0.0) continue;
+                const std::size_t b = ns + l, j = L.large_j[k];
+                for (int d = 0; d < 3; ++d) {
+                    f[3 * b + d] += o[d];
+                    t[3 * b + d] += o[3 + d];
+                }
+                if (j >= ns)
+                    for (int d = 0; d < 3; ++d) {
+                        f[3 * j + d] -= o[d];
+                        t[3 * j + d] += o[6 + d];
+                    }
             }
+        for (std::size_t b = ns; b < p.size(); ++b) {
+            double fi[3] = {f[3 * b], f[3 * b + 1], f[3 * b + 2]};
+            double ti[3] = {t[3 * b], t[3 * b + 1], t[3 * b + 2]};
+            walls(b, fi, ti);
+            for (int d = 0; d < 3; ++d) {
+                f[3 * b + d] = fi[d];
+                t[3 * b + d] = ti[d];
+            }
+            if constexpr (kStep) kick(b);
         }
+    };
+    const auto n_cross = static_cast<std::int64_t>(cross_.size());
+    const auto n_large = static_cast<std::int64_t>(L.large_j.size());
+    const auto n_ranges = static_cast<std::int64_t>(row_begin_.size() - 1);
+#pragma omp parallel if (parallel()) num_threads(threads_)
+    {
+        // Phase 1: pairs whose two bodies are in different ranges, and the large particles' lists.
+#pragma omp for schedule(static) nowait
+        for (std::int64_t c = 0; c < n_cross; ++c) {
+            const CrossPair& cp = cross_[static_cast<std::size_t>(c)];
+            pair_to_slot(cp.i, L.pair_j[cp.k], L.pair_history.data() + static_cast<std::size_t>(kWidth) * cp.k,
+                         cross_out_.data() + kSlot * static_cast<std::size_t>(c));
+        }
+#pragma omp for schedule(static)
+        for (std::int64_t k = 0; k < n_large; ++k) {
+            // Row of entry k: the slot l with large_offsets[l] <= k < large_offsets[l + 1].
+            const auto it = std::upper_bound(L.large_offsets.begin(), L.large_offsets.end(), static_cast<std::uint32_t>(k));
+            const std::size_t l = static_cast<std::size_t>(it - L.large_offsets.begin()) - 1;
+            pair_to_slot(ns + l, L.large_j[static_cast<std::size_t>(k)],
+                         L.large_history.data() + static_cast<std::size_t>(kWidth) * static_cast<std::size_t>(k),
+                         large_out_.data() + kSlot * static_cast<std::size_t>(k));
+        }
+        // Phase 2: each range on its own (it writes only its own particles), the large ones aside.
+#pragma omp for schedule(static) nowait
+        for (std::int64_t r = 0; r < n_ranges; ++r) range(static_cast<std::size_t>(r));
+#pragma omp single nowait
+        large();
     }
 }
 
@@ -516,7 +710,8 @@ std::size_t Solver::memory_bytes() const
     const Particles& p = particles_;
     const std::size_t n = p.size();
     const std::size_t particle_bytes = n * (15 * sizeof(double) + 4 * sizeof(double) + sizeof(TypeId) + sizeof(std::uint32_t));
-    return particle_bytes + lists_.memory_bytes() + (pair_out_.capacity() + large_out_.capacity()) * sizeof(double) +
+    return particle_bytes + lists_.memory_bytes() + (cross_out_.capacity() + large_out_.capacity()) * sizeof(double) +
+           cross_.capacity() * sizeof(CrossPair) + (cross_in_.capacity() + cross_fill_.capacity()) * sizeof(std::uint32_t) +
            (row_energy_.capacity() + row_ratio_.capacity()) * sizeof(double);
 }
 

@@ -109,11 +109,15 @@ public:
 
 private:
     void setup();
-    void initial_integrate();
-    void final_integrate();
-    void compute_forces(bool update_history);
-    template <RollingModel kRolling>
-    void compute_forces_t(bool update_history);
+    bool parallel() const;
+    void rebuild_lists();
+    void partition_rows();
+    /// First half kick and drift; returns the largest displacement since the last rebuild.
+    NeighborLists::Displacement initial_integrate();
+    /// Forces and torques; `step`: also updates the contact history and gives the second half kick.
+    void compute_forces(bool step);
+    template <RollingModel kRolling, bool kStep>
+    void compute_forces_t();
     void check_stability();
     [[noreturn]] void fail(const std::string& cause) const;
     struct Measure {
@@ -131,8 +135,21 @@ private:
     std::uint64_t step_ = 0;
     bool dirty_ = true;
     std::size_t lists_initialized_for_ = static_cast<std::size_t>(-1);
-    std::vector<double> pair_out_;   ///< 9 per pair: force on i, torque on i, torque on j
-    std::vector<double> large_out_;  ///< 9 per large-list entry
+    // Force schedule, redone at every full rebuild: the small particles are split into ranges of
+    // rows [row_begin_[r], row_begin_[r + 1]), one per thread; a range writes only its own
+    // particles. Pairs whose second body lies in a later range ("cross" pairs) are evaluated first
+    // into slots (kSlot doubles: force on i, torque on i, torque on j, touching flag).
+    static constexpr std::size_t kSlot = 10;
+    struct CrossPair {
+        std::uint32_t i, k;  ///< row and pair index
+    };
+    std::vector<std::size_t> row_begin_;
+    std::vector<CrossPair> cross_;                 ///< in pair order
+    std::vector<std::uint32_t> cross_in_offsets_;  ///< per range: [off[r], off[r + 1]) of cross_in_
+    std::vector<std::uint32_t> cross_in_;          ///< cross_ indices whose j is in range r, in pair order
+    std::vector<std::uint32_t> cross_fill_;        ///< scratch
+    std::vector<double> cross_out_;                ///< kSlot per cross pair
+    std::vector<double> large_out_;                ///< kSlot per large-list entry
     mutable std::vector<double> row_energy_, row_ratio_;
     Callback callback_;
     std::uint64_t callback_every_ = 1;

@@ -18,8 +18,8 @@ struct ContactInput {
     double r;          ///< centre distance (wall: centre to wall surface), in m
     double deltan;     ///< overlap, > 0, in m
     double vr[3];      ///< v_i - v_j (wall: v_i), in m/s
-    const double* wi;  ///< omega_i
-    const double* wj;  ///< omega_j (wall: nullptr)
+    double wi[3];      ///< omega_i
+    double wj[3];      ///< omega_j (wall: unused)
     double ri, rj;     ///< radii (wall: rj unused)
     double meff;       ///< m* (wall: m_i)
 };
@@ -34,11 +34,13 @@ struct ContactOutput {
 inline double dot3(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 /// Evaluates the contact law and updates `hist` (3 shear values, then 3 rolling-torque values for
-/// EPSD2) when `update_history`. `kWall`: j is a wall (R* = R_i, rolling velocity from wr).
-template <RollingModel kRolling, bool kWall>
-inline void hertz_mindlin(const PairParams& p, const ContactInput& c, double* hist, double dt,
-                          bool update_history, ContactOutput& out)
+/// EPSD2) when `kUpdate`. `kWall`: j is a wall (R* = R_i, rolling velocity from wr). Always inlined
+/// into the solver's loops, so that the input and output stay in registers.
+template <RollingModel kRolling, bool kWall, bool kUpdate>
+[[gnu::always_inline]] inline void hertz_mindlin(const PairParams& p, const ContactInput& c, double* hist,
+                                                 double dt, ContactOutput& out)
 {
+    constexpr bool update_history = kUpdate;
     const double* en = c.en;
     const double vn = dot3(c.vr, en);
     const double vt[3] = {c.vr[0] - vn * en[0], c.vr[1] - vn * en[1], c.vr[2] - vn * en[2]};
@@ -61,17 +63,18 @@ inline void hertz_mindlin(const PairParams& p, const ContactInput& c, double* hi
     // Normal: Hertz spring-dashpot (5.3).
     const double reff = kWall ? c.ri : c.ri * c.rj / (c.ri + c.rj);
     const double sqrtval = std::sqrt(reff * c.deltan);
-    const double sn = 2.0 * p.youngs_eff_pa * sqrtval;
-    const double st = 8.0 * p.shear_eff_pa * sqrtval;
-    const double kn = 4.0 / 3.0 * p.youngs_eff_pa * sqrtval;
+    const double sn = p.sn_factor * sqrtval;  // 2 E* sqrt(R* deltan)
+    const double st = p.st_factor * sqrtval;  // 8 G* sqrt(R* deltan)
+    const double kn = p.kn_factor * sqrtval;  // 4/3 E* sqrt(R* deltan)
     const double kt = st;
     const double gamman = p.damping_factor * std::sqrt(sn * c.meff);
     const double gammat = p.damping_factor * std::sqrt(st * c.meff);
     const double fn = kn * c.deltan - gamman * vn;
 
-    // Tangential: history spring, projected on the contact plane, Coulomb cap (5.4).
-    double* shear = hist;
-    if (update_history) {
+    // Tangential: history spring, projected on the contact plane, Coulomb cap (5.4). The history
+    // is read into registers and written back at the end.
+    double shear[3] = {hist[0], hist[1], hist[2]};
+    if constexpr (update_history) {
         shear[0] += vtr[0] * dt;
         shear[1] += vtr[1] * dt;
         shear[2] += vtr[2] * dt;
@@ -89,7 +92,7 @@ inline void hertz_mindlin(const PairParams& p, const ContactInput& c, double* hi
             const double ratio = ft_friction / ft_shear;
             for (int d = 0; d < 3; ++d) {
                 ft[d] *= ratio;
-                if (update_history) shear[d] = -ft[d] / kt;
+                if constexpr (update_history) shear[d] = -ft[d] / kt;
             }
         } else {
             ft[0] = ft[1] = ft[2] = 0.0;
@@ -98,6 +101,12 @@ inline void hertz_mindlin(const PairParams& p, const ContactInput& c, double* hi
         ft[0] -= gammat * vtr[0];
         ft[1] -= gammat * vtr[1];
         ft[2] -= gammat * vtr[2];
+    }
+
+    if constexpr (update_history) {
+        hist[0] = shear[0];
+        hist[1] = shear[1];
+        hist[2] = shear[2];
     }
 
     out.f[0] = fn * en[0] + ft[0];
@@ -137,16 +146,16 @@ inline void hertz_mindlin(const PairParams& p, const ContactInput& c, double* hi
         } else {  // Epsd2: incremental spring kr = kt R*^2, capped at mu_r R* |Fn|, no dashpot.
             const double wn = dot3(wrel, en);
             const double kr_dt = kt * reff * reff * dt;
-            double* mr_old = hist + 3;
-            for (int d = 0; d < 3; ++d) mr[d] = mr_old[d] + (update_history ? kr_dt * (wrel[d] - wn * en[d]) : 0.0);
+            const double mr_old[3] = {hist[3], hist[4], hist[5]};
+            for (int d = 0; d < 3; ++d) mr[d] = update_history ? mr_old[d] + kr_dt * (wrel[d] - wn * en[d]) : mr_old[d];
             const double mag = std::sqrt(dot3(mr, mr));
             const double cap = std::fabs(fn) * reff * p.rolling_friction;
             if (mag > cap) {
                 const double factor = cap / mag;
                 for (int d = 0; d < 3; ++d) mr[d] *= factor;
             }
-            if (update_history)
-                for (int d = 0; d < 3; ++d) mr_old[d] = mr[d];
+            if constexpr (update_history)
+                for (int d = 0; d < 3; ++d) hist[3 + d] = mr[d];
         }
         for (int d = 0; d < 3; ++d) {
             out.ti[d] -= mr[d];
