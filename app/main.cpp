@@ -2,8 +2,11 @@
 // The `cratersim` command line: registers the subcommands and maps errors to exit codes
 // (0 success, 1 failure, 2 bad input). Errors go to stderr as `cratersim: error: ...`.
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <string>
+
+#include <unistd.h>
 
 #include "app/command.h"
 #include "core/errors.h"
@@ -17,11 +20,24 @@ constexpr int kExitBadInput = 2;
 
 void print_error(const std::string& message) { std::fprintf(stderr, "cratersim: error: %s\n", message.c_str()); }
 
+/// OpenMP threads that wait at a barrier sleep rather than spin, unless the user chose otherwise.
+/// On a machine shared with other jobs a spinning thread takes the core from the thread it waits
+/// for (measured: 2 threads on the 100k-grain bench, load 5.5 on 2 cores: 4e6 particle-steps/s
+/// spinning, 8e6 sleeping); on an idle machine the cost is a few microseconds per barrier. libgomp
+/// reads the setting only at start-up, hence the re-execution (once: the variable is then set).
+void prefer_passive_openmp_wait(char** argv)
+{
+    if (std::getenv("OMP_WAIT_POLICY") != nullptr) return;
+    if (setenv("OMP_WAIT_POLICY", "passive", 0) != 0 || std::getenv("OMP_WAIT_POLICY") == nullptr) return;
+    execv("/proc/self/exe", argv);  // returns only on failure: carry on as we are
+}
+
 }  // namespace
 
 int main(int argc, char** argv)
 {
     using namespace cratersim;
+    prefer_passive_openmp_wait(argv);
     CLI::App cli{"cratersim: impact cratering in granular media (DEM, crater morphology, rendering).\n"
                  "Without a subcommand, runs the main job on the embedded default scene.",
                  "cratersim"};

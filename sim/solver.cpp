@@ -188,8 +188,11 @@ void Solver::partition_rows()
 {
     const NeighborLists& L = lists_;
     const std::size_t ns = L.small_count();
-    // Ranges of about equal work (a pair counts as much as two particles' integration).
-    const std::size_t ranges = parallel() ? static_cast<std::size_t>(threads_) : 1;
+    // Ranges of about equal work (a pair counts as much as two particles' integration), several per
+    // thread and handed out dynamically: a thread descheduled by other load holds up one range, not
+    // a whole share. More ranges mean more cross pairs (about 10 % of the pairs at 16 ranges on the
+    // 100k-grain bed). The results do not depend on the number of ranges.
+    const std::size_t ranges = parallel() ? kRangesPerThread * static_cast<std::size_t>(threads_) : 1;
     const auto cost = [&](std::size_t i) { return static_cast<double>(L.pair_offsets[i]) + 0.5 * static_cast<double>(i); };
     row_begin_.assign(ranges + 1, ns);
     row_begin_[0] = 0;
@@ -246,7 +249,7 @@ NeighborLists::Displacement Solver::initial_integrate()
     double small = 0.0;
     bool bad = false;
     // Kick, drift, and the displacement since the last rebuild, in one pass.
-#pragma omp parallel for if (parallel()) num_threads(threads_) schedule(static) reduction(max : small) reduction(|| : bad)
+#pragma omp parallel for if (parallel()) num_threads(threads_) schedule(dynamic, 4096) reduction(max : small) reduction(|| : bad)
     for (std::int64_t ii = 0; ii < n; ++ii) {
         const auto i = static_cast<std::size_t>(ii);
         kick(i);
@@ -534,7 +537,7 @@ void Solver::compute_forces_t()
 #pragma omp parallel if (parallel()) num_threads(threads_)
     {
         // Phase 1: pairs whose two bodies are in different ranges, and the large particles' lists.
-#pragma omp for schedule(static) nowait
+#pragma omp for schedule(dynamic, 1024) nowait
         for (std::int64_t c = 0; c < n_cross; ++c) {
             const CrossPair& cp = cross_[static_cast<std::size_t>(c)];
             pair_to_slot(cp.i, L.pair_j[cp.k], L.pair_history.data() + static_cast<std::size_t>(kWidth) * cp.k,
@@ -550,7 +553,7 @@ void Solver::compute_forces_t()
                          large_out_.data() + kSlot * static_cast<std::size_t>(k));
         }
         // Phase 2: each range on its own (it writes only its own particles), the large ones aside.
-#pragma omp for schedule(static) nowait
+#pragma omp for schedule(dynamic, 1) nowait
         for (std::int64_t r = 0; r < n_ranges; ++r) range(static_cast<std::size_t>(r));
 #pragma omp single nowait
         large();

@@ -140,6 +140,7 @@ private:
     // particles. Pairs whose second body lies in a later range ("cross" pairs) are evaluated first
     // into slots (kSlot doubles: force on i, torque on i, torque on j, touching flag).
     static constexpr std::size_t kSlot = 10;
+    static constexpr std::size_t kRangesPerThread = 8;
     struct CrossPair {
         std::uint32_t i, k;  ///< row and pair index
     };
