@@ -293,8 +293,8 @@ TEST(SceneDerived, DimensionlessGroups)
     EXPECT_EQ(d.spin_rad_s, (Vec3{0.0, 900.0, 0.0}));
     EXPECT_EQ(d.spin_sense.rfind("clockwise seen from above", 0), 0u) << d.spin_sense;
     EXPECT_NEAR(d.dt_over_rayleigh, 2e-6 / d.rayleigh_time_grain_s, 1e-15);
-    // Uehara et al. with mu_rep = tan 30 deg and H = h.
-    const double mu = std::tan(std::numbers::pi / 6);
+    // Uehara et al. with mu_rep = tan(the scene's angle of repose) and H = h.
+    const double mu = std::tan(s.bed.repose_angle_deg * std::numbers::pi / 180.0);
     EXPECT_NEAR(d.uehara_crater_diameter_m,
                 0.9 * std::pow(7865.0 / (2600.0 * mu * mu), 0.25) * std::pow(0.025, 0.75) *
                     std::pow(25.0 / (2 * 9.81), 0.25),

@@ -2,10 +2,13 @@
 // Long physics checks (ctest label `physics`): dt stability sweep on a packed bed, energy drift of
 // an elastic frictionless box, angle of repose of a poured heap. Each states its tolerance first.
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <map>
+#include <numeric>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -153,57 +156,196 @@ TEST(Energy, ElasticFrictionlessBoxDriftsLessThanPointOnePercent)
     EXPECT_LT(worst, kEnergyDriftTol);
 }
 
-// Disabled: a collapsing lattice column on a flat floor spreads to about 8 degrees (2000 grains, rough
-// floor) or to a monolayer (paper wall coefficients); a pouring protocol (narrow stream) is needed for
-// a repose angle. Kept compiling so that it runs with --gtest_also_run_disabled_tests.
-TEST(Heap, DISABLED_PouredHeapAngleOfReposeWithPaperCoefficients)
+/// A diameter drawn from the scene's number-weighted distribution.
+double draw_diameter(const GrainSpec& g, SplitMix64& rng)
+{
+    const double total = std::accumulate(g.number_weights.begin(), g.number_weights.end(), 0.0);
+    return g.diameters_m[draw_weighted(g.number_weights, total, rng)];
+}
+
+/// Least-squares slope of y(x).
+double fitted_slope(const std::vector<std::pair<double, double>>& xy)
+{
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    const auto m = static_cast<double>(xy.size());
+    for (const auto& [x, y] : xy) {
+        sx += x;
+        sy += y;
+        sxx += x * x;
+        sxy += x * y;
+    }
+    return (m * sxy - sx * sy) / (m * sxx - sx * sx);
+}
+
+/// Surface profile of a heap around the y axis: the top-surface height (elevation of the highest
+/// grain top) in each radial bin and azimuthal sector.
+struct HeapProfile {
+    static constexpr int kSectors = 8;
+    double bin_m = 0.0;
+    std::vector<std::array<double, kSectors>> top;  ///< [bin][sector]; NaN where empty
+
+    HeapProfile(const Particles& p, double bin, double r_max_m) : bin_m(bin)
+    {
+        top.assign(static_cast<std::size_t>(r_max_m / bin_m) + 1, {});
+        for (auto& b : top) b.fill(std::nan(""));
+        for (std::size_t i = 0; i < p.size(); ++i) {
+            if (p.fixed(i)) continue;
+            const auto c = static_cast<Eigen::Index>(i);
+            const double x = p.position_m(0, c), z = p.position_m(2, c);
+            const auto k = static_cast<std::size_t>(std::hypot(x, z) / bin_m);
+            if (k >= top.size()) continue;
+            const int s = std::min(kSectors - 1, static_cast<int>((std::atan2(z, x) + M_PI) / (2 * M_PI) * kSectors));
+            double& t = top[k][static_cast<std::size_t>(s)];
+            const double h = -p.position_m(1, c) + p.radius_m[i];
+            if (!(t >= h)) t = h;
+        }
+    }
+    /// Median over the sectors of bin k (NaN if fewer than half the sectors hold a grain).
+    double median(std::size_t k) const
+    {
+        std::vector<double> v;
+        for (double t : top[k])
+            if (!std::isnan(t)) v.push_back(t);
+        if (2 * v.size() < kSectors) return std::nan("");
+        std::sort(v.begin(), v.end());
+        return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+    }
+    /// Angle of the flank, in degrees: fit of h(r) over the bins outside the apex (beyond the bin of
+    /// the highest point) whose height lies between `lo` and `hi` (fractions of the way from
+    /// `base_m` to the apex), which leaves out the rounded apex and the toe. `sector` < 0: the
+    /// median profile; else that sector's own profile.
+    double flank_angle_deg(double base_m, double lo, double hi, int sector, int* bins_used = nullptr) const
+    {
+        auto h_of = [&](std::size_t k) { return sector < 0 ? median(k) : top[k][static_cast<std::size_t>(sector)]; };
+        double apex = base_m;
+        std::size_t k_apex = 0;
+        for (std::size_t k = 0; k < top.size(); ++k)
+            if (h_of(k) > apex) {
+                apex = h_of(k);
+                k_apex = k;
+            }
+        std::vector<std::pair<double, double>> xy;
+        for (std::size_t k = k_apex + 1; k < top.size(); ++k) {
+            const double h = h_of(k);
+            if (std::isnan(h) || h < base_m + lo * (apex - base_m) || h > base_m + hi * (apex - base_m)) continue;
+            xy.emplace_back((static_cast<double>(k) + 0.5) * bin_m, h);
+        }
+        if (bins_used) *bins_used = static_cast<int>(xy.size());
+        if (xy.size() < 3) return std::nan("");
+        return std::atan(-fitted_slope(xy)) * 180.0 / M_PI;
+    }
+};
+
+// Angle of repose of a poured heap with the paper's materials, size distribution and grain-grain
+// coefficients (mu = 0.52, EPSD2 with mu_r = 0.3). Protocol:
+// - Base: one layer of grains of the paper's sizes on a hexagonal lattice, fixed (glued) on the
+//   floor: the standard rough base. The paper's grain-wall coefficients (mu_r = 0.05) on a flat
+//   floor let the bottom layer roll away and spread the heap (the flat floor measures the floor,
+//   not the grains); a rough base holds the bottom layer by interlocking, as sand glued to a plate.
+// - Pouring: grains inserted a few at a time, in a narrow orifice (2 grain diameters wide) a few
+//   diameters above the current heap top on the axis, falling onto the apex at under 1 m/s, until
+//   `kPoured` grains; then the heap is left to come to rest.
+// - Measurement: top-surface height of the grains in 1.5 mm radial bins and 8 azimuthal sectors,
+//   the median over sectors per bin, and a straight-line fit of h(r) over the flank: outside the
+//   apex, between 20 % and 80 % of the height above the base (apex and toe left out). Bins inside
+//   the apex radius must stay out of the fit: a low median there (few grains at the very top)
+//   flattened it to 19-20 degrees in 2 of 3 runs; beyond the apex the fit gives 35-36 degrees in
+//   all three (and a Theil-Sen fit agrees within 0.5 degree).
+TEST(Heap, PouredHeapAngleOfReposeWithPaperCoefficients)
 {
     const auto t0 = std::chrono::steady_clock::now();
-    const double dt = 4e-6;  // 0.14 T_R
-    SolverConfig c = paper_config(dt, 0.0, 1);
-    // Rough base: the floor takes the grain-grain coefficients, standing in for a layer of glued
-    // grains. With the paper's wall coefficients (mu_r = 0.05) the base layer rolls away and the
-    // heap spreads to a monolayer, which measures the floor, not the grains.
+    constexpr std::size_t kPoured = 1500;
+    constexpr double kDt = 5e-6;                // 0.17 T_R of the smallest grain
+    constexpr double kBaseRadius = 0.045;       // rough base; the heap's toe stays inside it
+    constexpr double kInsertEvery_s = 2e-3;     // an insertion event every 2 ms...
+    constexpr int kPerEvent = 6;                // ...of up to 6 grains...
+    constexpr double kOrifice = 2.5e-3;         // ...within this radius of the axis...
+    constexpr double kFallSpeed = 0.5;          // ...moving down at this speed
     const Scene scene = load_default_scene();
-    c.contacts.set(kGrainType, kWallType, scene.grain_grain);
+    const GrainSpec& sizes = scene.grains;
+    const double d_max = *std::max_element(sizes.diameters_m.begin(), sizes.diameters_m.end());
+    const double rho = scene.grain_material().density_kg_m3;
+
+    SolverConfig c = paper_config(kDt, kBaseRadius + 0.015, 1);  // floor at y = 0, a fence beyond the base
+    std::vector<Sphere> base;
+    SplitMix64 rng(7);
+    const double pitch = 1.03 * d_max;  // base grains do not touch each other
+    for (int row = -40; row <= 40; ++row)
+        for (int col = -40; col <= 40; ++col) {
+            const double x = (col + 0.5 * (row & 1)) * pitch, z = row * pitch * std::sqrt(3.0) / 2.0;
+            if (std::hypot(x, z) > kBaseRadius) continue;
+            const double r = 0.5 * draw_diameter(sizes, rng);
+            Sphere g{{x, -r, z}, Vector3d::Zero(), Vector3d::Zero(), r, rho, kGrainType};
+            g.fixed = true;
+            base.push_back(g);
+        }
+    const double base_top = d_max;  // elevation of the base's highest grain tops, at most
     Particles p;
-    p.append(lattice_packing(paper_packing(0.015, 2000, 21)));
+    p.append(base);
     Solver s(c, p);
-    const SettleResult r = settle(s, 1e-9, 1.5, 2500);
+    const std::size_t n_base = base.size();
+
+    // Elevation of the heap top near the axis (the base before any grain lands).
+    auto heap_top = [&](const Particles& q) {
+        double top = base_top;
+        for (std::size_t i = 0; i < q.size(); ++i) {
+            const auto k = static_cast<Eigen::Index>(i);
+            if (q.fixed(i) || std::hypot(q.position_m(0, k), q.position_m(2, k)) > 2.0 * d_max) continue;
+            if (q.velocity_m_s.col(k).norm() > 0.2) continue;  // still falling: not the heap
+            top = std::max(top, -q.position_m(1, k) + q.radius_m[i]);
+        }
+        return top;
+    };
+    std::size_t poured = 0;
+    const auto every = static_cast<std::uint64_t>(std::lround(kInsertEvery_s / kDt));
+    s.on_step(
+        [&](Solver& solver) {
+            if (poured >= kPoured) return;
+            const Particles& q = solver.particles();
+            const double y_in = -(heap_top(q) + 2.0 * d_max);  // bottom of the insertion layer (y down)
+            std::vector<Sphere> batch;
+            for (int tries = 0; tries < 40 && static_cast<int>(batch.size()) < kPerEvent && poured + batch.size() < kPoured;
+                 ++tries) {
+                const double r = 0.5 * draw_diameter(sizes, rng);
+                const double a = 2.0 * M_PI * rng.uniform(), b = (kOrifice - r > 0 ? kOrifice : r) * std::sqrt(rng.uniform());
+                const Vector3d x(b * std::cos(a), y_in - d_max * rng.uniform(), b * std::sin(a));
+                bool free = true;
+                for (std::size_t i = 0; i < q.size() && free; ++i)
+                    free = (q.position_m.col(static_cast<Eigen::Index>(i)) - x).norm() > q.radius_m[i] + r;
+                for (const Sphere& o : batch) free = free && (o.position_m - x).norm() > o.radius_m + r;
+                if (free) batch.push_back(Sphere{x, Vector3d(0, kFallSpeed, 0), Vector3d::Zero(), r, rho, kGrainType});
+            }
+            if (batch.empty()) return;
+            solver.modify_particles().append(batch);
+            poured += batch.size();
+        },
+        every);
+    while (poured < kPoured && s.time_s() < 5.0) s.step(every);
+    const double pour_s = s.time_s();
+    // Rest: mean kinetic energy of the poured grains below the scene's settling threshold.
+    s.on_step(nullptr);
+    double ke = 0.0;
+    do {
+        s.step(2000);
+        ke = s.particles().kinetic_energy_j() / static_cast<double>(s.particles().size() - n_base);
+    } while (ke > scene.bed.settle_kinetic_energy_j && s.time_s() < pour_s + 1.0);
     const Particles& q = s.particles();
-    // Heap axis: centroid in (x, z). Surface: highest grain top per radial bin.
-    Vector3d centre = Vector3d::Zero();
-    for (Eigen::Index i = 0; i < q.position_m.cols(); ++i) centre += q.position_m.col(i);
-    centre /= static_cast<double>(q.size());
-    const double bin = 2.5e-3;
-    std::map<int, double> top;
-    double peak = 0.0;
-    for (Eigen::Index i = 0; i < q.position_m.cols(); ++i) {
-        const double rho = std::hypot(q.position_m(0, i) - centre.x(), q.position_m(2, i) - centre.z());
-        const double h = -q.position_m(1, i) + q.radius_m[static_cast<std::size_t>(i)];
-        double& t = top[static_cast<int>(rho / bin)];
-        t = std::max(t, h);
-        peak = std::max(peak, h);
+    const HeapProfile profile(q, 1.5e-3, kBaseRadius);
+    int bins = 0;
+    const double angle = profile.flank_angle_deg(base_top, 0.2, 0.8, -1, &bins);
+    double lo = 90.0, hi = 0.0;
+    for (int k = 0; k < HeapProfile::kSectors; ++k) {
+        const double a = profile.flank_angle_deg(base_top, 0.2, 0.8, k);
+        if (std::isnan(a)) continue;
+        lo = std::min(lo, a);
+        hi = std::max(hi, a);
     }
-    // Fit the flank: bins whose top lies between 20 % and 80 % of the peak height.
-    double sx = 0, sy = 0, sxx = 0, sxy = 0;
-    int m = 0;
-    for (const auto& [k, h] : top) {
-        if (h < 0.2 * peak || h > 0.8 * peak) continue;
-        const double x = (k + 0.5) * bin;
-        sx += x;
-        sy += h;
-        sxx += x * x;
-        sxy += x * h;
-        ++m;
-    }
-    ASSERT_GE(m, 3);
-    const double slope = (m * sxy - sx * sy) / (m * sxx - sx * sx);
-    const double angle = std::atan(-slope) * 180.0 / M_PI;
-    std::printf("heap: %zu grains, settled %d after %.3f s simulated (KE/grain %.2e J), height %.1f mm, angle of "
-                "repose %.1f deg from %d bins; %.1f s wall\n",
-                q.size(), r.settled, r.time_s, r.kinetic_energy_per_particle_j, 1e3 * peak, angle, m, seconds_since(t0));
-    EXPECT_TRUE(r.settled);
+    std::printf("heap: %zu grains poured in %.3f s on a rough base of %zu fixed grains, at rest after %.3f s "
+                "(KE/grain %.2e J), apex %.1f mm above the base; angle of repose %.1f deg (fit over %d bins; "
+                "sectors %.1f-%.1f deg); %.1f s wall\n",
+                poured, pour_s, n_base, s.time_s() - pour_s, ke, 1e3 * (heap_top(q) - base_top), angle, bins, lo, hi,
+                seconds_since(t0));
+    EXPECT_LE(ke, scene.bed.settle_kinetic_energy_j) << "the heap did not come to rest";
     EXPECT_GE(angle, kRepose[0]);
     EXPECT_LE(angle, kRepose[1]);
 }

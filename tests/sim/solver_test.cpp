@@ -21,13 +21,19 @@ using test::basic_config;
 using test::grain;
 using Eigen::Vector3d;
 
+/// A chain of n touching grains along x, inserted in reverse x order so that a re-sort permutes them.
+Particles reversed_chain(int n)
+{
+    std::vector<Sphere> g;
+    for (int k = n - 1; k >= 0; --k) g.push_back(grain({k * 2.4e-3, 0, 0}, Vector3d::Zero()));
+    Particles p;
+    p.append(g);
+    return p;
+}
+
 TEST(NeighborLists, TangentialHistorySurvivesRebuildAndResort)
 {
-    Particles p;
-    // A chain of touching grains, inserted in reverse x order so that the re-sort permutes them.
-    std::vector<Sphere> g;
-    for (int k = 5; k >= 0; --k) g.push_back(grain({k * 2.4e-3, 0, 0}, Vector3d::Zero()));
-    p.append(g);
+    Particles p = reversed_chain(6);
     NeighborLists lists;
     lists.init(p, {0.3e-3, 2.0}, 0, 6);
     lists.rebuild(p, {}, 1);
@@ -50,10 +56,7 @@ TEST(NeighborLists, TangentialHistorySurvivesRebuildAndResort)
 
 TEST(NeighborLists, HistorySurvivesAddingParticles)
 {
-    Particles p;
-    std::vector<Sphere> g;
-    for (int k = 3; k >= 0; --k) g.push_back(grain({k * 2.4e-3, 0, 0}, Vector3d::Zero()));
-    p.append(g);
+    Particles p = reversed_chain(4);
     NeighborLists lists;
     lists.init(p, {0.3e-3, 2.0}, 1, 6);
     const std::vector<Wall> walls{Wall::plane({0, 1.2e-3, 0}, -Vector3d::UnitY(), 1)};
