@@ -6,6 +6,8 @@
 #include <exception>
 #include <string>
 
+#include <sys/auxv.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "app/command.h"
@@ -25,10 +27,17 @@ void print_error(const std::string& message) { std::fprintf(stderr, "cratersim: 
 /// for (measured: 2 threads on the 100k-grain bench, load 5.5 on 2 cores: 4e6 particle-steps/s
 /// spinning, 8e6 sleeping); on an idle machine the cost is a few microseconds per barrier. libgomp
 /// reads the setting only at start-up, hence the re-execution (once: the variable is then set).
+/// Only when the running image is the file this process was started as (not under valgrind or
+/// another loader, where /proc/self/exe is the tool).
 void prefer_passive_openmp_wait(char** argv)
 {
     if (std::getenv("OMP_WAIT_POLICY") != nullptr) return;
-    if (setenv("OMP_WAIT_POLICY", "passive", 0) != 0 || std::getenv("OMP_WAIT_POLICY") == nullptr) return;
+    const char* started_as = reinterpret_cast<const char*>(getauxval(AT_EXECFN));
+    struct stat self {}, file {};
+    if (started_as == nullptr || stat("/proc/self/exe", &self) != 0 || stat(started_as, &file) != 0 ||
+        self.st_dev != file.st_dev || self.st_ino != file.st_ino)
+        return;
+    if (setenv("OMP_WAIT_POLICY", "passive", 0) != 0) return;
     execv("/proc/self/exe", argv);  // returns only on failure: carry on as we are
 }
 
