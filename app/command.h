@@ -35,6 +35,9 @@ void add_morphology_report_command(CLI::App& cli, Registry& registry);
 /// `cratersim bench [--json] [--grains N] [--steps N] [--threads-list 1,2]` (cmd_bench.cpp).
 void add_bench_command(CLI::App& cli, Registry& registry);
 
+/// `cratersim bed SCENE [--json] [--cache-dir DIR] [--threads N]` (cmd_bed.cpp).
+void add_bed_command(CLI::App& cli, Registry& registry);
+
 /// Runs the main job on the embedded default scene: what `cratersim` does with no subcommand.
 int run_default_job();
 

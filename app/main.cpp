@@ -38,6 +38,7 @@ int main(int argc, char** argv)
     app::add_analyze_command(cli, commands);
     app::add_morphology_report_command(cli, commands);
     app::add_bench_command(cli, commands);
+    app::add_bed_command(cli, commands);
 
     try {
         cli.parse(argc, argv);

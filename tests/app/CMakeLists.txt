@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
 # The command line as a user meets it: exit codes, error lines, --help, --json, files written.
 cratersim_add_test_suite(app_tests
-  SOURCES analyze_cli_test.cpp cli_test.cpp render_cli_test.cpp
+  SOURCES analyze_cli_test.cpp bed_cli_test.cpp cli_test.cpp render_cli_test.cpp
   LIBS cratersim::core cratersim::io cratersim::morphology cratersim::render)

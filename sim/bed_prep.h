@@ -1,0 +1,141 @@
+// SPDX-License-Identifier: MIT
+// Granular bed preparation, the paper's protocol (section II): grains of the scene's size
+// distribution inserted without overlaps above the container, falling and settling under a
+// temporary grain-grain friction that sets the packing fraction, friction restored, grains above
+// h_bed deleted, a short relaxation. The packing fraction is measured in a central probe region.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/scene.h"
+#include "sim/packing.h"
+#include "sim/particles.h"
+
+namespace cratersim::sim {
+
+// ---------------------------------------------------------------------------------------------
+// Calibration: packing fraction obtained for a settling friction (datasets/calibration/).
+
+/// Rows of the calibration table, in the order of the file: settling friction -> phi measured.
+struct PackingCalibration {
+    std::vector<double> friction;
+    std::vector<double> phi;
+    std::string source;  ///< where it was read from (for messages)
+};
+
+/// Embedded path of the table (relative to datasets/).
+inline constexpr std::string_view kPackingCalibrationPath = "calibration/packing_fraction.csv";
+
+/// Parses the CSV table: `#` comment lines, a header naming the columns `settling_friction` and
+/// `phi` (others ignored), one row per friction. \throws InputError naming `name` and the line.
+PackingCalibration parse_packing_calibration(std::string_view csv, const std::string& name);
+/// The table embedded in the binary. \throws InputError when it is missing or malformed.
+PackingCalibration load_packing_calibration();
+
+/// The settling friction that gives `phi`, interpolated linearly between the table's rows (phi must
+/// be monotone in friction). \throws InputError when phi is outside the table's range.
+double settling_friction_for(const PackingCalibration& table, double phi);
+
+// ---------------------------------------------------------------------------------------------
+// Insertion
+
+/// Grains on a jittered cubic grid of cells of side cell_factor x the largest diameter inside a
+/// vertical cylinder, layer after layer upwards from the floor: one grain per cell, its centre
+/// drawn uniformly where the grain stays inside its cell, so no two grains overlap by
+/// construction (O(1) per grain, no trial and error). Sizes: exactly the requested proportions
+/// (largest remainder) in a random order. Each grain gets a random velocity of up to
+/// initial_speed_m_s per component.
+struct InsertionSpec {
+    double container_radius_m = 0.0;  ///< cylinder around the y axis
+    double floor_y_m = 0.0;           ///< bottom plane (y down): grains at y < floor
+    std::size_t grain_count = 0;
+    std::vector<double> diameters_m;
+    std::vector<double> number_weights;
+    double density_kg_m3 = 0.0;
+    TypeId type = 0;
+    std::uint64_t seed = 1;
+    double cell_factor = 1.05;
+    double initial_speed_m_s = 0.05;
+};
+
+/// Deterministic for a given spec on any platform. \throws InputError for an empty distribution or
+/// a container that holds no cell.
+std::vector<Sphere> grid_insertion(const InsertionSpec& spec);
+
+/// Exact counts per diameter for n grains (largest remainder of n x the number fractions).
+std::vector<std::size_t> exact_counts(const std::vector<double>& number_weights, std::size_t n);
+
+// ---------------------------------------------------------------------------------------------
+// The protocol
+
+/// Everything of the preparation that is not in the scene, resolved from it.
+struct BedProtocol {
+    double settling_friction = 0.0;     ///< grain-grain mu while settling
+    bool friction_from_calibration = false;
+    double dt_s = 0.0;                  ///< time step of the preparation: max(run.dt_s, 0.15 T_R)
+    std::size_t inserted_grains = 0;    ///< grains inserted (the cut removes the excess)
+    double insertion_cell_factor = 1.05;   ///< InsertionSpec::cell_factor
+    double insertion_speed_m_s = 0.05;     ///< InsertionSpec::initial_speed_m_s
+    double max_stage_time_s = 4.0;      ///< simulated time cap of each settling stage
+    double check_interval_s = 0.005;    ///< kinetic energy tested (and progress told) this often
+    double probe_margin_diameters = 3.0;  ///< probe region this many mean diameters from walls,
+                                          ///< surface and bottom
+    double profile_slab_diameters = 1.0;  ///< slab thickness of the phi profile
+    double surface_cell_diameters = 2.0;  ///< top surface: highest grain top per cell of this side
+    int version = 1;                    ///< bumped whenever the protocol's code changes its beds
+};
+
+/// Resolves the protocol: the scene's bed.settling_friction, else the calibration table's friction
+/// for bed.packing_fraction; the number of grains to insert (phi + 0.005 over the container up to
+/// h_bed + 2 d_max; the looser wall layer and surface add the margin). \throws InputError when phi is outside the calibrated range.
+BedProtocol resolve_bed_protocol(const Scene& scene, const PackingCalibration& table);
+
+/// Text of every input that determines the bed, one `key = value` line each, numbers with 17
+/// significant digits: the cache key's inputs.
+std::string bed_key_text(const Scene& scene, const BedProtocol& protocol);
+/// 64-bit FNV-1a of the text, as 16 hex digits.
+std::string bed_key_hash(const std::string& key_text);
+
+/// Measurements of a bed in its container (floor at y = floor_y_m, surface near y = 0).
+struct BedMeasurement {
+    double phi = 0.0;               ///< in the probe region, exact volumes; 0 when the region is empty
+    ProbeRegion probe;
+    std::vector<PhiSlab> profile;   ///< phi in slabs of the cylinder rho < R - margin, surface down
+    SurfaceStats surface;           ///< top surface in cells of surface_cell_diameters, rho < surface_radius
+    double max_overlap_over_diameter = 0.0;
+    std::size_t outside_container = 0;  ///< grains crossing the cylinder or the floor (> 1e-3 r)
+    double kinetic_energy_per_grain_j = 0.0;
+};
+/// Radius of the disc over which the top surface is measured: R - probe margin, at least R / 2.
+double surface_radius(const Scene& scene, const BedProtocol& protocol);
+BedMeasurement measure_bed(const Particles& grains, const Scene& scene, const BedProtocol& protocol);
+
+/// Progress of a preparation, told every check interval.
+struct BedProgress {
+    std::string phase;                ///< "settle", "restore friction", "relax"
+    double time_s = 0.0;              ///< simulated time since the start
+    double kinetic_energy_per_grain_j = 0.0;
+    std::size_t grains = 0;
+    std::size_t grains_settled = 0;   ///< grains whose own kinetic energy is below the criterion
+    double eta_s = -1.0;              ///< estimated wall time left in this phase; < 0: unknown
+};
+using BedProgressCallback = std::function<void(const BedProgress&)>;
+
+struct PreparedBed {
+    Particles grains;
+    BedMeasurement measurement;
+    std::size_t inserted_grains = 0;
+    double simulated_time_s = 0.0;
+    bool settled = false;              ///< every stage reached the kinetic-energy criterion
+    std::size_t solver_memory_bytes = 0;  ///< largest Solver::memory_bytes() during the preparation
+};
+
+/// Runs the protocol. Deterministic: same scene and protocol, same bed bit for bit, for any
+/// thread count. \throws NumericalError when the settled grains do not reach h_bed.
+PreparedBed prepare_bed(const Scene& scene, const BedProtocol& protocol, const BedProgressCallback& progress = {});
+
+}  // namespace cratersim::sim

@@ -1,0 +1,195 @@
+// SPDX-License-Identifier: MIT
+// Bed measurements: exact sphere-region volumes, packing fraction and its profile, top surface,
+// overlaps, size histogram.
+#include "sim/packing.h"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <numbers>
+#include <unordered_map>
+
+namespace cratersim::sim {
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+/// Area of the intersection of a disc of radius a whose centre is at distance c from the centre of
+/// a disc of radius R.
+double disc_overlap_area(double a, double c, double R)
+{
+    if (a <= 0.0) return 0.0;
+    if (c + a <= R) return kPi * a * a;
+    if (c >= a + R) return 0.0;
+    if (c + R <= a) return kPi * R * R;
+    const double ca = std::clamp((c * c + a * a - R * R) / (2.0 * c * a), -1.0, 1.0);
+    const double cr = std::clamp((c * c + R * R - a * a) / (2.0 * c * R), -1.0, 1.0);
+    const double k = (-c + a + R) * (c + a - R) * (c - a + R) * (c + a + R);
+    return a * a * std::acos(ca) + R * R * std::acos(cr) - 0.5 * std::sqrt(std::max(k, 0.0));
+}
+
+double simpson(const std::function<double(double)>& f, double a, double b, double fa, double fm, double fb,
+               double whole, double tol, int depth)
+{
+    const double m = 0.5 * (a + b);
+    const double lm = 0.5 * (a + m), rm = 0.5 * (m + b);
+    const double flm = f(lm), frm = f(rm);
+    const double left = (m - a) / 6.0 * (fa + 4.0 * flm + fm);
+    const double right = (b - m) / 6.0 * (fm + 4.0 * frm + fb);
+    const double delta = left + right - whole;
+    if (depth <= 0 || std::abs(delta) <= 15.0 * tol) return left + right + delta / 15.0;
+    return simpson(f, a, m, fa, flm, fm, left, 0.5 * tol, depth - 1) +
+           simpson(f, m, b, fm, frm, fb, right, 0.5 * tol, depth - 1);
+}
+
+double integrate(const std::function<double(double)>& f, double a, double b, double tol)
+{
+    if (!(b > a)) return 0.0;
+    const double fa = f(a), fb = f(b), fm = f(0.5 * (a + b));
+    const double whole = (b - a) / 6.0 * (fa + 4.0 * fm + fb);
+    return simpson(f, a, b, fa, fm, fb, whole, tol, 40);
+}
+
+}  // namespace
+
+double ProbeRegion::volume_m3() const
+{
+    if (!(radius_m > 0.0) || !(y_max_m > y_min_m)) return 0.0;
+    return kPi * radius_m * radius_m * (y_max_m - y_min_m);
+}
+
+double sphere_region_volume(const Eigen::Vector3d& x, double r, const ProbeRegion& g)
+{
+    // u: height above the sphere's centre along y; the slab keeps u in [u1, u2].
+    const double u1 = std::max(g.y_min_m - x.y(), -r), u2 = std::min(g.y_max_m - x.y(), r);
+    if (!(u2 > u1)) return 0.0;
+    const double c = std::hypot(x.x(), x.z());
+    const double R = g.radius_m;
+    if (c - r >= R) return 0.0;
+    if (c + r <= R) {  // every slice inside the cylinder: two spherical caps
+        auto prim = [r](double u) { return r * r * u - u * u * u / 3.0; };
+        return kPi * (prim(u2) - prim(u1));
+    }
+    // Slice areas change regime where a(u) = |R - c|: split there so each piece is smooth inside.
+    std::vector<double> cuts{u1, u2};
+    const double t = std::abs(R - c);
+    if (t < r) {
+        const double ub = std::sqrt(r * r - t * t);
+        for (double u : {-ub, ub})
+            if (u > u1 && u < u2) cuts.push_back(u);
+    }
+    std::sort(cuts.begin(), cuts.end());
+    const auto area = [&](double u) { return disc_overlap_area(std::sqrt(std::max(0.0, r * r - u * u)), c, R); };
+    const double tol = 1e-11 * 4.0 / 3.0 * kPi * r * r * r;
+    double v = 0.0;
+    for (std::size_t k = 0; k + 1 < cuts.size(); ++k) v += integrate(area, cuts[k], cuts[k + 1], tol);
+    return v;
+}
+
+double packing_fraction(const Eigen::Matrix3Xd& x, const std::vector<double>& r, const ProbeRegion& g)
+{
+    const double vol = g.volume_m3();
+    if (!(vol > 0.0)) return 0.0;
+    double solid = 0.0;
+    for (Eigen::Index i = 0; i < x.cols(); ++i) solid += sphere_region_volume(x.col(i), r[static_cast<std::size_t>(i)], g);
+    return solid / vol;
+}
+
+std::vector<PhiSlab> packing_profile(const Eigen::Matrix3Xd& x, const std::vector<double>& r, double radius_m,
+                                     double y_top_m, double y_bottom_m, double slab_m)
+{
+    std::vector<PhiSlab> out;
+    if (!(slab_m > 0.0) || !(y_bottom_m > y_top_m) || !(radius_m > 0.0)) return out;
+    const auto n = static_cast<std::size_t>(std::ceil((y_bottom_m - y_top_m) / slab_m - 1e-9));
+    std::vector<double> solid(n, 0.0);
+    for (Eigen::Index i = 0; i < x.cols(); ++i) {
+        const double ri = r[static_cast<std::size_t>(i)];
+        const double y = x(1, i);
+        const auto k0 = static_cast<std::ptrdiff_t>(std::floor((y - ri - y_top_m) / slab_m));
+        const auto k1 = static_cast<std::ptrdiff_t>(std::floor((y + ri - y_top_m) / slab_m));
+        for (std::ptrdiff_t k = std::max<std::ptrdiff_t>(k0, 0); k <= k1 && k < static_cast<std::ptrdiff_t>(n); ++k) {
+            const ProbeRegion g{radius_m, y_top_m + static_cast<double>(k) * slab_m,
+                                std::min(y_bottom_m, y_top_m + static_cast<double>(k + 1) * slab_m)};
+            solid[static_cast<std::size_t>(k)] += sphere_region_volume(x.col(i), ri, g);
+        }
+    }
+    for (std::size_t k = 0; k < n; ++k) {
+        const ProbeRegion g{radius_m, y_top_m + static_cast<double>(k) * slab_m,
+                            std::min(y_bottom_m, y_top_m + static_cast<double>(k + 1) * slab_m)};
+        out.push_back({g.y_min_m, g.y_max_m, solid[k] / g.volume_m3()});
+    }
+    return out;
+}
+
+SurfaceStats top_surface(const Eigen::Matrix3Xd& x, const std::vector<double>& r, double radius_m, double cell_m)
+{
+    std::unordered_map<std::int64_t, double> top;  // cell -> smallest y - r
+    if (!(radius_m > 0.0) || !(cell_m > 0.0)) return {};
+    const auto half = static_cast<std::int64_t>(std::ceil(radius_m / cell_m)) + 1;
+    for (Eigen::Index i = 0; i < x.cols(); ++i) {
+        if (std::hypot(x(0, i), x(2, i)) >= radius_m) continue;
+        const auto ix = static_cast<std::int64_t>(std::floor(x(0, i) / cell_m)) + half;
+        const auto iz = static_cast<std::int64_t>(std::floor(x(2, i) / cell_m)) + half;
+        const std::int64_t key = ix * (4 * half + 1) + iz;
+        const double t = x(1, i) - r[static_cast<std::size_t>(i)];
+        auto [it, inserted] = top.emplace(key, t);
+        if (!inserted) it->second = std::min(it->second, t);
+    }
+    SurfaceStats s;
+    s.cells = top.size();
+    if (top.empty()) return s;
+    // Sum in key order: the result must not depend on the hash table's iteration order.
+    std::vector<std::pair<std::int64_t, double>> v(top.begin(), top.end());
+    std::sort(v.begin(), v.end());
+    double sum = 0.0;
+    for (const auto& [k, t] : v) sum += t;
+    s.mean_y_m = sum / static_cast<double>(v.size());
+    double ss = 0.0;
+    for (const auto& [k, t] : v) ss += (t - s.mean_y_m) * (t - s.mean_y_m);
+    s.std_m = std::sqrt(ss / static_cast<double>(v.size()));
+    return s;
+}
+
+double max_overlap_over_diameter(const Eigen::Matrix3Xd& x, const std::vector<double>& r)
+{
+    if (x.cols() < 2) return 0.0;
+    const double cell = 2.0 * *std::max_element(r.begin(), r.end());
+    std::unordered_map<std::int64_t, std::vector<Eigen::Index>> grid;
+    const auto key = [](std::int64_t a, std::int64_t b, std::int64_t c) {
+        return (a & 0x1FFFFF) | ((b & 0x1FFFFF) << 21) | ((c & 0x1FFFFF) << 42);
+    };
+    const auto cell_of = [&](Eigen::Index i, int d) { return static_cast<std::int64_t>(std::floor(x(d, i) / cell)); };
+    for (Eigen::Index i = 0; i < x.cols(); ++i) grid[key(cell_of(i, 0), cell_of(i, 1), cell_of(i, 2))].push_back(i);
+    double worst = 0.0;
+    for (Eigen::Index i = 0; i < x.cols(); ++i) {
+        const std::int64_t cx = cell_of(i, 0), cy = cell_of(i, 1), cz = cell_of(i, 2);
+        for (std::int64_t a = -1; a <= 1; ++a)
+            for (std::int64_t b = -1; b <= 1; ++b)
+                for (std::int64_t c = -1; c <= 1; ++c) {
+                    const auto it = grid.find(key(cx + a, cy + b, cz + c));
+                    if (it == grid.end()) continue;
+                    for (const Eigen::Index j : it->second) {
+                        if (j <= i) continue;
+                        const double ri = r[static_cast<std::size_t>(i)], rj = r[static_cast<std::size_t>(j)];
+                        const double ov = ri + rj - (x.col(i) - x.col(j)).norm();
+                        if (ov > 0.0) worst = std::max(worst, ov / (2.0 * std::min(ri, rj)));
+                    }
+                }
+    }
+    return worst;
+}
+
+std::vector<std::size_t> size_histogram(const std::vector<double>& r, const std::vector<double>& d)
+{
+    std::vector<std::size_t> h(d.size(), 0);
+    for (const double ri : r) {
+        std::size_t best = 0;
+        for (std::size_t k = 1; k < d.size(); ++k)
+            if (std::abs(2.0 * ri - d[k]) < std::abs(2.0 * ri - d[best])) best = k;
+        if (!d.empty()) ++h[best];
+    }
+    return h;
+}
+
+}  // namespace cratersim::sim

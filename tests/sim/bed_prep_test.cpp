@@ -1,0 +1,242 @@
+// SPDX-License-Identifier: MIT
+// Bed preparation: exact probe volumes, overlap-free insertion, calibration table, and a tiny bed
+// through the whole protocol (size distribution, overlaps, rest, flat surface, containment,
+// determinism across thread counts).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <numbers>
+
+#include "core/errors.h"
+#include "core/scene.h"
+#include "sim/bed.h"
+#include "sim/bed_prep.h"
+#include "sim/packing.h"
+
+namespace cratersim::sim {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+double ball(double r) { return 4.0 / 3.0 * kPi * r * r * r; }
+
+TEST(SphereRegionVolume, WholeSphereInsideAndOutside)
+{
+    const ProbeRegion g{0.01, -0.01, 0.01};
+    EXPECT_NEAR(sphere_region_volume({0.002, 0.0, 0.003}, 1e-3, g), ball(1e-3), 1e-15 * ball(1e-3));
+    EXPECT_EQ(sphere_region_volume({0.02, 0.0, 0.0}, 1e-3, g), 0.0);
+    EXPECT_EQ(sphere_region_volume({0.0, 0.02, 0.0}, 1e-3, g), 0.0);
+}
+
+TEST(SphereRegionVolume, PlaneThroughCentreHalvesAndCapsAreExact)
+{
+    const double r = 1e-3;
+    EXPECT_NEAR(sphere_region_volume({0, 0, 0}, r, {0.01, 0.0, 0.01}), 0.5 * ball(r), 1e-14 * ball(r));
+    // Cap of height h = r/2: pi h^2 (3r - h) / 3.
+    const double h = 0.5 * r;
+    EXPECT_NEAR(sphere_region_volume({0, 0, 0}, r, {0.01, 0.5 * r, 0.01}), kPi * h * h * (3 * r - h) / 3.0,
+                1e-14 * ball(r));
+}
+
+TEST(SphereRegionVolume, CylinderBoundaryAgreesWithPiecesAndLimits)
+{
+    const double r = 1e-3;
+    // Centre on the cylinder's surface of a huge radius: half the ball, to O(r/R).
+    EXPECT_NEAR(sphere_region_volume({1.0, 0, 0}, r, {1.0, -1.0, 1.0}) / ball(r), 0.5, 1e-3);
+    // Inside + outside parts of a straddling sphere, split by slabs: additive to round-off.
+    const Eigen::Vector3d x(0.0095, 0.0003, 0.0012);
+    const ProbeRegion whole{0.01, -0.01, 0.01}, top{0.01, -0.01, 0.0001}, bottom{0.01, 0.0001, 0.01};
+    const double v = sphere_region_volume(x, r, whole);
+    EXPECT_GT(v, 0.0);
+    EXPECT_LT(v, ball(r));
+    EXPECT_NEAR(sphere_region_volume(x, r, top) + sphere_region_volume(x, r, bottom), v, 1e-9 * ball(r));
+    // Against a fine midpoint integration over the sphere's bounding box (independent method).
+    const int n = 200;
+    const double step = 2.0 * r / n;
+    double mc = 0.0;
+    for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j)
+            for (int k = 0; k < n; ++k) {
+                const Eigen::Vector3d p = x + Eigen::Vector3d(-r + (i + 0.5) * step, -r + (j + 0.5) * step, -r + (k + 0.5) * step);
+                if ((p - x).norm() < r && std::hypot(p.x(), p.z()) < whole.radius_m) mc += step * step * step;
+            }
+    EXPECT_NEAR(v / ball(r), mc / ball(r), 2e-3);
+}
+
+TEST(PackingFraction, SimpleCubicLatticeIsPiOverSixTimesFillingNotACentreCount)
+{
+    const double r = 1e-3, s = 2.5e-3;
+    std::vector<Eigen::Vector3d> c;
+    for (int i = -12; i <= 12; ++i)
+        for (int j = -12; j <= 12; ++j)
+            for (int k = -12; k <= 12; ++k) c.push_back(Eigen::Vector3d(i * s, j * s, k * s));
+    Eigen::Matrix3Xd x(3, static_cast<Eigen::Index>(c.size()));
+    for (std::size_t i = 0; i < c.size(); ++i) x.col(static_cast<Eigen::Index>(i)) = c[i];
+    const std::vector<double> radii(c.size(), r);
+    // A region cutting through spheres (its planes at a quarter lattice step).
+    const ProbeRegion g{0.02, -0.0101, 0.0099};
+    EXPECT_NEAR(packing_fraction(x, radii, g), ball(r) / (s * s * s), 2e-3);
+    // The profile's slabs tile the same column.
+    const auto prof = packing_profile(x, radii, 0.02, -0.0101, 0.0099, s);
+    ASSERT_EQ(prof.size(), 8u);
+    double mean = 0.0;
+    for (const auto& p : prof) mean += p.phi * (p.y_max_m - p.y_min_m);
+    EXPECT_NEAR(mean / 0.02, packing_fraction(x, radii, g), 1e-9);
+    EXPECT_EQ(packing_fraction(x, radii, {-1.0, 0.0, 1.0}), 0.0);  // empty region
+}
+
+InsertionSpec paper_insertion(std::size_t n)
+{
+    const Scene s = load_default_scene();
+    InsertionSpec spec;
+    spec.container_radius_m = 0.02;
+    spec.floor_y_m = 0.03;
+    spec.grain_count = n;
+    spec.diameters_m = s.grains.diameters_m;
+    spec.number_weights = s.grains.number_weights;
+    spec.density_kg_m3 = 2600.0;
+    spec.seed = 7;
+    return spec;
+}
+
+TEST(GridInsertion, NoOverlapInsideTheContainerExactProportions)
+{
+    const InsertionSpec spec = paper_insertion(20000);
+    const std::vector<Sphere> g = grid_insertion(spec);
+    ASSERT_EQ(g.size(), spec.grain_count);
+    Eigen::Matrix3Xd x(3, static_cast<Eigen::Index>(g.size()));
+    std::vector<double> r(g.size());
+    for (std::size_t i = 0; i < g.size(); ++i) {
+        x.col(static_cast<Eigen::Index>(i)) = g[i].position_m;
+        r[i] = g[i].radius_m;
+        EXPECT_LE(std::hypot(g[i].position_m.x(), g[i].position_m.z()) + r[i], spec.container_radius_m);
+        EXPECT_LE(g[i].position_m.y() + r[i], spec.floor_y_m);
+    }
+    EXPECT_EQ(max_overlap_over_diameter(x, r), 0.0);
+    EXPECT_EQ(size_histogram(r, spec.diameters_m), exact_counts(spec.number_weights, spec.grain_count));
+    const auto again = grid_insertion(spec);
+    for (std::size_t i = 0; i < g.size(); ++i) ASSERT_EQ(again[i].position_m, g[i].position_m);
+}
+
+TEST(GridInsertion, ExactCountsSumAndFollowWeights)
+{
+    const auto c = exact_counts({1.0, 2.0, 1.0}, 10);
+    EXPECT_EQ(c, (std::vector<std::size_t>{3, 5, 2}));  // 2.5, 5, 2.5: the first remainder wins
+}
+
+TEST(Calibration, ParsesInterpolatesAndRefusesOutOfRange)
+{
+    const auto t = parse_packing_calibration("# c\nsettling_friction,phi,extra\n0.0,0.64,1\n0.5,0.58,1\n1.0,0.56,1\n", "t.csv");
+    EXPECT_NEAR(settling_friction_for(t, 0.61), 0.25, 1e-12);
+    EXPECT_NEAR(settling_friction_for(t, 0.57), 0.75, 1e-12);
+    EXPECT_THROW(settling_friction_for(t, 0.65), InputError);
+    EXPECT_THROW(parse_packing_calibration("phi\n0.6\n", "bad.csv"), InputError);
+    EXPECT_THROW(parse_packing_calibration("settling_friction,phi\n0,x\n1,0.5\n", "bad.csv"), InputError);
+    // The shipped table loads and is monotone.
+    const auto shipped = load_packing_calibration();
+    EXPECT_NO_THROW(settling_friction_for(shipped, 0.5 * (shipped.phi.front() + shipped.phi.back())));
+}
+
+// ---------------------------------------------------------------------------------------------
+// A tiny bed through the whole protocol (a couple of hundred grains, seconds in release).
+
+Scene tiny_scene()
+{
+    return load_scene_text("[bed]\ndiameter_m = 0.016\nheight_m = 0.01\nsettling_friction = 0.5\n[projectile]\ndiameter_m = 0.009\n"
+                           "[output]\npath = \"x.h5\"\n",
+                           "tiny.toml");
+}
+
+struct TinyBed {
+    Scene scene = tiny_scene();
+    BedProtocol protocol = resolve_bed_protocol(scene, {});
+    PreparedBed bed = prepare_bed(scene, protocol);
+};
+
+const TinyBed& tiny_bed()
+{
+    static const TinyBed b;
+    return b;
+}
+
+TEST(PrepareBed, TinyBedAtRestFlatContainedWithoutOverlaps)
+{
+    const TinyBed& t = tiny_bed();
+    const BedMeasurement& m = t.bed.measurement;
+    ASSERT_GT(t.bed.grains.size(), 50u);
+    EXPECT_LT(t.bed.grains.size(), t.protocol.inserted_grains);  // the cut removed the excess
+    EXPECT_TRUE(t.bed.settled);
+    EXPECT_LT(m.kinetic_energy_per_grain_j, t.scene.bed.settle_kinetic_energy_j);
+    EXPECT_LT(m.max_overlap_over_diameter, 0.005);
+    EXPECT_EQ(m.outside_container, 0u);
+    // Flat: highest grain top per cell of two mean diameters, over the disc 1 d from the wall.
+    const double d = t.scene.grains.mean_diameter_m();
+    const SurfaceStats s = top_surface(t.bed.grains.position_m, t.bed.grains.radius_m,
+                                       0.5 * t.scene.bed.diameter_m - d, 2.0 * d);
+    EXPECT_GT(s.cells, 3u);
+    EXPECT_LT(s.std_m, 0.3 * d);
+    for (std::size_t i = 0; i < t.bed.grains.size(); ++i)
+        EXPECT_GE(t.bed.grains.position_m(1, static_cast<Eigen::Index>(i)) - t.bed.grains.radius_m[i], -0.5 * d);
+}
+
+TEST(PrepareBed, SizeDistributionMatchesRequestedProportions)
+{
+    const TinyBed& t = tiny_bed();
+    const std::vector<double> f = t.scene.grains.number_fractions();
+    const auto h = size_histogram(t.bed.grains.radius_m, t.scene.grains.diameters_m);
+    const double n = static_cast<double>(t.bed.grains.size());
+    double chi2 = 0.0;
+    for (std::size_t k = 0; k < f.size(); ++k) {
+        const double e = n * f[k];
+        chi2 += (static_cast<double>(h[k]) - e) * (static_cast<double>(h[k]) - e) / e;
+        EXPECT_LE(std::abs(static_cast<double>(h[k]) - e), 4.0 * std::sqrt(e * (1.0 - f[k])) + 1.0) << "bin " << k;
+    }
+    EXPECT_LT(chi2, 18.47);  // chi-square, 4 degrees of freedom, p = 0.001
+}
+
+TEST(PrepareBed, SameSeedSameBedBitForBitAnyThreadCount)
+{
+    const TinyBed& t = tiny_bed();
+    Scene s = t.scene;
+    s.run.threads = t.scene.run.threads == 1 ? 2 : 1;
+    const PreparedBed again = prepare_bed(s, t.protocol);
+    ASSERT_EQ(again.grains.size(), t.bed.grains.size());
+    const auto bytes = static_cast<std::size_t>(again.grains.position_m.size()) * sizeof(double);
+    EXPECT_EQ(std::memcmp(again.grains.position_m.data(), t.bed.grains.position_m.data(), bytes), 0);
+    EXPECT_EQ(std::memcmp(again.grains.velocity_m_s.data(), t.bed.grains.velocity_m_s.data(), bytes), 0);
+    EXPECT_EQ(again.grains.radius_m, t.bed.grains.radius_m);
+    // A different seed gives another bed.
+    s.run.seed += 1;
+    const PreparedBed other = prepare_bed(s, resolve_bed_protocol(s, {}));
+    EXPECT_NE(other.grains.position_m.col(0), t.bed.grains.position_m.col(0));
+}
+
+TEST(BedKey, ChangesWithEveryBedParameterNotWithThreads)
+{
+    const Scene s = tiny_scene();
+    const BedProtocol p = resolve_bed_protocol(s, {});
+    const std::string k = bed_key_text(s, p);
+    Scene t = s;
+    t.run.threads = 7;
+    EXPECT_EQ(bed_key_text(t, resolve_bed_protocol(t, {})), k);
+    const auto differs = [&](auto change) {
+        Scene u = s;
+        change(u);
+        return bed_key_hash(bed_key_text(u, resolve_bed_protocol(u, {}))) != bed_key_hash(k);
+    };
+    EXPECT_TRUE(differs([](Scene& u) { u.run.seed = 2; }));
+    EXPECT_TRUE(differs([](Scene& u) { u.bed.diameter_m = 0.017; }));
+    EXPECT_TRUE(differs([](Scene& u) { u.bed.height_m = 0.011; }));
+    EXPECT_TRUE(differs([](Scene& u) { u.bed.settling_friction = 0.4; }));
+    EXPECT_TRUE(differs([](Scene& u) { u.bed.settle_kinetic_energy_j = 2e-10; }));
+    EXPECT_TRUE(differs([](Scene& u) { u.bed.relax_time_s = 0.02; }));
+    EXPECT_TRUE(differs([](Scene& u) { u.grains.number_weights[0] += 1.0; }));
+    EXPECT_TRUE(differs([](Scene& u) { u.grain_grain.rolling_friction = 0.2; }));
+    EXPECT_TRUE(differs([](Scene& u) { u.grain_wall.friction = 0.3; }));
+    EXPECT_TRUE(differs([](Scene& u) { u.materials.at(u.grains.material).youngs_modulus_pa = 2e8; }));
+    EXPECT_TRUE(differs([](Scene& u) { u.rolling_model = RollingModel::Cdt; }));
+}
+
+}  // namespace
+}  // namespace cratersim::sim
