@@ -71,6 +71,7 @@ CachedBed prepare_or_load_bed(const Scene& scene, const std::string& cache_dir, 
                 out.settled = metric(f, "settled") != 0.0;
                 out.solver_bytes_per_grain = metric(f, "solver_bytes_per_grain");
                 out.preparation_wall_s = metric(f, "preparation_wall_s");
+                out.column_surface_std_m = metric(f, "column_surface_std_m");
                 out.measurement = sim::measure_bed(particles_of(out.bed, scene), scene, out.protocol);
                 return out;
             }
@@ -88,6 +89,7 @@ CachedBed prepare_or_load_bed(const Scene& scene, const std::string& cache_dir, 
     out.settled = p.settled;
     out.solver_bytes_per_grain = static_cast<double>(p.solver_memory_bytes) / static_cast<double>(p.inserted_grains);
     out.measurement = p.measurement;
+    out.column_surface_std_m = p.column_surface.std_m;
     const std::vector<std::string> names{scene.grain_material().name, scene.projectile_material().name,
                                          scene.wall_material().name};
     out.bed = sim::to_grain_field(p.grains, names, p.simulated_time_s);
@@ -102,7 +104,8 @@ CachedBed prepare_or_load_bed(const Scene& scene, const std::string& cache_dir, 
                      {"simulated_time_s", out.simulated_time_s},
                      {"settled", out.settled ? 1.0 : 0.0},
                      {"solver_bytes_per_grain", out.solver_bytes_per_grain},
-                     {"preparation_wall_s", out.preparation_wall_s}};
+                     {"preparation_wall_s", out.preparation_wall_s},
+                     {"column_surface_std_m", out.column_surface_std_m}};
     std::error_code ec;
     fs::create_directories(cache_dir, ec);
     if (ec) throw IoError("bed cache: cannot create " + cache_dir + ": " + ec.message());

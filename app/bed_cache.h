@@ -28,6 +28,7 @@ struct CachedBed {
     bool settled = false;
     double solver_bytes_per_grain = 0.0;  ///< largest solver footprint / grains it held
     double preparation_wall_s = 0.0;      ///< wall time of the preparation (when it was made)
+    double column_surface_std_m = 0.0;    ///< settled column's top surface before the cut
 };
 
 /// Returns the cached bed of `scene` from `cache_dir`, or prepares it (reporting progress) and

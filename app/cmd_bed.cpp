@@ -82,6 +82,7 @@ int bed(const BedOptions& o)
     r.add("surface_mean_y_m", m.surface.mean_y_m);
     r.add("surface_std_m", m.surface.std_m);
     r.add("surface_std_over_diameter", m.surface.std_m / d);
+    r.add("column_surface_std_m", c.column_surface_std_m);
     Report& probe = r.child("probe");
     probe.add("radius_m", m.probe.radius_m);
     probe.add("y_min_m", m.probe.y_min_m);

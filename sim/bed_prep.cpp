@@ -103,9 +103,12 @@ double settling_friction_for(const PackingCalibration& t, double phi)
         if (!(t.friction[order[k]] < t.friction[order[k - 1]]) || !(t.phi[order[k]] > t.phi[order[k - 1]]))
             throw InputError(t.source + ": phi must decrease strictly as the settling friction grows");
     const double lo = t.phi[order.front()], hi = t.phi[order.back()];
-    if (!(phi >= lo && phi <= hi))
+    if (!(phi >= lo - kCalibrationSlack && phi <= hi + kCalibrationSlack))
         throw InputError("bed.packing_fraction = " + num(phi) + ": outside the calibrated range [" + num(lo) + ", " +
-                         num(hi) + "] of " + t.source + "; set bed.settling_friction instead");
+                         num(hi) + "] of " + t.source + " (+- " + num(kCalibrationSlack) +
+                         "); set bed.settling_friction instead");
+    if (phi <= lo) return t.friction[order.front()];
+    if (phi >= hi) return t.friction[order.back()];
     for (std::size_t k = 1; k < order.size(); ++k) {
         const std::size_t a = order[k - 1], b = order[k];
         if (phi <= t.phi[b]) {
@@ -196,7 +199,7 @@ BedProtocol resolve_bed_protocol(const Scene& scene, const PackingCalibration& t
     const double tr = rayleigh_time(scene.grain_material(), 0.5 * scene.grains.min_diameter_m());
     p.dt_s = std::max(scene.run.dt_s, 0.15 * tr);
     const double R = 0.5 * scene.bed.diameter_m;
-    const double h = scene.bed.height_m + 2.0 * scene.grains.max_diameter_m();
+    const double h = 1.05 * scene.bed.height_m + 4.0 * scene.grains.max_diameter_m();
     p.inserted_grains = static_cast<std::size_t>(
         std::ceil((scene.bed.packing_fraction + 0.005) * std::numbers::pi * R * R * h / scene.grains.mean_volume_m3()));
     return p;
@@ -417,7 +420,8 @@ PreparedBed prepare_bed(const Scene& scene, const BedProtocol& protocol, const B
     const double d = scene.grains.mean_diameter_m();
     const SurfaceStats top =
         top_surface(grains.position_m, grains.radius_m, surface_radius(scene, protocol), protocol.surface_cell_diameters * d);
-    if (!(top.mean_y_m + top.std_m < 0.0))
+    out.column_surface = top;
+    if (!(top.mean_y_m + 2.0 * top.std_m < -0.5 * d))
         throw NumericalError("bed: the settled grains reach only " + num(scene.bed.height_m - top.mean_y_m) +
                              " m above the floor, not h_bed = " + num(scene.bed.height_m) +
                              " m with a margin: insert more grains (the packing came out looser than expected)");

@@ -36,8 +36,13 @@ PackingCalibration parse_packing_calibration(std::string_view csv, const std::st
 /// The table embedded in the binary. \throws InputError when it is missing or malformed.
 PackingCalibration load_packing_calibration();
 
+/// How far beyond the table's phi range a request is still served (by the end row's friction):
+/// the tolerance the calibration is meant to meet.
+inline constexpr double kCalibrationSlack = 0.005;
+
 /// The settling friction that gives `phi`, interpolated linearly between the table's rows (phi must
-/// be monotone in friction). \throws InputError when phi is outside the table's range.
+/// be monotone in friction); within kCalibrationSlack beyond either end, that end's friction.
+/// \throws InputError when phi is further outside the table's range.
 double settling_friction_for(const PackingCalibration& table, double phi);
 
 // ---------------------------------------------------------------------------------------------
@@ -91,7 +96,7 @@ struct BedProtocol {
 
 /// Resolves the protocol: the scene's bed.settling_friction, else the calibration table's friction
 /// for bed.packing_fraction; the number of grains to insert (phi + 0.005 over the container up to
-/// h_bed + 2 d_max; the looser wall layer and surface add the margin). \throws InputError when phi is outside the calibrated range.
+/// 1.05 h_bed + 4 d_max, so that the settled column's surface lies above h_bed everywhere). \throws InputError when phi is outside the calibrated range.
 BedProtocol resolve_bed_protocol(const Scene& scene, const PackingCalibration& table);
 
 /// Text of every input that determines the bed, one `key = value` line each, numbers with 17
@@ -132,10 +137,12 @@ struct PreparedBed {
     double simulated_time_s = 0.0;
     bool settled = false;              ///< every stage reached the kinetic-energy criterion
     std::size_t solver_memory_bytes = 0;  ///< largest Solver::memory_bytes() during the preparation
+    SurfaceStats column_surface;       ///< top surface of the settled column before the cut
 };
 
 /// Runs the protocol. Deterministic: same scene and protocol, same bed bit for bit, for any
-/// thread count. \throws NumericalError when the settled grains do not reach h_bed.
+/// thread count. \throws NumericalError when the settled column's surface (mean + 2 std) is not
+/// at least half a mean diameter above h_bed.
 PreparedBed prepare_bed(const Scene& scene, const BedProtocol& protocol, const BedProgressCallback& progress = {});
 
 }  // namespace cratersim::sim

@@ -124,13 +124,18 @@ std::vector<PhiSlab> packing_profile(const Eigen::Matrix3Xd& x, const std::vecto
 
 SurfaceStats top_surface(const Eigen::Matrix3Xd& x, const std::vector<double>& r, double radius_m, double cell_m)
 {
+    cell_m = std::min(cell_m, radius_m / std::sqrt(2.0));  // the four cells around the axis fit
     std::unordered_map<std::int64_t, double> top;  // cell -> smallest y - r
     if (!(radius_m > 0.0) || !(cell_m > 0.0)) return {};
     const auto half = static_cast<std::int64_t>(std::ceil(radius_m / cell_m)) + 1;
     for (Eigen::Index i = 0; i < x.cols(); ++i) {
-        if (std::hypot(x(0, i), x(2, i)) >= radius_m) continue;
-        const auto ix = static_cast<std::int64_t>(std::floor(x(0, i) / cell_m)) + half;
-        const auto iz = static_cast<std::int64_t>(std::floor(x(2, i) / cell_m)) + half;
+        const double fx = std::floor(x(0, i) / cell_m), fz = std::floor(x(2, i) / cell_m);
+        // Whole cells only: a cell cut by the disc's edge holds few grains and would look deep.
+        const double far_x = std::max(std::abs(fx), std::abs(fx + 1.0)) * cell_m;
+        const double far_z = std::max(std::abs(fz), std::abs(fz + 1.0)) * cell_m;
+        if (std::hypot(far_x, far_z) > radius_m) continue;
+        const auto ix = static_cast<std::int64_t>(fx) + half;
+        const auto iz = static_cast<std::int64_t>(fz) + half;
         const std::int64_t key = ix * (4 * half + 1) + iz;
         const double t = x(1, i) - r[static_cast<std::size_t>(i)];
         auto [it, inserted] = top.emplace(key, t);

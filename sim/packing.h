@@ -39,8 +39,10 @@ struct PhiSlab {
 std::vector<PhiSlab> packing_profile(const Eigen::Matrix3Xd& centres_m, const std::vector<double>& radii_m,
                                      double radius_m, double y_top_m, double y_bottom_m, double slab_m);
 
-/// The top surface of a bed: in square cells of side cell_m over the disc rho < radius_m, the
-/// highest grain top (smallest y - r) of each cell that holds a grain.
+/// The top surface of a bed: in the square cells of side cell_m (a grid with a node on the axis)
+/// lying wholly inside the disc rho < radius_m, the highest grain top (smallest y - r) of each
+/// cell that holds a grain centre. cell_m is reduced to radius_m / sqrt(2) where larger, so that
+/// the four cells around the axis always count.
 struct SurfaceStats {
     double mean_y_m = 0.0;  ///< mean depth of the cells' tops
     double std_m = 0.0;     ///< standard deviation of the cells' tops

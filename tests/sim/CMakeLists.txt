@@ -11,3 +11,9 @@ cratersim_add_test_suite(sim_physics_tests
   LIBS cratersim::sim
   LABELS physics
   TIMEOUT 900)
+# The paper's three packing fractions from the shipped calibration (a few minutes each).
+cratersim_add_test_suite(sim_bed_physics_tests
+  SOURCES bed_phi_test.cpp
+  LIBS cratersim::sim
+  LABELS physics
+  TIMEOUT 1200)

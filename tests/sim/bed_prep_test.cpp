@@ -130,6 +130,8 @@ TEST(Calibration, ParsesInterpolatesAndRefusesOutOfRange)
     const auto t = parse_packing_calibration("# c\nsettling_friction,phi,extra\n0.0,0.64,1\n0.5,0.58,1\n1.0,0.56,1\n", "t.csv");
     EXPECT_NEAR(settling_friction_for(t, 0.61), 0.25, 1e-12);
     EXPECT_NEAR(settling_friction_for(t, 0.57), 0.75, 1e-12);
+    EXPECT_EQ(settling_friction_for(t, 0.644), 0.0);  // within the slack: the end row
+    EXPECT_EQ(settling_friction_for(t, 0.556), 1.0);
     EXPECT_THROW(settling_friction_for(t, 0.65), InputError);
     EXPECT_THROW(parse_packing_calibration("phi\n0.6\n", "bad.csv"), InputError);
     EXPECT_THROW(parse_packing_calibration("settling_friction,phi\n0,x\n1,0.5\n", "bad.csv"), InputError);
