@@ -3,3 +3,9 @@
 cratersim_add_test_suite(app_tests
   SOURCES analyze_cli_test.cpp bed_cli_test.cpp cli_test.cpp render_cli_test.cpp
   LIBS cratersim::core cratersim::io cratersim::morphology cratersim::render)
+# The bed cache through the command line: prepares two tiny beds (minutes under sanitizers).
+cratersim_add_test_suite(app_bed_tests
+  SOURCES bed_cache_cli_test.cpp
+  LIBS cratersim::core cratersim::io
+  LABELS physics
+  TIMEOUT 900)

@@ -11,9 +11,10 @@ cratersim_add_test_suite(sim_physics_tests
   LIBS cratersim::sim
   LABELS physics
   TIMEOUT 900)
-# The paper's three packing fractions from the shipped calibration (a few minutes each).
+# The bed protocol on a tiny bed, and the paper's three packing fractions from the shipped
+# calibration (a few minutes each).
 cratersim_add_test_suite(sim_bed_physics_tests
-  SOURCES bed_phi_test.cpp
+  SOURCES bed_phi_test.cpp bed_protocol_test.cpp
   LIBS cratersim::sim
   LABELS physics
   TIMEOUT 1200)

@@ -1,0 +1,92 @@
+// SPDX-License-Identifier: MIT
+// A tiny bed (a couple of hundred grains) through the whole protocol: size distribution, overlaps,
+// rest, flat surface, containment, determinism. Seconds in release, minutes under sanitizers:
+// labelled physics.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "core/scene.h"
+#include "sim/bed_prep.h"
+#include "sim/packing.h"
+
+namespace cratersim::sim {
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// A tiny bed through the whole protocol (a couple of hundred grains, seconds in release).
+
+Scene tiny_scene()
+{
+    return load_scene_text("[bed]\ndiameter_m = 0.016\nheight_m = 0.01\nsettling_friction = 0.5\n[projectile]\ndiameter_m = 0.009\n"
+                           "[output]\npath = \"x.h5\"\n",
+                           "tiny.toml");
+}
+
+struct TinyBed {
+    Scene scene = tiny_scene();
+    BedProtocol protocol = resolve_bed_protocol(scene, {});
+    PreparedBed bed = prepare_bed(scene, protocol);
+};
+
+const TinyBed& tiny_bed()
+{
+    static const TinyBed b;
+    return b;
+}
+
+TEST(PrepareBed, TinyBedAtRestFlatContainedWithoutOverlaps)
+{
+    const TinyBed& t = tiny_bed();
+    const BedMeasurement& m = t.bed.measurement;
+    ASSERT_GT(t.bed.grains.size(), 50u);
+    EXPECT_LT(t.bed.grains.size(), t.protocol.inserted_grains);  // the cut removed the excess
+    EXPECT_TRUE(t.bed.settled);
+    EXPECT_LT(m.kinetic_energy_per_grain_j, t.scene.bed.settle_kinetic_energy_j);
+    EXPECT_LT(m.max_overlap_over_diameter, 0.005);
+    EXPECT_EQ(m.outside_container, 0u);
+    // Flat: highest grain top per cell of two mean diameters, over the disc 1 d from the wall.
+    const double d = t.scene.grains.mean_diameter_m();
+    const SurfaceStats s = top_surface(t.bed.grains.position_m, t.bed.grains.radius_m,
+                                       0.5 * t.scene.bed.diameter_m - d, 2.0 * d);
+    EXPECT_GT(s.cells, 3u);
+    EXPECT_LT(s.std_m, 0.3 * d);
+    for (std::size_t i = 0; i < t.bed.grains.size(); ++i)
+        EXPECT_GE(t.bed.grains.position_m(1, static_cast<Eigen::Index>(i)) - t.bed.grains.radius_m[i], -0.5 * d);
+}
+
+TEST(PrepareBed, SizeDistributionMatchesRequestedProportions)
+{
+    const TinyBed& t = tiny_bed();
+    const std::vector<double> f = t.scene.grains.number_fractions();
+    const auto h = size_histogram(t.bed.grains.radius_m, t.scene.grains.diameters_m);
+    const double n = static_cast<double>(t.bed.grains.size());
+    double chi2 = 0.0;
+    for (std::size_t k = 0; k < f.size(); ++k) {
+        const double e = n * f[k];
+        chi2 += (static_cast<double>(h[k]) - e) * (static_cast<double>(h[k]) - e) / e;
+        EXPECT_LE(std::abs(static_cast<double>(h[k]) - e), 4.0 * std::sqrt(e * (1.0 - f[k])) + 1.0) << "bin " << k;
+    }
+    EXPECT_LT(chi2, 18.47);  // chi-square, 4 degrees of freedom, p = 0.001
+}
+
+TEST(PrepareBed, SameSeedSameBedBitForBitAnyThreadCount)
+{
+    const TinyBed& t = tiny_bed();
+    Scene s = t.scene;
+    s.run.threads = t.scene.run.threads == 1 ? 2 : 1;
+    const PreparedBed again = prepare_bed(s, t.protocol);
+    ASSERT_EQ(again.grains.size(), t.bed.grains.size());
+    const auto bytes = static_cast<std::size_t>(again.grains.position_m.size()) * sizeof(double);
+    EXPECT_EQ(std::memcmp(again.grains.position_m.data(), t.bed.grains.position_m.data(), bytes), 0);
+    EXPECT_EQ(std::memcmp(again.grains.velocity_m_s.data(), t.bed.grains.velocity_m_s.data(), bytes), 0);
+    EXPECT_EQ(again.grains.radius_m, t.bed.grains.radius_m);
+    // A different seed gives another bed.
+    s.run.seed += 1;
+    const PreparedBed other = prepare_bed(s, resolve_bed_protocol(s, {}));
+    EXPECT_NE(other.grains.position_m.col(0), t.bed.grains.position_m.col(0));
+}
+
+}  // namespace
+}  // namespace cratersim::sim
