@@ -26,9 +26,15 @@ void expect_phi(double target)
     ::testing::Test::RecordProperty("settling_friction", std::to_string(p.settling_friction));
 }
 
+// The dense bed settles in minutes and runs with the physics label (CI); the loose and medium
+// beds, whose frictional settling takes several times longer, run with the long label
+// (`scripts/test --long`). tests/sim/CMakeLists.txt builds this file once for each.
+#ifdef CRATERSIM_BED_PHI_LONG
 TEST(BedPhi, Loose0559) { expect_phi(0.559); }
 TEST(BedPhi, Medium0590) { expect_phi(0.590); }
+#else
 TEST(BedPhi, Dense0638) { expect_phi(0.638); }
+#endif
 
 }  // namespace
 }  // namespace cratersim::sim
