@@ -45,13 +45,6 @@ std::string default_out(const std::string& run_path, const std::string& suffix)
     return (p.parent_path() / (p.stem().string() + "_" + suffix + ".png")).string();
 }
 
-const GrainField& final_grains(const RunFile& run, const std::string& path)
-{
-    if (run.grains) return *run.grains;
-    if (run.bed) return *run.bed;
-    throw InputError(path + ": holds no grain field (neither /grains nor /bed): nothing to render");
-}
-
 std::optional<render::SphereShape> final_projectile(const RunFile& run)
 {
     if (!run.trajectory || run.trajectory->size() == 0) return std::nullopt;
@@ -113,14 +106,14 @@ int run_render(const RenderOptions& o)
 
     if (o.view == "top") {
         vo.title = "top view, elevation";
-        const auto r = render::render_top_view(final_grains(run, o.run_path), vo);
+        const auto r = render::render_top_view(final_grain_field(run, o.run_path), vo);
         render::write_png(out_for("top"), r.image);
         describe(images, "top", out_for("top"), r);
     } else if (o.view == "oblique") {
         render::ObliqueOptions ob;
         ob.view = vo;
         ob.view.title = "oblique view";
-        const auto r = render::render_oblique_view(final_grains(run, o.run_path), final_projectile(run), ob);
+        const auto r = render::render_oblique_view(final_grain_field(run, o.run_path), final_projectile(run), ob);
         render::write_png(out_for("oblique"), r.image);
         describe(images, "oblique", out_for("oblique"), r);
     } else if (o.view == "trajectory") {
@@ -139,14 +132,14 @@ int run_render(const RenderOptions& o)
         if (a.crater.status != morphology::CraterStatus::Found)
             throw InputError(o.run_path + ": no crater to outline: " + a.crater.message);
         vo.title = "crater outline";
-        const auto r = render::render_outline(crater_grains(run, o.run_path), outline_overlay(run, a), vo);
+        const auto r = render::render_outline(final_grain_field(run, o.run_path), outline_overlay(run, a), vo);
         render::write_png(out_for("outline"), r.image);
         describe(images, "outline", out_for("outline"), r);
     } else if (o.view == "snapshots") {
         if (run.snapshots.empty()) throw InputError(o.run_path + ": holds no grain snapshots (/snapshots): nothing to render");
         if (!o.out.empty()) throw InputError("--out does not apply to --view snapshots (one image per snapshot)");
         // One colour range for the whole sequence, from the final field, so frames compare.
-        const auto final_view = render::render_top_view(final_grains(run, o.run_path), vo);
+        const auto final_view = render::render_top_view(final_grain_field(run, o.run_path), vo);
         vo.elevation_min_m = final_view.info.elevation_min_m;
         vo.elevation_max_m = final_view.info.elevation_max_m;
         for (std::size_t k = 0; k < run.snapshots.size(); ++k) {

@@ -6,11 +6,11 @@
 
 namespace cratersim::app {
 
-const GrainField& crater_grains(const RunFile& run, const std::string& path)
+const GrainField& final_grain_field(const RunFile& run, const std::string& path)
 {
     if (run.grains) return *run.grains;
     if (run.bed) return *run.bed;
-    throw InputError(path + ": holds no grain field (neither /grains nor /bed): nothing to analyse");
+    throw InputError(path + ": holds no grain field (neither /grains nor /bed)");
 }
 
 morphology::PlanePoint impact_point(const RunFile& run)
@@ -31,7 +31,7 @@ morphology::CraterAnalysis analyze_run(const RunFile& run, const std::string& pa
     if (!options.crater.impact_point) options.crater.impact_point = p;
     if (!options.reference.centre) options.reference.centre = p;
     if (options.crater.grain_diameter_m <= 0.0) options.crater.grain_diameter_m = run.scene.grains.mean_diameter_m();
-    return morphology::analyze(crater_grains(run, path), options);
+    return morphology::analyze(final_grain_field(run, path), options);
 }
 
 }  // namespace cratersim::app

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Morphology of a run file, shared by `analyze` and `render --view outline`.
+// Reading a run file for analysis and views, shared by `analyze` and `render`.
 #pragma once
 
 #include "io/run_file.h"
@@ -7,9 +7,9 @@
 
 namespace cratersim::app {
 
-/// The grain field a run's crater is measured on: the final field, else the bed.
+/// The run's final grain field, else its bed (what analyses and views are made of).
 /// \throws InputError naming `path` when the run holds neither.
-const GrainField& crater_grains(const RunFile& run, const std::string& path);
+const GrainField& final_grain_field(const RunFile& run, const std::string& path);
 
 /// Where the projectile first touched the undisturbed surface (x, z): the first trajectory
 /// sample whose lowest point reaches y = 0; without a trajectory, the scene's impact point.

@@ -109,7 +109,7 @@ TEST(AnalyzeRunCli, RunWithoutGrainsIsBadInput)
     write_run_file(path, run);
     const auto r = run_cratersim({"analyze", path});
     EXPECT_EQ(r.exit_code, 2);
-    EXPECT_EQ(r.err, "cratersim: error: " + path + ": holds no grain field (neither /grains nor /bed): nothing to analyse\n");
+    EXPECT_EQ(r.err, "cratersim: error: " + path + ": holds no grain field (neither /grains nor /bed)\n");
 }
 
 }  // namespace
