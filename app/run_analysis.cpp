@@ -16,10 +16,10 @@ const GrainField& final_grain_field(const RunFile& run, const std::string& path)
 morphology::PlanePoint impact_point(const RunFile& run)
 {
     if (run.trajectory) {
-        const double r = 0.5 * run.scene.projectile.diameter_m;
-        for (std::size_t k = 0; k < run.trajectory->size(); ++k) {
+        const std::size_t k = run.trajectory->first_contact(0.5 * run.scene.projectile.diameter_m);
+        if (k < run.trajectory->size()) {
             const auto p = run.trajectory->position_m.col(static_cast<Eigen::Index>(k));
-            if (p.y() + r >= 0.0) return {p.x(), p.z()};
+            return {p.x(), p.z()};
         }
     }
     return {run.scene.impact.point_m[0], run.scene.impact.point_m[1]};

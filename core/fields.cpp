@@ -34,6 +34,13 @@ bool GrainField::operator==(const GrainField& o) const
            same_bits(radius_m, o.radius_m) && material_id == o.material_id && material_names == o.material_names;
 }
 
+std::size_t Trajectory::first_contact(double radius_m) const
+{
+    for (std::size_t k = 0; k < size(); ++k)
+        if (position_m(1, static_cast<Eigen::Index>(k)) + radius_m >= 0.0) return k;
+    return size();
+}
+
 bool Trajectory::operator==(const Trajectory& o) const
 {
     return time_s.size() == o.time_s.size() &&

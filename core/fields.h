@@ -39,6 +39,9 @@ struct Trajectory {
     Eigen::Matrix3Xd angular_velocity_rad_s;
 
     std::size_t size() const { return time_s.size(); }
+    /// Index of the first sample where a sphere of `radius_m` reaches the undisturbed surface
+    /// (its lowest point at y >= 0, y down); size() if it never does.
+    std::size_t first_contact(double radius_m) const;
     bool operator==(const Trajectory& o) const;
 };
 

@@ -189,18 +189,27 @@ struct Layout {
     PlotFrame frame;
     int bar_band = 0;
     int title_band = 0;
+    int margin = 0;
 };
 
-Layout layout(const ViewOptions& o, const std::array<double, 4>& region)
+// Checks the image size and sets the bands and margin every view shares.
+Layout bands(const ViewOptions& o)
 {
     if (o.width < 16 || o.height < 16 || o.width > detail::max_image_size() || o.height > detail::max_image_size())
         throw InputError("image size " + std::to_string(o.width) + "x" + std::to_string(o.height) +
                          " is not supported: allowed 16 to " + std::to_string(detail::max_image_size()) +
                          " pixels a side");
     Layout l;
-    const int margin = std::max(4, std::min(o.width, o.height) / 64);
+    l.margin = std::max(4, std::min(o.width, o.height) / 64);
     l.title_band = o.title.empty() ? 0 : std::max(14, o.height / 28);
     l.bar_band = o.color_bar ? std::max(48, o.width / 9) : 0;
+    return l;
+}
+
+Layout layout(const ViewOptions& o, const std::array<double, 4>& region)
+{
+    Layout l = bands(o);
+    const int margin = l.margin;
     const int avail_w = o.width - 2 * margin - l.bar_band;
     const int avail_h = o.height - 2 * margin - l.title_band;
     if (avail_w < 8 || avail_h < 8)
@@ -516,18 +525,11 @@ Rendered render_oblique_view(const GrainField& grains, const std::optional<Spher
     const Eigen::Vector3d dir(std::sin(az) * std::cos(el), -std::sin(el), -std::cos(az) * std::cos(el));  // target -> eye
     const Eigen::Vector3d eye = target + distance * dir;
 
-    const int margin = std::max(4, std::min(o.width, o.height) / 64);
-    Layout l;
-    if (o.width < 16 || o.height < 16 || o.width > detail::max_image_size() || o.height > detail::max_image_size())
-        throw InputError("image size " + std::to_string(o.width) + "x" + std::to_string(o.height) +
-                         " is not supported: allowed 16 to " + std::to_string(detail::max_image_size()) +
-                         " pixels a side");
-    l.title_band = o.title.empty() ? 0 : std::max(14, o.height / 28);
-    l.bar_band = o.color_bar ? std::max(48, o.width / 9) : 0;
-    l.frame.x0 = margin;
-    l.frame.y0 = margin + l.title_band;
-    l.frame.width = o.width - 2 * margin - l.bar_band;
-    l.frame.height = o.height - 2 * margin - l.title_band;
+    Layout l = bands(o);
+    l.frame.x0 = l.margin;
+    l.frame.y0 = l.margin + l.title_band;
+    l.frame.width = o.width - 2 * l.margin - l.bar_band;
+    l.frame.height = o.height - 2 * l.margin - l.title_band;
     if (l.frame.width < 8 || l.frame.height < 8)
         throw InputError("image size leaves no room for the view: make it larger or turn off the colour bar");
 
@@ -606,13 +608,9 @@ Rendered render_trajectory(const Trajectory& t, double projectile_radius_m, cons
         for (int x = a.x; x < b.x; x += 12) cv::line(m, cv::Point(x, a.y), cv::Point(std::min(x + 6, b.x), a.y), cv::Scalar(90, 90, 90), 1);
     }
     cv::polylines(m, path, false, colour, lw, cv::LINE_AA);
-    // Impact point: the first sample whose lowest point reaches the undisturbed surface.
-    std::size_t impact = 0;
-    for (std::size_t k = 0; k < t.size(); ++k)
-        if (t.position_m(1, static_cast<Eigen::Index>(k)) + projectile_radius_m >= 0.0) {
-            impact = k;
-            break;
-        }
+    // Impact point: the first contact with the undisturbed surface (else the first sample).
+    std::size_t impact = t.first_contact(projectile_radius_m);
+    if (impact == t.size()) impact = 0;
     cv::circle(m, path[impact], rad, cv::Scalar(0, 0, 0), lw, cv::LINE_AA);
     cv::circle(m, path.back(), rad, cv::Scalar(0, 0, 0), cv::FILLED, cv::LINE_AA);
     draw_legend(r.image, f, {side ? "side view (x, elevation)" : "top view (x, z)", "o impact point", "* final position"});
