@@ -7,6 +7,7 @@ add_library(cratersim_morphology STATIC
   dem_io.cpp
   cv_adapters.cpp
   elevation.cpp
+  fate.cpp
   polygon.cpp
   shape_class.cpp
   stability.cpp
