@@ -55,9 +55,4 @@ void add_check_command(CLI::App& cli, Registry& registry)
     registry.push_back({sub, [o] { return check(*o); }});
 }
 
-int run_default_job()
-{
-    return check(CheckOptions{});
-}
-
 }  // namespace cratersim::app

@@ -38,6 +38,9 @@ void add_bench_command(CLI::App& cli, Registry& registry);
 /// `cratersim bed SCENE [--json] [--cache-dir DIR] [--threads N]` (cmd_bed.cpp).
 void add_bed_command(CLI::App& cli, Registry& registry);
 
+/// `cratersim run [SCENE] [--out RUN.h5] [--json] [--resume] ...` (cmd_run.cpp): the main job.
+void add_run_command(CLI::App& cli, Registry& registry);
+
 /// Runs the main job on the embedded default scene: what `cratersim` does with no subcommand.
 int run_default_job();
 

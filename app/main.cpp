@@ -64,6 +64,7 @@ int main(int argc, char** argv)
     app::add_morphology_report_command(cli, commands);
     app::add_bench_command(cli, commands);
     app::add_bed_command(cli, commands);
+    app::add_run_command(cli, commands);
 
     try {
         cli.parse(argc, argv);

@@ -695,10 +695,12 @@ Scene read_scene(const toml::table& root, const std::vector<std::string>& files)
     r.number("run", "dt_s", s.run.dt_s, positive("s"));
     r.number("run", "end_time_s", s.run.end_time_s, positive("s"));
     r.number("run", "rest_speed_m_s", s.run.rest_speed_m_s, positive("m/s"));
+    r.number("run", "rest_grain_speed_m_s", s.run.rest_grain_speed_m_s, positive("m/s"));
     r.number("run", "rest_hold_s", s.run.rest_hold_s, non_negative("s"));
     r.integer("run", "threads", s.run.threads, 0, 1024);
     r.integer("run", "seed", s.run.seed, 0, std::numeric_limits<std::int64_t>::max());
     r.integer("run", "trajectory_every_steps", s.run.trajectory_every_steps, 1, 1000000000);
+    r.number("run", "checkpoint_interval_s", s.run.checkpoint_interval_s, non_negative("s"));
 
     r.mark_known("", "output");
     r.string("output", "path", s.output.path);
@@ -1010,10 +1012,12 @@ std::string to_toml(const Scene& s)
     w.number("dt_s", s.run.dt_s);
     w.number("end_time_s", s.run.end_time_s);
     w.number("rest_speed_m_s", s.run.rest_speed_m_s);
+    w.number("rest_grain_speed_m_s", s.run.rest_grain_speed_m_s);
     w.number("rest_hold_s", s.run.rest_hold_s);
     w.integer("threads", s.run.threads);
     w.integer("seed", static_cast<std::int64_t>(s.run.seed));
     w.integer("trajectory_every_steps", s.run.trajectory_every_steps);
+    w.number("checkpoint_interval_s", s.run.checkpoint_interval_s);
 
     w.section("output");
     w.string("path", s.output.path);

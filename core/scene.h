@@ -90,10 +90,12 @@ struct RunSpec {
     double dt_s = 0.0;
     double end_time_s = 0.0;             ///< time cap
     double rest_speed_m_s = 0.0;        ///< projectile at rest below this speed...
+    double rest_grain_speed_m_s = 0.0;  ///< ...and every grain slower than this...
     double rest_hold_s = 0.0;           ///< ...held this long
     int threads = 0;                     ///< OpenMP threads, 0 = all cores
     std::uint64_t seed = 0;
     int trajectory_every_steps = 0;     ///< trajectory sample interval
+    double checkpoint_interval_s = 0.0; ///< wall-clock seconds between checkpoints; 0 = none
     bool operator==(const RunSpec&) const = default;
 };
 

@@ -3,6 +3,8 @@
 // writes only its own row, so lists come out identical for any thread count.
 #include "sim/neighbor_list.h"
 
+#include "sim/state_archive.h"
+
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -409,5 +411,52 @@ std::size_t NeighborLists::memory_bytes() const
            bytes(order_) + bytes(counts_) + bytes(carry_pairs_) + bytes(carry_large_) + bytes(carry_walls_) +
            static_cast<std::size_t>(reference_position_.size()) * sizeof(double);
 }
+
+}  // namespace cratersim::sim
+
+namespace cratersim::sim {
+
+template <class Archive>
+void NeighborLists::serialize(Archive& a)
+{
+    a.tag(0x4C495354u);  // "LIST"
+    a.value(settings_);
+    a.value(stats_);
+    a.value(width_);
+    a.value(n_);
+    a.value(small_count_);
+    a.value(large_count_);
+    a.value(wall_count_);
+    a.value(small_radius_max_);
+    a.vector(is_large_by_id_);
+    a.vector(index_of_id_);
+    a.vector(id_at_rebuild_);
+    a.value(carried_);
+    a.matrix(reference_position_);
+    double lo[3] = {grid_lo_[0], grid_lo_[1], grid_lo_[2]};
+    a.value(lo);
+    grid_lo_ = Eigen::Vector3d(lo[0], lo[1], lo[2]);
+    a.value(cell_m_);
+    a.value(dims_);
+    a.vector(cell_start_);
+    a.vector(cell_of_);
+    a.vector(carry_pairs_);
+    a.vector(carry_large_);
+    a.vector(carry_walls_);
+    a.vector(pair_offsets);
+    a.vector(pair_j);
+    a.vector(pair_history);
+    a.vector(rev_offsets);
+    a.vector(rev_pair);
+    a.vector(large_offsets);
+    a.vector(large_j);
+    a.vector(large_history);
+    a.vector(wall_offsets);
+    a.vector(wall_index);
+    a.vector(wall_history);
+}
+
+template void NeighborLists::serialize<StateWriter>(StateWriter&);
+template void NeighborLists::serialize<StateReader>(StateReader&);
 
 }  // namespace cratersim::sim

@@ -82,6 +82,11 @@ public:
 
     int history_width() const { return width_; }
 
+    /// Every member that a later step or rebuild reads (not the scratch), for checkpoints:
+    /// StateWriter or StateReader (sim/state_archive.h).
+    template <class Archive>
+    void serialize(Archive& a);
+
 private:
     struct Carry {
         std::uint32_t row, col;

@@ -63,6 +63,24 @@ struct Particles {
     /// Total kinetic energy (translation + rotation), in J, summed in fixed-size blocks so that the
     /// result does not depend on the thread count.
     double kinetic_energy_j() const;
+
+    /// Every column, for checkpoints: StateWriter or StateReader (sim/state_archive.h).
+    template <class Archive>
+    void serialize(Archive& a)
+    {
+        a.tag(0x50415254u);  // "PART"
+        a.matrix(position_m);
+        a.matrix(velocity_m_s);
+        a.matrix(angular_velocity_rad_s);
+        a.matrix(force_n);
+        a.matrix(torque_n_m);
+        a.vector(radius_m);
+        a.vector(mass_kg);
+        a.vector(inv_mass_1_kg);
+        a.vector(inv_inertia_1_kg_m2);
+        a.vector(type);
+        a.vector(id);
+    }
 };
 
 /// Converts to the grain-field value type. `type_names[t]` names type t; material ids in the field

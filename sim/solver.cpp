@@ -703,6 +703,39 @@ Report Solver::time_scales_report() const
     return r;
 }
 
+template <class Archive>
+void Solver::serialize_state(Archive& a)
+{
+    a.tag(0x534F4C56u);  // "SOLV"
+    particles_.serialize(a);
+    lists_.serialize(a);
+    a.value(time_s_);
+    a.value(step_);
+    a.value(lists_initialized_for_);
+    a.value(have_reference_);
+    a.value(energy_min_j_);
+    a.value(energy_scale_j_);
+    a.value(max_overlap_seen_);
+    a.value(last_max_speed_m_s_);
+    a.tag(0x454E4453u);  // "ENDS"
+}
+
+void Solver::save_state(StateWriter& out) const
+{
+    if (dirty_) throw InputError("solver: state saved between modify_particles() and the next step");
+    const_cast<Solver*>(this)->serialize_state(out);  // the writer only reads
+}
+
+void Solver::load_state(StateReader& in)
+{
+    serialize_state(in);
+    // The force schedule follows from the lists (and the thread count, which results do not
+    // depend on); the last forces came with the particles.
+    partition_rows();
+    large_out_.resize(kSlot * lists_.large_j.size());
+    dirty_ = false;
+}
+
 SolverStats Solver::stats() const
 {
     return {step_, lists_.stats().full_rebuilds, lists_.stats().large_rebuilds, max_overlap_seen_};

@@ -21,6 +21,7 @@
 #include "sim/contact_model.h"
 #include "sim/neighbor_list.h"
 #include "sim/particles.h"
+#include "sim/state_archive.h"
 #include "sim/walls.h"
 
 namespace cratersim::sim {
@@ -107,7 +108,17 @@ public:
     std::size_t memory_bytes() const;
     const NeighborLists& neighbor_lists() const { return lists_; }
 
+    /// Appends the whole evolving state (particles with their last forces, lists, contact history,
+    /// step, time, stability monitor) to `out`. A solver of the same configuration that loads it
+    /// continues bit for bit as this one would, for any thread count.
+    void save_state(StateWriter& out) const;
+    /// Replaces this solver's state with one saved by save_state.
+    /// \throws InputError when the state is truncated or was saved by a different layout.
+    void load_state(StateReader& in);
+
 private:
+    template <class Archive>
+    void serialize_state(Archive& a);
     void setup();
     bool parallel() const;
     void rebuild_lists();

@@ -1,0 +1,24 @@
+// SPDX-License-Identifier: MIT
+// The standard views of a run file, shared by `render` and `run`: top, oblique, trajectory (top
+// and side), crater outline, snapshots.
+#pragma once
+
+#include <string>
+
+#include "core/report.h"
+#include "io/run_file.h"
+#include "render/views.h"
+
+namespace cratersim::app {
+
+/// `RUN_<suffix>.png` beside the run file.
+std::string default_view_path(const std::string& run_path, const std::string& suffix);
+
+/// Renders one view ("top", "oblique", "trajectory" with plane "top" or "side", "outline",
+/// "snapshots") of `run` (read from `run_path`) to `out` (empty: default_view_path) and describes
+/// each image written as a child of `images` (path, size, grains drawn, elevation range, time).
+/// \throws InputError when the run lacks what the view needs; RenderError, IoError.
+void render_view(const RunFile& run, const std::string& run_path, const std::string& view, const std::string& plane,
+                 render::ViewOptions vo, const std::string& out, Report& images);
+
+}  // namespace cratersim::app

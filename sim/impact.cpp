@@ -1,0 +1,325 @@
+// SPDX-License-Identifier: MIT
+// The impact run: launch, stepping, end criteria, trajectory, snapshots, state.
+#include "sim/impact.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/errors.h"
+#include "sim/bed.h"
+#include "sim/contact_model.h"
+
+namespace cratersim::sim {
+
+const char* to_string(ImpactEnd e)
+{
+    switch (e) {
+        case ImpactEnd::Running: return "running";
+        case ImpactEnd::Rest: return "rest";
+        case ImpactEnd::LeftDomain: return "left_domain";
+        case ImpactEnd::Rebounding: return "rebounding";
+        case ImpactEnd::TimeCap: return "time_cap";
+    }
+    return "running";
+}
+
+Launch scene_launch(const Scene& scene)
+{
+    Launch l;
+    const double r = 0.5 * scene.projectile.diameter_m;
+    const double g = scene.gravity_m_s2;
+    const Vec3 v = scene.impact_velocity_m_s();
+    const Vec3 w = scene.spin_rad_s();
+    const Eigen::Vector3d vc(v[0], v[1], v[2]);
+    l.contact_position_m = Eigen::Vector3d(scene.impact.point_m[0], -r, scene.impact.point_m[1]);
+    l.spin_rad_s = Eigen::Vector3d(w[0], w[1], w[2]);
+    // Back along the ballistic path (y down, gravity +g y) until the lowest point is `gap` above
+    // the surface: vy tau - g tau^2 / 2 = gap, the earlier root. The path's highest point above the
+    // contact is vy^2 / (2 g): ask for at most half of it.
+    const double vy = vc.y();
+    double gap = 0.5 * scene.grains.mean_diameter_m();
+    if (g > 0.0) gap = std::min(gap, 0.25 * vy * vy / g);
+    const double tau = g > 0.0 ? (vy - std::sqrt(std::max(0.0, vy * vy - 2.0 * g * gap))) / g : gap / vy;
+    l.gap_m = gap;
+    l.time_to_contact_s = tau;
+    l.position_m = l.contact_position_m - vc * tau + Eigen::Vector3d(0.0, 0.5 * g * tau * tau, 0.0);
+    l.velocity_m_s = vc - Eigen::Vector3d(0.0, g * tau, 0.0);
+    return l;
+}
+
+namespace {
+
+Particles initial_particles(const Scene& scene, const GrainField& bed, const Launch& launch)
+{
+    if (bed.size() == 0) throw InputError("impact: the bed holds no grains");
+    const std::vector<double> density(bed.material_names.size(), scene.grain_material().density_kg_m3);
+    const std::vector<TypeId> type(bed.material_names.size(), kGrainType);
+    Particles p = from_grain_field(bed, density, type);
+    Sphere s;
+    s.position_m = launch.position_m;
+    s.velocity_m_s = launch.velocity_m_s;
+    s.angular_velocity_rad_s = launch.spin_rad_s;
+    s.radius_m = 0.5 * scene.projectile.diameter_m;
+    s.density_kg_m3 = scene.projectile_material().density_kg_m3;
+    s.type = kProjectileType;
+    p.add(s);
+    return p;
+}
+
+SolverConfig impact_config(const Scene& scene)
+{
+    SolverConfig c = scene_solver_config(scene);
+    c.reference_speed_m_s = scene.impact_speed_m_s();
+    return c;
+}
+
+template <class Archive>
+void serialize_field(Archive& a, GrainField& f)
+{
+    a.tag(0x4649454Cu);  // "FIEL"
+    a.value(f.time_s);
+    a.matrix(f.position_m);
+    a.matrix(f.velocity_m_s);
+    a.matrix(f.angular_velocity_rad_s);
+    std::vector<double> r(f.radius_m.data(), f.radius_m.data() + f.radius_m.size());
+    a.vector(r);
+    if constexpr (Archive::kReading) f.radius_m = Eigen::Map<Eigen::VectorXd>(r.data(), static_cast<Eigen::Index>(r.size()));
+    a.vector(f.material_id);
+    auto names = static_cast<std::uint64_t>(f.material_names.size());
+    a.value(names);
+    if constexpr (Archive::kReading) f.material_names.resize(static_cast<std::size_t>(std::min<std::uint64_t>(names, 256)));
+    for (std::string& s : f.material_names) a.string(s);
+}
+
+template <class Archive>
+void serialize_vec3(Archive& a, Eigen::Vector3d& v)
+{
+    double d[3] = {v[0], v[1], v[2]};
+    a.value(d);
+    v = Eigen::Vector3d(d[0], d[1], d[2]);
+}
+
+template <class Archive>
+void serialize_trajectory(Archive& a, Trajectory& t)
+{
+    a.tag(0x5452414Au);  // "TRAJ"
+    a.vector(t.time_s);
+    a.matrix(t.position_m);
+    a.matrix(t.velocity_m_s);
+    a.matrix(t.angular_velocity_rad_s);
+}
+
+template <class Archive>
+void serialize_status(Archive& a, ImpactStatus& s)
+{
+    a.tag(0x53544154u);  // "STAT"
+    a.value(s.time_s);
+    a.value(s.steps);
+    a.value(s.projectile_active);
+    a.value(s.contacted);
+    serialize_vec3(a, s.projectile_position_m);
+    a.value(s.projectile_speed_m_s);
+    a.value(s.max_grain_speed_m_s);
+    a.value(s.rest_held_s);
+    a.value(s.projectile_end);
+    a.value(s.finished);
+    a.value(s.run_end);
+    a.value(s.reached_wall_in_bed);
+}
+
+}  // namespace
+
+ImpactRun::ImpactRun(const Scene& scene, const GrainField& bed)
+    : scene_(scene), launch_(scene_launch(scene)), grain_count_(bed.size()),
+      solver_(impact_config(scene), initial_particles(scene, bed, launch_)), end_time_s_(scene.run.end_time_s),
+      sample_dt_s_(scene.run.dt_s * scene.run.trajectory_every_steps)
+{
+    if (scene.run.trajectory_every_steps < 1) throw InputError("impact: run.trajectory_every_steps must be >= 1");
+    next_snapshot_s_ = 0.0;
+    sample();  // the launch: first trajectory sample (and snapshot 0 when snapshots are on)
+}
+
+GrainField ImpactRun::grain_field() const
+{
+    const Particles& p = solver_.particles();
+    GrainField f;
+    f.resize(grain_count_);
+    f.time_s = solver_.time_s();
+    f.material_names = {scene_.grains.material};
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        const std::uint32_t id = p.id[i];
+        if (id >= grain_count_) continue;  // the projectile
+        const auto c = static_cast<Eigen::Index>(id);
+        const auto s = static_cast<Eigen::Index>(i);
+        f.position_m.col(c) = p.position_m.col(s);
+        f.velocity_m_s.col(c) = p.velocity_m_s.col(s);
+        f.angular_velocity_rad_s.col(c) = p.angular_velocity_rad_s.col(s);
+        f.radius_m(c) = p.radius_m[i];
+        f.material_id[id] = 0;
+    }
+    return f;
+}
+
+void ImpactRun::advance(std::uint64_t samples)
+{
+    const auto every = static_cast<std::uint64_t>(scene_.run.trajectory_every_steps);
+    for (std::uint64_t s = 0; s < samples && !status_.finished; ++s) {
+        solver_.step(every);
+        sample();
+    }
+}
+
+void ImpactRun::record_trajectory()
+{
+    const Particles& p = solver_.particles();
+    const auto k = static_cast<Eigen::Index>(solver_.index_of(static_cast<std::uint32_t>(grain_count_)));
+    Trajectory& t = trajectory_;
+    const auto n = static_cast<Eigen::Index>(t.size());
+    // Grow by doubling (the columns past size() are spare): one copy per sample would be O(T^2).
+    if (t.position_m.cols() <= n) {
+        const Eigen::Index cap = std::max<Eigen::Index>(64, 2 * n);
+        t.position_m.conservativeResize(3, cap);
+        t.velocity_m_s.conservativeResize(3, cap);
+        t.angular_velocity_rad_s.conservativeResize(3, cap);
+    }
+    t.time_s.push_back(solver_.time_s());
+    t.position_m.col(n) = p.position_m.col(k);
+    t.velocity_m_s.col(n) = p.velocity_m_s.col(k);
+    t.angular_velocity_rad_s.col(n) = p.angular_velocity_rad_s.col(k);
+}
+
+void ImpactRun::park_projectile(ImpactEnd why)
+{
+    status_.projectile_end = why;
+    status_.projectile_active = false;
+    status_.rest_held_s = 0.0;
+    // Held far above the container's axis, out of every contact, for the rest of the run.
+    Particles& p = solver_.modify_particles();
+    const auto k = solver_.index_of(static_cast<std::uint32_t>(grain_count_));
+    const auto c = static_cast<Eigen::Index>(k);
+    p.position_m.col(c) = Eigen::Vector3d(0.0, -(1.0 + scene_.bed.diameter_m), 0.0);
+    p.velocity_m_s.col(c).setZero();
+    p.angular_velocity_rad_s.col(c).setZero();
+    p.force_n.col(c).setZero();
+    p.torque_n_m.col(c).setZero();
+    p.inv_mass_1_kg[k] = 0.0;
+    p.inv_inertia_1_kg_m2[k] = 0.0;
+    solver_.step(0);  // lists rebuilt now, so that the state can be saved at once
+}
+
+void ImpactRun::sample()
+{
+    const Particles& p = solver_.particles();
+    status_.time_s = solver_.time_s();
+    status_.steps = solver_.step_count();
+    double vmax2 = 0.0;
+    for (std::size_t i = 0; i < p.size(); ++i)
+        if (p.id[i] < grain_count_) vmax2 = std::max(vmax2, p.velocity_m_s.col(static_cast<Eigen::Index>(i)).squaredNorm());
+    status_.max_grain_speed_m_s = std::sqrt(vmax2);
+    const bool grains_quiet = status_.max_grain_speed_m_s < scene_.run.rest_grain_speed_m_s;
+    const bool capped = status_.time_s >= end_time_s_ * (1.0 - 1e-12);
+
+    if (status_.projectile_active) {
+        const auto k = static_cast<Eigen::Index>(solver_.index_of(static_cast<std::uint32_t>(grain_count_)));
+        const Eigen::Vector3d x = p.position_m.col(k);
+        const Eigen::Vector3d v = p.velocity_m_s.col(k);
+        const double r = 0.5 * scene_.projectile.diameter_m;
+        const double dp = scene_.projectile.diameter_m;
+        status_.projectile_position_m = x;
+        status_.projectile_speed_m_s = v.norm();
+        record_trajectory();
+        if (x.y() + r >= 0.0) status_.contacted = true;
+        if (x.y() + r >= 0.0 && std::hypot(x.x(), x.z()) + r >= 0.5 * scene_.bed.diameter_m - 0.5 * scene_.grains.mean_diameter_m())
+            status_.reached_wall_in_bed = true;
+        const bool at_rest = status_.projectile_speed_m_s < scene_.run.rest_speed_m_s && grains_quiet;
+        status_.rest_held_s = at_rest ? status_.rest_held_s + sample_dt_s_ : 0.0;
+        // The wall region: within half a mean grain diameter of the cylinder.
+        const double rho = std::hypot(x.x(), x.z());
+        const double wall_reach = 0.5 * scene_.bed.diameter_m - 0.5 * scene_.grains.mean_diameter_m();
+        const double lowest = x.y() + r;  // y of the lowest point (y down)
+        const double g = scene_.gravity_m_s2;
+        const double apex = v.y() < 0.0 && g > 0.0 ? lowest - v.y() * v.y() / (2.0 * g) : lowest;
+        if (status_.contacted && status_.rest_held_s >= scene_.run.rest_hold_s * (1.0 - 1e-12)) {
+            status_.projectile_end = ImpactEnd::Rest;
+            status_.run_end = ImpactEnd::Rest;
+            status_.finished = true;
+        } else if (rho + r >= wall_reach && lowest < 0.0) {
+            park_projectile(ImpactEnd::LeftDomain);
+        } else if (status_.contacted && lowest < -rebound_.min_clearance_dp * dp && v.y() < 0.0 &&
+                   apex < -rebound_.min_rise_dp * dp) {
+            park_projectile(ImpactEnd::Rebounding);
+        } else if (capped) {
+            status_.projectile_end = ImpactEnd::TimeCap;
+            status_.run_end = ImpactEnd::TimeCap;
+            status_.finished = true;
+        }
+    } else {
+        // The projectile has gone: the bed runs on until it is quiet.
+        status_.rest_held_s = grains_quiet ? status_.rest_held_s + sample_dt_s_ : 0.0;
+        if (status_.rest_held_s >= scene_.run.rest_hold_s * (1.0 - 1e-12)) {
+            status_.run_end = ImpactEnd::Rest;
+            status_.finished = true;
+        } else if (capped) {
+            status_.run_end = ImpactEnd::TimeCap;
+            status_.finished = true;
+        }
+    }
+    const double interval = scene_.output.snapshot_interval_s;
+    if (interval > 0.0 && status_.time_s >= next_snapshot_s_ - 0.5 * sample_dt_s_) {
+        snapshots_.push_back(grain_field());
+        next_snapshot_s_ += interval;
+    }
+}
+
+Trajectory ImpactRun::trajectory() const
+{
+    Trajectory t = trajectory_;
+    const auto n = static_cast<Eigen::Index>(t.size());
+    t.position_m.conservativeResize(3, n);
+    t.velocity_m_s.conservativeResize(3, n);
+    t.angular_velocity_rad_s.conservativeResize(3, n);
+    return t;
+}
+
+void ImpactRun::save(StateWriter& out) const
+{
+    auto* self = const_cast<ImpactRun*>(this);  // the writer only reads
+    out.tag(0x494D5043u);                        // "IMPC"
+    auto grains = static_cast<std::uint64_t>(grain_count_);
+    out.value(grains);
+    solver_.save_state(out);
+    serialize_status(out, self->status_);
+    Trajectory t = trajectory();
+    serialize_trajectory(out, t);
+    out.value(next_snapshot_s_);
+    auto count = static_cast<std::uint64_t>(snapshots_.size());
+    out.value(count);
+    for (GrainField& f : self->snapshots_) serialize_field(out, f);
+    out.tag(0x454E4449u);  // "ENDI"
+}
+
+void ImpactRun::load(StateReader& in)
+{
+    in.tag(0x494D5043u);
+    std::uint64_t grains = 0;
+    in.value(grains);
+    if (grains != grain_count_)
+        throw InputError("checkpoint holds a run of " + std::to_string(grains) + " grains; this bed has " +
+                         std::to_string(grain_count_));
+    solver_.load_state(in);
+    serialize_status(in, status_);
+    serialize_trajectory(in, trajectory_);
+    if (trajectory_.position_m.cols() != static_cast<Eigen::Index>(trajectory_.size()) ||
+        trajectory_.velocity_m_s.cols() != trajectory_.position_m.cols() ||
+        trajectory_.angular_velocity_rad_s.cols() != trajectory_.position_m.cols())
+        throw InputError("checkpoint: inconsistent trajectory");
+    in.value(next_snapshot_s_);
+    std::uint64_t count = 0;
+    in.value(count);
+    if (count > in.remaining()) throw InputError("checkpoint: state is truncated");
+    snapshots_.assign(static_cast<std::size_t>(count), GrainField{});
+    for (GrainField& f : snapshots_) serialize_field(in, f);
+    in.tag(0x454E4449u);
+}
+
+}  // namespace cratersim::sim

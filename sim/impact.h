@@ -1,0 +1,120 @@
+// SPDX-License-Identifier: MIT
+// The impact run: a prepared bed, the projectile launched just above the surface with V_p
+// (cos a, sin a, 0) and its spin, stepped until the projectile is at rest with the bed quiet, or it
+// leaves the domain or clearly rebounds away (the bed is then run on to rest without it), or the
+// time cap. Records the trajectory every few steps and optional grain snapshots. Its whole state
+// can be saved and loaded (checkpoints): a loaded run continues bit for bit.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/fields.h"
+#include "core/report.h"
+#include "core/scene.h"
+#include "sim/solver.h"
+#include "sim/state_archive.h"
+
+namespace cratersim::sim {
+
+/// Why the projectile's part of the run ended.
+enum class ImpactEnd {
+    Running,     ///< not ended yet
+    Rest,        ///< projectile below run.rest_speed_m_s and every grain below run.rest_grain_speed_m_s, held run.rest_hold_s
+    LeftDomain,  ///< above the surface, it reached the container's wall region (the modelled bed ends there)
+    Rebounding,  ///< airborne after contact, moving up fast enough to rise Rebound::min_rise_dp D_p above the surface
+    TimeCap,     ///< run.end_time_s reached first
+};
+/// "running", "rest", "left_domain", "rebounding", "time_cap".
+const char* to_string(ImpactEnd e);
+
+/// Criteria of "clearly rebounding away", in units of D_p. Documented in sim/README.md.
+struct ReboundCriteria {
+    double min_clearance_dp = 0.25;  ///< lowest point this far above the undisturbed surface...
+    double min_rise_dp = 0.5;        ///< ...and moving up fast enough to rise this far above it
+};
+
+/// Where and how the projectile starts: on the ballistic path that reaches the surface (its
+/// lowest point at y = 0) at the impact point with velocity V_p (cos a, sin a, 0), `gap_m` higher.
+struct Launch {
+    Eigen::Vector3d position_m = Eigen::Vector3d::Zero();  ///< centre at the start
+    Eigen::Vector3d velocity_m_s = Eigen::Vector3d::Zero();
+    Eigen::Vector3d spin_rad_s = Eigen::Vector3d::Zero();
+    Eigen::Vector3d contact_position_m = Eigen::Vector3d::Zero();  ///< centre when it reaches y = 0
+    double gap_m = 0.0;        ///< height of the lowest point above the surface at the start
+    double time_to_contact_s = 0.0;
+};
+
+/// The launch of `scene`: gap half a mean grain diameter (less when the vertical speed is too
+/// small to climb back that high, so that the path exists).
+Launch scene_launch(const Scene& scene);
+
+/// Progress and state after the last sample.
+struct ImpactStatus {
+    double time_s = 0.0;
+    std::uint64_t steps = 0;
+    bool projectile_active = true;      ///< false once it left or rebounded (it is then parked)
+    bool contacted = false;             ///< its lowest point has reached y = 0
+    Eigen::Vector3d projectile_position_m = Eigen::Vector3d::Zero();
+    double projectile_speed_m_s = 0.0;
+    double max_grain_speed_m_s = 0.0;
+    double rest_held_s = 0.0;           ///< how long the rest criterion has held
+    ImpactEnd projectile_end = ImpactEnd::Running;  ///< why the projectile's tracking ended
+    bool finished = false;              ///< the whole run is over (bed at rest too, or the cap)
+    ImpactEnd run_end = ImpactEnd::Running;         ///< what ended the run: rest or time_cap
+    bool reached_wall_in_bed = false;   ///< it met the wall region inside the bed: the bed is too small
+};
+
+class ImpactRun {
+public:
+    /// Builds the solver on `bed` (grains only, ids 0..N-1 in field order) plus the projectile
+    /// (id N) at scene_launch(scene). \throws InputError for an inconsistent scene or bed.
+    ImpactRun(const Scene& scene, const GrainField& bed);
+
+    /// Advances by up to `samples` trajectory intervals (run.trajectory_every_steps steps each),
+    /// stopping early when the run finishes. \throws NumericalError from the solver.
+    void advance(std::uint64_t samples = 1);
+    bool finished() const { return status_.finished; }
+    const ImpactStatus& status() const { return status_; }
+
+    /// Samples so far: the launch, then every run.trajectory_every_steps steps while the
+    /// projectile is active (the last one where its tracking ended).
+    Trajectory trajectory() const;
+    /// Grain snapshots so far (every output.snapshot_interval_s, from the launch).
+    const std::vector<GrainField>& snapshots() const { return snapshots_; }
+    /// The grains now (without the projectile), in id order.
+    GrainField grain_field() const;
+    const Launch& launch() const { return launch_; }
+    const Solver& solver() const { return solver_; }
+    std::size_t grain_count() const { return grain_count_; }
+    /// Simulated time of the run so far, and steps per sample.
+    double end_time_s() const { return end_time_s_; }
+
+    /// The run's state (solver, trajectory, snapshots, timers) for a checkpoint.
+    void save(StateWriter& out) const;
+    /// Loads a state saved by save() from a run built on the same scene and bed.
+    /// \throws InputError when it does not fit (other grain count, truncated, other layout).
+    void load(StateReader& in);
+
+private:
+    void sample();
+    void record_trajectory();
+    void park_projectile(ImpactEnd why);
+
+    Scene scene_;
+    Launch launch_;
+    std::size_t grain_count_ = 0;
+    Solver solver_;
+    ReboundCriteria rebound_;
+    double end_time_s_ = 0.0;
+    double sample_dt_s_ = 0.0;
+    double next_snapshot_s_ = 0.0;
+    ImpactStatus status_;
+    Trajectory trajectory_;
+    std::vector<GrainField> snapshots_;
+};
+
+}  // namespace cratersim::sim
