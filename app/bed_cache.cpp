@@ -81,6 +81,13 @@ CachedBed prepare_or_load_bed(const Scene& scene, const std::string& cache_dir, 
         }
     }
 
+    // The folder first: a preparation takes minutes, and its result must have somewhere to go.
+    std::error_code ec;
+    fs::create_directories(cache_dir, ec);
+    if (ec || !fs::is_directory(cache_dir))
+        throw IoError("bed cache: cannot create the folder " + cache_dir + ": " +
+                      (ec ? ec.message() : std::string("a file of that name exists")) +
+                      " (set --cache-dir or $CRATERSIM_BED_CACHE)");
     const auto t0 = std::chrono::steady_clock::now();
     sim::PreparedBed p = sim::prepare_bed(scene, out.protocol, progress);
     out.preparation_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -106,9 +113,6 @@ CachedBed prepare_or_load_bed(const Scene& scene, const std::string& cache_dir, 
                      {"solver_bytes_per_grain", out.solver_bytes_per_grain},
                      {"preparation_wall_s", out.preparation_wall_s},
                      {"column_surface_std_m", out.column_surface_std_m}};
-    std::error_code ec;
-    fs::create_directories(cache_dir, ec);
-    if (ec) throw IoError("bed cache: cannot create " + cache_dir + ": " + ec.message());
     write_run_file(out.path, f);
     return out;
 }

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -84,6 +85,10 @@ public:
                       bar.c_str(), s.time_s, cap, rate_, clock_text(left).c_str(),
                       s.projectile_active ? (s.contacted ? "in contact," : "flying,") : "gone,",
                       s.projectile_speed_m_s, s.max_grain_speed_m_s);
+        if (log_level() >= LogLevel::Debug) {
+            const Eigen::Vector3d& g = s.fastest_grain_position_m;
+            std::snprintf(b + std::strlen(b), sizeof b - std::strlen(b), " at (%.4f, %.4f, %.4f) m", g.x(), g.y(), g.z());
+        }
         if (tty_) {
             std::fprintf(stderr, "\r%-150s", b);
             std::fflush(stderr);

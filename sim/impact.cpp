@@ -120,6 +120,7 @@ void serialize_status(Archive& a, ImpactStatus& s)
     serialize_vec3(a, s.projectile_position_m);
     a.value(s.projectile_speed_m_s);
     a.value(s.max_grain_speed_m_s);
+    serialize_vec3(a, s.fastest_grain_position_m);
     a.value(s.rest_held_s);
     a.value(s.projectile_end);
     a.value(s.finished);
@@ -212,10 +213,17 @@ void ImpactRun::sample()
     const Particles& p = solver_.particles();
     status_.time_s = solver_.time_s();
     status_.steps = solver_.step_count();
-    double vmax2 = 0.0;
-    for (std::size_t i = 0; i < p.size(); ++i)
-        if (p.id[i] < grain_count_) vmax2 = std::max(vmax2, p.velocity_m_s.col(static_cast<Eigen::Index>(i)).squaredNorm());
-    status_.max_grain_speed_m_s = std::sqrt(vmax2);
+    double vmax2 = -1.0;
+    std::size_t fastest = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        const double v2 = p.velocity_m_s.col(static_cast<Eigen::Index>(i)).squaredNorm();
+        if (p.id[i] < grain_count_ && v2 > vmax2) {
+            vmax2 = v2;
+            fastest = i;
+        }
+    }
+    status_.max_grain_speed_m_s = std::sqrt(std::max(vmax2, 0.0));
+    status_.fastest_grain_position_m = p.position_m.col(static_cast<Eigen::Index>(fastest));
     const bool grains_quiet = status_.max_grain_speed_m_s < scene_.run.rest_grain_speed_m_s;
     const bool capped = status_.time_s >= end_time_s_ * (1.0 - 1e-12);
 

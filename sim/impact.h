@@ -61,6 +61,7 @@ struct ImpactStatus {
     Eigen::Vector3d projectile_position_m = Eigen::Vector3d::Zero();
     double projectile_speed_m_s = 0.0;
     double max_grain_speed_m_s = 0.0;
+    Eigen::Vector3d fastest_grain_position_m = Eigen::Vector3d::Zero();  ///< where that grain is
     double rest_held_s = 0.0;           ///< how long the rest criterion has held
     ImpactEnd projectile_end = ImpactEnd::Running;  ///< why the projectile's tracking ended
     bool finished = false;              ///< the whole run is over (bed at rest too, or the cap)

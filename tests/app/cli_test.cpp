@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // End-to-end checks of the `cratersim` binary: exit codes 0/2, `cratersim: error:` lines on stderr,
 // nothing written on bad input, --help on every command, --json output.
+#include <cstdlib>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -15,10 +16,18 @@ using testing::TempDir;
 
 TEST(Cli, NoArgumentsRunsTheMainJobOnTheDefaultScene)
 {
+    // The whole default run takes minutes (scripts/setup runs it); here the bed cache is made
+    // impossible (a file where the folder should be), so the job stops at once, after saying
+    // what it runs, with a failure that names the folder, and writes nothing.
     TempDir dir;
+    const std::string blocker = dir.write("not_a_folder", "");
+    ::setenv("CRATERSIM_BED_CACHE", blocker.c_str(), 1);
     const auto r = run_cratersim({}, dir.path());
-    EXPECT_EQ(r.exit_code, 0) << r.err;
-    EXPECT_NE(r.out.find("<default>"), std::string::npos);
+    ::unsetenv("CRATERSIM_BED_CACHE");
+    EXPECT_EQ(r.exit_code, 1) << r.err;
+    EXPECT_NE(r.err.find("run: <default scene>: alpha = 60 deg, V_p = 0.7 m/s"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("cannot create the folder " + blocker), std::string::npos) << r.err;
+    EXPECT_EQ(dir.entries(), std::vector<std::string>{"not_a_folder"});
 }
 
 TEST(Cli, CheckValidSceneExitsZero)

@@ -230,11 +230,11 @@ TEST(SceneIncludes, RelativeAndEmbedded)
                             "density_kg_m3 = 2500.0\n[grains]\nmaterial = \"glass\"\n"
                             "[run]\ndt_s = 2e-7\n");  // stiff glass: T_R is 1.1e-6 s
     const std::string path =
-        dir.write("scene.toml", "include = [\"glass.toml\", \"scenes/default.toml\"]\n[impact]\nalpha_deg = 45.0\n");
+        dir.write("scene.toml", "include = [\"scenes/default.toml\", \"glass.toml\"]\n[impact]\nalpha_deg = 45.0\n");
     const Scene s = load_scene(path);
     EXPECT_EQ(s.grains.material, "glass");
     EXPECT_EQ(s.grain_material().poisson_ratio, 0.22);
-    EXPECT_EQ(s.bed.diameter_m, 0.14);      // from the embedded default scene
+    EXPECT_EQ(s.bed.diameter_m, 0.10);      // from the embedded default scene
     EXPECT_EQ(s.impact.alpha_deg, 45.0);    // the scene itself wins
     ASSERT_EQ(s.sources.size(), 4u);
     EXPECT_EQ(s.sources.front(), "<datasets>/defaults/paper.toml");
