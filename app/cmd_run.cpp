@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <csignal>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -42,6 +43,32 @@ struct RunOptions {
 
 using Clock = std::chrono::steady_clock;
 
+/// Set by SIGINT / SIGTERM: the run loop then writes a checkpoint and stops.
+volatile std::sig_atomic_t g_interrupted = 0;
+extern "C" void on_interrupt(int) { g_interrupted = 1; }
+
+/// SIGINT and SIGTERM handled while a run steps; the previous handlers come back on destruction.
+class InterruptGuard {
+public:
+    InterruptGuard()
+    {
+        g_interrupted = 0;
+        old_int_ = std::signal(SIGINT, on_interrupt);
+        old_term_ = std::signal(SIGTERM, on_interrupt);
+    }
+    ~InterruptGuard()
+    {
+        std::signal(SIGINT, old_int_);
+        std::signal(SIGTERM, old_term_);
+    }
+    InterruptGuard(const InterruptGuard&) = delete;
+    InterruptGuard& operator=(const InterruptGuard&) = delete;
+
+private:
+    void (*old_int_)(int) = SIG_DFL;
+    void (*old_term_)(int) = SIG_DFL;
+};
+
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 std::string clock_text(double s)
@@ -68,8 +95,7 @@ public:
         if (!force && now - last_ < (tty_ ? 0.5 : 10.0)) return;
         if (log_level() < LogLevel::Info) return;
         const sim::ImpactStatus& s = run_.status();
-        const double steps_per_s = (static_cast<double>(s.steps) - steps0_) / std::max(now - last_, 1e-9);
-        if (last_ > 0.0 || force) rate_ = steps_per_s;
+        if (last_ >= 0.0) rate_ = (static_cast<double>(s.steps) - steps0_) / std::max(now - last_, 1e-9);
         last_ = now;
         steps0_ = static_cast<double>(s.steps);
         const double cap = run_.end_time_s();
@@ -108,7 +134,7 @@ private:
     const sim::ImpactRun& run_;
     bool tty_;
     Clock::time_point t0_;
-    double last_ = 0.0, steps0_ = 0.0, rate_ = 0.0;
+    double last_ = -1e9, steps0_ = 0.0, rate_ = 0.0;  // the first update prints at once
     bool dirty_line_ = false;
 };
 
@@ -201,10 +227,19 @@ int run(const RunOptions& o)
     double last_ckpt_time_s = -1.0;
     {
         Progress progress(impact);
+        InterruptGuard guard;
         try {
             while (!impact.finished()) {
                 impact.advance(1);
                 progress.update();
+                if (g_interrupted) {
+                    write_checkpoint(ckpt, make_checkpoint(impact, scene, wall_before + since(t_impact)));
+                    progress.finish();
+                    log_warn("run: interrupted at t = " + format_sig(impact.status().time_s, 6) + " s; the state is in " +
+                             ckpt + ": continue with `cratersim run " + (o.scene_path.empty() ? "" : o.scene_path + " ") +
+                             "--out " + out + " --resume`");
+                    return 130;
+                }
                 if (scene.run.checkpoint_interval_s > 0.0 && since(last_ckpt) >= scene.run.checkpoint_interval_s) {
                     write_checkpoint(ckpt, make_checkpoint(impact, scene, wall_before + since(t_impact)));
                     last_ckpt = Clock::now();

@@ -32,12 +32,12 @@ const char* kScene = "[bed]\ndiameter_m = 0.03\nheight_m = 0.012\nsettling_frict
                      "[run]\nend_time_s = 0.04\nthreads = 1\n"
                      "[output]\npath = \"run.h5\"\n";
 
-/// Starts `cratersim args...` without waiting; stdout and stderr to files in `dir`.
-pid_t spawn(const std::vector<std::string>& args, const std::string& dir)
+/// Starts `cratersim args...` without waiting; stdout and stderr to `log`.out and `log`.err.
+pid_t spawn(const std::vector<std::string>& args, const std::string& log)
 {
     const pid_t pid = ::fork();
     if (pid == 0) {
-        const std::string out = dir + "/spawn.out", err = dir + "/spawn.err";
+        const std::string out = log + ".out", err = log + ".err";
         if (!std::freopen(out.c_str(), "w", stdout) || !std::freopen(err.c_str(), "w", stderr)) _exit(127);
         std::vector<std::string> a{CRATERSIM_BINARY};
         a.insert(a.end(), args.begin(), args.end());
@@ -73,7 +73,7 @@ TEST(RunCli, KilledRunResumesToTheSameFinalStateBitForBit)
     // Checkpoints every 0.05 s of wall time; killed as soon as one exists.
     const std::string out = dir.file("killed.h5");
     const pid_t pid = spawn({"run", scene, "--out", out, "--cache-dir", cache, "--no-render", "--checkpoint-every", "0.05"},
-                            dir.path());
+                            dir.file("killed"));
     const auto t0 = std::chrono::steady_clock::now();
     while (!fs::exists(checkpoint_path(out)) && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -107,6 +107,29 @@ TEST(RunCli, KilledRunResumesToTheSameFinalStateBitForBit)
     EXPECT_EQ(b.fate, a.fate);
     EXPECT_EQ(b.crater_metrics, a.crater_metrics);
     EXPECT_FALSE(fs::exists(checkpoint_path(out)));
+
+    // SIGTERM (or Ctrl-C) mid-run, no periodic checkpoints: the run writes one, says how to go on,
+    // exits 130; resumed, it ends where the uninterrupted run ended.
+    const std::string term_out = dir.file("terminated.h5");
+    const pid_t term = spawn({"run", scene, "--out", term_out, "--cache-dir", cache, "--no-render", "--checkpoint-every", "0"},
+                             dir.file("terminated"));
+    const auto t1 = std::chrono::steady_clock::now();
+    // The first progress line comes after the loop's signal handlers are in place.
+    while (read_file(dir.file("terminated.err")).find("run: [") == std::string::npos &&
+           std::chrono::steady_clock::now() - t1 < std::chrono::seconds(120))
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    ::kill(term, SIGTERM);
+    ::waitpid(term, &status, 0);
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 130);
+    EXPECT_NE(read_file(dir.file("terminated.err")).find("--resume"), std::string::npos);
+    ASSERT_TRUE(fs::exists(checkpoint_path(term_out)));
+    EXPECT_FALSE(fs::exists(term_out));
+    const auto term_resumed = run_cratersim({"run", scene, "--out", term_out, "--cache-dir", cache, "--no-render", "--resume"});
+    ASSERT_EQ(term_resumed.exit_code, 0) << term_resumed.err;
+    const RunFile c = read_run_file(term_out);
+    EXPECT_TRUE(*c.grains == *a.grains);
+    EXPECT_TRUE(*c.trajectory == *a.trajectory);
 }
 
 TEST(RunCli, SummaryAndRunFileHoldFateCraterAndEndReason)
