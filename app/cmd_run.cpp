@@ -21,6 +21,7 @@
 #include "core/log.h"
 #include "core/report.h"
 #include "core/scene.h"
+#include "core/version.h"
 #include "io/checkpoint.h"
 #include "io/run_file.h"
 #include "morphology/fate.h"
@@ -184,6 +185,10 @@ int run(const RunOptions& o)
         if (result_scene_toml(stored) != result_scene_toml(scene))
             throw InputError(ckpt + ": was written for another scene than " + scene_name +
                              " (only run.threads and run.checkpoint_interval_s may differ)");
+        if (resume_from->git_hash != kGitHash)
+            log_warn("run: " + ckpt + " was written by cratersim " + resume_from->program_version + " (" +
+                     resume_from->git_hash + "), this is " + kVersion + " (" + kGitHash +
+                     "): the result matches an uninterrupted run of that build only if the physics code is the same");
     } else if (std::filesystem::exists(ckpt)) {
         log_warn("run: " + ckpt + " is left from an interrupted run; starting afresh (cratersim run --resume continues it)");
     }
