@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <numbers>
 #include <unordered_map>
 
@@ -29,8 +30,11 @@ double disc_overlap_area(double a, double c, double R)
     return a * a * std::acos(ca) + R * R * std::acos(cr) - 0.5 * std::sqrt(std::max(k, 0.0));
 }
 
+// `noise`: the round-off floor of the integral. Without it a tolerance halved at every level falls
+// below what doubles can resolve and the recursion runs to its depth limit (2^depth evaluations:
+// minutes for one grain tangent to the probe's wall).
 double simpson(const std::function<double(double)>& f, double a, double b, double fa, double fm, double fb,
-               double whole, double tol, int depth)
+               double whole, double tol, double noise, int depth)
 {
     const double m = 0.5 * (a + b);
     const double lm = 0.5 * (a + m), rm = 0.5 * (m + b);
@@ -38,9 +42,9 @@ double simpson(const std::function<double(double)>& f, double a, double b, doubl
     const double left = (m - a) / 6.0 * (fa + 4.0 * flm + fm);
     const double right = (b - m) / 6.0 * (fm + 4.0 * frm + fb);
     const double delta = left + right - whole;
-    if (depth <= 0 || std::abs(delta) <= 15.0 * tol) return left + right + delta / 15.0;
-    return simpson(f, a, m, fa, flm, fm, left, 0.5 * tol, depth - 1) +
-           simpson(f, m, b, fm, frm, fb, right, 0.5 * tol, depth - 1);
+    if (depth <= 0 || std::abs(delta) <= std::max(15.0 * tol, noise)) return left + right + delta / 15.0;
+    return simpson(f, a, m, fa, flm, fm, left, 0.5 * tol, noise, depth - 1) +
+           simpson(f, m, b, fm, frm, fb, right, 0.5 * tol, noise, depth - 1);
 }
 
 double integrate(const std::function<double(double)>& f, double a, double b, double tol)
@@ -48,7 +52,8 @@ double integrate(const std::function<double(double)>& f, double a, double b, dou
     if (!(b > a)) return 0.0;
     const double fa = f(a), fb = f(b), fm = f(0.5 * (a + b));
     const double whole = (b - a) / 6.0 * (fa + 4.0 * fm + fb);
-    return simpson(f, a, b, fa, fm, fb, whole, tol, 40);
+    const double noise = 64.0 * std::numeric_limits<double>::epsilon() * std::abs(whole);
+    return simpson(f, a, b, fa, fm, fb, whole, tol, noise, 40);
 }
 
 }  // namespace
