@@ -222,6 +222,9 @@ int run(const RunOptions& o)
                  std::to_string(impact.status().steps) + ")");
         resume_from.reset();
     }
+    if (const double limit = impact.solver().config().stability.max_overlap_fraction; limit > 0.3)
+        log_info("run: blow-up limit on overlaps raised to " + format_sig(limit, 3) +
+                 " of the smaller radius: grains struck by this projectile can collide that hard (sim/README.md)");
     for (const auto& s : impact.solver().time_scales())
         log_debug("run: " + s.pair + ": T_R = " + format_sig(s.rayleigh_time_s, 3) + " s, Hertz time " +
                   format_sig(s.hertz_time_s, 3) + " s at V_p");

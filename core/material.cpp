@@ -36,6 +36,11 @@ double hertz_contact_time(double effective_mass_kg, double effective_radius_m,
     return 2.87 * std::pow(m2 / (re2 * impact_speed_m_s), 0.2);
 }
 
+double hertz_max_overlap(double m, double r, double e, double v)
+{
+    return std::pow(15.0 * m * v * v / (16.0 * e * std::sqrt(r)), 0.4);
+}
+
 double restitution_beta(double restitution)
 {
     const double l = std::log(restitution);

@@ -36,6 +36,11 @@ double rayleigh_time(const Material& m, double radius_m);
 double hertz_contact_time(double effective_mass_kg, double effective_radius_m,
                           double effective_modulus_pa, double impact_speed_m_s);
 
+/// Largest overlap of an elastic Hertz collision, (15 m* v^2 / (16 E* sqrt(R*)))^(2/5), in m
+/// (arguments as hertz_contact_time).
+double hertz_max_overlap(double effective_mass_kg, double effective_radius_m, double effective_modulus_pa,
+                         double impact_speed_m_s);
+
 /// LIGGGHTS damping factor beta = ln e / sqrt(ln^2 e + pi^2) (<= 0) for restitution e in (0, 1].
 double restitution_beta(double restitution);
 

@@ -4,8 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "core/errors.h"
+#include "core/material.h"
 #include "sim/bed.h"
 #include "sim/contact_model.h"
 
@@ -66,10 +68,30 @@ Particles initial_particles(const Scene& scene, const GrainField& bed, const Lau
     return p;
 }
 
+/// The blow-up limit on overlaps, raised to what the fastest physical grain collision of this
+/// impact can reach. A grain struck by the projectile leaves at up to (1 + e) times the speed of
+/// the projectile's surface, V_p + |omega| R_p, and may then meet a grain at rest head on; the
+/// elastic Hertz overlap of the two smallest grains at that speed, with a 1.5 safety factor, is
+/// physics (soft sand, E = 1e8 Pa, at 26 m/s: about 0.4 of the radius), not a numerical failure.
+/// Never below the solver's default (0.3 of the smaller radius).
+double overlap_limit(const Scene& scene, double default_limit)
+{
+    const Material& g = scene.grain_material();
+    const double r = 0.5 * scene.grains.min_diameter_m();
+    const double m = g.density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * r * r * r;
+    const Vec3 w = scene.spin_rad_s();
+    const double surface = scene.impact_speed_m_s() +
+                           std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) * 0.5 * scene.projectile.diameter_m;
+    const double v = (1.0 + scene.grain_projectile.restitution) * surface;
+    const double overlap = hertz_max_overlap(0.5 * m, 0.5 * r, effective_youngs_modulus(g, g), v);
+    return std::max(default_limit, 1.5 * overlap / r);
+}
+
 SolverConfig impact_config(const Scene& scene)
 {
     SolverConfig c = scene_solver_config(scene);
     c.reference_speed_m_s = scene.impact_speed_m_s();
+    c.stability.max_overlap_fraction = overlap_limit(scene, c.stability.max_overlap_fraction);
     return c;
 }
 

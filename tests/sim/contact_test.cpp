@@ -27,6 +27,7 @@ constexpr double kG = 9.81;
 struct Collision {
     double restitution = 0.0;
     double duration_s = 0.0;
+    double max_overlap_m = 0.0;
 };
 
 Collision head_on(double e, double v)
@@ -36,16 +37,18 @@ Collision head_on(double e, double v)
     p.append({grain({-r - 1e-5, 0, 0}, {0.5 * v, 0, 0}), grain({r + 1e-5, 0, 0}, {-0.5 * v, 0, 0})});
     Solver s(basic_config(e, 0.5, 0.0, RollingModel::None, dt), p);
     int in_contact = 0;
+    double max_overlap = 0.0;
     for (int k = 0; k < 100000; ++k) {
         s.step();
         const auto& q = s.particles();
         const double gap = (q.position_m.col(s.index_of(1)) - q.position_m.col(s.index_of(0))).norm() - 2 * r;
         if (gap < 0) ++in_contact;
+        max_overlap = std::max(max_overlap, -gap);
         if (in_contact > 0 && gap > 1e-6) break;
     }
     const auto& q = s.particles();
     const double vrel = q.velocity_m_s(0, s.index_of(1)) - q.velocity_m_s(0, s.index_of(0));
-    return {vrel / v, in_contact * dt};
+    return {vrel / v, in_contact * dt, max_overlap};
 }
 
 TEST(Contact, HeadOnRestitutionMatchesInput)
@@ -68,6 +71,21 @@ TEST(Contact, ElasticHeadOnDurationIsHertzian)
                     hertz, 100 * (c.duration_s / hertz - 1), c.restitution);
         EXPECT_NEAR(c.duration_s, hertz, kDurationTol * hertz);
         EXPECT_NEAR(c.restitution, e, kRestitutionTol * e);
+    }
+}
+
+TEST(Contact, ElasticHeadOnMaxOverlapIsHertzian)
+{
+    // The impact run's blow-up limit rests on this: (15 m* v^2 / (16 E* sqrt(R*)))^(2/5), within 1 %,
+    // from a gentle 1 m/s to the 20 m/s of grains struck by a fast spinning projectile.
+    const double r = 1.25e-3;
+    const double m = test::kSand.density_kg_m3 * 4.0 / 3.0 * M_PI * r * r * r;
+    for (double v : {1.0, 20.0}) {
+        const double hertz = hertz_max_overlap(0.5 * m, 0.5 * r, effective_youngs_modulus(test::kSand, test::kSand), v);
+        const Collision c = head_on(1.0, v);
+        std::printf("head-on at %.0f m/s: max overlap %.4e m, Hertz %.4e m (%.3f %%), %.3f of the radius\n", v,
+                    c.max_overlap_m, hertz, 100 * (c.max_overlap_m / hertz - 1), c.max_overlap_m / r);
+        EXPECT_NEAR(c.max_overlap_m, hertz, 0.01 * hertz) << v << " m/s";
     }
 }
 
