@@ -12,6 +12,7 @@
 #include "core/errors.h"
 #include "core/log.h"
 #include "core/material.h"
+#include "sim/detail/contact_batch.h"
 #include "sim/detail/contact_kernel.h"
 
 namespace cratersim::sim {
@@ -234,6 +235,14 @@ void Solver::partition_rows()
         cross_in_.clear();
     }
     cross_out_.resize(kSlot * cross_.size());
+    // Pairs whose history may be non-zero (0 guarantees it is zero, so the force pass skips the
+    // reset of a pair that stays apart). Derived from the history itself: nothing to save.
+    const auto width = static_cast<std::size_t>(L.history_width());
+    pair_live_.resize(L.pair_j.size());
+    for (std::size_t k = 0; k < L.pair_j.size(); ++k) {
+        const double* h = L.pair_history.data() + width * k;
+        pair_live_[k] = std::any_of(h, h + width, [](double v) { return v != 0.0; }) ? PairLive::Maybe : PairLive::Zero;
+    }
 }
 
 NeighborLists::Displacement Solver::initial_integrate()
@@ -434,7 +443,13 @@ void Solver::compute_forces_t()
             }
         }
     };
-    // Range r of small particles: everything but the cross and large pairs' evaluation.
+    // Range r of small particles: everything but the cross and large pairs' evaluation. Its rows
+    // run in two passes over a batch of touching pairs: the distance pass appends every touching
+    // pair of the rows, in pair order, to the batch (and clears the history of pairs no longer
+    // touching); when the batch is full, and at the end, it is evaluated at once (the vectorised
+    // law) and added to both bodies in pair order, and the rows completed by then are finished
+    // (own cross slots, walls, second half kick). Every particle sums its contacts in the same order
+    // as a one-row-at-a-time loop would, so the batch's size and the split do not change any bit.
     auto range = [&](std::size_t r) {
         const std::size_t a = row_begin_[r], b = row_begin_[r + 1];
         std::fill(f + 3 * a, f + 3 * b, 0.0);
@@ -458,35 +473,29 @@ void Solver::compute_forces_t()
                 t[3 * j + d] += o[6 + d];
             }
         }
-        std::size_t next_cross = 0;  // this range's cross pairs are a contiguous run of cross_
+        // This range's cross pairs are a contiguous run of cross_; they end their rows (j ascends).
+        std::size_t scan_cross = 0;
         if (!cross_.empty())
-            next_cross = static_cast<std::size_t>(
+            scan_cross = static_cast<std::size_t>(
                 std::lower_bound(cross_.begin(), cross_.end(), a, [](const CrossPair& cp, std::size_t row) { return cp.i < row; }) -
                 cross_.begin());
-        const std::uint32_t* offsets = L.pair_offsets.data();
-        const ParticleIndex* cols = L.pair_j.data();
-        double* history = L.pair_history.data();
-        for (std::size_t i = a; i < b; ++i) {
+        std::size_t finish_cross = scan_cross;
+        // Local copies: the stores below must not make the compiler reload them.
+        const std::uint32_t* const offsets = L.pair_offsets.data();
+        const ParticleIndex* const cols = L.pair_j.data();
+        double* const history = L.pair_history.data();
+        PairLive* const live = pair_live_.data();
+        const double* const xs = x;
+        const double* const radius = rad;
+        detail::ContactBatch batch;
+        std::size_t finished = a;  // rows [a, finished) are done
+        // A completed row: its cross slots (evaluated in phase 1), its walls, the second half kick
+        // (nothing reads particle i after its row).
+        auto finish_row = [&](std::size_t i) {
             double fi[3] = {f[3 * i], f[3 * i + 1], f[3 * i + 2]};
             double ti[3] = {t[3 * i], t[3 * i + 1], t[3 * i + 2]};
-            const Body bi = body(i);
-            // Cross pairs (second body in a later range) end the row: j ascends along it.
-            std::size_t row_cross = 0;
-            while (next_cross + row_cross < cross_.size() && cross_[next_cross + row_cross].i == i) ++row_cross;
-            const std::uint32_t local_end = offsets[i + 1] - static_cast<std::uint32_t>(row_cross);
-            for (std::uint32_t k = offsets[i]; k < local_end; ++k) {
-                const std::size_t j = cols[k];
-                detail::ContactOutput o;
-                if (!pair(bi, j, history + static_cast<std::size_t>(kWidth) * k, o)) continue;
-                for (int d = 0; d < 3; ++d) {
-                    fi[d] += o.f[d];
-                    ti[d] += o.ti[d];
-                    f[3 * j + d] -= o.f[d];
-                    t[3 * j + d] += o.tj[d];
-                }
-            }
-            for (std::size_t q = 0; q < row_cross; ++q) {  // evaluated already, into their slots
-                const double* o = cross_out_.data() + kSlot * next_cross++;
+            for (; finish_cross < cross_.size() && cross_[finish_cross].i == i; ++finish_cross) {
+                const double* o = cross_out_.data() + kSlot * finish_cross;
                 if (o[9] == 0.0) continue;
                 for (int d = 0; d < 3; ++d) {
                     fi[d] += o[d];
@@ -498,8 +507,107 @@ void Solver::compute_forces_t()
                 f[3 * i + d] = fi[d];
                 t[3 * i + d] = ti[d];
             }
-            if constexpr (kStep) kick(i);  // nothing reads particle i after its row
+            if constexpr (kStep) kick(i);
+        };
+        // Evaluates the first n contacts of the batch, adds them to both bodies in pair order and
+        // finishes rows [finished, upto).
+        // Out of line, so that the distance loop keeps its values in registers.
+        auto flush = [&](int n, std::size_t upto) __attribute__((noinline)) {
+            // All the batch's loads requested at once (the history and the second bodies are cache
+            // misses, independent of one another).
+            for (int q = 0; q < n; ++q) {
+                __builtin_prefetch(history + static_cast<std::size_t>(kWidth) * batch.pair[q]);
+                __builtin_prefetch(v + 3 * static_cast<std::size_t>(batch.col[q]));
+                __builtin_prefetch(w + 3 * static_cast<std::size_t>(batch.col[q]));
+            }
+            for (int q = 0; q < n; ++q) {
+                const std::size_t i = batch.row[q], j = batch.col[q];
+                for (int d = 0; d < 3; ++d) {
+                    batch.vr[d][q] = v[3 * i + d] - v[3 * j + d];
+                    batch.wi[d][q] = w[3 * i + d];
+                    batch.wj[d][q] = w[3 * j + d];
+                }
+                batch.ri[q] = rad[i];
+                batch.rj[q] = rad[j];
+                batch.mi[q] = mass[i];
+                batch.mj[q] = mass[j];
+                const PairParams& pp = params[type[i] * n_types + type[j]];
+                batch.sn_factor[q] = pp.sn_factor;
+                batch.st_factor[q] = pp.st_factor;
+                batch.kn_factor[q] = pp.kn_factor;
+                batch.damping_factor[q] = pp.damping_factor;
+                batch.friction[q] = pp.friction;
+                batch.rolling_friction[q] = pp.rolling_friction;
+                const double* h = history + static_cast<std::size_t>(kWidth) * batch.pair[q];
+                for (int k = 0; k < kWidth; ++k) batch.hist[k][q] = h[k];
+            }
+            detail::evaluate_contact_batch(kRolling, kStep, batch, n, dt);
+            for (int q = 0; q < n; ++q) {
+                const std::size_t i = batch.row[q], j = batch.col[q];
+                if constexpr (kStep) {
+                    double* h = history + static_cast<std::size_t>(kWidth) * batch.pair[q];
+                    for (int k = 0; k < kWidth; ++k) h[k] = batch.hist[k][q];
+                }
+                for (int d = 0; d < 3; ++d) {
+                    f[3 * i + d] += batch.f[d][q];
+                    t[3 * i + d] += batch.ti[d][q];
+                    f[3 * j + d] -= batch.f[d][q];
+                    t[3 * j + d] += batch.tj[d][q];
+                }
+            }
+            for (; finished < upto; ++finished) finish_row(finished);
+        };
+        int n = 0;
+        constexpr std::uint32_t kPrefetchPairs = 16;
+        const std::uint32_t last_pair = offsets[b] > 0 ? offsets[b] - 1 : 0;
+        for (std::size_t i = a; i < b; ++i) {
+            std::size_t row_cross = 0;
+            while (scan_cross < cross_.size() && cross_[scan_cross].i == i) {
+                ++row_cross;
+                ++scan_cross;
+            }
+            const std::uint32_t local_end = offsets[i + 1] - static_cast<std::uint32_t>(row_cross);
+            const double xi[3] = {xs[3 * i], xs[3 * i + 1], xs[3 * i + 2]};
+            const double ri = radius[i];
+            for (std::uint32_t k = offsets[i]; k < local_end; ++k) {
+                // A later pair's second body and history, fetched ahead (cache misses otherwise:
+                // the neighbouring cells in y and z lie far away in the cell order).
+                {
+                    const std::uint32_t ahead = std::min(k + kPrefetchPairs, last_pair);
+                    const std::size_t ja = cols[ahead];
+                    __builtin_prefetch(xs + 3 * ja);
+                    __builtin_prefetch(v + 3 * ja);
+                    __builtin_prefetch(w + 3 * ja);
+                    __builtin_prefetch(history + static_cast<std::size_t>(kWidth) * ahead);
+                }
+                const std::size_t j = cols[k];
+                const double d0 = xi[0] - xs[3 * j], d1 = xi[1] - xs[3 * j + 1], d2 = xi[2] - xs[3 * j + 2];
+                const double r2 = d0 * d0 + d1 * d1 + d2 * d2;
+                const double rsum = ri + radius[j];
+                const bool touching = !(r2 >= rsum * rsum);
+                // Written whether touching or not (no branch); kept by advancing n.
+                batch.row[n] = static_cast<std::uint32_t>(i);
+                batch.col[n] = static_cast<std::uint32_t>(j);
+                batch.pair[n] = k;
+                batch.d[0][n] = d0;
+                batch.d[1][n] = d1;
+                batch.d[2][n] = d2;
+                batch.r2[n] = r2;
+                // A pair that has just separated (rare: the only branch here, so that a far pair
+                // costs no misprediction): its history is reset, as LIGGGHTS does.
+                const PairLive now = touching ? PairLive::Maybe : PairLive::Zero;
+                const PairLive was = live[k];
+                live[k] = now;
+                if (was > now) [[unlikely]]
+                    for (int q = 0; q < kWidth; ++q) history[static_cast<std::size_t>(kWidth) * k + q] = 0.0;
+                n += touching;
+                if (n == detail::ContactBatch::kCapacity) {
+                    flush(n, i);
+                    n = 0;
+                }
+            }
         }
+        flush(n, b);
     };
     // Large particles: their entries in list order, then walls; then the second half kick.
     auto large = [&] {
@@ -540,8 +648,9 @@ void Solver::compute_forces_t()
 #pragma omp for schedule(dynamic, 1024) nowait
         for (std::int64_t c = 0; c < n_cross; ++c) {
             const CrossPair& cp = cross_[static_cast<std::size_t>(c)];
-            pair_to_slot(cp.i, L.pair_j[cp.k], L.pair_history.data() + static_cast<std::size_t>(kWidth) * cp.k,
-                         cross_out_.data() + kSlot * static_cast<std::size_t>(c));
+            double* out = cross_out_.data() + kSlot * static_cast<std::size_t>(c);
+            pair_to_slot(cp.i, L.pair_j[cp.k], L.pair_history.data() + static_cast<std::size_t>(kWidth) * cp.k, out);
+            pair_live_[cp.k] = out[9] != 0.0 ? PairLive::Maybe : PairLive::Zero;
         }
 #pragma omp for schedule(static)
         for (std::int64_t k = 0; k < n_large; ++k) {
@@ -748,6 +857,7 @@ std::size_t Solver::memory_bytes() const
     const std::size_t particle_bytes = n * (15 * sizeof(double) + 4 * sizeof(double) + sizeof(TypeId) + sizeof(std::uint32_t));
     return particle_bytes + lists_.memory_bytes() + (cross_out_.capacity() + large_out_.capacity()) * sizeof(double) +
            cross_.capacity() * sizeof(CrossPair) + (cross_in_.capacity() + cross_fill_.capacity()) * sizeof(std::uint32_t) +
+           pair_live_.capacity() +
            (row_energy_.capacity() + row_ratio_.capacity()) * sizeof(double);
 }
 

@@ -162,6 +162,11 @@ private:
     std::vector<std::uint32_t> cross_fill_;        ///< scratch
     std::vector<double> cross_out_;                ///< kSlot per cross pair
     std::vector<double> large_out_;                ///< kSlot per large-list entry
+    // Per pair: Zero guarantees a zero history, so that the force pass resets only the history of
+    // pairs that have just separated. Derived from the history at every partition_rows() (nothing to
+    // save). An enum rather than a char type: its stores do not alias every other object.
+    enum class PairLive : std::uint8_t { Zero, Maybe };
+    std::vector<PairLive> pair_live_;
     mutable std::vector<double> row_energy_, row_ratio_;
     Callback callback_;
     std::uint64_t callback_every_ = 1;

@@ -84,23 +84,21 @@ template <RollingModel kRolling, bool kWall, bool kUpdate>
         shear[2] -= rsht * en[2];
     }
     const double shrmag = std::sqrt(dot3(shear, shear));
-    double ft[3] = {-kt * shear[0], -kt * shear[1], -kt * shear[2]};
+    // Sliding (ft_shear above the cap): the spring force scaled to the cap and the history to match
+    // (none when shrmag is 0); sticking: the spring plus the dashpot. Written as selects, without
+    // branches, so that the batch loop (contact_batch.cpp) vectorises; the values are those of the
+    // branches (the unused side may be inf or NaN, and is discarded).
     const double ft_shear = kt * shrmag;
     const double ft_friction = p.friction * std::fabs(fn);
-    if (ft_shear > ft_friction) {
-        if (shrmag != 0.0) {
-            const double ratio = ft_friction / ft_shear;
-            for (int d = 0; d < 3; ++d) {
-                ft[d] *= ratio;
-                if constexpr (update_history) shear[d] = -ft[d] / kt;
-            }
-        } else {
-            ft[0] = ft[1] = ft[2] = 0.0;
-        }
-    } else {
-        ft[0] -= gammat * vtr[0];
-        ft[1] -= gammat * vtr[1];
-        ft[2] -= gammat * vtr[2];
+    const bool sliding = ft_shear > ft_friction;
+    const bool rescale = sliding && shrmag != 0.0;
+    const double ratio = ft_friction / ft_shear;
+    double ft[3];
+    for (int d = 0; d < 3; ++d) {
+        const double spring = -kt * shear[d];
+        const double capped = spring * ratio;
+        ft[d] = sliding ? (shrmag != 0.0 ? capped : 0.0) : spring - gammat * vtr[d];
+        if constexpr (update_history) shear[d] = rescale ? -capped / kt : shear[d];
     }
 
     if constexpr (update_history) {
@@ -134,15 +132,15 @@ template <RollingModel kRolling, bool kWall, bool kUpdate>
         }
         double mr[3] = {0.0, 0.0, 0.0};
         if constexpr (kRolling == RollingModel::Cdt) {
+            // Pair: mu_r kn deltan R*; wall: mu_r kn (R_i - r) cr_i (LIGGGHTS's lever). Zero when
+            // wmag is 0 (a select: s is then inf and the products NaN, discarded).
             const double wmag = std::sqrt(dot3(wrel, wrel));
-            if (wmag > 0.0) {
-                // Pair: mu_r kn deltan R*; wall: mu_r kn (R_i - r) cr_i (LIGGGHTS's lever).
-                const double lever = kWall ? cri : reff;
-                const double s = p.rolling_friction * kn * c.deltan * lever / wmag;
-                for (int d = 0; d < 3; ++d) mr[d] = s * wrel[d];
-                const double mn = dot3(mr, en);
-                for (int d = 0; d < 3; ++d) mr[d] -= mn * en[d];
-            }
+            const double lever = kWall ? cri : reff;
+            const double s = p.rolling_friction * kn * c.deltan * lever / wmag;
+            double m[3];
+            for (int d = 0; d < 3; ++d) m[d] = s * wrel[d];
+            const double mn = dot3(m, en);
+            for (int d = 0; d < 3; ++d) mr[d] = wmag > 0.0 ? m[d] - mn * en[d] : 0.0;
         } else {  // Epsd2: incremental spring kr = kt R*^2, capped at mu_r R* |Fn|, no dashpot.
             const double wn = dot3(wrel, en);
             const double kr_dt = kt * reff * reff * dt;
@@ -150,10 +148,8 @@ template <RollingModel kRolling, bool kWall, bool kUpdate>
             for (int d = 0; d < 3; ++d) mr[d] = update_history ? mr_old[d] + kr_dt * (wrel[d] - wn * en[d]) : mr_old[d];
             const double mag = std::sqrt(dot3(mr, mr));
             const double cap = std::fabs(fn) * reff * p.rolling_friction;
-            if (mag > cap) {
-                const double factor = cap / mag;
-                for (int d = 0; d < 3; ++d) mr[d] *= factor;
-            }
+            const double factor = cap / mag;  // used only when mag > cap (a select, as above)
+            for (int d = 0; d < 3; ++d) mr[d] = mag > cap ? mr[d] * factor : mr[d];
             if constexpr (update_history)
                 for (int d = 0; d < 3; ++d) hist[3 + d] = mr[d];
         }

@@ -1,0 +1,88 @@
+// SPDX-License-Identifier: MIT
+// The batch contact law: detail::hertz_mindlin applied lane by lane in a loop the compiler
+// vectorises. No intrinsics: the loop body is the scalar law itself (the reference path), and the
+// instruction set is only a compiler target. Compiled with -ffp-contract=off (sim/CMakeLists.txt):
+// an FMA would round differently from the scalar multiply and add; and with -fno-trapping-math, so
+// that the sides of the law's selects are computed for every lane (no value changes: the flags are
+// never read).
+#include "sim/detail/contact_batch.h"
+
+#include <cmath>
+
+#include "sim/detail/contact_kernel.h"
+
+namespace cratersim::sim::detail {
+
+namespace {
+
+template <RollingModel kRolling, bool kUpdate>
+[[gnu::always_inline]] inline void batch_loop(ContactBatch& b, int n, double dt)
+{
+    constexpr int kWidth = history_width(kRolling);
+    for (int l = 0; l < n; ++l) {
+        // Exactly the solver's scalar contact setup (en, r, deltan, m*), then the law.
+        const double r = std::sqrt(b.r2[l]);
+        const double inv_r = 1.0 / r;
+        ContactInput c;
+        for (int d = 0; d < 3; ++d) {
+            c.en[d] = b.d[d][l] * inv_r;
+            c.vr[d] = b.vr[d][l];
+            c.wi[d] = b.wi[d][l];
+            c.wj[d] = b.wj[d][l];
+        }
+        c.r = r;
+        c.deltan = (b.ri[l] + b.rj[l]) - r;
+        c.ri = b.ri[l];
+        c.rj = b.rj[l];
+        c.meff = b.mi[l] * b.mj[l] / (b.mi[l] + b.mj[l]);
+        PairParams p;
+        p.sn_factor = b.sn_factor[l];
+        p.st_factor = b.st_factor[l];
+        p.kn_factor = b.kn_factor[l];
+        p.damping_factor = b.damping_factor[l];
+        p.friction = b.friction[l];
+        p.rolling_friction = b.rolling_friction[l];
+        double hist[kWidth];
+        for (int k = 0; k < kWidth; ++k) hist[k] = b.hist[k][l];
+        ContactOutput o;
+        hertz_mindlin<kRolling, false, kUpdate>(p, c, hist, dt, o);
+        for (int d = 0; d < 3; ++d) {
+            b.f[d][l] = o.f[d];
+            b.ti[d][l] = o.ti[d];
+            b.tj[d][l] = o.tj[d];
+        }
+        if constexpr (kUpdate)
+            for (int k = 0; k < kWidth; ++k) b.hist[k][l] = hist[k];
+    }
+}
+
+// One entry point per (model, update) pair, each cloned for AVX-512, AVX2 and the x86-64 baseline
+// (resolved once, at load time). avx512f and avx2 do not enable FMA in GCC, and contraction is
+// off anyway. Not on other architectures: the plain build there.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define CRATERSIM_BATCH_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define CRATERSIM_BATCH_CLONES
+#endif
+
+CRATERSIM_BATCH_CLONES void batch_none(ContactBatch& b, int n, double dt) { batch_loop<RollingModel::None, true>(b, n, dt); }
+CRATERSIM_BATCH_CLONES void batch_none_fixed(ContactBatch& b, int n, double dt) { batch_loop<RollingModel::None, false>(b, n, dt); }
+CRATERSIM_BATCH_CLONES void batch_cdt(ContactBatch& b, int n, double dt) { batch_loop<RollingModel::Cdt, true>(b, n, dt); }
+CRATERSIM_BATCH_CLONES void batch_cdt_fixed(ContactBatch& b, int n, double dt) { batch_loop<RollingModel::Cdt, false>(b, n, dt); }
+CRATERSIM_BATCH_CLONES void batch_epsd2(ContactBatch& b, int n, double dt) { batch_loop<RollingModel::Epsd2, true>(b, n, dt); }
+CRATERSIM_BATCH_CLONES void batch_epsd2_fixed(ContactBatch& b, int n, double dt) { batch_loop<RollingModel::Epsd2, false>(b, n, dt); }
+
+#undef CRATERSIM_BATCH_CLONES
+
+}  // namespace
+
+void evaluate_contact_batch(RollingModel rolling, bool update, ContactBatch& b, int n, double dt)
+{
+    switch (rolling) {
+        case RollingModel::None: update ? batch_none(b, n, dt) : batch_none_fixed(b, n, dt); break;
+        case RollingModel::Cdt: update ? batch_cdt(b, n, dt) : batch_cdt_fixed(b, n, dt); break;
+        case RollingModel::Epsd2: update ? batch_epsd2(b, n, dt) : batch_epsd2_fixed(b, n, dt); break;
+    }
+}
+
+}  // namespace cratersim::sim::detail

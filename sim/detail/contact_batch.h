@@ -1,0 +1,47 @@
+// SPDX-License-Identifier: MIT
+// The contact law over a batch of touching particle-particle contacts, stored as structure of
+// arrays so that the compiler evaluates several contacts at once (SIMD lanes). Each lane runs the
+// very same scalar code as detail::hertz_mindlin (contact_kernel.h): without FMA contraction
+// (this file's translation unit is compiled with -ffp-contract=off) every lane gives the bits the
+// scalar law gives, so results do not depend on the instruction set picked at run time, on the
+// batch a contact falls in, or on the lane it takes.
+#pragma once
+
+#include <cstdint>
+
+#include "core/scene.h"
+#include "sim/contact_model.h"
+
+namespace cratersim::sim::detail {
+
+/// Touching pairs gathered for one evaluation, in pair order, as arrays per value (one lane per
+/// contact). The solver fills the indices, geometry, bodies, coefficients and history;
+/// evaluate_contact_batch writes the forces, the torques and the updated history.
+struct ContactBatch {
+    static constexpr int kCapacity = 64;
+    std::uint32_t row[kCapacity];   ///< first body i
+    std::uint32_t col[kCapacity];   ///< second body j (> i)
+    std::uint32_t pair[kCapacity];  ///< index in the pair list (history slot)
+    double d[3][kCapacity];         ///< x_i - x_j, in m
+    double r2[kCapacity];           ///< |x_i - x_j|^2, below (R_i + R_j)^2
+    double vr[3][kCapacity];        ///< v_i - v_j
+    double wi[3][kCapacity];
+    double wj[3][kCapacity];
+    double ri[kCapacity], rj[kCapacity], mi[kCapacity], mj[kCapacity];
+    // The pair's coefficients (the PairParams fields the law reads).
+    double sn_factor[kCapacity], st_factor[kCapacity], kn_factor[kCapacity];
+    double damping_factor[kCapacity], friction[kCapacity], rolling_friction[kCapacity];
+    double hist[6][kCapacity];  ///< history in, updated history out (3 or 6 rows used)
+    double f[3][kCapacity];     ///< force on i
+    double ti[3][kCapacity];    ///< torque on i
+    double tj[3][kCapacity];    ///< torque on j
+};
+
+/// Evaluates lanes [0, n) of `b` (n <= kCapacity): the law of hertz_mindlin<rolling, false,
+/// update> for each lane, with en, r, deltan and m* derived from d, r2, the radii and masses as the
+/// solver's scalar path derives them. Dispatches once per call to an AVX-512, AVX2 or baseline
+/// build of the loop (GCC target_clones, chosen at load time from cpuid): the release binary stays
+/// portable and every build gives identical bits.
+void evaluate_contact_batch(RollingModel rolling, bool update, ContactBatch& b, int n, double dt);
+
+}  // namespace cratersim::sim::detail
