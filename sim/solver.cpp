@@ -160,14 +160,16 @@ struct HalfKick {
           v(p.velocity_m_s.data()), w(p.angular_velocity_rad_s.data())
     {
     }
-    void operator()(std::size_t i) const
+    void operator()(std::size_t i) const { (*this)(i, f + 3 * i, t + 3 * i); }
+    /// The same, with particle i's force and torque given (values equal to f, t of i).
+    void operator()(std::size_t i, const double* fi, const double* ti) const
     {
         const double im = dtf * inv_mass[i];
         const double ii = dtf * inv_inertia[i];
         const bool mobile = inv_mass[i] > 0.0;  // a fixed particle feels no gravity
         for (int d = 0; d < 3; ++d) {
-            v[3 * i + d] += im * f[3 * i + d] + (mobile ? dg[d] : 0.0);
-            w[3 * i + d] += ii * t[3 * i + d];
+            v[3 * i + d] += im * fi[d] + (mobile ? dg[d] : 0.0);
+            w[3 * i + d] += ii * ti[d];
         }
     }
 };
@@ -486,6 +488,8 @@ void Solver::compute_forces_t()
         double* const history = L.pair_history.data();
         PairLive* const live = pair_live_.data();
         const double* const xs = x;
+        const double* const vs = v;
+        const double* const ws = w;
         const double* const radius = rad;
         detail::ContactBatch batch;
         std::size_t finished = a;  // rows [a, finished) are done
@@ -507,7 +511,7 @@ void Solver::compute_forces_t()
                 f[3 * i + d] = fi[d];
                 t[3 * i + d] = ti[d];
             }
-            if constexpr (kStep) kick(i);
+            if constexpr (kStep) kick(i, fi, ti);
         };
         // Evaluates the first n contacts of the batch, adds them to both bodies in pair order and
         // finishes rows [finished, upto).
@@ -576,8 +580,8 @@ void Solver::compute_forces_t()
                     const std::uint32_t ahead = std::min(k + kPrefetchPairs, last_pair);
                     const std::size_t ja = cols[ahead];
                     __builtin_prefetch(xs + 3 * ja);
-                    __builtin_prefetch(v + 3 * ja);
-                    __builtin_prefetch(w + 3 * ja);
+                    __builtin_prefetch(vs + 3 * ja);
+                    __builtin_prefetch(ws + 3 * ja);
                     __builtin_prefetch(history + static_cast<std::size_t>(kWidth) * ahead);
                 }
                 const std::size_t j = cols[k];
