@@ -18,7 +18,7 @@ namespace cratersim::sim::detail {
 /// contact). The solver fills the indices, geometry, bodies, coefficients and history;
 /// evaluate_contact_batch writes the forces, the torques and the updated history.
 struct ContactBatch {
-    static constexpr int kCapacity = 64;
+    static constexpr int kCapacity = 32;
     std::uint32_t row[kCapacity];   ///< first body i
     std::uint32_t col[kCapacity];   ///< second body j (> i)
     std::uint32_t pair[kCapacity];  ///< index in the pair list (history slot)
