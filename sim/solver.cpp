@@ -237,6 +237,8 @@ void Solver::partition_rows()
         cross_in_.clear();
     }
     cross_out_.resize(kSlot * cross_.size());
+    uniform_small_type_ = std::all_of(particles_.type.begin(), particles_.type.begin() + static_cast<std::ptrdiff_t>(ns),
+                                      [&](TypeId t) { return t == *particles_.type.begin(); });
     // Pairs whose history may be non-zero (0 guarantees it is zero, so the force pass skips the
     // reset of a pair that stays apart). Derived from the history itself: nothing to save.
     const auto width = static_cast<std::size_t>(L.history_width());
@@ -492,6 +494,19 @@ void Solver::compute_forces_t()
         const double* const ws = w;
         const double* const radius = rad;
         detail::ContactBatch batch;
+        auto set_params = [&](int q, const PairParams& pp) {
+            batch.sn_factor[q] = pp.sn_factor;
+            batch.st_factor[q] = pp.st_factor;
+            batch.kn_factor[q] = pp.kn_factor;
+            batch.damping_factor[q] = pp.damping_factor;
+            batch.friction[q] = pp.friction;
+            batch.rolling_friction[q] = pp.rolling_friction;
+        };
+        // One type for every small particle (the usual bed): the lanes' coefficients are set once.
+        if (uniform_small_type_ && b > a) {
+            const PairParams& pp = params[type[a] * n_types + type[a]];
+            for (int q = 0; q < detail::ContactBatch::kCapacity; ++q) set_params(q, pp);
+        }
         std::size_t finished = a;  // rows [a, finished) are done
         // A completed row: its cross slots (evaluated in phase 1), its walls, the second half kick
         // (nothing reads particle i after its row).
@@ -535,13 +550,7 @@ void Solver::compute_forces_t()
                 batch.rj[q] = rad[j];
                 batch.mi[q] = mass[i];
                 batch.mj[q] = mass[j];
-                const PairParams& pp = params[type[i] * n_types + type[j]];
-                batch.sn_factor[q] = pp.sn_factor;
-                batch.st_factor[q] = pp.st_factor;
-                batch.kn_factor[q] = pp.kn_factor;
-                batch.damping_factor[q] = pp.damping_factor;
-                batch.friction[q] = pp.friction;
-                batch.rolling_friction[q] = pp.rolling_friction;
+                if (!uniform_small_type_) set_params(q, params[type[i] * n_types + type[j]]);
                 const double* h = history + static_cast<std::size_t>(kWidth) * batch.pair[q];
                 for (int k = 0; k < kWidth; ++k) batch.hist[k][q] = h[k];
             }

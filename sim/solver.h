@@ -167,6 +167,7 @@ private:
     // save). An enum rather than a char type: its stores do not alias every other object.
     enum class PairLive : std::uint8_t { Zero, Maybe };
     std::vector<PairLive> pair_live_;
+    bool uniform_small_type_ = false;  ///< every small particle has the same type (derived)
     mutable std::vector<double> row_energy_, row_ratio_;
     Callback callback_;
     std::uint64_t callback_every_ = 1;
