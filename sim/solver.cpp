@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
-// Time stepping, force evaluation (per-contact slots + per-particle gather), stability monitor.
+// Time stepping, force evaluation (row ranges; touching pairs batched for the vectorised law,
+// sim/detail/contact_batch.h), stability monitor.
 #include "sim/solver.h"
 
 #include <algorithm>

@@ -3,10 +3,10 @@
 // equivalent), static walls, gravity, velocity-Verlet translation and rotation (nve/sphere),
 // Verlet lists, OpenMP. A const configuration plus explicit state; no global state.
 //
-// Determinism: each contact is evaluated once into its own slot, and each particle then gathers its
-// contacts in a fixed order (its own row, then the reverse index, then walls, then the large
-// particles' lists). No floating-point sum depends on the thread count, so results are
-// bit-identical for any number of threads.
+// Determinism: each contact is evaluated once, and each particle sums its contacts in a fixed order
+// (large particles' contacts, its pairs as the second body in pair order, its own row, its walls;
+// sim/README.md). No floating-point sum depends on the thread count or on how contacts are batched
+// for the vectorised law, so results are bit-identical for any number of threads.
 #pragma once
 
 #include <cstdint>
