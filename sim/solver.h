@@ -3,10 +3,10 @@
 // equivalent), static walls, gravity, velocity-Verlet translation and rotation (nve/sphere),
 // Verlet lists, OpenMP. A const configuration plus explicit state; no global state.
 //
-// Determinism: each contact is evaluated once into its own slot, and each particle then gathers its
-// contacts in a fixed order (its own row, then the reverse index, then walls, then the large
-// particles' lists). No floating-point sum depends on the thread count, so results are
-// bit-identical for any number of threads.
+// Determinism: each contact is evaluated once, and each particle sums its contacts in a fixed order
+// (large particles' contacts, its pairs as the second body in pair order, its own row, its walls;
+// sim/README.md). No floating-point sum depends on the thread count or on how contacts are batched
+// for the vectorised law, so results are bit-identical for any number of threads.
 #pragma once
 
 #include <cstdint>
@@ -162,6 +162,12 @@ private:
     std::vector<std::uint32_t> cross_fill_;        ///< scratch
     std::vector<double> cross_out_;                ///< kSlot per cross pair
     std::vector<double> large_out_;                ///< kSlot per large-list entry
+    // Per pair: Zero guarantees a zero history, so that the force pass resets only the history of
+    // pairs that have just separated. Derived from the history at every partition_rows() (nothing to
+    // save). An enum rather than a char type: its stores do not alias every other object.
+    enum class PairLive : std::uint8_t { Zero, Maybe };
+    std::vector<PairLive> pair_live_;
+    bool uniform_small_type_ = false;  ///< every small particle has the same type (derived)
     mutable std::vector<double> row_energy_, row_ratio_;
     Callback callback_;
     std::uint64_t callback_every_ = 1;
