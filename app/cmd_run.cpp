@@ -379,9 +379,10 @@ int run(const RunOptions& o)
         std::printf("crater:     %s (margin %s)", rf.crater_class->label.c_str(), format_sig(rf.crater_class->margin, 2).c_str());
         if (crater.crater.status == morphology::CraterStatus::Found) {
             const auto& m = crater.crater.metrics;
-            std::printf(": L_x = %s mm, L_z = %s mm, L_x/L_z = %s, D_eq = %s mm, depth = %s mm", format_sig(m.l_x_m * 1e3, 3).c_str(),
-                        format_sig(m.l_z_m * 1e3, 3).c_str(), format_sig(m.aspect_ratio, 3).c_str(),
-                        format_sig(m.d_eq_m * 1e3, 3).c_str(), format_sig(m.max_depth_m * 1e3, 3).c_str());
+            std::printf(": L_x = %s mm, L_z = %s mm, L_x/L_z = %s, D_eq = %s mm (area-equivalent %s mm), depth = %s mm",
+                        format_sig(m.l_x_m * 1e3, 3).c_str(), format_sig(m.l_z_m * 1e3, 3).c_str(),
+                        format_sig(m.aspect_ratio, 3).c_str(), format_sig(m.d_eq_m * 1e3, 3).c_str(),
+                        format_sig(m.d_area_m * 1e3, 3).c_str(), format_sig(m.max_depth_m * 1e3, 3).c_str());
         } else {
             std::printf(": %s", crater.crater.message.c_str());
         }

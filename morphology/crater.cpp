@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_2.h>
@@ -236,6 +237,7 @@ CraterMeasurement measure_crater(const ElevationMap& map, const CraterOptions& o
     m.area_m2 = mom.area_m2;
     m.perimeter_m = detail::polygon_perimeter(out.outline);
     m.d_eq_m = m.perimeter_m > 0 ? 4.0 * m.area_m2 / m.perimeter_m : 0.0;
+    m.d_area_m = std::sqrt(4.0 * std::max(m.area_m2, 0.0) / std::numbers::pi);
     const auto [x0, x1] = detail::projection_range(out.outline, 1.0, 0.0);
     const auto [z0, z1] = detail::projection_range(out.outline, 0.0, 1.0);
     m.l_x_m = x1 - x0;
@@ -342,7 +344,8 @@ Metrics to_metrics(const CraterMetrics& m)
     Metrics out = {
         {"threshold_m", m.threshold_m},   {"area_m2", m.area_m2},
         {"mask_area_m2", m.mask_area_m2}, {"perimeter_m", m.perimeter_m},
-        {"d_eq_m", m.d_eq_m},             {"l_x_m", m.l_x_m},
+        {"d_eq_m", m.d_eq_m},             {"d_area_m", m.d_area_m},
+        {"l_x_m", m.l_x_m},
         {"l_z_m", m.l_z_m},               {"aspect_ratio", m.aspect_ratio},
         {"feret_max_m", m.feret_max_m},   {"centroid_x_m", m.centroid_x_m},
         {"centroid_z_m", m.centroid_z_m}, {"semi_major_m", m.semi_major_m},

@@ -59,6 +59,10 @@ struct CraterMetrics {
     double mask_area_m2 = 0;     ///< cells of the region (holes closed) x cell area
     double perimeter_m = 0;      ///< length of the sub-cell outline
     double d_eq_m = 0;           ///< 4 area / perimeter (the paper's equivalent diameter)
+    /// sqrt(4 area / pi): the diameter of the circle of the same area. Unlike d_eq it does not
+    /// follow the outline's grain-scale wiggles (on DEM craters they double the perimeter, so d_eq
+    /// comes out near half of this); d_eq <= d_area always (isoperimetric), equal for a circle.
+    double d_area_m = 0;
     double l_x_m = 0;            ///< extent along x (the impact's horizontal direction)
     double l_z_m = 0;            ///< largest transverse extent (along z)
     double aspect_ratio = 0;     ///< L_x / L_z

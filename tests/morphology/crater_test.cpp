@@ -71,6 +71,8 @@ TEST(CraterMetrics, MatchAnalyticShapesWithinTwoPercent)
             EXPECT_FALSE(m.touches_no_data);
             EXPECT_EQ(m.pit_count, 1);
             EXPECT_NEAR(m.d_eq_m, 4 * m.area_m2 / m.perimeter_m, 1e-12);
+            EXPECT_LT(rel(m.d_area_m, std::sqrt(4 * a.area_m2 / M_PI)), 0.01) << what << " d_area";
+            EXPECT_LE(m.d_eq_m, m.d_area_m * (1 + 1e-12)) << what;  // isoperimetric inequality
         }
     }
 }
