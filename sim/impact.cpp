@@ -258,22 +258,20 @@ void ImpactRun::sample()
         status_.projectile_position_m = x;
         status_.projectile_speed_m_s = v.norm();
         record_trajectory();
-        if (x.y() + r >= 0.0) status_.contacted = true;
-        if (x.y() + r >= 0.0 && std::hypot(x.x(), x.z()) + r >= 0.5 * scene_.bed.diameter_m - 0.5 * scene_.grains.mean_diameter_m())
-            status_.reached_wall_in_bed = true;
+        const double lowest = x.y() + r;  // y of the lowest point (y down)
+        // The wall region: the projectile within half a mean grain diameter of the cylinder.
+        const bool at_wall = std::hypot(x.x(), x.z()) + r >= 0.5 * scene_.bed.diameter_m - 0.5 * scene_.grains.mean_diameter_m();
+        if (lowest >= 0.0) status_.contacted = true;
+        if (lowest >= 0.0 && at_wall) status_.reached_wall_in_bed = true;
         const bool at_rest = status_.projectile_speed_m_s < scene_.run.rest_speed_m_s && grains_quiet;
         status_.rest_held_s = at_rest ? status_.rest_held_s + sample_dt_s_ : 0.0;
-        // The wall region: within half a mean grain diameter of the cylinder.
-        const double rho = std::hypot(x.x(), x.z());
-        const double wall_reach = 0.5 * scene_.bed.diameter_m - 0.5 * scene_.grains.mean_diameter_m();
-        const double lowest = x.y() + r;  // y of the lowest point (y down)
         const double g = scene_.gravity_m_s2;
         const double apex = v.y() < 0.0 && g > 0.0 ? lowest - v.y() * v.y() / (2.0 * g) : lowest;
         if (status_.contacted && status_.rest_held_s >= scene_.run.rest_hold_s * (1.0 - 1e-12)) {
             status_.projectile_end = ImpactEnd::Rest;
             status_.run_end = ImpactEnd::Rest;
             status_.finished = true;
-        } else if (rho + r >= wall_reach && lowest < 0.0) {
+        } else if (at_wall && lowest < 0.0) {
             park_projectile(ImpactEnd::LeftDomain);
         } else if (status_.contacted && lowest < -rebound_.min_clearance_dp * dp && v.y() < 0.0 &&
                    apex < -rebound_.min_rise_dp * dp) {

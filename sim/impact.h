@@ -91,7 +91,7 @@ public:
     const Launch& launch() const { return launch_; }
     const Solver& solver() const { return solver_; }
     std::size_t grain_count() const { return grain_count_; }
-    /// Simulated time of the run so far, and steps per sample.
+    /// The time cap (run.end_time_s), in s.
     double end_time_s() const { return end_time_s_; }
 
     /// The run's state (solver, trajectory, snapshots, timers) for a checkpoint.
