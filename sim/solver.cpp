@@ -244,6 +244,9 @@ void Solver::partition_rows()
     // reset of a pair that stays apart). Derived from the history itself: nothing to save.
     const auto width = static_cast<std::size_t>(L.history_width());
     pair_live_.resize(L.pair_j.size());
+    pair_row_.resize(L.pair_j.size());
+    for (std::size_t i = 0; i < ns; ++i)
+        std::fill(pair_row_.begin() + L.pair_offsets[i], pair_row_.begin() + L.pair_offsets[i + 1], static_cast<std::uint32_t>(i));
     for (std::size_t k = 0; k < L.pair_j.size(); ++k) {
         const double* h = L.pair_history.data() + width * k;
         pair_live_[k] = std::any_of(h, h + width, [](double v) { return v != 0.0; }) ? PairLive::Maybe : PairLive::Zero;
@@ -479,21 +482,12 @@ void Solver::compute_forces_t()
             }
         }
         // This range's cross pairs are a contiguous run of cross_; they end their rows (j ascends).
-        std::size_t scan_cross = 0;
+        std::size_t finish_cross = 0;
         if (!cross_.empty())
-            scan_cross = static_cast<std::size_t>(
+            finish_cross = static_cast<std::size_t>(
                 std::lower_bound(cross_.begin(), cross_.end(), a, [](const CrossPair& cp, std::size_t row) { return cp.i < row; }) -
                 cross_.begin());
-        std::size_t finish_cross = scan_cross;
-        // Local copies: the stores below must not make the compiler reload them.
-        const std::uint32_t* const offsets = L.pair_offsets.data();
-        const ParticleIndex* const cols = L.pair_j.data();
         double* const history = L.pair_history.data();
-        PairLive* const live = pair_live_.data();
-        const double* const xs = x;
-        const double* const vs = v;
-        const double* const ws = w;
-        const double* const radius = rad;
         detail::ContactBatch batch;
         auto set_params = [&](int q, const PairParams& pp) {
             batch.sn_factor[q] = pp.sn_factor;
@@ -571,57 +565,30 @@ void Solver::compute_forces_t()
             }
             for (; finished < upto; ++finished) finish_row(finished);
         };
-        int n = 0;
-        constexpr std::uint32_t kPrefetchPairs = 16;
-        const std::uint32_t last_pair = offsets[b] > 0 ? offsets[b] - 1 : 0;
-        for (std::size_t i = a; i < b; ++i) {
-            std::size_t row_cross = 0;
-            while (scan_cross < cross_.size() && cross_[scan_cross].i == i) {
-                ++row_cross;
-                ++scan_cross;
+        // The distance pass fills the batch; each time it stops (batch full, or the range's end),
+        // the batch is flushed and the rows completed by then are finished.
+        detail::DistanceRows rows;
+        rows.offsets = L.pair_offsets.data();
+        rows.cols = L.pair_j.data();
+        rows.rows = pair_row_.data();
+        rows.x = x;
+        rows.radius = rad;
+        rows.v = v;
+        rows.w = w;
+        rows.history = history;
+        rows.live = pair_live_.data();
+        rows.width = kWidth;
+        rows.range_end = static_cast<std::uint32_t>(b);
+        rows.last_pair = rows.offsets[b] > 0 ? rows.offsets[b] - 1 : 0;
+        detail::DistanceCursor cursor{a, rows.offsets[a]};
+        while (true) {
+            const int n = distance_pass_(rows, cursor, b, batch, 0);
+            if (cursor.i >= b) {
+                flush(n, b);
+                break;
             }
-            const std::uint32_t local_end = offsets[i + 1] - static_cast<std::uint32_t>(row_cross);
-            const double xi[3] = {xs[3 * i], xs[3 * i + 1], xs[3 * i + 2]};
-            const double ri = radius[i];
-            for (std::uint32_t k = offsets[i]; k < local_end; ++k) {
-                // A later pair's second body and history, fetched ahead (cache misses otherwise:
-                // the neighbouring cells in y and z lie far away in the cell order).
-                {
-                    const std::uint32_t ahead = std::min(k + kPrefetchPairs, last_pair);
-                    const std::size_t ja = cols[ahead];
-                    __builtin_prefetch(xs + 3 * ja);
-                    __builtin_prefetch(vs + 3 * ja);
-                    __builtin_prefetch(ws + 3 * ja);
-                    __builtin_prefetch(history + static_cast<std::size_t>(kWidth) * ahead);
-                }
-                const std::size_t j = cols[k];
-                const double d0 = xi[0] - xs[3 * j], d1 = xi[1] - xs[3 * j + 1], d2 = xi[2] - xs[3 * j + 2];
-                const double r2 = d0 * d0 + d1 * d1 + d2 * d2;
-                const double rsum = ri + radius[j];
-                const bool touching = !(r2 >= rsum * rsum);
-                // Written whether touching or not (no branch); kept by advancing n.
-                batch.row[n] = static_cast<std::uint32_t>(i);
-                batch.col[n] = static_cast<std::uint32_t>(j);
-                batch.pair[n] = k;
-                batch.d[0][n] = d0;
-                batch.d[1][n] = d1;
-                batch.d[2][n] = d2;
-                batch.r2[n] = r2;
-                // A pair that has just separated (rare: the only branch here, so that a far pair
-                // costs no misprediction): its history is reset, as LIGGGHTS does.
-                const PairLive now = touching ? PairLive::Maybe : PairLive::Zero;
-                const PairLive was = live[k];
-                live[k] = now;
-                if (was > now) [[unlikely]]
-                    for (int q = 0; q < kWidth; ++q) history[static_cast<std::size_t>(kWidth) * k + q] = 0.0;
-                n += touching;
-                if (n == detail::ContactBatch::kCapacity) {
-                    flush(n, i);
-                    n = 0;
-                }
-            }
+            flush(n, cursor.i);
         }
-        flush(n, b);
     };
     // Large particles: their entries in list order, then walls; then the second half kick.
     auto large = [&] {

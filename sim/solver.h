@@ -19,6 +19,7 @@
 #include "core/report.h"
 #include "core/scene.h"
 #include "sim/contact_model.h"
+#include "sim/detail/distance_pass.h"
 #include "sim/neighbor_list.h"
 #include "sim/particles.h"
 #include "sim/state_archive.h"
@@ -165,8 +166,10 @@ private:
     // Per pair: Zero guarantees a zero history, so that the force pass resets only the history of
     // pairs that have just separated. Derived from the history at every partition_rows() (nothing to
     // save). An enum rather than a char type: its stores do not alias every other object.
-    enum class PairLive : std::uint8_t { Zero, Maybe };
+    using PairLive = detail::PairLive;
     std::vector<PairLive> pair_live_;
+    std::vector<std::uint32_t> pair_row_;  ///< first body of every small pair (derived, as pair_live_)
+    detail::DistancePassFn distance_pass_ = detail::distance_pass();  ///< scalar or AVX-512 (same bits)
     bool uniform_small_type_ = false;  ///< every small particle has the same type (derived)
     mutable std::vector<double> row_energy_, row_ratio_;
     Callback callback_;

@@ -19,11 +19,14 @@ namespace cratersim::sim::detail {
 /// evaluate_contact_batch writes the forces, the torques and the updated history.
 struct ContactBatch {
     static constexpr int kCapacity = 32;
-    std::uint32_t row[kCapacity];   ///< first body i
-    std::uint32_t col[kCapacity];   ///< second body j (> i)
-    std::uint32_t pair[kCapacity];  ///< index in the pair list (history slot)
-    double d[3][kCapacity];         ///< x_i - x_j, in m
-    double r2[kCapacity];           ///< |x_i - x_j|^2, below (R_i + R_j)^2
+    /// Room beyond the capacity in the arrays the distance pass fills: its vector build stores
+    /// eight lanes at a time (distance_pass.h).
+    static constexpr int kSlack = 8;
+    std::uint32_t row[kCapacity + kSlack];   ///< first body i
+    std::uint32_t col[kCapacity + kSlack];   ///< second body j (> i)
+    std::uint32_t pair[kCapacity + kSlack];  ///< index in the pair list (history slot)
+    double d[3][kCapacity + kSlack];         ///< x_i - x_j, in m
+    double r2[kCapacity + kSlack];           ///< |x_i - x_j|^2, below (R_i + R_j)^2
     double vr[3][kCapacity];        ///< v_i - v_j
     double wi[3][kCapacity];
     double wj[3][kCapacity];

@@ -13,6 +13,7 @@
 
 #include "sim/detail/contact_batch.h"
 #include "sim/detail/contact_kernel.h"
+#include "sim/detail/distance_pass.h"
 #include "sim_test_util.h"
 
 namespace cratersim::sim {
@@ -111,6 +112,122 @@ TEST(ContactBatch, EveryLaneGivesTheScalarLawBitForBit)
             }
             EXPECT_EQ(compared, n);
         }
+}
+
+// The AVX-512 distance pass against the scalar one: the same touching pairs appended in the same
+// order with the same bits, the same flags, the same histories reset, and the cursor stopping only
+// where the batch is full, over a random half list with rows of 0 to 12 pairs, a share of pairs
+// from another range (left alone by both), pairs that just separated, and NaN positions.
+TEST(DistancePass, VectorPassGivesTheScalarPassBitForBit)
+{
+    const detail::DistancePassFn fast = detail::distance_pass_avx512();
+    if (fast == nullptr) GTEST_SKIP() << "no AVX-512 on this CPU";
+    std::mt19937_64 rng(4242);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    const std::size_t n_particles = 700, rows_used = 600;
+    std::vector<double> x(3 * n_particles), radius(n_particles), v(3 * n_particles), w(3 * n_particles);
+    for (std::size_t i = 0; i < n_particles; ++i) {
+        // Grains of 2.1-2.9 mm diameter in a 24 mm box: many touch, most do not.
+        for (int d = 0; d < 3; ++d) x[3 * i + d] = 0.024 * u(rng);
+        radius[i] = 1.05e-3 + 0.4e-3 * u(rng);
+    }
+    std::vector<std::uint32_t> offsets{0}, cols, rows;
+    for (std::size_t i = 0; i < rows_used; ++i) {
+        const int len = static_cast<int>(13 * u(rng));
+        for (int c = 0; c < len; ++c) {
+            // Mostly near neighbours (so that a good share touch), some at random, in j order.
+            const std::size_t j = std::min(n_particles - 1, i + 1 + static_cast<std::size_t>(c) + static_cast<std::size_t>(100 * u(rng) * u(rng)));
+            cols.push_back(static_cast<std::uint32_t>(j));
+            rows.push_back(static_cast<std::uint32_t>(i));
+        }
+        std::sort(cols.end() - len, cols.end());
+        offsets.push_back(static_cast<std::uint32_t>(cols.size()));
+    }
+    // Put particles close to their list neighbours so that about a third of the pairs touch.
+    for (std::size_t k = 0; k < cols.size(); k += 3) {
+        const std::size_t i = rows[k], j = cols[k];
+        for (int d = 0; d < 3; ++d) x[3 * j + d] = x[3 * i + d] + (d == 0 ? 0.8 : 0.3) * (radius[i] + radius[j]) * (u(rng) - 0.5);
+    }
+    // A NaN position counts as touching (!(r2 >= rsum^2)), in both passes.
+    for (std::size_t r = 10; r < 600; r += 97)
+        if (offsets[r + 1] > offsets[r] && cols[offsets[r]] < 560) x[3 * cols[offsets[r]] + 1] = std::nan("");
+    const int width = 6;
+    std::vector<double> history(width * cols.size());
+    std::vector<detail::PairLive> live(cols.size());
+    for (std::size_t k = 0; k < cols.size(); ++k) {
+        live[k] = u(rng) < 0.4 ? detail::PairLive::Maybe : detail::PairLive::Zero;
+        for (int c = 0; c < width; ++c) history[width * k + c] = live[k] == detail::PairLive::Maybe ? u(rng) : 0.0;
+    }
+    struct Run {
+        std::vector<double> history;
+        std::vector<detail::PairLive> live;
+        std::vector<std::uint32_t> row, col, pair, stops;
+        std::vector<double> d0, d1, d2, r2;
+    };
+    const std::uint32_t range_end = 560;  // pairs with j >= 560 belong to another range
+    auto run = [&](detail::DistancePassFn pass) {
+        Run r{history, live, {}, {}, {}, {}, {}, {}, {}, {}};
+        detail::DistanceRows q;
+        q.offsets = offsets.data();
+        q.cols = cols.data();
+        q.rows = rows.data();
+        q.x = x.data();
+        q.radius = radius.data();
+        q.v = v.data();
+        q.w = w.data();
+        q.history = r.history.data();
+        q.live = r.live.data();
+        q.width = width;
+        q.range_end = range_end;
+        q.last_pair = static_cast<std::uint32_t>(cols.size() - 1);
+        detail::DistanceCursor cursor{3, offsets[3]};  // a range that does not start at row 0
+        detail::ContactBatch b;
+        while (true) {
+            const int n = pass(q, cursor, rows_used, b, 0);
+            EXPECT_LE(n, detail::ContactBatch::kCapacity);
+            for (int l = 0; l < n; ++l) {
+                r.row.push_back(b.row[l]);
+                r.col.push_back(b.col[l]);
+                r.pair.push_back(b.pair[l]);
+                r.d0.push_back(b.d[0][l]);
+                r.d1.push_back(b.d[1][l]);
+                r.d2.push_back(b.d[2][l]);
+                r.r2.push_back(b.r2[l]);
+                // Every row before the cursor is complete: no later pair of the pass is in one.
+                EXPECT_LE(b.row[l], cursor.i);
+            }
+            if (cursor.i >= rows_used) break;
+            r.stops.push_back(static_cast<std::uint32_t>(cursor.i));
+        }
+        return r;
+    };
+    const Run a = run(&detail::distance_pass_scalar), b = run(fast);
+    ASSERT_GT(a.pair.size(), 300u);
+    ASSERT_EQ(a.pair, b.pair);
+    EXPECT_EQ(a.row, b.row);
+    EXPECT_EQ(a.col, b.col);
+    for (std::size_t l = 0; l < a.pair.size(); ++l) {
+        EXPECT_TRUE(same_bits(a.d0[l], b.d0[l]) && same_bits(a.d1[l], b.d1[l]) && same_bits(a.d2[l], b.d2[l]) &&
+                    same_bits(a.r2[l], b.r2[l]))
+            << "contact " << l;
+        EXPECT_LT(a.col[l], range_end);
+    }
+    EXPECT_TRUE(a.live == b.live);
+    EXPECT_EQ(std::memcmp(a.history.data(), b.history.data(), a.history.size() * sizeof(double)), 0);
+    // The passes did something to check: pairs reset, and cross pairs' flags and history kept.
+    std::size_t reset = 0, kept_cross = 0;
+    for (std::size_t k = offsets[3]; k < cols.size(); ++k) {
+        if (live[k] == detail::PairLive::Maybe && a.live[k] == detail::PairLive::Zero) {
+            ++reset;
+            for (int c = 0; c < width; ++c) EXPECT_EQ(a.history[width * k + c], 0.0);
+        }
+        if (cols[k] >= range_end && a.live[k] == live[k] && a.history[width * k] == history[width * k]) ++kept_cross;
+        if (cols[k] >= range_end) EXPECT_EQ(a.live[k], live[k]);
+    }
+    EXPECT_GT(reset, 10u);
+    EXPECT_GT(kept_cross, 5u);
+    // Rows 0-2 are outside the range: untouched.
+    for (std::size_t k = 0; k < offsets[3]; ++k) EXPECT_EQ(a.live[k], live[k]);
 }
 
 }  // namespace
