@@ -245,8 +245,18 @@ void Solver::partition_rows()
     const auto width = static_cast<std::size_t>(L.history_width());
     pair_live_.resize(L.pair_j.size());
     pair_row_.resize(L.pair_j.size());
+    pair_reff_.resize(L.pair_j.size());
+    pair_meff_.resize(L.pair_j.size());
+    const double* rad = particles_.radius_m.data();
+    const double* mass = particles_.mass_kg.data();
     for (std::size_t i = 0; i < ns; ++i)
-        std::fill(pair_row_.begin() + L.pair_offsets[i], pair_row_.begin() + L.pair_offsets[i + 1], static_cast<std::uint32_t>(i));
+        for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k) {
+            const std::size_t j = L.pair_j[k];
+            pair_row_[k] = static_cast<std::uint32_t>(i);
+            // The expressions of the scalar path (solver's contact setup), so the same bits.
+            pair_reff_[k] = rad[i] * rad[j] / (rad[i] + rad[j]);
+            pair_meff_[k] = mass[i] * mass[j] / (mass[i] + mass[j]);
+        }
     for (std::size_t k = 0; k < L.pair_j.size(); ++k) {
         const double* h = L.pair_history.data() + width * k;
         pair_live_[k] = std::any_of(h, h + width, [](double v) { return v != 0.0; }) ? PairLive::Maybe : PairLive::Zero;
@@ -393,6 +403,7 @@ void Solver::compute_forces_t()
         }
         c.ri = bi.r;
         c.rj = rj;
+        c.reff = bi.r * rj / (bi.r + rj);
         const double mj = mass[j];
         c.meff = bi.m * mj / (bi.m + mj);
         detail::hertz_mindlin<kRolling, false, kStep>(bi.params[type[j]], c, hist, dt, o);
@@ -441,6 +452,7 @@ void Solver::compute_forces_t()
             }
             c.ri = rad[i];
             c.rj = 0.0;
+            c.reff = rad[i];
             c.meff = mass[i];
             detail::ContactOutput o;
             detail::hertz_mindlin<kRolling, true, kStep>(params[type[i] * n_types + config_.walls[L.wall_index[k]].type],
@@ -488,6 +500,8 @@ void Solver::compute_forces_t()
                 std::lower_bound(cross_.begin(), cross_.end(), a, [](const CrossPair& cp, std::size_t row) { return cp.i < row; }) -
                 cross_.begin());
         double* const history = L.pair_history.data();
+        const double* const pair_reff = pair_reff_.data();
+        const double* const pair_meff = pair_meff_.data();
         detail::ContactBatch batch;
         auto set_params = [&](int q, const PairParams& pp) {
             batch.sn_factor[q] = pp.sn_factor;
@@ -543,8 +557,8 @@ void Solver::compute_forces_t()
                 }
                 batch.ri[q] = rad[i];
                 batch.rj[q] = rad[j];
-                batch.mi[q] = mass[i];
-                batch.mj[q] = mass[j];
+                batch.reff[q] = pair_reff[batch.pair[q]];
+                batch.meff[q] = pair_meff[batch.pair[q]];
                 if (!uniform_small_type_) set_params(q, params[type[i] * n_types + type[j]]);
                 const double* h = history + static_cast<std::size_t>(kWidth) * batch.pair[q];
                 for (int k = 0; k < kWidth; ++k) batch.hist[k][q] = h[k];
@@ -838,8 +852,8 @@ std::size_t Solver::memory_bytes() const
     const std::size_t particle_bytes = n * (15 * sizeof(double) + 4 * sizeof(double) + sizeof(TypeId) + sizeof(std::uint32_t));
     return particle_bytes + lists_.memory_bytes() + (cross_out_.capacity() + large_out_.capacity()) * sizeof(double) +
            cross_.capacity() * sizeof(CrossPair) + (cross_in_.capacity() + cross_fill_.capacity()) * sizeof(std::uint32_t) +
-           pair_live_.capacity() +
-           (row_energy_.capacity() + row_ratio_.capacity()) * sizeof(double);
+           pair_live_.capacity() + pair_row_.capacity() * sizeof(std::uint32_t) +
+           (pair_reff_.capacity() + pair_meff_.capacity()) * sizeof(double) + (row_energy_.capacity() + row_ratio_.capacity()) * sizeof(double);
 }
 
 }  // namespace cratersim::sim

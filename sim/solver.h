@@ -168,7 +168,9 @@ private:
     // save). An enum rather than a char type: its stores do not alias every other object.
     using PairLive = detail::PairLive;
     std::vector<PairLive> pair_live_;
-    std::vector<std::uint32_t> pair_row_;  ///< first body of every small pair (derived, as pair_live_)
+    // Per small pair, derived at every partition_rows() as pair_live_: its first body, R* and m*.
+    std::vector<std::uint32_t> pair_row_;
+    std::vector<double> pair_reff_, pair_meff_;
     detail::DistancePassFn distance_pass_ = detail::distance_pass();  ///< scalar or AVX-512 (same bits)
     bool uniform_small_type_ = false;  ///< every small particle has the same type (derived)
     mutable std::vector<double> row_energy_, row_ratio_;

@@ -34,7 +34,8 @@ template <RollingModel kRolling, bool kUpdate>
         c.deltan = (b.ri[l] + b.rj[l]) - r;
         c.ri = b.ri[l];
         c.rj = b.rj[l];
-        c.meff = b.mi[l] * b.mj[l] / (b.mi[l] + b.mj[l]);
+        c.reff = b.reff[l];
+        c.meff = b.meff[l];
         PairParams p;
         p.sn_factor = b.sn_factor[l];
         p.st_factor = b.st_factor[l];

@@ -30,7 +30,11 @@ struct ContactBatch {
     double vr[3][kCapacity];        ///< v_i - v_j
     double wi[3][kCapacity];
     double wj[3][kCapacity];
-    double ri[kCapacity], rj[kCapacity], mi[kCapacity], mj[kCapacity];
+    double ri[kCapacity], rj[kCapacity];
+    /// R* = R_i R_j / (R_i + R_j) and m* = m_i m_j / (m_i + m_j), computed exactly so: constants of
+    /// the pair, so the solver computes them once per list build (two divisions fewer per contact
+    /// in the law, which is bound by its divisions and square roots).
+    double reff[kCapacity], meff[kCapacity];
     // The pair's coefficients (the PairParams fields the law reads).
     double sn_factor[kCapacity], st_factor[kCapacity], kn_factor[kCapacity];
     double damping_factor[kCapacity], friction[kCapacity], rolling_friction[kCapacity];
@@ -41,8 +45,8 @@ struct ContactBatch {
 };
 
 /// Evaluates lanes [0, n) of `b` (n <= kCapacity): the law of hertz_mindlin<rolling, false,
-/// update> for each lane, with en, r, deltan and m* derived from d, r2, the radii and masses as the
-/// solver's scalar path derives them. Dispatches once per call to an AVX-512, AVX2 or baseline
+/// update> for each lane, with en, r and deltan derived from d, r2 and the radii as the solver's
+/// scalar path derives them. Dispatches once per call to an AVX-512, AVX2 or baseline
 /// build of the loop (GCC target_clones, chosen at load time from cpuid): the release binary stays
 /// portable and every build gives identical bits.
 void evaluate_contact_batch(RollingModel rolling, bool update, ContactBatch& b, int n, double dt);

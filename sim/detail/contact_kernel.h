@@ -21,7 +21,8 @@ struct ContactInput {
     double wi[3];      ///< omega_i
     double wj[3];      ///< omega_j (wall: unused)
     double ri, rj;     ///< radii (wall: rj unused)
-    double meff;       ///< m* (wall: m_i)
+    double reff;       ///< R* = R_i R_j / (R_i + R_j), computed so (wall: unused, R* = R_i)
+    double meff;       ///< m* = m_i m_j / (m_i + m_j) (wall: m_i)
 };
 
 /// Force on i and torques on i and j of one contact.
@@ -61,7 +62,7 @@ template <RollingModel kRolling, bool kWall, bool kUpdate>
                            vt[2] - (w[0] * en[1] - w[1] * en[0])};
 
     // Normal: Hertz spring-dashpot (5.3).
-    const double reff = kWall ? c.ri : c.ri * c.rj / (c.ri + c.rj);
+    const double reff = kWall ? c.ri : c.reff;
     const double sqrtval = std::sqrt(reff * c.deltan);
     const double sn = p.sn_factor * sqrtval;  // 2 E* sqrt(R* deltan)
     const double st = p.st_factor * sqrtval;  // 8 G* sqrt(R* deltan)

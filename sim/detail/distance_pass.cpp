@@ -92,7 +92,9 @@ int distance_pass_scalar(const DistanceRows& q, DistanceCursor& cursor, std::siz
 namespace {
 
 // Eight pairs per step, in pair order across rows (the rows are short: about four pairs each).
-// Both bodies' positions and radii are gathered, the squared distance computed with the scalar
+// No prefetches: the gathers already keep many loads in flight (prefetching the second bodies and
+// the history as the scalar pass does measured no faster, 100k-grain bench bed). Both bodies'
+// positions and radii are gathered, the squared distance computed with the scalar
 // pass's operations in its order (multiplies and adds, no FMA), and the touching lanes compressed
 // to the front and stored at the batch's end (the stores write eight lanes: the batch has
 // ContactBatch::kSlack lanes of room beyond its capacity).
@@ -118,7 +120,6 @@ distance_pass_avx512_impl(const DistanceRows& q, DistanceCursor& cursor, std::si
         }
         const std::uint32_t left = end - k;
         const __mmask8 in = left >= 8 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>((1u << left) - 1u);
-        for (std::uint32_t l = 0; l < 8; ++l) prefetch_pair(q, std::min(k + kPrefetchPairs + l, q.last_pair));
         const __m256i j = _mm256_maskz_loadu_epi32(in, cols + k);
         const __m256i i = _mm256_maskz_loadu_epi32(in, rows + k);
         const __mmask8 local = _mm256_mask_cmplt_epu32_mask(in, j, bound);

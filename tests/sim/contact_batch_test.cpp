@@ -51,8 +51,9 @@ TEST(ContactBatch, EveryLaneGivesTheScalarLawBitForBit)
                 }
                 b.ri[l] = ri;
                 b.rj[l] = rj;
-                b.mi[l] = 2600.0 * 4.18879 * ri * ri * ri;
-                b.mj[l] = 2600.0 * 4.18879 * rj * rj * rj;
+                const double mi = 2600.0 * 4.18879 * ri * ri * ri, mj = 2600.0 * 4.18879 * rj * rj * rj;
+                b.reff[l] = ri * rj / (ri + rj);
+                b.meff[l] = mi * mj / (mi + mj);
                 b.sn_factor[l] = p.sn_factor;
                 b.st_factor[l] = p.st_factor;
                 b.kn_factor[l] = p.kn_factor;
@@ -84,7 +85,8 @@ TEST(ContactBatch, EveryLaneGivesTheScalarLawBitForBit)
                 c.deltan = (b.ri[l] + b.rj[l]) - r;
                 c.ri = b.ri[l];
                 c.rj = b.rj[l];
-                c.meff = b.mi[l] * b.mj[l] / (b.mi[l] + b.mj[l]);
+                c.reff = c.ri * c.rj / (c.ri + c.rj);
+                c.meff = b.meff[l];
                 double hist[6];
                 std::copy_n(hist_in.data() + 6 * l, 6, hist);
                 detail::ContactOutput o;
@@ -222,7 +224,9 @@ TEST(DistancePass, VectorPassGivesTheScalarPassBitForBit)
             for (int c = 0; c < width; ++c) EXPECT_EQ(a.history[width * k + c], 0.0);
         }
         if (cols[k] >= range_end && a.live[k] == live[k] && a.history[width * k] == history[width * k]) ++kept_cross;
-        if (cols[k] >= range_end) EXPECT_EQ(a.live[k], live[k]);
+        if (cols[k] >= range_end) {
+            EXPECT_EQ(a.live[k], live[k]);
+        }
     }
     EXPECT_GT(reset, 10u);
     EXPECT_GT(kept_cross, 5u);
