@@ -41,6 +41,7 @@ void ContactTable::set(TypeId a, TypeId b, const ContactCoefficients& c)
     p.sn_factor = 2.0 * p.youngs_eff_pa;
     p.st_factor = 8.0 * p.shear_eff_pa;
     p.kn_factor = 4.0 / 3.0 * p.youngs_eff_pa;
+    p.tangential_damping_factor = p.damping_factor * std::sqrt(p.st_factor / p.sn_factor);
     p.defined = true;
     for (auto [i, j] : {std::pair{a, b}, std::pair{b, a}}) {
         params_[i * count_ + j] = p;

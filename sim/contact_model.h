@@ -24,6 +24,9 @@ struct PairParams {
     double sn_factor = 0.0;  ///< 2 E*
     double st_factor = 0.0;  ///< 8 G* (also kt)
     double kn_factor = 0.0;  ///< 4/3 E*
+    /// damping_factor sqrt(st_factor / sn_factor): gamma_t = this sqrt(S_n m*), the same as
+    /// damping_factor sqrt(S_t m*) to round-off, with one square root per contact fewer.
+    double tangential_damping_factor = 0.0;
     bool defined = false;
 };
 

@@ -508,6 +508,7 @@ void Solver::compute_forces_t()
             batch.st_factor[q] = pp.st_factor;
             batch.kn_factor[q] = pp.kn_factor;
             batch.damping_factor[q] = pp.damping_factor;
+            batch.tangential_damping_factor[q] = pp.tangential_damping_factor;
             batch.friction[q] = pp.friction;
             batch.rolling_friction[q] = pp.rolling_friction;
         };

@@ -41,6 +41,7 @@ template <RollingModel kRolling, bool kUpdate>
         p.st_factor = b.st_factor[l];
         p.kn_factor = b.kn_factor[l];
         p.damping_factor = b.damping_factor[l];
+        p.tangential_damping_factor = b.tangential_damping_factor[l];
         p.friction = b.friction[l];
         p.rolling_friction = b.rolling_friction[l];
         double hist[kWidth];

@@ -37,7 +37,8 @@ struct ContactBatch {
     double reff[kCapacity], meff[kCapacity];
     // The pair's coefficients (the PairParams fields the law reads).
     double sn_factor[kCapacity], st_factor[kCapacity], kn_factor[kCapacity];
-    double damping_factor[kCapacity], friction[kCapacity], rolling_friction[kCapacity];
+    double damping_factor[kCapacity], tangential_damping_factor[kCapacity], friction[kCapacity],
+        rolling_friction[kCapacity];
     double hist[6][kCapacity];  ///< history in, updated history out (3 or 6 rows used)
     double f[3][kCapacity];     ///< force on i
     double ti[3][kCapacity];    ///< torque on i

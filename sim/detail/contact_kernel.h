@@ -68,8 +68,11 @@ template <RollingModel kRolling, bool kWall, bool kUpdate>
     const double st = p.st_factor * sqrtval;  // 8 G* sqrt(R* deltan)
     const double kn = p.kn_factor * sqrtval;  // 4/3 E* sqrt(R* deltan)
     const double kt = st;
-    const double gamman = p.damping_factor * std::sqrt(sn * c.meff);
-    const double gammat = p.damping_factor * std::sqrt(st * c.meff);
+    // gamma = damping_factor sqrt(S m*) for both dashpots; S_t / S_n is a constant of the pair, so
+    // gamma_t comes from the same square root (the law is bound by its divisions and roots).
+    const double root_sn_m = std::sqrt(sn * c.meff);
+    const double gamman = p.damping_factor * root_sn_m;
+    const double gammat = p.tangential_damping_factor * root_sn_m;
     const double fn = kn * c.deltan - gamman * vn;
 
     // Tangential: history spring, projected on the contact plane, Coulomb cap (5.4). The history
@@ -85,8 +88,9 @@ template <RollingModel kRolling, bool kWall, bool kUpdate>
         shear[2] -= rsht * en[2];
     }
     const double shrmag = std::sqrt(dot3(shear, shear));
-    // Sliding (ft_shear above the cap): the spring force scaled to the cap and the history to match
-    // (none when shrmag is 0); sticking: the spring plus the dashpot. Written as selects, without
+    // Sliding (ft_shear above the cap): the spring force scaled to the cap and the history to match,
+    // shear x ratio (LIGGGHTS writes -Ft/kt: the same to round-off, without three divisions; none
+    // when shrmag is 0); sticking: the spring plus the dashpot. Written as selects, without
     // branches, so that the batch loop (contact_batch.cpp) vectorises; the values are those of the
     // branches (the unused side may be inf or NaN, and is discarded).
     const double ft_shear = kt * shrmag;
@@ -99,7 +103,7 @@ template <RollingModel kRolling, bool kWall, bool kUpdate>
         const double spring = -kt * shear[d];
         const double capped = spring * ratio;
         ft[d] = sliding ? (shrmag != 0.0 ? capped : 0.0) : spring - gammat * vtr[d];
-        if constexpr (update_history) shear[d] = rescale ? -capped / kt : shear[d];
+        if constexpr (update_history) shear[d] = rescale ? shear[d] * ratio : shear[d];
     }
 
     if constexpr (update_history) {

@@ -58,6 +58,7 @@ TEST(ContactBatch, EveryLaneGivesTheScalarLawBitForBit)
                 b.st_factor[l] = p.st_factor;
                 b.kn_factor[l] = p.kn_factor;
                 b.damping_factor[l] = p.damping_factor;
+                b.tangential_damping_factor[l] = p.tangential_damping_factor;
                 b.friction[l] = p.friction;
                 b.rolling_friction[l] = p.rolling_friction;
                 // Small and large springs: sticking and sliding, capped and uncapped rolling.
