@@ -273,15 +273,20 @@ NeighborLists::Displacement Solver::initial_integrate()
     const double* v = p.velocity_m_s.data();
     const double* ref = lists_.reference_positions();
     const HalfKick kick(p, dt, config_.gravity_m_s2);
+    double* f = p.force_n.data();
+    double* t = p.torque_n_m.data();
     double small = 0.0;
     bool bad = false;
-    // Kick, drift, and the displacement since the last rebuild, in one pass.
+    // Kick, drift, and the displacement since the last rebuild, in one pass. A small particle's
+    // force and torque, used for the last time by the kick, are zeroed here for the force pass that
+    // follows (it adds every contact to them): one pass over them fewer.
 #pragma omp parallel for if (parallel()) num_threads(threads_) schedule(dynamic, 4096) reduction(max : small) reduction(|| : bad)
     for (std::int64_t ii = 0; ii < n; ++ii) {
         const auto i = static_cast<std::size_t>(ii);
         kick(i);
         for (int d = 0; d < 3; ++d) x[3 * i + d] += dt * v[3 * i + d];
         if (ii < ns) {
+            for (int d = 0; d < 3; ++d) f[3 * i + d] = t[3 * i + d] = 0.0;
             const double d0 = x[3 * i] - ref[3 * i], d1 = x[3 * i + 1] - ref[3 * i + 1], d2 = x[3 * i + 2] - ref[3 * i + 2];
             const double d2sum = d0 * d0 + d1 * d1 + d2 * d2;
             if (!std::isfinite(d2sum)) bad = true;
@@ -472,8 +477,10 @@ void Solver::compute_forces_t()
     // as a one-row-at-a-time loop would, so the batch's size and the split do not change any bit.
     auto range = [&](std::size_t r) {
         const std::size_t a = row_begin_[r], b = row_begin_[r + 1];
-        std::fill(f + 3 * a, f + 3 * b, 0.0);
-        std::fill(t + 3 * a, t + 3 * b, 0.0);
+        if constexpr (!kStep) {  // a step's drift pass zeroed them (initial_integrate)
+            std::fill(f + 3 * a, f + 3 * b, 0.0);
+            std::fill(t + 3 * a, t + 3 * b, 0.0);
+        }
         for (std::size_t k = 0; k < L.large_j.size(); ++k) {
             const std::size_t j = L.large_j[k];
             const double* o = large_out_.data() + kSlot * k;
