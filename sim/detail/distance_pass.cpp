@@ -89,6 +89,11 @@ int distance_pass_scalar(const DistanceRows& q, DistanceCursor& cursor, std::siz
 
 #ifdef CRATERSIM_HAVE_AVX512_PASS
 
+// GCC 12's _mm512_i32gather_pd passes an undefined merge source to the builtin, and warns about
+// its own header where it is inlined (a false positive: no lane is masked off).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+
 namespace {
 
 // Eight pairs per step, in pair order across rows (the rows are short: about four pairs each).
@@ -109,7 +114,6 @@ distance_pass_avx512_impl(const DistanceRows& q, DistanceCursor& cursor, std::si
     PairLive* const live = q.live;
     const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
     const __m256i bound = _mm256_set1_epi32(static_cast<int>(q.range_end));
-    const __m512d zero = _mm512_setzero_pd();
     const __m128i maybe = _mm_set1_epi8(static_cast<char>(PairLive::Maybe));
     const std::uint32_t end = q.offsets[row_end];
     std::uint32_t k = cursor.k;
@@ -125,14 +129,16 @@ distance_pass_avx512_impl(const DistanceRows& q, DistanceCursor& cursor, std::si
         const __mmask8 local = _mm256_mask_cmplt_epu32_mask(in, j, bound);
         const __m256i j3 = _mm256_add_epi32(j, _mm256_add_epi32(j, j));
         const __m256i i3 = _mm256_add_epi32(i, _mm256_add_epi32(i, i));
-        const __m512d xi0 = _mm512_mask_i32gather_pd(zero, local, i3, x, 8);
-        const __m512d xj0 = _mm512_mask_i32gather_pd(zero, local, j3, x, 8);
-        const __m512d xi1 = _mm512_mask_i32gather_pd(zero, local, i3, x + 1, 8);
-        const __m512d xj1 = _mm512_mask_i32gather_pd(zero, local, j3, x + 1, 8);
-        const __m512d xi2 = _mm512_mask_i32gather_pd(zero, local, i3, x + 2, 8);
-        const __m512d xj2 = _mm512_mask_i32gather_pd(zero, local, j3, x + 2, 8);
-        const __m512d ri = _mm512_mask_i32gather_pd(zero, local, i, radius, 8);
-        const __m512d rj = _mm512_mask_i32gather_pd(zero, local, j, radius, 8);
+        // Unmasked gathers (no mask register to copy, no merge source): every lane's index is a
+        // particle (0 past the range's end), and the lanes not kept are masked off below.
+        const __m512d xi0 = _mm512_i32gather_pd(i3, x, 8);
+        const __m512d xj0 = _mm512_i32gather_pd(j3, x, 8);
+        const __m512d xi1 = _mm512_i32gather_pd(i3, x + 1, 8);
+        const __m512d xj1 = _mm512_i32gather_pd(j3, x + 1, 8);
+        const __m512d xi2 = _mm512_i32gather_pd(i3, x + 2, 8);
+        const __m512d xj2 = _mm512_i32gather_pd(j3, x + 2, 8);
+        const __m512d ri = _mm512_i32gather_pd(i, radius, 8);
+        const __m512d rj = _mm512_i32gather_pd(j, radius, 8);
         const __m512d d0 = _mm512_sub_pd(xi0, xj0), d1 = _mm512_sub_pd(xi1, xj1), d2 = _mm512_sub_pd(xi2, xj2);
         const __m512d r2 =
             _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(d0, d0), _mm512_mul_pd(d1, d1)), _mm512_mul_pd(d2, d2));
@@ -162,6 +168,8 @@ distance_pass_avx512_impl(const DistanceRows& q, DistanceCursor& cursor, std::si
 }
 
 }  // namespace
+
+#pragma GCC diagnostic pop
 
 DistancePassFn distance_pass_avx512()
 {
