@@ -594,6 +594,7 @@ void Solver::compute_forces_t()
         rows.cols = L.pair_j.data();
         rows.rows = pair_row_.data();
         rows.x = x;
+        rows.count = p.size();
         rows.radius = rad;
         rows.v = v;
         rows.w = w;

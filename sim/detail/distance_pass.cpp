@@ -128,17 +128,32 @@ distance_pass_avx512_impl(const DistanceRows& q, DistanceCursor& cursor, std::si
         const __m256i i = _mm256_maskz_loadu_epi32(in, rows + k);
         const __mmask8 local = _mm256_mask_cmplt_epu32_mask(in, j, bound);
         const __m256i j3 = _mm256_add_epi32(j, _mm256_add_epi32(j, j));
-        const __m256i i3 = _mm256_add_epi32(i, _mm256_add_epi32(i, i));
         // Unmasked gathers (no mask register to copy, no merge source): every lane's index is a
         // particle (0 past the range's end), and the lanes not kept are masked off below.
-        const __m512d xi0 = _mm512_i32gather_pd(i3, x, 8);
         const __m512d xj0 = _mm512_i32gather_pd(j3, x, 8);
-        const __m512d xi1 = _mm512_i32gather_pd(i3, x + 1, 8);
         const __m512d xj1 = _mm512_i32gather_pd(j3, x + 1, 8);
-        const __m512d xi2 = _mm512_i32gather_pd(i3, x + 2, 8);
         const __m512d xj2 = _mm512_i32gather_pd(j3, x + 2, 8);
-        const __m512d ri = _mm512_i32gather_pd(i, radius, 8);
         const __m512d rj = _mm512_i32gather_pd(j, radius, 8);
+        // The first bodies: the eight pairs lie in a few consecutive rows, usually at most five,
+        // whose positions are 15 consecutive doubles: two loads and permutes instead of gathers.
+        __m512d xi0, xi1, xi2, ri;
+        const std::uint32_t i_first = rows[k], i_last = rows[k + (left < 8 ? left : 8) - 1];
+        if (i_last - i_first <= 4 && i_first + 8 <= q.count) [[likely]] {
+            const __m512i rel = _mm512_cvtepu32_epi64(_mm256_sub_epi32(i, _mm256_set1_epi32(static_cast<int>(i_first))));
+            const __m512i rel3 = _mm512_add_epi64(rel, _mm512_add_epi64(rel, rel));
+            const __m512d lo = _mm512_loadu_pd(x + 3 * static_cast<std::size_t>(i_first));
+            const __m512d hi = _mm512_loadu_pd(x + 3 * static_cast<std::size_t>(i_first) + 8);
+            xi0 = _mm512_permutex2var_pd(lo, rel3, hi);
+            xi1 = _mm512_permutex2var_pd(lo, _mm512_add_epi64(rel3, _mm512_set1_epi64(1)), hi);
+            xi2 = _mm512_permutex2var_pd(lo, _mm512_add_epi64(rel3, _mm512_set1_epi64(2)), hi);
+            ri = _mm512_permutexvar_pd(rel, _mm512_loadu_pd(radius + i_first));
+        } else {
+            const __m256i i3 = _mm256_add_epi32(i, _mm256_add_epi32(i, i));
+            xi0 = _mm512_i32gather_pd(i3, x, 8);
+            xi1 = _mm512_i32gather_pd(i3, x + 1, 8);
+            xi2 = _mm512_i32gather_pd(i3, x + 2, 8);
+            ri = _mm512_i32gather_pd(i, radius, 8);
+        }
         const __m512d d0 = _mm512_sub_pd(xi0, xj0), d1 = _mm512_sub_pd(xi1, xj1), d2 = _mm512_sub_pd(xi2, xj2);
         const __m512d r2 =
             _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(d0, d0), _mm512_mul_pd(d1, d1)), _mm512_mul_pd(d2, d2));

@@ -25,6 +25,7 @@ struct DistanceRows {
     const std::uint32_t* cols = nullptr;     ///< second bodies (j > i)
     const std::uint32_t* rows = nullptr;     ///< first body of every pair (the row it lies in)
     const double* x = nullptr;               ///< positions, 3 per particle
+    std::size_t count = 0;                   ///< particles in x and radius
     const double* radius = nullptr;
     const double* v = nullptr;  ///< velocities and angular velocities: only prefetched
     const double* w = nullptr;

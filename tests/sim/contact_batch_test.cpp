@@ -175,6 +175,7 @@ TEST(DistancePass, VectorPassGivesTheScalarPassBitForBit)
         q.cols = cols.data();
         q.rows = rows.data();
         q.x = x.data();
+        q.count = n_particles;
         q.radius = radius.data();
         q.v = v.data();
         q.w = w.data();
