@@ -50,6 +50,9 @@ Solver::Solver(SolverConfig config, Particles particles) : config_(std::move(con
     if (!(config_.dt_s > 0.0)) throw InputError("solver: dt must be positive");
     if (t.type_count() == 0) throw InputError("solver: the contact table is empty");
     if (config_.stability.check_interval_steps < 1) throw InputError("solver: check interval must be >= 1");
+    if (config_.walls.size() > static_cast<std::size_t>(detail::WallBatch::kCapacity))
+        throw InputError("solver: at most " + std::to_string(detail::WallBatch::kCapacity) + " walls (got " +
+                         std::to_string(config_.walls.size()) + ")");
     threads_ = config_.threads > 0 ? config_.threads : omp_get_max_threads();
     const std::size_t n = particles_.size();
     // Types present, and a check that every pair that can meet has coefficients.
@@ -527,6 +530,62 @@ void Solver::compute_forces_t()
         std::size_t finished = a;  // rows [a, finished) are done
         // A completed row: its cross slots (evaluated in phase 1), its walls, the second half kick
         // (nothing reads particle i after its row).
+        // Wall contacts of the rows being finished, evaluated together (the vectorised wall law),
+        // then added row by row in wall-list order (as walls() would).
+        detail::WallBatch wall_batch;
+        int wall_lane = 0, wall_n = 0;  // next lane to add, lanes evaluated
+        // Collects the touching wall contacts of rows [from, ...) until the batch could not take
+        // another row's (a row has one entry per wall at most, and there are at most kCapacity
+        // walls: setup() checks); returns the first row not collected.
+        auto collect_walls = [&](std::size_t from, std::size_t upto) {
+            int nw = 0;
+            std::size_t i = from;
+            for (; i < upto && nw + static_cast<int>(L.wall_offsets[i + 1] - L.wall_offsets[i]) <= detail::WallBatch::kCapacity; ++i)
+                for (std::uint32_t k = L.wall_offsets[i]; k < L.wall_offsets[i + 1]; ++k) {
+                    const Wall& wall = config_.walls[L.wall_index[k]];
+                    double* hist = L.wall_history.data() + static_cast<std::size_t>(kWidth) * k;
+                    double en[3];
+                    const double dist = wall.distance(x + 3 * i, en);
+                    const double deltan = rad[i] - dist;
+                    if (!(deltan > 0.0)) {
+                        for (int q = 0; q < kWidth; ++q) hist[q] = 0.0;
+                        continue;
+                    }
+                    detail::WallBatch& wb = wall_batch;
+                    wb.row[nw] = static_cast<std::uint32_t>(i);
+                    wb.contact[nw] = k;
+                    for (int d = 0; d < 3; ++d) {
+                        wb.en[d][nw] = en[d];
+                        wb.v[d][nw] = v[3 * i + d];
+                        wb.w[d][nw] = w[3 * i + d];
+                    }
+                    wb.r[nw] = dist;
+                    wb.deltan[nw] = deltan;
+                    wb.ri[nw] = rad[i];
+                    wb.mi[nw] = mass[i];
+                    const PairParams& pp = params[type[i] * n_types + wall.type];
+                    wb.sn_factor[nw] = pp.sn_factor;
+                    wb.st_factor[nw] = pp.st_factor;
+                    wb.kn_factor[nw] = pp.kn_factor;
+                    wb.damping_factor[nw] = pp.damping_factor;
+                    wb.tangential_damping_factor[nw] = pp.tangential_damping_factor;
+                    wb.friction[nw] = pp.friction;
+                    wb.rolling_friction[nw] = pp.rolling_friction;
+                    for (int q = 0; q < kWidth; ++q) wb.hist[q][nw] = hist[q];
+                    ++nw;
+                }
+            if (nw > 0) {
+                detail::evaluate_wall_batch(kRolling, kStep, wall_batch, nw, dt);
+                if constexpr (kStep)
+                    for (int l = 0; l < nw; ++l) {
+                        double* hist = L.wall_history.data() + static_cast<std::size_t>(kWidth) * wall_batch.contact[l];
+                        for (int q = 0; q < kWidth; ++q) hist[q] = wall_batch.hist[q][l];
+                    }
+            }
+            wall_lane = 0;
+            wall_n = nw;
+            return i;
+        };
         auto finish_row = [&](std::size_t i) {
             double fi[3] = {f[3 * i], f[3 * i + 1], f[3 * i + 2]};
             double ti[3] = {t[3 * i], t[3 * i + 1], t[3 * i + 2]};
@@ -538,7 +597,11 @@ void Solver::compute_forces_t()
                     ti[d] += o[3 + d];
                 }
             }
-            if (L.wall_offsets[i] != L.wall_offsets[i + 1]) walls(i, fi, ti);
+            for (; wall_lane < wall_n && wall_batch.row[wall_lane] == i; ++wall_lane)
+                for (int d = 0; d < 3; ++d) {
+                    fi[d] += wall_batch.f[d][wall_lane];
+                    ti[d] += wall_batch.ti[d][wall_lane];
+                }
             for (int d = 0; d < 3; ++d) {
                 f[3 * i + d] = fi[d];
                 t[3 * i + d] = ti[d];
@@ -585,7 +648,10 @@ void Solver::compute_forces_t()
                     t[3 * j + d] += batch.tj[d][q];
                 }
             }
-            for (; finished < upto; ++finished) finish_row(finished);
+            while (finished < upto) {
+                const std::size_t stop = collect_walls(finished, upto);
+                for (; finished < stop; ++finished) finish_row(finished);
+            }
         };
         // The distance pass fills the batch; each time it stops (batch full, or the range's end),
         // the batch is flushed and the rows completed by then are finished.

@@ -58,6 +58,46 @@ template <RollingModel kRolling, bool kUpdate>
     }
 }
 
+template <RollingModel kRolling, bool kUpdate>
+[[gnu::always_inline]] inline void wall_loop(WallBatch& b, int n, double dt)
+{
+    constexpr int kWidth = history_width(kRolling);
+    for (int l = 0; l < n; ++l) {
+        // Exactly the solver's scalar wall contact setup, then the law.
+        ContactInput c;
+        for (int d = 0; d < 3; ++d) {
+            c.en[d] = b.en[d][l];
+            c.vr[d] = b.v[d][l];
+            c.wi[d] = b.w[d][l];
+            c.wj[d] = 0.0;
+        }
+        c.r = b.r[l];
+        c.deltan = b.deltan[l];
+        c.ri = b.ri[l];
+        c.rj = 0.0;
+        c.reff = b.ri[l];
+        c.meff = b.mi[l];
+        PairParams p;
+        p.sn_factor = b.sn_factor[l];
+        p.st_factor = b.st_factor[l];
+        p.kn_factor = b.kn_factor[l];
+        p.damping_factor = b.damping_factor[l];
+        p.tangential_damping_factor = b.tangential_damping_factor[l];
+        p.friction = b.friction[l];
+        p.rolling_friction = b.rolling_friction[l];
+        double hist[kWidth];
+        for (int k = 0; k < kWidth; ++k) hist[k] = b.hist[k][l];
+        ContactOutput o;
+        hertz_mindlin<kRolling, true, kUpdate>(p, c, hist, dt, o);
+        for (int d = 0; d < 3; ++d) {
+            b.f[d][l] = o.f[d];
+            b.ti[d][l] = o.ti[d];
+        }
+        if constexpr (kUpdate)
+            for (int k = 0; k < kWidth; ++k) b.hist[k][l] = hist[k];
+    }
+}
+
 // One entry point per (model, update) pair, each cloned for AVX-512, AVX2 and the x86-64 baseline
 // (resolved once, at load time). avx512f and avx2 do not enable FMA in GCC, and contraction is
 // off anyway. Not on other architectures: the plain build there.
@@ -74,6 +114,13 @@ CRATERSIM_BATCH_CLONES void batch_cdt_fixed(ContactBatch& b, int n, double dt) {
 CRATERSIM_BATCH_CLONES void batch_epsd2(ContactBatch& b, int n, double dt) { batch_loop<RollingModel::Epsd2, true>(b, n, dt); }
 CRATERSIM_BATCH_CLONES void batch_epsd2_fixed(ContactBatch& b, int n, double dt) { batch_loop<RollingModel::Epsd2, false>(b, n, dt); }
 
+CRATERSIM_BATCH_CLONES void wall_none(WallBatch& b, int n, double dt) { wall_loop<RollingModel::None, true>(b, n, dt); }
+CRATERSIM_BATCH_CLONES void wall_none_fixed(WallBatch& b, int n, double dt) { wall_loop<RollingModel::None, false>(b, n, dt); }
+CRATERSIM_BATCH_CLONES void wall_cdt(WallBatch& b, int n, double dt) { wall_loop<RollingModel::Cdt, true>(b, n, dt); }
+CRATERSIM_BATCH_CLONES void wall_cdt_fixed(WallBatch& b, int n, double dt) { wall_loop<RollingModel::Cdt, false>(b, n, dt); }
+CRATERSIM_BATCH_CLONES void wall_epsd2(WallBatch& b, int n, double dt) { wall_loop<RollingModel::Epsd2, true>(b, n, dt); }
+CRATERSIM_BATCH_CLONES void wall_epsd2_fixed(WallBatch& b, int n, double dt) { wall_loop<RollingModel::Epsd2, false>(b, n, dt); }
+
 #undef CRATERSIM_BATCH_CLONES
 
 }  // namespace
@@ -84,6 +131,15 @@ void evaluate_contact_batch(RollingModel rolling, bool update, ContactBatch& b, 
         case RollingModel::None: update ? batch_none(b, n, dt) : batch_none_fixed(b, n, dt); break;
         case RollingModel::Cdt: update ? batch_cdt(b, n, dt) : batch_cdt_fixed(b, n, dt); break;
         case RollingModel::Epsd2: update ? batch_epsd2(b, n, dt) : batch_epsd2_fixed(b, n, dt); break;
+    }
+}
+
+void evaluate_wall_batch(RollingModel rolling, bool update, WallBatch& b, int n, double dt)
+{
+    switch (rolling) {
+        case RollingModel::None: update ? wall_none(b, n, dt) : wall_none_fixed(b, n, dt); break;
+        case RollingModel::Cdt: update ? wall_cdt(b, n, dt) : wall_cdt_fixed(b, n, dt); break;
+        case RollingModel::Epsd2: update ? wall_epsd2(b, n, dt) : wall_epsd2_fixed(b, n, dt); break;
     }
 }
 

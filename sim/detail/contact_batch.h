@@ -45,6 +45,29 @@ struct ContactBatch {
     double tj[3][kCapacity];    ///< torque on j
 };
 
+/// Touching sphere-wall contacts gathered for one evaluation, as arrays per value (one lane per
+/// contact): the same law with the wall as the second body (hertz_mindlin<rolling, true, update>).
+struct WallBatch {
+    static constexpr int kCapacity = 32;
+    std::uint32_t row[kCapacity];      ///< the particle
+    std::uint32_t contact[kCapacity];  ///< index in the wall list (history slot)
+    double en[3][kCapacity];           ///< unit normal from the wall to the particle
+    double r[kCapacity];               ///< centre to wall surface, in m
+    double deltan[kCapacity];          ///< overlap, > 0
+    double v[3][kCapacity], w[3][kCapacity];
+    double ri[kCapacity], mi[kCapacity];
+    double sn_factor[kCapacity], st_factor[kCapacity], kn_factor[kCapacity];
+    double damping_factor[kCapacity], tangential_damping_factor[kCapacity], friction[kCapacity],
+        rolling_friction[kCapacity];
+    double hist[6][kCapacity];  ///< history in, updated history out
+    double f[3][kCapacity];     ///< force on the particle
+    double ti[3][kCapacity];    ///< torque on the particle
+};
+
+/// Evaluates lanes [0, n) of `b` (n <= kCapacity), every lane with the bits of the scalar wall law
+/// (as evaluate_contact_batch).
+void evaluate_wall_batch(RollingModel rolling, bool update, WallBatch& b, int n, double dt);
+
 /// Evaluates lanes [0, n) of `b` (n <= kCapacity): the law of hertz_mindlin<rolling, false,
 /// update> for each lane, with en, r and deltan derived from d, r2 and the radii as the solver's
 /// scalar path derives them. Dispatches once per call to an AVX-512, AVX2 or baseline

@@ -117,6 +117,89 @@ TEST(ContactBatch, EveryLaneGivesTheScalarLawBitForBit)
         }
 }
 
+// The wall batch against the scalar wall law, bit for bit, for every rolling model, sticking and
+// sliding contacts, capped and uncapped rolling springs.
+TEST(ContactBatch, EveryWallLaneGivesTheScalarWallLawBitForBit)
+{
+    const ContactTable table = test::basic_config(0.6, 0.5, 0.3, RollingModel::Epsd2, 2e-6).contacts;
+    const PairParams& p = table.params(0, 1);
+    const double dt = 2e-6;
+    std::mt19937_64 rng(777);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (const RollingModel model : {RollingModel::None, RollingModel::Cdt, RollingModel::Epsd2})
+        for (const bool update : {true, false}) {
+            const int width = history_width(model);
+            const int n = detail::WallBatch::kCapacity - 3;
+            detail::WallBatch b;
+            std::vector<double> hist_in(6 * static_cast<std::size_t>(n));
+            for (int l = 0; l < n; ++l) {
+                const double ri = 1.05e-3 + 0.2e-3 * (1 + u(rng));
+                double e[3] = {u(rng), u(rng), u(rng)};
+                const double norm = std::sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+                b.r[l] = ri * (1.0 - 1e-3 * (1.0 + u(rng)));
+                b.deltan[l] = ri - b.r[l];
+                for (int k = 0; k < 3; ++k) {
+                    b.en[k][l] = e[k] / norm;
+                    b.v[k][l] = 0.05 * u(rng);
+                    b.w[k][l] = l % 5 == 0 ? 0.0 : 20.0 * u(rng);
+                }
+                b.ri[l] = ri;
+                b.mi[l] = 2600.0 * 4.18879 * ri * ri * ri;
+                b.sn_factor[l] = p.sn_factor;
+                b.st_factor[l] = p.st_factor;
+                b.kn_factor[l] = p.kn_factor;
+                b.damping_factor[l] = p.damping_factor;
+                b.tangential_damping_factor[l] = p.tangential_damping_factor;
+                b.friction[l] = p.friction;
+                b.rolling_friction[l] = p.rolling_friction;
+                const double scale = l % 3 == 0 ? 1e-5 : 1e-8;
+                for (int k = 0; k < 6; ++k) {
+                    hist_in[6 * static_cast<std::size_t>(l) + static_cast<std::size_t>(k)] =
+                        (k < 3 ? scale : (l % 2 == 0 ? 1e-4 : 1e-10)) * u(rng);
+                    b.hist[k][l] = hist_in[6 * static_cast<std::size_t>(l) + static_cast<std::size_t>(k)];
+                }
+            }
+            detail::evaluate_wall_batch(model, update, b, n, dt);
+            for (int l = 0; l < n; ++l) {
+                detail::ContactInput c;
+                for (int k = 0; k < 3; ++k) {
+                    c.en[k] = b.en[k][l];
+                    c.vr[k] = b.v[k][l];
+                    c.wi[k] = b.w[k][l];
+                    c.wj[k] = 0.0;
+                }
+                c.r = b.r[l];
+                c.deltan = b.deltan[l];
+                c.ri = b.ri[l];
+                c.rj = 0.0;
+                c.reff = b.ri[l];
+                c.meff = b.mi[l];
+                double hist[6];
+                std::copy_n(hist_in.data() + 6 * l, 6, hist);
+                detail::ContactOutput o;
+                switch (model) {
+                    case RollingModel::None:
+                        update ? detail::hertz_mindlin<RollingModel::None, true, true>(p, c, hist, dt, o)
+                               : detail::hertz_mindlin<RollingModel::None, true, false>(p, c, hist, dt, o);
+                        break;
+                    case RollingModel::Cdt:
+                        update ? detail::hertz_mindlin<RollingModel::Cdt, true, true>(p, c, hist, dt, o)
+                               : detail::hertz_mindlin<RollingModel::Cdt, true, false>(p, c, hist, dt, o);
+                        break;
+                    case RollingModel::Epsd2:
+                        update ? detail::hertz_mindlin<RollingModel::Epsd2, true, true>(p, c, hist, dt, o)
+                               : detail::hertz_mindlin<RollingModel::Epsd2, true, false>(p, c, hist, dt, o);
+                        break;
+                }
+                for (int k = 0; k < 3; ++k) {
+                    EXPECT_TRUE(same_bits(b.f[k][l], o.f[k])) << "lane " << l << " f" << k;
+                    EXPECT_TRUE(same_bits(b.ti[k][l], o.ti[k])) << "lane " << l << " ti" << k;
+                }
+                for (int k = 0; k < width; ++k) EXPECT_TRUE(same_bits(b.hist[k][l], hist[k])) << "lane " << l << " h" << k;
+            }
+        }
+}
+
 // The AVX-512 distance pass against the scalar one: the same touching pairs appended in the same
 // order with the same bits, the same flags, the same histories reset, and the cursor stopping only
 // where the batch is full, over a random half list with rows of 0 to 12 pairs, a share of pairs
