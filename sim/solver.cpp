@@ -478,6 +478,99 @@ void Solver::compute_forces_t()
     // law) and added to both bodies in pair order, and the rows completed by then are finished
     // (own cross slots, walls, second half kick). Every particle sums its contacts in the same order
     // as a one-row-at-a-time loop would, so the batch's size and the split do not change any bit.
+    // A batch lane's coefficients.
+    auto set_lane_params = [](detail::ContactBatch& bt, int q, const PairParams& pp) __attribute__((always_inline)) {
+        bt.sn_factor[q] = pp.sn_factor;
+        bt.st_factor[q] = pp.st_factor;
+        bt.kn_factor[q] = pp.kn_factor;
+        bt.damping_factor[q] = pp.damping_factor;
+        bt.tangential_damping_factor[q] = pp.tangential_damping_factor;
+        bt.friction[q] = pp.friction;
+        bt.rolling_friction[q] = pp.rolling_friction;
+    };
+    // One type for every small particle (the usual bed): the lanes' coefficients are set once.
+    auto set_uniform_params = [&](detail::ContactBatch& bt) {
+        if (!uniform_small_type_ || ns == 0) return;
+        const PairParams& pp = params[type[0] * n_types + type[0]];
+        for (int q = 0; q < detail::ContactBatch::kCapacity; ++q) set_lane_params(bt, q, pp);
+    };
+    // Bodies, per-pair values, coefficients and history of lanes [0, n), whose rows, columns and
+    // pairs are set.
+    double* const history = L.pair_history.data();
+    const double* const pair_reff = pair_reff_.data();
+    const double* const pair_meff = pair_meff_.data();
+    auto fill_lanes = [&](detail::ContactBatch& bt, int n) __attribute__((always_inline)) {
+        // All the batch's loads requested at once (the history and the second bodies are cache
+        // misses, independent of one another).
+        for (int q = 0; q < n; ++q) {
+            __builtin_prefetch(history + static_cast<std::size_t>(kWidth) * bt.pair[q]);
+            __builtin_prefetch(v + 3 * static_cast<std::size_t>(bt.col[q]));
+            __builtin_prefetch(w + 3 * static_cast<std::size_t>(bt.col[q]));
+        }
+        for (int q = 0; q < n; ++q) {
+            const std::size_t i = bt.row[q], j = bt.col[q];
+            for (int d = 0; d < 3; ++d) {
+                bt.vr[d][q] = v[3 * i + d] - v[3 * j + d];
+                bt.wi[d][q] = w[3 * i + d];
+                bt.wj[d][q] = w[3 * j + d];
+            }
+            bt.ri[q] = rad[i];
+            bt.rj[q] = rad[j];
+            bt.reff[q] = pair_reff[bt.pair[q]];
+            bt.meff[q] = pair_meff[bt.pair[q]];
+            if (!uniform_small_type_) set_lane_params(bt, q, params[type[i] * n_types + type[j]]);
+            const double* h = history + static_cast<std::size_t>(kWidth) * bt.pair[q];
+            for (int k = 0; k < kWidth; ++k) bt.hist[k][q] = h[k];
+        }
+    };
+    // Cross pairs [c0, c1) into their slots, through the batch law as the ranges' own pairs (a
+    // slot holds the values the pair gives in place, bit for bit).
+    auto cross_chunk = [&](std::size_t c0, std::size_t c1) {
+        detail::ContactBatch cb;
+        std::uint32_t slot[detail::ContactBatch::kCapacity];
+        set_uniform_params(cb);
+        int n = 0;
+        auto evaluate = [&] {
+            fill_lanes(cb, n);
+            detail::evaluate_contact_batch(kRolling, kStep, cb, n, dt);
+            for (int q = 0; q < n; ++q) {
+                if constexpr (kStep) {
+                    double* h = history + static_cast<std::size_t>(kWidth) * cb.pair[q];
+                    for (int k = 0; k < kWidth; ++k) h[k] = cb.hist[k][q];
+                }
+                double* out = cross_out_.data() + kSlot * slot[q];
+                for (int d = 0; d < 3; ++d) {
+                    out[d] = cb.f[d][q];
+                    out[3 + d] = cb.ti[d][q];
+                    out[6 + d] = cb.tj[d][q];
+                }
+                out[9] = 1.0;
+                pair_live_[cb.pair[q]] = PairLive::Maybe;
+            }
+            n = 0;
+        };
+        for (std::size_t c = c0; c < c1; ++c) {
+            const std::size_t i = cross_[c].i, k = cross_[c].k, j = L.pair_j[k];
+            const double dv[3] = {x[3 * i] - x[3 * j], x[3 * i + 1] - x[3 * j + 1], x[3 * i + 2] - x[3 * j + 2]};
+            const double r2 = dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2];
+            const double rsum = rad[i] + rad[j];
+            if (r2 >= rsum * rsum) {  // apart: a zero slot, the history reset as LIGGGHTS does
+                double* out = cross_out_.data() + kSlot * c;
+                std::fill(out, out + kSlot, 0.0);
+                std::fill(history + static_cast<std::size_t>(kWidth) * k, history + static_cast<std::size_t>(kWidth) * (k + 1), 0.0);
+                pair_live_[k] = PairLive::Zero;
+                continue;
+            }
+            cb.row[n] = static_cast<std::uint32_t>(i);
+            cb.col[n] = static_cast<std::uint32_t>(j);
+            cb.pair[n] = static_cast<std::uint32_t>(k);
+            for (int d = 0; d < 3; ++d) cb.d[d][n] = dv[d];
+            cb.r2[n] = r2;
+            slot[n] = static_cast<std::uint32_t>(c);
+            if (++n == detail::ContactBatch::kCapacity) evaluate();
+        }
+        if (n > 0) evaluate();
+    };
     auto range = [&](std::size_t r) {
         const std::size_t a = row_begin_[r], b = row_begin_[r + 1];
         if constexpr (!kStep) {  // a step's drift pass zeroed them (initial_integrate)
@@ -509,24 +602,8 @@ void Solver::compute_forces_t()
             finish_cross = static_cast<std::size_t>(
                 std::lower_bound(cross_.begin(), cross_.end(), a, [](const CrossPair& cp, std::size_t row) { return cp.i < row; }) -
                 cross_.begin());
-        double* const history = L.pair_history.data();
-        const double* const pair_reff = pair_reff_.data();
-        const double* const pair_meff = pair_meff_.data();
         detail::ContactBatch batch;
-        auto set_params = [&](int q, const PairParams& pp) {
-            batch.sn_factor[q] = pp.sn_factor;
-            batch.st_factor[q] = pp.st_factor;
-            batch.kn_factor[q] = pp.kn_factor;
-            batch.damping_factor[q] = pp.damping_factor;
-            batch.tangential_damping_factor[q] = pp.tangential_damping_factor;
-            batch.friction[q] = pp.friction;
-            batch.rolling_friction[q] = pp.rolling_friction;
-        };
-        // One type for every small particle (the usual bed): the lanes' coefficients are set once.
-        if (uniform_small_type_ && b > a) {
-            const PairParams& pp = params[type[a] * n_types + type[a]];
-            for (int q = 0; q < detail::ContactBatch::kCapacity; ++q) set_params(q, pp);
-        }
+        set_uniform_params(batch);
         std::size_t finished = a;  // rows [a, finished) are done
         // A completed row: its cross slots (evaluated in phase 1), its walls, the second half kick
         // (nothing reads particle i after its row).
@@ -612,28 +689,7 @@ void Solver::compute_forces_t()
         // finishes rows [finished, upto).
         // Out of line, so that the distance loop keeps its values in registers.
         auto flush = [&](int n, std::size_t upto) __attribute__((noinline)) {
-            // All the batch's loads requested at once (the history and the second bodies are cache
-            // misses, independent of one another).
-            for (int q = 0; q < n; ++q) {
-                __builtin_prefetch(history + static_cast<std::size_t>(kWidth) * batch.pair[q]);
-                __builtin_prefetch(v + 3 * static_cast<std::size_t>(batch.col[q]));
-                __builtin_prefetch(w + 3 * static_cast<std::size_t>(batch.col[q]));
-            }
-            for (int q = 0; q < n; ++q) {
-                const std::size_t i = batch.row[q], j = batch.col[q];
-                for (int d = 0; d < 3; ++d) {
-                    batch.vr[d][q] = v[3 * i + d] - v[3 * j + d];
-                    batch.wi[d][q] = w[3 * i + d];
-                    batch.wj[d][q] = w[3 * j + d];
-                }
-                batch.ri[q] = rad[i];
-                batch.rj[q] = rad[j];
-                batch.reff[q] = pair_reff[batch.pair[q]];
-                batch.meff[q] = pair_meff[batch.pair[q]];
-                if (!uniform_small_type_) set_params(q, params[type[i] * n_types + type[j]]);
-                const double* h = history + static_cast<std::size_t>(kWidth) * batch.pair[q];
-                for (int k = 0; k < kWidth; ++k) batch.hist[k][q] = h[k];
-            }
+            fill_lanes(batch, n);
             detail::evaluate_contact_batch(kRolling, kStep, batch, n, dt);
             for (int q = 0; q < n; ++q) {
                 const std::size_t i = batch.row[q], j = batch.col[q];
@@ -709,18 +765,17 @@ void Solver::compute_forces_t()
             if constexpr (kStep) kick(b);
         }
     };
-    const auto n_cross = static_cast<std::int64_t>(cross_.size());
+    constexpr std::size_t kCrossChunk = 1024;
+    const auto n_cross_chunks = static_cast<std::int64_t>((cross_.size() + kCrossChunk - 1) / kCrossChunk);
     const auto n_large = static_cast<std::int64_t>(L.large_j.size());
     const auto n_ranges = static_cast<std::int64_t>(row_begin_.size() - 1);
 #pragma omp parallel if (parallel()) num_threads(threads_)
     {
         // Phase 1: pairs whose two bodies are in different ranges, and the large particles' lists.
-#pragma omp for schedule(dynamic, 1024) nowait
-        for (std::int64_t c = 0; c < n_cross; ++c) {
-            const CrossPair& cp = cross_[static_cast<std::size_t>(c)];
-            double* out = cross_out_.data() + kSlot * static_cast<std::size_t>(c);
-            pair_to_slot(cp.i, L.pair_j[cp.k], L.pair_history.data() + static_cast<std::size_t>(kWidth) * cp.k, out);
-            pair_live_[cp.k] = out[9] != 0.0 ? PairLive::Maybe : PairLive::Zero;
+#pragma omp for schedule(dynamic, 1) nowait
+        for (std::int64_t c = 0; c < n_cross_chunks; ++c) {
+            const auto c0 = static_cast<std::size_t>(c) * kCrossChunk;
+            cross_chunk(c0, std::min(cross_.size(), c0 + kCrossChunk));
         }
 #pragma omp for schedule(static)
         for (std::int64_t k = 0; k < n_large; ++k) {
