@@ -478,16 +478,7 @@ void Solver::compute_forces_t()
     // law) and added to both bodies in pair order, and the rows completed by then are finished
     // (own cross slots, walls, second half kick). Every particle sums its contacts in the same order
     // as a one-row-at-a-time loop would, so the batch's size and the split do not change any bit.
-    // A batch lane's coefficients.
-    auto set_lane_params = [](detail::ContactBatch& bt, int q, const PairParams& pp) __attribute__((always_inline)) {
-        bt.sn_factor[q] = pp.sn_factor;
-        bt.st_factor[q] = pp.st_factor;
-        bt.kn_factor[q] = pp.kn_factor;
-        bt.damping_factor[q] = pp.damping_factor;
-        bt.tangential_damping_factor[q] = pp.tangential_damping_factor;
-        bt.friction[q] = pp.friction;
-        bt.rolling_friction[q] = pp.rolling_friction;
-    };
+    using detail::set_lane_params;
     // One type for every small particle (the usual bed): the lanes' coefficients are set once.
     auto set_uniform_params = [&](detail::ContactBatch& bt) {
         if (!uniform_small_type_ || ns == 0) return;
@@ -640,14 +631,7 @@ void Solver::compute_forces_t()
                     wb.deltan[nw] = deltan;
                     wb.ri[nw] = rad[i];
                     wb.mi[nw] = mass[i];
-                    const PairParams& pp = params[type[i] * n_types + wall.type];
-                    wb.sn_factor[nw] = pp.sn_factor;
-                    wb.st_factor[nw] = pp.st_factor;
-                    wb.kn_factor[nw] = pp.kn_factor;
-                    wb.damping_factor[nw] = pp.damping_factor;
-                    wb.tangential_damping_factor[nw] = pp.tangential_damping_factor;
-                    wb.friction[nw] = pp.friction;
-                    wb.rolling_friction[nw] = pp.rolling_friction;
+                    set_lane_params(wb, nw, params[type[i] * n_types + wall.type]);
                     for (int q = 0; q < kWidth; ++q) wb.hist[q][nw] = hist[q];
                     ++nw;
                 }

@@ -64,6 +64,34 @@ struct WallBatch {
     double ti[3][kCapacity];    ///< torque on the particle
 };
 
+/// Sets lane l's coefficients (the PairParams fields the law reads) in a ContactBatch or WallBatch.
+template <class Batch>
+inline void set_lane_params(Batch& b, int l, const PairParams& p)
+{
+    b.sn_factor[l] = p.sn_factor;
+    b.st_factor[l] = p.st_factor;
+    b.kn_factor[l] = p.kn_factor;
+    b.damping_factor[l] = p.damping_factor;
+    b.tangential_damping_factor[l] = p.tangential_damping_factor;
+    b.friction[l] = p.friction;
+    b.rolling_friction[l] = p.rolling_friction;
+}
+
+/// Lane l's coefficients, as set by set_lane_params (the other fields zero).
+template <class Batch>
+[[gnu::always_inline]] inline PairParams lane_params(const Batch& b, int l)
+{
+    PairParams p;
+    p.sn_factor = b.sn_factor[l];
+    p.st_factor = b.st_factor[l];
+    p.kn_factor = b.kn_factor[l];
+    p.damping_factor = b.damping_factor[l];
+    p.tangential_damping_factor = b.tangential_damping_factor[l];
+    p.friction = b.friction[l];
+    p.rolling_friction = b.rolling_friction[l];
+    return p;
+}
+
 /// Evaluates lanes [0, n) of `b` (n <= kCapacity), every lane with the bits of the scalar wall law
 /// (as evaluate_contact_batch).
 void evaluate_wall_batch(RollingModel rolling, bool update, WallBatch& b, int n, double dt);

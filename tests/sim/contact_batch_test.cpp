@@ -23,6 +23,27 @@ using detail::ContactBatch;
 
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
+// The scalar law (the reference) for a model and update flag chosen at run time.
+template <bool kWall>
+void scalar_law(RollingModel model, bool update, const PairParams& p, const detail::ContactInput& c, double* hist,
+                double dt, detail::ContactOutput& o)
+{
+    switch (model) {
+        case RollingModel::None:
+            update ? detail::hertz_mindlin<RollingModel::None, kWall, true>(p, c, hist, dt, o)
+                   : detail::hertz_mindlin<RollingModel::None, kWall, false>(p, c, hist, dt, o);
+            break;
+        case RollingModel::Cdt:
+            update ? detail::hertz_mindlin<RollingModel::Cdt, kWall, true>(p, c, hist, dt, o)
+                   : detail::hertz_mindlin<RollingModel::Cdt, kWall, false>(p, c, hist, dt, o);
+            break;
+        case RollingModel::Epsd2:
+            update ? detail::hertz_mindlin<RollingModel::Epsd2, kWall, true>(p, c, hist, dt, o)
+                   : detail::hertz_mindlin<RollingModel::Epsd2, kWall, false>(p, c, hist, dt, o);
+            break;
+    }
+}
+
 TEST(ContactBatch, EveryLaneGivesTheScalarLawBitForBit)
 {
     const ContactTable table = test::basic_config(0.6, 0.5, 0.3, RollingModel::Epsd2, 2e-6).contacts;
@@ -54,13 +75,7 @@ TEST(ContactBatch, EveryLaneGivesTheScalarLawBitForBit)
                 const double mi = 2600.0 * 4.18879 * ri * ri * ri, mj = 2600.0 * 4.18879 * rj * rj * rj;
                 b.reff[l] = ri * rj / (ri + rj);
                 b.meff[l] = mi * mj / (mi + mj);
-                b.sn_factor[l] = p.sn_factor;
-                b.st_factor[l] = p.st_factor;
-                b.kn_factor[l] = p.kn_factor;
-                b.damping_factor[l] = p.damping_factor;
-                b.tangential_damping_factor[l] = p.tangential_damping_factor;
-                b.friction[l] = p.friction;
-                b.rolling_friction[l] = p.rolling_friction;
+                detail::set_lane_params(b, l, p);
                 // Small and large springs: sticking and sliding, capped and uncapped rolling.
                 const double scale = l % 3 == 0 ? 1e-5 : 1e-8;
                 for (int k = 0; k < 6; ++k) {
@@ -91,20 +106,7 @@ TEST(ContactBatch, EveryLaneGivesTheScalarLawBitForBit)
                 double hist[6];
                 std::copy_n(hist_in.data() + 6 * l, 6, hist);
                 detail::ContactOutput o;
-                switch (model) {
-                    case RollingModel::None:
-                        update ? detail::hertz_mindlin<RollingModel::None, false, true>(p, c, hist, dt, o)
-                               : detail::hertz_mindlin<RollingModel::None, false, false>(p, c, hist, dt, o);
-                        break;
-                    case RollingModel::Cdt:
-                        update ? detail::hertz_mindlin<RollingModel::Cdt, false, true>(p, c, hist, dt, o)
-                               : detail::hertz_mindlin<RollingModel::Cdt, false, false>(p, c, hist, dt, o);
-                        break;
-                    case RollingModel::Epsd2:
-                        update ? detail::hertz_mindlin<RollingModel::Epsd2, false, true>(p, c, hist, dt, o)
-                               : detail::hertz_mindlin<RollingModel::Epsd2, false, false>(p, c, hist, dt, o);
-                        break;
-                }
+                scalar_law<false>(model, update, p, c, hist, dt, o);
                 for (int k = 0; k < 3; ++k) {
                     EXPECT_TRUE(same_bits(b.f[k][l], o.f[k])) << "lane " << l << " f" << k;
                     EXPECT_TRUE(same_bits(b.ti[k][l], o.ti[k])) << "lane " << l << " ti" << k;
@@ -145,13 +147,7 @@ TEST(ContactBatch, EveryWallLaneGivesTheScalarWallLawBitForBit)
                 }
                 b.ri[l] = ri;
                 b.mi[l] = 2600.0 * 4.18879 * ri * ri * ri;
-                b.sn_factor[l] = p.sn_factor;
-                b.st_factor[l] = p.st_factor;
-                b.kn_factor[l] = p.kn_factor;
-                b.damping_factor[l] = p.damping_factor;
-                b.tangential_damping_factor[l] = p.tangential_damping_factor;
-                b.friction[l] = p.friction;
-                b.rolling_friction[l] = p.rolling_friction;
+                detail::set_lane_params(b, l, p);
                 const double scale = l % 3 == 0 ? 1e-5 : 1e-8;
                 for (int k = 0; k < 6; ++k) {
                     hist_in[6 * static_cast<std::size_t>(l) + static_cast<std::size_t>(k)] =
@@ -177,20 +173,7 @@ TEST(ContactBatch, EveryWallLaneGivesTheScalarWallLawBitForBit)
                 double hist[6];
                 std::copy_n(hist_in.data() + 6 * l, 6, hist);
                 detail::ContactOutput o;
-                switch (model) {
-                    case RollingModel::None:
-                        update ? detail::hertz_mindlin<RollingModel::None, true, true>(p, c, hist, dt, o)
-                               : detail::hertz_mindlin<RollingModel::None, true, false>(p, c, hist, dt, o);
-                        break;
-                    case RollingModel::Cdt:
-                        update ? detail::hertz_mindlin<RollingModel::Cdt, true, true>(p, c, hist, dt, o)
-                               : detail::hertz_mindlin<RollingModel::Cdt, true, false>(p, c, hist, dt, o);
-                        break;
-                    case RollingModel::Epsd2:
-                        update ? detail::hertz_mindlin<RollingModel::Epsd2, true, true>(p, c, hist, dt, o)
-                               : detail::hertz_mindlin<RollingModel::Epsd2, true, false>(p, c, hist, dt, o);
-                        break;
-                }
+                scalar_law<true>(model, update, p, c, hist, dt, o);
                 for (int k = 0; k < 3; ++k) {
                     EXPECT_TRUE(same_bits(b.f[k][l], o.f[k])) << "lane " << l << " f" << k;
                     EXPECT_TRUE(same_bits(b.ti[k][l], o.ti[k])) << "lane " << l << " ti" << k;
