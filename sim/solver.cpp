@@ -596,15 +596,13 @@ void Solver::compute_forces_t()
         detail::ContactBatch batch;
         set_uniform_params(batch);
         std::size_t finished = a;  // rows [a, finished) are done
-        // A completed row: its cross slots (evaluated in phase 1), its walls, the second half kick
-        // (nothing reads particle i after its row).
         // Wall contacts of the rows being finished, evaluated together (the vectorised wall law),
         // then added row by row in wall-list order (as walls() would).
         detail::WallBatch wall_batch;
         int wall_lane = 0, wall_n = 0;  // next lane to add, lanes evaluated
         // Collects the touching wall contacts of rows [from, ...) until the batch could not take
         // another row's (a row has one entry per wall at most, and there are at most kCapacity
-        // walls: setup() checks); returns the first row not collected.
+        // walls: the constructor checks); returns the first row not collected.
         auto collect_walls = [&](std::size_t from, std::size_t upto) {
             int nw = 0;
             std::size_t i = from;
@@ -647,6 +645,8 @@ void Solver::compute_forces_t()
             wall_n = nw;
             return i;
         };
+        // A completed row: its cross slots (evaluated in phase 1), its walls (collected above), the
+        // second half kick (nothing reads particle i after its row).
         auto finish_row = [&](std::size_t i) {
             double fi[3] = {f[3 * i], f[3 * i + 1], f[3 * i + 2]};
             double ti[3] = {t[3 * i], t[3 * i + 1], t[3 * i + 2]};

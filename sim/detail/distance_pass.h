@@ -2,10 +2,10 @@
 // The distance pass of the force loop: walks rows of the half neighbour list, appends every
 // touching pair to a ContactBatch in pair order, and resets the history of pairs that have just
 // separated. Two builds of the same pass: a scalar one (any x86-64 or other CPU) and an AVX-512 one
-// (eight pairs of a row per step: gathered positions, a mask, compressed stores), picked once from
-// cpuid. Both give the same batch contents, the same flags and the same history bit for bit (the
-// test is a comparison of doubles computed by the same operations in the same order; the file is
-// compiled without FMA contraction).
+// (eight pairs per step in pair order across rows: gathered positions, a mask, compressed stores),
+// picked once from cpuid. Both give the same batch contents, the same flags and the same history
+// bit for bit (the test is a comparison of doubles computed by the same operations in the same
+// order; the file is compiled without FMA contraction).
 #pragma once
 
 #include <cstddef>
