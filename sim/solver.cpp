@@ -54,6 +54,7 @@ Solver::Solver(SolverConfig config, Particles particles) : config_(std::move(con
         throw InputError("solver: at most " + std::to_string(detail::WallBatch::kCapacity) + " walls (got " +
                          std::to_string(config_.walls.size()) + ")");
     threads_ = config_.threads > 0 ? config_.threads : omp_get_max_threads();
+    distance_pass_ = config_.scalar_distance_pass ? &detail::distance_pass_scalar : detail::distance_pass();
     const std::size_t n = particles_.size();
     // Types present, and a check that every pair that can meet has coefficients.
     std::vector<char> present(t.type_count(), 0);

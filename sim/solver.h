@@ -49,6 +49,9 @@ struct SolverConfig {
     std::size_t parallel_min_particles = 2048;
     StabilityLimits stability;
     double reference_speed_m_s = 0.0; ///< for the Hertz times reported; 0: max(1 m/s, 2 max |v|)
+    /// The scalar distance pass even where the CPU has AVX-512 (the same bits, slower: for
+    /// comparisons and tests; CRATERSIM_SIMD=scalar does it for a whole process).
+    bool scalar_distance_pass = false;
 };
 
 /// Time scales of one pair of contact types present in a run.
@@ -171,7 +174,7 @@ private:
     // Per small pair, derived at every partition_rows() as pair_live_: its first body, R* and m*.
     std::vector<std::uint32_t> pair_row_;
     std::vector<double> pair_reff_, pair_meff_;
-    detail::DistancePassFn distance_pass_ = detail::distance_pass();  ///< scalar or AVX-512 (same bits)
+    detail::DistancePassFn distance_pass_ = nullptr;  ///< scalar or AVX-512 (the same bits)
     bool uniform_small_type_ = false;  ///< every small particle has the same type (derived)
     mutable std::vector<double> row_energy_, row_ratio_;
     Callback callback_;

@@ -160,6 +160,27 @@ TEST(Solver, BitIdenticalForAnyThreadCount)
     }
 }
 
+// The AVX-512 distance pass (where the CPU has it) and the scalar one give the same run, bit for
+// bit: the impact scene with rebuilds, the projectile's own lists and walls, at 1 and 3 threads.
+TEST(Solver, VectorAndScalarDistancePassesGiveTheSameRun)
+{
+    if (detail::distance_pass_avx512() == nullptr) GTEST_SKIP() << "no AVX-512 on this CPU: one pass only";
+    for (int threads : {1, 3}) {
+        std::vector<Eigen::Matrix3Xd> x, v;
+        for (const bool scalar : {false, true}) {
+            SolverConfig c = impact_solver(threads).config();
+            c.scalar_distance_pass = scalar;
+            Solver s(c, impact_solver(threads).particles());
+            s.step(600);
+            x.push_back(s.particles().position_m);
+            v.push_back(s.particles().angular_velocity_rad_s);
+            EXPECT_GT(s.stats().full_rebuilds + s.stats().large_rebuilds, 1u);
+        }
+        EXPECT_EQ(std::memcmp(x[0].data(), x[1].data(), sizeof(double) * x[0].size()), 0) << threads << " threads";
+        EXPECT_EQ(std::memcmp(v[0].data(), v[1].data(), sizeof(double) * v[0].size()), 0) << threads << " threads";
+    }
+}
+
 TEST(Solver, ProjectileHasItsOwnListsAndFindsEveryContact)
 {
     Solver s = impact_solver(2);
