@@ -440,37 +440,46 @@ void Solver::compute_forces_t()
         }
         out[9] = touching ? 1.0 : 0.0;
     };
-    // Wall contacts of particle i, added to fi, ti.
-    auto walls = [&](std::size_t i, double* fi, double* ti) {
+    // Wall contacts go through a wall batch (the vectorised wall law, the scalar law's bits).
+    // append_walls: particle i's touching wall contacts appended at lane nw, in wall-list order (the
+    // history of those apart reset, as LIGGGHTS does); at most one per wall, and there are at most
+    // WallBatch::kCapacity walls (the constructor checks). evaluate_walls: lanes [0, nw) evaluated
+    // and their history written back.
+    auto append_walls = [&](std::size_t i, detail::WallBatch& wb, int& nw) {
         for (std::uint32_t k = L.wall_offsets[i]; k < L.wall_offsets[i + 1]; ++k) {
             const Wall& wall = config_.walls[L.wall_index[k]];
             double* hist = L.wall_history.data() + static_cast<std::size_t>(kWidth) * k;
-            detail::ContactInput c;
-            const double dist = wall.distance(x + 3 * i, c.en);
+            double en[3];
+            const double dist = wall.distance(x + 3 * i, en);
             const double deltan = rad[i] - dist;
             if (!(deltan > 0.0)) {
                 for (int q = 0; q < kWidth; ++q) hist[q] = 0.0;
                 continue;
             }
-            c.r = dist;
-            c.deltan = deltan;
+            wb.row[nw] = static_cast<std::uint32_t>(i);
+            wb.contact[nw] = k;
             for (int d = 0; d < 3; ++d) {
-                c.vr[d] = v[3 * i + d];
-                c.wi[d] = w[3 * i + d];
-                c.wj[d] = 0.0;
+                wb.en[d][nw] = en[d];
+                wb.v[d][nw] = v[3 * i + d];
+                wb.w[d][nw] = w[3 * i + d];
             }
-            c.ri = rad[i];
-            c.rj = 0.0;
-            c.reff = rad[i];
-            c.meff = mass[i];
-            detail::ContactOutput o;
-            detail::hertz_mindlin<kRolling, true, kStep>(params[type[i] * n_types + config_.walls[L.wall_index[k]].type],
-                                                         c, hist, dt, o);
-            for (int d = 0; d < 3; ++d) {
-                fi[d] += o.f[d];
-                ti[d] += o.ti[d];
-            }
+            wb.r[nw] = dist;
+            wb.deltan[nw] = deltan;
+            wb.ri[nw] = rad[i];
+            wb.mi[nw] = mass[i];
+            detail::set_lane_params(wb, nw, params[type[i] * n_types + wall.type]);
+            for (int q = 0; q < kWidth; ++q) wb.hist[q][nw] = hist[q];
+            ++nw;
         }
+    };
+    auto evaluate_walls = [&](detail::WallBatch& wb, int nw) {
+        if (nw == 0) return;
+        detail::evaluate_wall_batch(kRolling, kStep, wb, nw, dt);
+        if constexpr (kStep)
+            for (int l = 0; l < nw; ++l) {
+                double* hist = L.wall_history.data() + static_cast<std::size_t>(kWidth) * wb.contact[l];
+                for (int q = 0; q < kWidth; ++q) hist[q] = wb.hist[q][l];
+            }
     };
     // Range r of small particles: everything but the cross and large pairs' evaluation. Its rows
     // run in two passes over a batch of touching pairs: the distance pass appends every touching
@@ -598,50 +607,17 @@ void Solver::compute_forces_t()
         set_uniform_params(batch);
         std::size_t finished = a;  // rows [a, finished) are done
         // Wall contacts of the rows being finished, evaluated together (the vectorised wall law),
-        // then added row by row in wall-list order (as walls() would).
+        // then added row by row in wall-list order.
         detail::WallBatch wall_batch;
         int wall_lane = 0, wall_n = 0;  // next lane to add, lanes evaluated
-        // Collects the touching wall contacts of rows [from, ...) until the batch could not take
-        // another row's (a row has one entry per wall at most, and there are at most kCapacity
-        // walls: the constructor checks); returns the first row not collected.
+        // Collects and evaluates the touching wall contacts of rows [from, ...) until the batch
+        // could not take another row's; returns the first row not collected.
         auto collect_walls = [&](std::size_t from, std::size_t upto) {
             int nw = 0;
             std::size_t i = from;
             for (; i < upto && nw + static_cast<int>(L.wall_offsets[i + 1] - L.wall_offsets[i]) <= detail::WallBatch::kCapacity; ++i)
-                for (std::uint32_t k = L.wall_offsets[i]; k < L.wall_offsets[i + 1]; ++k) {
-                    const Wall& wall = config_.walls[L.wall_index[k]];
-                    double* hist = L.wall_history.data() + static_cast<std::size_t>(kWidth) * k;
-                    double en[3];
-                    const double dist = wall.distance(x + 3 * i, en);
-                    const double deltan = rad[i] - dist;
-                    if (!(deltan > 0.0)) {
-                        for (int q = 0; q < kWidth; ++q) hist[q] = 0.0;
-                        continue;
-                    }
-                    detail::WallBatch& wb = wall_batch;
-                    wb.row[nw] = static_cast<std::uint32_t>(i);
-                    wb.contact[nw] = k;
-                    for (int d = 0; d < 3; ++d) {
-                        wb.en[d][nw] = en[d];
-                        wb.v[d][nw] = v[3 * i + d];
-                        wb.w[d][nw] = w[3 * i + d];
-                    }
-                    wb.r[nw] = dist;
-                    wb.deltan[nw] = deltan;
-                    wb.ri[nw] = rad[i];
-                    wb.mi[nw] = mass[i];
-                    set_lane_params(wb, nw, params[type[i] * n_types + wall.type]);
-                    for (int q = 0; q < kWidth; ++q) wb.hist[q][nw] = hist[q];
-                    ++nw;
-                }
-            if (nw > 0) {
-                detail::evaluate_wall_batch(kRolling, kStep, wall_batch, nw, dt);
-                if constexpr (kStep)
-                    for (int l = 0; l < nw; ++l) {
-                        double* hist = L.wall_history.data() + static_cast<std::size_t>(kWidth) * wall_batch.contact[l];
-                        for (int q = 0; q < kWidth; ++q) hist[q] = wall_batch.hist[q][l];
-                    }
-            }
+                append_walls(i, wall_batch, nw);
+            evaluate_walls(wall_batch, nw);
             wall_lane = 0;
             wall_n = nw;
             return i;
@@ -739,10 +715,18 @@ void Solver::compute_forces_t()
                         t[3 * j + d] += o[6 + d];
                     }
             }
+        detail::WallBatch wb;
         for (std::size_t b = ns; b < p.size(); ++b) {
             double fi[3] = {f[3 * b], f[3 * b + 1], f[3 * b + 2]};
             double ti[3] = {t[3 * b], t[3 * b + 1], t[3 * b + 2]};
-            walls(b, fi, ti);
+            int nw = 0;
+            append_walls(b, wb, nw);
+            evaluate_walls(wb, nw);
+            for (int l = 0; l < nw; ++l)
+                for (int d = 0; d < 3; ++d) {
+                    fi[d] += wb.f[d][l];
+                    ti[d] += wb.ti[d][l];
+                }
             for (int d = 0; d < 3; ++d) {
                 f[3 * b + d] = fi[d];
                 t[3 * b + d] = ti[d];
