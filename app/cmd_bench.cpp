@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: MIT
 // `cratersim bench`: throughput of the DEM step on a settled bed (paper's materials and contact
 // model), at several thread counts. Speed is reported, never asserted.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <fstream>
 #include <memory>
@@ -16,7 +18,9 @@
 #include "core/log.h"
 #include "core/report.h"
 #include "core/scene.h"
+#include "core/format.h"
 #include "sim/bed.h"
+#include "sim/impact.h"
 #include "sim/solver.h"
 
 namespace cratersim::app {
@@ -31,6 +35,7 @@ struct BenchOptions {
     std::string bed_cache;        // settled bed file (read if present, else written)
     std::string liggghts_dir;     // write bed.data and bench.vars there for the LIGGGHTS deck
     double settle_time_s = 0.15;  // simulated settling cap
+    std::string moving_fractions;  // with sleeping grains: step cost against the awake fraction
 };
 
 /// The bench bed: the default scene's grains in a cylinder as wide as the bed is high.
@@ -129,6 +134,98 @@ std::vector<int> parse_threads(const std::string& s)
     return out;
 }
 
+std::vector<double> parse_fractions(const std::string& s)
+{
+    std::vector<double> out;
+    std::stringstream in(s);
+    std::string item;
+    while (std::getline(in, item, ',')) {
+        char* end = nullptr;
+        const double f = std::strtod(item.c_str(), &end);
+        if (end == item.c_str() || *end != '\0' || !(f > 0.0 && f <= 1.0))
+            throw InputError("--moving-fraction: '" + item + "' is not a fraction in (0, 1]");
+        out.push_back(f);
+    }
+    if (out.empty()) throw InputError("--moving-fraction is empty");
+    return out;
+}
+
+/// Step cost against the number of awake grains, with sleeping grains (sim/README.md): the grains
+/// nearest the middle of the surface, a fraction F of the bed, are awake (at rest, so awake for the
+/// hold time and pushing no sleeper), the rest asleep. Each fraction's steps are timed against the
+/// same bed all awake without sleeping, run just before; the awake count is measured while they run.
+void bench_moving(const BenchOptions& o, const BenchBed& b, const sim::Particles& bed, const sim::SolverConfig& config,
+                  int threads, Report& r)
+{
+    const std::vector<double> fractions = parse_fractions(o.moving_fractions);
+    const std::size_t n = bed.size();
+    // Grains by distance from the middle of the surface.
+    std::vector<std::size_t> order(n);
+    for (std::size_t i = 0; i < n; ++i) order[i] = i;
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t c) {
+        return bed.position_m.col(static_cast<Eigen::Index>(a)).squaredNorm() < bed.position_m.col(static_cast<Eigen::Index>(c)).squaredNorm();
+    });
+    std::uint64_t rebuilds = 0;
+    auto timed = [&](const sim::SolverConfig& c, const sim::Particles& p, double& awake_mean, double& listed_mean) {
+        sim::Solver s(c, p);
+        s.step(20);
+        const std::uint64_t r0 = s.stats().full_rebuilds;
+        double awake = 0.0, listed = 0.0;
+        int samples = 0;
+        s.on_step([&](sim::Solver& sv) {
+            awake += static_cast<double>(sv.awake_grains());
+            listed += static_cast<double>(sv.neighbor_lists().active_count());
+            ++samples;
+        }, 10);
+        const auto t0 = std::chrono::steady_clock::now();
+        s.step(o.steps);
+        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        awake_mean = awake / std::max(samples, 1) / static_cast<double>(n);
+        listed_mean = listed / std::max(samples, 1) / static_cast<double>(n);
+        rebuilds = s.stats().full_rebuilds - r0;
+        return wall / static_cast<double>(o.steps);
+    };
+    sim::SolverConfig all = config;
+    all.threads = threads;
+    double a0 = 0.0, l0 = 0.0;
+    sim::SolverConfig sleeping = all;
+    sleeping.sleep = sim::scene_sleep_settings(b.scene);
+    sleeping.sleep.enabled = true;
+    Report& m = r.child("moving_fraction");
+    m.add("threads", threads);
+    m.add("sleep_speed_m_s", sleeping.sleep.speed_m_s);
+    m.add("sleep_hold_s", sleeping.sleep.hold_s);
+    std::vector<double> target, awake, listed, cost, ratio, versus_ideal;
+    for (const double f : fractions) {
+        sim::Particles p = bed;
+        const auto moving = static_cast<std::size_t>(std::llround(f * static_cast<double>(n)));
+        for (std::size_t k = 0; k < n; ++k) {
+            const std::size_t i = order[k];
+            if (k >= moving) p.asleep[i] = 2;  // asleep, wake reference taken at its first evaluation
+        }
+        // The all-awake reference just before each fraction: the machine's speed drifts.
+        const double all_step = timed(all, p, a0, l0);
+        double am = 0.0, lm = 0.0;
+        const double step = timed(sleeping, p, am, lm);
+        target.push_back(f);
+        awake.push_back(am);
+        listed.push_back(lm);
+        cost.push_back(step);
+        ratio.push_back(step / all_step);
+        versus_ideal.push_back(am > 0.0 ? step / all_step / am : 0.0);
+        log_info("bench: moving " + format_sig(f, 3) + ": awake " + format_sig(am, 3) + ", listed " + format_sig(lm, 3) +
+                 ", step cost " + format_sig(step / all_step, 3) + " x the all-awake step (" +
+                 format_sig(step / all_step / std::max(am, 1e-12), 3) + " x the awake fraction), " + std::to_string(rebuilds) +
+                 " rebuilds");
+    }
+    m.add("target_fraction", target);
+    m.add("awake_fraction", awake);
+    m.add("listed_fraction", listed);
+    m.add("step_s", cost);
+    m.add("cost_ratio", ratio);
+    m.add("cost_over_awake_fraction", versus_ideal);
+}
+
 int bench(const BenchOptions& o)
 {
     const std::vector<int> threads = parse_threads(o.threads_list);
@@ -201,6 +298,7 @@ int bench(const BenchOptions& o)
     }
     r.add("bytes_per_grain", bytes_per_grain);
     r.add("neighbor_pairs_per_grain", contacts_per_grain);
+    if (!o.moving_fractions.empty()) bench_moving(o, b, bed, config, threads.front(), r);
     if (o.json)
         std::fputs(r.to_json().c_str(), stdout);
     else
@@ -225,6 +323,9 @@ void add_bench_command(CLI::App& cli, Registry& registry)
                     "Write the bed as a LIGGGHTS data file (bed.data, bench.vars) into this folder")
         ->check(CLI::ExistingDirectory);
     sub->add_option("--settle-time", o->settle_time_s, "Simulated settling time cap, in s")->capture_default_str();
+    sub->add_option("--moving-fraction", o->moving_fractions,
+                    "With sleeping grains: step cost against the awake fraction, for these fractions of the bed "
+                    "set moving (comma-separated, e.g. 0.01,0.05,0.2,1); the first thread count of --threads-list");
     registry.push_back({sub, [o] { return bench(*o); }});
 }
 

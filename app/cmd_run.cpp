@@ -112,6 +112,8 @@ public:
                       bar.c_str(), s.time_s, cap, rate_, clock_text(left).c_str(),
                       s.projectile_active ? (s.contacted ? "in contact," : "flying,") : "gone,",
                       s.projectile_speed_m_s, s.max_grain_speed_m_s);
+        if (!run_.awake_grains().empty())
+            std::snprintf(b + std::strlen(b), sizeof b - std::strlen(b), "  awake %.0f", run_.awake_grains().back());
         if (log_level() >= LogLevel::Debug) {
             const Eigen::Vector3d& g = s.fastest_grain_position_m;
             std::snprintf(b + std::strlen(b), sizeof b - std::strlen(b), " at (%.4f, %.4f, %.4f) m", g.x(), g.y(), g.z());
@@ -303,6 +305,20 @@ int run(const RunOptions& o)
         {"full_rebuilds", static_cast<double>(ss.full_rebuilds)},
         {"max_grain_speed_end_m_s", st.max_grain_speed_m_s},
     };
+    if (scene.run.sleeping) {
+        const std::vector<double>& awake = impact.awake_grains();
+        double sum = 0.0, peak = 0.0;
+        for (double a : awake) {
+            sum += a;
+            peak = std::max(peak, a);
+        }
+        const double n = static_cast<double>(impact.grain_count());
+        rf.run_metrics.emplace_back("awake_fraction_mean", awake.empty() ? 0.0 : sum / static_cast<double>(awake.size()) / n);
+        rf.run_metrics.emplace_back("awake_fraction_peak", peak / n);
+        rf.run_metrics.emplace_back("wakes", static_cast<double>(ss.wakes));
+        rf.run_metrics.emplace_back("sleeps", static_cast<double>(ss.sleeps));
+        rf.run_series = {{"awake_grains", awake}, {"awake_time_s", impact.awake_time_s()}};  // name order, as read back
+    }
     rf.run_notes = {
         {"end_reason", sim::to_string(st.projectile_end)},
         {"run_end", sim::to_string(st.run_end)},

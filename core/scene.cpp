@@ -701,6 +701,12 @@ Scene read_scene(const toml::table& root, const std::vector<std::string>& files)
     r.integer("run", "seed", s.run.seed, 0, std::numeric_limits<std::int64_t>::max());
     r.integer("run", "trajectory_every_steps", s.run.trajectory_every_steps, 1, 1000000000);
     r.number("run", "checkpoint_interval_s", s.run.checkpoint_interval_s, non_negative("s"));
+    r.boolean_flag("run", "sleeping", s.run.sleeping);
+    r.number("run", "sleep_speed_factor", s.run.sleep_speed_factor, Range{0.0, 1.0, true, false, ""});
+    r.number("run", "sleep_hold_s", s.run.sleep_hold_s, Range{0.0, 1.0, false, false, "s"});
+    r.number("run", "wake_speed_factor", s.run.wake_speed_factor, Range{1.0, 100.0, false, false, ""});
+    r.number("run", "wake_force_factor", s.run.wake_force_factor, Range{0.0, 1000.0, true, false, ""});
+    r.number("run", "wake_shell_diameters", s.run.wake_shell_diameters, Range{0.0, 2.0, false, false, ""});
 
     r.mark_known("", "output");
     r.string("output", "path", s.output.path);
@@ -923,6 +929,11 @@ Report scene_report(const Scene& scene)
     return r;
 }
 
+double RunSpec::sleep_speed_m_s(double gravity_m_s2, double mean_diameter_m) const
+{
+    return sleep_speed_factor * std::sqrt(gravity_m_s2 * mean_diameter_m);
+}
+
 Report derived_report(const SceneDerived& d)
 {
     Report r;
@@ -1018,6 +1029,12 @@ std::string to_toml(const Scene& s)
     w.integer("seed", static_cast<std::int64_t>(s.run.seed));
     w.integer("trajectory_every_steps", s.run.trajectory_every_steps);
     w.number("checkpoint_interval_s", s.run.checkpoint_interval_s);
+    w.raw(std::string("sleeping = ") + (s.run.sleeping ? "true" : "false"));
+    w.number("sleep_speed_factor", s.run.sleep_speed_factor);
+    w.number("sleep_hold_s", s.run.sleep_hold_s);
+    w.number("wake_speed_factor", s.run.wake_speed_factor);
+    w.number("wake_force_factor", s.run.wake_force_factor);
+    w.number("wake_shell_diameters", s.run.wake_shell_diameters);
 
     w.section("output");
     w.string("path", s.output.path);

@@ -96,6 +96,15 @@ struct RunSpec {
     std::uint64_t seed = 0;
     int trajectory_every_steps = 0;     ///< trajectory sample interval
     double checkpoint_interval_s = 0.0; ///< wall-clock seconds between checkpoints; 0 = none
+    // Sleeping grains (sim/README.md): grains at rest among grains at rest cost nothing.
+    bool sleeping = false;
+    double sleep_speed_factor = 0.0;   ///< quiet below this x sqrt(g <d>) (speed and |omega| R)
+    double sleep_hold_s = 0.0;         ///< quiet this long, with every body it touches, to fall asleep
+    double wake_speed_factor = 0.0;    ///< wakes when its force change would have set it moving this x the sleep speed...
+    double wake_force_factor = 0.0;    ///< ...or a lasting force change exceeds this x its weight m g
+    double wake_shell_diameters = 0.0; ///< a waking grain wakes the sleepers within this x <d> of its surface
+    /// The sleep speed, in m/s: sleep_speed_factor sqrt(g <d>).
+    double sleep_speed_m_s(double gravity_m_s2, double mean_diameter_m) const;
     bool operator==(const RunSpec&) const = default;
 };
 

@@ -23,7 +23,7 @@
 
 namespace cratersim {
 
-inline constexpr std::uint32_t kCheckpointFormatVersion = 1;
+inline constexpr std::uint32_t kCheckpointFormatVersion = 2;  // 2: sleeping-grain state
 
 struct Checkpoint {
     std::string program_version;

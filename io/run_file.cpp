@@ -110,6 +110,8 @@ public:
             const Handle group = create_group(root, "run");
             write_metrics(group, run.run_metrics);
             for (const auto& [key, text] : run.run_notes) write_attribute(group, key, text);
+            for (const auto& [name, values] : run.run_series)
+                write_dataset(group, name, values.data(), {static_cast<hsize_t>(values.size())}, options_.compression_level);
         }
         done("/run");
     }
@@ -370,6 +372,14 @@ RunFile read_hdf5(const std::string& path)
     for (const auto& name : attribute_names(group)) {
         if (attribute_is_string(group, name)) run.run_notes.emplace_back(name, read_string_attribute(group, name));
         else run.run_metrics.emplace_back(name, read_double_attribute(group, name));
+    }
+    for (const auto& name : child_names(group)) {
+        const Handle data = open_numeric_dataset(group, name);
+        const auto dims = dims_of(data);
+        if (dims.size() != 1) throw Failure(path_of(data), "has shape " + shape_text(dims) + ", expected a 1-D series");
+        std::vector<double> values(static_cast<std::size_t>(dims[0]));
+        read_dataset(data, values.data());
+        run.run_series.emplace_back(name, std::move(values));
     }
     return run;
 }

@@ -38,7 +38,9 @@
 //                                margin (float64); subgroup `features` with one float64
 //                                attribute per feature
 // /run                           attributes: run metrics (float64, e.g. wall_time_s) and run
-//                                notes (string, e.g. end_reason), told apart by their type
+//                                notes (string, e.g. end_reason), told apart by their type;
+//                                datasets: run series, 1-D float64 of any length (e.g.
+//                                awake_time_s and awake_grains: sleeping grains over time)
 //
 // Datasets of grains, trajectories and elevation maps are chunked, compressed (shuffle +
 // deflate) and checksummed (Fletcher-32) when not empty. The file format is HDF5 1.8 (readable by HDF5 >= 1.8 and h5py).
@@ -82,6 +84,8 @@ struct RunFile {
     std::optional<Classification> fate;                 ///< projectile fate
     Metrics run_metrics;                                ///< e.g. wall_time_s, steps
     std::vector<std::pair<std::string, std::string>> run_notes;  ///< e.g. {"end_reason", "projectile at rest"}
+    /// Named series, e.g. {"awake_grains", {...}}; read back in name order.
+    std::vector<std::pair<std::string, std::vector<double>>> run_series;
 
     bool operator==(const RunFile&) const = default;
 };

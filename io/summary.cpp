@@ -132,10 +132,11 @@ Report summarize(const RunFile& run)
         if (run.crater_class) summarize_class(crater.child("class"), *run.crater_class);
     }
     if (run.fate) summarize_class(r.child("fate"), *run.fate);
-    if (!run.run_metrics.empty() || !run.run_notes.empty()) {
+    if (!run.run_metrics.empty() || !run.run_notes.empty() || !run.run_series.empty()) {
         Report& notes = r.child("run");
         add_metrics(notes, run.run_metrics);
         for (const auto& [key, text] : run.run_notes) notes.add(key, text);
+        for (const auto& [name, values] : run.run_series) notes.add(name, values);
     }
     return r;
 }

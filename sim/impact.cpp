@@ -49,6 +49,19 @@ Launch scene_launch(const Scene& scene)
     return l;
 }
 
+SleepSettings scene_sleep_settings(const Scene& scene)
+{
+    SleepSettings z;
+    z.enabled = scene.run.sleeping;
+    const double d = scene.grains.mean_diameter_m();
+    z.speed_m_s = scene.run.sleep_speed_m_s(scene.gravity_m_s2, d);
+    z.hold_s = scene.run.sleep_hold_s;
+    z.wake_speed_m_s = scene.run.wake_speed_factor * z.speed_m_s;
+    z.wake_force_fraction = scene.run.wake_force_factor;
+    z.wake_shell_m = scene.run.wake_shell_diameters * d;
+    return z;
+}
+
 namespace {
 
 Particles initial_particles(const Scene& scene, const GrainField& bed, const Launch& launch)
@@ -92,6 +105,7 @@ SolverConfig impact_config(const Scene& scene)
     SolverConfig c = scene_solver_config(scene);
     c.reference_speed_m_s = scene.impact_speed_m_s();
     c.stability.max_overlap_fraction = overlap_limit(scene, c.stability.max_overlap_fraction);
+    c.sleep = scene_sleep_settings(scene);
     return c;
 }
 
@@ -159,6 +173,8 @@ ImpactRun::ImpactRun(const Scene& scene, const GrainField& bed)
 {
     if (scene.run.trajectory_every_steps < 1) throw InputError("impact: run.trajectory_every_steps must be >= 1");
     next_snapshot_s_ = 0.0;
+    // The prepared bed has been settled to rest: its quiet grains start asleep.
+    solver_.sleep_quiet_grains();
     sample();  // the launch: first trajectory sample (and snapshot 0 when snapshots are on)
 }
 
@@ -237,12 +253,20 @@ void ImpactRun::sample()
     status_.steps = solver_.step_count();
     double vmax2 = -1.0;
     std::size_t fastest = 0;
+    // Sleeping grains are at rest: the active block and the large particles hold every speed.
+    const std::size_t act = solver_.neighbor_lists().active_count(), ns = solver_.neighbor_lists().small_count();
     for (std::size_t i = 0; i < p.size(); ++i) {
+        if (i == act) i = ns;
+        if (i >= p.size()) break;
         const double v2 = p.velocity_m_s.col(static_cast<Eigen::Index>(i)).squaredNorm();
         if (p.id[i] < grain_count_ && v2 > vmax2) {
             vmax2 = v2;
             fastest = i;
         }
+    }
+    if (scene_.run.sleeping) {
+        awake_time_s_.push_back(solver_.time_s());
+        awake_grains_.push_back(static_cast<double>(solver_.awake_grains()));
     }
     status_.max_grain_speed_m_s = std::sqrt(std::max(vmax2, 0.0));
     status_.fastest_grain_position_m = p.position_m.col(static_cast<Eigen::Index>(fastest));
@@ -320,6 +344,8 @@ void ImpactRun::save(StateWriter& out) const
     Trajectory t = trajectory();
     serialize_trajectory(out, t);
     out.value(next_snapshot_s_);
+    out.vector(awake_time_s_);
+    out.vector(awake_grains_);
     auto count = static_cast<std::uint64_t>(snapshots_.size());
     out.value(count);
     for (GrainField& f : self->snapshots_) serialize_field(out, f);
@@ -342,6 +368,8 @@ void ImpactRun::load(StateReader& in)
         trajectory_.angular_velocity_rad_s.cols() != trajectory_.position_m.cols())
         throw InputError("checkpoint: inconsistent trajectory");
     in.value(next_snapshot_s_);
+    in.vector(awake_time_s_);
+    in.vector(awake_grains_);
     std::uint64_t count = 0;
     in.value(count);
     if (count > in.remaining()) throw InputError("checkpoint: state is truncated");

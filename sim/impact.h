@@ -48,6 +48,9 @@ struct Launch {
     double time_to_contact_s = 0.0;
 };
 
+/// The scene's sleeping-grain settings (run.sleeping and the thresholds beside it) in SI units.
+SleepSettings scene_sleep_settings(const Scene& scene);
+
 /// The launch of `scene`: gap half a mean grain diameter (less when the vertical speed is too
 /// small to climb back that high, so that the path exists).
 Launch scene_launch(const Scene& scene);
@@ -93,6 +96,9 @@ public:
     std::size_t grain_count() const { return grain_count_; }
     /// The time cap (run.end_time_s), in s.
     double end_time_s() const { return end_time_s_; }
+    /// With sleeping grains: the grains awake at each trajectory sample (times in s); empty without.
+    const std::vector<double>& awake_time_s() const { return awake_time_s_; }
+    const std::vector<double>& awake_grains() const { return awake_grains_; }
 
     /// The run's state (solver, trajectory, snapshots, timers) for a checkpoint.
     void save(StateWriter& out) const;
@@ -116,6 +122,7 @@ private:
     ImpactStatus status_;
     Trajectory trajectory_;
     std::vector<GrainField> snapshots_;
+    std::vector<double> awake_time_s_, awake_grains_;
 };
 
 }  // namespace cratersim::sim

@@ -70,6 +70,8 @@ void NeighborLists::init(const Particles& p, const NeighborSettings& settings, s
             small_radius_max_ = std::max(small_radius_max_, p.radius_m[i]);
         }
     }
+    active_count_ = small_count_;
+    rescan_ = true;
     index_of_id_.resize(n_);
     for (std::size_t i = 0; i < n_; ++i) index_of_id_[p.id[i]] = static_cast<ParticleIndex>(i);
     pair_j.clear();
@@ -88,8 +90,13 @@ void NeighborLists::init(const Particles& p, const NeighborSettings& settings, s
 void NeighborLists::rebuild(Particles& p, const std::vector<Wall>& walls, int threads)
 {
     if (p.size() != n_) throw InputError("particle count changed without re-initialising the neighbour lists");
+    if (settings_.sleeping) {
+        rebuild_sleeping(p, walls, threads);
+        return;
+    }
     if (!carried_) carry_out_all();
     carried_ = false;
+    active_count_ = small_count_;
     build_grid_and_sort(p, threads);
     id_at_rebuild_ = p.id;
     build_pairs(p, threads);
@@ -113,11 +120,11 @@ void NeighborLists::rebuild_large(const Particles& p)
 }
 
 template <class Col, class RowKey, class ColKey>
-void NeighborLists::carry_out(std::size_t rows, const std::vector<std::uint32_t>& offsets, const std::vector<Col>& cols,
-                              const std::vector<double>& history, RowKey row_key, ColKey col_key, std::vector<Carry>& out) const
+void NeighborLists::carry_out(std::size_t r0, std::size_t r1, const std::vector<std::uint32_t>& offsets,
+                              const std::vector<Col>& cols, const std::vector<double>& history, RowKey row_key,
+                              ColKey col_key, std::vector<Carry>& out) const
 {
-    out.clear();
-    for (std::size_t r = 0; r < rows; ++r)
+    for (std::size_t r = r0; r < r1; ++r)
         for (std::uint32_t k = offsets[r]; k < offsets[r + 1]; ++k) {
             const double* h = history.data() + static_cast<std::size_t>(width_) * k;
             if (!any_nonzero(h, width_)) continue;
@@ -129,11 +136,16 @@ void NeighborLists::carry_out(std::size_t rows, const std::vector<std::uint32_t>
 
 void NeighborLists::carry_out_all()
 {
-    const std::size_t rows = id_at_rebuild_.size() == n_ ? n_ : 0;  // no rebuild yet: nothing to keep
+    // Rows: the active block (every small particle without sleeping) and the large particles.
+    const bool rebuilt = id_at_rebuild_.size() == n_;  // no rebuild yet: nothing to keep
+    const std::size_t active = rebuilt ? active_count_ : 0;
     auto id = [&](std::size_t i) { return id_at_rebuild_[i]; };
-    carry_out(rows, pair_offsets, pair_j, pair_history, id, id, carry_pairs_);
-    carry_out(rows, wall_offsets, wall_index, wall_history, id,
-              [](std::uint8_t w) { return static_cast<std::uint32_t>(w); }, carry_walls_);
+    auto wall = [](std::uint8_t w) { return static_cast<std::uint32_t>(w); };
+    carry_pairs_.clear();
+    carry_walls_.clear();
+    carry_out(0, active, pair_offsets, pair_j, pair_history, id, id, carry_pairs_);
+    carry_out(0, active, wall_offsets, wall_index, wall_history, id, wall, carry_walls_);
+    if (rebuilt) carry_out(small_count_, n_, wall_offsets, wall_index, wall_history, id, wall, carry_walls_);
     carry_out_large();
 }
 
@@ -141,7 +153,8 @@ void NeighborLists::carry_out_large()
 {
     const std::size_t rows = id_at_rebuild_.size() == n_ ? large_count_ : 0;
     auto id = [&](std::size_t i) { return id_at_rebuild_[i]; };
-    carry_out(rows, large_offsets, large_j, large_history, [&](std::size_t l) { return id(small_count_ + l); }, id,
+    carry_large_.clear();
+    carry_out(0, rows, large_offsets, large_j, large_history, [&](std::size_t l) { return id(small_count_ + l); }, id,
               carry_large_);
 }
 
@@ -267,12 +280,16 @@ void NeighborLists::build_pairs(const Particles& p, int threads)
 
 void NeighborLists::build_walls(const Particles& p, const std::vector<Wall>& walls, int threads)
 {
-    const auto n = static_cast<std::int64_t>(n_);
+    // Rows: the active block [0, active_count_) and the large particles [small_count_, n_); the
+    // sleepers between have none.
+    const std::size_t act = active_count_;
+    const auto rows = static_cast<std::int64_t>(act + large_count_);
     const double skin = settings_.skin_m;
-    std::fill(wall_offsets.begin(), wall_offsets.end(), 0u);
     for (int pass = 0; pass < 2; ++pass) {
-#pragma omp parallel for if (n_ >= settings_.parallel_min_particles) num_threads(threads) schedule(static)
-        for (std::int64_t i = 0; i < n; ++i) {
+#pragma omp parallel for if (act + large_count_ >= settings_.parallel_min_particles) num_threads(threads) schedule(static)
+        for (std::int64_t ii = 0; ii < rows; ++ii) {
+            const auto i = static_cast<std::int64_t>(static_cast<std::size_t>(ii) < act ? static_cast<std::size_t>(ii)
+                                                                                         : small_count_ + (static_cast<std::size_t>(ii) - act));
             const bool large = static_cast<std::size_t>(i) >= small_count_;
             std::uint32_t count = 0;
             std::uint32_t out = pass == 1 ? wall_offsets[static_cast<std::size_t>(i)] : 0;
@@ -290,7 +307,11 @@ void NeighborLists::build_walls(const Particles& p, const std::vector<Wall>& wal
             if (pass == 0) wall_offsets[static_cast<std::size_t>(i) + 1] = count;
         }
         if (pass == 0) {
-            prefix_sum(wall_offsets);
+            wall_offsets[0] = 0;
+            for (std::size_t i = 0; i < act; ++i) wall_offsets[i + 1] += wall_offsets[i];
+            std::fill(wall_offsets.begin() + static_cast<std::ptrdiff_t>(act) + 1,
+                      wall_offsets.begin() + static_cast<std::ptrdiff_t>(small_count_) + 1, wall_offsets[act]);
+            for (std::size_t i = small_count_; i < n_; ++i) wall_offsets[i + 1] += wall_offsets[i];
             wall_index.resize(wall_offsets[n_]);
         }
     }
@@ -346,7 +367,8 @@ void NeighborLists::build_large(const Particles& p)
 }
 
 void NeighborLists::merge(std::vector<Carry>& carry, const std::vector<std::uint32_t>& offsets,
-                          const std::vector<ParticleIndex>& cols, std::vector<double>& history) const
+                          const std::vector<ParticleIndex>& cols, std::vector<double>& history,
+                          std::vector<Carry>* unmatched) const
 {
     const bool pairs = &offsets == &pair_offsets;
     const std::size_t rows = offsets.size() - 1;
@@ -371,34 +393,39 @@ void NeighborLists::merge(std::vector<Carry>& carry, const std::vector<std::uint
         }
     }
     std::sort(carry.begin(), carry.end());
-    std::size_t q = 0;
-    for (std::size_t r = 0; r < rows && q < carry.size(); ++r) {
+    // Carries are sorted by row (rows no longer present sort last, as `gone`): each row's carries
+    // are walked against its list, which is sorted by column.
+    for (std::size_t q = 0; q < carry.size();) {
+        const std::uint32_t r = carry[q].row;
+        if (r >= rows) break;  // the rest are gone
         std::uint32_t k = offsets[r];
         const std::uint32_t end = offsets[r + 1];
-        while (q < carry.size() && carry[q].row < r) ++q;  // row no longer listed
-        while (q < carry.size() && carry[q].row == r) {
+        for (; q < carry.size() && carry[q].row == r; ++q) {
             while (k < end && cols[k] < carry[q].col) ++k;
             if (k < end && cols[k] == carry[q].col)
                 std::copy(carry[q].h, carry[q].h + width_, history.data() + static_cast<std::size_t>(width_) * k);
-            ++q;
+            else if (unmatched)
+                unmatched->push_back(carry[q]);
         }
     }
 }
 
-void NeighborLists::merge_walls(std::vector<Carry>& carry)
+void NeighborLists::merge_walls(std::vector<Carry>& carry, std::vector<Carry>* unmatched)
 {
     for (Carry& c : carry) c.row = c.row < n_ ? index_of_id_[c.row] : static_cast<std::uint32_t>(n_);
     std::sort(carry.begin(), carry.end());
-    std::size_t q = 0;
-    for (std::size_t r = 0; r < n_ && q < carry.size(); ++r) {
-        std::uint32_t k = wall_offsets[r];
-        const std::uint32_t end = wall_offsets[r + 1];
-        while (q < carry.size() && carry[q].row == r) {
-            while (k < end && wall_index[k] < carry[q].col) ++k;
-            if (k < end && wall_index[k] == carry[q].col)
+    // Carries are sorted by row: walk them, each against its row's wall list.
+    for (std::size_t q = 0; q < carry.size(); ++q) {
+        const std::uint32_t r = carry[q].row;
+        if (r >= n_) continue;
+        bool found = false;
+        for (std::uint32_t k = wall_offsets[r]; k < wall_offsets[r + 1]; ++k)
+            if (wall_index[k] == carry[q].col) {
                 std::copy(carry[q].h, carry[q].h + width_, wall_history.data() + static_cast<std::size_t>(width_) * k);
-            ++q;
-        }
+                found = true;
+                break;
+            }
+        if (!found && unmatched) unmatched->push_back(carry[q]);
     }
 }
 
@@ -409,6 +436,8 @@ std::size_t NeighborLists::memory_bytes() const
            bytes(large_offsets) + bytes(large_j) + bytes(large_history) + bytes(wall_offsets) + bytes(wall_index) +
            bytes(wall_history) + bytes(is_large_by_id_) + bytes(index_of_id_) + bytes(id_at_rebuild_) + bytes(cell_start_) + bytes(cell_of_) +
            bytes(order_) + bytes(counts_) + bytes(carry_pairs_) + bytes(carry_large_) + bytes(carry_walls_) +
+           frozen_.memory_bytes() + bytes(sg_start_) + bytes(sg_count_) + bytes(sg_block_) + bytes(sg_entries_) + bytes(sg_cell_of_id_) +
+           bytes(mark_) + bytes(marked_) + bytes(moves_) + bytes(joined_) + bytes(sort_next_) + bytes(outside_offsets_) + bytes(outside_j_) +
            static_cast<std::size_t>(reference_position_.size()) * sizeof(double);
 }
 
@@ -454,6 +483,16 @@ void NeighborLists::serialize(Archive& a)
     a.vector(wall_offsets);
     a.vector(wall_index);
     a.vector(wall_history);
+    a.value(active_count_);
+    a.value(rescan_);
+    std::vector<detail::FrozenHistory::Entry> frozen;
+    if constexpr (!Archive::kReading) frozen = frozen_.sorted();
+    a.vector(frozen);
+    if constexpr (Archive::kReading) {
+        frozen_.clear();
+        for (const auto& e : frozen) frozen_.insert(e);
+        sg_built_ = false;  // rebuilt from the particles at the next rebuild (its contents are a set)
+    }
 }
 
 template void NeighborLists::serialize<StateWriter>(StateWriter&);

@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 
+#include "sim/detail/frozen_history.h"
 #include "sim/particles.h"
 #include "sim/walls.h"
 
@@ -20,6 +21,12 @@ struct NeighborSettings {
     double skin_m = 0.0;               ///< Verlet skin; lists hold pairs closer than R_i + R_j + skin
     double large_radius_factor = 2.0;  ///< particles above this times the median radius are "large"
     std::size_t parallel_min_particles = 2048;  ///< fewer particles: loops run on one thread
+    /// Sleeping grains (Particles::asleep) stay out of the lists unless an awake body is near: only
+    /// the awake grains and the sleepers within the list cutoff plus `halo_m` of one (the halo)
+    /// are listed (sim/README.md, "Sleeping grains").
+    bool sleeping = false;
+    double halo_m = 0.0;        ///< halo width beyond the list cutoff, in m
+    double large_halo_m = 0.0;  ///< further reach of a large body's halo (its travel between full rebuilds), in m
 };
 
 /// Counters for reports.
@@ -55,6 +62,15 @@ public:
     const double* reference_positions() const { return reference_position_.data(); }
 
     std::size_t small_count() const { return small_count_; }
+    /// Particles [0, active_count) have rows (every small particle when sleeping is off); the
+    /// sleeping grains [active_count, small_count) are outside the lists: only halo rows may list
+    /// them as second bodies.
+    std::size_t active_count() const { return active_count_; }
+    /// Grain contacts whose two bodies are both outside the lists (their history is kept by id).
+    std::size_t frozen_contact_count() const { return frozen_.size(); }
+    /// The next rebuild re-sorts the whole store and re-derives the active block from every
+    /// grain's state (after an outside change of Particles::asleep).
+    void rescan() { rescan_ = true; }
     std::size_t large_count() const { return large_count_; }
     double skin_m() const { return settings_.skin_m; }
     const NeighborStats& stats() const { return stats_; }
@@ -64,11 +80,13 @@ public:
     ParticleIndex index_of(std::uint32_t id) const { return index_of_id_[id]; }
 
     // Small-small pairs (half list, j > i, j ascending): pairs of row i are
-    // [pair_offsets[i], pair_offsets[i+1]) of pair_j. Rows of large particles are empty.
+    // [pair_offsets[i], pair_offsets[i+1]) of pair_j. Rows of large particles and of sleepers
+    // outside the active block are empty.
     std::vector<std::uint32_t> pair_offsets;
     std::vector<ParticleIndex> pair_j;
     std::vector<double> pair_history;  ///< history_width per pair
-    // Reverse index: pairs where particle j is the second body, in ascending pair order.
+    // Reverse index: pairs where particle j is the second body, in ascending pair order (for j in
+    // the active block; pairs into sleepers outside it are not indexed).
     std::vector<std::uint32_t> rev_offsets;
     std::vector<std::uint32_t> rev_pair;
     // Large particle l (index small_count + l): [large_offsets[l], large_offsets[l+1]) of large_j.
@@ -93,25 +111,43 @@ private:
         double h[6];
         bool operator<(const Carry& o) const { return row != o.row ? row < o.row : col < o.col; }
     };
+    // Sleeping mode (neighbor_sleep.cpp).
+    void rebuild_sleeping(Particles& p, const std::vector<Wall>& walls, int threads);
+    void update_sleep_grid(const Particles& p);
+    void build_sleep_grid(const Particles& p);
+    void sleep_grid_remove(std::uint32_t id);
+    bool sleep_grid_insert(std::uint32_t id, const double* x, double r);
+    void add_to_block(std::uint32_t cell, int delta);
+    std::uint32_t sleep_cell(const double* x) const;
+    template <class F>
+    void for_sleepers_near(const double* x, double reach, F&& f) const;
+    void mark_halo(const Particles& p);
+    void arrange_blocks(Particles& p);
+    void build_pairs_sleeping(const Particles& p, int threads);
+    void freeze_and_thaw(const Particles& p, std::vector<Carry>& unmatched_pairs, std::vector<Carry>& unmatched_walls);
     void build_grid_and_sort(Particles& p, int threads);
     void build_pairs(const Particles& p, int threads);
     void build_walls(const Particles& p, const std::vector<Wall>& walls, int threads);
     void build_large(const Particles& p);
+    /// Appends the contacts with history of rows [r0, r1) to `out`, keyed by ids.
     template <class Col, class RowKey, class ColKey>
-    void carry_out(std::size_t rows, const std::vector<std::uint32_t>& offsets, const std::vector<Col>& cols,
+    void carry_out(std::size_t r0, std::size_t r1, const std::vector<std::uint32_t>& offsets, const std::vector<Col>& cols,
                    const std::vector<double>& history, RowKey row_key, ColKey col_key, std::vector<Carry>& out) const;
     /// Saves the history of every contact of the current lists, keyed by the ids of the last rebuild.
     void carry_out_all();
     void carry_out_large();
     /// Copies carried history into the CSR list (rows ascending, cols ascending per row).
+    /// `unmatched`: when given, receives the carried contacts that found no list entry (ids).
     void merge(std::vector<Carry>& carry, const std::vector<std::uint32_t>& offsets,
-               const std::vector<ParticleIndex>& cols, std::vector<double>& history) const;
-    void merge_walls(std::vector<Carry>& carry);
+               const std::vector<ParticleIndex>& cols, std::vector<double>& history,
+               std::vector<Carry>* unmatched = nullptr) const;
+    void merge_walls(std::vector<Carry>& carry, std::vector<Carry>* unmatched = nullptr);
 
     NeighborSettings settings_;
     NeighborStats stats_;
     int width_ = 3;
     std::size_t n_ = 0, small_count_ = 0, large_count_ = 0, wall_count_ = 0;
+    std::size_t active_count_ = 0;
     double small_radius_max_ = 0.0;
     std::vector<std::uint8_t> is_large_by_id_;
     std::vector<ParticleIndex> index_of_id_;
@@ -129,6 +165,32 @@ private:
     std::vector<std::uint32_t> counts_;
     Particles scratch_;
     std::vector<Carry> carry_pairs_, carry_large_, carry_walls_;
+    // Sleeping mode. The sleep grid holds every sleeping small grain by id (live entries first in
+    // each cell's segment, room to spare); sleepers do not move, so it changes only when grains
+    // fall asleep or wake (checked at each rebuild).
+    detail::FrozenHistory frozen_;
+    double sg_cell_m_ = 0.0;
+    Eigen::Vector3d sg_lo_ = Eigen::Vector3d::Zero();
+    int sg_dims_[3] = {1, 1, 1};
+    struct SleepEntry {
+        double x[3];
+        double r;
+        std::uint32_t id;
+    };
+    std::vector<std::uint32_t> sg_start_, sg_count_;
+    std::vector<std::int32_t> sg_block_;  ///< sleepers in the 3 x 3 x 3 cells around each cell
+    std::vector<SleepEntry> sg_entries_;  ///< by cell: position, radius and id (sleepers do not move)
+    std::vector<std::uint32_t> sg_cell_of_id_;  ///< kNoCell: not in the grid
+    bool sg_built_ = false;
+    bool rescan_ = true;
+    std::vector<std::uint32_t> sort_next_;
+    std::vector<std::uint32_t> outside_offsets_;  ///< scratch: halo rows' neighbours outside the block
+    std::vector<ParticleIndex> outside_j_;
+    std::vector<std::uint8_t> mark_;                 ///< by index, scratch: 1 halo, 2 stays/leaves...
+    std::vector<ParticleIndex> marked_;              ///< indices with a mark
+    std::vector<std::pair<ParticleIndex, ParticleIndex>> moves_;
+    std::vector<std::uint8_t> joined_;               ///< by new index: came from outside the active block
+    std::vector<Carry> unmatched_pairs_, unmatched_walls_;
 };
 
 }  // namespace cratersim::sim

@@ -34,7 +34,7 @@ void Particles::append(const std::vector<Sphere>& spheres)
     const std::size_t n0 = size();
     const std::size_t n = n0 + spheres.size();
     const auto cols = static_cast<Eigen::Index>(n);
-    for (Eigen::Matrix3Xd* m : {&position_m, &velocity_m_s, &angular_velocity_rad_s, &force_n, &torque_n_m})
+    for (Eigen::Matrix3Xd* m : {&position_m, &velocity_m_s, &angular_velocity_rad_s, &force_n, &torque_n_m, &sleep_force_n, &wake_impulse_n_s})
         m->conservativeResize(3, cols);
     radius_m.resize(n);
     mass_kg.resize(n);
@@ -42,6 +42,8 @@ void Particles::append(const std::vector<Sphere>& spheres)
     inv_inertia_1_kg_m2.resize(n);
     type.resize(n);
     id.resize(n);
+    asleep.resize(n, 0);
+    quiet_steps.resize(n, 0);
     for (std::size_t k = 0; k < spheres.size(); ++k) {
         const Sphere& s = spheres[k];
         if (!(s.radius_m > 0.0) || !(s.density_kg_m3 > 0.0))
@@ -53,6 +55,8 @@ void Particles::append(const std::vector<Sphere>& spheres)
         angular_velocity_rad_s.col(c) = s.fixed ? Eigen::Vector3d::Zero() : s.angular_velocity_rad_s;
         force_n.col(c).setZero();
         torque_n_m.col(c).setZero();
+        sleep_force_n.col(c).setZero();
+        wake_impulse_n_s.col(c).setZero();
         const double r = s.radius_m;
         const double m = s.density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * r * r * r;
         radius_m[i] = r;
@@ -83,6 +87,58 @@ void Particles::permute(const std::vector<ParticleIndex>& order, Particles& s)
     permute_vector(inv_inertia_1_kg_m2, order, s.inv_inertia_1_kg_m2);
     permute_vector(type, order, s.type);
     permute_vector(id, order, s.id);
+    permute_vector(asleep, order, s.asleep);
+    permute_vector(quiet_steps, order, s.quiet_steps);
+    permute_matrix(sleep_force_n, order, s.sleep_force_n);
+    permute_matrix(wake_impulse_n_s, order, s.wake_impulse_n_s);
+}
+
+namespace {
+
+// rearrange(): the sources of the changed slots are copied out first (a slot may be both a
+// source and a destination), then written to their destinations.
+template <class T>
+void rearrange_vector(std::vector<T>& v, const std::vector<ParticleIndex>& order,
+                      const std::vector<std::pair<ParticleIndex, ParticleIndex>>& moves, std::vector<T>& scratch)
+{
+    scratch.resize(order.size() + moves.size());
+    for (std::size_t k = 0; k < order.size(); ++k) scratch[k] = v[order[k]];
+    for (std::size_t m = 0; m < moves.size(); ++m) scratch[order.size() + m] = v[moves[m].second];
+    for (std::size_t k = 0; k < order.size(); ++k) v[k] = scratch[k];
+    for (std::size_t m = 0; m < moves.size(); ++m) v[moves[m].first] = scratch[order.size() + m];
+}
+
+void rearrange_matrix(Eigen::Matrix3Xd& a, const std::vector<ParticleIndex>& order,
+                      const std::vector<std::pair<ParticleIndex, ParticleIndex>>& moves, Eigen::Matrix3Xd& scratch)
+{
+    const auto need = static_cast<Eigen::Index>(order.size() + moves.size());
+    if (scratch.cols() < need) scratch.resize(3, std::max<Eigen::Index>(need, a.cols()));
+    for (std::size_t k = 0; k < order.size(); ++k) scratch.col(static_cast<Eigen::Index>(k)) = a.col(order[k]);
+    for (std::size_t m = 0; m < moves.size(); ++m)
+        scratch.col(static_cast<Eigen::Index>(order.size() + m)) = a.col(moves[m].second);
+    for (std::size_t k = 0; k < order.size(); ++k) a.col(static_cast<Eigen::Index>(k)) = scratch.col(static_cast<Eigen::Index>(k));
+    for (std::size_t m = 0; m < moves.size(); ++m)
+        a.col(moves[m].first) = scratch.col(static_cast<Eigen::Index>(order.size() + m));
+}
+
+}  // namespace
+
+void Particles::rearrange(const std::vector<ParticleIndex>& order,
+                          const std::vector<std::pair<ParticleIndex, ParticleIndex>>& moves, Particles& s)
+{
+    for (auto [m, sm] : {std::pair{&position_m, &s.position_m}, {&velocity_m_s, &s.velocity_m_s},
+                         {&angular_velocity_rad_s, &s.angular_velocity_rad_s}, {&force_n, &s.force_n},
+                         {&torque_n_m, &s.torque_n_m}, {&sleep_force_n, &s.sleep_force_n},
+                         {&wake_impulse_n_s, &s.wake_impulse_n_s}})
+        rearrange_matrix(*m, order, moves, *sm);
+    rearrange_vector(radius_m, order, moves, s.radius_m);
+    rearrange_vector(mass_kg, order, moves, s.mass_kg);
+    rearrange_vector(inv_mass_1_kg, order, moves, s.inv_mass_1_kg);
+    rearrange_vector(inv_inertia_1_kg_m2, order, moves, s.inv_inertia_1_kg_m2);
+    rearrange_vector(type, order, moves, s.type);
+    rearrange_vector(id, order, moves, s.id);
+    rearrange_vector(asleep, order, moves, s.asleep);
+    rearrange_vector(quiet_steps, order, moves, s.quiet_steps);
 }
 
 double Particles::kinetic_energy_j() const

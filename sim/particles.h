@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -44,6 +45,13 @@ struct Particles {
     std::vector<double> inv_inertia_1_kg_m2;  ///< 1 / I, I = 2/5 m R^2 (solid sphere), in 1/(kg m^2); 0 if fixed
     std::vector<TypeId> type;
     std::vector<std::uint32_t> id;
+    // Sleeping grains (SolverConfig::sleep; all zero when it is off).
+    /// 0 awake; 1 asleep, held at rest (v = omega = 0), not integrated, woken against sleep_force_n;
+    /// 2 asleep, its wake reference taken at its next force evaluation (what to set from outside).
+    std::vector<std::uint8_t> asleep;
+    std::vector<std::uint32_t> quiet_steps;  ///< consecutive steps below the sleep speed (saturates)
+    Eigen::Matrix3Xd sleep_force_n;          ///< contact force when it fell asleep (its wake reference), in N
+    Eigen::Matrix3Xd wake_impulse_n_s;       ///< sum of (force - sleep_force) dt while asleep, in N s
 
     std::size_t size() const { return radius_m.size(); }
     /// A fixed particle (inv_mass_1_kg = inv_inertia_1_kg_m2 = 0) is held in place, like a grain
@@ -59,6 +67,12 @@ struct Particles {
     /// Reorders every column: new particle k is old particle `order[k]`. `scratch` avoids
     /// allocation when reused.
     void permute(const std::vector<ParticleIndex>& order, Particles& scratch);
+    /// Moves some particles only: new particle k (k < order.size()) is old particle `order[k]`, and
+    /// new particle moves[m].first is old particle moves[m].second; every other slot keeps its
+    /// particle. The sources must be a permutation of the destinations. O(order + moves), with
+    /// `scratch` reused.
+    void rearrange(const std::vector<ParticleIndex>& order,
+                   const std::vector<std::pair<ParticleIndex, ParticleIndex>>& moves, Particles& scratch);
 
     /// Total kinetic energy (translation + rotation), in J, summed in fixed-size blocks so that the
     /// result does not depend on the thread count.
@@ -80,6 +94,10 @@ struct Particles {
         a.vector(inv_inertia_1_kg_m2);
         a.vector(type);
         a.vector(id);
+        a.vector(asleep);
+        a.vector(quiet_steps);
+        a.matrix(sleep_force_n);
+        a.matrix(wake_impulse_n_s);
     }
 };
 

@@ -53,6 +53,23 @@ Solver::Solver(SolverConfig config, Particles particles) : config_(std::move(con
     if (config_.walls.size() > static_cast<std::size_t>(detail::WallBatch::kCapacity))
         throw InputError("solver: at most " + std::to_string(detail::WallBatch::kCapacity) + " walls (got " +
                          std::to_string(config_.walls.size()) + ")");
+    if (config_.sleep.enabled) {
+        const SleepSettings& z = config_.sleep;
+        if (!(z.speed_m_s > 0.0) || !(z.wake_force_fraction > 0.0) || !(z.hold_s >= 0.0) || !(z.wake_speed_m_s >= 0.0) ||
+            !(z.wake_shell_m >= 0.0) || !(z.halo_m >= 0.0) || z.check_interval_steps < 0)
+            throw InputError("solver: sleeping needs a positive speed and wake force, and non-negative hold, wake "
+                             "speed, shell and halo");
+        sleep_hold_steps_ = static_cast<std::uint32_t>(std::min(4.0e9, std::ceil(z.hold_s / config_.dt_s - 1e-9)));
+        sleep_check_every_ = z.check_interval_steps > 0 ? static_cast<std::uint64_t>(z.check_interval_steps)
+                                                        : std::max<std::uint64_t>(1, sleep_hold_steps_ / 8);
+        sleep_speed2_ = z.speed_m_s * z.speed_m_s;
+        wake_speed_m_s_ = z.wake_speed_m_s > 0.0 ? z.wake_speed_m_s : z.speed_m_s;
+        // Memory of the wake impulse: a lasting force change of wake_force_fraction m g reaches
+        // the wake impulse m v_wake (g: 9.81 m/s^2 where there is no gravity).
+        const double g = config_.gravity_m_s2.norm() > 0.0 ? config_.gravity_m_s2.norm() : 9.81;
+        wake_memory_s_ = wake_speed_m_s_ / (z.wake_force_fraction * g);
+        wake_decay_ = std::exp(-config_.dt_s / wake_memory_s_);
+    }
     threads_ = config_.threads > 0 ? config_.threads : omp_get_max_threads();
     distance_pass_ = config_.scalar_distance_pass ? &detail::distance_pass_scalar : detail::distance_pass();
     const std::size_t n = particles_.size();
@@ -129,16 +146,35 @@ void Solver::on_step(Callback callback, std::uint64_t every)
 
 void Solver::setup()
 {
+    have_reference_ = false;  // the energy reference restarts (no shift across a modification)
+    if (!sleeping()) std::fill(particles_.asleep.begin(), particles_.asleep.end(), std::uint8_t{0});  // nothing sleeps
     double r_min = HUGE_VAL;
     for (double r : particles_.radius_m) r_min = std::min(r_min, r);
     NeighborSettings ns;
     ns.skin_m = config_.skin_m > 0.0 ? config_.skin_m : (particles_.size() > 0 ? 0.2 * r_min : 1e-3);
     ns.large_radius_factor = config_.large_radius_factor;
     ns.parallel_min_particles = config_.parallel_min_particles;
+    if (sleeping()) {
+        // Halo width: by default one diameter of the largest grain (the small particles').
+        std::vector<double> radii = particles_.radius_m;
+        double r_max_small = 0.0;
+        if (!radii.empty()) {
+            std::nth_element(radii.begin(), radii.begin() + static_cast<std::ptrdiff_t>(radii.size() / 2), radii.end());
+            const double median = radii[radii.size() / 2];
+            for (double r : particles_.radius_m)
+                if (r <= config_.large_radius_factor * median) r_max_small = std::max(r_max_small, r);
+        }
+        ns.sleeping = true;
+        ns.halo_m = config_.sleep.halo_m > 0.0 ? config_.sleep.halo_m : 2.0 * r_max_small;
+        ns.large_halo_m = ns.halo_m;
+        large_halo_m_ = ns.large_halo_m;
+        lists_.rescan();  // particles may have been modified in any way: states re-derived
+    }
     // Keep the lists (and so the contact history) when only values changed; re-initialise when
     // particles were added or removed.
     if (lists_.pair_offsets.size() != particles_.size() + 1 || lists_initialized_for_ != particles_.size())
         lists_.init(particles_, ns, config_.walls.size(), history_width(config_.rolling_model));
+    if (lists_initialized_for_ != particles_.size()) uniform_type_known_ = false;
     lists_initialized_for_ = particles_.size();
     rebuild_lists();
     compute_forces(false);
@@ -188,14 +224,35 @@ bool Solver::parallel() const
 
 void Solver::rebuild_lists()
 {
+    // With sleeping, a rebuild moves grains into and out of the lists, so the energy the monitor
+    // sums (listed contacts, active particles) changes without any physics: its reference is
+    // shifted by that change, measured on both sides of the rebuild at the same state.
+    const bool shift = sleeping() && have_reference_;
+    const double before = shift ? measure().energy.total_j() : 0.0;
     lists_.rebuild(particles_, config_.walls, threads_);
     partition_rows();
+    sleepers_since_rebuild_ = 0;
+    last_rebuild_step_ = step_;
+    need_rebuild_ = false;
+    if (sleeping()) {
+        // Sleepers that joined the active block bring the force of their last evaluation; the
+        // force pass sums into the active block's forces (zeroed by the drift pass before it), so
+        // every listed sleeper starts from zero (it is held: its force is not used until then).
+        for (std::size_t i = 0; i < lists_.active_count(); ++i)
+            if (particles_.asleep[i]) {
+                particles_.force_n.col(static_cast<Eigen::Index>(i)).setZero();
+                particles_.torque_n_m.col(static_cast<Eigen::Index>(i)).setZero();
+            }
+        const std::size_t ns = lists_.small_count();
+        large_full_ref_ = particles_.position_m.rightCols(static_cast<Eigen::Index>(particles_.size() - ns));
+        if (shift) energy_min_j_ += measure().energy.total_j() - before;
+    }
 }
 
 void Solver::partition_rows()
 {
     const NeighborLists& L = lists_;
-    const std::size_t ns = L.small_count();
+    const std::size_t ns = L.active_count();  // rows: the active block (every small particle without sleeping)
     // Ranges of about equal work (a pair counts as much as two particles' integration), several per
     // thread and handed out dynamically: a thread descheduled by other load holds up one range, not
     // a whole share. More ranges mean more cross pairs (about 10 % of the pairs at 16 ranges on the
@@ -218,23 +275,27 @@ void Solver::partition_rows()
     }
     // Cross pairs: second body in a later range. Listed in pair order; each range's incoming ones
     // in pair order too (so that every particle sums its contacts in pair order, whatever the split).
+    // Pairs into sleepers outside the active block (from the halo's rows) are cross pairs too, that
+    // no range takes in: a sleeper there is not summed.
     cross_.clear();
     cross_in_offsets_.assign(ranges + 1, 0);
-    if (ranges > 1) {
+    if (ranges > 1 || ns < L.small_count()) {
         for (std::size_t r = 0; r < ranges; ++r)
             for (std::size_t i = row_begin_[r]; i < row_begin_[r + 1]; ++i)
                 for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k)
                     if (L.pair_j[k] >= row_begin_[r + 1]) {
                         cross_.push_back({static_cast<std::uint32_t>(i), k});
+                        if (L.pair_j[k] >= ns) continue;
                         const auto to = std::upper_bound(row_begin_.begin(), row_begin_.end(), L.pair_j[k]) - row_begin_.begin() - 1;
                         ++cross_in_offsets_[static_cast<std::size_t>(to) + 1];
                     }
         for (std::size_t r = 0; r < ranges; ++r) cross_in_offsets_[r + 1] += cross_in_offsets_[r];
-        cross_in_.resize(cross_.size());
+        cross_in_.resize(cross_in_offsets_[ranges]);
         std::vector<std::uint32_t>& next = cross_fill_;
         next.assign(cross_in_offsets_.begin(), cross_in_offsets_.end() - 1);
         for (std::size_t c = 0; c < cross_.size(); ++c) {
             const ParticleIndex j = L.pair_j[cross_[c].k];
+            if (j >= ns) continue;
             const auto to = std::upper_bound(row_begin_.begin(), row_begin_.end(), j) - row_begin_.begin() - 1;
             cross_in_[next[static_cast<std::size_t>(to)]++] = static_cast<std::uint32_t>(c);
         }
@@ -242,8 +303,14 @@ void Solver::partition_rows()
         cross_in_.clear();
     }
     cross_out_.resize(kSlot * cross_.size());
-    uniform_small_type_ = std::all_of(particles_.type.begin(), particles_.type.begin() + static_cast<std::ptrdiff_t>(ns),
-                                      [&](TypeId t) { return t == *particles_.type.begin(); });
+    // Every small particle of the same type (with sleeping: the whole store's small particles, once;
+    // types never change).
+    if (!sleeping() || !uniform_type_known_) {
+        const std::size_t all = L.small_count();
+        uniform_small_type_ = std::all_of(particles_.type.begin(), particles_.type.begin() + static_cast<std::ptrdiff_t>(all),
+                                          [&](TypeId t) { return t == *particles_.type.begin(); });
+        uniform_type_known_ = sleeping();
+    }
     // Pairs whose history may be non-zero (0 guarantees it is zero, so the force pass skips the
     // reset of a pair that stays apart). Derived from the history itself: nothing to save.
     const auto width = static_cast<std::size_t>(L.history_width());
@@ -265,40 +332,71 @@ void Solver::partition_rows()
         const double* h = L.pair_history.data() + width * k;
         pair_live_[k] = std::any_of(h, h + width, [](double v) { return v != 0.0; }) ? PairLive::Maybe : PairLive::Zero;
     }
+    halo_.clear();
+    if (sleeping()) {
+        // Pairs of two sleepers are frozen: left out of the force pass, summed once per sleeper.
+        const std::uint8_t* asleep = particles_.asleep.data();
+        for (std::size_t i = 0; i < ns; ++i) {
+            if (!asleep[i]) continue;
+            halo_.push_back(static_cast<std::uint32_t>(i));
+            for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k)
+                if (asleep[L.pair_j[k]]) pair_live_[k] = PairLive::Frozen;
+        }
+        frozen_ft_.assign(6 * ns, 0.0);
+        for (const std::uint32_t i : halo_) frozen_sum(i);
+    }
 }
 
 NeighborLists::Displacement Solver::initial_integrate()
 {
     Particles& p = particles_;
-    const auto n = static_cast<std::int64_t>(p.size());
-    const auto ns = static_cast<std::int64_t>(lists_.small_count());
+    const auto act = static_cast<std::int64_t>(lists_.active_count());
     const double dt = config_.dt_s;
     double* x = p.position_m.data();
     const double* v = p.velocity_m_s.data();
+    const double* w = p.angular_velocity_rad_s.data();
+    const double* rad = p.radius_m.data();
     const double* ref = lists_.reference_positions();
     const HalfKick kick(p, dt, config_.gravity_m_s2);
     double* f = p.force_n.data();
     double* t = p.torque_n_m.data();
+    const std::uint8_t* asleep = p.asleep.data();
+    std::uint32_t* quiet = p.quiet_steps.data();
+    const bool sleep = sleeping();
+    const double s2 = sleep_speed2_;
+    // Quiet: speed and |omega| R below the sleep speed (after the first half kick).
+    auto count_quiet = [&](std::size_t i) {
+        const double v2 = v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2];
+        const double w2 = (w[3 * i] * w[3 * i] + w[3 * i + 1] * w[3 * i + 1] + w[3 * i + 2] * w[3 * i + 2]) * rad[i] * rad[i];
+        quiet[i] = v2 < s2 && w2 < s2 ? (quiet[i] < UINT32_MAX ? quiet[i] + 1 : quiet[i]) : 0;
+    };
     double small = 0.0;
     bool bad = false;
-    // Kick, drift, and the displacement since the last rebuild, in one pass. A small particle's
-    // force and torque, used for the last time by the kick, are zeroed here for the force pass that
-    // follows (it adds every contact to them): one pass over them fewer.
+    // Kick, drift, and the displacement since the last rebuild, in one pass over the active block
+    // (every small particle without sleeping; a sleeper is held: no kick, no drift). A small
+    // particle's force and torque, used for the last time by the kick, are zeroed here for the
+    // force pass that follows (it adds every contact to them): one pass over them fewer.
 #pragma omp parallel for if (parallel()) num_threads(threads_) schedule(dynamic, 4096) reduction(max : small) reduction(|| : bad)
-    for (std::int64_t ii = 0; ii < n; ++ii) {
+    for (std::int64_t ii = 0; ii < act; ++ii) {
         const auto i = static_cast<std::size_t>(ii);
+        if (asleep[i]) {
+            for (int d = 0; d < 3; ++d) f[3 * i + d] = t[3 * i + d] = 0.0;
+            continue;
+        }
         kick(i);
         for (int d = 0; d < 3; ++d) x[3 * i + d] += dt * v[3 * i + d];
-        if (ii < ns) {
-            for (int d = 0; d < 3; ++d) f[3 * i + d] = t[3 * i + d] = 0.0;
-            const double d0 = x[3 * i] - ref[3 * i], d1 = x[3 * i + 1] - ref[3 * i + 1], d2 = x[3 * i + 2] - ref[3 * i + 2];
-            const double d2sum = d0 * d0 + d1 * d1 + d2 * d2;
-            if (!std::isfinite(d2sum)) bad = true;
-            small = std::max(small, d2sum);
-        }
+        for (int d = 0; d < 3; ++d) f[3 * i + d] = t[3 * i + d] = 0.0;
+        if (sleep) count_quiet(i);
+        const double d0 = x[3 * i] - ref[3 * i], d1 = x[3 * i + 1] - ref[3 * i + 1], d2 = x[3 * i + 2] - ref[3 * i + 2];
+        const double d2sum = d0 * d0 + d1 * d1 + d2 * d2;
+        if (!std::isfinite(d2sum)) bad = true;
+        small = std::max(small, d2sum);
     }
     NeighborLists::Displacement d{small, 0.0, !bad};
     for (std::size_t i = lists_.small_count(); i < p.size(); ++i) {
+        kick(i);
+        for (int k = 0; k < 3; ++k) x[3 * i + k] += dt * v[3 * i + k];
+        if (sleep) count_quiet(i);
         double d2sum = 0.0;
         for (int k = 0; k < 3; ++k) d2sum += (x[3 * i + k] - ref[3 * i + k]) * (x[3 * i + k] - ref[3 * i + k]);
         if (!std::isfinite(d2sum)) d.finite = false;
@@ -320,19 +418,44 @@ void Solver::step(std::uint64_t n)
         if (d.small_m2 > jump2 || d.large_m2 > jump2)
             fail("a particle moved " + fmt("%.3g", std::sqrt(std::max(d.small_m2, d.large_m2))) +
                  " m in one step (speed above " + fmt("%.3g", 9.5 * lists_.skin_m() / config_.dt_s) + " m/s)");
-        if (d.small_m2 > half_skin2)
+        if (d.small_m2 > half_skin2 || (d.large_m2 > half_skin2 && large_left_halo()))
             rebuild_lists();
         else if (d.large_m2 > half_skin2)
             lists_.rebuild_large(particles_);
         compute_forces(true);  // and the second half kick
         ++step_;
         time_s_ += config_.dt_s;
+        if (sleeping()) {
+            wake_pass();
+            if (step_ % sleep_check_every_ == 0) sleep_pass();
+            // Grains changed state: the active block follows, at most every kTransitionRebuildSteps
+            // (a woken grain's neighbours outside the lists act as fixed bodies until then: it
+            // starts from rest and moves about a micrometre in that time).
+            if (need_rebuild_ && step_ - last_rebuild_step_ >= kTransitionRebuildSteps) {
+                rebuild_lists();
+                need_rebuild_ = false;
+            }
+        }
         if (step_ % static_cast<std::uint64_t>(config_.stability.check_interval_steps) == 0) check_stability();
         if (callback_ && step_ % callback_every_ == 0) {
             callback_(*this);
             if (dirty_) setup();
         }
     }
+}
+
+bool Solver::large_left_halo() const
+{
+    // With sleeping, the sleepers listed around a large body reach large_halo_m_ beyond its list
+    // cutoff as it was at the last full rebuild: past that, a full rebuild lists the ones ahead.
+    if (!sleeping()) return false;
+    const std::size_t ns = lists_.small_count();
+    const double limit2 = large_halo_m_ * large_halo_m_;
+    for (std::size_t i = ns; i < particles_.size(); ++i)
+        if ((particles_.position_m.col(static_cast<Eigen::Index>(i)) - large_full_ref_.col(static_cast<Eigen::Index>(i - ns)))
+                .squaredNorm() > limit2)
+            return true;
+    return false;
 }
 
 void Solver::compute_forces(bool step)
@@ -373,6 +496,8 @@ void Solver::compute_forces_t()
     const double* rad = p.radius_m.data();
     const double* mass = p.mass_kg.data();
     const TypeId* type = p.type.data();
+    const std::uint8_t* asleep = p.asleep.data();
+    const double* frozen_ft = frozen_ft_.data();
     const std::size_t ns = L.small_count();
 
     // The first body of a pair, read once per row.
@@ -552,6 +677,10 @@ void Solver::compute_forces_t()
         };
         for (std::size_t c = c0; c < c1; ++c) {
             const std::size_t i = cross_[c].i, k = cross_[c].k, j = L.pair_j[k];
+            if (pair_live_[k] == PairLive::Frozen) {  // two sleepers: in their frozen sums
+                cross_out_[kSlot * c + 9] = 0.0;   // the slot's touching flag: nothing to add
+                continue;
+            }
             const double dv[3] = {x[3 * i] - x[3 * j], x[3 * i + 1] - x[3 * j + 1], x[3 * i + 2] - x[3 * j + 2]};
             const double r2 = dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2];
             const double rsum = rad[i] + rad[j];
@@ -615,8 +744,10 @@ void Solver::compute_forces_t()
         auto collect_walls = [&](std::size_t from, std::size_t upto) {
             int nw = 0;
             std::size_t i = from;
-            for (; i < upto && nw + static_cast<int>(L.wall_offsets[i + 1] - L.wall_offsets[i]) <= detail::WallBatch::kCapacity; ++i)
-                append_walls(i, wall_batch, nw);
+            // A sleeper's wall contacts are in its frozen sum.
+            const auto walls_of = [&](std::size_t r) { return asleep[r] ? 0 : static_cast<int>(L.wall_offsets[r + 1] - L.wall_offsets[r]); };
+            for (; i < upto && nw + walls_of(i) <= detail::WallBatch::kCapacity; ++i)
+                if (!asleep[i]) append_walls(i, wall_batch, nw);
             evaluate_walls(wall_batch, nw);
             wall_lane = 0;
             wall_n = nw;
@@ -640,11 +771,21 @@ void Solver::compute_forces_t()
                     fi[d] += wall_batch.f[d][wall_lane];
                     ti[d] += wall_batch.ti[d][wall_lane];
                 }
+            if (asleep[i]) {
+                // A sleeper: its contacts with other sleepers and walls, which do not change while
+                // they all sleep, come as one sum; it is held (its force is its wake test).
+                const double* z = frozen_ft + 6 * i;
+                for (int d = 0; d < 3; ++d) {
+                    fi[d] += z[d];
+                    ti[d] += z[3 + d];
+                }
+            }
             for (int d = 0; d < 3; ++d) {
                 f[3 * i + d] = fi[d];
                 t[3 * i + d] = ti[d];
             }
-            if constexpr (kStep) kick(i, fi, ti);
+            if constexpr (kStep)
+                if (!asleep[i]) kick(i, fi, ti);
         };
         // Evaluates the first n contacts of the batch, adds them to both bodies in pair order and
         // finishes rows [finished, upto).
@@ -770,7 +911,11 @@ Solver::Measure Solver::measure() const
     const ContactTable& table = config_.contacts;
     const int width = L.history_width();
     const bool epsd2 = config_.rolling_model == RollingModel::Epsd2;
-    const std::size_t n = p.size();
+    // The particles measured: the active block and the large particles (every particle without
+    // sleeping), as compact indices c: particle at(c).
+    const std::size_t act = L.active_count(), ns = L.small_count();
+    const std::size_t n = act + (p.size() - ns);
+    const auto at = [&](std::size_t c) { return c < act ? c : ns + (c - act); };
     const double* x = p.position_m.data();
     const double* rad = p.radius_m.data();
     row_energy_.assign(n, 0.0);
@@ -787,9 +932,10 @@ Solver::Measure Solver::measure() const
         ratio = std::max(ratio, deltan / std::min(rad[i], rad[j]));
     };
     const auto ni = static_cast<std::int64_t>(n);
-#pragma omp parallel for if (particles_.size() >= config_.parallel_min_particles) num_threads(threads_) schedule(static)
+#pragma omp parallel for if (n >= config_.parallel_min_particles) num_threads(threads_) schedule(static)
     for (std::int64_t ii = 0; ii < ni; ++ii) {
-        const auto i = static_cast<std::size_t>(ii);
+        const auto c = static_cast<std::size_t>(ii);
+        const std::size_t i = at(c);
         double e = 0.0, ratio = 0.0;
         for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k)
             pair(i, L.pair_j[k], L.pair_history.data() + static_cast<std::size_t>(width) * k, e, ratio);
@@ -802,24 +948,37 @@ Solver::Measure Solver::measure() const
                                                       L.wall_history.data() + static_cast<std::size_t>(width) * k, epsd2);
             ratio = std::max(ratio, deltan / rad[i]);
         }
-        row_energy_[i] = e;
-        row_ratio_[i] = ratio;
+        row_energy_[c] = e;
+        row_ratio_[c] = ratio;
     }
     for (std::size_t l = 0; l < L.large_count(); ++l)
         for (std::uint32_t k = L.large_offsets[l]; k < L.large_offsets[l + 1]; ++k)
-            pair(L.small_count() + l, L.large_j[k], L.large_history.data() + static_cast<std::size_t>(width) * k,
-                 row_energy_[L.small_count() + l], row_ratio_[L.small_count() + l]);
+            pair(ns + l, L.large_j[k], L.large_history.data() + static_cast<std::size_t>(width) * k,
+                 row_energy_[act + l], row_ratio_[act + l]);
     Measure m;
     m.energy.elastic_j = block_sum(row_energy_, n);
-    m.energy.kinetic_j = p.kinetic_energy_j();
-    for (std::size_t i = 0; i < n; ++i) row_energy_[i] = -p.mass_kg[i] * config_.gravity_m_s2.dot(p.position_m.col(static_cast<Eigen::Index>(i)));
+    if (act == ns) {
+        m.energy.kinetic_j = p.kinetic_energy_j();
+    } else {
+        for (std::size_t c = 0; c < n; ++c) {
+            const std::size_t i = at(c);
+            const auto ic = static_cast<Eigen::Index>(i);
+            row_energy_[c] = p.fixed(i) ? 0.0
+                                        : 0.5 * p.mass_kg[i] * p.velocity_m_s.col(ic).squaredNorm() +
+                                              0.5 / p.inv_inertia_1_kg_m2[i] * p.angular_velocity_rad_s.col(ic).squaredNorm();
+        }
+        m.energy.kinetic_j = block_sum(row_energy_, n);
+    }
+    for (std::size_t c = 0; c < n; ++c)
+        row_energy_[c] = -p.mass_kg[at(c)] * config_.gravity_m_s2.dot(p.position_m.col(static_cast<Eigen::Index>(at(c))));
     m.energy.potential_j = block_sum(row_energy_, n);
     // Worst overlap, located only when asked for (sequential scan of the per-row maxima).
-    std::size_t worst = 0;
-    for (std::size_t i = 0; i < n; ++i)
-        if (row_ratio_[i] > row_ratio_[worst]) worst = i;
+    std::size_t worst_c = 0;
+    for (std::size_t c = 0; c < n; ++c)
+        if (row_ratio_[c] > row_ratio_[worst_c]) worst_c = c;
     if (n > 0) {
-        m.max_overlap_fraction = row_ratio_[worst];
+        const std::size_t worst = at(worst_c);
+        m.max_overlap_fraction = row_ratio_[worst_c];
         m.id_a = p.id[worst];
         m.id_b = kWallId;
         double best = -1.0;
@@ -833,8 +992,8 @@ Solver::Measure Solver::measure() const
             }
         };
         for (std::uint32_t k = L.pair_offsets[worst]; k < L.pair_offsets[worst + 1]; ++k) consider(L.pair_j[k]);
-        if (worst >= L.small_count())
-            for (std::uint32_t k = L.large_offsets[worst - L.small_count()]; k < L.large_offsets[worst - L.small_count() + 1]; ++k)
+        if (worst >= ns)
+            for (std::uint32_t k = L.large_offsets[worst - ns]; k < L.large_offsets[worst - ns + 1]; ++k)
                 consider(L.large_j[k]);
         if (best < m.max_overlap_fraction * (1.0 - 1e-12)) m.id_b = kWallId;
     }
@@ -870,9 +1029,12 @@ void Solver::check_stability()
             fail("mechanical energy grew by " + fmt("%.3g", total - energy_min_j_) + " J without a source (from " +
                  fmt("%.6g", energy_min_j_) + " J; kinetic + elastic was " + fmt("%.3g", energy_scale_j_) + " J)");
     }
-    double vmax2 = 0.0;
-    for (Eigen::Index i = 0; i < particles_.velocity_m_s.cols(); ++i)
-        vmax2 = std::max(vmax2, particles_.velocity_m_s.col(i).squaredNorm());
+    double vmax2 = 0.0;  // sleepers are at rest: the active block and the large particles
+    for (std::size_t i = 0; i < particles_.size(); ++i) {
+        if (i == lists_.active_count()) i = lists_.small_count();
+        if (i >= particles_.size()) break;
+        vmax2 = std::max(vmax2, particles_.velocity_m_s.col(static_cast<Eigen::Index>(i)).squaredNorm());
+    }
     last_max_speed_m_s_ = std::sqrt(vmax2);
 }
 
@@ -920,6 +1082,14 @@ void Solver::serialize_state(Archive& a)
     a.value(energy_scale_j_);
     a.value(max_overlap_seen_);
     a.value(last_max_speed_m_s_);
+    a.value(need_rebuild_);
+    a.matrix(large_full_ref_);
+    a.value(wakes_);
+    a.value(wakes_by_force_);
+    a.value(wakes_by_touch_);
+    a.value(sleeps_);
+    a.value(sleepers_since_rebuild_);
+    a.value(last_rebuild_step_);
     a.tag(0x454E4453u);  // "ENDS"
 }
 
@@ -941,7 +1111,351 @@ void Solver::load_state(StateReader& in)
 
 SolverStats Solver::stats() const
 {
-    return {step_, lists_.stats().full_rebuilds, lists_.stats().large_rebuilds, max_overlap_seen_};
+    SolverStats st{step_, lists_.stats().full_rebuilds, lists_.stats().large_rebuilds, max_overlap_seen_};
+    st.awake_grains = awake_grains();
+    st.listed_sleepers = 0;
+    for (const std::uint32_t i : halo_) st.listed_sleepers += particles_.asleep[i] ? 1 : 0;
+    st.wakes = wakes_;
+    st.wakes_by_force = wakes_by_force_;
+    st.wakes_by_touch = wakes_by_touch_;
+    st.sleeps = sleeps_;
+    return st;
+}
+
+std::size_t Solver::awake_grains() const
+{
+    if (!sleeping()) return lists_.small_count();
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < lists_.active_count(); ++i) n += particles_.asleep[i] ? 0 : 1;
+    return n;
+}
+
+namespace {
+
+double gap_limit2(const double* x, const double* rad, std::size_t a, std::size_t b, double gap, double& d2)
+{
+    const double d0 = x[3 * a] - x[3 * b], d1 = x[3 * a + 1] - x[3 * b + 1], d2_ = x[3 * a + 2] - x[3 * b + 2];
+    d2 = d0 * d0 + d1 * d1 + d2_ * d2_;
+    const double lim = rad[a] + rad[b] + gap;
+    return lim * lim;
+}
+
+/// Surface gap between spheres a and b below `gap` (0: touching, as the contact law's test).
+bool within_gap(const double* x, const double* rad, std::size_t a, std::size_t b, double gap)
+{
+    double d2 = 0.0;
+    const double lim2 = gap_limit2(x, rad, a, b, gap, d2);
+    return d2 < lim2;
+}
+
+}  // namespace
+
+template <RollingModel kRolling>
+void Solver::frozen_sum_t(std::size_t i)
+{
+    // The contacts of sleeper i with other sleepers (frozen pairs) and with walls, in a fixed
+    // order: its row, then the pairs where it is the second body, then its walls. The law without
+    // history update, as nothing moves while they sleep (v = omega = 0).
+    const Particles& p = particles_;
+    const NeighborLists& L = lists_;
+    const PairParams* params = config_.contacts.params_data();
+    const std::size_t n_types = config_.contacts.type_count();
+    const double* x = p.position_m.data();
+    const double* v = p.velocity_m_s.data();
+    const double* w = p.angular_velocity_rad_s.data();
+    const double* rad = p.radius_m.data();
+    const int width = L.history_width();
+    double* z = frozen_ft_.data() + 6 * i;
+    for (int d = 0; d < 6; ++d) z[d] = 0.0;
+    auto pair = [&](std::size_t a, std::size_t b, std::uint32_t k, double sign) {
+        const double dv[3] = {x[3 * a] - x[3 * b], x[3 * a + 1] - x[3 * b + 1], x[3 * a + 2] - x[3 * b + 2]};
+        const double r2 = dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2];
+        const double rsum = rad[a] + rad[b];
+        if (r2 >= rsum * rsum) return;
+        const double r = std::sqrt(r2);
+        detail::ContactInput c;
+        for (int d = 0; d < 3; ++d) {
+            c.en[d] = dv[d] / r;
+            c.vr[d] = v[3 * a + d] - v[3 * b + d];
+            c.wi[d] = w[3 * a + d];
+            c.wj[d] = w[3 * b + d];
+        }
+        c.r = r;
+        c.deltan = rsum - r;
+        c.ri = rad[a];
+        c.rj = rad[b];
+        c.reff = pair_reff_[k];
+        c.meff = pair_meff_[k];
+        double h[6];
+        std::copy(L.pair_history.data() + static_cast<std::size_t>(width) * k,
+                  L.pair_history.data() + static_cast<std::size_t>(width) * (k + 1), h);
+        detail::ContactOutput o;
+        detail::hertz_mindlin<kRolling, false, false>(params[p.type[a] * n_types + p.type[b]], c, h, config_.dt_s, o);
+        for (int d = 0; d < 3; ++d) {
+            z[d] += sign * o.f[d];
+            z[3 + d] += sign > 0.0 ? o.ti[d] : o.tj[d];
+        }
+    };
+    for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k)
+        if (pair_live_[k] == PairLive::Frozen) pair(i, L.pair_j[k], k, 1.0);
+    for (std::uint32_t q = L.rev_offsets[i]; q < L.rev_offsets[i + 1]; ++q) {
+        const std::uint32_t k = L.rev_pair[q];
+        if (pair_live_[k] == PairLive::Frozen) pair(pair_row_[k], i, k, -1.0);
+    }
+    for (std::uint32_t k = L.wall_offsets[i]; k < L.wall_offsets[i + 1]; ++k) {
+        const Wall& wall = config_.walls[L.wall_index[k]];
+        double en[3];
+        const double dist = wall.distance(x + 3 * i, en);
+        const double deltan = rad[i] - dist;
+        if (!(deltan > 0.0)) continue;
+        detail::ContactInput c;
+        for (int d = 0; d < 3; ++d) {
+            c.en[d] = en[d];
+            c.vr[d] = v[3 * i + d];
+            c.wi[d] = w[3 * i + d];
+            c.wj[d] = 0.0;
+        }
+        c.r = dist;
+        c.deltan = deltan;
+        c.ri = rad[i];
+        c.rj = 0.0;
+        c.reff = rad[i];
+        c.meff = p.mass_kg[i];
+        double h[6];
+        std::copy(L.wall_history.data() + static_cast<std::size_t>(width) * k,
+                  L.wall_history.data() + static_cast<std::size_t>(width) * (k + 1), h);
+        detail::ContactOutput o;
+        detail::hertz_mindlin<kRolling, true, false>(params[p.type[i] * n_types + wall.type], c, h, config_.dt_s, o);
+        for (int d = 0; d < 3; ++d) {
+            z[d] += o.f[d];
+            z[3 + d] += o.ti[d];
+        }
+    }
+}
+
+void Solver::frozen_sum(std::size_t i)
+{
+    switch (config_.rolling_model) {
+        case RollingModel::None: frozen_sum_t<RollingModel::None>(i); break;
+        case RollingModel::Cdt: frozen_sum_t<RollingModel::Cdt>(i); break;
+        case RollingModel::Epsd2: frozen_sum_t<RollingModel::Epsd2>(i); break;
+    }
+}
+
+void Solver::refreeze(const std::vector<std::uint32_t>& changed)
+{
+    // Grains in `changed` have just fallen asleep or woken: their pairs with sleepers are frozen
+    // or thawed, and the frozen sums of every listed sleeper concerned are taken again (the same
+    // sums a rebuild would make, so that a loaded state continues bit for bit).
+    const NeighborLists& L = lists_;
+    const std::uint8_t* asleep = particles_.asleep.data();
+    const std::size_t act = L.active_count();
+    affected_.clear();
+    for (const std::uint32_t g : changed) {
+        if (asleep[g]) affected_.push_back(g);
+        for (std::uint32_t k = L.pair_offsets[g]; k < L.pair_offsets[g + 1]; ++k) {
+            const std::size_t j = L.pair_j[k];
+            const bool both = asleep[g] && asleep[j];
+            if (both == (pair_live_[k] == PairLive::Frozen)) continue;
+            pair_live_[k] = both ? PairLive::Frozen : PairLive::Maybe;
+            if (j < act && asleep[j]) affected_.push_back(static_cast<std::uint32_t>(j));
+        }
+        for (std::uint32_t q = L.rev_offsets[g]; q < L.rev_offsets[g + 1]; ++q) {
+            const std::uint32_t k = L.rev_pair[q];
+            const std::size_t r = pair_row_[k];
+            const bool both = asleep[g] && asleep[r];
+            if (both == (pair_live_[k] == PairLive::Frozen)) continue;
+            pair_live_[k] = both ? PairLive::Frozen : PairLive::Maybe;
+            if (asleep[r]) affected_.push_back(static_cast<std::uint32_t>(r));
+        }
+    }
+    std::sort(affected_.begin(), affected_.end());
+    affected_.erase(std::unique(affected_.begin(), affected_.end()), affected_.end());
+    for (const std::uint32_t i : affected_) frozen_sum(i);
+}
+
+void Solver::wake_pass()
+{
+    Particles& p = particles_;
+    const NeighborLists& L = lists_;
+    const std::size_t act = L.active_count(), ns = L.small_count();
+    const double* x = p.position_m.data();
+    const double* rad = p.radius_m.data();
+    const double* f = p.force_n.data();
+    std::uint8_t* asleep = p.asleep.data();
+    const std::uint32_t* quiet = p.quiet_steps.data();
+    const double dt = config_.dt_s;
+    const auto moving = [&](std::size_t j) { return !asleep[j] && quiet[j] == 0; };
+    woken_.clear();
+    // A moving large body (the projectile) wakes the sleepers it touches.
+    for (std::size_t l = 0; l < L.large_count(); ++l) {
+        if (!moving(ns + l)) continue;
+        for (std::uint32_t k = L.large_offsets[l]; k < L.large_offsets[l + 1]; ++k) {
+            const std::size_t j = L.large_j[k];
+            if (j < act && asleep[j] && within_gap(x, rad, ns + l, j, 0.0)) woken_.push_back(static_cast<std::uint32_t>(j));
+        }
+    }
+    for (const std::uint32_t s : halo_) {
+        if (!asleep[s]) continue;  // woken since the lists were made
+        if (asleep[s] == 2) {
+            // A neighbour (or itself) fell asleep at the last sleep pass: the damping of that
+            // contact is gone, so the force it sleeps with is taken again now.
+            p.sleep_force_n.col(s) = p.force_n.col(s);
+            p.wake_impulse_n_s.col(s).setZero();
+            asleep[s] = 1;
+            continue;
+        }
+        // The impulse of the force change, forgotten over wake_memory_s_: awake, it would be
+        // moving this fast by now (a short push), or it is pushed harder than the wake force (a
+        // lasting one: the impulse then levels off at the force times the memory).
+        const double* f0 = p.sleep_force_n.data() + 3 * static_cast<std::size_t>(s);
+        double* j = p.wake_impulse_n_s.data() + 3 * static_cast<std::size_t>(s);
+        for (int d = 0; d < 3; ++d) j[d] = j[d] * wake_decay_ + (f[3 * s + d] - f0[d]) * dt;
+        const double limit = wake_speed_m_s_ * p.mass_kg[s];
+        if (j[0] * j[0] + j[1] * j[1] + j[2] * j[2] > limit * limit) {
+            woken_.push_back(s);
+            ++wakes_by_force_;
+        }
+    }
+    // Touched by a moving body: the sleepers in contact (the pair's touching flag of this step's
+    // force pass) with an awake grain moving faster than the sleep speed.
+    const PairLive* live = pair_live_.data();
+    for (std::size_t i = 0; i < act; ++i) {
+        if (!moving(i)) continue;
+        for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k) {
+            const std::size_t j = L.pair_j[k];
+            if (j < act && asleep[j] && live[k] == PairLive::Maybe) {
+                woken_.push_back(static_cast<std::uint32_t>(j));
+                ++wakes_by_touch_;
+            }
+        }
+        for (std::uint32_t q = L.rev_offsets[i]; q < L.rev_offsets[i + 1]; ++q) {
+            const std::uint32_t k = L.rev_pair[q];
+            const std::size_t r = pair_row_[k];
+            if (asleep[r] && live[k] == PairLive::Maybe) {
+                woken_.push_back(static_cast<std::uint32_t>(r));
+                ++wakes_by_touch_;
+            }
+        }
+    }
+    if (woken_.empty()) return;
+    std::sort(woken_.begin(), woken_.end());
+    woken_.erase(std::unique(woken_.begin(), woken_.end()), woken_.end());
+    // The shell: sleepers within wake_shell_m of a waking grain's surface wake with it (none when
+    // it is 0). A waking grain with neighbours outside the active block needs them listed: the
+    // active block follows (rebuild_lists at the end of the step, at most every few steps).
+    const double shell = config_.sleep.wake_shell_m;
+    const std::size_t first = woken_.size();
+    for (std::size_t q = 0; q < first; ++q) {
+        const std::size_t s = woken_[q];
+        for (std::uint32_t k = L.pair_offsets[s]; k < L.pair_offsets[s + 1]; ++k) {
+            const std::size_t j = L.pair_j[k];
+            if (j >= act) {
+                need_rebuild_ = true;
+                continue;
+            }
+            if (shell > 0.0 && asleep[j] && within_gap(x, rad, s, j, shell)) woken_.push_back(static_cast<std::uint32_t>(j));
+        }
+        if (shell > 0.0)
+            for (std::uint32_t r = L.rev_offsets[s]; r < L.rev_offsets[s + 1]; ++r) {
+                const std::size_t i = pair_row_[L.rev_pair[r]];
+                if (asleep[i] && within_gap(x, rad, i, s, shell)) woken_.push_back(static_cast<std::uint32_t>(i));
+            }
+    }
+    std::sort(woken_.begin(), woken_.end());
+    woken_.erase(std::unique(woken_.begin(), woken_.end()), woken_.end());
+    // Awake from rest, in this step: the second half kick of its (whole) force.
+    const HalfKick kick(p, config_.dt_s, config_.gravity_m_s2);
+    for (const std::uint32_t s : woken_) {
+        if (!asleep[s]) continue;
+        asleep[s] = 0;
+        p.quiet_steps[s] = 0;
+        kick(s);
+        ++wakes_;
+    }
+    refreeze(woken_);
+}
+
+std::size_t Solver::sleep_pass()
+{
+    Particles& p = particles_;
+    const NeighborLists& L = lists_;
+    const std::size_t act = L.active_count(), ns = L.small_count();
+    const double* x = p.position_m.data();
+    const double* rad = p.radius_m.data();
+    const std::uint32_t hold = sleep_hold_steps_;
+    const auto settled = [&](std::size_t j) { return p.asleep[j] != 0 || p.quiet_steps[j] >= hold; };
+    blocked_.assign(act, 0);
+    // A large body not settled keeps the grains it touches awake.
+    for (std::size_t l = 0; l < L.large_count(); ++l) {
+        if (settled(ns + l)) continue;
+        for (std::uint32_t k = L.large_offsets[l]; k < L.large_offsets[l + 1]; ++k) {
+            const std::size_t j = L.large_j[k];
+            if (j < act && within_gap(x, rad, ns + l, j, 0.0)) blocked_[j] = 1;
+        }
+    }
+    sleepers_.clear();
+    for (std::size_t i = 0; i < act; ++i) {
+        if (p.asleep[i] || p.quiet_steps[i] < hold || blocked_[i]) continue;
+        bool ok = true;
+        for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1] && ok; ++k) {
+            const std::size_t j = L.pair_j[k];
+            ok = settled(j) || !within_gap(x, rad, i, j, 0.0);
+        }
+        for (std::uint32_t q = L.rev_offsets[i]; q < L.rev_offsets[i + 1] && ok; ++q) {
+            const std::size_t r = pair_row_[L.rev_pair[q]];
+            ok = settled(r) || !within_gap(x, rad, r, i, 0.0);
+        }
+        if (ok) sleepers_.push_back(static_cast<std::uint32_t>(i));
+    }
+    // Asleep: held at rest. Each new sleeper and its sleeping neighbours take their wake reference
+    // at the next force evaluation (the new sleeper's damping forces are gone by then).
+    for (const std::uint32_t i : sleepers_) {
+        const auto c = static_cast<Eigen::Index>(i);
+        p.asleep[i] = 2;
+        p.velocity_m_s.col(c).setZero();
+        p.angular_velocity_rad_s.col(c).setZero();
+        p.sleep_force_n.col(c) = p.force_n.col(c);
+        p.wake_impulse_n_s.col(c).setZero();
+        ++sleeps_;
+    }
+    for (const std::uint32_t i : sleepers_) {
+        for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k) {
+            const std::size_t j = L.pair_j[k];
+            if (j < act && p.asleep[j] == 1 && within_gap(x, rad, i, j, 0.0)) p.asleep[j] = 2;
+        }
+        for (std::uint32_t q = L.rev_offsets[i]; q < L.rev_offsets[i + 1]; ++q) {
+            const std::size_t r = pair_row_[L.rev_pair[q]];
+            if (p.asleep[r] == 1 && within_gap(x, rad, r, i, 0.0)) p.asleep[r] = 2;
+        }
+    }
+    refreeze(sleepers_);
+    // The new sleepers stay listed (in the halo, evaluated) until a rebuild moves the ones far from
+    // awake bodies out: worth a rebuild of its own once they are a tenth of the active block.
+    sleepers_since_rebuild_ += sleepers_.size();
+    if (sleepers_since_rebuild_ > act / 10) need_rebuild_ = true;
+    return sleepers_.size();
+}
+
+std::size_t Solver::sleep_quiet_grains()
+{
+    if (!sleeping()) return 0;
+    if (dirty_) setup();
+    Particles& p = particles_;
+    const std::size_t act = lists_.active_count(), ns = lists_.small_count();
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        if (i == act) i = ns;
+        if (i >= p.size()) break;
+        const auto c = static_cast<Eigen::Index>(i);
+        const double r = p.radius_m[i];
+        const bool quiet = p.velocity_m_s.col(c).squaredNorm() < sleep_speed2_ &&
+                           p.angular_velocity_rad_s.col(c).squaredNorm() * r * r < sleep_speed2_;
+        p.quiet_steps[i] = quiet ? std::max(p.quiet_steps[i], sleep_hold_steps_) : 0;
+    }
+    const std::size_t n = sleep_pass();
+    if (need_rebuild_) rebuild_lists();
+    need_rebuild_ = false;
+    return n;
 }
 
 std::size_t Solver::memory_bytes() const

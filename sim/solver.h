@@ -35,6 +35,28 @@ struct StabilityLimits {
     int check_interval_steps = 50;       ///< checks every this many steps
 };
 
+/// Sleeping grains (sim/README.md, "Sleeping grains"). A grain falls asleep when it has been quiet
+/// (speed and |omega| R below `speed_m_s`) for `hold_s`, and so has every body it touches; it is
+/// then held at rest (v = omega = 0) and costs nothing: it is not integrated, and a contact between
+/// two sleepers is neither listed nor evaluated (its history is kept). The sleepers near an awake
+/// body (the halo) are listed and their forces evaluated; one wakes, in the same step, when a
+/// moving body touches it, or when its contact force has changed from the one it fell asleep with
+/// enough to set it moving: the impulse of the change, J = sum of (F - F_asleep) dt forgotten over
+/// a memory tau, exceeds m v_wake. A short push wakes it when it would have set it moving faster
+/// than v_wake; a lasting one when it exceeds `wake_force_fraction` m g (tau = v_wake / (that g)).
+/// A grain that wakes wakes the sleepers within `wake_shell_m` of its surface. Walls never wake
+/// anything by themselves.
+struct SleepSettings {
+    bool enabled = false;
+    double speed_m_s = 0.0;            ///< quiet below this speed (and |omega| R below it)
+    double hold_s = 0.0;               ///< quiet this long, with every body it touches, to fall asleep
+    double wake_speed_m_s = 0.0;       ///< wakes when the force change's impulse / m exceeds this; 0: speed_m_s
+    double wake_force_fraction = 1.0;  ///< ...or a lasting force change exceeds this x m g
+    double wake_shell_m = 0.0;         ///< a waking grain wakes the sleepers within this surface gap
+    double halo_m = 0.0;               ///< sleepers within the list cutoff plus this of an awake body are listed; 0: the largest grain diameter
+    int check_interval_steps = 0;      ///< sleep decisions every this many steps; 0: the hold time / 8
+};
+
 struct SolverConfig {
     ContactTable contacts;
     RollingModel rolling_model = RollingModel::None;
@@ -52,6 +74,7 @@ struct SolverConfig {
     /// The scalar distance pass even where the CPU has AVX-512 (the same bits, slower: for
     /// comparisons and tests; CRATERSIM_SIMD=scalar does it for a whole process).
     bool scalar_distance_pass = false;
+    SleepSettings sleep;
 };
 
 /// Time scales of one pair of contact types present in a run.
@@ -75,6 +98,13 @@ struct SolverStats {
     std::uint64_t full_rebuilds = 0;
     std::uint64_t large_rebuilds = 0;
     double max_overlap_fraction = 0.0;  ///< largest seen at the stability checks
+    // Sleeping grains (all 0 when sleeping is off).
+    std::size_t awake_grains = 0;    ///< small particles awake now (all of them without sleeping)
+    std::size_t listed_sleepers = 0; ///< sleepers in the lists (the halo around awake bodies)
+    std::uint64_t wakes = 0;         ///< grains woken so far...
+    std::uint64_t wakes_by_force = 0; ///< ...of which by their force change...
+    std::uint64_t wakes_by_touch = 0; ///< ...by the touch of a moving body (the rest: in a shell)
+    std::uint64_t sleeps = 0;        ///< grains that fell asleep so far
 };
 
 class Solver {
@@ -110,6 +140,12 @@ public:
     SolverStats stats() const;
     /// Bytes of particle arrays, lists, history and per-contact buffers.
     std::size_t memory_bytes() const;
+    /// Sleeping grains: puts to sleep at once every small particle that is quiet and touches only
+    /// quiet bodies, as if each had been quiet for the hold time (for a bed known to be settled).
+    /// Returns how many fell asleep. No effect when sleeping is off.
+    std::size_t sleep_quiet_grains();
+    /// Small particles awake now (without sleeping: all of them).
+    std::size_t awake_grains() const;
     const NeighborLists& neighbor_lists() const { return lists_; }
 
     /// Appends the whole evolving state (particles with their last forces, lists, contact history,
@@ -134,6 +170,19 @@ private:
     template <RollingModel kRolling, bool kStep>
     void compute_forces_t();
     void check_stability();
+    bool sleeping() const { return config_.sleep.enabled; }
+    /// A large particle has moved beyond the sleepers listed around it (sleeping only).
+    bool large_left_halo() const;
+    /// Wakes the listed sleepers that a step has disturbed (sleeping only).
+    void wake_pass();
+    /// Puts to sleep the grains quiet for the hold time among quiet bodies (sleeping only).
+    std::size_t sleep_pass();
+    /// The frozen sum of listed sleeper i: its contacts with sleepers and walls (sleeping only).
+    void frozen_sum(std::size_t i);
+    template <RollingModel kRolling>
+    void frozen_sum_t(std::size_t i);
+    /// Freezes or thaws the pairs of grains that changed state, and retakes the sums concerned.
+    void refreeze(const std::vector<std::uint32_t>& changed);
     [[noreturn]] void fail(const std::string& cause) const;
     struct Measure {
         Energy energy;
@@ -141,6 +190,8 @@ private:
         std::uint32_t id_a = 0, id_b = 0;  ///< ids of the worst pair (id_b = UINT32_MAX: a wall)
     };
     Measure measure() const;
+    /// Particles the step touches: the active block [0, active) and the large ones.
+    std::size_t active() const { return lists_.active_count(); }
 
     const SolverConfig config_;
     Particles particles_;
@@ -176,6 +227,7 @@ private:
     std::vector<double> pair_reff_, pair_meff_;
     detail::DistancePassFn distance_pass_ = nullptr;  ///< scalar or AVX-512 (the same bits)
     bool uniform_small_type_ = false;  ///< every small particle has the same type (derived)
+    bool uniform_type_known_ = false;  ///< with sleeping, derived once (an O(bed) scan)
     mutable std::vector<double> row_energy_, row_ratio_;
     Callback callback_;
     std::uint64_t callback_every_ = 1;
@@ -187,6 +239,24 @@ private:
     double energy_min_j_ = 0.0, energy_scale_j_ = 0.0;
     double max_overlap_seen_ = 0.0;
     double last_max_speed_m_s_ = 0.0;
+    // Sleeping grains.
+    std::uint32_t sleep_hold_steps_ = 0;
+    std::uint64_t sleep_check_every_ = 1;
+    double sleep_speed2_ = 0.0;     ///< squared quiet speed
+    double wake_speed_m_s_ = 0.0;   ///< the wake impulse per unit mass
+    double wake_memory_s_ = 0.0, wake_decay_ = 1.0;
+    bool need_rebuild_ = false;     ///< grains changed state: rebuild before the next step
+    std::size_t sleepers_since_rebuild_ = 0;
+    std::uint64_t last_rebuild_step_ = 0;
+    static constexpr std::uint64_t kTransitionRebuildSteps = 16;
+    Eigen::Matrix3Xd large_full_ref_;  ///< large particles' positions at the last full rebuild
+    double large_halo_m_ = 0.0;
+    std::vector<std::uint32_t> halo_;  ///< listed sleepers (indices), derived at partition_rows()
+    std::vector<std::uint32_t> woken_, sleepers_, affected_;  ///< scratch of the wake and sleep passes
+    std::vector<double> frozen_ft_;  ///< per listed sleeper: force and torque of its frozen contacts
+    std::vector<std::uint8_t> blocked_;            ///< scratch of the sleep pass
+    std::uint64_t wakes_ = 0, sleeps_ = 0;
+    std::uint64_t wakes_by_force_ = 0, wakes_by_touch_ = 0;
 };
 
 }  // namespace cratersim::sim

@@ -149,6 +149,21 @@ std::size_t child_count(hid_t group)
     return static_cast<std::size_t>(info.nlinks);
 }
 
+std::vector<std::string> child_names(hid_t group)
+{
+    std::vector<std::string> names;
+    const std::size_t n = child_count(group);
+    for (std::size_t i = 0; i < n; ++i) {
+        const ssize_t len = H5Lget_name_by_idx(group, ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
+        if (len < 0) fail_hdf5(group, "cannot list group");
+        std::string name(static_cast<std::size_t>(len), '\0');
+        if (H5Lget_name_by_idx(group, ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), name.size() + 1, H5P_DEFAULT) < 0)
+            fail_hdf5(group, "cannot list group");
+        names.push_back(name);
+    }
+    return names;
+}
+
 // Attributes --------------------------------------------------------------------------------------
 
 namespace {

@@ -97,6 +97,8 @@ Handle open_group(hid_t parent, const std::string& name);
 bool has_child(hid_t parent, const std::string& name);
 /// Number of links in a group.
 std::size_t child_count(hid_t group);
+/// Names of the links in a group, in name order.
+std::vector<std::string> child_names(hid_t group);
 
 // Attributes --------------------------------------------------------------------------------------
 

@@ -74,13 +74,14 @@ int distance_pass_scalar(const DistanceRows& q, DistanceCursor& cursor, std::siz
             // A pair that has just separated (rare: the only branch here, so that a far pair costs
             // no misprediction): its history is reset, as LIGGGHTS does. Cross pairs are left to
             // the range that evaluates them (their flag is kept, their lane not kept).
-            const auto now = static_cast<std::uint8_t>(touching);
+            // A frozen pair (two sleepers) is left as it is, as a cross pair is.
             const auto was = static_cast<std::uint8_t>(live[k]);
-            const auto keep = static_cast<std::uint8_t>(local);
+            const auto keep = static_cast<std::uint8_t>(local & (was != static_cast<std::uint8_t>(PairLive::Frozen)));
+            const auto now = static_cast<std::uint8_t>(touching);
             live[k] = static_cast<PairLive>(keep ? now : was);
             if ((was & ~now & keep) != 0) [[unlikely]]
                 reset_history(q, k);
-            n += static_cast<int>(touching & local);
+            n += static_cast<int>(touching & keep);
         }
     }
     cursor = {i, k};
@@ -115,6 +116,7 @@ distance_pass_avx512_impl(const DistanceRows& q, DistanceCursor& cursor, std::si
     const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
     const __m256i bound = _mm256_set1_epi32(static_cast<int>(q.range_end));
     const __m128i maybe = _mm_set1_epi8(static_cast<char>(PairLive::Maybe));
+    const __m128i frozen = _mm_set1_epi8(static_cast<char>(PairLive::Frozen));
     const std::uint32_t end = q.offsets[row_end];
     std::uint32_t k = cursor.k;
     while (k < end) {
@@ -126,7 +128,10 @@ distance_pass_avx512_impl(const DistanceRows& q, DistanceCursor& cursor, std::si
         const __mmask8 in = left >= 8 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>((1u << left) - 1u);
         const __m256i j = _mm256_maskz_loadu_epi32(in, cols + k);
         const __m256i i = _mm256_maskz_loadu_epi32(in, rows + k);
-        const __mmask8 local = _mm256_mask_cmplt_epu32_mask(in, j, bound);
+        __mmask8 local = _mm256_mask_cmplt_epu32_mask(in, j, bound);
+        // Frozen pairs (two sleepers) are left as cross pairs are: not kept, flag and history alone.
+        const __m128i was = _mm_maskz_loadu_epi8(local, live + k);
+        local = static_cast<__mmask8>(local & ~_mm_mask_cmpeq_epi8_mask(local, was, frozen));
         const __m256i j3 = _mm256_add_epi32(j, _mm256_add_epi32(j, j));
         // Unmasked gathers (no mask register to copy, no merge source): every lane's index is a
         // particle (0 past the range's end), and the lanes not kept are masked off below.
@@ -160,7 +165,6 @@ distance_pass_avx512_impl(const DistanceRows& q, DistanceCursor& cursor, std::si
         const __m512d rsum = _mm512_add_pd(ri, rj);
         // touching = !(r2 >= rsum^2), NaN included, as the scalar pass.
         const __mmask8 touch = _mm512_mask_cmp_pd_mask(local, r2, _mm512_mul_pd(rsum, rsum), _CMP_NGE_UQ);
-        const __m128i was = _mm_maskz_loadu_epi8(local, live + k);
         const auto was_live = static_cast<__mmask8>(_mm_mask_test_epi8_mask(local, was, was));
         _mm_mask_storeu_epi8(live + k, local, _mm_maskz_mov_epi8(touch, maybe));
         const unsigned separated = static_cast<unsigned>(was_live) & ~static_cast<unsigned>(touch);

@@ -16,8 +16,9 @@
 namespace cratersim::sim::detail {
 
 /// Per pair: Zero guarantees a zero history (the pass then skips the reset of a pair that stays
-/// apart); Maybe: the pair touched at its last evaluation.
-enum class PairLive : std::uint8_t { Zero, Maybe };
+/// apart); Maybe: the pair touched at its last evaluation; Frozen: both bodies are sleeping grains
+/// (the pass skips the pair: not in the batch, its flag and history left alone).
+enum class PairLive : std::uint8_t { Zero, Maybe, Frozen };
 
 /// What the pass reads and writes, for one range of rows.
 struct DistanceRows {
@@ -45,7 +46,7 @@ struct DistanceCursor {
     std::uint32_t k = 0;
 };
 
-/// Appends the touching pairs of rows [cursor.i, row_end) from pair cursor.k on to `b`, starting
+/// Appends the touching pairs (not Frozen) of rows [cursor.i, row_end) from pair cursor.k on to `b`, starting
 /// at count n, and returns the new count. Stops early, with the cursor on the next pair to test,
 /// when the batch has no room left for another step of the pass (the count is then at most
 /// ContactBatch::kCapacity).

@@ -224,8 +224,10 @@ TEST(DistancePass, VectorPassGivesTheScalarPassBitForBit)
     std::vector<double> history(width * cols.size());
     std::vector<detail::PairLive> live(cols.size());
     for (std::size_t k = 0; k < cols.size(); ++k) {
-        live[k] = u(rng) < 0.4 ? detail::PairLive::Maybe : detail::PairLive::Zero;
-        for (int c = 0; c < width; ++c) history[width * k + c] = live[k] == detail::PairLive::Maybe ? u(rng) : 0.0;
+        // A tenth frozen (two sleeping grains): skipped, flag and history kept, touching or not.
+        const double draw = u(rng);
+        live[k] = draw < 0.1 ? detail::PairLive::Frozen : draw < 0.45 ? detail::PairLive::Maybe : detail::PairLive::Zero;
+        for (int c = 0; c < width; ++c) history[width * k + c] = live[k] != detail::PairLive::Zero ? u(rng) : 0.0;
     }
     struct Run {
         std::vector<double> history;
@@ -285,8 +287,13 @@ TEST(DistancePass, VectorPassGivesTheScalarPassBitForBit)
     EXPECT_TRUE(a.live == b.live);
     EXPECT_EQ(std::memcmp(a.history.data(), b.history.data(), a.history.size() * sizeof(double)), 0);
     // The passes did something to check: pairs reset, and cross pairs' flags and history kept.
-    std::size_t reset = 0, kept_cross = 0;
+    std::size_t reset = 0, kept_cross = 0, kept_frozen = 0;
     for (std::size_t k = offsets[3]; k < cols.size(); ++k) {
+        if (live[k] == detail::PairLive::Frozen) {
+            EXPECT_EQ(a.live[k], detail::PairLive::Frozen);
+            for (int c = 0; c < width; ++c) EXPECT_EQ(a.history[width * k + c], history[width * k + c]);
+            ++kept_frozen;
+        }
         if (live[k] == detail::PairLive::Maybe && a.live[k] == detail::PairLive::Zero) {
             ++reset;
             for (int c = 0; c < width; ++c) EXPECT_EQ(a.history[width * k + c], 0.0);
@@ -298,6 +305,8 @@ TEST(DistancePass, VectorPassGivesTheScalarPassBitForBit)
     }
     EXPECT_GT(reset, 10u);
     EXPECT_GT(kept_cross, 5u);
+    EXPECT_GT(kept_frozen, 50u);
+    for (std::size_t l = 0; l < a.pair.size(); ++l) EXPECT_NE(live[a.pair[l]], detail::PairLive::Frozen) << "contact " << l;
     // Rows 0-2 are outside the range: untouched.
     for (std::size_t k = 0; k < offsets[3]; ++k) EXPECT_EQ(a.live[k], live[k]);
 }

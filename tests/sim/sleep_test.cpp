@@ -1,0 +1,384 @@
+// SPDX-License-Identifier: MIT
+// Sleeping grains: a settled bed falls asleep and then costs nothing, a disturbance wakes the
+// region around it and the bed falls asleep again, contact history survives sleep and wake, a
+// collision with a sleeping grain is the collision with a resting one (momentum), and the
+// properties of the solver hold: bit-identical results for any thread count, a saved state that
+// continues bit for bit.
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <set>
+#include <utility>
+
+#include <gtest/gtest.h>
+
+#include "sim/bed.h"
+#include "sim/detail/contact_kernel.h"
+#include "sim/solver.h"
+#include "sim_test_util.h"
+
+namespace cratersim::sim {
+namespace {
+
+using Eigen::Vector3d;
+using test::basic_config;
+using test::grain;
+
+constexpr double kDt = 5e-6;
+
+SleepSettings sleep_settings()
+{
+    SleepSettings z;
+    z.enabled = true;
+    z.speed_m_s = 0.02;
+    z.hold_s = 0.005;
+    z.wake_speed_m_s = 2.0 * z.speed_m_s;  // the defaults' factors (datasets/defaults/paper.toml)
+    z.wake_force_fraction = 5.0;
+    z.wake_shell_m = 0.0;
+    return z;
+}
+
+/// The container of the beds below: a floor at y = 12 mm (y down) and a 12 mm cylinder.
+SolverConfig bed_config(bool sleeping, int threads = 1)
+{
+    SolverConfig c = basic_config(0.6, 0.5, 0.3, RollingModel::Epsd2, kDt);
+    c.gravity_m_s2 = Vector3d(0, 9.81, 0);
+    c.threads = threads;
+    c.parallel_min_particles = 0;  // threads even on a small bed
+    c.walls.push_back(Wall::plane(Vector3d(0, 0.012, 0), -Vector3d::UnitY(), 1));
+    c.walls.push_back(Wall::cylinder(Vector3d::Zero(), Vector3d::UnitY(), 0.012, 1));
+    if (sleeping) c.sleep = sleep_settings();
+    return c;
+}
+
+/// A settled bed of 500 grains (the same one for every test: settled once, without sleeping).
+const Particles& settled_bed()
+{
+    static const Particles bed = [] {
+        PackingSpec ps{0.012, 0.012, 500, {2.1e-3, 2.5e-3, 2.9e-3}, {1, 4, 1}, 2600, 0, 5, 1.02};
+        Particles p;
+        p.append(lattice_packing(ps));
+        Solver s(bed_config(false), p);
+        settle(s, 1e-11, 1.0);
+        s.step(4000);
+        return s.particles();
+    }();
+    return bed;
+}
+
+/// Grain contacts with history, by (lower id, higher id), the history seen from the lower id.
+std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<double>> histories(const Solver& s)
+{
+    std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<double>> out;
+    const NeighborLists& L = s.neighbor_lists();
+    const Particles& p = s.particles();
+    const int w = L.history_width();
+    for (std::size_t i = 0; i < L.active_count(); ++i)
+        for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k) {
+            const double* h = L.pair_history.data() + static_cast<std::size_t>(w) * k;
+            bool any = false;
+            for (int q = 0; q < w; ++q) any = any || h[q] != 0.0;
+            if (!any) continue;
+            std::uint32_t a = p.id[i], b = p.id[L.pair_j[k]];
+            const double sign = a < b ? 1.0 : -1.0;
+            if (a > b) std::swap(a, b);
+            std::vector<double>& v = out[{a, b}];
+            for (int q = 0; q < w; ++q) v.push_back(sign * h[q]);
+        }
+    return out;
+}
+
+void set_all_asleep(Solver& s, std::uint8_t asleep)
+{
+    Particles& p = s.modify_particles();
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        p.asleep[i] = asleep;
+        p.quiet_steps[i] = 0;
+    }
+}
+
+TEST(Sleep, SettledBedFallsAsleepAndThenCostsNothing)
+{
+    Solver s(bed_config(true), settled_bed());
+    ASSERT_EQ(s.awake_grains(), 500u);
+    s.step(static_cast<std::uint64_t>(0.05 / kDt));  // 10 hold times
+    EXPECT_EQ(s.awake_grains(), 0u);
+    // Nothing is listed, nothing integrated: no rebuild, not a bit moves.
+    EXPECT_EQ(s.neighbor_lists().active_count(), 0u);
+    EXPECT_EQ(s.neighbor_lists().pair_j.size(), 0u);
+    EXPECT_GT(s.neighbor_lists().frozen_contact_count(), 400u);  // the bed's contacts, kept by id
+    const Eigen::Matrix3Xd x = s.particles().position_m;
+    const auto rebuilds = s.stats().full_rebuilds;
+    s.step(2000);
+    EXPECT_EQ(s.stats().full_rebuilds, rebuilds);
+    EXPECT_EQ(std::memcmp(x.data(), s.particles().position_m.data(), sizeof(double) * x.size()), 0);
+    EXPECT_EQ(s.particles().velocity_m_s.norm(), 0.0);
+}
+
+/// A grain dropped at 0.5 m/s onto the surface of the settled bed, 4 mm off the axis.
+Particles with_dropped_grain(Particles p, Vector3d& drop)
+{
+    double top = 1.0;
+    for (Eigen::Index i = 0; i < p.position_m.cols(); ++i) top = std::min(top, p.position_m(1, i));
+    drop = Vector3d(0.004, top - 4e-3, 0.0);
+    p.append({grain(drop, {0, 0.5, 0})});
+    return p;
+}
+
+TEST(Sleep, DroppedGrainWakesTheRegionItDisturbsAndTheBedSleepsAgain)
+{
+    // The reference: the same drop on the bed without sleeping (every grain awake, at rest). The
+    // grains it sets moving, and how far from the drop point they lie.
+    Particles still = settled_bed();
+    for (Eigen::Index i = 0; i < still.velocity_m_s.cols(); ++i) {
+        still.velocity_m_s.col(i).setZero();
+        still.angular_velocity_rad_s.col(i).setZero();
+    }
+    Vector3d drop;
+    std::vector<double> vmax(500, 0.0);
+    {
+        Solver s(bed_config(false), with_dropped_grain(still, drop));
+        s.on_step([&](Solver& sv) {
+            const Particles& p = sv.particles();
+            for (std::size_t i = 0; i < p.size(); ++i)
+                if (p.id[i] < 500) vmax[p.id[i]] = std::max(vmax[p.id[i]], p.velocity_m_s.col(static_cast<Eigen::Index>(i)).norm());
+        });
+        s.step(static_cast<std::uint64_t>(0.02 / kDt));
+    }
+    const GrainField bed = to_grain_field(settled_bed(), {"grain"}, 0.0);
+    auto distance = [&](std::uint32_t id) { return (Vector3d(bed.position_m.col(id)) - drop).norm(); };
+    const SleepSettings z = sleep_settings();
+    double reach = 0.0;  // the farthest grain the drop set moving faster than half the wake speed
+    std::size_t disturbed = 0;
+    for (std::uint32_t id = 0; id < 500; ++id)
+        if (vmax[id] > 0.5 * z.speed_m_s) {
+            reach = std::max(reach, distance(id));
+            ++disturbed;
+        }
+    ASSERT_GT(disturbed, 5u);
+    // With sleeping: the bed asleep, the same drop.
+    Solver s(bed_config(true), settled_bed());
+    s.sleep_quiet_grains();
+    s.step(static_cast<std::uint64_t>(0.05 / kDt));
+    ASSERT_EQ(s.awake_grains(), 0u);
+    s.modify_particles().append({grain(drop, {0, 0.5, 0})});
+    std::set<std::uint32_t> woke;
+    s.on_step([&](Solver& sv) {
+        const Particles& p = sv.particles();
+        for (std::size_t i = 0; i < sv.neighbor_lists().active_count(); ++i)
+            if (!p.asleep[i] && p.id[i] < 500) woke.insert(p.id[i]);
+    });
+    s.step(static_cast<std::uint64_t>(0.02 / kDt));
+    // Every grain the drop really moved (faster than 5 x the sleep speed) woke...
+    for (std::uint32_t id = 0; id < 500; ++id)
+        if (vmax[id] > 5.0 * z.speed_m_s) {
+            EXPECT_TRUE(woke.count(id)) << "grain " << id << " moved at " << vmax[id] << " m/s";
+        }
+    // ...and the woken ones lie within the disturbed region (plus a grain diameter).
+    EXPECT_LT(woke.size(), 250u);  // not the whole bed
+    for (const std::uint32_t id : woke) EXPECT_LT(distance(id), reach + 2.9e-3) << "grain " << id << " woke far from the drop";
+    s.on_step(nullptr);
+    s.step(static_cast<std::uint64_t>(0.15 / kDt));
+    EXPECT_EQ(s.awake_grains(), 0u);  // all asleep again, the dropped grain too
+    EXPECT_TRUE(s.particles().asleep[s.index_of(500)]);
+}
+
+TEST(Sleep, ContactHistorySurvivesSleepAndWakeBitForBit)
+{
+    Solver s(bed_config(true), settled_bed());
+    s.step(static_cast<std::uint64_t>(0.05 / kDt));
+    ASSERT_EQ(s.neighbor_lists().active_count(), 0u);  // every contact frozen
+    set_all_asleep(s, 0);
+    s.step(0);  // everything listed again: the frozen histories come back
+    const auto thawed = histories(s);
+    EXPECT_GT(thawed.size(), 400u);
+    set_all_asleep(s, 1);
+    s.step(0);
+    ASSERT_EQ(s.neighbor_lists().active_count(), 0u);
+    set_all_asleep(s, 0);
+    s.step(0);
+    EXPECT_TRUE(histories(s) == thawed);
+}
+
+TEST(Sleep, CollisionWithASleepingGrainIsTheCollisionWithARestingOne)
+{
+    // No gravity: grain 0 at rest (asleep in the first run), grain 1 hits it off-centre.
+    std::vector<Eigen::Matrix3Xd> x, v;
+    for (const bool sleeping : {false, true}) {
+        SolverConfig c = basic_config(0.6, 0.5, 0.1, RollingModel::Epsd2, 2e-6);
+        if (sleeping) c.sleep = sleep_settings();
+        Particles p;
+        p.append({grain({0, 0, 0}, Vector3d::Zero()), grain({-0.006, 0.0005, 0}, {0.5, 0, 0})});
+        Solver s(c, p);
+        if (sleeping) {
+            EXPECT_EQ(s.sleep_quiet_grains(), 1u);
+            EXPECT_TRUE(s.particles().asleep[s.index_of(0)]);
+        }
+        s.step(12000);  // contact at about 7 ms
+        EXPECT_FALSE(s.particles().asleep[s.index_of(0)]);
+        const GrainField f = to_grain_field(s.particles(), {"grain"}, s.time_s());
+        x.push_back(f.position_m);
+        v.push_back(f.velocity_m_s);
+        const double m = s.particles().mass_kg[0];
+        const Vector3d momentum = m * (f.velocity_m_s.col(0) + f.velocity_m_s.col(1));
+        EXPECT_NEAR((momentum - m * Vector3d(0.5, 0, 0)).norm(), 0.0, 1e-15 * m) << "sleeping " << sleeping;
+        EXPECT_GT(f.velocity_m_s.col(0).norm(), 0.05);  // it was hit
+    }
+    EXPECT_EQ(std::memcmp(x[0].data(), x[1].data(), sizeof(double) * x[0].size()), 0);
+    EXPECT_EQ(std::memcmp(v[0].data(), v[1].data(), sizeof(double) * v[0].size()), 0);
+}
+
+/// The settled bed, asleep, with a 10 mm projectile coming in at 1 m/s.
+Solver impact(int threads)
+{
+    Particles p = settled_bed();
+    double top = 1.0;
+    for (Eigen::Index i = 0; i < p.position_m.cols(); ++i) top = std::min(top, p.position_m(1, i));
+    p.add(Sphere{{0.001, top - 0.0065, 0.0005}, {0.3, 1.0, 0}, {0, 0, 30}, 0.005, 7865, 2});
+    Solver s(bed_config(true, threads), p);
+    s.sleep_quiet_grains();
+    return s;
+}
+
+TEST(Sleep, ImpactIsBitIdenticalForAnyThreadCount)
+{
+    std::vector<Eigen::Matrix3Xd> x;
+    std::vector<SolverStats> st;
+    for (int threads : {1, 2, 3}) {
+        Solver s = impact(threads);
+        s.step(3000);
+        x.push_back(to_grain_field(s.particles(), {"grain", "wall", "projectile"}, s.time_s()).position_m);
+        st.push_back(s.stats());
+    }
+    EXPECT_GT(st[0].wakes, 10u);
+    EXPECT_GT(st[0].awake_grains, 0u);
+    for (std::size_t k = 1; k < x.size(); ++k) {
+        EXPECT_EQ(std::memcmp(x[0].data(), x[k].data(), sizeof(double) * x[0].size()), 0) << "run " << k;
+        EXPECT_EQ(st[k].wakes, st[0].wakes);
+        EXPECT_EQ(st[k].sleeps, st[0].sleeps);
+    }
+}
+
+TEST(Sleep, SavedStateContinuesBitForBit)
+{
+    Solver a = impact(2);
+    a.step(1500);
+    std::vector<std::byte> bytes;
+    StateWriter w(bytes);
+    a.save_state(w);
+    a.step(1500);
+    Solver b = impact(1);
+    StateReader r(bytes.data(), bytes.size(), "state");
+    b.load_state(r);
+    b.step(1500);
+    EXPECT_EQ(a.stats().wakes, b.stats().wakes);
+    const Eigen::Matrix3Xd xa = a.particles().position_m, xb = b.particles().position_m;
+    EXPECT_EQ(std::memcmp(xa.data(), xb.data(), sizeof(double) * xa.size()), 0);
+}
+
+}  // namespace
+}  // namespace cratersim::sim
+
+namespace cratersim::sim {
+namespace {
+
+/// Steps the drop scene one step at a time for `steps` steps, calling `check` after each.
+template <class F>
+void drop_steps(int steps, F&& check)
+{
+    Solver s(bed_config(true), settled_bed());
+    s.sleep_quiet_grains();
+    s.step(100);
+    Vector3d drop;
+    const Particles dropped = with_dropped_grain(settled_bed(), drop);
+    s.modify_particles().append({grain(drop, {0, 0.5, 0})});
+    for (int k = 0; k < steps; ++k) {
+        s.step(1);
+        check(s);
+    }
+}
+
+TEST(Sleep, ListedRowsHoldEveryTouchingNeighbour)
+{
+    // Every grain of the active block lists every grain it touches, sleeping or not, listed or not
+    // (a brute-force search), through rebuilds that move grains into and out of the lists.
+    int missing = 0, rows = 0;
+    drop_steps(1500, [&](const Solver& s) {
+        const NeighborLists& L = s.neighbor_lists();
+        const Particles& p = s.particles();
+        std::vector<std::set<std::size_t>> listed(L.active_count());
+        for (std::size_t i = 0; i < L.active_count(); ++i)
+            for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k) {
+                listed[i].insert(L.pair_j[k]);
+                if (L.pair_j[k] < L.active_count()) listed[L.pair_j[k]].insert(i);
+            }
+        for (std::size_t i = 0; i < L.active_count(); ++i, ++rows)
+            for (std::size_t j = 0; j < L.small_count(); ++j) {
+                if (j == i) continue;
+                const double gap = (p.position_m.col(static_cast<Eigen::Index>(i)) - p.position_m.col(static_cast<Eigen::Index>(j))).norm() -
+                                   p.radius_m[i] - p.radius_m[j];
+                if (gap < 0.0 && !listed[i].count(j)) ++missing;
+            }
+    });
+    EXPECT_GT(rows, 1500);
+    EXPECT_EQ(missing, 0);
+}
+
+TEST(Sleep, ListedSleeperForceIsTheSumOfItsContacts)
+{
+    // A listed sleeper's force (its wake test) is that of all its contacts, though its contacts
+    // with other sleepers come as one frozen sum: the law evaluated here contact by contact.
+    int checked = 0;
+    double worst = 0.0;
+    drop_steps(600, [&](const Solver& s) {
+        const NeighborLists& L = s.neighbor_lists();
+        const Particles& p = s.particles();
+        const ContactTable& t = s.config().contacts;
+        for (std::size_t i = 0; i < L.active_count(); ++i) {
+            if (!p.asleep[i] || L.wall_offsets[i + 1] > L.wall_offsets[i]) continue;  // walls: not summed here
+            Vector3d f = Vector3d::Zero();
+            auto add = [&](std::size_t a, std::size_t b, const double* h, double sign) {
+                const Vector3d d = p.position_m.col(static_cast<Eigen::Index>(a)) - p.position_m.col(static_cast<Eigen::Index>(b));
+                const double r = d.norm();
+                if (r >= p.radius_m[a] + p.radius_m[b]) return;
+                detail::ContactInput c;
+                for (int q = 0; q < 3; ++q) {
+                    c.en[q] = d[q] / r;
+                    c.vr[q] = p.velocity_m_s(q, static_cast<Eigen::Index>(a)) - p.velocity_m_s(q, static_cast<Eigen::Index>(b));
+                    c.wi[q] = p.angular_velocity_rad_s(q, static_cast<Eigen::Index>(a));
+                    c.wj[q] = p.angular_velocity_rad_s(q, static_cast<Eigen::Index>(b));
+                }
+                c.r = r;
+                c.deltan = p.radius_m[a] + p.radius_m[b] - r;
+                c.ri = p.radius_m[a];
+                c.rj = p.radius_m[b];
+                c.reff = c.ri * c.rj / (c.ri + c.rj);
+                c.meff = p.mass_kg[a] * p.mass_kg[b] / (p.mass_kg[a] + p.mass_kg[b]);
+                double hh[6];
+                std::copy(h, h + 6, hh);
+                detail::ContactOutput o;
+                detail::hertz_mindlin<RollingModel::Epsd2, false, false>(t.params(0, 0), c, hh, kDt, o);
+                for (int q = 0; q < 3; ++q) f[q] += sign * o.f[q];
+            };
+            for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k)
+                add(i, L.pair_j[k], L.pair_history.data() + 6 * k, 1.0);
+            for (std::uint32_t q = L.rev_offsets[i]; q < L.rev_offsets[i + 1]; ++q) {
+                const std::uint32_t k = L.rev_pair[q];
+                std::size_t row = 0;
+                while (L.pair_offsets[row + 1] <= k) ++row;
+                add(row, i, L.pair_history.data() + 6 * k, -1.0);
+            }
+            // The step evaluated its contacts with awake bodies with the history update and the
+            // half-step velocities, this sum after them: equal to the law's round-off.
+            const double err = (f - p.force_n.col(static_cast<Eigen::Index>(i))).norm() / (p.mass_kg[i] * 9.81);
+            worst = std::max(worst, err);
+            ++checked;
+        }
+    });
+    EXPECT_GT(checked, 500);
+    EXPECT_LT(worst, 1e-6);
+}
+
+}  // namespace
+}  // namespace cratersim::sim
