@@ -104,7 +104,7 @@ CachedBed prepare_or_load_bed(const Scene& scene, const std::string& cache_dir, 
     RunFile f;
     f.scene = scene;
     f.bed = out.bed;
-    f.run_notes = {{kKeyNote, out.key_text}, {kHashNote, out.key_hash}};
+    f.run_notes = {{kKeyNote, out.key_text}, {kHashNote, out.key_hash}, {"bed_method", to_string(out.protocol.method)}};
     f.run_metrics = {{"phi", out.measurement.phi},
                      {"settling_friction", out.protocol.settling_friction},
                      {"inserted_grains", static_cast<double>(out.inserted_grains)},
@@ -113,6 +113,10 @@ CachedBed prepare_or_load_bed(const Scene& scene, const std::string& cache_dir, 
                      {"solver_bytes_per_grain", out.solver_bytes_per_grain},
                      {"preparation_wall_s", out.preparation_wall_s},
                      {"column_surface_std_m", out.column_surface_std_m}};
+    if (out.protocol.method == BedMethod::Tiled) {
+        f.run_metrics.emplace_back("tile_width_m", out.protocol.tile_width_m);
+        f.run_metrics.emplace_back("image_rebuilds", static_cast<double>(p.image_rebuilds));
+    }
     write_run_file(out.path, f);
     return out;
 }

@@ -111,6 +111,16 @@ const char* to_string(RollingModel m)
     return "?";
 }
 
+const char* to_string(BedMethod m)
+{
+    switch (m) {
+    case BedMethod::Auto: return "auto";
+    case BedMethod::Poured: return "poured";
+    case BedMethod::Tiled: return "tiled";
+    }
+    return "?";
+}
+
 const char* to_string(SpinAxis a)
 {
     switch (a) {
@@ -502,6 +512,8 @@ private:
     std::set<std::string> open_;  // sections whose keys are names (materials)
 };
 
+const std::vector<std::pair<std::string, BedMethod>> kBedMethodNames = {
+    {"auto", BedMethod::Auto}, {"poured", BedMethod::Poured}, {"tiled", BedMethod::Tiled}};
 const std::vector<std::pair<std::string, RollingModel>> kRollingNames = {
     {"epsd2", RollingModel::Epsd2}, {"cdt", RollingModel::Cdt}, {"none", RollingModel::None}};
 const std::vector<std::pair<std::string, SpinAxis>> kSpinNames = {
@@ -671,6 +683,8 @@ Scene read_scene(const toml::table& root, const std::vector<std::string>& files)
     r.number("bed", "settle_kinetic_energy_j", s.bed.settle_kinetic_energy_j, positive("J"));
     r.number("bed", "relax_time_s", s.bed.relax_time_s, non_negative("s"));
     r.number("bed", "repose_angle_deg", s.bed.repose_angle_deg, kRepose);
+    r.enumeration("bed", "method", s.bed.method, kBedMethodNames);
+    r.number("bed", "tile_width_m", s.bed.tile_width_m, positive("m"));
 
     r.mark_known("", "impact");
     r.number("impact", "alpha_deg", s.impact.alpha_deg, kAlpha);
@@ -1007,6 +1021,8 @@ std::string to_toml(const Scene& s)
     w.number("settle_kinetic_energy_j", s.bed.settle_kinetic_energy_j);
     w.number("relax_time_s", s.bed.relax_time_s);
     w.number("repose_angle_deg", s.bed.repose_angle_deg);
+    w.string("method", to_string(s.bed.method));
+    w.number("tile_width_m", s.bed.tile_width_m);
 
     w.section("impact");
     w.number("alpha_deg", s.impact.alpha_deg);

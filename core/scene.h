@@ -29,6 +29,11 @@ struct ContactCoefficients {
     bool operator==(const ContactCoefficients&) const = default;
 };
 
+/// How a bed is prepared: poured whole (the paper's protocol in the container), or a periodic
+/// block prepared by that protocol and tiled to the container (large beds); auto: tiled when the
+/// container is at least 3 tile widths across.
+enum class BedMethod { Auto, Poured, Tiled };
+
 /// The granular bed and its preparation protocol (paper, section II).
 struct BedSpec {
     double diameter_m = 0.0;          ///< container (cylinder) inner diameter
@@ -39,6 +44,8 @@ struct BedSpec {
     double settle_kinetic_energy_j = 0.0;   ///< settled when the mean kinetic energy per grain is below this
     double relax_time_s = 0.0;               ///< relaxation after the flat cut
     double repose_angle_deg = 0.0;  ///< macroscopic friction mu_rep = tan(angle), for the Uehara law
+    BedMethod method = BedMethod::Auto;
+    double tile_width_m = 0.0;      ///< side of the periodic block of a tiled bed
     bool operator==(const BedSpec&) const = default;
 };
 
@@ -192,6 +199,7 @@ Report scene_report(const Scene& scene);
 Report derived_report(const SceneDerived& d);
 
 const char* to_string(RollingModel m);
+const char* to_string(BedMethod m);
 const char* to_string(SpinAxis a);
 
 }  // namespace cratersim

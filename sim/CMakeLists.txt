@@ -2,7 +2,7 @@
 # sim: the DEM solver (particles, contact law, walls, neighbour lists, solver, bed preparation).
 # Knows nothing of OpenCV, OpenGL or HDF5.
 add_library(cratersim_sim STATIC
-  bed.cpp bed_prep.cpp contact_model.cpp detail/contact_batch.cpp detail/distance_pass.cpp impact.cpp neighbor_list.cpp neighbor_sleep.cpp packing.cpp particles.cpp solver.cpp walls.cpp)
+  bed.cpp bed_prep.cpp contact_model.cpp detail/contact_batch.cpp detail/distance_pass.cpp impact.cpp neighbor_list.cpp neighbor_sleep.cpp packing.cpp particles.cpp solver.cpp tiled_bed.cpp walls.cpp)
 add_library(cratersim::sim ALIAS cratersim_sim)
 target_link_libraries(cratersim_sim PUBLIC cratersim::core cratersim::flags Eigen3::Eigen OpenMP::OpenMP_CXX)
 # sqrt without the errno branch (results unchanged: no negative arguments reach it, and errno is

@@ -16,6 +16,7 @@
 #include "core/errors.h"
 #include "core/material.h"
 #include "sim/bed.h"
+#include "sim/impact.h"
 #include "sim/solver.h"
 
 namespace cratersim::sim {
@@ -145,15 +146,25 @@ std::vector<Sphere> grid_insertion(const InsertionSpec& spec)
         throw InputError("insertion: diameters and weights must be non-empty and of equal length");
     const double d_max = *std::max_element(spec.diameters_m.begin(), spec.diameters_m.end());
     const double s = spec.cell_factor * d_max;
-    // Cells of the disc whose square lies wholly inside the cylinder, in a fixed order.
+    // Cells of the disc whose square lies wholly inside the cylinder (or every cell of the square
+    // box), in a fixed order.
     std::vector<std::pair<double, double>> cells;
-    const int half = static_cast<int>(std::ceil(spec.container_radius_m / s)) + 1;
-    for (int iz = -half; iz <= half; ++iz)
-        for (int ix = -half; ix <= half; ++ix) {
-            const double x = ix * s, z = iz * s;
-            if (std::hypot(std::abs(x) + 0.5 * s, std::abs(z) + 0.5 * s) <= spec.container_radius_m)
-                cells.push_back({x, z});
-        }
+    if (spec.square_half_width_m > 0.0) {
+        const double a = spec.square_half_width_m;
+        const auto m = static_cast<int>(std::llround(2.0 * a / s));
+        if (std::abs(m * s - 2.0 * a) > 1e-9 * a)
+            throw InputError("insertion: the square box is not a whole number of cells of " + num(s) + " m");
+        for (int iz = 0; iz < m; ++iz)
+            for (int ix = 0; ix < m; ++ix) cells.push_back({-a + (ix + 0.5) * s, -a + (iz + 0.5) * s});
+    } else {
+        const int half = static_cast<int>(std::ceil(spec.container_radius_m / s)) + 1;
+        for (int iz = -half; iz <= half; ++iz)
+            for (int ix = -half; ix <= half; ++ix) {
+                const double x = ix * s, z = iz * s;
+                if (std::hypot(std::abs(x) + 0.5 * s, std::abs(z) + 0.5 * s) <= spec.container_radius_m)
+                    cells.push_back({x, z});
+            }
+    }
     if (cells.empty() && spec.grain_count > 0) throw InputError("insertion: container too small for one grain cell");
 
     SplitMix64 rng(spec.seed);
@@ -202,6 +213,16 @@ BedProtocol resolve_bed_protocol(const Scene& scene, const PackingCalibration& t
     const double h = 1.05 * scene.bed.height_m + 4.0 * scene.grains.max_diameter_m();
     p.inserted_grains = static_cast<std::size_t>(
         std::ceil((scene.bed.packing_fraction + 0.005) * std::numbers::pi * R * R * h / scene.grains.mean_volume_m3()));
+    // Tiled: a periodic block of whole insertion cells (at least 8 a side), its own grain count.
+    const double cell = p.insertion_cell_factor * scene.grains.max_diameter_m();
+    const double tile = std::max(8.0, std::round(scene.bed.tile_width_m / cell)) * cell;
+    p.method = scene.bed.method != BedMethod::Auto ? scene.bed.method
+                                                    : (scene.bed.diameter_m >= 3.0 * tile ? BedMethod::Tiled : BedMethod::Poured);
+    if (p.method == BedMethod::Tiled) {
+        p.tile_width_m = tile;
+        p.block_inserted_grains = static_cast<std::size_t>(
+            std::ceil((scene.bed.packing_fraction + 0.005) * tile * tile * h / scene.grains.mean_volume_m3()));
+    }
     return p;
 }
 
@@ -246,6 +267,19 @@ std::string bed_key_text(const Scene& s, const BedProtocol& p)
     line("protocol.insertion_speed_m_s", num(p.insertion_speed_m_s));
     line("protocol.max_stage_time_s", num(p.max_stage_time_s));
     line("protocol.check_interval_s", num(p.check_interval_s));
+    if (p.method == BedMethod::Tiled) {  // (poured beds keep the keys they always had)
+        line("protocol.method", to_string(p.method));
+        line("protocol.tiled_version", std::to_string(p.tiled_version));
+        line("protocol.tile_width_m", num(p.tile_width_m));
+        line("protocol.block_inserted_grains", std::to_string(p.block_inserted_grains));
+        line("protocol.wall_band_diameters", num(p.wall_band_diameters));
+        const SleepSettings z = scene_sleep_settings(s);  // the wall band relaxes with sleeping grains
+        line("protocol.sleep_speed_m_s", num(z.speed_m_s));
+        line("protocol.sleep_hold_s", num(z.hold_s));
+        line("protocol.wake_speed_m_s", num(z.wake_speed_m_s));
+        line("protocol.wake_force_fraction", num(z.wake_force_fraction));
+        line("protocol.wake_shell_m", num(z.wake_shell_m));
+    }
     return t;
 }
 
@@ -382,6 +416,7 @@ std::vector<Sphere> spheres_of(const Particles& p, double density_kg_m3, Keep ke
 
 PreparedBed prepare_bed(const Scene& scene, const BedProtocol& protocol, const BedProgressCallback& progress)
 {
+    if (protocol.method == BedMethod::Tiled) return prepare_tiled_bed(scene, protocol, progress);
     SolverConfig base = scene_solver_config(scene);
     base.dt_s = protocol.dt_s;
     SolverConfig settling = base;

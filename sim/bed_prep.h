@@ -56,6 +56,9 @@ double settling_friction_for(const PackingCalibration& table, double phi);
 /// initial_speed_m_s per component.
 struct InsertionSpec {
     double container_radius_m = 0.0;  ///< cylinder around the y axis
+    /// When positive, a square box [-a, a) x [-a, a) in x and z instead of the cylinder (a periodic
+    /// block: 2a must be a whole number of cells, so that the cells tile across its faces).
+    double square_half_width_m = 0.0;
     double floor_y_m = 0.0;           ///< bottom plane (y down): grains at y < floor
     std::size_t grain_count = 0;
     std::vector<double> diameters_m;
@@ -92,11 +95,20 @@ struct BedProtocol {
     double profile_slab_diameters = 1.0;  ///< slab thickness of the phi profile
     double surface_cell_diameters = 2.0;  ///< top surface: highest grain top per cell of this side
     int version = 1;                    ///< bumped whenever the protocol's code changes its beds
+    // Tiled beds (prepare_tiled_bed).
+    BedMethod method = BedMethod::Poured;  ///< resolved: never Auto
+    double tile_width_m = 0.0;             ///< the periodic block's side: a whole number of insertion cells
+    std::size_t block_inserted_grains = 0; ///< grains inserted in the block
+    double wall_band_diameters = 3.0;      ///< grains this close to the wall relax awake after the tiling
+    int tiled_version = 1;                 ///< bumped whenever the tiling's code changes its beds
 };
 
 /// Resolves the protocol: the scene's bed.settling_friction, else the calibration table's friction
 /// for bed.packing_fraction; the number of grains to insert (phi + 0.005 over the container up to
-/// 1.05 h_bed + 4 d_max, so that the settled column's surface lies above h_bed everywhere). \throws InputError when phi is outside the calibrated range.
+/// 1.05 h_bed + 4 d_max, so that the settled column's surface lies above h_bed everywhere); the
+/// method (bed.method; auto: tiled when the container is at least 3 tile widths across) and, for a
+/// tiled bed, the block (bed.tile_width_m rounded to whole insertion cells, at least 8 of them).
+/// \throws InputError when phi is outside the calibrated range.
 BedProtocol resolve_bed_protocol(const Scene& scene, const PackingCalibration& table);
 
 /// Text of every input that determines the bed, one `key = value` line each, numbers with 17
@@ -138,11 +150,18 @@ struct PreparedBed {
     bool settled = false;              ///< every stage reached the kinetic-energy criterion
     std::size_t solver_memory_bytes = 0;  ///< largest Solver::memory_bytes() during the preparation
     SurfaceStats column_surface;       ///< top surface of the settled column before the cut
+    int image_rebuilds = 0;            ///< tiled: times the block's periodic images were made anew
 };
 
-/// Runs the protocol. Deterministic: same scene and protocol, same bed bit for bit, for any
-/// thread count. \throws NumericalError when the settled column's surface (mean + 2 std) is not
-/// at least half a mean diameter above h_bed.
+/// Runs the protocol (poured or tiled, as resolved). Deterministic: same scene and protocol, same
+/// bed bit for bit, for any thread count. \throws NumericalError when the settled column's surface
+/// (mean + 2 std) is not at least half a mean diameter above h_bed.
 PreparedBed prepare_bed(const Scene& scene, const BedProtocol& protocol, const BedProgressCallback& progress = {});
+
+/// A tiled bed (sim/README.md, "Tiled beds"): the protocol in a periodic block of side
+/// protocol.tile_width_m (a floor, periodic in x and z), the block tiled over the container, the
+/// grains crossing its wall left out, and the band of protocol.wall_band_diameters along the wall
+/// relaxed (sleeping grains: the tiled interior is at rest) for bed.relax_time_s and to rest.
+PreparedBed prepare_tiled_bed(const Scene& scene, const BedProtocol& protocol, const BedProgressCallback& progress = {});
 
 }  // namespace cratersim::sim

@@ -124,6 +124,11 @@ public:
     /// contact history of particles that remain), forces and the energy reference are rebuilt
     /// before the next step.
     Particles& modify_particles();
+    /// Write access to positions, velocities and angular velocities between steps without the set-up
+    /// of modify_particles() (lists, contact history and the force schedule stay as they are): for
+    /// particles driven from outside (the periodic images of a bed block). Each may move only a
+    /// small fraction of the skin per step; the solver rebuilds its lists at skin/2 as always.
+    Particles& kinematics() { return particles_; }
     /// Current index of the particle with stable id `id` (the store is re-sorted by cell).
     ParticleIndex index_of(std::uint32_t id) const { return lists_.index_of(id); }
 

@@ -1,0 +1,315 @@
+// SPDX-License-Identifier: MIT
+// Tiled beds (sim/README.md, "Tiled beds"): the paper's protocol in a periodic block (a square box
+// with a floor, periodic in x and z through images of the grains near its faces), the block
+// tiled to the container, the grains crossing its wall removed, and the band along the wall
+// relaxed with sleeping grains (the tiled interior is at rest and sleeps from the start).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+#include "core/errors.h"
+#include "core/log.h"
+#include "sim/bed.h"
+#include "sim/bed_prep.h"
+#include "sim/impact.h"
+#include "sim/solver.h"
+
+namespace cratersim::sim {
+
+namespace {
+
+std::string num(double v)
+{
+    char b[40];
+    std::snprintf(b, sizeof b, "%.4g", v);
+    return b;
+}
+
+/// Periodic images ("ghosts") of a block's grains across its x and z faces: fixed particles
+/// (ids reals, reals + 1, ...) that follow their grain, shifted by the block's side, every step.
+/// A grain's contact across a face is with the image of its neighbour there; the neighbour has the
+/// mirrored contact with this grain's image, so each feels the pair's force.
+struct Images {
+    std::size_t reals = 0;
+    double side_m = 0.0;
+    std::vector<std::uint32_t> real_id;  ///< per image: the grain it copies
+    std::vector<int> sx, sz;             ///< per image: shift in sides along x and z (-1, 0, +1)
+    Eigen::Matrix2Xd built_at;           ///< (x, z) of every grain when the images were made
+};
+
+/// Wraps the grains' x and z into [-W/2, W/2) and returns them followed by their images: every
+/// grain within `band` of a face gets one across it (and across both faces at a corner).
+Particles with_images(std::vector<Sphere> grains, double side, double band, Images& im)
+{
+    const double h = 0.5 * side;
+    im = Images{};
+    im.reals = grains.size();
+    im.side_m = side;
+    std::vector<Sphere> images;
+    for (std::size_t i = 0; i < grains.size(); ++i) {
+        Sphere& g = grains[i];
+        for (int d : {0, 2}) {
+            double& c = g.position_m[d];
+            c -= side * std::floor((c + h) / side);
+        }
+        const double x = g.position_m.x(), z = g.position_m.z();
+        // Shifts that bring an image within the band of the box: +1 for a grain near the low face.
+        const int ox = x < -h + band ? 1 : x >= h - band ? -1 : 0;
+        const int oz = z < -h + band ? 1 : z >= h - band ? -1 : 0;
+        for (int a = 0; a <= 1; ++a)
+            for (int b = 0; b <= 1; ++b) {
+                const int sx = a ? ox : 0, sz = b ? oz : 0;
+                if ((a && ox == 0) || (b && oz == 0) || (sx == 0 && sz == 0)) continue;
+                Sphere img = g;
+                img.position_m += Eigen::Vector3d(sx * side, 0.0, sz * side);
+                img.fixed = true;
+                images.push_back(img);
+                im.real_id.push_back(static_cast<std::uint32_t>(i));
+                im.sx.push_back(sx);
+                im.sz.push_back(sz);
+            }
+    }
+    im.built_at.resize(2, static_cast<Eigen::Index>(grains.size()));
+    for (std::size_t i = 0; i < grains.size(); ++i)
+        im.built_at.col(static_cast<Eigen::Index>(i)) = Eigen::Vector2d(grains[i].position_m.x(), grains[i].position_m.z());
+    Particles p;
+    p.append(grains);
+    p.append(images);
+    // Images take their grain's motion from the first step (append zeroes a fixed sphere's).
+    for (std::size_t k = 0; k < images.size(); ++k) {
+        const auto c = static_cast<Eigen::Index>(im.reals + k);
+        p.velocity_m_s.col(c) = grains[im.real_id[k]].velocity_m_s;
+        p.angular_velocity_rad_s.col(c) = grains[im.real_id[k]].angular_velocity_rad_s;
+    }
+    return p;
+}
+
+/// After a step: every image at its grain's place, moving as its grain will during the next
+/// step's drift: the grain's velocity after the next first half kick (an image is fixed, so the
+/// kick leaves it alone), so that the image is where its grain is when the next forces are taken
+/// and its velocity is the one the contact law sees for the grain.
+void follow(Solver& s, const Images& im)
+{
+    Particles& p = s.kinematics();
+    const double half = 0.5 * s.config().dt_s;
+    const Eigen::Vector3d g = s.config().gravity_m_s2;
+    for (std::size_t k = 0; k < im.real_id.size(); ++k) {
+        const auto c = static_cast<Eigen::Index>(s.index_of(static_cast<std::uint32_t>(im.reals + k)));
+        const std::size_t ri = s.index_of(im.real_id[k]);
+        const auto r = static_cast<Eigen::Index>(ri);
+        p.position_m.col(c) = p.position_m.col(r) + Eigen::Vector3d(im.sx[k] * im.side_m, 0.0, im.sz[k] * im.side_m);
+        p.velocity_m_s.col(c) = p.velocity_m_s.col(r) + half * (p.inv_mass_1_kg[ri] * p.force_n.col(r) + g);
+        p.angular_velocity_rad_s.col(c) = p.angular_velocity_rad_s.col(r) + half * p.inv_inertia_1_kg_m2[ri] * p.torque_n_m.col(r);
+    }
+}
+
+/// The block's grains (no images) in id order as spheres, keeping those for which keep(index).
+template <class Keep>
+std::vector<Sphere> grains_of(const Particles& p, std::size_t reals, double rho, Keep keep)
+{
+    std::vector<std::size_t> by_id(reals);
+    for (std::size_t i = 0; i < p.size(); ++i)
+        if (p.id[i] < reals) by_id[p.id[i]] = i;
+    std::vector<Sphere> out;
+    out.reserve(reals);
+    for (const std::size_t i : by_id) {
+        if (!keep(i)) continue;
+        const auto c = static_cast<Eigen::Index>(i);
+        out.push_back(Sphere{p.position_m.col(c), p.velocity_m_s.col(c), p.angular_velocity_rad_s.col(c), p.radius_m[i], rho,
+                             p.type[i]});
+    }
+    return out;
+}
+
+using Clock = std::chrono::steady_clock;
+
+/// One stage of the protocol in the periodic block: steps until the mean kinetic energy per grain
+/// (images left out) is below the criterion and at least min_time_s has passed, or the stage cap.
+/// Images are made anew when a grain has drifted sideways by more than half their margin (the
+/// contact history of image contacts is then lost: counted).
+struct BlockStage {
+    const Scene& scene;
+    const BedProtocol& protocol;
+    const BedProgressCallback& progress;
+    SolverConfig config;
+    double band_m = 0.0, margin_m = 0.0;
+    double time_offset_s = 0.0;
+    std::size_t memory_bytes = 0;
+    int image_rebuilds = 0;
+
+    bool run(std::vector<Sphere>& grains, const std::string& phase, double min_time_s)
+    {
+        Images im;
+        auto solver = std::make_unique<Solver>(config, with_images(grains, protocol.tile_width_m, band_m, im));
+        solver->on_step([&im](Solver& s) { follow(s, im); });
+        const auto steps = static_cast<std::uint64_t>(std::max(1.0, std::round(protocol.check_interval_s / config.dt_s)));
+        const double rho = scene.grain_material().density_kg_m3;
+        const double criterion = scene.bed.settle_kinetic_energy_j;
+        double t = 0.0;
+        bool done = false;
+        for (;;) {
+            solver->step(steps);
+            t += static_cast<double>(steps) * config.dt_s;
+            memory_bytes = std::max(memory_bytes, solver->memory_bytes());
+            const Particles& p = solver->particles();
+            double ke = 0.0, drift2 = 0.0;
+            std::size_t settled = 0;
+            for (std::size_t i = 0; i < p.size(); ++i) {
+                if (p.id[i] >= im.reals) continue;
+                const auto c = static_cast<Eigen::Index>(i);
+                const double e = 0.5 * p.mass_kg[i] * p.velocity_m_s.col(c).squaredNorm() +
+                                 0.5 * p.angular_velocity_rad_s.col(c).squaredNorm() / p.inv_inertia_1_kg_m2[i];
+                ke += e;
+                settled += e < criterion ? 1 : 0;
+                const Eigen::Vector2d at(p.position_m(0, c), p.position_m(2, c));
+                drift2 = std::max(drift2, (at - im.built_at.col(static_cast<Eigen::Index>(p.id[i]))).squaredNorm());
+            }
+            ke /= static_cast<double>(std::max<std::size_t>(im.reals, 1));
+            done = t >= min_time_s - 1e-12 && ke < criterion;
+            if (progress) {
+                BedProgress b;
+                b.phase = phase;
+                b.time_s = time_offset_s + t;
+                b.kinetic_energy_per_grain_j = ke;
+                b.grains = im.reals;
+                b.grains_settled = settled;
+                progress(b);
+            }
+            if (done || t >= protocol.max_stage_time_s) break;
+            if (drift2 > 0.25 * margin_m * margin_m) {
+                grains = grains_of(p, im.reals, rho, [](std::size_t) { return true; });
+                solver = std::make_unique<Solver>(config, with_images(grains, protocol.tile_width_m, band_m, im));
+                solver->on_step([&im](Solver& s) { follow(s, im); });
+                ++image_rebuilds;
+            }
+        }
+        time_offset_s += t;
+        grains = grains_of(solver->particles(), im.reals, rho, [](std::size_t) { return true; });
+        return done;
+    }
+};
+
+}  // namespace
+
+PreparedBed prepare_tiled_bed(const Scene& scene, const BedProtocol& protocol, const BedProgressCallback& progress)
+{
+    const double W = protocol.tile_width_m;
+    const double R = 0.5 * scene.bed.diameter_m;
+    const double d = scene.grains.mean_diameter_m(), d_max = scene.grains.max_diameter_m();
+    const double rho = scene.grain_material().density_kg_m3;
+    SolverConfig base = scene_solver_config(scene);
+    base.dt_s = protocol.dt_s;
+    // The block: the floor only (periodic sideways); images teleport with their grain, so the
+    // energy monitor's growth test does not apply (overlap and NaN checks do).
+    SolverConfig block = base;
+    block.walls.erase(block.walls.begin() + 1);  // the cylinder
+    block.stability.energy_growth_fraction = 1e300;
+    SolverConfig settling = block;
+    ContactCoefficients c = scene.grain_grain;
+    c.friction = protocol.settling_friction;
+    settling.contacts.set(kGrainType, kGrainType, c);
+
+    InsertionSpec ins;
+    ins.square_half_width_m = 0.5 * W;
+    ins.floor_y_m = scene.bed.height_m;
+    ins.grain_count = protocol.block_inserted_grains;
+    ins.diameters_m = scene.grains.diameters_m;
+    ins.number_weights = scene.grains.number_weights;
+    ins.density_kg_m3 = rho;
+    ins.type = kGrainType;
+    ins.seed = scene.run.seed;
+    ins.cell_factor = protocol.insertion_cell_factor;
+    ins.initial_speed_m_s = protocol.insertion_speed_m_s;
+
+    PreparedBed out;
+    out.inserted_grains = protocol.block_inserted_grains;
+    // Images within a list cutoff plus a margin of every face; the grains drift less than that.
+    const double margin = 2.0 * d_max;
+    BlockStage stage{scene, protocol, progress, settling, d_max + 0.2 * scene.grains.min_diameter_m() + margin, margin};
+    bool settled = true;
+    std::vector<Sphere> grains = grid_insertion(ins);
+    settled &= stage.run(grains, "block: settle", 0.0);
+    stage.config = block;
+    settled &= stage.run(grains, "block: restore friction", 0.0);
+    {
+        Particles col;
+        col.append(grains);
+        const SurfaceStats top = top_surface(col.position_m, col.radius_m, 0.45 * W, protocol.surface_cell_diameters * d);
+        out.column_surface = top;
+        if (!(top.mean_y_m + 2.0 * top.std_m < -0.5 * d))
+            throw NumericalError("bed: the settled block reaches only " + num(scene.bed.height_m - top.mean_y_m) +
+                                 " m above the floor, not h_bed = " + num(scene.bed.height_m) +
+                                 " m with a margin: insert more grains (the packing came out looser than expected)");
+    }
+    std::erase_if(grains, [](const Sphere& g) { return g.position_m.y() - g.radius_m < 0.0; });  // the flat cut
+    settled &= stage.run(grains, "block: relax", scene.bed.relax_time_s);
+
+    // Tiles over the container; grains crossing its wall are left out.
+    std::vector<Sphere> bed;
+    const int n = static_cast<int>(std::ceil(R / W + 0.5));
+    for (int iz = -n; iz <= n; ++iz)
+        for (int ix = -n; ix <= n; ++ix)
+            for (const Sphere& g : grains) {
+                Sphere t = g;
+                t.position_m += Eigen::Vector3d(ix * W, 0.0, iz * W);
+                t.velocity_m_s.setZero();
+                t.angular_velocity_rad_s.setZero();
+                if (std::hypot(t.position_m.x(), t.position_m.z()) + t.radius_m <= R) bed.push_back(t);
+            }
+    // The band along the wall relaxes; the tiled interior is at rest (its contacts are those of
+    // the periodic block) and sleeps from the start.
+    SolverConfig wall = base;
+    wall.sleep = scene_sleep_settings(scene);
+    wall.sleep.enabled = true;
+    Particles tiled;
+    tiled.append(bed);
+    const double band = R - protocol.wall_band_diameters * d;
+    for (std::size_t i = 0; i < tiled.size(); ++i)
+        if (std::hypot(tiled.position_m(0, static_cast<Eigen::Index>(i)), tiled.position_m(2, static_cast<Eigen::Index>(i))) < band)
+            tiled.asleep[i] = 2;
+    Solver relax(wall, std::move(tiled));
+    const auto steps = static_cast<std::uint64_t>(std::max(1.0, std::round(protocol.check_interval_s / wall.dt_s)));
+    double t = 0.0;
+    bool wall_done = false;
+    for (;;) {
+        relax.step(steps);
+        t += static_cast<double>(steps) * wall.dt_s;
+        stage.memory_bytes = std::max(stage.memory_bytes, relax.memory_bytes());
+        const Particles& p = relax.particles();
+        const std::size_t awake = relax.awake_grains();
+        const double ke = p.kinetic_energy_j() / static_cast<double>(std::max<std::size_t>(awake, 1));
+        wall_done = t >= scene.bed.relax_time_s - 1e-12 && (awake == 0 || ke < scene.bed.settle_kinetic_energy_j);
+        if (progress) {
+            BedProgress b;
+            b.phase = "relax at the wall";
+            b.time_s = stage.time_offset_s + t;
+            b.kinetic_energy_per_grain_j = ke;
+            b.grains = p.size();
+            b.grains_settled = p.size() - awake;
+            progress(b);
+        }
+        if (wall_done || t >= protocol.max_stage_time_s) break;
+    }
+    settled &= wall_done;
+    out.grains = Particles{};
+    {
+        const Particles& p = relax.particles();
+        std::vector<Sphere> final_grains(p.size());
+        for (std::size_t i = 0; i < p.size(); ++i) {
+            const auto c = static_cast<Eigen::Index>(i);
+            final_grains[p.id[i]] = Sphere{p.position_m.col(c), p.velocity_m_s.col(c), p.angular_velocity_rad_s.col(c),
+                                           p.radius_m[i], rho, p.type[i]};
+        }
+        out.grains.append(final_grains);
+    }
+    out.simulated_time_s = stage.time_offset_s + t;
+    out.settled = settled;
+    out.solver_memory_bytes = stage.memory_bytes;
+    out.image_rebuilds = stage.image_rebuilds;
+    out.measurement = measure_bed(out.grains, scene, protocol);
+    return out;
+}
+
+}  // namespace cratersim::sim
