@@ -18,6 +18,7 @@
 #include "core/embedded.h"
 #include "core/errors.h"
 #include "core/format.h"
+#include "core/input_file.h"
 
 namespace cratersim {
 
@@ -753,14 +754,8 @@ toml::table parse_text(const std::string& text, const std::string& name)
     }
 }
 
-std::string read_file(const std::string& path)
-{
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw IoError("cannot read scene file '" + path + "'");
-    std::ostringstream os;
-    os << in.rdbuf();
-    return os.str();
-}
+// Regular files only, of bounded size (not a folder, /dev/zero or a FIFO). \throws InputError.
+std::string read_file(const std::string& path) { return read_input_file(path, kMaxSceneFileBytes, "scene file"); }
 
 // One source in the resolution chain: its name (for messages) and its text.
 struct Source {
@@ -771,30 +766,47 @@ struct Source {
 // Finds an included file: relative to the including file's folder, else in the embedded datasets.
 Source resolve_include(const std::string& include, const std::string& from, const toml::node* where)
 {
-    if (!from.empty() && from.front() != '<') {
-        const fs::path candidate = fs::path(from).parent_path() / include;
-        if (fs::exists(candidate)) return {candidate.string(), read_file(candidate.string())};
-    } else if (fs::exists(include)) {
-        return {include, read_file(include)};
-    }
-    if (const EmbeddedFile* e = find_embedded(include))
-        return {"<datasets>/" + std::string(e->path), std::string(e->text)};
     Diagnostic d;
     if (where && where->source().path) {
         d.file = *where->source().path;
         d.line = static_cast<int>(where->source().begin.line);
     }
     d.key = "include = \"" + include + "\"";
+    const fs::path candidate = !from.empty() && from.front() != '<' ? fs::path(from).parent_path() / include : fs::path(include);
+    std::error_code ec;
+    if (!include.empty() && fs::symlink_status(candidate, ec).type() != fs::file_type::not_found) {
+        // Something is there: it must be a readable scene file (not a folder, a device, a loop).
+        try {
+            return {candidate.string(), read_file(candidate.string())};
+        } catch (const InputError& e) {
+            d.message = e.diagnostics().front().message;
+            throw InputError(std::vector<Diagnostic>{d});
+        }
+    }
+    if (const EmbeddedFile* e = find_embedded(include))
+        return {"<datasets>/" + std::string(e->path), std::string(e->text)};
     d.message = "no such file next to the scene, nor in the embedded datasets (e.g. \"defaults/paper.toml\")";
     throw InputError(std::vector<Diagnostic>{d});
+}
+
+// What makes two spellings of one file the same include (`a.toml`, `./a.toml`, a link to it).
+std::string include_identity(const std::string& name)
+{
+    if (name.empty() || name.front() == '<') return name;
+    std::error_code ec;
+    const fs::path p = fs::weakly_canonical(name, ec);
+    return ec ? name : p.string();
 }
 
 // Appends `src` and, before it, everything it includes (depth first), to the chain.
 void collect(Source src, std::vector<Source>& chain, std::vector<std::string>& stack)
 {
-    if (std::find(stack.begin(), stack.end(), src.name) != stack.end())
+    const std::string id = include_identity(src.name);
+    if (std::find(stack.begin(), stack.end(), id) != stack.end())
         throw InputError(std::vector<Diagnostic>{Diagnostic{src.name, 0, "include", "includes itself (cycle)"}});
-    stack.push_back(src.name);
+    if (stack.size() >= 64)
+        throw InputError(std::vector<Diagnostic>{Diagnostic{src.name, 0, "include", "includes nested deeper than 64 files"}});
+    stack.push_back(id);
     toml::table t = parse_text(src.text, src.name);
     if (const toml::node* inc = t.get("include")) {
         std::vector<const toml::node*> items;

@@ -162,8 +162,9 @@ inline constexpr double kMaxDtOverRayleigh = 0.2;
 /// Reads, resolves and validates a scene file. Resolution order: the embedded paper defaults,
 /// then each file of the scene's top-level `include = [...]` (relative to the scene's folder, else
 /// an embedded datasets/ path), then the scene itself; later values win.
-/// \throws InputError listing every problem, one line each (file:line: key = value: reason).
-/// \throws IoError when the file cannot be read.
+/// \throws InputError listing every problem, one line each (file:line: key = value: reason), also
+///         for a file (or include) that cannot be read: missing, a folder, a device, a symbolic
+///         link loop, larger than kMaxSceneFileBytes (core/input_file.h), or an include cycle.
 Scene load_scene(const std::string& path);
 
 /// Same as load_scene for TOML text; `name` is used in messages and to resolve includes

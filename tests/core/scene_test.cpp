@@ -2,6 +2,7 @@
 // Scene files: defaults from the paper, every rejection with its message, includes, round trips,
 // and the derived numbers.
 #include <cmath>
+#include <filesystem>
 #include <numbers>
 #include <string>
 
@@ -9,6 +10,7 @@
 
 #include "core/errors.h"
 #include "core/format.h"
+#include "core/input_file.h"
 #include "core/scene.h"
 #include "tests/support/test_support.h"
 
@@ -255,9 +257,63 @@ TEST(SceneIncludes, CycleIsRefused)
     EXPECT_THROW(load_scene(dir.path() + "/a.toml"), InputError);
 }
 
-TEST(SceneIo, MissingFileIsAnIoError)
+TEST(SceneIo, MissingFileIsBadInput)
 {
-    EXPECT_THROW(load_scene("/nonexistent/scene.toml"), IoError);
+    try {
+        load_scene("/nonexistent/scene.toml");
+        ADD_FAILURE() << "loaded";
+    } catch (const InputError& e) {
+        EXPECT_STREQ(e.what(), "/nonexistent/scene.toml: no such file");
+    }
+}
+
+TEST(SceneIncludes, CycleSpelledDifferentlyIsRefused)
+{
+    // `./self.toml` names the including file itself: compared by canonical path, not by spelling.
+    const std::string msg = rejection("include = \"./scene.toml\"\n");
+    EXPECT_NE(msg.find("includes itself (cycle)"), std::string::npos) << msg;
+    TempDir dir;
+    dir.write("a.toml", "include = \"sub/../b.toml\"\n");
+    dir.write("b.toml", "include = \"./a.toml\"\n");
+    std::filesystem::create_directory(dir.file("sub"));
+    EXPECT_THROW(load_scene(dir.file("a.toml")), InputError);
+}
+
+TEST(SceneIncludes, FolderDeviceAndLoopAreRefusedWithTheirReason)
+{
+    TempDir dir;
+    std::filesystem::create_directory(dir.file("folder"));
+    std::filesystem::create_symlink("loop2", dir.file("loop1"));
+    std::filesystem::create_symlink("loop1", dir.file("loop2"));
+    for (const auto& [include, reason] :
+         {std::pair<std::string, std::string>{"/tmp", "is a folder, not a file"},
+          {"folder", "is a folder, not a file"},
+          {"/dev/zero", "not a regular file (a device, pipe or socket)"},
+          {"loop1", "a symbolic link loop (too many levels of symbolic links)"}}) {
+        const std::string path = dir.write("scene.toml", "include = \"" + include + "\"\n");
+        try {
+            load_scene(path);
+            ADD_FAILURE() << include << " was accepted";
+        } catch (const InputError& e) {
+            ASSERT_EQ(e.diagnostics().size(), 1u);
+            EXPECT_EQ(e.diagnostics()[0].to_string(), path + ":1: include = \"" + include + "\": " + reason);
+        }
+    }
+}
+
+TEST(SceneIo, OversizedOrSpecialSceneFilesAreRefusedBeforeReading)
+{
+    TempDir dir;
+    const std::string big = dir.file("big.toml");
+    std::filesystem::resize_file(dir.write("big.toml", ""), kMaxSceneFileBytes + 1);
+    try {
+        load_scene(big);
+        ADD_FAILURE() << "read";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("larger than the 16 MiB"), std::string::npos) << e.what();
+    }
+    EXPECT_THROW(load_scene("/dev/zero"), InputError);
+    EXPECT_THROW(load_scene(dir.path()), InputError);
 }
 
 TEST(SceneRoundTrip, ResolveWriteReadGivesTheSameScene)
