@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 
+#include "core/capacity.h"
 #include "core/errors.h"
 #include "core/log.h"
 #include "io/run_file.h"
@@ -81,6 +82,8 @@ CachedBed prepare_or_load_bed(const Scene& scene, const std::string& cache_dir, 
         }
     }
 
+    // A bed that cannot fit in memory is refused before anything is created.
+    check_bed_fits(scene, scene.sources.empty() ? std::string("<scene>") : scene.sources.back());
     // The folder first: a preparation takes minutes, and its result must have somewhere to go.
     std::error_code ec;
     fs::create_directories(cache_dir, ec);

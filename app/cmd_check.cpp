@@ -5,6 +5,7 @@
 #include <string>
 
 #include "app/command.h"
+#include "core/capacity.h"
 #include "core/report.h"
 #include "core/scene.h"
 
@@ -22,6 +23,8 @@ int check(const CheckOptions& o)
     const Scene scene = o.scene_path.empty() ? load_default_scene() : load_scene(o.scene_path);
     const SceneDerived derived = derive(scene);
     const std::string name = o.scene_path.empty() ? "<default>" : o.scene_path;
+    check_bed_fits(scene, name);
+    const MemoryNeed memory = bed_memory_need(scene);
     std::string sources;
     for (const auto& f : scene.sources) sources += (sources.empty() ? "" : ", ") + f;
 
@@ -30,14 +33,18 @@ int check(const CheckOptions& o)
         r.add("scene_file", name);
         r.add("valid", true);
         r.add("resolved_from", sources);
-        r.child("derived") = derived_report(derived);
+        Report& d = r.child("derived");
+        d = derived_report(derived);
+        d.add("bed_memory_bytes", memory.bytes);
         r.child("scene") = scene_report(scene);
         std::fputs(r.to_json().c_str(), stdout);
         return 0;
     }
     std::printf("# scene %s: valid\n# resolved from: %s\n\n%s\n", name.c_str(), sources.c_str(),
                 to_toml(scene).c_str());
-    std::printf("# derived\n%s", derived_report(derived).to_text().c_str());
+    Report d = derived_report(derived);
+    d.add("bed_memory_bytes", memory.bytes);
+    std::printf("# derived\n%s", d.to_text().c_str());
     return 0;
 }
 
