@@ -9,7 +9,9 @@
 #include <sys/stat.h>
 #include <zlib.h>
 
+#include "core/capacity.h"
 #include "core/errors.h"
+#include "core/input_file.h"
 #include "io/detail/atomic_file.h"
 
 namespace cratersim {
@@ -103,12 +105,11 @@ void write_checkpoint(const std::string& path, const Checkpoint& c)
 
 Checkpoint read_checkpoint(const std::string& path)
 {
-    struct stat st {};
-    if (stat(path.c_str(), &st) != 0) throw InputError(path + ": no such checkpoint (nothing to resume)");
-    if (S_ISDIR(st.st_mode)) throw InputError(path + ": is a folder, not a checkpoint");
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw InputError(path + ": cannot be read");
-    const std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::string reason = unreadable_reason(path);
+    if (reason == "no such file") throw InputError(path + ": no such checkpoint (nothing to resume)");
+    if (reason == "is a folder, not a file") throw InputError(path + ": is a folder, not a checkpoint");
+    // A regular file only (not /dev/zero or a FIFO), no larger than the memory to hold it.
+    const std::string data = read_input_file(path, available_memory_bytes(), "checkpoint");
     if (data.size() < sizeof kMagic || std::memcmp(data.data(), kMagic, sizeof kMagic) != 0)
         throw InputError(path + ": not a cratersim checkpoint");
     if (data.size() < sizeof kMagic + sizeof(std::uint32_t) * 2) throw InputError(path + ": checkpoint is truncated");

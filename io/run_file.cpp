@@ -5,12 +5,17 @@
 
 #include <array>
 #include <climits>
+#include <cmath>
+#include <cstdio>
 #include <ctime>
 #include <filesystem>
 #include <type_traits>
 #include <variant>
 
+#include <zlib.h>
+
 #include "core/errors.h"
+#include "core/input_file.h"
 #include "io/detail/atomic_file.h"
 #include "io/detail/hdf5.h"
 #include "io/detail/layout.h"
@@ -54,6 +59,81 @@ void check_material_ids(const GrainField& g, const std::string& object)
                                       " but there are " + std::to_string(g.material_names.size()) + " material names");
 }
 
+// Checksums of what HDF5 leaves unchecked: text and attribute values (root attributes, int64).
+constexpr const char* kSceneTomlCrc = "scene_toml_crc32";
+constexpr const char* kSceneAttributesCrc = "scene_attributes_crc32";
+
+std::uint32_t text_crc32(const std::string& text)
+{
+    return static_cast<std::uint32_t>(crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(text.data()),
+                                            static_cast<uInt>(text.size())));
+}
+
+// Values a reader accepts: what a run can produce, with room; beyond is a damaged file.
+constexpr double kMaxAbsPosition = 1e6;  // m
+constexpr double kMaxRadius = 10.0;      // m
+
+std::string number_text(double v)
+{
+    char b[32];
+    std::snprintf(b, sizeof b, "%g", v);
+    return b;
+}
+
+std::string vector_text(const Eigen::Vector3d& v)
+{
+    char b[96];
+    std::snprintf(b, sizeof b, "(%g, %g, %g)", v.x(), v.y(), v.z());
+    return b;
+}
+
+/// Throws unless every column of `m` is finite (and within +-bound when bound > 0).
+void check_vectors(const Eigen::Matrix3Xd& m, const std::string& object, const char* key, const char* per,
+                   double bound)
+{
+    for (Eigen::Index i = 0; i < m.cols(); ++i) {
+        const Eigen::Vector3d v = m.col(i);
+        if (!v.allFinite() || (bound > 0 && v.cwiseAbs().maxCoeff() > bound))
+            throw Failure(object, std::string(per) + " " + std::to_string(i) + " has " + key + " = " + vector_text(v) +
+                                      (v.allFinite() ? ": beyond +-1e6 m (corrupt file)" : ": not finite (corrupt file)"));
+    }
+}
+
+void check_grain_values(const GrainField& g, const std::string& object)
+{
+    if (!std::isfinite(g.time_s)) throw Failure(object, "time_s is not a finite number (corrupt file)");
+    for (Eigen::Index i = 0; i < g.radius_m.size(); ++i)
+        if (!(g.radius_m[i] > 0.0 && g.radius_m[i] <= kMaxRadius))
+            throw Failure(object, "grain " + std::to_string(i) + " has radius_m = " + number_text(g.radius_m[i]) +
+                                      ": allowed (0, 10] m (corrupt file)");
+    check_vectors(g.position_m, object, kPositionDataset, "grain", kMaxAbsPosition);
+    check_vectors(g.velocity_m_s, object, kVelocityDataset, "grain", 0.0);
+    check_vectors(g.angular_velocity_rad_s, object, kAngularVelocityDataset, "grain", 0.0);
+}
+
+void check_trajectory_values(const Trajectory& t, const std::string& object)
+{
+    for (std::size_t k = 0; k < t.time_s.size(); ++k)
+        if (!std::isfinite(t.time_s[k]) || (k > 0 && t.time_s[k] < t.time_s[k - 1]))
+            throw Failure(object, "sample " + std::to_string(k) + " has time_s = " + number_text(t.time_s[k]) +
+                                      ": times must be finite and increasing (corrupt file)");
+    check_vectors(t.position_m, object, kPositionDataset, "sample", kMaxAbsPosition);
+    check_vectors(t.velocity_m_s, object, kVelocityDataset, "sample", 0.0);
+    check_vectors(t.angular_velocity_rad_s, object, kAngularVelocityDataset, "sample", 0.0);
+}
+
+void check_elevation_values(const ElevationMap& e, const std::string& object)
+{
+    if (e.elevation_m.empty()) return;  // 0 x 0: no geometry to check
+    if (!(std::isfinite(e.cell_size_m) && e.cell_size_m > 0.0))
+        throw Failure(object, "cell_size_m = " + number_text(e.cell_size_m) + ": must be positive and finite (corrupt file)");
+    if (!std::isfinite(e.origin_x_m) || !std::isfinite(e.origin_z_m) || !std::isfinite(e.reference_level_m))
+        throw Failure(object, "origin or reference level is not finite (corrupt file)");
+    for (std::size_t i = 0; i < e.elevation_m.size(); ++i)
+        if (std::isinf(e.elevation_m[i]))
+            throw Failure(object, "cell " + std::to_string(i) + " holds an infinite elevation (no-data is NaN; corrupt file)");
+}
+
 std::string utc_now()
 {
     const std::time_t now = std::time(nullptr);
@@ -78,12 +158,16 @@ public:
         write_attribute(root, "program_version", run.program_version);
         write_attribute(root, "git_hash", run.git_hash);
         write_attribute(root, "created_utc", run.created_utc.empty() ? utc_now() : run.created_utc);
-        write_attribute(root, "scene_toml", to_toml(run.scene));
+        const std::string scene_toml = to_toml(run.scene);
+        write_attribute(root, "scene_toml", scene_toml);
+        write_attribute(root, kSceneTomlCrc, std::int64_t{text_crc32(scene_toml)});
         done("/");
 
         {
             const Handle scene = create_group(root, "scene");
             write_flattened(scene, scene_report(run.scene), "");
+            // The values as read back: attributes have no checksum of their own.
+            write_attribute(root, kSceneAttributesCrc, std::int64_t{attributes_checksum(scene)});
         }
         done("/scene");
 
@@ -278,6 +362,7 @@ GrainField read_grain_field(hid_t parent, const std::string& name)
     read_vectors(group, g, kGrainVectors, n, "grain");
     read_dataset(open_shaped(group, kMaterialIdDataset, {n}, "grain"), g.material_id.data());
     check_material_ids(g, path_of(group));
+    check_grain_values(g, path_of(group));
     return g;
 }
 
@@ -290,6 +375,7 @@ Trajectory read_trajectory(hid_t parent)
     t.time_s.resize(static_cast<std::size_t>(n));
     read_dataset(time, t.time_s.data());
     read_vectors(group, t, kTrajectoryVectors, n, "sample");
+    check_trajectory_values(t, path_of(group));
     return t;
 }
 
@@ -309,6 +395,7 @@ ElevationMap read_elevation(hid_t parent)
     e.cols = static_cast<int>(dims[1]);
     e.elevation_m.resize(static_cast<std::size_t>(dims[0] * dims[1]));
     read_dataset(data, e.elevation_m.data());
+    check_elevation_values(e, path_of(group));
     return e;
 }
 
@@ -349,7 +436,17 @@ RunFile read_hdf5(const std::string& path)
     run.program_version = read_string_attribute(root, "program_version");
     run.git_hash = read_string_attribute(root, "git_hash");
     run.created_utc = read_string_attribute(root, "created_utc");
-    run.scene = load_scene_text(read_string_attribute(root, "scene_toml"), path + ":/scene_toml");
+    const std::string scene_toml = read_string_attribute(root, "scene_toml");
+    // Files written before the checksums existed have none; then only the revalidation checks.
+    if (has_attribute(root, kSceneTomlCrc) &&
+        read_int_attribute(root, kSceneTomlCrc) != std::int64_t{text_crc32(scene_toml)})
+        throw Failure("", "scene_toml does not match its checksum (corrupt file)");
+    if (has_attribute(root, kSceneAttributesCrc)) {
+        const Handle scene = open_group(root, "scene");
+        if (read_int_attribute(root, kSceneAttributesCrc) != std::int64_t{attributes_checksum(scene)})
+            throw Failure("/scene", "its attributes do not match their checksum (corrupt file)");
+    }
+    run.scene = load_scene_text(scene_toml, path + ":/scene_toml");
 
     if (has_child(root, "bed")) run.bed = read_grain_field(root, "bed");
     if (has_child(root, "grains")) run.grains = read_grain_field(root, "grains");
@@ -383,11 +480,9 @@ Diagnostic diagnostic(const std::string& path, const Failure& f)
 /// A one-line reason why `path` is not an HDF5 file at all, or empty if it is one.
 std::string not_hdf5_reason(const std::string& path)
 {
+    if (std::string reason = unreadable_reason(path); !reason.empty())
+        return reason == "is a folder, not a file" ? "is a folder, not a run file" : reason;
     std::error_code ec;
-    const auto status = fs::status(path, ec);
-    if (!fs::exists(status)) return "no such file";
-    if (fs::is_directory(status)) return "is a folder, not a run file";
-    if (!fs::is_regular_file(status)) return "not a regular file";
     if (fs::file_size(path, ec) == 0 && !ec) return "empty file (0 bytes), not a run file";
     const htri_t is_hdf5 = H5Fis_hdf5(path.c_str());
     if (is_hdf5 < 0) {

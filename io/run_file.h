@@ -17,6 +17,11 @@
 //     created_utc     string     ISO 8601, e.g. "2026-03-01T12:00:00Z"
 //     scene_toml      string     the resolved scene (every default filled in), core's to_toml;
 //                                read_run_file revalidates it
+//     scene_toml_crc32 int64     CRC-32 (zlib) of scene_toml's bytes: HDF5 checksums no
+//                                attribute values (variable-length text sits in the global heap)
+//     scene_attributes_crc32     int64, CRC-32 over /scene's attributes in creation order (name,
+//                                type class, count, values as int64 / float64 / text); both are
+//                                checked when present (files written before them have none)
 // /scene                         attributes only: the resolved scene flattened to dotted keys,
 //                                e.g. `impact.alpha_deg` = 60.0, `grains.diameters_m` = [...]
 //                                (for h5dump/h5py users; readers use scene_toml)
@@ -111,10 +116,16 @@ std::string xdmf_path(const std::string& run_path);
 void write_run_file(const std::string& path, const RunFile& run, const WriteOptions& options = {});
 
 /// Reads a run file whole. The stored scene is revalidated through load_scene_text(scene_toml,
-/// path + ":/scene_toml").
+/// path + ":/scene_toml") after its checksums are checked. Every grain field and trajectory is
+/// validated once, here, for every command: radii in (0, 10] m, positions finite and within
+/// +-1e6 m, velocities and angular velocities finite, trajectory times finite and increasing,
+/// the map's geometry finite (cells NaN for no-data, never infinite). No dataset is read whose
+/// shape claims more than its stored chunks can hold, or whose chunks are not all there.
 /// \throws InputError with one line `path: reason` (or `path: /object: reason`) for a missing
-///         file, a file that is not HDF5, truncated or corrupt, of another schema, of a newer
-///         schema version, or missing a required part; HDF5 prints nothing.
+///         file (or a folder, a device, a symbolic link loop), a file that is not HDF5,
+///         truncated or corrupt, of another schema, of a newer schema version, missing a
+///         required part, failing a checksum, or holding values no run produces; HDF5 prints
+///         nothing.
 RunFile read_run_file(const std::string& path);
 
 /// What `cratersim info` prints: provenance, scene essentials, grain counts and times, the

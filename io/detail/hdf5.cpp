@@ -3,6 +3,9 @@
 #include "io/detail/hdf5.h"
 
 #include <algorithm>
+#include <cstdint>
+
+#include <zlib.h>
 
 namespace cratersim::io::detail {
 
@@ -393,6 +396,46 @@ void write_dataset(hid_t parent, const std::string& name, hid_t file_type, hid_t
     if (!dataset.close()) fail_hdf5(object, "cannot write dataset");
 }
 
+namespace {
+
+/// Refuses a dataset whose header claims more values than its stored bytes hold (a damaged shape
+/// would otherwise make the reader allocate without bound) or whose chunks are not all there
+/// (HDF5 would read the missing ones as whatever the fill setting gives).
+void check_storage(hid_t dataset, const std::string& object, std::size_t element_bytes)
+{
+    const std::vector<hsize_t> dims = dims_of(dataset);
+    double claimed = static_cast<double>(element_bytes);
+    for (hsize_t d : dims) claimed *= static_cast<double>(d);
+    if (claimed == 0.0) return;
+    const double stored = static_cast<double>(H5Dget_storage_size(dataset));
+    // Deflate expands at most ~1032:1; anything beyond that cannot come from the stored bytes.
+    if (claimed > 1100.0 * stored + 4096.0)
+        throw Failure(object, "its shape " + shape_text(dims) + " claims " + std::to_string(static_cast<long long>(claimed)) +
+                                  " bytes, more than its " + std::to_string(static_cast<long long>(stored)) +
+                                  " stored bytes can hold (corrupt file)");
+    const Handle dcpl = checked(H5Dget_create_plist(dataset), H5Pclose, object, "cannot read the dataset's layout");
+    if (H5Pget_layout(dcpl) != H5D_CHUNKED) {
+        if (stored < claimed) throw Failure(object, "holds fewer bytes than its shape claims (truncated or corrupt file)");
+        return;
+    }
+    std::vector<hsize_t> chunk(dims.size());
+    if (H5Pget_chunk(dcpl, static_cast<int>(chunk.size()), chunk.data()) != static_cast<int>(chunk.size()))
+        fail_hdf5(object, "cannot read the dataset's chunks");
+    double expected = 1.0;
+    for (std::size_t i = 0; i < dims.size(); ++i) {
+        if (chunk[i] == 0) throw Failure(object, "has chunks of size 0 (corrupt file)");
+        expected *= static_cast<double>((dims[i] + chunk[i] - 1) / chunk[i]);
+    }
+    hsize_t chunks = 0;
+    const Handle space = checked(H5Dget_space(dataset), H5Sclose, object, "cannot read the dataset's shape");
+    if (H5Dget_num_chunks(dataset, space, &chunks) < 0) fail_hdf5(object, "cannot count the dataset's chunks");
+    if (static_cast<double>(chunks) != expected)
+        throw Failure(object, "has " + std::to_string(chunks) + " of its " + std::to_string(static_cast<long long>(expected)) +
+                                  " chunks (truncated or corrupt file)");
+}
+
+}  // namespace
+
 Handle open_numeric_dataset(hid_t parent, const std::string& name)
 {
     const std::string object = child_path(parent, name);
@@ -401,7 +444,45 @@ Handle open_numeric_dataset(hid_t parent, const std::string& name)
     const Handle type = checked(H5Dget_type(dataset), H5Tclose, object, "cannot read the dataset's type");
     const H5T_class_t c = H5Tget_class(type);
     if (c != H5T_INTEGER && c != H5T_FLOAT) throw Failure(object, "does not hold numbers");
+    check_storage(dataset, object, H5Tget_size(type));
     return dataset;
+}
+
+std::uint32_t attributes_checksum(hid_t object)
+{
+    const std::string path = path_of(object);
+    uLong crc = crc32(0L, Z_NULL, 0);
+    const auto add = [&crc](const void* p, std::size_t n) {
+        crc = crc32(crc, static_cast<const Bytef*>(p), static_cast<uInt>(n));
+    };
+    for (const std::string& name : attribute_names(object)) {
+        add(name.c_str(), name.size() + 1);
+        const Handle attribute = open_attribute(object, name);
+        const Handle type = checked(H5Aget_type(attribute), H5Tclose, path, "cannot read " + attribute_text(name));
+        const Handle space = checked(H5Aget_space(attribute), H5Sclose, path, "cannot read " + attribute_text(name));
+        const hssize_t n = H5Sget_simple_extent_npoints(space);
+        if (n < 0 || n > (1 << 24)) throw Failure(path, attribute_text(name) + " has an unreadable size (corrupt file)");
+        const H5T_class_t c = H5Tget_class(type);
+        const char tag = c == H5T_STRING ? 's' : c == H5T_INTEGER ? 'i' : c == H5T_FLOAT ? 'f' : '?';
+        add(&tag, 1);
+        const std::int64_t count = n;
+        add(&count, sizeof count);
+        if (c == H5T_STRING) {
+            for (const std::string& text : read_string_array_attribute(object, name)) add(text.c_str(), text.size() + 1);
+        } else if (c == H5T_INTEGER || c == H5T_FLOAT) {
+            const bool integer = c == H5T_INTEGER;
+            std::vector<std::int64_t> ints(integer ? static_cast<std::size_t>(n) : 0);
+            std::vector<double> reals(integer ? 0 : static_cast<std::size_t>(n));
+            if (n > 0 && H5Aread(attribute, integer ? H5T_NATIVE_INT64 : H5T_NATIVE_DOUBLE,
+                                 integer ? static_cast<void*>(ints.data()) : static_cast<void*>(reals.data())) < 0)
+                fail_hdf5(path, "cannot read " + attribute_text(name));
+            add(integer ? static_cast<const void*>(ints.data()) : static_cast<const void*>(reals.data()),
+                static_cast<std::size_t>(n) * 8);
+        } else {
+            throw Failure(path, attribute_text(name) + " is neither text nor numbers");
+        }
+    }
+    return static_cast<std::uint32_t>(crc);
 }
 
 std::vector<hsize_t> dims_of(hid_t dataset)

@@ -153,7 +153,8 @@ void write_dataset(hid_t parent, const std::string& name, const T* data, const s
     write_dataset(parent, name, Element<T>::file(), Element<T>::memory(), data, dims, compression_level);
 }
 
-/// Opens a numeric dataset; throws Failure if it is missing or does not hold numbers.
+/// Opens a numeric dataset; throws Failure if it is missing, does not hold numbers, or its shape
+/// claims more values than its stored chunks hold (or some chunks are missing).
 Handle open_numeric_dataset(hid_t parent, const std::string& name);
 /// Current dimensions of a dataset.
 std::vector<hsize_t> dims_of(hid_t dataset);
@@ -165,6 +166,10 @@ void read_dataset(hid_t dataset, T* out)
 {
     read_dataset(dataset, Element<T>::memory(), out);
 }
+
+/// CRC-32 over an object's attributes in creation order (name, type class, count, values), as
+/// read back: what the writer stores beside a group whose values have no checksum of their own.
+std::uint32_t attributes_checksum(hid_t object);
 
 /// `4 x 3` for {4, 3}; `a single value` for a scalar.
 std::string shape_text(const std::vector<hsize_t>& dims);

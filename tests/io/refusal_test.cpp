@@ -2,7 +2,9 @@
 // read_run_file refuses damaged and foreign files with one clear line naming the file, and
 // HDF5 prints nothing.
 #include <filesystem>
+#include <cmath>
 #include <fstream>
+#include <limits>
 
 #include <gtest/gtest.h>
 
@@ -151,9 +153,96 @@ TEST(Refusal, InvalidStoredSceneIsRevalidated)
     const std::string key = "alpha_deg = 60.0";
     toml.replace(toml.find(key), key.size(), "alpha_deg = 120.0");
     test::set_root_string_attribute(path, "scene_toml", toml);
+    // Without its checksum (as files written before it existed), the text is revalidated.
+    test::delete_attribute(path, "/", "scene_toml_crc32");
     const std::string message = refusal(path);
     EXPECT_EQ(message.rfind(path + ":/scene_toml:", 0), 0u) << message;
     EXPECT_NE(message.find("impact.alpha_deg = 120"), std::string::npos) << message;
+}
+
+TEST(Refusal, AlteredSceneTextFailsItsChecksum)
+{
+    const TempDir dir;
+    const std::string path = written(dir);
+    // A valid scene, one digit changed: revalidation alone cannot tell.
+    std::string toml = to_toml(test::sample_run().scene);
+    const std::string key = "alpha_deg = 60.0";
+    toml.replace(toml.find(key), key.size(), "alpha_deg = 50.0");
+    test::set_root_string_attribute(path, "scene_toml", toml);
+    EXPECT_EQ(refusal(path), path + ": scene_toml does not match its checksum (corrupt file)");
+}
+
+TEST(Refusal, AlteredSceneAttributeFailsItsChecksum)
+{
+    const TempDir dir;
+    const std::string path = written(dir);
+    test::set_double_attribute(path, "/scene", "impact.alpha_deg", 50.0);
+    EXPECT_EQ(refusal(path), path + ": /scene: its attributes do not match their checksum (corrupt file)");
+}
+
+TEST(Refusal, FilesWithoutTheSceneChecksumsAreRead)
+{
+    const TempDir dir;
+    const std::string path = written(dir);
+    test::delete_attribute(path, "/", "scene_toml_crc32");
+    test::delete_attribute(path, "/", "scene_attributes_crc32");
+    EXPECT_NO_THROW(read_run_file(path));
+}
+
+TEST(Refusal, GrainFieldsAreValidatedWhenRead)
+{
+    const TempDir dir;
+    const std::string path = written(dir);
+    test::set_dataset_element(path, "/grains/radius_m", 3, -1e-3);
+    EXPECT_EQ(refusal(path), path + ": /grains: grain 3 has radius_m = -0.001: allowed (0, 10] m (corrupt file)");
+
+    const std::string nan = written(dir, "nan.h5");
+    test::set_dataset_element(nan, "/bed/position_m", 5 * 3 + 1, std::nan(""));
+    const std::string msg = refusal(nan);
+    EXPECT_EQ(msg.rfind(nan + ": /bed: grain 5 has position_m = (", 0), 0u) << msg;
+    EXPECT_NE(msg.find(", nan, "), std::string::npos) << msg;
+
+    const std::string far = written(dir, "far.h5");
+    test::set_dataset_element(far, "/snapshots/000002/position_m", 0, 1e300);
+    EXPECT_NE(refusal(far).find("beyond +-1e6 m"), std::string::npos);
+
+    const std::string spin = written(dir, "spin.h5");
+    test::set_dataset_element(spin, "/grains/angular_velocity_rad_s", 2, std::numeric_limits<double>::infinity());
+    EXPECT_NE(refusal(spin).find("grain 0 has angular_velocity_rad_s = ("), std::string::npos) << refusal(spin);
+    EXPECT_NE(refusal(spin).find(", inf): not finite (corrupt file)"), std::string::npos) << refusal(spin);
+}
+
+TEST(Refusal, TrajectoriesAndMapsAreValidatedWhenRead)
+{
+    const TempDir dir;
+    const std::string path = written(dir);
+    test::set_dataset_element(path, "/trajectory/position_m", 4 * 3, std::nan(""));
+    EXPECT_NE(refusal(path).find("/trajectory: sample 4 has position_m = (nan"), std::string::npos) << refusal(path);
+
+    const std::string back = written(dir, "back.h5");
+    test::set_dataset_element(back, "/trajectory/time_s", 3, 0.0);
+    EXPECT_EQ(refusal(back), back + ": /trajectory: sample 3 has time_s = 0: times must be finite and increasing (corrupt file)");
+
+    const std::string map = written(dir, "map.h5");
+    test::set_dataset_element(map, "/elevation/elevation_m", 7, -std::numeric_limits<double>::infinity());
+    EXPECT_NE(refusal(map).find("/elevation: cell 7 holds an infinite elevation"), std::string::npos);
+    const std::string cell = written(dir, "cell.h5");
+    test::set_double_attribute(cell, "/elevation", "cell_size_m", std::nan(""));
+    EXPECT_NE(refusal(cell).find("/elevation: cell_size_m = nan"), std::string::npos) << refusal(cell);
+}
+
+TEST(Refusal, AShapeClaimingMoreThanItsStorageIsRefusedBeforeAllocating)
+{
+    const TempDir dir;
+    const std::string path = written(dir);
+    // 1e12 radii (8 TB) and no chunk behind them: the reader must not try to allocate them.
+    test::replace_with_unwritten_dataset(path, "/grains/radius_m", 1'000'000'000'000ull);
+    const std::string msg = refusal(path);
+    EXPECT_EQ(msg.rfind(path + ": /grains/radius_m: its shape 1000000000000 claims 8000000000000 bytes", 0), 0u) << msg;
+    // A few chunks missing: not read as fill values.
+    const std::string few = written(dir, "few.h5");
+    test::replace_with_unwritten_dataset(few, "/grains/radius_m", 50);
+    EXPECT_EQ(refusal(few), few + ": /grains/radius_m: has 0 of its 1 chunks (truncated or corrupt file)");
 }
 
 }  // namespace

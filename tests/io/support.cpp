@@ -2,6 +2,7 @@
 // Scratch folders, sample runs and raw HDF5 edits for the io tests.
 #include "tests/io/support.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -143,6 +144,72 @@ void delete_object(const std::string& path, const std::string& object)
 {
     const hid_t file = check(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), "open");
     check(H5Ldelete(file, object.c_str(), H5P_DEFAULT), "delete");
+    check(H5Fclose(file), "close");
+}
+
+void set_double_attribute(const std::string& path, const std::string& object, const std::string& name, double value)
+{
+    // Deleted and created again (HDF5 1.10 cannot rewrite an attribute kept in dense storage).
+    const hid_t fapl = check(H5Pcreate(H5P_FILE_ACCESS), "file properties");
+    check(H5Pset_libver_bounds(fapl, H5F_LIBVER_V18, H5F_LIBVER_V18), "libver");
+    const hid_t file = check(H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl), "open");
+    const hid_t group = check(H5Oopen(file, object.c_str(), H5P_DEFAULT), "open object");
+    check(H5Adelete(group, name.c_str()), "delete attribute");
+    const hid_t space = check(H5Screate(H5S_SCALAR), "dataspace");
+    const hid_t attribute = check(H5Acreate2(group, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT),
+                                  "create attribute");
+    check(H5Awrite(attribute, H5T_NATIVE_DOUBLE, &value), "write attribute");
+    H5Aclose(attribute);
+    H5Sclose(space);
+    H5Oclose(group);
+    H5Pclose(fapl);
+    check(H5Fclose(file), "close");
+}
+
+void set_dataset_element(const std::string& path, const std::string& dataset, std::uint64_t index, double value)
+{
+    const hid_t file = check(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), "open");
+    const hid_t d = check(H5Dopen2(file, dataset.c_str(), H5P_DEFAULT), "open dataset");
+    const hid_t space = check(H5Dget_space(d), "dataspace");
+    const int rank = H5Sget_simple_extent_ndims(space);
+    hsize_t dims[8] = {};
+    H5Sget_simple_extent_dims(space, dims, nullptr);
+    hsize_t start[8] = {}, count[8] = {};
+    hsize_t rest = index;
+    for (int i = rank - 1; i >= 0; --i) {
+        start[i] = rest % dims[i];
+        rest /= dims[i];
+        count[i] = 1;
+    }
+    check(H5Sselect_hyperslab(space, H5S_SELECT_SET, start, nullptr, count, nullptr), "select");
+    const hsize_t one = 1;
+    const hid_t memory = check(H5Screate_simple(1, &one, nullptr), "memory space");
+    check(H5Dwrite(d, H5T_NATIVE_DOUBLE, memory, space, H5P_DEFAULT, &value), "write element");
+    H5Sclose(memory);
+    H5Sclose(space);
+    H5Dclose(d);
+    check(H5Fclose(file), "close");
+}
+
+void replace_with_unwritten_dataset(const std::string& path, const std::string& dataset, std::uint64_t rows)
+{
+    const hid_t file = check(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), "open");
+    check(H5Ldelete(file, dataset.c_str(), H5P_DEFAULT), "delete");
+    const hsize_t dims = rows, chunk = std::min<hsize_t>(1024, rows);
+    const hid_t space = check(H5Screate_simple(1, &dims, nullptr), "dataspace");
+    const hid_t dcpl = check(H5Pcreate(H5P_DATASET_CREATE), "properties");
+    check(H5Pset_chunk(dcpl, 1, &chunk), "chunk");
+    const hid_t d = check(H5Dcreate2(file, dataset.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), "create");
+    H5Dclose(d);
+    H5Pclose(dcpl);
+    H5Sclose(space);
+    check(H5Fclose(file), "close");
+}
+
+void delete_attribute(const std::string& path, const std::string& object, const std::string& name)
+{
+    const hid_t file = check(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), "open");
+    check(H5Adelete_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT), "delete attribute");
     check(H5Fclose(file), "close");
 }
 

@@ -29,6 +29,15 @@ void create_plain_hdf5(const std::string& path);
 void set_root_int_attribute(const std::string& path, const std::string& name, std::int64_t value);
 void set_root_string_attribute(const std::string& path, const std::string& name, const std::string& value);
 void delete_object(const std::string& path, const std::string& object);
+/// Replaces an existing attribute by a double (it moves to the end of the creation order).
+void set_double_attribute(const std::string& path, const std::string& object, const std::string& name, double value);
+/// Overwrites element `index` (row-major) of a numeric dataset, as an editing tool would (chunk
+/// checksums recomputed).
+void set_dataset_element(const std::string& path, const std::string& dataset, std::uint64_t index, double value);
+/// Replaces a dataset by a chunked one of `rows` values of which no chunk was ever written (as a
+/// damaged shape would claim).
+void replace_with_unwritten_dataset(const std::string& path, const std::string& dataset, std::uint64_t rows);
+void delete_attribute(const std::string& path, const std::string& object, const std::string& name);
 
 /// Raw HDF5 queries: a double attribute on the object at `object`, and the storage of a dataset.
 double read_double_attribute_raw(const std::string& path, const std::string& object, const std::string& name);
