@@ -1,12 +1,12 @@
 // SPDX-License-Identifier: MIT
 // `cratersim morphology-report`: the shape classifier's stability table on analytic craters.
 #include <cstdio>
-#include <fstream>
 #include <memory>
 #include <string>
 
 #include "app/command.h"
 #include "core/errors.h"
+#include "core/output_file.h"
 #include "morphology/stability.h"
 
 namespace cratersim::app {
@@ -25,12 +25,9 @@ int morphology_report(const ReportOptions& o)
     morphology::StabilityOptions so;
     so.variants = o.variants;
     so.seed = o.seed;
+    if (!o.csv_path.empty()) check_output_file(o.csv_path, "--out");  // before the work
     const auto rows = morphology::run_stability(so);
-    if (!o.csv_path.empty()) {
-        std::ofstream out(o.csv_path);
-        out << morphology::stability_csv(rows);
-        if (!out) throw IoError("cannot write " + o.csv_path);
-    }
+    if (!o.csv_path.empty()) write_text_atomically(o.csv_path, morphology::stability_csv(rows));
     if (o.json) {
         std::printf("%s\n", morphology::stability_report(rows).to_json().c_str());
         return 0;

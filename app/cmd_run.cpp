@@ -19,6 +19,7 @@
 #include "core/errors.h"
 #include "core/format.h"
 #include "core/log.h"
+#include "core/output_file.h"
 #include "core/report.h"
 #include "core/scene.h"
 #include "core/version.h"
@@ -176,6 +177,7 @@ int run(const RunOptions& o)
         if (!folder.empty() && !fs::is_directory(folder))
             throw InputError("--out " + out + ": folder " + folder.string() + " does not exist");
         if (fs::is_directory(out)) throw InputError("--out " + out + ": is a folder; give a file name (RUN.h5)");
+        check_output_file(out, "--out");  // also: not read-only, a writable folder (before the run)
     }
     const std::string ckpt = checkpoint_path(out);
     std::optional<Checkpoint> resume_from;

@@ -13,6 +13,7 @@
 #include "app/command.h"
 #include "core/errors.h"
 #include "core/log.h"
+#include "core/output_file.h"
 #include "core/version.h"
 
 namespace {
@@ -47,6 +48,8 @@ int main(int argc, char** argv)
 {
     using namespace cratersim;
     prefer_passive_openmp_wait(argv);
+    // Temporaries being written are removed if the process is interrupted (SIGINT, SIGTERM).
+    install_interrupt_cleanup();
     CLI::App cli{"cratersim: impact cratering in granular media (DEM, crater morphology, rendering).\n"
                  "Without a subcommand, runs the main job on the embedded default scene.",
                  "cratersim"};
@@ -71,8 +74,8 @@ int main(int argc, char** argv)
     } catch (const CLI::Success& e) {  // --help, --version
         return cli.exit(e);
     } catch (const CLI::ParseError& e) {
-        print_error(e.what());
-        std::fprintf(stderr, "Run 'cratersim --help' for usage.\n");
+        // One line: the problem, then where the usage is.
+        print_error(std::string(e.what()) + " (see 'cratersim --help')");
         return kExitBadInput;
     }
     if (verbose) set_log_level(LogLevel::Debug);

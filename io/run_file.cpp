@@ -507,10 +507,11 @@ void write_run_file(const std::string& path, const RunFile& run, const WriteOpti
                       " is outside 0 to 9");
     const QuietErrors quiet;
     try {
+        // Through a symbolic link, the file it names is replaced and the sidecar goes beside it.
         AtomicFile h5(path);
         write_hdf5(h5.temp_path(), run, options);
-        AtomicFile xmf(xdmf_path(path));
-        write_text_file(xmf.temp_path(), xdmf_document(run, fs::path(path).filename().string()));
+        AtomicFile xmf(xdmf_path(h5.final_path()));
+        write_text_file(xmf.temp_path(), xdmf_document(run, fs::path(h5.final_path()).filename().string()));
         // The run file first: a crash between the two renames leaves a complete run file with
         // a stale or missing sidecar, never a sidecar that describes a file not there.
         h5.commit();
@@ -519,6 +520,8 @@ void write_run_file(const std::string& path, const RunFile& run, const WriteOpti
         throw IoError(diagnostic(path, f).to_string());
     } catch (const IoError& e) {
         throw IoError(path + ": " + e.what());
+    } catch (const InputError& e) {  // a symbolic link loop
+        throw IoError(e.what());
     }
 }
 

@@ -109,10 +109,13 @@ std::string xdmf_path(const std::string& run_path);
 /// temporary name in the same folder (`NAME.tmp-PID`), flushed to disk, then renamed over the
 /// final name: a crash never leaves a file that looks finished, and an existing file stays intact
 /// until the new one is complete. The run file is renamed first; the sidecar names it by its
-/// relative file name, so the pair can be moved together.
+/// relative file name, so the pair can be moved together. A symbolic link at `path` is followed:
+/// the file it names is replaced (its permission bits kept) and the sidecar goes beside it. The
+/// temporaries are removed on SIGINT, SIGTERM and SIGHUP (core/output_file.h), and those a killed
+/// process left beside `path` are removed by the next write.
 /// \throws IoError naming `path` on any failure (inconsistent sizes or duplicate keys in `run`,
-///         disk full, no permission); temporary files are removed. Should only the sidecar's
-///         final rename fail, the run file is already in place.
+///         disk full, no permission, a read-only file in the way); temporary files are removed.
+///         Should only the sidecar's final rename fail, the run file is already in place.
 void write_run_file(const std::string& path, const RunFile& run, const WriteOptions& options = {});
 
 /// Reads a run file whole. The stored scene is revalidated through load_scene_text(scene_toml,

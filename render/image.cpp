@@ -13,6 +13,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/errors.h"
+#include "core/output_file.h"
 
 namespace cratersim::render {
 
@@ -45,22 +46,20 @@ void write_png(const std::string& path, const Image& image)
     cv::Mat rgb(image.height, image.width, CV_8UC3, const_cast<std::uint8_t*>(image.rgb.data()));
     cv::Mat bgr;
     cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-    const std::string tmp = path + ".tmp-" + std::to_string(::getpid()) + ".png";
+    std::vector<std::uint8_t> png;
     bool ok = false;
     try {
-        ok = cv::imwrite(tmp, bgr);
-    } catch (const cv::Exception&) {
-        ok = false;
+        ok = cv::imencode(".png", bgr, png);
+    } catch (const cv::Exception& e) {
+        throw IoError("cannot encode PNG '" + path + "': " + e.what());
     }
-    std::error_code ec;
-    if (!ok) {
-        std::filesystem::remove(tmp, ec);
-        throw IoError("cannot write PNG '" + path + "'");
-    }
-    std::filesystem::rename(tmp, path, ec);
-    if (ec) {
-        std::filesystem::remove(tmp, ec);
-        throw IoError("cannot write PNG '" + path + "': " + ec.message());
+    if (!ok) throw IoError("cannot encode PNG '" + path + "'");
+    // Through a temporary beside it (removed on interruption), links followed, mode kept; the
+    // error names the system's reason.
+    try {
+        write_text_atomically(path, std::string(png.begin(), png.end()));
+    } catch (const InputError& e) {  // a symbolic link loop
+        throw IoError("cannot write PNG '" + path + "': " + e.what());
     }
 }
 

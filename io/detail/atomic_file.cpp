@@ -33,23 +33,30 @@ int sync_path(const std::string& path, int flags)
 
 }  // namespace
 
-AtomicFile::AtomicFile(std::string final_path)
-    : final_path_(std::move(final_path)), temp_path_(final_path_ + ".tmp-" + std::to_string(::getpid()))
+namespace {
+std::string prepared(const std::string& final_path)
 {
+    std::string target = resolve_links(final_path);
+    remove_stale_temporaries(target);
+    return target;
 }
+}  // namespace
 
-AtomicFile::~AtomicFile()
+AtomicFile::AtomicFile(const std::string& final_path)
+    : final_path_(prepared(final_path)), temp_(temporary_path(final_path_))
 {
-    if (!committed_) std::remove(temp_path_.c_str());
 }
 
 void AtomicFile::commit()
 {
-    if (const int error = sync_path(temp_path_, O_RDONLY))
-        throw IoError("cannot flush " + temp_path_ + " to disk: " + errno_text(error));
-    if (std::rename(temp_path_.c_str(), final_path_.c_str()) != 0)
-        throw IoError("cannot rename " + temp_path_ + " to " + final_path_ + ": " + errno_text(errno));
-    committed_ = true;
+    if (is_read_only(final_path_))
+        throw IoError(final_path_ + " is read-only: not replaced");
+    if (const int error = sync_path(temp_path(), O_RDONLY))
+        throw IoError("cannot flush " + temp_path() + " to disk: " + errno_text(error));
+    copy_mode(final_path_, temp_path());
+    if (std::rename(temp_path().c_str(), final_path_.c_str()) != 0)
+        throw IoError("cannot rename " + temp_path() + " to " + final_path_ + ": " + errno_text(errno));
+    temp_.release();
     // Makes the rename itself durable; the file is complete either way, so a failure is not fatal.
     const std::string folder = std::filesystem::path(final_path_).parent_path().string();
     sync_path(folder.empty() ? "." : folder, O_RDONLY | O_DIRECTORY);
