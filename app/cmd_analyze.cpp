@@ -1,23 +1,30 @@
 // SPDX-License-Identifier: MIT
 // `cratersim analyze`: elevation map, crater metrics and shape class of a run or an external DEM.
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <optional>
 #include <string>
 
 #include "app/command.h"
 #include "app/run_analysis.h"
+#include "app/validators.h"
 #include "core/errors.h"
+#include "core/log.h"
+#include "core/output_file.h"
 #include "core/report.h"
+#include "io/run_file.h"
 #include "morphology/analyze.h"
 #include "morphology/dem_io.h"
-#include "io/run_file.h"
 
 namespace cratersim::app {
 
 namespace {
+
+namespace fs = std::filesystem;
 
 struct AnalyzeOptions {
     std::string run_path;  // RUN.h5
@@ -26,23 +33,86 @@ struct AnalyzeOptions {
     double z_offset_m = 0.0;
     double grain_diameter_m = 0.0;
     double threshold_m = 0.0;
+    double max_cells = static_cast<double>(morphology::kDefaultMaxDemCells);
     std::string out_dir;
     bool json = false;
 };
 
+constexpr const char* kOutputs[] = {"elevation.tif", "elevation_16bit.png", "elevation_color.png", "analysis.json"};
+
+/// Refuses, before any work, an --out-dir that could not be made or written: a file in its
+/// place, or no writable folder to create it in.
+void check_out_dir(const std::string& dir)
+{
+    if (dir.empty()) throw InputError("--out-dir: empty folder name");
+    fs::path p = resolve_links(dir);
+    std::error_code ec;
+    const fs::file_status st = fs::status(p, ec);
+    if (fs::exists(st)) {
+        if (!fs::is_directory(st)) throw InputError("--out-dir " + dir + ": exists and is not a folder");
+        if (::access(p.c_str(), W_OK | X_OK) != 0) throw InputError("--out-dir " + dir + ": folder is not writable");
+        for (const char* name : kOutputs) check_output_file((p / name).string(), "--out-dir " + dir + ":");
+        return;
+    }
+    // To be created: the nearest existing ancestor must be a writable folder.
+    fs::path up = p.parent_path();
+    while (!up.empty() && !fs::exists(fs::symlink_status(up, ec))) up = up.parent_path();
+    const fs::path base = up.empty() ? fs::path(".") : up;
+    if (!fs::is_directory(base, ec))
+        throw InputError("--out-dir " + dir + ": " + base.string() + " is not a folder");
+    if (::access(base.c_str(), W_OK | X_OK) != 0)
+        throw InputError("--out-dir " + dir + ": cannot create it: " + base.string() + " is not writable");
+}
+
+/// The four outputs, written into a temporary folder first and moved into `dir` only when all
+/// are complete: a failure leaves `dir` as it was.
 void write_outputs(const morphology::CraterAnalysis& a, const Report& report, const std::string& dir)
 {
-    namespace fs = std::filesystem;
+    const fs::path final = resolve_links(dir);
     std::error_code ec;
-    fs::create_directories(dir, ec);
-    if (ec) throw IoError("cannot create " + dir + ": " + ec.message());
-    const fs::path d(dir);
-    morphology::write_geotiff(a.map, (d / "elevation.tif").string());
-    morphology::write_png16(a.map, (d / "elevation_16bit.png").string());
-    morphology::write_color_png(a.map, (d / "elevation_color.png").string(), a.crater.outline);
-    std::ofstream json(d / "analysis.json");
-    json << report.to_json();
-    if (!json) throw IoError("cannot write " + (d / "analysis.json").string());
+    const bool existed = fs::is_directory(final, ec);
+    // Inside the folder when it exists (renames stay on its file system), else beside it.
+    const fs::path staging_name = existed ? final / ".cratersim" : final;
+    remove_stale_temporaries(staging_name.string());
+    if (!existed && final.has_parent_path()) {
+        fs::create_directories(final.parent_path(), ec);
+        if (ec) throw IoError("cannot create " + final.parent_path().string() + ": " + ec.message());
+    }
+    Temporary staging(temporary_path(staging_name.string()), true);
+    if (!fs::create_directory(staging.path(), ec) || ec)
+        throw IoError("cannot create " + staging.path() + ": " + (ec ? ec.message() : "it exists"));
+    const fs::path s(staging.path());
+    for (const char* name : kOutputs) staging.add_file((s / name).string());
+    morphology::write_geotiff(a.map, (s / "elevation.tif").string());
+    morphology::write_png16(a.map, (s / "elevation_16bit.png").string());
+    morphology::write_color_png(a.map, (s / "elevation_color.png").string(), a.crater.outline);
+    write_text_atomically((s / "analysis.json").string(), report.to_json());
+    if (existed) {
+        for (const char* name : kOutputs) {
+            const fs::path target = final / name;
+            copy_mode(target.string(), (s / name).string());
+            fs::rename(s / name, target, ec);
+            if (ec) throw IoError("cannot move " + (s / name).string() + " to " + target.string() + ": " + ec.message());
+        }
+    } else {
+        fs::rename(s, final, ec);
+        if (ec) throw IoError("cannot move " + s.string() + " to " + final.string() + ": " + ec.message());
+        staging.release();
+    }
+}
+
+/// A run file that analyze may rewrite: writable, in a writable folder, its sidecar too.
+void check_rewritable(const std::string& run_path)
+{
+    // Missing, foreign or damaged files are refused by read_run_file with their reason.
+    if (::access(run_path.c_str(), F_OK) != 0) return;
+    check_output_file(run_path, "");
+    const std::string real = resolve_links(run_path);
+    check_output_file(xdmf_path(real), "");
+    struct stat st {};
+    if (::stat(real.c_str(), &st) == 0 && st.st_nlink > 1)
+        log_warn("analyze: " + run_path + " has " + std::to_string(st.st_nlink) +
+                 " hard links: the rewritten file takes this name only; the other names keep the file as it was");
 }
 
 int analyze(const AnalyzeOptions& o)
@@ -58,6 +128,8 @@ int analyze(const AnalyzeOptions& o)
         if (o.pixel_size_m || o.z_scale_m)
             throw InputError("analyze: --pixel-size and --z-scale apply to --dem only (a run file's grid is set by "
                              "the grains)");
+        check_rewritable(o.run_path);
+        if (!o.out_dir.empty()) check_out_dir(o.out_dir);
         RunFile run = read_run_file(o.run_path);
         const morphology::CraterAnalysis a = analyze_run(run, o.run_path, ao);
         Report report = morphology::analysis_report(a);
@@ -71,10 +143,12 @@ int analyze(const AnalyzeOptions& o)
         return 0;
     }
 
+    if (!o.out_dir.empty()) check_out_dir(o.out_dir);
     morphology::DemReadOptions read;
     read.pixel_size_m = o.pixel_size_m;
-    read.png_scale_m = o.z_scale_m;
-    read.png_offset_m = o.z_offset_m;
+    read.z_scale_m = o.z_scale_m;
+    read.z_offset_m = o.z_offset_m;
+    read.max_cells = static_cast<std::uint64_t>(o.max_cells);
     const morphology::CraterAnalysis a = morphology::analyze(morphology::read_dem(o.dem_path, read), ao);
 
     Report report = morphology::analysis_report(a);
@@ -93,19 +167,31 @@ void add_analyze_command(CLI::App& cli, Registry& registry)
         "analyze", "Elevation map, crater region, metrics (area, perimeter, D_eq, L_x, L_z, depth, volume, rim, "
                    "ellipse, width profile) and shape class of a run file or an external elevation map");
     sub->add_option("run", o->run_path, "Run file (HDF5): the map, metrics and class are written back into it");
-    sub->add_option("--dem", o->dem_path, "External elevation map: GeoTIFF (or any GDAL raster) or 16-bit PNG")
-        ->check(CLI::ExistingFile);
-    sub->add_option("--pixel-size", o->pixel_size_m, "Pixel size, m (overrides the file's)")->check(CLI::PositiveNumber);
-    sub->add_option("--z-scale", o->z_scale_m, "PNG without metadata: elevation per count, m")->check(CLI::PositiveNumber);
-    sub->add_option("--z-offset", o->z_offset_m, "PNG without metadata: elevation of count 0, m");
+    sub->add_option("--dem", o->dem_path,
+                    "External elevation map: GeoTIFF (or any GDAL raster) or 16-bit PNG; 8-bit images need --z-scale")
+        ->check(readable_file());
+    sub->add_option("--pixel-size", o->pixel_size_m, "Pixel size, m (overrides the file's)")
+        ->check(finite_in(1e-9, 1e5, "m"));
+    CLI::Option* z_scale =
+        sub->add_option("--z-scale", o->z_scale_m,
+                        "Elevation per count, m (any raster; replaces the file's scale; required for 8-bit images "
+                        "and PNGs without our metadata)")
+            ->check(finite_in(1e-12, 1e4, "m"));
+    sub->add_option("--z-offset", o->z_offset_m, "With --z-scale: elevation of count 0, m")
+        ->check(finite_in(-1e7, 1e7, "m"))
+        ->needs(z_scale);
     sub->add_option("--grain-diameter", o->grain_diameter_m,
                     "Mean grain diameter d, m (sets the depth threshold d/2, the closing disk d and the minimum "
                     "area pi d^2); default: unknown, thresholds from the far-field roughness")
-        ->check(CLI::PositiveNumber);
+        ->check(finite_in(1e-9, 100.0, "m"));
     sub->add_option("--threshold", o->threshold_m, "Depth below the undisturbed level that defines the crater, m")
-        ->check(CLI::PositiveNumber);
-    sub->add_option("--impact-x", o->impact_x_m, "Impact point x, m (default: map centre)");
-    sub->add_option("--impact-z", o->impact_z_m, "Impact point z, m (default: map centre)");
+        ->check(finite_in(1e-12, 1e4, "m"));
+    sub->add_option("--impact-x", o->impact_x_m, "Impact point x, m (default: map centre)")->check(finite_in(-1e12, 1e12, "m"));
+    sub->add_option("--impact-z", o->impact_z_m, "Impact point z, m (default: map centre)")->check(finite_in(-1e12, 1e12, "m"));
+    sub->add_option("--max-cells", o->max_cells,
+                    "Largest external raster read, cells (rows x cols; about 35 bytes each in the analysis)")
+        ->check(finite_in(1.0, 1e10, "cells"))
+        ->capture_default_str();
     sub->add_option("--out-dir", o->out_dir,
                     "Write elevation.tif, elevation_16bit.png, elevation_color.png and analysis.json here");
     sub->add_flag("--json", o->json, "Print one JSON object on stdout");

@@ -9,6 +9,7 @@
 
 #include "app/bed_cache.h"
 #include "app/command.h"
+#include "app/validators.h"
 #include "core/format.h"
 #include "core/log.h"
 #include "core/report.h"
@@ -111,12 +112,13 @@ void add_bed_command(CLI::App& cli, Registry& registry)
     CLI::App* sub = cli.add_subcommand(
         "bed", "Prepare the scene's granular bed (paper, section II: random insertion, settling under a "
                "calibrated friction, flat cut, relaxation) or reuse the cached one; report phi and the grain count");
-    sub->add_option("scene", o->scene_path, "Scene file (TOML)")->required()->check(CLI::ExistingFile);
+    sub->add_option("scene", o->scene_path, "Scene file (TOML)")->required()->check(readable_file());
     sub->add_flag("--json", o->json, "Print one JSON object on stdout");
     sub->add_option("--cache-dir", o->cache_dir,
                     "Bed cache folder (default: $CRATERSIM_BED_CACHE, else $XDG_CACHE_HOME/cratersim/beds, "
                     "else ~/.cache/cratersim/beds)");
-    sub->add_option("--threads", o->threads, "OpenMP threads (0: all); the bed does not depend on it");
+    sub->add_option("--threads", o->threads, "OpenMP threads (0: all); the bed does not depend on it")
+        ->check(CLI::Range(0, 1024));
     registry.push_back({sub, [o] { return bed(*o); }});
 }
 

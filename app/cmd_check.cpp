@@ -5,6 +5,7 @@
 #include <string>
 
 #include "app/command.h"
+#include "app/validators.h"
 #include "core/capacity.h"
 #include "core/report.h"
 #include "core/scene.h"
@@ -57,7 +58,7 @@ void add_check_command(CLI::App& cli, Registry& registry)
         "check", "Resolve a scene against the paper's defaults, validate it, and print it with its "
                  "derived numbers (Fr, nu, Rayleigh time, dt/T_R, grain count, Uehara crater size)");
     sub->add_option("scene", o->scene_path, "Scene file (TOML); default: the embedded default scene")
-        ->check(CLI::ExistingFile);
+        ->check(readable_file());
     sub->add_flag("--json", o->json, "Print one JSON object on stdout");
     registry.push_back({sub, [o] { return check(*o); }});
 }

@@ -14,6 +14,7 @@
 
 #include "app/bed_cache.h"
 #include "app/command.h"
+#include "app/validators.h"
 #include "app/run_analysis.h"
 #include "app/run_views.h"
 #include "core/errors.h"
@@ -406,15 +407,16 @@ void add_run_command(CLI::App& cli, Registry& registry)
         "run", "The main job: prepare (or reuse) the scene's bed, launch the projectile, run the impact to rest, "
                "classify the projectile's fate and the crater, render the standard views; one run file");
     sub->add_option("scene", o->scene_path, "Scene file (TOML); default: the embedded default scene")
-        ->check(CLI::ExistingFile);
+        ->check(readable_file());
     sub->add_option("--out", o->out, "Run file to write (default: the scene's output.path)");
     sub->add_flag("--json", o->json, "Print the closing summary as one JSON object on stdout");
     sub->add_flag("--resume", o->resume, "Continue an interrupted run from RUN.h5.checkpoint (bit for bit)");
     sub->add_option("--cache-dir", o->cache_dir, "Bed cache folder (default: $CRATERSIM_BED_CACHE, else ~/.cache/cratersim/beds)");
-    sub->add_option("--threads", o->threads, "OpenMP threads (0: all); results do not depend on it");
+    sub->add_option("--threads", o->threads, "OpenMP threads (0: all); results do not depend on it")
+        ->check(CLI::Range(0, 1024));
     sub->add_option("--checkpoint-every", o->checkpoint_every_s,
                     "Wall-clock seconds between checkpoints (default: the scene's run.checkpoint_interval_s; 0: none)")
-        ->check(CLI::NonNegativeNumber);
+        ->check(finite_in(0.0, 1e9, "s"));
     sub->add_flag("--no-render", o->no_render, "Skip the PNG views");
     registry.push_back({sub, [o] { return run(*o); }});
 }

@@ -2,6 +2,8 @@
 // Morphology of a run file: which grains, which impact point.
 #include "app/run_analysis.h"
 
+#include <algorithm>
+
 #include "core/errors.h"
 
 namespace cratersim::app {
@@ -25,13 +27,39 @@ morphology::PlanePoint impact_point(const RunFile& run)
     return {run.scene.impact.point_m[0], run.scene.impact.point_m[1]};
 }
 
+std::optional<std::array<double, 4>> clipped_window(const RunFile& run, const GrainField& g)
+{
+    const double radius = 0.5 * run.scene.bed.diameter_m;
+    if (g.size() == 0 || !(radius > 0.0)) return std::nullopt;
+    const auto& p = g.position_m;
+    const auto& r = g.radius_m;
+    std::array<double, 4> e{(p.row(0).transpose() - r).minCoeff(), (p.row(0).transpose() + r).maxCoeff(),
+                            (p.row(2).transpose() - r).minCoeff(), (p.row(2).transpose() + r).maxCoeff()};
+    const double limit = 1.1 * radius + 4.0 * r.maxCoeff();
+    if (e[0] >= -limit && e[1] <= limit && e[2] >= -limit && e[3] <= limit) return std::nullopt;
+    e = {std::max(e[0], -limit), std::min(e[1], limit), std::max(e[2], -limit), std::min(e[3], limit)};
+    if (!(e[1] > e[0]) || !(e[3] > e[2])) return std::nullopt;  // every grain outside: leave it to the callers
+    return e;
+}
+
 morphology::CraterAnalysis analyze_run(const RunFile& run, const std::string& path, morphology::AnalysisOptions options)
 {
     const morphology::PlanePoint p = impact_point(run);
     if (!options.crater.impact_point) options.crater.impact_point = p;
     if (!options.reference.centre) options.reference.centre = p;
     if (options.crater.grain_diameter_m <= 0.0) options.crater.grain_diameter_m = run.scene.grains.mean_diameter_m();
-    return morphology::analyze(final_grain_field(run, path), options);
+    const GrainField& grains = final_grain_field(run, path);
+    if (const auto w = clipped_window(run, grains); w && !options.raster.x_min_m) {
+        options.raster.x_min_m = (*w)[0];
+        options.raster.x_max_m = (*w)[1];
+        options.raster.z_min_m = (*w)[2];
+        options.raster.z_max_m = (*w)[3];
+    }
+    try {
+        return morphology::analyze(grains, options);
+    } catch (const InputError& e) {
+        throw InputError(path + ": " + e.what());
+    }
 }
 
 }  // namespace cratersim::app

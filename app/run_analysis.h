@@ -2,6 +2,9 @@
 // Reading a run file for analysis and views, shared by `analyze` and `render`.
 #pragma once
 
+#include <array>
+#include <optional>
+
 #include "io/run_file.h"
 #include "morphology/analyze.h"
 
@@ -14,6 +17,12 @@ const GrainField& final_grain_field(const RunFile& run, const std::string& path)
 /// Where the projectile first touched the undisturbed surface (x, z): the first trajectory
 /// sample whose lowest point reaches y = 0; without a trajectory, the scene's impact point.
 morphology::PlanePoint impact_point(const RunFile& run);
+
+/// Horizontal window {x_min, x_max, z_min, z_max} (m) of the grains' extent (centres +- r)
+/// clipped to the container and a margin (10 % of its radius plus two grain diameters), or
+/// nothing when no grain lies outside that: a grain thrown far away must not stretch the map or
+/// the view (and, stretched enough, make it too large to compute).
+std::optional<std::array<double, 4>> clipped_window(const RunFile& run, const GrainField& grains);
 
 /// Runs the morphology pipeline on the run's grains, centred on its impact point.
 morphology::CraterAnalysis analyze_run(const RunFile& run, const std::string& path,

@@ -124,8 +124,10 @@ WidthProfile width_profile(const detail::Polygon& outline, const detail::Polygon
 
 }  // namespace
 
-CraterMeasurement measure_crater(const ElevationMap& map, const CraterOptions& options)
+CraterMeasurement measure_crater(const ElevationMap& input, const CraterOptions& options)
 {
+    // Narrow data gaps (stripes, dropouts) are filled: they must not cut the crater apart.
+    const ElevationMap map = detail::fill_small_gaps(input);
     CraterMeasurement out;
     const int rows = map.rows, cols = map.cols;
     if (rows <= 0 || cols <= 0 || map.elevation_m.size() != static_cast<std::size_t>(rows) * cols ||

@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <array>
+#include <climits>
 #include <cmath>
+#include <cstdlib>
 #include <cstdint>
 #include <fstream>
 #include <iterator>
@@ -19,6 +21,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/errors.h"
+#include "core/input_file.h"
 #include "morphology/detail/stats.h"
 #include "morphology/detail/text.h"
 
@@ -52,15 +55,92 @@ void check_map(const ElevationMap& map)
         throw InputError("elevation map is empty or malformed: " + to_string(map));
 }
 
+// Plausible numbers of an elevation map (checked on every value a file or flag supplies).
+constexpr double kMinCell = 1e-9, kMaxCell = 1e5;  // m: a nanometre to 100 km
+constexpr double kMaxAbsCoordinate = 1e12;         // m: origins, offsets and the reference level
+constexpr double kMaxAbsElevation = 1e7;           // m: larger is an undeclared no-data value
+
+[[noreturn]] void refuse(const std::string& path, const std::string& reason)
+{
+    throw InputError(std::vector<Diagnostic>{Diagnostic{path, 0, "", reason}});
+}
+
+void check_number(const std::string& path, const char* what, double v, double lo, double hi, const char* unit)
+{
+    if (!std::isfinite(v) || v < lo || v > hi)
+        refuse(path, detail::sformat("%s = %g %s: not plausible (allowed [%g, %g] %s)", what, v, unit, lo, hi, unit));
+}
+
+// Refuses an empty raster or one larger than the limit, from its header alone.
+void check_size(const std::string& path, long long rows, long long cols, std::uint64_t max_cells)
+{
+    if (rows <= 0 || cols <= 0) refuse(path, detail::sformat("has no pixels (%lld x %lld)", rows, cols));
+    const double cells = static_cast<double>(rows) * static_cast<double>(cols);
+    if (cells > static_cast<double>(max_cells) || rows > INT_MAX || cols > INT_MAX)
+        refuse(path, detail::sformat("%lld x %lld pixels (%.3g cells): larger than the %.3g cells read "
+                                     "(--max-cells N raises the limit; about 35 bytes a cell are needed)",
+                                     rows, cols, cells, static_cast<double>(max_cells)));
+}
+
+// One elevation as stored: NaN stays no-data, anything else must be a plausible elevation.
+float checked_elevation(const std::string& path, double v, long long file_row, long long file_col)
+{
+    if (std::isnan(v)) return nan_f();
+    if (!(std::abs(v) <= kMaxAbsElevation))
+        refuse(path, detail::sformat("pixel (row %lld, column %lld) holds %g m: not a plausible elevation (allowed "
+                                     "+-%g m; a no-data value the file does not declare?)",
+                                     file_row, file_col, v, kMaxAbsElevation));
+    return static_cast<float>(v);
+}
+
+// Pixel size from the options (which win) or the file; then checks the map's geometry.
 void set_pixel_size(ElevationMap& map, const DemReadOptions& o, bool from_file, const std::string& path)
 {
     if (o.pixel_size_m) {
-        if (!(*o.pixel_size_m > 0)) throw InputError("pixel size must be positive");
+        check_number(path, "pixel size (--pixel-size)", *o.pixel_size_m, kMinCell, kMaxCell, "m");
         map.cell_size_m = *o.pixel_size_m;
         map.origin_x_m = map.origin_z_m = 0.0;
     } else if (!from_file) {
-        throw InputError(path + ": the file gives no pixel size; pass it (--pixel-size M)");
+        refuse(path, "the file gives no pixel size; pass it (--pixel-size M)");
     }
+    check_number(path, "pixel size", map.cell_size_m, kMinCell, kMaxCell, "m");
+    check_number(path, "origin x", map.origin_x_m, -kMaxAbsCoordinate, kMaxAbsCoordinate, "m");
+    check_number(path, "origin z", map.origin_z_m, -kMaxAbsCoordinate, kMaxAbsCoordinate, "m");
+    check_number(path, "reference level", map.reference_level_m, -kMaxAbsCoordinate, kMaxAbsCoordinate, "m");
+}
+
+// The vertical scale of the options, checked.
+void check_z_scale(const std::string& path, const DemReadOptions& o)
+{
+    if (o.z_scale_m) check_number(path, "vertical scale (--z-scale)", *o.z_scale_m, 1e-12, 1e4, "m per count");
+    check_number(path, "vertical offset (--z-offset)", o.z_offset_m, -kMaxAbsElevation, kMaxAbsElevation, "m");
+}
+
+// Band 1 must hold elevations, not colours, and not 8-bit counts unless a scale is given.
+void check_band(const std::string& path, GDALRasterBand* band, int band_count, const DemReadOptions& o)
+{
+    const GDALColorInterp ci = band->GetColorInterpretation();
+    if (ci == GCI_PaletteIndex || ci == GCI_RedBand || ci == GCI_GreenBand || ci == GCI_BlueBand ||
+        ci == GCI_AlphaBand || ci == GCI_HueBand || ci == GCI_CyanBand || ci == GCI_YCbCr_YBand ||
+        band->GetColorTable() != nullptr || (band_count >= 3 && ci != GCI_GrayIndex && ci != GCI_Undefined))
+        refuse(path, std::string("a colour image (band 1 is ") + GDALGetColorInterpretationName(ci) +
+                         "), not an elevation map");
+    const GDALDataType type = band->GetRasterDataType();
+    if (GDALDataTypeIsComplex(type)) refuse(path, "holds complex numbers, not elevations");
+    if (GDALGetDataTypeSizeBits(type) <= 8 && !o.z_scale_m)
+        refuse(path, "an 8-bit image (counts 0 to 255, not metres): not an elevation map; give its vertical "
+                     "scale (--z-scale M per count) to read it as one");
+}
+
+// A number of our metadata, parsed whole; `fallback` when the key is absent.
+double metadata_number(const std::string& path, const char* key, const char* text, double fallback)
+{
+    if (text == nullptr) return fallback;
+    char* end = nullptr;
+    const double v = std::strtod(text, &end);
+    if (end == text || *end != '\0' || !std::isfinite(v))
+        refuse(path, detail::sformat("metadata %s = \"%.40s\": not a finite number", key, text));
+    return v;
 }
 
 }  // namespace
@@ -102,47 +182,63 @@ void write_geotiff(const ElevationMap& map, const std::string& path)
 
 ElevationMap read_geotiff(const std::string& path, const DemReadOptions& options)
 {
+    if (const std::string reason = unreadable_reason(path); !reason.empty()) refuse(path, reason);
+    check_z_scale(path, options);
     QuietGdal quiet;
-    GDALDataset* ds = static_cast<GDALDataset*>(GDALOpen(path.c_str(), GA_ReadOnly));
-    if (!ds) throw IoError("cannot open " + path + ": " + QuietGdal::last());
+    GDALDataset* ds = static_cast<GDALDataset*>(GDALOpenEx(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, nullptr,
+                                                           nullptr, nullptr));
+    if (!ds) {
+        const std::string why = QuietGdal::last();
+        refuse(path, "not a raster this program reads (GeoTIFF, PNG or another GDAL format)" +
+                         (why.empty() ? std::string() : ": " + why));
+    }
     struct Closer {
         GDALDataset* d;
         ~Closer() { GDALClose(d); }
     } closer{ds};
-    if (ds->GetRasterCount() < 1) throw IoError(path + ": no raster band");
+    if (ds->GetRasterCount() < 1) refuse(path, "holds no raster band");
+    check_size(path, ds->GetRasterYSize(), ds->GetRasterXSize(), options.max_cells);
     ElevationMap map;
     map.cols = ds->GetRasterXSize();
     map.rows = ds->GetRasterYSize();
+    GDALRasterBand* band = ds->GetRasterBand(1);
+    check_band(path, band, ds->GetRasterCount(), options);
     double gt[6];
     const bool has_gt = ds->GetGeoTransform(gt) == CE_None;
     bool flip = true;
     if (has_gt) {
-        if (gt[2] != 0.0 || gt[4] != 0.0) throw InputError(path + ": rotated rasters are not supported; warp it first");
+        for (double v : gt)
+            if (!std::isfinite(v)) refuse(path, detail::sformat("geotransform holds %g: not a finite number", v));
+        if (gt[2] != 0.0 || gt[4] != 0.0) refuse(path, "rotated rasters are not supported; warp it first");
         if (std::abs(std::abs(gt[5]) - gt[1]) > 1e-9 * gt[1] || !(gt[1] > 0))
-            throw InputError(detail::sformat("%s: pixels must be square (%g x %g)", path.c_str(), gt[1], gt[5]));
+            refuse(path, detail::sformat("pixels must be square (%g x %g)", gt[1], gt[5]));
         map.cell_size_m = gt[1];
         map.origin_x_m = gt[0];
         flip = gt[5] < 0;
         map.origin_z_m = flip ? gt[3] + map.rows * gt[5] : gt[3];
     }
+    map.reference_level_m = metadata_number(path, kLevelKey, ds->GetMetadataItem(kLevelKey), 0.0);
     set_pixel_size(map, options, has_gt, path);
-    if (const char* level = ds->GetMetadataItem(kLevelKey)) map.reference_level_m = std::atof(level);
 
-    GDALRasterBand* band = ds->GetRasterBand(1);
     int has_nodata = 0;
     const double nodata = band->GetNoDataValue(&has_nodata);
     int has_scale = 0, has_offset = 0;
-    const double scale = band->GetScale(&has_scale), offset = band->GetOffset(&has_offset);
+    double scale = band->GetScale(&has_scale), offset = band->GetOffset(&has_offset);
+    if (!has_scale) scale = 1.0;
+    if (!has_offset) offset = 0.0;
+    if (options.z_scale_m) scale = *options.z_scale_m, offset = options.z_offset_m;
+    if (!std::isfinite(scale) || scale == 0.0 || !std::isfinite(offset))
+        refuse(path, detail::sformat("band scale %g and offset %g: not finite numbers", scale, offset));
     map.elevation_m.assign(static_cast<std::size_t>(map.rows) * map.cols, 0.0f);
     std::vector<double> row(static_cast<std::size_t>(map.cols));
     for (int r = 0; r < map.rows; ++r) {
         if (band->RasterIO(GF_Read, 0, r, map.cols, 1, row.data(), map.cols, 1, GDT_Float64, 0, 0) != CE_None)
-            throw IoError("cannot read " + path + ": " + QuietGdal::last());
+            refuse(path, "cannot read its pixels (truncated or corrupt?): " + QuietGdal::last());
         float* out = &map.elevation_m[static_cast<std::size_t>(flip ? map.rows - 1 - r : r) * map.cols];
         for (int c = 0; c < map.cols; ++c) {
             const double v = row[static_cast<std::size_t>(c)];
             const bool missing = std::isnan(v) || (has_nodata && v == nodata);
-            out[c] = missing ? nan_f() : static_cast<float>(v * (has_scale ? scale : 1.0) + (has_offset ? offset : 0.0));
+            out[c] = missing ? nan_f() : checked_elevation(path, v * scale + offset, r, c);
         }
     }
     return map;
@@ -211,11 +307,24 @@ std::optional<std::string> find_text_chunk(const std::vector<std::uint8_t>& png,
     return std::nullopt;
 }
 
-std::vector<std::uint8_t> read_bytes(const std::string& path)
+constexpr std::uint8_t kPngSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
+
+bool has_png_signature(const std::string& path)
 {
     std::ifstream in(path, std::ios::binary);
-    if (!in) throw IoError("cannot open " + path);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    char head[8] = {};
+    return in.read(head, sizeof head) && std::equal(std::begin(head), std::end(head), std::begin(kPngSignature),
+                                                    [](char a, std::uint8_t b) { return static_cast<std::uint8_t>(a) == b; });
+}
+
+// The file's first bytes, where our text chunk sits (right after IHDR), without reading it all.
+std::vector<std::uint8_t> read_head(const std::string& path, std::size_t max_bytes)
+{
+    std::ifstream in(path, std::ios::binary);
+    std::vector<std::uint8_t> bytes(max_bytes);
+    in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    bytes.resize(static_cast<std::size_t>(std::max<std::streamsize>(0, in.gcount())));
+    return bytes;
 }
 
 void write_bytes(const std::string& path, const std::vector<std::uint8_t>& bytes)
@@ -225,12 +334,13 @@ void write_bytes(const std::string& path, const std::vector<std::uint8_t>& bytes
     if (!out) throw IoError("cannot write " + path);
 }
 
-double text_value(const std::string& text, const std::string& key, double fallback)
+// A `key=value` line of our text chunk, parsed whole; `fallback` when the key is absent.
+double text_value(const std::string& path, const std::string& text, const std::string& key, double fallback)
 {
     std::istringstream in(text);
     std::string line;
     while (std::getline(in, line))
-        if (line.rfind(key + "=", 0) == 0) return std::atof(line.c_str() + key.size() + 1);
+        if (line.rfind(key + "=", 0) == 0) return metadata_number(path, key.c_str(), line.c_str() + key.size() + 1, fallback);
     return fallback;
 }
 
@@ -261,41 +371,66 @@ void write_png16(const ElevationMap& map, const std::string& path)
 
 ElevationMap read_png16(const std::string& path, const DemReadOptions& options)
 {
-    const std::vector<std::uint8_t> bytes = read_bytes(path);
-    const cv::Mat img = cv::imdecode(bytes, cv::IMREAD_ANYDEPTH | cv::IMREAD_GRAYSCALE);
-    if (img.empty()) throw IoError(path + ": not a readable PNG");
-    cv::Mat counts;
-    img.convertTo(counts, CV_64F);
-    const std::optional<std::string> text = find_text_chunk(bytes, kPngKeyword);
+    if (const std::string reason = unreadable_reason(path); !reason.empty()) refuse(path, reason);
+    if (!has_png_signature(path)) refuse(path, "not a PNG file (no PNG signature)");
+    check_z_scale(path, options);
+    // The size from the header (IHDR follows the signature) before anything is decoded.
+    const std::vector<std::uint8_t> head = read_head(path, 1u << 20);
+    if (head.size() >= 24 && std::equal(head.begin() + 12, head.begin() + 16, "IHDR"))
+        check_size(path, get_u32(&head[20]), get_u32(&head[16]), options.max_cells);
+    // GDAL decodes (libpng's warnings go through its quiet handler).
+    QuietGdal quiet;
+    const char* const png_only[] = {"PNG", nullptr};
+    GDALDataset* ds = static_cast<GDALDataset*>(
+        GDALOpenEx(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, png_only, nullptr, nullptr));
+    if (!ds) refuse(path, "not a readable PNG: " + QuietGdal::last());
+    struct Closer {
+        GDALDataset* d;
+        ~Closer() { GDALClose(d); }
+    } closer{ds};
+    if (ds->GetRasterCount() < 1) refuse(path, "holds no image");
+    check_size(path, ds->GetRasterYSize(), ds->GetRasterXSize(), options.max_cells);
+    const std::optional<std::string> text = find_text_chunk(head, kPngKeyword);
     ElevationMap map;
-    map.rows = img.rows;
-    map.cols = img.cols;
-    double scale = 0, offset = options.png_offset_m;
+    map.rows = ds->GetRasterYSize();
+    map.cols = ds->GetRasterXSize();
+    double scale = 0, offset = options.z_offset_m;
     if (text) {
-        scale = text_value(*text, "scale_m", 0);
-        offset = text_value(*text, "offset_m", 0);
-        map.cell_size_m = text_value(*text, "cell_size_m", 0);
-        map.origin_x_m = text_value(*text, "origin_x_m", 0);
-        map.origin_z_m = text_value(*text, "origin_z_m", 0);
-        map.reference_level_m = text_value(*text, "reference_level_m", 0);
+        scale = text_value(path, *text, "scale_m", 0);
+        offset = text_value(path, *text, "offset_m", 0);
+        map.cell_size_m = text_value(path, *text, "cell_size_m", 0);
+        map.origin_x_m = text_value(path, *text, "origin_x_m", 0);
+        map.origin_z_m = text_value(path, *text, "origin_z_m", 0);
+        map.reference_level_m = text_value(path, *text, "reference_level_m", 0);
     }
-    if (options.png_scale_m) scale = *options.png_scale_m, offset = options.png_offset_m;
-    if (!(scale > 0)) throw InputError(path + ": no elevation scale in the file; pass it (--z-scale M)");
-    set_pixel_size(map, options, text && map.cell_size_m > 0, path);
+    GDALRasterBand* band = ds->GetRasterBand(1);
+    DemReadOptions band_options = options;
+    if (text && scale > 0) band_options.z_scale_m = scale;  // our own chunk says what a count is
+    check_band(path, band, ds->GetRasterCount(), band_options);
+    if (options.z_scale_m) scale = *options.z_scale_m, offset = options.z_offset_m;
+    if (!(scale > 0)) refuse(path, "no elevation scale in the file; pass it (--z-scale M)");
+    check_number(path, "elevation scale", scale, 1e-12, 1e4, "m per count");
+    check_number(path, "elevation offset", offset, -kMaxAbsElevation, kMaxAbsElevation, "m");
+    set_pixel_size(map, options, text && map.cell_size_m != 0, path);
     map.elevation_m.resize(static_cast<std::size_t>(map.rows) * map.cols);
-    for (int r = 0; r < map.rows; ++r)
+    std::vector<double> counts(static_cast<std::size_t>(map.cols));
+    for (int r = 0; r < map.rows; ++r) {
+        // Image row 0 is the north (largest z) row.
+        if (band->RasterIO(GF_Read, 0, r, map.cols, 1, counts.data(), map.cols, 1, GDT_Float64, 0, 0) != CE_None)
+            refuse(path, "cannot read its pixels (truncated or corrupt?): " + QuietGdal::last());
+        float* out = &map.elevation_m[static_cast<std::size_t>(map.rows - 1 - r) * map.cols];
         for (int c = 0; c < map.cols; ++c) {
-            const double n = counts.at<double>(map.rows - 1 - r, c);
-            map.elevation_m[static_cast<std::size_t>(r) * map.cols + c] = n == 0 ? nan_f() : static_cast<float>(offset + scale * n);
+            const double n = counts[static_cast<std::size_t>(c)];
+            out[c] = n == 0 ? nan_f() : checked_elevation(path, offset + scale * n, r, c);
         }
+    }
     return map;
 }
 
 ElevationMap read_dem(const std::string& path, const DemReadOptions& options)
 {
-    std::string ext = path.size() >= 4 ? path.substr(path.size() - 4) : "";
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return std::tolower(ch); });
-    return ext == ".png" ? read_png16(path, options) : read_geotiff(path, options);
+    if (const std::string reason = unreadable_reason(path); !reason.empty()) refuse(path, reason);
+    return has_png_signature(path) ? read_png16(path, options) : read_geotiff(path, options);
 }
 
 namespace {

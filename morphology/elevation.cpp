@@ -25,12 +25,14 @@ double mean_grain_diameter(const GrainField& grains)
 ElevationMap rasterize_top_surface(const GrainField& grains, const RasterOptions& options)
 {
     const std::size_t n = grains.size();
-    if (n == 0) throw InputError("rasterize_top_surface: the grain field is empty");
-    if (grains.radius_m.minCoeff() <= 0.0 || !std::isfinite(grains.radius_m.maxCoeff()))
-        throw InputError("rasterize_top_surface: grain radii must be positive and finite");
-    if (!grains.position_m.allFinite()) throw InputError("rasterize_top_surface: non-finite grain position");
+    if (n == 0) throw InputError("the grain field is empty: no surface to map");
+    if (!(grains.radius_m.minCoeff() > 0.0) || !std::isfinite(grains.radius_m.maxCoeff()))
+        throw InputError(detail::sformat("grain radii must be positive and finite (they span %g to %g m)",
+                                         grains.radius_m.minCoeff(), grains.radius_m.maxCoeff()));
+    if (!grains.position_m.allFinite()) throw InputError("a grain position is not a finite number");
     const double cell = options.cell_size_m > 0.0 ? options.cell_size_m : mean_grain_diameter(grains) / 4.0;
-    if (!(cell > 0.0) || !std::isfinite(cell)) throw InputError("rasterize_top_surface: cell size must be positive");
+    if (!(cell > 0.0) || !std::isfinite(cell))
+        throw InputError(detail::sformat("elevation map cell of %g m: must be positive and finite", cell));
 
     const auto& p = grains.position_m;
     const auto& r = grains.radius_m;
@@ -38,11 +40,13 @@ ElevationMap rasterize_top_surface(const GrainField& grains, const RasterOptions
     const double x1 = options.x_max_m.value_or((p.row(0).transpose() + r).maxCoeff());
     const double z0 = options.z_min_m.value_or((p.row(2).transpose() - r).minCoeff());
     const double z1 = options.z_max_m.value_or((p.row(2).transpose() + r).maxCoeff());
-    if (!(x1 > x0) || !(z1 > z0)) throw InputError("rasterize_top_surface: empty horizontal window");
+    if (!(x1 > x0) || !(z1 > z0) || !std::isfinite(x1 - x0) || !std::isfinite(z1 - z0))
+        throw InputError(detail::sformat("the elevation map's window [%g, %g] x [%g, %g] m is empty", x0, x1, z0, z1));
     const double cols_d = std::ceil((x1 - x0) / cell), rows_d = std::ceil((z1 - z0) / cell);
-    if (cols_d * rows_d > 2e8)
-        throw InputError(detail::sformat("rasterize_top_surface: %.0f x %.0f cells is too many; raise the cell size (%g m)",
-                                rows_d, cols_d, cell));
+    if (!(cols_d * rows_d <= 2e8))
+        throw InputError(detail::sformat("the grains spread over %.3g x %.3g m: an elevation map of %g m cells "
+                                         "(a quarter grain) would need %.3g cells, more than the 2e8 allowed",
+                                         x1 - x0, z1 - z0, cell, cols_d * rows_d));
 
     ElevationMap map;
     map.cols = static_cast<int>(cols_d);
@@ -57,10 +61,12 @@ ElevationMap rasterize_top_surface(const GrainField& grains, const RasterOptions
     for (std::size_t g = 0; g < n; ++g) {
         const auto gi = static_cast<Eigen::Index>(g);
         const double gx = p(0, gi), top_centre = -p(1, gi), gz = p(2, gi), rad = r(gi);
-        const int c_lo = std::max(0, static_cast<int>(std::floor((gx - rad - x0) / cell)));
-        const int c_hi = std::min(map.cols - 1, static_cast<int>(std::floor((gx + rad - x0) / cell)));
-        const int r_lo = std::max(0, static_cast<int>(std::floor((gz - rad - z0) / cell)));
-        const int r_hi = std::min(map.rows - 1, static_cast<int>(std::floor((gz + rad - z0) / cell)));
+        // Clamped as doubles first: a grain far outside the window must not overflow the cast.
+        const auto index = [cell](double d, int hi) { return static_cast<int>(std::clamp(std::floor(d / cell), -1.0, double(hi) + 1.0)); };
+        const int c_lo = std::max(0, index(gx - rad - x0, map.cols));
+        const int c_hi = std::min(map.cols - 1, index(gx + rad - x0, map.cols));
+        const int r_lo = std::max(0, index(gz - rad - z0, map.rows));
+        const int r_hi = std::min(map.rows - 1, index(gz + rad - z0, map.rows));
         for (int row = r_lo; row <= r_hi; ++row) {
             // Closest point of the cell's footprint to the sphere's axis: the cap is highest there.
             const double cz0 = z0 + row * cell;
@@ -79,9 +85,11 @@ ElevationMap rasterize_top_surface(const GrainField& grains, const RasterOptions
     return map;
 }
 
-ReferenceLevel measure_reference_level(const ElevationMap& map, const ReferenceOptions& options)
+ReferenceLevel measure_reference_level(const ElevationMap& input, const ReferenceOptions& options)
 {
     ReferenceLevel out;
+    // Narrow data gaps (a missing column every few) are no walls: filled, they keep the annulus.
+    const ElevationMap map = detail::fill_small_gaps(input);
     if (map.rows <= 0 || map.cols <= 0 || map.elevation_m.empty()) {
         out.message = "empty elevation map";
         return out;

@@ -28,8 +28,8 @@ struct RasterOptions {
 /// cells that no sphere covers are no-data (NaN). The reference level is left at 0 (absolute
 /// elevation); call `level_map` to make it relative to the measured undisturbed surface.
 /// Cost: O(grains x cells per grain footprint), linear in the grain count.
-/// \throws InputError for an empty field, a non-positive radius or a cell size that would give
-///         more than 2e8 cells.
+/// \throws InputError for an empty field, a non-positive radius, a non-finite position, or a
+///         window that would need more than 2e8 cells.
 ElevationMap rasterize_top_surface(const GrainField& grains, const RasterOptions& options = {});
 
 /// Where the undisturbed level is measured: an annulus about the impact point, well outside the

@@ -18,4 +18,14 @@ cv::Mat valid_mask(const ElevationMap& map);
 /// (CV_32F, Euclidean). A map with no no-data cell gives the distance to the map edge.
 cv::Mat distance_to_invalid(const ElevationMap& map);
 
+/// Widest no-data gap, in cells, that fill_small_gaps fills.
+inline constexpr int kMaxFilledGapCells = 4;
+
+/// The map with its narrow no-data gaps filled (stripes, isolated dropouts: cells that a closing
+/// of the data mask with a (kMaxFilledGapCells + 1)-cell square brings in), each with the mean of
+/// its filled or valid neighbours, growing inwards from the gap's edge. Wide no-data regions
+/// (outside the container, beyond a wall) are left as they are. Returns the map unchanged when
+/// it has no such gap.
+ElevationMap fill_small_gaps(const ElevationMap& map);
+
 }  // namespace cratersim::morphology::detail

@@ -66,8 +66,8 @@ TEST_F(DemIo, PixelSizeOverridesAndIsRequired)
     DemReadOptions po;
     po.pixel_size_m = 1e-3;
     EXPECT_THROW(read_dem(path("plain.png"), po), InputError);  // still no scale
-    po.png_scale_m = 1e-5;
-    po.png_offset_m = -0.01;
+    po.z_scale_m = 1e-5;
+    po.z_offset_m = -0.01;
     const ElevationMap plain = read_dem(path("plain.png"), po);
     EXPECT_EQ(plain.rows, 10);
     EXPECT_NEAR(plain.at(5, 5), -0.01 + 1000 * 1e-5, 1e-7);
@@ -108,8 +108,9 @@ TEST_F(DemIo, ColorPngHasTheMapAndABar)
 
 TEST_F(DemIo, Errors)
 {
-    EXPECT_THROW(read_dem(path("missing.tif")), IoError);
-    EXPECT_THROW(read_dem(path("missing.png")), IoError);
+    // A missing input is bad input (exit 2), not a failure of the program.
+    EXPECT_THROW(read_dem(path("missing.tif")), InputError);
+    EXPECT_THROW(read_dem(path("missing.png")), InputError);
     EXPECT_THROW(write_geotiff(map_, path("no/such/dir/m.tif")), IoError);
     EXPECT_THROW(write_color_png(map_, path("no/such/dir/c.png")), IoError);
     EXPECT_THROW(write_geotiff(ElevationMap{}, path("e.tif")), InputError);
