@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 // `cratersim render`: off-screen PNG views of a run file (top, oblique, trajectory, snapshots).
 #include <algorithm>
+#include <charconv>
+#include <limits>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -29,14 +31,27 @@ struct RenderOptions {
     bool json = false;
 };
 
-// Parses "WxH"; the renderer checks the range.
+// Parses "WxH" and checks the range, before anything is read or drawn.
 std::pair<int, int> parse_size(const std::string& s)
 {
-    int w = 0, h = 0;
-    char x = 0, extra = 0;
-    if (std::sscanf(s.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X'))
-        throw InputError("--size " + s + ": expected WIDTHxHEIGHT in pixels, e.g. 1024x768");
-    return {w, h};
+    const std::string usage = "--size " + s + ": expected WIDTHxHEIGHT in pixels, e.g. 1024x768";
+    const std::size_t x = s.find_first_of("xX");
+    if (x == std::string::npos) throw InputError(usage);
+    long long side[2] = {0, 0};
+    const std::string parts[2] = {s.substr(0, x), s.substr(x + 1)};
+    for (int i = 0; i < 2; ++i) {
+        const std::string& t = parts[i];
+        const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), side[i]);
+        if (t.empty() || end != t.data() + t.size() || (ec != std::errc() && ec != std::errc::result_out_of_range))
+            throw InputError(usage);
+        if (ec == std::errc::result_out_of_range) side[i] = std::numeric_limits<long long>::max();
+    }
+    for (long long v : side)
+        if (v < render::kMinImageSide || v > render::kMaxImageSide)
+            throw InputError("--size " + s + ": image size is not supported: allowed " +
+                             std::to_string(render::kMinImageSide) + " to " + std::to_string(render::kMaxImageSide) +
+                             " pixels a side");
+    return {static_cast<int>(side[0]), static_cast<int>(side[1])};
 }
 
 int run_render(const RenderOptions& o)
@@ -45,6 +60,7 @@ int run_render(const RenderOptions& o)
     render::ViewOptions vo;
     vo.width = w;
     vo.height = h;
+    check_view_outputs(o.run_path, o.view, o.plane, o.out);
     const RunFile run = read_run_file(o.run_path);
     Report report;
     report.add("run_file", o.run_path);
@@ -76,8 +92,8 @@ void add_render_command(CLI::App& cli, Registry& registry)
     sub->add_option("--plane", o->plane, "For --view trajectory: top (x, z) or side (x, elevation)")
         ->check(CLI::IsMember({"top", "side"}))
         ->capture_default_str();
-    sub->add_option("--size", o->size, "Image size WIDTHxHEIGHT in pixels (16 to 16384 a side)")->capture_default_str();
-    sub->add_option("--out", o->out, "Output PNG (default: RUN_<view>.png beside the run file)");
+    sub->add_option("--size", o->size, "Image size WIDTHxHEIGHT in pixels (16 to 8192 a side)")->capture_default_str();
+    sub->add_option("--out", o->out, "Output PNG, a name ending in .png (default: RUN_<view>.png beside the run file)");
     sub->add_flag("--json", o->json, "Print one JSON object on stdout");
     registry.push_back({sub, [o] { return run_render(*o); }});
 }

@@ -3,6 +3,8 @@
 #include "app/run_views.h"
 
 #include <algorithm>
+#include <array>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -11,6 +13,7 @@
 #include "app/run_analysis.h"
 #include "core/errors.h"
 #include "core/format.h"
+#include "core/output_file.h"
 
 namespace cratersim::app {
 
@@ -34,12 +37,16 @@ void describe(Report& images, const std::string& view, const std::string& path, 
     e.add("grains_total", static_cast<std::int64_t>(r.info.grains_total));
     e.add("elevation_min_m", r.info.elevation_min_m);
     e.add("elevation_max_m", r.info.elevation_max_m);
+    // Surface beyond the colour range (grains in flight or on the wall), drawn in marker colours.
+    e.add("pixels_above_colour_range", static_cast<std::int64_t>(r.info.pixels_above_range));
+    e.add("pixels_below_colour_range", static_cast<std::int64_t>(r.info.pixels_below_range));
     e.add("render_s", r.info.render_s);
 }
 
 // The crater's outline, equivalent ellipse and L_x / L_z arrows (drawn just outside the outline,
 // as in the paper's figure 2b), with the class and main metrics in the legend.
-render::CraterOverlay outline_overlay(const RunFile& run, const morphology::CraterAnalysis& a)
+render::CraterOverlay outline_overlay(const RunFile& run, const morphology::CraterAnalysis& a,
+                                      const std::array<double, 4>& region)
 {
     const morphology::CraterMetrics& m = a.crater.metrics;
     render::CraterOverlay ov;
@@ -53,9 +60,13 @@ render::CraterOverlay outline_overlay(const RunFile& run, const morphology::Crat
     ov.ellipse_semi_minor_m = m.semi_minor_m;
     ov.ellipse_orientation_rad = m.orientation_rad;
     const double gap = 0.08 * std::max(x1 - x0, z1 - z0);
-    ov.l_x_m = std::array<std::array<double, 2>, 2>{{{x0, z0 - gap}, {x1, z0 - gap}}};
+    // Below and right of the crater, or above and left where that side leaves the view.
+    const double inset = 0.02 * std::max(region[1] - region[0], region[3] - region[2]);
+    const double zx = z0 - gap >= region[2] + inset ? z0 - gap : std::min(z1 + gap, region[3] - inset);
+    ov.l_x_m = std::array<std::array<double, 2>, 2>{{{x0, zx}, {x1, zx}}};
     const double zc = 0.5 * (z0 + z1);
-    ov.l_z_m = std::array<std::array<double, 2>, 2>{{{x1 + gap, zc - 0.5 * m.l_z_m}, {x1 + gap, zc + 0.5 * m.l_z_m}}};
+    const double xz = x1 + gap <= region[1] - inset ? x1 + gap : std::max(x0 - gap, region[0] + inset);
+    ov.l_z_m = std::array<std::array<double, 2>, 2>{{{xz, zc - 0.5 * m.l_z_m}, {xz, zc + 0.5 * m.l_z_m}}};
     ov.legend.push_back("class: " + a.classification().label + " (margin " + format_sig(a.shape.margin, 2) + ")");
     ov.legend.push_back("Lx/Lz = " + format_sig(m.aspect_ratio, 3) + ", D_eq = " + format_sig(m.d_eq_m * 1e3, 3) + " mm");
     ov.legend.push_back("max depth = " + format_sig(m.max_depth_m * 1e3, 3) + " mm");
@@ -71,20 +82,64 @@ std::string default_view_path(const std::string& run_path, const std::string& su
     return (p.parent_path() / (p.stem().string() + "_" + suffix + ".png")).string();
 }
 
+void check_view_outputs(const std::string& run_path, const std::string& view, const std::string& plane,
+                        const std::string& out)
+{
+    if (!out.empty()) {
+        if (view == "snapshots") throw InputError("--out does not apply to --view snapshots (one image per snapshot)");
+        check_output_file(out, "--out");
+        std::string ext = std::filesystem::path(out).extension().string();
+        std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+        if (ext != ".png")
+            throw InputError("--out " + out + ": images are written as PNG only: give a name ending in .png");
+        return;
+    }
+    const std::string suffix = view == "trajectory" ? (plane == "side" ? "trajectory_side" : "trajectory_top")
+                               : view == "snapshots" ? "snapshot_0000"
+                                                     : view;
+    check_output_file(default_view_path(run_path, suffix), "");
+}
+
+namespace {
+
+// The region of a view of `grains`: the renderer's own (their extent) unless grains lie far
+// outside the container, then the container's (stragglers drawn where they fall inside it).
+std::optional<std::array<double, 4>> view_region(const RunFile& run, const GrainField& grains)
+{
+    auto w = clipped_window(run, grains);
+    if (!w) return std::nullopt;
+    const double pad = 0.02 * std::max((*w)[1] - (*w)[0], (*w)[3] - (*w)[2]);
+    return std::array<double, 4>{(*w)[0] - pad, (*w)[1] + pad, (*w)[2] - pad, (*w)[3] + pad};
+}
+
+const GrainField& drawable_field(const RunFile& run, const std::string& run_path)
+{
+    const GrainField& g = final_grain_field(run, run_path);
+    if (g.size() == 0)
+        throw InputError(run_path + ": its " + (run.grains ? "final grain field (/grains)" : "bed (/bed)") +
+                         " holds no grains: nothing to draw");
+    return g;
+}
+
+}  // namespace
+
 void render_view(const RunFile& run, const std::string& run_path, const std::string& view, const std::string& plane,
                  render::ViewOptions vo, const std::string& out, Report& images)
 {
+    check_view_outputs(run_path, view, plane, out);
     const auto out_for = [&](const std::string& suffix) { return out.empty() ? default_view_path(run_path, suffix) : out; };
+    if ((view == "top" || view == "oblique" || view == "outline" || view == "snapshots") && !vo.region_m)
+        vo.region_m = view_region(run, drawable_field(run, run_path));
     if (view == "top") {
         vo.title = "top view, elevation";
-        const auto r = render::render_top_view(final_grain_field(run, run_path), vo);
+        const auto r = render::render_top_view(drawable_field(run, run_path), vo);
         render::write_png(out_for("top"), r.image);
         describe(images, "top", out_for("top"), r);
     } else if (view == "oblique") {
         render::ObliqueOptions ob;
         ob.view = vo;
         ob.view.title = "oblique view";
-        const auto r = render::render_oblique_view(final_grain_field(run, run_path), final_projectile(run), ob);
+        const auto r = render::render_oblique_view(drawable_field(run, run_path), final_projectile(run), ob);
         render::write_png(out_for("oblique"), r.image);
         describe(images, "oblique", out_for("oblique"), r);
     } else if (view == "trajectory") {
@@ -103,14 +158,24 @@ void render_view(const RunFile& run, const std::string& run_path, const std::str
         if (a.crater.status != morphology::CraterStatus::Found)
             throw InputError(run_path + ": no crater to outline: " + a.crater.message);
         vo.title = "crater outline";
-        const auto r = render::render_outline(final_grain_field(run, run_path), outline_overlay(run, a), vo);
+        const GrainField& g = drawable_field(run, run_path);
+        std::array<double, 4> region{HUGE_VAL, -HUGE_VAL, HUGE_VAL, -HUGE_VAL};
+        if (vo.region_m) {
+            region = *vo.region_m;
+        } else {
+            for (Eigen::Index i = 0; i < g.position_m.cols(); ++i) {
+                const double x = g.position_m(0, i), z = g.position_m(2, i), r = g.radius_m[i];
+                region = {std::min(region[0], x - r), std::max(region[1], x + r), std::min(region[2], z - r),
+                          std::max(region[3], z + r)};
+            }
+        }
+        const auto r = render::render_outline(g, outline_overlay(run, a, region), vo);
         render::write_png(out_for("outline"), r.image);
         describe(images, "outline", out_for("outline"), r);
     } else if (view == "snapshots") {
         if (run.snapshots.empty()) throw InputError(run_path + ": holds no grain snapshots (/snapshots): nothing to render");
-        if (!out.empty()) throw InputError("--out does not apply to --view snapshots (one image per snapshot)");
         // One colour range for the whole sequence, from the final field, so frames compare.
-        const auto final_view = render::render_top_view(final_grain_field(run, run_path), vo);
+        const auto final_view = render::render_top_view(drawable_field(run, run_path), vo);
         vo.elevation_min_m = final_view.info.elevation_min_m;
         vo.elevation_max_m = final_view.info.elevation_max_m;
         for (std::size_t k = 0; k < run.snapshots.size(); ++k) {

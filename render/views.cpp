@@ -34,6 +34,9 @@ using detail::SurfaceBuffer;
 constexpr double kObliqueSlackDiameters = 1.0;
 const Rgb kSteel{176, 180, 188};
 const Rgb kPathColor{200, 30, 30};
+// Surface outside the colour range (stragglers: grains in flight, on the wall): marked, not clamped.
+const Rgb kAboveRange{255, 0, 200};
+const Rgb kBelowRange{0, 170, 255};
 
 // ---------------------------------------------------------------------------------------------
 // Cameras (OpenGL conventions: view looks along -z, column-major matrices)
@@ -192,17 +195,21 @@ struct Layout {
     int margin = 0;
 };
 
-// Checks the image size and sets the bands and margin every view shares.
+// Checks the image size and sets the bands and margin every view shares. Small images drop the
+// colour bar, then the title, rather than leave no room for the plot (16 x 16 is a plot alone).
 Layout bands(const ViewOptions& o)
 {
-    if (o.width < 16 || o.height < 16 || o.width > detail::max_image_size() || o.height > detail::max_image_size())
+    if (o.width < kMinImageSide || o.height < kMinImageSide || o.width > kMaxImageSide || o.height > kMaxImageSide)
         throw InputError("image size " + std::to_string(o.width) + "x" + std::to_string(o.height) +
-                         " is not supported: allowed 16 to " + std::to_string(detail::max_image_size()) +
-                         " pixels a side");
+                         " is not supported: allowed " + std::to_string(kMinImageSide) + " to " +
+                         std::to_string(kMaxImageSide) + " pixels a side");
     Layout l;
     l.margin = std::max(4, std::min(o.width, o.height) / 64);
     l.title_band = o.title.empty() ? 0 : std::max(14, o.height / 28);
     l.bar_band = o.color_bar ? std::max(48, o.width / 9) : 0;
+    constexpr int kMinPlot = 8;
+    if (o.width - 2 * l.margin - l.bar_band < 4 * kMinPlot) l.bar_band = 0;
+    if (o.height - 2 * l.margin - l.title_band < 4 * kMinPlot) l.title_band = 0;
     return l;
 }
 
@@ -212,9 +219,9 @@ Layout layout(const ViewOptions& o, const std::array<double, 4>& region)
     const int margin = l.margin;
     const int avail_w = o.width - 2 * margin - l.bar_band;
     const int avail_h = o.height - 2 * margin - l.title_band;
-    if (avail_w < 8 || avail_h < 8)
+    if (avail_w < 1 || avail_h < 1)
         throw InputError("image size " + std::to_string(o.width) + "x" + std::to_string(o.height) +
-                         " leaves no room for the plot: make it larger or turn off the colour bar");
+                         " leaves no room for the plot");
     const double aspect = (region[1] - region[0]) / (region[3] - region[2]);
     int w = avail_w, h = static_cast<int>(std::lround(avail_w / aspect));
     if (h > avail_h) {
@@ -236,7 +243,7 @@ Layout layout(const ViewOptions& o, const std::array<double, 4>& region)
 int supersample_factor(const ViewOptions& o, const PlotFrame& f)
 {
     int s = o.supersample > 0 ? o.supersample : (std::max(f.width, f.height) <= 2048 ? 2 : 1);
-    while (s > 1 && std::max(f.width, f.height) * s > detail::max_image_size()) --s;
+    while (s > 1 && std::max(f.width, f.height) * s > kMaxImageSide) --s;
     return s;
 }
 
@@ -273,16 +280,53 @@ SurfaceBuffer ortho_pass(const SphereBatch& batch, const PlotFrame& f, int ss, b
     return buf;
 }
 
-// Colour range: the options' bounds, else the data range of elevation-coloured pixels.
-void colour_range(const SurfaceBuffer& buf, const ViewOptions& o, RenderInfo& info)
+// Largest grain radius of a batch (the projectile, material 1, excluded).
+double largest_grain_radius(const SphereBatch& b)
 {
-    double lo = HUGE_VAL, hi = -HUGE_VAL;
-    for (std::size_t i = 0; i < buf.hit.size(); ++i) {
-        if (!buf.hit[i] || buf.material[i] != 0) continue;
-        lo = std::min(lo, double(buf.elevation_m[i]));
-        hi = std::max(hi, double(buf.elevation_m[i]));
+    double r = 0.0;
+    for (std::size_t i = 0; i < b.size(); ++i)
+        if (b.material[i] == 0) r = std::max(r, double(b.xyzr[4 * i + 3]));
+    return r;
+}
+
+// Colour range: the options' bounds, else the range of the surface that matters. The 1st and
+// 99th percentiles of the elevation-coloured pixels, extended towards the extremes through values
+// that follow one another within two grain diameters (`grain_radius_m` the largest radius): a
+// packed surface (rim, crater floor, its layers) has no larger gap; a grain in flight or on the
+// wall, separated from the surface by more, stays out and is marked instead.
+void colour_range(const SurfaceBuffer& buf, const ViewOptions& o, double grain_radius_m, RenderInfo& info)
+{
+    std::vector<float> v;
+    v.reserve(buf.hit.size() / 2);
+    for (std::size_t i = 0; i < buf.hit.size(); ++i)
+        if (buf.hit[i] && buf.material[i] == 0) v.push_back(buf.elevation_m[i]);
+    double lo = -1e-3, hi = 1e-3;
+    if (!v.empty() && v.size() < 200) {
+        const auto [mn, mx] = std::minmax_element(v.begin(), v.end());
+        lo = *mn, hi = *mx;
+    } else if (!v.empty()) {
+        const auto at = [&](double q) { return v.begin() + static_cast<std::ptrdiff_t>(q * static_cast<double>(v.size() - 1)); };
+        const auto p01 = at(0.01), p99 = at(0.99);
+        std::nth_element(v.begin(), p01, v.end());
+        const float q_lo = *p01;  // read now: the next partition moves what lies at p01
+        std::nth_element(p01 + 1, p99, v.end());
+        const float q_hi = *p99;
+        // The tails, sorted away from the middle.
+        std::vector<float> upper(p99, v.end()), lower(v.begin(), p01);
+        std::sort(upper.begin(), upper.end());
+        std::sort(lower.begin(), lower.end(), std::greater<>());
+        const double gap = std::max({4.0 * grain_radius_m, 0.05 * (double(q_hi) - q_lo), 1e-6});
+        double top = q_hi, bottom = q_lo;
+        for (float e : upper) {
+            if (e - top > gap) break;
+            top = std::max(top, double(e));
+        }
+        for (float e : lower) {
+            if (bottom - e > gap) break;
+            bottom = std::min(bottom, double(e));
+        }
+        lo = bottom, hi = top;
     }
-    if (!(lo <= hi)) lo = -1e-3, hi = 1e-3;
     if (hi - lo < 1e-9) lo -= 5e-4, hi += 5e-4;
     info.elevation_min_m = o.elevation_min_m.value_or(lo);
     info.elevation_max_m = o.elevation_max_m.value_or(hi);
@@ -304,7 +348,11 @@ void compose(const SurfaceBuffer& buf, int ss, double relief, double fade, Image
             const std::size_t i = static_cast<std::size_t>(y) * buf.width + x;
             cv::Vec3f c(255.f, 255.f, 255.f);
             if (buf.hit[i]) {
-                const Rgb base = buf.material[i] == 1 ? kSteel : cmap.at((buf.elevation_m[i] - info.elevation_min_m) / range);
+                const double t = (buf.elevation_m[i] - info.elevation_min_m) / range;
+                const bool above = buf.material[i] == 0 && t > 1.0 + 1e-6, below = buf.material[i] == 0 && t < -1e-6;
+                info.pixels_above_range += above ? 1 : 0;
+                info.pixels_below_range += below ? 1 : 0;
+                const Rgb base = buf.material[i] == 1 ? kSteel : above ? kAboveRange : below ? kBelowRange : cmap.at(t);
                 const double k = 1.0 - relief * (1.0 - buf.shade[i]);
                 for (int ch = 0; ch < 3; ++ch) {
                     const double v = base[static_cast<std::size_t>(ch)] * k;
@@ -389,6 +437,15 @@ void draw_color_bar(Image& img, const Layout& l, RenderInfo& info, const std::st
     const int lx = std::clamp(x0 + bar_w / 2 - ts.width / 2, 0, std::max(0, img.width - ts.width - 2));
     text(img, label, cv::Point(lx, std::max(ts.height + 2, y0 - ts.height - base - 4)), fs);
     info.color_bar_px = {x0, y0, x0 + bar_w - 1, y1};
+    // Marked stragglers: a triangle of their colour beyond the end of the bar they passed.
+    const int tri = std::max(4, bar_w / 2);
+    const auto extension = [&](int base_y, int dir, Rgb c) {
+        const std::vector<cv::Point> pts{{x0, base_y}, {x0 + bar_w - 1, base_y}, {x0 + bar_w / 2, base_y + dir * tri}};
+        cv::fillConvexPoly(m, pts, cv::Scalar(c[0], c[1], c[2]), cv::LINE_AA);
+        cv::polylines(m, pts, true, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    };
+    if (info.pixels_above_range > 0 && y0 - tri - 2 >= 0) extension(y0 - 2, -1, kAboveRange);
+    if (info.pixels_below_range > 0 && y1 + tri + 2 < img.height) extension(y1 + 2, 1, kBelowRange);
 }
 
 // A round length (1, 2 or 5 x 10^k m) of at most a quarter of the region's width.
@@ -432,8 +489,18 @@ void draw_title(Image& img, const Layout& l, const std::string& title)
 cv::Point px(const PlotFrame& f, double u, double v)
 {
     const auto p = f.to_pixel(u, v);
-    return cv::Point(static_cast<int>(std::lround(p[0] - 0.5)), static_cast<int>(std::lround(p[1] - 0.5)));
+    // Clamped far outside the image: OpenCV clips what it draws, but not integer overflow.
+    const auto clamp = [](double x) { return static_cast<int>(std::lround(std::clamp(x - 0.5, -1e6, 1e6))); };
+    return cv::Point(clamp(p[0]), clamp(p[1]));
 }
+
+// The plot rectangle of an image: overlays drawn on it stay inside the frame (OpenCV clips to a
+// sub-matrix), and point it to image pixels with `in_plot`.
+cv::Mat plot_area(Image& img, const PlotFrame& f)
+{
+    return as_mat(img)(cv::Rect(f.x0, f.y0, f.width, f.height));
+}
+cv::Point in_plot(const PlotFrame& f, cv::Point p) { return {p.x - f.x0, p.y - f.y0}; }
 
 void draw_legend(Image& img, const PlotFrame& f, const std::vector<std::string>& lines)
 {
@@ -447,6 +514,8 @@ void draw_legend(Image& img, const PlotFrame& f, const std::vector<std::string>&
     }
     const int pad = 6;
     const int x0 = f.x0 + pad, y0 = f.y0 + pad;
+    // Inside the plot or not at all.
+    if (w + 3 * pad > f.width || static_cast<int>(lines.size()) * (h + 4) + 3 * pad > f.height) return;
     cv::Mat m = as_mat(img);
     cv::rectangle(m, cv::Point(x0, y0), cv::Point(x0 + w + 2 * pad, y0 + static_cast<int>(lines.size()) * (h + 4) + pad),
                   cv::Scalar(255, 255, 255), cv::FILLED);
@@ -474,14 +543,14 @@ Rendered ortho_view(const SphereBatch& batch, std::size_t total, const std::arra
     r.info.grains_drawn = batch.size();
     const int ss = supersample_factor(o, l.frame);
     const SurfaceBuffer buf = ortho_pass(batch, l.frame, ss, side, r.info.render_s);
-    colour_range(buf, o, r.info);
+    colour_range(buf, o, largest_grain_radius(batch), r.info);
     compose(buf, ss, o.relief_shading.value_or(default_relief), fade, r.image, r.info);
     cv::Mat m = as_mat(r.image);
     cv::rectangle(m, cv::Point(l.frame.x0 - 1, l.frame.y0 - 1),
                   cv::Point(l.frame.x0 + l.frame.width, l.frame.y0 + l.frame.height), cv::Scalar(0, 0, 0), 1);
-    if (o.color_bar) draw_color_bar(r.image, l, r.info, quantity);
-    if (o.scale_bar) draw_scale_bar(r.image, l.frame, r.info);
-    draw_title(r.image, l, o.title);
+    if (l.bar_band > 0) draw_color_bar(r.image, l, r.info, quantity);
+    if (o.scale_bar && l.frame.width >= 64 && l.frame.height >= 64) draw_scale_bar(r.image, l.frame, r.info);
+    if (l.title_band > 0) draw_title(r.image, l, o.title);
     return r;
 }
 
@@ -530,8 +599,9 @@ Rendered render_oblique_view(const GrainField& grains, const std::optional<Spher
     l.frame.y0 = l.margin + l.title_band;
     l.frame.width = o.width - 2 * l.margin - l.bar_band;
     l.frame.height = o.height - 2 * l.margin - l.title_band;
-    if (l.frame.width < 8 || l.frame.height < 8)
-        throw InputError("image size leaves no room for the view: make it larger or turn off the colour bar");
+    if (l.frame.width < 1 || l.frame.height < 1)
+        throw InputError("image size " + std::to_string(o.width) + "x" + std::to_string(o.height) +
+                         " leaves no room for the view");
 
     Rendered r;
     r.image = Image(o.width, o.height);
@@ -549,10 +619,10 @@ Rendered render_oblique_view(const GrainField& grains, const std::optional<Spher
     const auto t0 = std::chrono::steady_clock::now();
     const SurfaceBuffer buf = detail::render_spheres(batch, cam, l.frame.width * ss, l.frame.height * ss, light);
     r.info.render_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    colour_range(buf, o, r.info);
+    colour_range(buf, o, largest_grain_radius(batch), r.info);
     compose(buf, ss, o.relief_shading.value_or(0.65), 0.0, r.image, r.info);
-    if (o.color_bar) draw_color_bar(r.image, l, r.info, "elevation");
-    draw_title(r.image, l, o.title);
+    if (l.bar_band > 0) draw_color_bar(r.image, l, r.info, "elevation");
+    if (l.title_band > 0) draw_title(r.image, l, o.title);
     return r;
 }
 
@@ -593,18 +663,18 @@ Rendered render_trajectory(const Trajectory& t, double projectile_radius_m, cons
     Rendered r = ortho_view(batch, background ? background->size() : 0, checked_region(options.region_m, e), side,
                             options, 0.3, 0.45, "elevation");
     const PlotFrame& f = r.info.frame;
-    cv::Mat m = as_mat(r.image);
+    cv::Mat m = plot_area(r.image, f);
     const int rad = std::max(2, static_cast<int>(std::lround(projectile_radius_m * f.pixels_per_m())));
     const int lw = std::max(1, thickness(r.image) + 1);
     std::vector<cv::Point> path;
     for (std::size_t k = 0; k < t.size(); ++k) {
         const auto p = uv(static_cast<Eigen::Index>(k));
-        path.push_back(px(f, p[0], p[1]));
+        path.push_back(in_plot(f, px(f, p[0], p[1])));
     }
     const cv::Scalar colour(kPathColor[0], kPathColor[1], kPathColor[2]);
     if (side) {
         // The undisturbed surface, for reference.
-        const cv::Point a = px(f, f.u_min_m, 0.0), b = px(f, f.u_max_m, 0.0);
+        const cv::Point a = in_plot(f, px(f, f.u_min_m, 0.0)), b = in_plot(f, px(f, f.u_max_m, 0.0));
         for (int x = a.x; x < b.x; x += 12) cv::line(m, cv::Point(x, a.y), cv::Point(std::min(x + 6, b.x), a.y), cv::Scalar(90, 90, 90), 1);
     }
     cv::polylines(m, path, false, colour, lw, cv::LINE_AA);
@@ -621,27 +691,29 @@ Rendered render_outline(const GrainField& grains, const CraterOverlay& ov, const
 {
     Rendered r = render_top_view(grains, options);
     const PlotFrame& f = r.info.frame;
-    cv::Mat m = as_mat(r.image);
+    cv::Mat m = plot_area(r.image, f);
+    const auto at = [&](double u, double v) { return in_plot(f, px(f, u, v)); };
     const int lw = std::max(2, thickness(r.image) + 1);
     if (ov.outline_m.size() >= 3) {
         std::vector<cv::Point> poly;
-        for (const auto& p : ov.outline_m) poly.push_back(px(f, p[0], p[1]));
+        for (const auto& p : ov.outline_m) poly.push_back(at(p[0], p[1]));
         cv::polylines(m, poly, true, cv::Scalar(255, 255, 255), lw + 2, cv::LINE_AA);
         cv::polylines(m, poly, true, cv::Scalar(220, 20, 60), lw, cv::LINE_AA);
     }
     if (ov.ellipse_center_m && ov.ellipse_semi_major_m > 0) {
-        const cv::Point c = px(f, (*ov.ellipse_center_m)[0], (*ov.ellipse_center_m)[1]);
-        const cv::Size axes(static_cast<int>(std::lround(ov.ellipse_semi_major_m * f.pixels_per_m())),
-                            static_cast<int>(std::lround(ov.ellipse_semi_minor_m * f.pixels_per_m())));
+        const cv::Point c = at((*ov.ellipse_center_m)[0], (*ov.ellipse_center_m)[1]);
+        const auto axis = [&](double a) { return static_cast<int>(std::lround(std::min(a * f.pixels_per_m(), 1e6))); };
+        const cv::Size axes(axis(ov.ellipse_semi_major_m), axis(ov.ellipse_semi_minor_m));
         // Image y points down, so an angle from +x towards +z (up) is clockwise negative in OpenCV.
         cv::ellipse(m, c, axes, -ov.ellipse_orientation_rad * 180.0 / std::numbers::pi, 0, 360, cv::Scalar(255, 255, 255), lw,
                     cv::LINE_AA);
     }
     const auto arrow = [&](const std::array<std::array<double, 2>, 2>& s, const char* label) {
-        const cv::Point a = px(f, s[0][0], s[0][1]), b = px(f, s[1][0], s[1][1]);
+        const cv::Point a = at(s[0][0], s[0][1]), b = at(s[1][0], s[1][1]);
         cv::arrowedLine(m, a, b, cv::Scalar(0, 0, 0), lw, cv::LINE_AA, 0, 0.04);
         cv::arrowedLine(m, b, a, cv::Scalar(0, 0, 0), lw, cv::LINE_AA, 0, 0.04);
-        text(r.image, label, cv::Point((a.x + b.x) / 2 + 6, (a.y + b.y) / 2 - 6), font_scale(r.image));
+        cv::putText(m, label, cv::Point((a.x + b.x) / 2 + 6, (a.y + b.y) / 2 - 6), cv::FONT_HERSHEY_SIMPLEX,
+                    font_scale(r.image), cv::Scalar(0, 0, 0), thickness(r.image), cv::LINE_AA);
     };
     if (ov.l_x_m) arrow(*ov.l_x_m, "Lx");
     if (ov.l_z_m) arrow(*ov.l_z_m, "Lz");

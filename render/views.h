@@ -29,17 +29,25 @@ struct PlotFrame {
     std::array<double, 2> to_pixel(double u, double v) const;
 };
 
+/// Image sides accepted, pixels. The upper bound is what this machine's OSMesa (llvmpipe) renders
+/// in one pass: its float framebuffer refuses ~14000 x 14000, and 8192 x 8192 takes ~30 s, 3 GB.
+inline constexpr int kMinImageSide = 16;
+inline constexpr int kMaxImageSide = 8192;
+
 struct ViewOptions {
-    int width = 1024;   ///< image size in pixels (1 to 16384 a side)
+    int width = 1024;   ///< image size in pixels (kMinImageSide to kMaxImageSide a side)
     int height = 1024;
-    std::optional<double> elevation_min_m;  ///< colour range; default: the data range
+    /// Colour range. Default: the visible surface's 1st to 99th percentile, extended to its
+    /// extremes through closely spaced values; surface beyond the range (a grain in flight) is
+    /// drawn in a marker colour, magenta above, light blue below, with a triangle on the bar.
+    std::optional<double> elevation_min_m;
     std::optional<double> elevation_max_m;
     /// World region shown, {u_min, u_max, v_min, v_max} in m: (x, z) in top views, (x, elevation)
     /// in side views. Default: everything drawn, with a margin.
     std::optional<std::array<double, 4>> region_m;
-    bool color_bar = true;
+    bool color_bar = true;  ///< dropped on images too small to hold it beside the plot
     bool scale_bar = true;
-    std::string title;
+    std::string title;      ///< dropped on images too small to hold it above the plot
     /// Supersampling factor per axis for anti-aliasing; 0 = automatic (2 up to 2048 px, else 1).
     int supersample = 0;
     /// Skip grains that cannot be seen from above (hidden under the grains over them).
@@ -56,6 +64,9 @@ struct RenderInfo {
     std::size_t grains_total = 0;
     std::size_t grains_drawn = 0;
     std::array<int, 4> color_bar_px{0, 0, 0, 0};  ///< x0, y0 (top = max), x1, y1 (bottom = min); zeros if none
+    /// Rendered (supersampled) pixels of the surface above / below the colour range, drawn marked.
+    std::size_t pixels_above_range = 0;
+    std::size_t pixels_below_range = 0;
     double scale_bar_m = 0;  ///< length the scale bar stands for (0 if none)
     int scale_bar_px = 0;
     /// Elevation of the visible surface at plot resolution (frame.width x frame.height, row 0 at

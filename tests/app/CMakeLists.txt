@@ -1,8 +1,8 @@
 # SPDX-License-Identifier: MIT
 # The command line as a user meets it: exit codes, error lines, --help, --json, files written.
 cratersim_add_test_suite(app_tests
-  SOURCES analyze_cli_test.cpp bed_cli_test.cpp cli_test.cpp render_cli_test.cpp
-  LIBS cratersim::core cratersim::io cratersim::morphology cratersim::render)
+  SOURCES analyze_cli_test.cpp bed_cli_test.cpp cli_test.cpp hostile_cli_test.cpp render_cli_test.cpp
+  LIBS cratersim::core cratersim::io cratersim::morphology cratersim::render ${OpenCV_LIBS})
 # The bed cache through the command line: prepares two tiny beds (minutes under sanitizers).
 cratersim_add_test_suite(app_bed_tests
   SOURCES bed_cache_cli_test.cpp

@@ -60,7 +60,7 @@ TEST(RenderCli, BadInputExitsTwoAndWritesNothing)
 
     const auto size = run_cratersim({"render", path, "--size", "10x5000000"});
     EXPECT_EQ(size.exit_code, 2);
-    EXPECT_EQ(size.err.rfind("cratersim: error: image size 10x5000000 is not supported", 0), 0u) << size.err;
+    EXPECT_EQ(size.err, "cratersim: error: --size 10x5000000: image size is not supported: allowed 16 to 8192 pixels a side\n");
 
     const auto malformed = run_cratersim({"render", path, "--size", "big"});
     EXPECT_EQ(malformed.exit_code, 2);

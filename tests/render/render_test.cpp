@@ -241,7 +241,7 @@ TEST(RenderErrors, UnsupportedSizeIsBadInput)
         render_top_view(g, o);
         FAIL() << "expected InputError";
     } catch (const InputError& e) {
-        EXPECT_NE(std::string(e.what()).find("image size 0x1024 is not supported: allowed 16 to 16384"), std::string::npos)
+        EXPECT_NE(std::string(e.what()).find("image size 0x1024 is not supported: allowed 16 to 8192"), std::string::npos)
             << e.what();
     }
     o.width = 20000;
@@ -289,6 +289,91 @@ TEST(RenderIo, PngRoundTrip)
     EXPECT_EQ(back.rgb, img.rgb);
     std::remove(path.c_str());
     EXPECT_THROW(write_png("/nonexistent-dir/x.png", img), IoError);
+}
+
+}  // namespace
+}  // namespace cratersim::render
+
+namespace cratersim::render {
+namespace {
+
+TEST(RenderRange, AStragglerDoesNotSetTheColourRangeAndIsMarked)
+{
+    // A bed with a crater, and one grain 50 mm above it (in flight, or on the wall).
+    const GrainField bed = testing::synthetic_bed(0.03, 1.25e-3, 4, 0.012, 0.005);
+    const Eigen::Index n = bed.position_m.cols();
+    GrainField g;
+    g.resize(static_cast<std::size_t>(n) + 1);
+    g.position_m.leftCols(n) = bed.position_m;
+    g.radius_m.head(n) = bed.radius_m;
+    g.position_m.col(n) << 0.02, -0.05, 0.0;
+    g.radius_m[n] = 1.25e-3;
+    g.material_names = bed.material_names;
+    ViewOptions o;
+    o.width = 400;
+    o.height = 360;
+    const Rendered r = render_top_view(g, o);
+    // The range is the bed's (rim ~ +1.4 mm, crater ~ -7.5 mm), not -7.5..+51 mm.
+    EXPECT_LT(r.info.elevation_max_m, 0.003);
+    EXPECT_LT(r.info.elevation_min_m, -0.006);
+    EXPECT_GT(r.info.pixels_above_range, 0u);
+    EXPECT_EQ(r.info.pixels_below_range, 0u);
+    // The straggler is drawn in the marker colour, and the bar shows a triangle of it.
+    const auto p = r.info.frame.to_pixel(0.02, 0.0);
+    const Rgb c = r.image.pixel(static_cast<int>(p[0]), static_cast<int>(p[1]));
+    EXPECT_GT(c[0], 200);
+    EXPECT_LT(c[1], 60);
+    EXPECT_GT(c[2], 150);
+    const auto& bar = r.info.color_bar_px;
+    const Rgb tip = r.image.pixel((bar[0] + bar[2]) / 2, bar[1] - 4);
+    EXPECT_GT(tip[0], 200);
+    EXPECT_LT(tip[1], 60);
+}
+
+TEST(RenderSize, TheDocumentedBoundsRender)
+{
+    const GrainField g = testing::synthetic_bed(0.03, 1.25e-3, 2, 0.012, 0.005);
+    for (const auto& [w, h] : {std::pair{kMinImageSide, kMinImageSide}, {kMinImageSide, kMaxImageSide}}) {
+        ViewOptions o;
+        o.width = w;
+        o.height = h;
+        o.title = "a title that cannot fit";
+        const Rendered r = render_top_view(g, o);
+        EXPECT_EQ(r.image.width, w);
+        EXPECT_EQ(r.image.height, h);
+        EXPECT_GT(r.info.frame.width, 0);
+    }
+    ViewOptions big;
+    big.width = kMaxImageSide + 1;
+    EXPECT_THROW(render_top_view(g, big), InputError);
+}
+
+TEST(RenderOverlay, OverlaysStayInsideThePlotFrame)
+{
+    const GrainField g = testing::synthetic_bed(0.03, 1.25e-3, 3, 0.012, 0.005);
+    ViewOptions o;
+    o.width = 300;
+    o.height = 300;
+    CraterOverlay ov;
+    // Arrows and an ellipse reaching far outside the region shown (onto where the colour bar is).
+    ov.outline_m = {{-0.01, -0.01}, {0.2, -0.01}, {0.2, 0.01}, {-0.01, 0.01}};
+    ov.ellipse_center_m = std::array<double, 2>{0.0, 0.0};
+    ov.ellipse_semi_major_m = 0.5;
+    ov.ellipse_semi_minor_m = 0.01;
+    ov.l_x_m = std::array<std::array<double, 2>, 2>{{{-0.5, -0.02}, {0.5, -0.02}}};
+    ov.l_z_m = std::array<std::array<double, 2>, 2>{{{0.2, -0.5}, {0.2, 0.5}}};
+    const Rendered plain = render_top_view(g, o);
+    const Rendered drawn = render_outline(g, ov, o);
+    const PlotFrame& f = drawn.info.frame;
+    int changed_outside = 0, changed_inside = 0;
+    for (int y = 0; y < o.height; ++y)
+        for (int x = 0; x < o.width; ++x) {
+            const bool inside = x >= f.x0 && x < f.x0 + f.width && y >= f.y0 && y < f.y0 + f.height;
+            const bool changed = plain.image.pixel(x, y) != drawn.image.pixel(x, y);
+            (inside ? changed_inside : changed_outside) += changed ? 1 : 0;
+        }
+    EXPECT_EQ(changed_outside, 0);
+    EXPECT_GT(changed_inside, 100);
 }
 
 }  // namespace
