@@ -14,9 +14,9 @@
 
 #include "app/bed_cache.h"
 #include "app/command.h"
-#include "app/validators.h"
 #include "app/run_analysis.h"
 #include "app/run_views.h"
+#include "app/validators.h"
 #include "core/errors.h"
 #include "core/format.h"
 #include "core/log.h"
@@ -174,11 +174,11 @@ int run(const RunOptions& o)
     scene.output.path = out;
     {
         namespace fs = std::filesystem;
+        check_output_file(out, "--out");  // a link loop, read-only, not writable: before the run
         const fs::path folder = fs::path(out).parent_path();
         if (!folder.empty() && !fs::is_directory(folder))
             throw InputError("--out " + out + ": folder " + folder.string() + " does not exist");
         if (fs::is_directory(out)) throw InputError("--out " + out + ": is a folder; give a file name (RUN.h5)");
-        check_output_file(out, "--out");  // also: not read-only, a writable folder (before the run)
     }
     const std::string ckpt = checkpoint_path(out);
     std::optional<Checkpoint> resume_from;

@@ -21,7 +21,19 @@ namespace {
 constexpr int kExitFailure = 1;
 constexpr int kExitBadInput = 2;
 
-void print_error(const std::string& message) { std::fprintf(stderr, "cratersim: error: %s\n", message.c_str()); }
+/// One line whatever the message holds: text quoted from an input file may carry newlines or
+/// control characters; they are escaped (a problem per line is the rule every error follows).
+void print_error(const std::string& message)
+{
+    std::string line;
+    for (char c : message) {
+        const auto u = static_cast<unsigned char>(c);
+        if (c == '\n') line += "\\n";
+        else if (u < 0x20 || u == 0x7f) line += "?";
+        else line += c;
+    }
+    std::fprintf(stderr, "cratersim: error: %s\n", line.c_str());
+}
 
 /// OpenMP threads that wait at a barrier sleep rather than spin, unless the user chose otherwise.
 /// On a machine shared with other jobs a spinning thread takes the core from the thread it waits

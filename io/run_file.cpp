@@ -73,6 +73,22 @@ std::uint32_t text_crc32(const std::string& text)
 constexpr double kMaxAbsPosition = 1e6;  // m
 constexpr double kMaxRadius = 10.0;      // m
 
+/// Text from a file, fit for a one-line message: control characters escaped, at most 60 bytes.
+std::string quoted_text(const std::string& text)
+{
+    std::string out;
+    for (char c : text.substr(0, 60)) {
+        const auto u = static_cast<unsigned char>(c);
+        if (c == '\n') out += "\\n";
+        else if (u < 0x20 || u == 0x7f) {
+            char b[8];
+            std::snprintf(b, sizeof b, "\\x%02x", u);
+            out += b;
+        } else out += c;
+    }
+    return text.size() > 60 ? out + "..." : out;
+}
+
 std::string number_text(double v)
 {
     char b[32];
@@ -305,7 +321,9 @@ void write_hdf5(const std::string& file_name, const RunFile& run, const WriteOpt
     if (H5Pset_libver_bounds(fapl, H5F_LIBVER_V18, H5F_LIBVER_V18) < 0 ||
         H5Pset_fclose_degree(fapl, H5F_CLOSE_SEMI) < 0)
         fail_hdf5("", "cannot set file properties");
-    Handle file = checked(H5Fcreate(file_name.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl), H5Fclose, "",
+    const Handle fcpl = checked(H5Pcreate(H5P_FILE_CREATE), H5Pclose, "", "cannot create file properties");
+    keep_in_header(fcpl, "/");
+    Handle file = checked(H5Fcreate(file_name.c_str(), H5F_ACC_TRUNC, fcpl, fapl), H5Fclose, "",
                           "cannot create " + file_name);
     Writer(options).write(file, run);
     if (!file.close()) fail_hdf5("", "cannot finish " + file_name);
@@ -415,7 +433,8 @@ int read_schema_version(hid_t root)
     if (!has_attribute(root, "schema")) throw Failure("", "not a cratersim run file (no `schema` attribute)");
     const std::string schema = read_string_attribute(root, "schema");
     if (schema != kRunSchemaName)
-        throw Failure("", "not a cratersim run file: its schema is \"" + schema + "\", expected \"" + kRunSchemaName + "\"");
+        throw Failure("", "not a cratersim run file: its schema is \"" + quoted_text(schema) + "\", expected \"" +
+                              kRunSchemaName + "\"");
     const std::int64_t version = read_int_attribute(root, "schema_version");
     if (version > kRunSchemaVersion)
         throw Failure("", "schema version " + std::to_string(version) + " is newer than this cratersim reads (" +

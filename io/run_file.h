@@ -6,8 +6,12 @@
 // Schema "cratersim-run", version 1
 // ----------------------------------
 // Every quantity is SI, in the scene frame of ../shared/DESIGN.md (x along the impact, y down).
-// Strings are variable-length UTF-8; numbers little-endian IEEE float64 unless said otherwise.
-// Attribute order is kept (HDF5 creation order) where it carries meaning: metrics, features, /run.
+// Strings are fixed-length NUL-padded UTF-8 (variable-length ones, which older files and other
+// tools hold, are read too: they sit in HDF5's global heap, which carries no checksum, and a
+// damaged heap made HDF5 read out of bounds); numbers little-endian IEEE float64
+// unless said otherwise. Attributes and links stay in their object headers (compact storage,
+// under the headers' checksums) however many a group holds. Attribute order is kept (HDF5
+// creation order) where it carries meaning: metrics, features, /run.
 //
 // /                              attributes:
 //     schema          string     "cratersim-run"
@@ -17,8 +21,8 @@
 //     created_utc     string     ISO 8601, e.g. "2026-03-01T12:00:00Z"
 //     scene_toml      string     the resolved scene (every default filled in), core's to_toml;
 //                                read_run_file revalidates it
-//     scene_toml_crc32 int64     CRC-32 (zlib) of scene_toml's bytes: HDF5 checksums no
-//                                attribute values (variable-length text sits in the global heap)
+//     scene_toml_crc32 int64     CRC-32 (zlib) of scene_toml's bytes (HDF5 checksums headers
+//                                and chunks, but older files keep text in the global heap)
 //     scene_attributes_crc32     int64, CRC-32 over /scene's attributes in creation order (name,
 //                                type class, count, values as int64 / float64 / text); both are
 //                                checked when present (files written before them have none)

@@ -58,6 +58,14 @@ void fail_hdf5(hid_t where, const std::string& what)
 
 QuietErrors::QuietErrors()
 {
+    // Before HDF5's first use: no clean-up at exit. After a failed open of a corrupt file HDF5
+    // 1.10 keeps internal objects it cannot free, and its exit handler then prints "infinite
+    // loop closing library" on stderr; every file we write is closed (and flushed) explicitly.
+    static const bool no_atexit = [] {
+        H5dont_atexit();
+        return true;
+    }();
+    (void)no_atexit;
     H5Eget_auto2(H5E_DEFAULT, &old_func_, &old_data_);
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
 }
@@ -121,12 +129,23 @@ std::string child_path(hid_t parent, const std::string& name)
 
 // Groups ------------------------------------------------------------------------------------------
 
+void keep_in_header(hid_t group_or_file_properties, const std::string& object)
+{
+    // Compact storage only: attributes and links stay in the object header, whose chunks carry a
+    // checksum (format 1.8), rather than move to a fractal heap (unchecked direct blocks) when a
+    // group holds more than 8.
+    if (H5Pset_attr_phase_change(group_or_file_properties, 65535, 0) < 0 ||
+        H5Pset_link_phase_change(group_or_file_properties, 65535, 0) < 0)
+        fail_hdf5(object, "cannot set compact storage");
+}
+
 Handle create_group(hid_t parent, const std::string& name)
 {
     const std::string object = child_path(parent, name);
     Handle gcpl = checked(H5Pcreate(H5P_GROUP_CREATE), H5Pclose, object, "cannot create group properties");
     if (H5Pset_attr_creation_order(gcpl, H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED) < 0)
         fail_hdf5(object, "cannot track attribute order");
+    keep_in_header(gcpl, object);
     return checked(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, gcpl, H5P_DEFAULT), H5Gclose, object,
                    "cannot create group");
 }
@@ -228,13 +247,21 @@ void write_attribute(hid_t object, const std::string& name, std::int64_t value)
     write_raw_attribute(object, name, H5T_STD_I64LE, H5T_NATIVE_INT64, space, &value, false);
 }
 
+/// Fixed-length, NUL-padded UTF-8 of `size` bytes: stored in the attribute itself, under the
+/// header's checksum. (Variable-length strings live in the global heap, which has none: a flipped
+/// byte there made HDF5 1.10 read out of bounds.)
+Handle fixed_string_type(std::size_t size, const std::string& object)
+{
+    Handle type = checked(H5Tcopy(H5T_C_S1), H5Tclose, object, "cannot create string type");
+    if (H5Tset_size(type, std::max<std::size_t>(size, 1)) < 0 || H5Tset_strpad(type, H5T_STR_NULLPAD) < 0 ||
+        H5Tset_cset(type, H5T_CSET_UTF8) < 0)
+        fail_hdf5(object, "cannot create string type");
+    return type;
+}
+
 void write_attribute(hid_t object, const std::string& name, const std::string& value)
 {
-    const std::string path = path_of(object);
-    const Handle space = scalar_space(path);
-    const Handle type = string_type(H5T_CSET_UTF8, path);
-    const char* text = value.c_str();
-    write_raw_attribute(object, name, type, type, space, &text, false);
+    write_attribute(object, name, std::vector<std::string>{value}, true);
 }
 
 void write_attribute(hid_t object, const std::string& name, const std::vector<double>& values)
@@ -243,14 +270,16 @@ void write_attribute(hid_t object, const std::string& name, const std::vector<do
     write_raw_attribute(object, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, space, values.data(), values.empty());
 }
 
-void write_attribute(hid_t object, const std::string& name, const std::vector<std::string>& values)
+void write_attribute(hid_t object, const std::string& name, const std::vector<std::string>& values, bool scalar)
 {
     const std::string path = path_of(object);
-    const Handle space = vector_space(values.size(), path);
-    const Handle type = string_type(H5T_CSET_UTF8, path);
-    std::vector<const char*> texts;
-    for (const auto& v : values) texts.push_back(v.c_str());
-    write_raw_attribute(object, name, type, type, space, texts.data(), values.empty());
+    const Handle space = scalar ? scalar_space(path) : vector_space(values.size(), path);
+    std::size_t size = 1;
+    for (const auto& v : values) size = std::max(size, v.size());
+    const Handle type = fixed_string_type(size, path);
+    std::vector<char> buffer(values.size() * size, '\0');
+    for (std::size_t i = 0; i < values.size(); ++i) std::copy(values[i].begin(), values[i].end(), buffer.begin() + static_cast<std::ptrdiff_t>(i * size));
+    write_raw_attribute(object, name, type, type, space, buffer.data(), values.empty());
 }
 
 bool has_attribute(hid_t object, const std::string& name)

@@ -90,7 +90,11 @@ std::string child_path(hid_t parent, const std::string& name);
 
 // Groups ------------------------------------------------------------------------------------------
 
-/// A new group that keeps the creation order of its attributes.
+/// Keeps attributes and links of the group (or, on file creation properties, the root group)
+/// in its object header, under its checksums, however many there are.
+void keep_in_header(hid_t group_or_file_properties, const std::string& object);
+
+/// A new group that keeps the creation order of its attributes, and them in its header.
 Handle create_group(hid_t parent, const std::string& name);
 Handle open_group(hid_t parent, const std::string& name);
 /// Whether `parent` has a link `name` (one level, no slashes).
@@ -104,7 +108,8 @@ void write_attribute(hid_t object, const std::string& name, double value);
 void write_attribute(hid_t object, const std::string& name, std::int64_t value);
 void write_attribute(hid_t object, const std::string& name, const std::string& value);
 void write_attribute(hid_t object, const std::string& name, const std::vector<double>& values);
-void write_attribute(hid_t object, const std::string& name, const std::vector<std::string>& values);
+/// Text as fixed-length NUL-padded UTF-8 (one string, or an array of them when not `scalar`).
+void write_attribute(hid_t object, const std::string& name, const std::vector<std::string>& values, bool scalar = false);
 
 bool has_attribute(hid_t object, const std::string& name);
 /// Attribute names in creation order where the object tracks it, else in name order.

@@ -121,6 +121,15 @@ TEST(Refusal, AnotherSchema)
     EXPECT_EQ(refusal(path), path + ": not a cratersim run file: its schema is \"someone-else\", expected \"cratersim-run\"");
 }
 
+TEST(Refusal, QuotedFileTextStaysOnOneLine)
+{
+    const TempDir dir;
+    const std::string path = written(dir);
+    test::set_root_string_attribute(path, "schema", "line one\nline two\x01" + std::string(100, 'x'));
+    EXPECT_EQ(refusal(path), path + ": not a cratersim run file: its schema is \"line one\\nline two\\x01" +
+                                 std::string(42, 'x') + "...\", expected \"cratersim-run\"");
+}
+
 TEST(Refusal, HdfFileOfAnotherProgram)
 {
     const TempDir dir;

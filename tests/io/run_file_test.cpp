@@ -323,5 +323,25 @@ TEST(Summary, LeavesAbsentPartsOut)
         EXPECT_EQ(json.find(absent), std::string::npos) << absent;
 }
 
+TEST(RunFile, TextAndAttributesStayUnderChecksums)
+{
+    // Variable-length text lives in HDF5's global heap and many attributes in a fractal heap,
+    // neither checksummed: a flipped byte there crashed HDF5 on reading (found by the fuzz suite).
+    const TempDir dir;
+    const std::string path = dir.file("run.h5");
+    write_run_file(path, test::sample_run());
+    for (const auto& [object, name] : {std::pair<std::string, std::string>{"/", "scene_toml"}, {"/", "schema"},
+                                       {"/grains", "material_names"}, {"/crater/class", "label"}}) {
+        const test::StringAndHeapStorage s = test::text_storage(path, object, name);
+        EXPECT_FALSE(s.variable_length) << object << " " << name;
+        EXPECT_EQ(s.attribute_heap_bytes, 0u) << object;
+    }
+    EXPECT_EQ(test::text_storage(path, "/", "scene_toml").attribute_heap_bytes, 0u);
+    // /scene holds over a hundred attributes: still compact.
+    const test::StringAndHeapStorage scene = test::text_storage(path, "/scene", "grains.material");
+    EXPECT_FALSE(scene.variable_length);
+    EXPECT_EQ(scene.attribute_heap_bytes, 0u);
+}
+
 }  // namespace
 }  // namespace cratersim

@@ -206,6 +206,25 @@ void replace_with_unwritten_dataset(const std::string& path, const std::string& 
     check(H5Fclose(file), "close");
 }
 
+StringAndHeapStorage text_storage(const std::string& path, const std::string& object, const std::string& name)
+{
+    const hid_t file = check(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open");
+    const hid_t attribute = check(H5Aopen_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT),
+                                  "open attribute");
+    const hid_t type = check(H5Aget_type(attribute), "type");
+    StringAndHeapStorage s;
+    s.variable_length = H5Tis_variable_str(type) > 0;
+    H5Tclose(type);
+    H5Aclose(attribute);
+    const hid_t o = check(H5Oopen(file, object.c_str(), H5P_DEFAULT), "open object");
+    H5O_info_t info{};
+    check(H5Oget_info2(o, &info, H5O_INFO_META_SIZE), "object info");
+    s.attribute_heap_bytes = info.meta_size.attr.heap_size;
+    H5Oclose(o);
+    check(H5Fclose(file), "close");
+    return s;
+}
+
 void delete_attribute(const std::string& path, const std::string& object, const std::string& name)
 {
     const hid_t file = check(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), "open");
