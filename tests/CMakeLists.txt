@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: MIT
 # One GoogleTest runner per module (tests/<module>/), registered with ctest.
-# Labels: `unit` (fast, every run, also under sanitizers), `physics` (long physics checks).
+# Labels: `unit` (fast, every run, also under sanitizers), `physics` (long physics checks),
+# `fuzz` (the seeded hostile-input suite, a few minutes).
 include(GoogleTest)
 
 set(CRATERSIM_TEST_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/data")
@@ -30,7 +31,7 @@ function(cratersim_add_test_suite name)
     PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT})
 endfunction()
 
-foreach(module core io sim morphology render app)
+foreach(module core io sim morphology render app fuzz)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt")
     add_subdirectory(${module})
   endif()
