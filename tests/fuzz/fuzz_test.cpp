@@ -967,7 +967,15 @@ TEST(Fuzz, ElevationMapsAndImages)
         const bool json = std::find(args.begin(), args.end(), "--json") != args.end();
         Expect e;
         e.names = {"dem", "--", "folder", "loop.toml", "fifo.toml", "zero.h5", "analyze"};
-        e.may_write = [](const std::string& p) { return p == "o" || p.rfind("o/", 0) == 0 || p.rfind("folder/new", 0) == 0; };
+        // The --out-dir folders given (created with their parents when missing) and what is in them.
+        std::vector<std::string> dirs;
+        for (std::size_t a = 0; a + 1 < args.size(); ++a)
+            if (args[a] == "--out-dir" && !args[a + 1].empty()) dirs.push_back(args[a + 1]);
+        e.may_write = [dirs](const std::string& p) {
+            for (const auto& d : dirs)
+                if (p == d || p.rfind(d + "/", 0) == 0 || (d + "/").rfind(p + "/", 0) == 0) return true;
+            return false;
+        };
         e.sane = [json](const Outcome& o) { return json ? analysis_sane(o) : std::string(); };
         suite.check(k, what, args, dir.path(), e);
     });
