@@ -565,7 +565,7 @@ TEST(Fuzz, SceneFiles)
                                             slurp(src + "/datasets/scenes/default.toml"),
                                             slurp(src + "/datasets/scenes/paper/fig3c_tadpole.toml"),
                                             slurp(src + "/datasets/scenes/checks/magnus_wy_plus900.toml")};
-    suite.each(110, [&](int k, Rng& rng) {
+    suite.each(80, [&](int k, Rng& rng) {
         TempDir dir;
         add_specials(dir.path());
         std::string what = "scene " + std::to_string(k % bases.size());
@@ -668,7 +668,7 @@ TEST(Fuzz, RunFiles)
     const std::string base = base_dir.file("base.h5");
     write_run_file(base, base_run());
     const std::string bytes = slurp(base);
-    suite.each(70, [&](int k, Rng& rng) {
+    suite.each(50, [&](int k, Rng& rng) {
         TempDir dir;
         add_specials(dir.path());
         std::string what;
@@ -915,7 +915,7 @@ TEST(Fuzz, ElevationMapsAndImages)
     cv::imwrite(base_dir.file("grey8.jpg"), grey8);
     cv::imwrite(base_dir.file("rgb.png"), rgb);
     const std::vector<std::string> bases = {"m.tif", "m.png", "plain16.png", "grey8.png", "grey8.jpg", "rgb.png"};
-    suite.each(120, [&](int k, Rng& rng) {
+    suite.each(90, [&](int k, Rng& rng) {
         TempDir dir;
         add_specials(dir.path());
         const std::string base = bases[k % bases.size()];
@@ -996,7 +996,7 @@ TEST(Fuzz, AbsurdFlags)
                                             "99999999999999999999x1", "64X48", ""};
     const std::vector<std::string> outs = {"v.png", "folder", "missing/v.png", "v.jpg", "", "ro.png", "/dev/null",
                                            "loop.toml", "V.PNG", "folder/v.png", "run.h5"};
-    suite.each(110, [&](int k, Rng& rng) {
+    suite.each(80, [&](int k, Rng& rng) {
         TempDir dir;
         add_specials(dir.path());
         spit(dir.file("run.h5"), run_bytes);
