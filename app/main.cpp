@@ -13,6 +13,7 @@
 #include "app/command.h"
 #include "core/errors.h"
 #include "core/log.h"
+#include "core/output_file.h"
 #include "core/version.h"
 
 namespace {
@@ -20,7 +21,19 @@ namespace {
 constexpr int kExitFailure = 1;
 constexpr int kExitBadInput = 2;
 
-void print_error(const std::string& message) { std::fprintf(stderr, "cratersim: error: %s\n", message.c_str()); }
+/// One line whatever the message holds: text quoted from an input file may carry newlines or
+/// control characters; they are escaped (a problem per line is the rule every error follows).
+void print_error(const std::string& message)
+{
+    std::string line;
+    for (char c : message) {
+        const auto u = static_cast<unsigned char>(c);
+        if (c == '\n') line += "\\n";
+        else if (u < 0x20 || u == 0x7f) line += "?";
+        else line += c;
+    }
+    std::fprintf(stderr, "cratersim: error: %s\n", line.c_str());
+}
 
 /// OpenMP threads that wait at a barrier sleep rather than spin, unless the user chose otherwise.
 /// On a machine shared with other jobs a spinning thread takes the core from the thread it waits
@@ -47,6 +60,8 @@ int main(int argc, char** argv)
 {
     using namespace cratersim;
     prefer_passive_openmp_wait(argv);
+    // Temporaries being written are removed if the process is interrupted (SIGINT, SIGTERM).
+    install_interrupt_cleanup();
     CLI::App cli{"cratersim: impact cratering in granular media (DEM, crater morphology, rendering).\n"
                  "Without a subcommand, runs the main job on the embedded default scene.",
                  "cratersim"};
@@ -71,8 +86,8 @@ int main(int argc, char** argv)
     } catch (const CLI::Success& e) {  // --help, --version
         return cli.exit(e);
     } catch (const CLI::ParseError& e) {
-        print_error(e.what());
-        std::fprintf(stderr, "Run 'cratersim --help' for usage.\n");
+        // One line: the problem, then where the usage is.
+        print_error(std::string(e.what()) + " (see 'cratersim --help')");
         return kExitBadInput;
     }
     if (verbose) set_log_level(LogLevel::Debug);

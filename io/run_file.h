@@ -6,8 +6,12 @@
 // Schema "cratersim-run", version 1
 // ----------------------------------
 // Every quantity is SI, in the scene frame of ../shared/DESIGN.md (x along the impact, y down).
-// Strings are variable-length UTF-8; numbers little-endian IEEE float64 unless said otherwise.
-// Attribute order is kept (HDF5 creation order) where it carries meaning: metrics, features, /run.
+// Strings are fixed-length NUL-padded UTF-8 (variable-length ones, which older files and other
+// tools hold, are read too: they sit in HDF5's global heap, which carries no checksum, and a
+// damaged heap made HDF5 read out of bounds); numbers little-endian IEEE float64
+// unless said otherwise. Attributes and links stay in their object headers (compact storage,
+// under the headers' checksums) however many a group holds. Attribute order is kept (HDF5
+// creation order) where it carries meaning: metrics, features, /run.
 //
 // /                              attributes:
 //     schema          string     "cratersim-run"
@@ -17,6 +21,11 @@
 //     created_utc     string     ISO 8601, e.g. "2026-03-01T12:00:00Z"
 //     scene_toml      string     the resolved scene (every default filled in), core's to_toml;
 //                                read_run_file revalidates it
+//     scene_toml_crc32 int64     CRC-32 (zlib) of scene_toml's bytes (HDF5 checksums headers
+//                                and chunks, but older files keep text in the global heap)
+//     scene_attributes_crc32     int64, CRC-32 over /scene's attributes in creation order (name,
+//                                type class, count, values as int64 / float64 / text); both are
+//                                checked when present (files written before them have none)
 // /scene                         attributes only: the resolved scene flattened to dotted keys,
 //                                e.g. `impact.alpha_deg` = 60.0, `grains.diameters_m` = [...]
 //                                (for h5dump/h5py users; readers use scene_toml)
@@ -108,17 +117,26 @@ std::string xdmf_path(const std::string& run_path);
 /// temporary name in the same folder (`NAME.tmp-PID`), flushed to disk, then renamed over the
 /// final name: a crash never leaves a file that looks finished, and an existing file stays intact
 /// until the new one is complete. The run file is renamed first; the sidecar names it by its
-/// relative file name, so the pair can be moved together.
+/// relative file name, so the pair can be moved together. A symbolic link at `path` is followed:
+/// the file it names is replaced (its permission bits kept) and the sidecar goes beside it. The
+/// temporaries are removed on SIGINT, SIGTERM and SIGHUP (core/output_file.h), and those a killed
+/// process left beside `path` are removed by the next write.
 /// \throws IoError naming `path` on any failure (inconsistent sizes or duplicate keys in `run`,
-///         disk full, no permission); temporary files are removed. Should only the sidecar's
-///         final rename fail, the run file is already in place.
+///         disk full, no permission, a read-only file in the way); temporary files are removed.
+///         Should only the sidecar's final rename fail, the run file is already in place.
 void write_run_file(const std::string& path, const RunFile& run, const WriteOptions& options = {});
 
 /// Reads a run file whole. The stored scene is revalidated through load_scene_text(scene_toml,
-/// path + ":/scene_toml").
+/// path + ":/scene_toml") after its checksums are checked. Every grain field and trajectory is
+/// validated once, here, for every command: radii in (0, 10] m, positions finite and within
+/// +-1e6 m, velocities and angular velocities finite, trajectory times finite and increasing,
+/// the map's geometry finite (cells NaN for no-data, never infinite). No dataset is read whose
+/// shape claims more than its stored chunks can hold, or whose chunks are not all there.
 /// \throws InputError with one line `path: reason` (or `path: /object: reason`) for a missing
-///         file, a file that is not HDF5, truncated or corrupt, of another schema, of a newer
-///         schema version, or missing a required part; HDF5 prints nothing.
+///         file (or a folder, a device, a symbolic link loop), a file that is not HDF5,
+///         truncated or corrupt, of another schema, of a newer schema version, missing a
+///         required part, failing a checksum, or holding values no run produces; HDF5 prints
+///         nothing.
 RunFile read_run_file(const std::string& path);
 
 /// What `cratersim info` prints: provenance, scene essentials, grain counts and times, the

@@ -3,6 +3,9 @@
 #include "io/detail/hdf5.h"
 
 #include <algorithm>
+#include <cstdint>
+
+#include <zlib.h>
 
 namespace cratersim::io::detail {
 
@@ -55,6 +58,14 @@ void fail_hdf5(hid_t where, const std::string& what)
 
 QuietErrors::QuietErrors()
 {
+    // Before HDF5's first use: no clean-up at exit. After a failed open of a corrupt file HDF5
+    // 1.10 keeps internal objects it cannot free, and its exit handler then prints "infinite
+    // loop closing library" on stderr; every file we write is closed (and flushed) explicitly.
+    static const bool no_atexit = [] {
+        H5dont_atexit();
+        return true;
+    }();
+    (void)no_atexit;
     H5Eget_auto2(H5E_DEFAULT, &old_func_, &old_data_);
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
 }
@@ -118,12 +129,23 @@ std::string child_path(hid_t parent, const std::string& name)
 
 // Groups ------------------------------------------------------------------------------------------
 
+void keep_in_header(hid_t group_or_file_properties, const std::string& object)
+{
+    // Compact storage only: attributes and links stay in the object header, whose chunks carry a
+    // checksum (format 1.8), rather than move to a fractal heap (unchecked direct blocks) when a
+    // group holds more than 8.
+    if (H5Pset_attr_phase_change(group_or_file_properties, 65535, 0) < 0 ||
+        H5Pset_link_phase_change(group_or_file_properties, 65535, 0) < 0)
+        fail_hdf5(object, "cannot set compact storage");
+}
+
 Handle create_group(hid_t parent, const std::string& name)
 {
     const std::string object = child_path(parent, name);
     Handle gcpl = checked(H5Pcreate(H5P_GROUP_CREATE), H5Pclose, object, "cannot create group properties");
     if (H5Pset_attr_creation_order(gcpl, H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED) < 0)
         fail_hdf5(object, "cannot track attribute order");
+    keep_in_header(gcpl, object);
     return checked(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, gcpl, H5P_DEFAULT), H5Gclose, object,
                    "cannot create group");
 }
@@ -240,13 +262,21 @@ void write_attribute(hid_t object, const std::string& name, std::int64_t value)
     write_raw_attribute(object, name, H5T_STD_I64LE, H5T_NATIVE_INT64, space, &value, false);
 }
 
+/// Fixed-length, NUL-padded UTF-8 of `size` bytes: stored in the attribute itself, under the
+/// header's checksum. (Variable-length strings live in the global heap, which has none: a flipped
+/// byte there made HDF5 1.10 read out of bounds.)
+Handle fixed_string_type(std::size_t size, const std::string& object)
+{
+    Handle type = checked(H5Tcopy(H5T_C_S1), H5Tclose, object, "cannot create string type");
+    if (H5Tset_size(type, std::max<std::size_t>(size, 1)) < 0 || H5Tset_strpad(type, H5T_STR_NULLPAD) < 0 ||
+        H5Tset_cset(type, H5T_CSET_UTF8) < 0)
+        fail_hdf5(object, "cannot create string type");
+    return type;
+}
+
 void write_attribute(hid_t object, const std::string& name, const std::string& value)
 {
-    const std::string path = path_of(object);
-    const Handle space = scalar_space(path);
-    const Handle type = string_type(H5T_CSET_UTF8, path);
-    const char* text = value.c_str();
-    write_raw_attribute(object, name, type, type, space, &text, false);
+    write_attribute(object, name, std::vector<std::string>{value}, true);
 }
 
 void write_attribute(hid_t object, const std::string& name, const std::vector<double>& values)
@@ -255,14 +285,16 @@ void write_attribute(hid_t object, const std::string& name, const std::vector<do
     write_raw_attribute(object, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, space, values.data(), values.empty());
 }
 
-void write_attribute(hid_t object, const std::string& name, const std::vector<std::string>& values)
+void write_attribute(hid_t object, const std::string& name, const std::vector<std::string>& values, bool scalar)
 {
     const std::string path = path_of(object);
-    const Handle space = vector_space(values.size(), path);
-    const Handle type = string_type(H5T_CSET_UTF8, path);
-    std::vector<const char*> texts;
-    for (const auto& v : values) texts.push_back(v.c_str());
-    write_raw_attribute(object, name, type, type, space, texts.data(), values.empty());
+    const Handle space = scalar ? scalar_space(path) : vector_space(values.size(), path);
+    std::size_t size = 1;
+    for (const auto& v : values) size = std::max(size, v.size());
+    const Handle type = fixed_string_type(size, path);
+    std::vector<char> buffer(values.size() * size, '\0');
+    for (std::size_t i = 0; i < values.size(); ++i) std::copy(values[i].begin(), values[i].end(), buffer.begin() + static_cast<std::ptrdiff_t>(i * size));
+    write_raw_attribute(object, name, type, type, space, buffer.data(), values.empty());
 }
 
 bool has_attribute(hid_t object, const std::string& name)
@@ -408,6 +440,46 @@ void write_dataset(hid_t parent, const std::string& name, hid_t file_type, hid_t
     if (!dataset.close()) fail_hdf5(object, "cannot write dataset");
 }
 
+namespace {
+
+/// Refuses a dataset whose header claims more values than its stored bytes hold (a damaged shape
+/// would otherwise make the reader allocate without bound) or whose chunks are not all there
+/// (HDF5 would read the missing ones as whatever the fill setting gives).
+void check_storage(hid_t dataset, const std::string& object, std::size_t element_bytes)
+{
+    const std::vector<hsize_t> dims = dims_of(dataset);
+    double claimed = static_cast<double>(element_bytes);
+    for (hsize_t d : dims) claimed *= static_cast<double>(d);
+    if (claimed == 0.0) return;
+    const double stored = static_cast<double>(H5Dget_storage_size(dataset));
+    // Deflate expands at most ~1032:1; anything beyond that cannot come from the stored bytes.
+    if (claimed > 1100.0 * stored + 4096.0)
+        throw Failure(object, "its shape " + shape_text(dims) + " claims " + std::to_string(static_cast<long long>(claimed)) +
+                                  " bytes, more than its " + std::to_string(static_cast<long long>(stored)) +
+                                  " stored bytes can hold (corrupt file)");
+    const Handle dcpl = checked(H5Dget_create_plist(dataset), H5Pclose, object, "cannot read the dataset's layout");
+    if (H5Pget_layout(dcpl) != H5D_CHUNKED) {
+        if (stored < claimed) throw Failure(object, "holds fewer bytes than its shape claims (truncated or corrupt file)");
+        return;
+    }
+    std::vector<hsize_t> chunk(dims.size());
+    if (H5Pget_chunk(dcpl, static_cast<int>(chunk.size()), chunk.data()) != static_cast<int>(chunk.size()))
+        fail_hdf5(object, "cannot read the dataset's chunks");
+    double expected = 1.0;
+    for (std::size_t i = 0; i < dims.size(); ++i) {
+        if (chunk[i] == 0) throw Failure(object, "has chunks of size 0 (corrupt file)");
+        expected *= static_cast<double>((dims[i] + chunk[i] - 1) / chunk[i]);
+    }
+    hsize_t chunks = 0;
+    const Handle space = checked(H5Dget_space(dataset), H5Sclose, object, "cannot read the dataset's shape");
+    if (H5Dget_num_chunks(dataset, space, &chunks) < 0) fail_hdf5(object, "cannot count the dataset's chunks");
+    if (static_cast<double>(chunks) != expected)
+        throw Failure(object, "has " + std::to_string(chunks) + " of its " + std::to_string(static_cast<long long>(expected)) +
+                                  " chunks (truncated or corrupt file)");
+}
+
+}  // namespace
+
 Handle open_numeric_dataset(hid_t parent, const std::string& name)
 {
     const std::string object = child_path(parent, name);
@@ -416,7 +488,45 @@ Handle open_numeric_dataset(hid_t parent, const std::string& name)
     const Handle type = checked(H5Dget_type(dataset), H5Tclose, object, "cannot read the dataset's type");
     const H5T_class_t c = H5Tget_class(type);
     if (c != H5T_INTEGER && c != H5T_FLOAT) throw Failure(object, "does not hold numbers");
+    check_storage(dataset, object, H5Tget_size(type));
     return dataset;
+}
+
+std::uint32_t attributes_checksum(hid_t object)
+{
+    const std::string path = path_of(object);
+    uLong crc = crc32(0L, Z_NULL, 0);
+    const auto add = [&crc](const void* p, std::size_t n) {
+        crc = crc32(crc, static_cast<const Bytef*>(p), static_cast<uInt>(n));
+    };
+    for (const std::string& name : attribute_names(object)) {
+        add(name.c_str(), name.size() + 1);
+        const Handle attribute = open_attribute(object, name);
+        const Handle type = checked(H5Aget_type(attribute), H5Tclose, path, "cannot read " + attribute_text(name));
+        const Handle space = checked(H5Aget_space(attribute), H5Sclose, path, "cannot read " + attribute_text(name));
+        const hssize_t n = H5Sget_simple_extent_npoints(space);
+        if (n < 0 || n > (1 << 24)) throw Failure(path, attribute_text(name) + " has an unreadable size (corrupt file)");
+        const H5T_class_t c = H5Tget_class(type);
+        const char tag = c == H5T_STRING ? 's' : c == H5T_INTEGER ? 'i' : c == H5T_FLOAT ? 'f' : '?';
+        add(&tag, 1);
+        const std::int64_t count = n;
+        add(&count, sizeof count);
+        if (c == H5T_STRING) {
+            for (const std::string& text : read_string_array_attribute(object, name)) add(text.c_str(), text.size() + 1);
+        } else if (c == H5T_INTEGER || c == H5T_FLOAT) {
+            const bool integer = c == H5T_INTEGER;
+            std::vector<std::int64_t> ints(integer ? static_cast<std::size_t>(n) : 0);
+            std::vector<double> reals(integer ? 0 : static_cast<std::size_t>(n));
+            if (n > 0 && H5Aread(attribute, integer ? H5T_NATIVE_INT64 : H5T_NATIVE_DOUBLE,
+                                 integer ? static_cast<void*>(ints.data()) : static_cast<void*>(reals.data())) < 0)
+                fail_hdf5(path, "cannot read " + attribute_text(name));
+            add(integer ? static_cast<const void*>(ints.data()) : static_cast<const void*>(reals.data()),
+                static_cast<std::size_t>(n) * 8);
+        } else {
+            throw Failure(path, attribute_text(name) + " is neither text nor numbers");
+        }
+    }
+    return static_cast<std::uint32_t>(crc);
 }
 
 std::vector<hsize_t> dims_of(hid_t dataset)

@@ -90,7 +90,11 @@ std::string child_path(hid_t parent, const std::string& name);
 
 // Groups ------------------------------------------------------------------------------------------
 
-/// A new group that keeps the creation order of its attributes.
+/// Keeps attributes and links of the group (or, on file creation properties, the root group)
+/// in its object header, under its checksums, however many there are.
+void keep_in_header(hid_t group_or_file_properties, const std::string& object);
+
+/// A new group that keeps the creation order of its attributes, and them in its header.
 Handle create_group(hid_t parent, const std::string& name);
 Handle open_group(hid_t parent, const std::string& name);
 /// Whether `parent` has a link `name` (one level, no slashes).
@@ -106,7 +110,8 @@ void write_attribute(hid_t object, const std::string& name, double value);
 void write_attribute(hid_t object, const std::string& name, std::int64_t value);
 void write_attribute(hid_t object, const std::string& name, const std::string& value);
 void write_attribute(hid_t object, const std::string& name, const std::vector<double>& values);
-void write_attribute(hid_t object, const std::string& name, const std::vector<std::string>& values);
+/// Text as fixed-length NUL-padded UTF-8 (one string, or an array of them when not `scalar`).
+void write_attribute(hid_t object, const std::string& name, const std::vector<std::string>& values, bool scalar = false);
 
 bool has_attribute(hid_t object, const std::string& name);
 /// Attribute names in creation order where the object tracks it, else in name order.
@@ -155,7 +160,8 @@ void write_dataset(hid_t parent, const std::string& name, const T* data, const s
     write_dataset(parent, name, Element<T>::file(), Element<T>::memory(), data, dims, compression_level);
 }
 
-/// Opens a numeric dataset; throws Failure if it is missing or does not hold numbers.
+/// Opens a numeric dataset; throws Failure if it is missing, does not hold numbers, or its shape
+/// claims more values than its stored chunks hold (or some chunks are missing).
 Handle open_numeric_dataset(hid_t parent, const std::string& name);
 /// Current dimensions of a dataset.
 std::vector<hsize_t> dims_of(hid_t dataset);
@@ -167,6 +173,10 @@ void read_dataset(hid_t dataset, T* out)
 {
     read_dataset(dataset, Element<T>::memory(), out);
 }
+
+/// CRC-32 over an object's attributes in creation order (name, type class, count, values), as
+/// read back: what the writer stores beside a group whose values have no checksum of their own.
+std::uint32_t attributes_checksum(hid_t object);
 
 /// `4 x 3` for {4, 3}; `a single value` for a scalar.
 std::string shape_text(const std::vector<hsize_t>& dims);
