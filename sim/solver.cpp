@@ -745,7 +745,7 @@ void Solver::compute_forces_t()
             int nw = 0;
             std::size_t i = from;
             // A sleeper's wall contacts are in its frozen sum.
-            const auto walls_of = [&](std::size_t r) { return asleep[r] ? 0 : static_cast<int>(L.wall_offsets[r + 1] - L.wall_offsets[r]); };
+            const auto walls_of = [&](std::size_t row) { return asleep[row] ? 0 : static_cast<int>(L.wall_offsets[row + 1] - L.wall_offsets[row]); };
             for (; i < upto && nw + walls_of(i) <= detail::WallBatch::kCapacity; ++i)
                 if (!asleep[i]) append_walls(i, wall_batch, nw);
             evaluate_walls(wall_batch, nw);

@@ -298,8 +298,8 @@ PreparedBed prepare_tiled_bed(const Scene& scene, const BedProtocol& protocol, c
         const Particles& p = relax.particles();
         std::vector<Sphere> final_grains(p.size());
         for (std::size_t i = 0; i < p.size(); ++i) {
-            const auto c = static_cast<Eigen::Index>(i);
-            final_grains[p.id[i]] = Sphere{p.position_m.col(c), p.velocity_m_s.col(c), p.angular_velocity_rad_s.col(c),
+            const auto col = static_cast<Eigen::Index>(i);
+            final_grains[p.id[i]] = Sphere{p.position_m.col(col), p.velocity_m_s.col(col), p.angular_velocity_rad_s.col(col),
                                            p.radius_m[i], rho, p.type[i]};
         }
         out.grains.append(final_grains);
