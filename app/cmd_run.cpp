@@ -113,7 +113,10 @@ public:
                       "run: [%s] t = %.4f / %.3g s  %5.0f steps/s  left <= %s  projectile %s %.3g m/s  grains <= %.3g m/s",
                       bar.c_str(), s.time_s, cap, rate_, clock_text(left).c_str(),
                       s.projectile_active ? (s.contacted ? "in contact," : "flying,") : "gone,",
-                      s.projectile_speed_m_s, s.max_grain_speed_m_s);
+                      s.projectile_speed_m_s, s.max_region_grain_speed_m_s);
+        if (s.stragglers > 0)
+            std::snprintf(b + std::strlen(b), sizeof b - std::strlen(b), " (%zu stragglers <= %.3g m/s)", s.stragglers,
+                          s.straggler_max_speed_m_s);
         if (!run_.awake_grains().empty())
             std::snprintf(b + std::strlen(b), sizeof b - std::strlen(b), "  awake %.0f", run_.awake_grains().back());
         if (log_level() >= LogLevel::Debug) {
@@ -307,6 +310,11 @@ int run(const RunOptions& o)
         {"max_overlap_fraction", ss.max_overlap_fraction},
         {"full_rebuilds", static_cast<double>(ss.full_rebuilds)},
         {"max_grain_speed_end_m_s", st.max_grain_speed_m_s},
+        {"max_region_grain_speed_end_m_s", st.max_region_grain_speed_m_s},
+        {"rest_region_m", impact.rest_region_m()},
+        {"stragglers", static_cast<double>(st.stragglers)},
+        {"straggler_max_speed_m_s", st.straggler_max_speed_m_s},
+        {"straggler_mean_radius_m", st.straggler_mean_radius_m},
     };
     if (scene.run.sleeping) {
         const std::vector<double>& awake = impact.awake_grains();
@@ -335,6 +343,11 @@ int run(const RunOptions& o)
     if (st.reached_wall_in_bed)
         log_warn("run: the projectile reached the container wall inside the bed: the bed is too small for this impact "
                  "(raise bed.diameter_m)");
+    if (st.stragglers > 0)
+        log_info("run: " + std::to_string(st.stragglers) + " grain(s) still moving outside the rest region (within " +
+                 format_sig(impact.rest_region_m(), 3) + " m of the projectile's path), up to " +
+                 format_sig(st.straggler_max_speed_m_s, 3) + " m/s, on average " + format_sig(st.straggler_mean_radius_m, 3) +
+                 " m from the container's axis: not waited for (they do not reach the crater)");
     write_run_file(out, rf);
     std::error_code ec;
     std::filesystem::remove(ckpt, ec);

@@ -712,6 +712,7 @@ Scene read_scene(const toml::table& root, const std::vector<std::string>& files)
     r.number("run", "rest_speed_m_s", s.run.rest_speed_m_s, positive("m/s"));
     r.number("run", "rest_grain_speed_m_s", s.run.rest_grain_speed_m_s, positive("m/s"));
     r.number("run", "rest_hold_s", s.run.rest_hold_s, non_negative("s"));
+    r.number("run", "rest_region_factor", s.run.rest_region_factor, Range{0.0, 100.0, true, false, ""});
     r.integer("run", "threads", s.run.threads, 0, 1024);
     r.integer("run", "seed", s.run.seed, 0, std::numeric_limits<std::int64_t>::max());
     r.integer("run", "trajectory_every_steps", s.run.trajectory_every_steps, 1, 1000000000);
@@ -1053,6 +1054,7 @@ std::string to_toml(const Scene& s)
     w.number("rest_speed_m_s", s.run.rest_speed_m_s);
     w.number("rest_grain_speed_m_s", s.run.rest_grain_speed_m_s);
     w.number("rest_hold_s", s.run.rest_hold_s);
+    w.number("rest_region_factor", s.run.rest_region_factor);
     w.integer("threads", s.run.threads);
     w.integer("seed", static_cast<std::int64_t>(s.run.seed));
     w.integer("trajectory_every_steps", s.run.trajectory_every_steps);

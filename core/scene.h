@@ -99,6 +99,10 @@ struct RunSpec {
     double rest_speed_m_s = 0.0;        ///< projectile at rest below this speed...
     double rest_grain_speed_m_s = 0.0;  ///< ...and every grain slower than this...
     double rest_hold_s = 0.0;           ///< ...held this long
+    /// Grains that matter for rest: within this x the Uehara crater diameter (at least 2 D_p) of
+    /// the projectile's path, or flying to land there; faster grains elsewhere are reported as
+    /// stragglers, not waited for.
+    double rest_region_factor = 0.0;
     int threads = 0;                     ///< OpenMP threads, 0 = all cores
     std::uint64_t seed = 0;
     int trajectory_every_steps = 0;     ///< trajectory sample interval

@@ -23,7 +23,7 @@
 
 namespace cratersim {
 
-inline constexpr std::uint32_t kCheckpointFormatVersion = 2;  // 2: sleeping-grain state
+inline constexpr std::uint32_t kCheckpointFormatVersion = 3;  // 2: sleeping-grain state; 3: rest region
 
 struct Checkpoint {
     std::string program_version;

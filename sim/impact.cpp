@@ -158,6 +158,10 @@ void serialize_status(Archive& a, ImpactStatus& s)
     a.value(s.max_grain_speed_m_s);
     serialize_vec3(a, s.fastest_grain_position_m);
     a.value(s.rest_held_s);
+    a.value(s.max_region_grain_speed_m_s);
+    a.value(s.stragglers);
+    a.value(s.straggler_max_speed_m_s);
+    a.value(s.straggler_mean_radius_m);
     a.value(s.projectile_end);
     a.value(s.finished);
     a.value(s.run_end);
@@ -173,6 +177,8 @@ ImpactRun::ImpactRun(const Scene& scene, const GrainField& bed)
 {
     if (scene.run.trajectory_every_steps < 1) throw InputError("impact: run.trajectory_every_steps must be >= 1");
     next_snapshot_s_ = 0.0;
+    rest_region_m_ = std::max(scene.run.rest_region_factor * derive(scene).uehara_crater_diameter_m, 2.0 * scene.projectile.diameter_m);
+    path_end_ = Eigen::Vector2d(launch_.contact_position_m.x(), launch_.contact_position_m.z());
     // The prepared bed has been settled to rest: its quiet grains start asleep.
     solver_.sleep_quiet_grains();
     sample();  // the launch: first trajectory sample (and snapshot 0 when snapshots are on)
@@ -253,24 +259,66 @@ void ImpactRun::sample()
     status_.steps = solver_.step_count();
     double vmax2 = -1.0;
     std::size_t fastest = 0;
+    // Which grains matter for rest: those within rest_region_m_ of the projectile's path in the
+    // bed (from the impact point to where it is, or was last seen), and those flying to land
+    // there. Faster ones elsewhere are stragglers (a grain orbiting the container wall, say).
+    if (status_.projectile_active) {
+        const auto k = static_cast<Eigen::Index>(solver_.index_of(static_cast<std::uint32_t>(grain_count_)));
+        path_end_ = Eigen::Vector2d(p.position_m(0, k), p.position_m(2, k));
+    }
+    const Eigen::Vector2d a(launch_.contact_position_m.x(), launch_.contact_position_m.z());
+    const Eigen::Vector2d ab = path_end_ - a;
+    const double ab2 = ab.squaredNorm();
+    const double region2 = rest_region_m_ * rest_region_m_;
+    const double gravity = scene_.gravity_m_s2;
+    const auto in_region = [&](double x, double z) {
+        const Eigen::Vector2d q(x, z);
+        const double u = ab2 > 0.0 ? std::clamp((q - a).dot(ab) / ab2, 0.0, 1.0) : 0.0;
+        return (q - a - u * ab).squaredNorm() < region2;
+    };
+    const double rest2 = scene_.run.rest_grain_speed_m_s * scene_.run.rest_grain_speed_m_s;
+    double region_v2 = 0.0, straggler_v2 = 0.0, straggler_r = 0.0;
+    std::size_t stragglers = 0;
     // Sleeping grains are at rest: the active block and the large particles hold every speed.
     const std::size_t act = solver_.neighbor_lists().active_count(), ns = solver_.neighbor_lists().small_count();
     for (std::size_t i = 0; i < p.size(); ++i) {
         if (i == act) i = ns;
         if (i >= p.size()) break;
-        const double v2 = p.velocity_m_s.col(static_cast<Eigen::Index>(i)).squaredNorm();
-        if (p.id[i] < grain_count_ && v2 > vmax2) {
+        if (p.id[i] >= grain_count_) continue;  // the projectile
+        const auto c = static_cast<Eigen::Index>(i);
+        const double v2 = p.velocity_m_s.col(c).squaredNorm();
+        if (v2 > vmax2) {
             vmax2 = v2;
             fastest = i;
         }
+        if (v2 < rest2) continue;
+        const double x = p.position_m(0, c), y = p.position_m(1, c), z = p.position_m(2, c);
+        bool matters = in_region(x, z);
+        if (!matters && y < 0.0 && gravity > 0.0) {
+            // Above the surface: where it comes down to y = 0 in free flight (y down).
+            const double vy = p.velocity_m_s(1, c);
+            const double t = (-vy + std::sqrt(vy * vy - 2.0 * gravity * y)) / gravity;
+            matters = in_region(x + p.velocity_m_s(0, c) * t, z + p.velocity_m_s(2, c) * t);
+        }
+        if (matters) {
+            region_v2 = std::max(region_v2, v2);
+        } else {
+            ++stragglers;
+            straggler_v2 = std::max(straggler_v2, v2);
+            straggler_r += std::hypot(x, z);
+        }
     }
+    status_.max_region_grain_speed_m_s = std::sqrt(region_v2);
+    status_.stragglers = stragglers;
+    status_.straggler_max_speed_m_s = std::sqrt(straggler_v2);
+    status_.straggler_mean_radius_m = stragglers ? straggler_r / static_cast<double>(stragglers) : 0.0;
     if (scene_.run.sleeping) {
         awake_time_s_.push_back(solver_.time_s());
         awake_grains_.push_back(static_cast<double>(solver_.awake_grains()));
     }
     status_.max_grain_speed_m_s = std::sqrt(std::max(vmax2, 0.0));
     status_.fastest_grain_position_m = p.position_m.col(static_cast<Eigen::Index>(fastest));
-    const bool grains_quiet = status_.max_grain_speed_m_s < scene_.run.rest_grain_speed_m_s;
+    const bool grains_quiet = status_.max_region_grain_speed_m_s < scene_.run.rest_grain_speed_m_s;
     const bool capped = status_.time_s >= end_time_s_ * (1.0 - 1e-12);
 
     if (status_.projectile_active) {
@@ -346,6 +394,8 @@ void ImpactRun::save(StateWriter& out) const
     out.value(next_snapshot_s_);
     out.vector(awake_time_s_);
     out.vector(awake_grains_);
+    out.value(self->path_end_(0));
+    out.value(self->path_end_(1));
     auto count = static_cast<std::uint64_t>(snapshots_.size());
     out.value(count);
     for (GrainField& f : self->snapshots_) serialize_field(out, f);
@@ -370,6 +420,8 @@ void ImpactRun::load(StateReader& in)
     in.value(next_snapshot_s_);
     in.vector(awake_time_s_);
     in.vector(awake_grains_);
+    in.value(path_end_(0));
+    in.value(path_end_(1));
     std::uint64_t count = 0;
     in.value(count);
     if (count > in.remaining()) throw InputError("checkpoint: state is truncated");

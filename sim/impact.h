@@ -23,7 +23,7 @@ namespace cratersim::sim {
 /// Why the projectile's part of the run ended.
 enum class ImpactEnd {
     Running,     ///< not ended yet
-    Rest,        ///< projectile below run.rest_speed_m_s and every grain below run.rest_grain_speed_m_s, held run.rest_hold_s
+    Rest,        ///< projectile below run.rest_speed_m_s and every grain that matters (ImpactStatus) below run.rest_grain_speed_m_s, held run.rest_hold_s
     LeftDomain,  ///< above the surface, it reached the container's wall region (the modelled bed ends there)
     Rebounding,  ///< airborne after contact, moving up fast enough to rise Rebound::min_rise_dp D_p above the surface
     TimeCap,     ///< run.end_time_s reached first
@@ -65,6 +65,12 @@ struct ImpactStatus {
     double projectile_speed_m_s = 0.0;
     double max_grain_speed_m_s = 0.0;
     Eigen::Vector3d fastest_grain_position_m = Eigen::Vector3d::Zero();  ///< where that grain is
+    /// The fastest grain that matters for the crater: within the rest region (run.rest_region_factor
+    /// Uehara crater diameters of the projectile's path, at least 2 D_p) or flying to land in it.
+    double max_region_grain_speed_m_s = 0.0;
+    std::size_t stragglers = 0;             ///< grains outside it moving faster than run.rest_grain_speed_m_s
+    double straggler_max_speed_m_s = 0.0;
+    double straggler_mean_radius_m = 0.0;   ///< their mean distance from the container's axis
     double rest_held_s = 0.0;           ///< how long the rest criterion has held
     ImpactEnd projectile_end = ImpactEnd::Running;  ///< why the projectile's tracking ended
     bool finished = false;              ///< the whole run is over (bed at rest too, or the cap)
@@ -102,6 +108,9 @@ public:
 
     /// The run's state (solver, trajectory, snapshots, timers) for a checkpoint.
     void save(StateWriter& out) const;
+    /// Half-width of the rest region around the projectile's path, in m.
+    double rest_region_m() const { return rest_region_m_; }
+
     /// Loads a state saved by save() from a run built on the same scene and bed.
     /// \throws InputError when it does not fit (other grain count, truncated, other layout).
     void load(StateReader& in);
@@ -123,6 +132,8 @@ private:
     Trajectory trajectory_;
     std::vector<GrainField> snapshots_;
     std::vector<double> awake_time_s_, awake_grains_;
+    double rest_region_m_ = 0.0;
+    Eigen::Vector2d path_end_ = Eigen::Vector2d::Zero();  ///< (x, z) of the projectile, last seen in the bed
 };
 
 }  // namespace cratersim::sim

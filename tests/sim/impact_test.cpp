@@ -133,6 +133,43 @@ TEST(Impact, BounceOffAShallowFloorIsRebounding)
     EXPECT_GE(run.status().time_s - t.time_s.back(), s.run.rest_hold_s - 1e-12);  // bed held at rest
 }
 
+TEST(Impact, AGrainMovingFarFromTheCraterIsAStragglerNotWaitedFor)
+{
+    // The shallow-floor rebound of the test above, but the bed's one grain rolls along the wall
+    // at 0.5 m/s on the far side of the container from where the projectile goes (+x). With the
+    // rest region 2 D_p wide (18 mm; the grain is 19.5 mm from the impact point and further from
+    // the path), the run ends at rest and reports the grain as a straggler; with a region that
+    // holds the whole container, it waits for the grain instead.
+    const auto rolling = [](const Scene& s) {
+        GrainField f = lone_grain(s);
+        f.position_m(0, 0) = -f.position_m(0, 0);
+        f.velocity_m_s.col(0) = Eigen::Vector3d(0.0, 0.0, 0.5);
+        return f;
+    };
+    Scene s = small_scene(60.0, 3.0, "rest_region_factor = 1e-3\n");
+    s.bed.height_m = 0.001;
+    ImpactRun run(s, rolling(s));
+    EXPECT_DOUBLE_EQ(run.rest_region_m(), 2.0 * s.projectile.diameter_m);
+    run.advance(100000);
+    ASSERT_TRUE(run.finished());
+    EXPECT_EQ(run.status().projectile_end, ImpactEnd::Rebounding);
+    EXPECT_EQ(run.status().run_end, ImpactEnd::Rest);
+    EXPECT_EQ(run.status().stragglers, 1u);
+    EXPECT_GT(run.status().straggler_max_speed_m_s, s.run.rest_grain_speed_m_s);
+    EXPECT_LT(run.status().max_region_grain_speed_m_s, s.run.rest_grain_speed_m_s);
+    EXPECT_NEAR(run.status().straggler_mean_radius_m, 0.5 * s.bed.diameter_m - 0.5 * s.grains.mean_diameter_m(), 1e-3);
+
+    Scene wide = s;
+    wide.run.rest_region_factor = 100.0;
+    ImpactRun waiting(wide, rolling(wide));
+    EXPECT_GT(waiting.rest_region_m(), s.bed.diameter_m);
+    waiting.advance(run.status().steps / static_cast<std::uint64_t>(s.run.trajectory_every_steps));
+    EXPECT_EQ(waiting.status().steps, run.status().steps);
+    EXPECT_FALSE(waiting.finished());
+    EXPECT_EQ(waiting.status().stragglers, 0u);
+    EXPECT_GT(waiting.status().max_region_grain_speed_m_s, s.run.rest_grain_speed_m_s);
+}
+
 TEST(Impact, ReachingTheWallRegionAboveTheSurfaceIsLeavingTheDomain)
 {
     // Aimed at 5 deg at a point past the wall region: it gets there still above the surface.
