@@ -14,6 +14,22 @@ namespace cratersim::app {
 
 namespace {
 
+Report sizing_report(const Scene& scene)
+{
+    const BedSizing z = estimate_bed_size(scene);
+    Report r;
+    r.add("crater_diameter_m", z.crater_diameter_m);
+    r.add("penetration_m", z.penetration_m);
+    r.add("travel_m", z.travel_m);
+    r.add("capsule_radius_m", z.capsule_radius_m);
+    r.add("wall_margin_m", z.wall_margin_m);
+    r.add("floor_margin_m", z.floor_margin_m);
+    r.add("diameter_m", scene.bed.diameter_m);
+    r.add("height_m", scene.bed.height_m);
+    r.add("impact_point_m", std::vector<double>{scene.impact.point_m[0], scene.impact.point_m[1]});
+    return r;
+}
+
 struct CheckOptions {
     std::string scene_path;  // empty: the embedded default scene
     bool json = false;
@@ -37,6 +53,7 @@ int check(const CheckOptions& o)
         Report& d = r.child("derived");
         d = derived_report(derived);
         d.add("bed_memory_bytes", memory.bytes);
+        if (scene.bed.diameter_auto || scene.bed.height_auto) r.child("sizing") = sizing_report(scene);
         r.child("scene") = scene_report(scene);
         std::fputs(r.to_json().c_str(), stdout);
         return 0;
@@ -46,6 +63,12 @@ int check(const CheckOptions& o)
     Report d = derived_report(derived);
     d.add("bed_memory_bytes", memory.bytes);
     std::printf("# derived\n%s", d.to_text().c_str());
+    if (scene.bed.diameter_auto || scene.bed.height_auto) {
+        std::printf("\n# sizing (bed.%s = \"auto\")\n%s", scene.bed.diameter_auto ? (scene.bed.height_auto ? "diameter_m, height_m" : "diameter_m") : "height_m",
+                    sizing_report(scene).to_text().c_str());
+        std::printf("# => container %.3f m x %.3f m deep, impact point (%.4f, %.4f) m, about %.0f grains\n", scene.bed.diameter_m,
+                    scene.bed.height_m, scene.impact.point_m[0], scene.impact.point_m[1], derived.expected_grain_count);
+    }
     return 0;
 }
 

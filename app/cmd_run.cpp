@@ -340,9 +340,30 @@ int run(const RunOptions& o)
     if (st.projectile_end == sim::ImpactEnd::TimeCap || st.run_end == sim::ImpactEnd::TimeCap)
         log_warn("run: the time cap run.end_time_s = " + format_sig(scene.run.end_time_s, 4) +
                  " s came first: the projectile or the bed was still moving (raise it to run to rest)");
-    if (st.reached_wall_in_bed)
-        log_warn("run: the projectile reached the container wall inside the bed: the bed is too small for this impact "
-                 "(raise bed.diameter_m)");
+    // How close the crater and the projectile (in the bed) came to the wall band.
+    const double wall_r = 0.5 * scene.bed.diameter_m, band = kWallBandDiameters * scene.grains.mean_diameter_m();
+    double projectile_reach = 0.0, crater_reach = 0.0;
+    for (Eigen::Index k = 0; k < rf.trajectory->position_m.cols(); ++k) {
+        const Eigen::Vector3d x = rf.trajectory->position_m.col(k);
+        if (x.y() + r_p >= 0.0) projectile_reach = std::max(projectile_reach, std::hypot(x.x(), x.z()) + r_p);
+    }
+    if (crater.crater.status == morphology::CraterStatus::Found) {
+        const auto& m = crater.crater.metrics;
+        crater_reach = std::hypot(m.centroid_x_m, m.centroid_z_m) + 0.5 * std::max(m.l_x_m, m.l_z_m);
+        if (m.touches_no_data) crater_reach = std::max(crater_reach, wall_r);
+    }
+    rf.run_metrics.emplace_back("projectile_wall_clearance_m", wall_r - projectile_reach);
+    rf.run_metrics.emplace_back("crater_wall_clearance_m", crater.crater.status == morphology::CraterStatus::Found ? wall_r - crater_reach : wall_r);
+    const double reach = std::max(projectile_reach, crater_reach);
+    if (reach > wall_r - band || st.reached_wall_in_bed) {
+        const double margin = std::max(scene.bed.wall_margin_diameters * scene.grains.mean_diameter_m(), band);
+        const double suggest = std::ceil((2.0 * (std::max(reach, wall_r) + margin)) / kBedSizeStep_m - 1e-9) * kBedSizeStep_m;
+        rf.run_metrics.emplace_back("suggested_bed_diameter_m", suggest);
+        log_warn(std::string("run: the ") + (crater_reach >= projectile_reach ? "crater" : "projectile (in the bed)") +
+                 " reached the wall band (within " + format_sig(band, 3) + " m of the container wall): the bed is too small "
+                 "for this impact and the wall may have shaped it; use bed.diameter_m = " + format_sig(suggest, 4) +
+                 (scene.bed.diameter_auto ? " (or raise bed.wall_margin_diameters)" : "") + " or more");
+    }
     if (st.stragglers > 0)
         log_info("run: " + std::to_string(st.stragglers) + " grain(s) still moving outside the rest region (within " +
                  format_sig(impact.rest_region_m(), 3) + " m of the projectile's path), up to " +

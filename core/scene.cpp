@@ -217,6 +217,33 @@ SceneDerived derive(const Scene& s)
     return d;
 }
 
+BedSizing estimate_bed_size(const Scene& s)
+{
+    BedSizing z;
+    const SceneDerived d = derive(s);
+    const double dp = s.projectile.diameter_m, dmean = s.grains.mean_diameter_m();
+    const double mu_rep = std::tan(s.bed.repose_angle_deg * std::numbers::pi / 180.0);
+    const double rho_bulk = s.bed.packing_fraction * s.grain_material().density_kg_m3;
+    const double k = 0.14 / mu_rep * std::sqrt(s.projectile_material().density_kg_m3 / rho_bulk) * std::pow(dp, 2.0 / 3.0);
+    double depth = k * std::cbrt(d.fall_height_m);
+    for (int it = 0; it < 50; ++it) depth = k * std::cbrt(d.fall_height_m + depth);  // H = h + d (contracts fast)
+    const double alpha = s.impact.alpha_deg * std::numbers::pi / 180.0;
+    z.crater_diameter_m = d.uehara_crater_diameter_m;
+    z.penetration_m = depth;
+    z.travel_m = s.impact.alpha_deg >= 90.0 ? 0.0 : depth / std::tan(alpha);
+    z.wall_margin_m = s.bed.wall_margin_diameters * dmean;
+    z.floor_margin_m = s.bed.floor_margin_diameters * dmean;
+    z.capsule_radius_m = 0.5 * std::max(z.crater_diameter_m, dp) + z.wall_margin_m;
+    z.point_m = s.impact.point_m;
+    if (z.point_m[0] == 0.0 && z.point_m[1] == 0.0 && z.travel_m > 0.0) z.point_m[0] = -0.5 * z.travel_m;
+    const double r0 = std::hypot(z.point_m[0], z.point_m[1]), r1 = std::hypot(z.point_m[0] + z.travel_m, z.point_m[1]);
+    const auto step_up = [](double v) { return std::ceil(v / kBedSizeStep_m - 1e-9) * kBedSizeStep_m; };
+    z.diameter_m = step_up(2.0 * (std::max(r0, r1) + z.capsule_radius_m));
+    const double dmax = s.grains.diameters_m.empty() ? dmean : s.grains.max_diameter_m();
+    z.height_m = step_up(std::max(depth + z.floor_margin_m, dp + 2.0 * dmax));
+    return z;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Ranges
 
@@ -376,6 +403,22 @@ public:
     void number(const std::string& section, const std::string& key, double& out, const Range& r)
     {
         if (const toml::node* n = require(section, key)) number_from(n, path(section, key), out, r);
+    }
+
+    /// A number, or the string "auto" (sets `is_auto`; `out` is left for the caller to fill).
+    void number_or_auto(const std::string& section, const std::string& key, double& out, bool& is_auto, const Range& r)
+    {
+        is_auto = false;
+        const toml::node* n = require(section, key);
+        if (!n) return;
+        if (n->is_string()) {
+            if (*n->value<std::string>() == "auto")
+                is_auto = true;
+            else
+                error(n, path(section, key) + " = " + node_text(*n), std::string("expected a number in ") + r.unit + " or \"auto\"");
+            return;
+        }
+        number_from(n, path(section, key), out, r);
     }
 
     void optional_number(const std::string& section, const std::string& key, std::optional<double>& out,
@@ -598,6 +641,17 @@ void check_scene(Reader& r, const toml::table& root, Scene& s, std::vector<Diagn
                     "non-zero together with a named axis: set one or the other");
     }
 
+    // "auto" sizes (needs valid materials, grains and speed: sized only when all of those are).
+    if ((s.bed.diameter_auto || s.bed.height_auto) && errors.size() == before && s.projectile.diameter_m > 0 &&
+        !s.grains.diameters_m.empty() && s.bed.repose_angle_deg > 0) {
+        const BedSizing z = estimate_bed_size(s);
+        if (s.bed.diameter_auto) {
+            s.bed.diameter_m = z.diameter_m;
+            s.impact.point_m = z.point_m;
+        }
+        if (s.bed.height_auto) s.bed.height_m = z.height_m;
+    }
+
     const double dp = s.projectile.diameter_m;
     if (dp > 0) {
         if (s.bed.diameter_m > 0 && s.bed.diameter_m <= dp)
@@ -676,8 +730,8 @@ Scene read_scene(const toml::table& root, const std::vector<std::string>& files)
     r.number("projectile", "diameter_m", s.projectile.diameter_m, positive("m"));
 
     r.mark_known("", "bed");
-    r.number("bed", "diameter_m", s.bed.diameter_m, positive("m"));
-    r.number("bed", "height_m", s.bed.height_m, positive("m"));
+    r.number_or_auto("bed", "diameter_m", s.bed.diameter_m, s.bed.diameter_auto, positive("m"));
+    r.number_or_auto("bed", "height_m", s.bed.height_m, s.bed.height_auto, positive("m"));
     r.number("bed", "packing_fraction", s.bed.packing_fraction, kPacking);
     r.string("bed", "wall_material", s.bed.wall_material);
     r.optional_number("bed", "settling_friction", s.bed.settling_friction, non_negative(""));
@@ -686,6 +740,8 @@ Scene read_scene(const toml::table& root, const std::vector<std::string>& files)
     r.number("bed", "repose_angle_deg", s.bed.repose_angle_deg, kRepose);
     r.enumeration("bed", "method", s.bed.method, kBedMethodNames);
     r.number("bed", "tile_width_m", s.bed.tile_width_m, positive("m"));
+    r.number("bed", "wall_margin_diameters", s.bed.wall_margin_diameters, Range{0.0, 1000.0, false, false, "grain diameters"});
+    r.number("bed", "floor_margin_diameters", s.bed.floor_margin_diameters, Range{0.0, 1000.0, false, false, "grain diameters"});
 
     r.mark_known("", "impact");
     r.number("impact", "alpha_deg", s.impact.alpha_deg, kAlpha);
@@ -1026,8 +1082,14 @@ std::string to_toml(const Scene& s)
     w.number("diameter_m", s.projectile.diameter_m);
 
     w.section("bed");
-    w.number("diameter_m", s.bed.diameter_m);
-    w.number("height_m", s.bed.height_m);
+    if (s.bed.diameter_auto)
+        w.string("diameter_m", "auto");
+    else
+        w.number("diameter_m", s.bed.diameter_m);
+    if (s.bed.height_auto)
+        w.string("height_m", "auto");
+    else
+        w.number("height_m", s.bed.height_m);
     w.number("packing_fraction", s.bed.packing_fraction);
     w.string("wall_material", s.bed.wall_material);
     if (s.bed.settling_friction) w.number("settling_friction", *s.bed.settling_friction);
@@ -1036,6 +1098,8 @@ std::string to_toml(const Scene& s)
     w.number("repose_angle_deg", s.bed.repose_angle_deg);
     w.string("method", to_string(s.bed.method));
     w.number("tile_width_m", s.bed.tile_width_m);
+    w.number("wall_margin_diameters", s.bed.wall_margin_diameters);
+    w.number("floor_margin_diameters", s.bed.floor_margin_diameters);
 
     w.section("impact");
     w.number("alpha_deg", s.impact.alpha_deg);

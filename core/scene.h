@@ -46,6 +46,12 @@ struct BedSpec {
     double repose_angle_deg = 0.0;  ///< macroscopic friction mu_rep = tan(angle), for the Uehara law
     BedMethod method = BedMethod::Auto;
     double tile_width_m = 0.0;      ///< side of the periodic block of a tiled bed
+    /// diameter_m / height_m = "auto" in the scene: sized from the impact (estimate_bed_size);
+    /// the numbers above then hold the chosen size.
+    bool diameter_auto = false;
+    bool height_auto = false;
+    double wall_margin_diameters = 0.0;   ///< auto sizing: estimated crater edge to wall, in <d>
+    double floor_margin_diameters = 0.0;  ///< auto sizing: projectile's estimated lowest point to floor, in <d>
     bool operator==(const BedSpec&) const = default;
 };
 
@@ -175,6 +181,36 @@ struct SceneDerived {
 };
 
 SceneDerived derive(const Scene& scene);
+
+/// The container an impact needs (bed.diameter_m / height_m = "auto"), from documented estimates:
+/// - crater: the Uehara et al. diameter D_c (paper eq. 4, SceneDerived);
+/// - penetration: depth d of the projectile's lowest point, Uehara et al. (PRL 90, 194301, 2003):
+///   d = (0.14 / mu_rep) (rho_p / rho_bulk)^(1/2) D_p^(2/3) H^(1/3), H = h + d, rho_bulk = phi rho_grain;
+/// - downrange travel: a straight path at alpha down to that depth, t = d / tan(alpha) (long at low
+///   alpha; the run flags a crater or projectile that reaches the wall band anyway).
+/// The crater is held as a capsule: disks of radius rho = max(D_c, D_p) / 2 + wall margin around the
+/// impact point and the end of the travel; the container is the circle around it. An impact point
+/// of (0, 0) moves upstream by t / 2 (the capsule centred); any other is kept and sized around.
+/// Both sizes are rounded up to kBedSizeStep_m, so that nearby impacts share cached beds.
+struct BedSizing {
+    double crater_diameter_m = 0.0;   ///< D_c
+    double penetration_m = 0.0;       ///< d (vertical, lowest point of the projectile)
+    double travel_m = 0.0;            ///< t (downrange, +x)
+    double wall_margin_m = 0.0;
+    double floor_margin_m = 0.0;
+    double capsule_radius_m = 0.0;    ///< rho
+    std::array<double, 2> point_m{0.0, 0.0};  ///< the impact point it sizes around
+    double diameter_m = 0.0;          ///< the container that holds the capsule
+    double height_m = 0.0;            ///< d + floor margin (at least D_p + 2 largest grains)
+};
+inline constexpr double kBedSizeStep_m = 0.005;
+/// The wall band: packing next to a wall differs within a few grains (and a tiled bed relaxes a
+/// band of 3 <d> along its wall): a crater or a projectile in the bed coming this close (in <d>)
+/// to the wall is flagged by the run, with the diameter to use instead.
+inline constexpr double kWallBandDiameters = 5.0;
+
+/// Sizes the container for `scene`'s impact (whatever its bed.diameter_m / height_m say).
+BedSizing estimate_bed_size(const Scene& scene);
 
 /// Largest dt accepted by validation, as a fraction of the critical Rayleigh time.
 inline constexpr double kMaxDtOverRayleigh = 0.2;

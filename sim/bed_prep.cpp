@@ -226,6 +226,18 @@ BedProtocol resolve_bed_protocol(const Scene& scene, const PackingCalibration& t
     return p;
 }
 
+SleepSettings relax_sleep_settings(const Scene& scene, const BedProtocol& protocol)
+{
+    Scene r = scene;
+    r.run.sleeping = true;
+    r.run.sleep_speed_factor = protocol.relax_sleep_speed_factor;
+    r.run.sleep_hold_s = protocol.relax_sleep_hold_s;
+    r.run.wake_speed_factor = protocol.relax_wake_speed_factor;
+    r.run.wake_force_factor = protocol.relax_wake_force_factor;
+    r.run.wake_shell_diameters = 0.0;
+    return scene_sleep_settings(r);
+}
+
 std::string bed_key_text(const Scene& s, const BedProtocol& p)
 {
     std::string t;
@@ -273,7 +285,7 @@ std::string bed_key_text(const Scene& s, const BedProtocol& p)
         line("protocol.tile_width_m", num(p.tile_width_m));
         line("protocol.block_inserted_grains", std::to_string(p.block_inserted_grains));
         line("protocol.wall_band_diameters", num(p.wall_band_diameters));
-        const SleepSettings z = scene_sleep_settings(s);  // the wall band relaxes with sleeping grains
+        const SleepSettings z = relax_sleep_settings(s, p);  // the wall band relaxes with sleeping grains
         line("protocol.sleep_speed_m_s", num(z.speed_m_s));
         line("protocol.sleep_hold_s", num(z.hold_s));
         line("protocol.wake_speed_m_s", num(z.wake_speed_m_s));

@@ -100,8 +100,18 @@ struct BedProtocol {
     double tile_width_m = 0.0;             ///< the periodic block's side: a whole number of insertion cells
     std::size_t block_inserted_grains = 0; ///< grains inserted in the block
     double wall_band_diameters = 3.0;      ///< grains this close to the wall relax awake after the tiling
+    /// Sleeping during that relaxation: the protocol's own thresholds (RunSpec's meaning), not the
+    /// scene's run.* ones, so that a bed does not depend on how its impacts are run.
+    double relax_sleep_speed_factor = 0.1;
+    double relax_sleep_hold_s = 0.002;
+    double relax_wake_speed_factor = 2.0;
+    double relax_wake_force_factor = 5.0;
     int tiled_version = 1;                 ///< bumped whenever the tiling's code changes its beds
 };
+
+struct SleepSettings;
+/// The sleeping thresholds of a tiled bed's wall relaxation (BedProtocol::relax_*).
+SleepSettings relax_sleep_settings(const Scene& scene, const BedProtocol& protocol);
 
 /// Resolves the protocol: the scene's bed.settling_friction, else the calibration table's friction
 /// for bed.packing_fraction; the number of grains to insert (phi + 0.005 over the container up to

@@ -261,8 +261,7 @@ PreparedBed prepare_tiled_bed(const Scene& scene, const BedProtocol& protocol, c
     // The band along the wall relaxes; the tiled interior is at rest (its contacts are those of
     // the periodic block) and sleeps from the start.
     SolverConfig wall = base;
-    wall.sleep = scene_sleep_settings(scene);
-    wall.sleep.enabled = true;
+    wall.sleep = relax_sleep_settings(scene, protocol);
     Particles tiled;
     tiled.append(bed);
     const double band = R - protocol.wall_band_diameters * d;

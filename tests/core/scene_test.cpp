@@ -359,6 +359,64 @@ TEST(SceneDerived, DimensionlessGroups)
     EXPECT_NEAR(d.expected_grain_count, 0.559 * M_PI * 0.2 * 0.2 * 0.12 / s.grains.mean_volume_m3(), 1e-6);
 }
 
+TEST(SceneSizing, AutoHoldsTheEstimatedCraterAndTravel)
+{
+    const auto sized = [](double alpha, const std::string& extra = "") {
+        return load_scene_text("[bed]\ndiameter_m = \"auto\"\nheight_m = \"auto\"\n[impact]\nalpha_deg = " +
+                                   std::to_string(alpha) + "\nspeed_m_s = 4.0\n" + extra,
+                               "auto.toml");
+    };
+    // Uehara et al. (2003) depth, solved by hand for H = h + d: d = k (h + d)^(1/3).
+    const Scene v = sized(90.0);
+    const BedSizing z = estimate_bed_size(v);
+    const double mu = std::tan(v.bed.repose_angle_deg * std::numbers::pi / 180.0);
+    const double k = 0.14 / mu * std::sqrt(7865.0 / (0.559 * 2600.0)) * std::pow(0.025, 2.0 / 3.0);
+    const double h = 16.0 / (2 * 9.81);
+    EXPECT_NEAR(z.penetration_m, k * std::cbrt(h + z.penetration_m), 1e-12);
+    EXPECT_NEAR(z.penetration_m, 0.0366, 5e-4);  // 1.5 D_p for the paper's 4 m/s ball
+    EXPECT_DOUBLE_EQ(z.crater_diameter_m, derive(v).uehara_crater_diameter_m);
+    EXPECT_EQ(z.travel_m, 0.0);
+    // Normal impact: centred, the crater plus 10 <d> each side, rounded up to 5 mm.
+    EXPECT_EQ(v.impact.point_m, (std::array<double, 2>{0.0, 0.0}));
+    const double rho = 0.5 * z.crater_diameter_m + 10.0 * v.grains.mean_diameter_m();
+    EXPECT_GE(v.bed.diameter_m, 2.0 * rho);
+    EXPECT_LT(v.bed.diameter_m, 2.0 * rho + kBedSizeStep_m);
+    EXPECT_NEAR(std::remainder(v.bed.diameter_m, kBedSizeStep_m), 0.0, 1e-12);
+    EXPECT_GE(v.bed.height_m, z.penetration_m + 10.0 * v.grains.mean_diameter_m());
+    EXPECT_LT(v.bed.height_m, z.penetration_m + 10.0 * v.grains.mean_diameter_m() + kBedSizeStep_m);
+    EXPECT_TRUE(v.bed.diameter_auto && v.bed.height_auto);
+
+    // 15 deg: the travel d / tan(alpha) downrange; the impact point moves upstream by half of it.
+    const Scene l = sized(15.0);
+    const BedSizing zl = estimate_bed_size(l);
+    EXPECT_NEAR(zl.travel_m, zl.penetration_m / std::tan(15.0 * std::numbers::pi / 180.0), 1e-15);
+    EXPECT_DOUBLE_EQ(l.impact.point_m[0], -0.5 * zl.travel_m);
+    EXPECT_GE(l.bed.diameter_m, zl.travel_m + 2.0 * rho);
+    EXPECT_LT(l.bed.diameter_m, zl.travel_m + 2.0 * rho + kBedSizeStep_m);
+    EXPECT_GT(l.bed.diameter_m, v.bed.diameter_m + 0.1);
+    // A given impact point is kept and the container sized around it.
+    const Scene p = sized(15.0, "point_m = [0.02, 0.01]\n");
+    EXPECT_EQ(p.impact.point_m, (std::array<double, 2>{0.02, 0.01}));
+    EXPECT_GE(0.5 * p.bed.diameter_m, std::hypot(0.02 + zl.travel_m, 0.01) + rho);
+    // Wider margins, a larger bed; a given height stays.
+    const Scene m = load_scene_text("[bed]\ndiameter_m = \"auto\"\nheight_m = 0.05\nwall_margin_diameters = 30.0\n"
+                                    "[impact]\nalpha_deg = 90.0\nspeed_m_s = 4.0\n",
+                                    "margin.toml");
+    EXPECT_GE(m.bed.diameter_m, v.bed.diameter_m + 2.0 * 20.0 * v.grains.mean_diameter_m() - kBedSizeStep_m);
+    EXPECT_EQ(m.bed.height_m, 0.05);
+    EXPECT_FALSE(m.bed.height_auto);
+    // Written back as "auto", it resolves to the same scene.
+    for (const Scene* s : {&v, &l, &p}) EXPECT_EQ(*s, load_scene_text(to_toml(*s), "again.toml")) << to_toml(*s);
+}
+
+TEST(SceneRejects, SizeThatIsNeitherANumberNorAuto)
+{
+    EXPECT_EQ(rejection("[bed]\ndiameter_m = \"big\"\n"),
+              "scene.toml:2: bed.diameter_m = \"big\": expected a number in m or \"auto\"");
+    EXPECT_EQ(rejection("[bed]\nwall_margin_diameters = -1.0\n"),
+              "scene.toml:2: bed.wall_margin_diameters = -1.0: out of range: allowed [0, 1000] grain diameters");
+}
+
 TEST(SceneDerived, TransverseSpinSense)
 {
     const Scene top = load_scene_text("[impact.spin]\naxis = \"transverse\"\nrate_rad_s = 300.0\n", "s.toml");
