@@ -19,6 +19,8 @@
 #include "core/report.h"
 #include "core/scene.h"
 #include "core/format.h"
+#include "core/output_file.h"
+#include "render/chart.h"
 #include "sim/bed.h"
 #include "sim/impact.h"
 #include "sim/solver.h"
@@ -36,6 +38,7 @@ struct BenchOptions {
     std::string liggghts_dir;     // write bed.data and bench.vars there for the LIGGGHTS deck
     double settle_time_s = 0.15;  // simulated settling cap
     std::string moving_fractions;  // with sleeping grains: step cost against the awake fraction
+    std::string chart_path;        // with --moving-fraction: that as a PNG chart
 };
 
 /// The bench bed: the default scene's grains in a cylinder as wide as the bed is high.
@@ -224,10 +227,29 @@ void bench_moving(const BenchOptions& o, const BenchBed& b, const sim::Particles
     m.add("step_s", cost);
     m.add("cost_ratio", ratio);
     m.add("cost_over_awake_fraction", versus_ideal);
+    if (!o.chart_path.empty()) {
+        render::Chart c;
+        c.title = "Step cost with sleeping grains (" + std::to_string(n) + " grains, " + std::to_string(threads) + " thread" +
+                  (threads == 1 ? "" : "s") + ")";
+        c.x_label = "awake grains / all grains";
+        c.y_label = "step time / all-awake step time";
+        c.log_x = c.log_y = true;
+        render::ChartSeries measured{"measured (cratersim bench --moving-fraction)", awake, ratio, render::ChartSeries::Style::LinesAndPoints};
+        std::vector<double> ends{std::min(1e-2, *std::min_element(awake.begin(), awake.end())), 1.0};
+        render::ChartSeries ideal{"proportional: cost = awake fraction", ends, ends, render::ChartSeries::Style::Line};
+        render::ChartSeries bound{"target bound: 2 x awake fraction", ends, {2.0 * ends[0], 2.0}, render::ChartSeries::Style::DashedLine};
+        c.series = {measured, ideal, bound};
+        render::write_chart_png(c, o.chart_path);
+        log_info("bench: chart written to " + o.chart_path);
+    }
 }
 
 int bench(const BenchOptions& o)
 {
+    if (!o.chart_path.empty()) {
+        if (o.moving_fractions.empty()) throw InputError("--chart needs --moving-fraction (it draws the step cost against it)");
+        check_output_file(o.chart_path, "--chart");
+    }
     const std::vector<int> threads = parse_threads(o.threads_list);
     if (o.grains < 10) throw InputError("--grains must be >= 10");
     BenchBed b = bench_bed(o.grains);
@@ -326,6 +348,8 @@ void add_bench_command(CLI::App& cli, Registry& registry)
     sub->add_option("--moving-fraction", o->moving_fractions,
                     "With sleeping grains: step cost against the awake fraction, for these fractions of the bed "
                     "set moving (comma-separated, e.g. 0.01,0.05,0.2,1); the first thread count of --threads-list");
+    sub->add_option("--chart", o->chart_path, "With --moving-fraction: draw the step cost against the awake fraction "
+                                              "into this PNG file");
     registry.push_back({sub, [o] { return bench(*o); }});
 }
 

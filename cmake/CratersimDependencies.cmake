@@ -11,6 +11,8 @@ find_package(HDF5 1.10 REQUIRED COMPONENTS C)
 find_package(ZLIB REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+# PLplot (Debian: libplplot-dev, and plplot-driver-cairo for PNG): charts; render/chart.cpp only.
+pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot-c++)
 
 # OpenCV: Debian's libopencv-dev (the only package with OpenCVConfig.cmake) pulls Qt, VTK and
 # FFmpeg, about 150 packages. We need core, imgproc and imgcodecs only, which Debian ships as
