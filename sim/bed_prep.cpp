@@ -235,7 +235,12 @@ SleepSettings relax_sleep_settings(const Scene& scene, const BedProtocol& protoc
     r.run.wake_speed_factor = protocol.relax_wake_speed_factor;
     r.run.wake_force_factor = protocol.relax_wake_force_factor;
     r.run.wake_shell_diameters = 0.0;
-    return scene_sleep_settings(r);
+    SleepSettings z = scene_sleep_settings(r);
+    // The interior holds still: a woken grain would start without the tangential history of its
+    // contacts (the block's is not carried over), slip, and wake its neighbours in turn, through
+    // the whole bed (seen: 640 000 of 990 000 grains awake 5 ms into the relaxation of a 400 mm bed).
+    z.wake = false;
+    return z;
 }
 
 std::string bed_key_text(const Scene& s, const BedProtocol& p)
@@ -291,6 +296,7 @@ std::string bed_key_text(const Scene& s, const BedProtocol& p)
         line("protocol.wake_speed_m_s", num(z.wake_speed_m_s));
         line("protocol.wake_force_fraction", num(z.wake_force_fraction));
         line("protocol.wake_shell_m", num(z.wake_shell_m));
+        line("protocol.interior_wakes", z.wake ? "true" : "false");
     }
     return t;
 }

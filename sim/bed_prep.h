@@ -106,11 +106,12 @@ struct BedProtocol {
     double relax_sleep_hold_s = 0.002;
     double relax_wake_speed_factor = 2.0;
     double relax_wake_force_factor = 5.0;
-    int tiled_version = 1;                 ///< bumped whenever the tiling's code changes its beds
+    int tiled_version = 2;                 ///< bumped whenever the tiling's code changes its beds (2: fixed interior)
 };
 
 struct SleepSettings;
-/// The sleeping thresholds of a tiled bed's wall relaxation (BedProtocol::relax_*).
+/// The sleeping thresholds of a tiled bed's wall relaxation (BedProtocol::relax_*); its sleepers
+/// never wake (the interior is held fixed while the band along the wall relaxes against it).
 SleepSettings relax_sleep_settings(const Scene& scene, const BedProtocol& protocol);
 
 /// Resolves the protocol: the scene's bed.settling_friction, else the calibration table's friction

@@ -426,7 +426,7 @@ void Solver::step(std::uint64_t n)
         ++step_;
         time_s_ += config_.dt_s;
         if (sleeping()) {
-            wake_pass();
+            if (config_.sleep.wake) wake_pass();
             if (step_ % sleep_check_every_ == 0) sleep_pass();
             // Grains changed state: the active block follows, at most every kTransitionRebuildSteps
             // (a woken grain's neighbours outside the lists act as fixed bodies until then: it

@@ -55,6 +55,9 @@ struct SleepSettings {
     double wake_shell_m = 0.0;         ///< a waking grain wakes the sleepers within this surface gap
     double halo_m = 0.0;               ///< sleepers within the list cutoff plus this of an awake body are listed; 0: the largest grain diameter
     int check_interval_steps = 0;      ///< sleep decisions every this many steps; 0: the hold time / 8
+    /// false: sleepers never wake; they are fixed bodies (a tiled bed's interior, at rest in the
+    /// contacts of its periodic block, while the band along the wall relaxes against it).
+    bool wake = true;
 };
 
 struct SolverConfig {

@@ -261,7 +261,7 @@ PreparedBed prepare_tiled_bed(const Scene& scene, const BedProtocol& protocol, c
     // The band along the wall relaxes; the tiled interior is at rest (its contacts are those of
     // the periodic block) and sleeps from the start.
     SolverConfig wall = base;
-    wall.sleep = relax_sleep_settings(scene, protocol);
+    wall.sleep = relax_sleep_settings(scene, protocol);  // the interior never wakes
     Particles tiled;
     tiled.append(bed);
     const double band = R - protocol.wall_band_diameters * d;

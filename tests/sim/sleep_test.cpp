@@ -184,6 +184,34 @@ TEST(Sleep, DroppedGrainWakesTheRegionItDisturbsAndTheBedSleepsAgain)
     EXPECT_TRUE(s.particles().asleep[s.index_of(500)]);
 }
 
+TEST(Sleep, WithWakingOffSleepersAreFixedBodies)
+{
+    // The same drop on the sleeping bed, sleepers pinned (SleepSettings::wake = false, a tiled
+    // bed's interior): not one bed grain moves, the dropped grain rests on them and falls asleep.
+    SolverConfig c = bed_config(true);
+    c.sleep.wake = false;
+    Solver s(c, settled_bed());
+    s.sleep_quiet_grains();
+    s.step(static_cast<std::uint64_t>(0.05 / kDt));
+    ASSERT_EQ(s.awake_grains(), 0u);
+    std::vector<Vector3d> before(500);
+    for (std::uint32_t id = 0; id < 500; ++id) before[id] = s.particles().position_m.col(static_cast<Eigen::Index>(s.index_of(id)));
+    Vector3d drop;
+    with_dropped_grain(s.particles(), drop);  // where to drop it (4 mm above the highest grain)
+    s.modify_particles().append({grain(drop, {0, 0.5, 0})});
+    std::size_t most_awake = 0;
+    s.on_step([&](Solver& sv) { most_awake = std::max(most_awake, sv.awake_grains()); });
+    s.step(static_cast<std::uint64_t>(0.4 / kDt));  // bounces (e = 0.6) for about 0.2 s
+    EXPECT_EQ(most_awake, 1u);  // the dropped grain only
+    for (std::uint32_t id = 0; id < 500; ++id)
+        EXPECT_EQ(Vector3d(s.particles().position_m.col(static_cast<Eigen::Index>(s.index_of(id)))), before[id]) << id;
+    const auto k = static_cast<Eigen::Index>(s.index_of(500));
+    EXPECT_TRUE(s.particles().asleep[static_cast<std::size_t>(k)]) << s.particles().velocity_m_s.col(k).transpose();
+    // It fell onto the bed and stayed on it (y down): at most a grain below the highest centre.
+    EXPECT_GT(s.particles().position_m(1, k), drop.y() + 1e-3);
+    EXPECT_LT(s.particles().position_m(1, k), drop.y() + 4e-3 + 2.5e-3);
+}
+
 TEST(Sleep, ContactHistorySurvivesSleepAndWakeBitForBit)
 {
     Solver s(bed_config(true), settled_bed());
