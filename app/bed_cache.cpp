@@ -119,6 +119,7 @@ CachedBed prepare_or_load_bed(const Scene& scene, const std::string& cache_dir, 
     if (out.protocol.method == BedMethod::Tiled) {
         f.run_metrics.emplace_back("tile_width_m", out.protocol.tile_width_m);
         f.run_metrics.emplace_back("image_rebuilds", static_cast<double>(p.image_rebuilds));
+        f.run_metrics.emplace_back("wall_rattlers", static_cast<double>(p.wall_rattlers));
     }
     write_run_file(out.path, f);
     return out;

@@ -106,7 +106,7 @@ struct BedProtocol {
     double relax_sleep_hold_s = 0.002;
     double relax_wake_speed_factor = 2.0;
     double relax_wake_force_factor = 5.0;
-    int tiled_version = 2;                 ///< bumped whenever the tiling's code changes its beds (2: fixed interior)
+    int tiled_version = 3;                 ///< bumped whenever the tiling's code changes its beds (2: fixed interior; 3: rattlers)
 };
 
 struct SleepSettings;
@@ -162,6 +162,7 @@ struct PreparedBed {
     std::size_t solver_memory_bytes = 0;  ///< largest Solver::memory_bytes() during the preparation
     SurfaceStats column_surface;       ///< top surface of the settled column before the cut
     int image_rebuilds = 0;            ///< tiled: times the block's periodic images were made anew
+    std::size_t wall_rattlers = 0;     ///< tiled: grains still moving when the wall band was done
 };
 
 /// Runs the protocol (poured or tiled, as resolved). Deterministic: same scene and protocol, same
@@ -172,7 +173,11 @@ PreparedBed prepare_bed(const Scene& scene, const BedProtocol& protocol, const B
 /// A tiled bed (sim/README.md, "Tiled beds"): the protocol in a periodic block of side
 /// protocol.tile_width_m (a floor, periodic in x and z), the block tiled over the container, the
 /// grains crossing its wall left out, and the band of protocol.wall_band_diameters along the wall
-/// relaxed (sleeping grains: the tiled interior is at rest) for bed.relax_time_s and to rest.
+/// relaxed (sleeping grains: the tiled interior is at rest) for bed.relax_time_s and to rest: the
+/// awake grains' mean kinetic energy below bed.settle_kinetic_energy_j, or only rattlers left awake
+/// (at most kWallRattlerFraction of the grains, for bed.relax_time_s: grains that slide round the
+/// wall without settling; they stay in the bed, counted in wall_rattlers).
+inline constexpr double kWallRattlerFraction = 1e-4;
 PreparedBed prepare_tiled_bed(const Scene& scene, const BedProtocol& protocol, const BedProgressCallback& progress = {});
 
 }  // namespace cratersim::sim

@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <functional>
 #include <limits>
 #include <numbers>
 #include <unordered_map>
@@ -33,8 +32,9 @@ double disc_overlap_area(double a, double c, double R)
 // `noise`: the round-off floor of the integral. Without it a tolerance halved at every level falls
 // below what doubles can resolve and the recursion runs to its depth limit (2^depth evaluations:
 // minutes for one grain tangent to the probe's wall).
-double simpson(const std::function<double(double)>& f, double a, double b, double fa, double fm, double fb,
-               double whole, double tol, double noise, int depth)
+template <class F>
+double simpson(const F& f, double a, double b, double fa, double fm, double fb, double whole, double tol, double noise,
+               int depth)
 {
     const double m = 0.5 * (a + b);
     const double lm = 0.5 * (a + m), rm = 0.5 * (m + b);
@@ -47,7 +47,8 @@ double simpson(const std::function<double(double)>& f, double a, double b, doubl
            simpson(f, m, b, fm, frm, fb, right, 0.5 * tol, noise, depth - 1);
 }
 
-double integrate(const std::function<double(double)>& f, double a, double b, double tol)
+template <class F>
+double integrate(const F& f, double a, double b, double tol)
 {
     if (!(b > a)) return 0.0;
     const double fa = f(a), fb = f(b), fm = f(0.5 * (a + b));
@@ -96,8 +97,14 @@ double packing_fraction(const Eigen::Matrix3Xd& x, const std::vector<double>& r,
 {
     const double vol = g.volume_m3();
     if (!(vol > 0.0)) return 0.0;
+    // Each grain's volume in parallel (grains crossing the curved wall integrate: seconds for a
+    // 10^6-grain bed), summed in grain order: the same bits for any thread count.
+    std::vector<double> v(static_cast<std::size_t>(x.cols()));
+#pragma omp parallel for schedule(dynamic, 512)
+    for (Eigen::Index i = 0; i < x.cols(); ++i)
+        v[static_cast<std::size_t>(i)] = sphere_region_volume(x.col(i), r[static_cast<std::size_t>(i)], g);
     double solid = 0.0;
-    for (Eigen::Index i = 0; i < x.cols(); ++i) solid += sphere_region_volume(x.col(i), r[static_cast<std::size_t>(i)], g);
+    for (const double vi : v) solid += vi;
     return solid / vol;
 }
 
@@ -107,16 +114,34 @@ std::vector<PhiSlab> packing_profile(const Eigen::Matrix3Xd& x, const std::vecto
     std::vector<PhiSlab> out;
     if (!(slab_m > 0.0) || !(y_bottom_m > y_top_m) || !(radius_m > 0.0)) return out;
     const auto n = static_cast<std::size_t>(std::ceil((y_bottom_m - y_top_m) / slab_m - 1e-9));
-    std::vector<double> solid(n, 0.0);
-    for (Eigen::Index i = 0; i < x.cols(); ++i) {
-        const double ri = r[static_cast<std::size_t>(i)];
-        const double y = x(1, i);
-        const auto k0 = static_cast<std::ptrdiff_t>(std::floor((y - ri - y_top_m) / slab_m));
+    // A grain spans at most `span` slabs: its volume in each, per grain in parallel, then summed in
+    // grain order (the same bits for any thread count).
+    double r_max = 0.0;
+    for (const double ri : r) r_max = std::max(r_max, ri);
+    const auto span = static_cast<std::size_t>(std::ceil(2.0 * r_max / slab_m)) + 1;
+    const auto grains = static_cast<std::size_t>(x.cols());
+    std::vector<double> part(grains * span, 0.0);
+    const auto first_slab = [&](std::size_t i) {
+        return static_cast<std::ptrdiff_t>(std::floor((x(1, static_cast<Eigen::Index>(i)) - r[i] - y_top_m) / slab_m));
+    };
+#pragma omp parallel for schedule(dynamic, 512)
+    for (std::size_t i = 0; i < grains; ++i) {
+        const double ri = r[i];
+        const double y = x(1, static_cast<Eigen::Index>(i));
+        const std::ptrdiff_t k0 = first_slab(i);
         const auto k1 = static_cast<std::ptrdiff_t>(std::floor((y + ri - y_top_m) / slab_m));
         for (std::ptrdiff_t k = std::max<std::ptrdiff_t>(k0, 0); k <= k1 && k < static_cast<std::ptrdiff_t>(n); ++k) {
             const ProbeRegion g{radius_m, y_top_m + static_cast<double>(k) * slab_m,
                                 std::min(y_bottom_m, y_top_m + static_cast<double>(k + 1) * slab_m)};
-            solid[static_cast<std::size_t>(k)] += sphere_region_volume(x.col(i), ri, g);
+            part[i * span + static_cast<std::size_t>(k - k0)] = sphere_region_volume(x.col(static_cast<Eigen::Index>(i)), ri, g);
+        }
+    }
+    std::vector<double> solid(n, 0.0);
+    for (std::size_t i = 0; i < grains; ++i) {
+        const std::ptrdiff_t k0 = first_slab(i);
+        for (std::size_t q = 0; q < span; ++q) {
+            const std::ptrdiff_t k = k0 + static_cast<std::ptrdiff_t>(q);
+            if (k >= 0 && k < static_cast<std::ptrdiff_t>(n) && part[i * span + q] != 0.0) solid[static_cast<std::size_t>(k)] += part[i * span + q];
         }
     }
     for (std::size_t k = 0; k < n; ++k) {

@@ -270,8 +270,9 @@ PreparedBed prepare_tiled_bed(const Scene& scene, const BedProtocol& protocol, c
             tiled.asleep[i] = 2;
     Solver relax(wall, std::move(tiled));
     const auto steps = static_cast<std::uint64_t>(std::max(1.0, std::round(protocol.check_interval_s / wall.dt_s)));
-    double t = 0.0;
+    double t = 0.0, rattlers_since = -1.0;
     bool wall_done = false;
+    const auto rattler_limit = static_cast<std::size_t>(kWallRattlerFraction * static_cast<double>(relax.particles().size()));
     for (;;) {
         relax.step(steps);
         t += static_cast<double>(steps) * wall.dt_s;
@@ -279,7 +280,14 @@ PreparedBed prepare_tiled_bed(const Scene& scene, const BedProtocol& protocol, c
         const Particles& p = relax.particles();
         const std::size_t awake = relax.awake_grains();
         const double ke = p.kinetic_energy_j() / static_cast<double>(std::max<std::size_t>(awake, 1));
-        wall_done = t >= scene.bed.relax_time_s - 1e-12 && (awake == 0 || ke < scene.bed.settle_kinetic_energy_j);
+        // A few grains can slide round the wall for ever (v^2/R mu > g): once only they are left
+        // awake, for bed.relax_time_s, the band is done (seen: 27 of 990 000 grains at 13 mm/s, to the
+        // 4 s stage cap).
+        if (awake > rattler_limit) rattlers_since = -1.0;
+        else if (rattlers_since < 0.0) rattlers_since = t;
+        const bool rattlers_only = rattlers_since >= 0.0 && t - rattlers_since >= scene.bed.relax_time_s - 1e-12;
+        wall_done = t >= scene.bed.relax_time_s - 1e-12 && (awake == 0 || ke < scene.bed.settle_kinetic_energy_j || rattlers_only);
+        out.wall_rattlers = wall_done && !(awake == 0 || ke < scene.bed.settle_kinetic_energy_j) ? awake : 0;
         if (progress) {
             BedProgress b;
             b.phase = "relax at the wall";

@@ -88,5 +88,64 @@ TEST(PrepareBed, SameSeedSameBedBitForBitAnyThreadCount)
     EXPECT_NE(other.grains.position_m.col(0), t.bed.grains.position_m.col(0));
 }
 
+// ---------------------------------------------------------------------------------------------
+// A small tiled bed: a 24 mm periodic block (8 insertion cells) tiled over a 60 mm container.
+
+struct SmallTiledBed {
+    Scene scene = load_scene_text("[bed]\ndiameter_m = 0.06\nheight_m = 0.02\nsettling_friction = 0.5\nmethod = \"tiled\"\n"
+                                  "tile_width_m = 0.02\n[projectile]\ndiameter_m = 0.009\n[output]\npath = \"x.h5\"\n",
+                                  "tiled.toml");
+    BedProtocol protocol = resolve_bed_protocol(scene, {});
+    PreparedBed bed = prepare_bed(scene, protocol);
+};
+
+const SmallTiledBed& small_tiled_bed()
+{
+    static const SmallTiledBed b;
+    return b;
+}
+
+TEST(TiledBed, TheBlockRepeatsSeamlesslyAndTheBedIsContainedFlatAndAtRest)
+{
+    const SmallTiledBed& t = small_tiled_bed();
+    ASSERT_EQ(t.protocol.method, BedMethod::Tiled);
+    const double W = t.protocol.tile_width_m, d = t.scene.grains.mean_diameter_m(), R = 0.5 * t.scene.bed.diameter_m;
+    EXPECT_GE(W, 8 * 1.05 * t.scene.grains.max_diameter_m() - 1e-12);  // whole cells, at least 8
+    const Particles& g = t.bed.grains;
+    const BedMeasurement& m = t.bed.measurement;
+    ASSERT_GT(g.size(), 1000u);
+    EXPECT_EQ(m.outside_container, 0u);
+    EXPECT_LT(m.max_overlap_over_diameter, 0.005);  // across the seams too: the images made them
+    EXPECT_LE(t.bed.wall_rattlers, static_cast<std::size_t>(kWallRattlerFraction * static_cast<double>(g.size())));
+    EXPECT_GT(m.phi, 0.54);
+    EXPECT_LT(m.phi, 0.60);
+    const SurfaceStats s = top_surface(g.position_m, g.radius_m, R - d, 2.0 * d);
+    EXPECT_LT(s.std_m, 0.3 * d);
+    // The interior is the block, copied: every grain well inside the wall band has its copy one
+    // tile width away along x (when that is inside too), the same grain to round-off.
+    const double inner = R - (t.protocol.wall_band_diameters + 2.0) * d;
+    std::size_t checked = 0, found = 0;
+    for (std::size_t i = 0; i < g.size(); ++i) {
+        const Eigen::Vector3d x = g.position_m.col(static_cast<Eigen::Index>(i));
+        const Eigen::Vector3d y = x + Eigen::Vector3d(W, 0.0, 0.0);
+        if (std::hypot(x.x(), x.z()) > inner || std::hypot(y.x(), y.z()) > inner) continue;
+        ++checked;
+        for (std::size_t j = 0; j < g.size(); ++j)
+            if ((g.position_m.col(static_cast<Eigen::Index>(j)) - y).norm() < 1e-12 && g.radius_m[j] == g.radius_m[i]) {
+                ++found;
+                break;
+            }
+    }
+    EXPECT_GT(checked, 100u);
+    EXPECT_EQ(found, checked);
+    // Grains at rest (the rattlers excepted) and below the cut.
+    std::size_t moving = 0;
+    for (std::size_t i = 0; i < g.size(); ++i) {
+        if (g.velocity_m_s.col(static_cast<Eigen::Index>(i)).norm() > 0.01) ++moving;
+        EXPECT_GE(g.position_m(1, static_cast<Eigen::Index>(i)) - g.radius_m[i], -0.5 * d);
+    }
+    EXPECT_LE(moving, t.bed.wall_rattlers);
+}
+
 }  // namespace
 }  // namespace cratersim::sim
