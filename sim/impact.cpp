@@ -271,8 +271,13 @@ void ImpactRun::sample()
     const double ab2 = ab.squaredNorm();
     const double region2 = rest_region_m_ * rest_region_m_;
     const double gravity = scene_.gravity_m_s2;
+    // The wall band is out of the region: a grain sliding round the wall (held up by its friction,
+    // v^2/R mu > g) never reaches the crater, and a crater reaching the band is flagged anyway.
+    const double inner = 0.5 * scene_.bed.diameter_m - kWallBandDiameters * scene_.grains.mean_diameter_m();
+    const double inner2 = inner * inner;
     const auto in_region = [&](double x, double z) {
         const Eigen::Vector2d q(x, z);
+        if (q.squaredNorm() >= inner2) return false;
         const double u = ab2 > 0.0 ? std::clamp((q - a).dot(ab) / ab2, 0.0, 1.0) : 0.0;
         return (q - a - u * ab).squaredNorm() < region2;
     };

@@ -66,7 +66,8 @@ struct ImpactStatus {
     double max_grain_speed_m_s = 0.0;
     Eigen::Vector3d fastest_grain_position_m = Eigen::Vector3d::Zero();  ///< where that grain is
     /// The fastest grain that matters for the crater: within the rest region (run.rest_region_factor
-    /// Uehara crater diameters of the projectile's path, at least 2 D_p) or flying to land in it.
+    /// Uehara crater diameters of the projectile's path, at least 2 D_p, and out of the wall band of
+    /// kWallBandDiameters <d>) or flying to land in it.
     double max_region_grain_speed_m_s = 0.0;
     std::size_t stragglers = 0;             ///< grains outside it moving faster than run.rest_grain_speed_m_s
     double straggler_max_speed_m_s = 0.0;

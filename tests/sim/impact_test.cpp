@@ -135,20 +135,21 @@ TEST(Impact, BounceOffAShallowFloorIsRebounding)
 
 TEST(Impact, AGrainMovingFarFromTheCraterIsAStragglerNotWaitedFor)
 {
-    // The shallow-floor rebound of the test above, but the bed's one grain rolls along the wall
-    // at 0.5 m/s on the far side of the container from where the projectile goes (+x). With the
-    // rest region 2 D_p wide (18 mm; the grain is 19.5 mm from the impact point and further from
-    // the path), the run ends at rest and reports the grain as a straggler; with a region that
-    // holds the whole container, it waits for the grain instead.
-    const auto rolling = [](const Scene& s) {
+    // The shallow-floor rebound of the test above, but the bed's one grain rolls at 0.5 m/s on the
+    // far side of the container from where the projectile goes (+x). Along the wall (the new user's
+    // grain orbiting the cylinder), it is a straggler whatever the rest region: with a region 2 D_p
+    // wide (18 mm) and with one that holds the whole container. Away from the wall but inside the
+    // region, it is waited for.
+    const auto rolling = [](const Scene& s, double radius) {
         GrainField f = lone_grain(s);
-        f.position_m(0, 0) = -f.position_m(0, 0);
+        f.position_m(0, 0) = -radius;
         f.velocity_m_s.col(0) = Eigen::Vector3d(0.0, 0.0, 0.5);
         return f;
     };
     Scene s = small_scene(60.0, 3.0, "rest_region_factor = 1e-3\n");
     s.bed.height_m = 0.001;
-    ImpactRun run(s, rolling(s));
+    const double at_wall = 0.5 * s.bed.diameter_m - 0.5 * s.grains.mean_diameter_m();
+    ImpactRun run(s, rolling(s, at_wall));
     EXPECT_DOUBLE_EQ(run.rest_region_m(), 2.0 * s.projectile.diameter_m);
     run.advance(100000);
     ASSERT_TRUE(run.finished());
@@ -157,17 +158,31 @@ TEST(Impact, AGrainMovingFarFromTheCraterIsAStragglerNotWaitedFor)
     EXPECT_EQ(run.status().stragglers, 1u);
     EXPECT_GT(run.status().straggler_max_speed_m_s, s.run.rest_grain_speed_m_s);
     EXPECT_LT(run.status().max_region_grain_speed_m_s, s.run.rest_grain_speed_m_s);
-    EXPECT_NEAR(run.status().straggler_mean_radius_m, 0.5 * s.bed.diameter_m - 0.5 * s.grains.mean_diameter_m(), 1e-3);
+    EXPECT_NEAR(run.status().straggler_mean_radius_m, at_wall, 1e-3);
+    const auto samples = run.status().steps / static_cast<std::uint64_t>(s.run.trajectory_every_steps);
 
     Scene wide = s;
     wide.run.rest_region_factor = 100.0;
-    ImpactRun waiting(wide, rolling(wide));
-    EXPECT_GT(waiting.rest_region_m(), s.bed.diameter_m);
-    waiting.advance(run.status().steps / static_cast<std::uint64_t>(s.run.trajectory_every_steps));
-    EXPECT_EQ(waiting.status().steps, run.status().steps);
-    EXPECT_FALSE(waiting.finished());
-    EXPECT_EQ(waiting.status().stragglers, 0u);
-    EXPECT_GT(waiting.status().max_region_grain_speed_m_s, s.run.rest_grain_speed_m_s);
+    ImpactRun along_wall(wide, rolling(wide, at_wall));
+    EXPECT_GT(along_wall.rest_region_m(), s.bed.diameter_m);
+    along_wall.advance(100000);
+    ASSERT_TRUE(along_wall.finished());
+    EXPECT_EQ(along_wall.status().run_end, ImpactEnd::Rest);
+    EXPECT_EQ(along_wall.status().steps, run.status().steps);
+    EXPECT_EQ(along_wall.status().stragglers, 1u);
+
+    // Rolling inside the region, beside the impact point and 7 mm from the axis (out of the 12.5 mm
+    // wall band, clear of the projectile): it matters, and the run waits for it.
+    GrainField near = lone_grain(wide);
+    near.position_m(0, 0) = -0.003;
+    near.position_m(2, 0) = -0.0065;
+    near.velocity_m_s.col(0) = Eigen::Vector3d(0.1, 0.0, 0.0);
+    ImpactRun inside(wide, near);
+    inside.advance(samples);
+    EXPECT_EQ(inside.status().steps, run.status().steps);
+    EXPECT_FALSE(inside.finished());
+    EXPECT_EQ(inside.status().stragglers, 0u);
+    EXPECT_GT(inside.status().max_region_grain_speed_m_s, s.run.rest_grain_speed_m_s);
 }
 
 TEST(Impact, ReachingTheWallRegionAboveTheSurfaceIsLeavingTheDomain)
