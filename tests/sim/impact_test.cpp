@@ -171,6 +171,19 @@ TEST(Impact, AGrainMovingFarFromTheCraterIsAStragglerNotWaitedFor)
     EXPECT_EQ(along_wall.status().steps, run.status().steps);
     EXPECT_EQ(along_wall.status().stragglers, 1u);
 
+    // Above the surface at the wall: moving along it (held up by the wall, orbiting) it is a
+    // straggler; flying inwards at the same speed it lands in the region and matters (first sample).
+    const auto airborne = [&](const Eigen::Vector3d& v) {
+        GrainField f = lone_grain(wide);
+        f.position_m.col(0) = Eigen::Vector3d(-at_wall, -0.005, 0.0);
+        f.velocity_m_s.col(0) = v;
+        return ImpactRun(wide, f).status();
+    };
+    EXPECT_EQ(airborne(Eigen::Vector3d(0.0, 0.0, 0.5)).stragglers, 1u);
+    const ImpactStatus inwards = airborne(Eigen::Vector3d(0.5, 0.0, 0.0));
+    EXPECT_EQ(inwards.stragglers, 0u);
+    EXPECT_DOUBLE_EQ(inwards.max_region_grain_speed_m_s, 0.5);
+
     // Rolling inside the region, beside the impact point and 7 mm from the axis (out of the 12.5 mm
     // wall band, clear of the projectile): it matters, and the run waits for it.
     GrainField near = lone_grain(wide);
