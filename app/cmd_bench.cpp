@@ -234,6 +234,7 @@ void bench_moving(const BenchOptions& o, const BenchBed& b, const sim::Particles
         c.x_label = "awake grains / all grains";
         c.y_label = "step time / all-awake step time";
         c.log_x = c.log_y = true;
+        c.legend = render::Chart::Legend::BottomRight;  // below the lines, which rise to the right
         render::ChartSeries measured{"measured (cratersim bench --moving-fraction)", awake, ratio, render::ChartSeries::Style::LinesAndPoints};
         std::vector<double> ends{std::min(1e-2, *std::min_element(awake.begin(), awake.end())), 1.0};
         render::ChartSeries ideal{"proportional: cost = awake fraction", ends, ends, render::ChartSeries::Style::Line};

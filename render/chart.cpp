@@ -131,7 +131,9 @@ void write_chart_png(const Chart& c, const std::string& path)
         pls.width(1.0);
         pls.col0(1);
         PLFLT lw = 0.0, lh = 0.0;
-        pls.legend(&lw, &lh, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, PL_POSITION_TOP | PL_POSITION_LEFT | PL_POSITION_INSIDE,
+        pls.legend(&lw, &lh, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX,
+                   (c.legend == Chart::Legend::TopLeft ? PL_POSITION_TOP | PL_POSITION_LEFT : PL_POSITION_BOTTOM | PL_POSITION_RIGHT) |
+                       PL_POSITION_INSIDE,
                    0.02, 0.02, 0.1, 0, 1, 1, 0, 0, n, opts.data(), 1.0, 0.9, 2.0, 0.0, text_colors.data(), labels.data(), nullptr,
                    nullptr, nullptr, nullptr, colors.data(), styles.data(), widths.data(), colors.data(), symbol_scales.data(),
                    symbol_numbers.data(), symbols.data());

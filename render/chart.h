@@ -19,6 +19,7 @@ struct Chart {
     std::string title;
     std::string x_label, y_label;   ///< with units, e.g. "awake grains / all grains"
     bool log_x = false, log_y = false;
+    enum class Legend { TopLeft, BottomRight } legend = Legend::TopLeft;  ///< inside the plot box
     std::vector<ChartSeries> series;
     int width_px = 960, height_px = 640;
 };
