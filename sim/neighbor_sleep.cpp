@@ -342,7 +342,6 @@ void NeighborLists::build_pairs_sleeping(const Particles& p, int threads)
             std::uint32_t count = 0;
             const std::uint32_t first = pass == 1 ? pair_offsets[i] : 0;
             std::uint32_t out = first;
-            const double* xi = x + 3 * i;
             for (int z = std::max(cz - 1, 0); z <= std::min(cz + 1, dims_[2] - 1); ++z)
                 for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, dims_[1] - 1); ++y)
                     for (int xx = std::max(cx - 1, 0); xx <= std::min(cx + 1, dims_[0] - 1); ++xx) {
