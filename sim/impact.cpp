@@ -273,7 +273,9 @@ void ImpactRun::sample()
     const double gravity = scene_.gravity_m_s2;
     // The wall band is out of the region: a grain sliding round the wall (held up by its friction,
     // v^2/R mu > g) never reaches the crater, and a crater reaching the band is flagged anyway.
-    const double inner = 0.5 * scene_.bed.diameter_m - kWallBandDiameters * scene_.grains.mean_diameter_m();
+    // (At most half the radius: in a container narrower than two bands the middle still counts.)
+    const double radius = 0.5 * scene_.bed.diameter_m;
+    const double inner = std::max(radius - kWallBandDiameters * scene_.grains.mean_diameter_m(), 0.5 * radius);
     const double inner2 = inner * inner;
     const auto in_region = [&](double x, double z) {
         const Eigen::Vector2d q(x, z);
