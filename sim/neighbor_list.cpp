@@ -3,6 +3,7 @@
 // writes only its own row, so lists come out identical for any thread count.
 #include "sim/neighbor_list.h"
 
+#include "sim/detail/cell_grid.h"
 #include "sim/state_archive.h"
 
 #include <algorithm>
@@ -174,18 +175,7 @@ void NeighborLists::build_grid_and_sort(Particles& p, int threads)
     if (small_count_ == 0) lo = hi = Eigen::Vector3d::Zero();
     cell_m_ = 2.0 * small_radius_max_ + settings_.skin_m;
     const double max_cells = std::max(64.0, 4.0 * static_cast<double>(small_count_));
-    for (;;) {
-        double total = 1.0, dims[3];
-        for (int d = 0; d < 3; ++d) {
-            dims[d] = std::floor((hi[d] - lo[d]) / cell_m_) + 1.0;
-            total *= dims[d];
-        }
-        if (total <= max_cells) {
-            for (int d = 0; d < 3; ++d) dims_[d] = static_cast<int>(dims[d]);
-            break;
-        }
-        cell_m_ *= 1.25;  // sparse, far-flung particles: coarser cells, still correct
-    }
+    detail::fit_cell_grid(lo, hi, max_cells, cell_m_, dims_);
     grid_lo_ = lo;
     const std::size_t n_cells = static_cast<std::size_t>(dims_[0]) * dims_[1] * dims_[2];
     cell_start_.assign(n_cells + 1, 0);

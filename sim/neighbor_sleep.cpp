@@ -12,6 +12,7 @@
 #include <string>
 
 #include "core/errors.h"
+#include "sim/detail/cell_grid.h"
 #include "sim/neighbor_list.h"
 
 namespace cratersim::sim {
@@ -52,18 +53,7 @@ void NeighborLists::build_sleep_grid(const Particles& p)
     // the 3 x 3 x 3 cells around its point.
     sg_cell_m_ = 2.0 * small_radius_max_ + settings_.skin_m + settings_.halo_m;
     const double max_cells = std::max(64.0, 2.0 * static_cast<double>(small_count_));
-    for (;;) {
-        double total = 1.0, dims[3];
-        for (int d = 0; d < 3; ++d) {
-            dims[d] = std::floor((hi[d] - lo[d]) / sg_cell_m_) + 1.0;
-            total *= dims[d];
-        }
-        if (total <= max_cells) {
-            for (int d = 0; d < 3; ++d) sg_dims_[d] = static_cast<int>(dims[d]);
-            break;
-        }
-        sg_cell_m_ *= 1.25;
-    }
+    detail::fit_cell_grid(lo, hi, max_cells, sg_cell_m_, sg_dims_);
     sg_lo_ = lo;
     const std::size_t cells = static_cast<std::size_t>(sg_dims_[0]) * sg_dims_[1] * sg_dims_[2];
     sg_count_.assign(cells, 0);
@@ -233,18 +223,7 @@ void NeighborLists::arrange_blocks(Particles& p)
     if (B == 0) lo = hi = Eigen::Vector3d::Zero();
     cell_m_ = 2.0 * small_radius_max_ + settings_.skin_m;
     const double max_cells = std::max(64.0, 4.0 * static_cast<double>(B));
-    for (;;) {
-        double total = 1.0, dims[3];
-        for (int d = 0; d < 3; ++d) {
-            dims[d] = std::floor((hi[d] - lo[d]) / cell_m_) + 1.0;
-            total *= dims[d];
-        }
-        if (total <= max_cells) {
-            for (int d = 0; d < 3; ++d) dims_[d] = static_cast<int>(dims[d]);
-            break;
-        }
-        cell_m_ *= 1.25;
-    }
+    detail::fit_cell_grid(lo, hi, max_cells, cell_m_, dims_);
     grid_lo_ = lo;
     const std::size_t n_cells = static_cast<std::size_t>(dims_[0]) * dims_[1] * dims_[2];
     cell_start_.assign(n_cells + 1, 0);
