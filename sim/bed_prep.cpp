@@ -432,28 +432,39 @@ std::vector<Sphere> spheres_of(const Particles& p, double density_kg_m3, Keep ke
 
 }  // namespace
 
+InsertionSpec protocol_insertion(const Scene& scene, const BedProtocol& protocol, std::size_t grain_count)
+{
+    InsertionSpec ins;
+    ins.floor_y_m = scene.bed.height_m;
+    ins.grain_count = grain_count;
+    ins.diameters_m = scene.grains.diameters_m;
+    ins.number_weights = scene.grains.number_weights;
+    ins.density_kg_m3 = scene.grain_material().density_kg_m3;
+    ins.type = kGrainType;
+    ins.seed = scene.run.seed;
+    ins.cell_factor = protocol.insertion_cell_factor;
+    ins.initial_speed_m_s = protocol.insertion_speed_m_s;
+    return ins;
+}
+
+SolverConfig with_settling_friction(SolverConfig config, const Scene& scene, const BedProtocol& protocol)
+{
+    ContactCoefficients c = scene.grain_grain;
+    c.friction = protocol.settling_friction;
+    config.contacts.set(kGrainType, kGrainType, c);
+    return config;
+}
+
 PreparedBed prepare_bed(const Scene& scene, const BedProtocol& protocol, const BedProgressCallback& progress)
 {
     if (protocol.method == BedMethod::Tiled) return prepare_tiled_bed(scene, protocol, progress);
     SolverConfig base = scene_solver_config(scene);
     base.dt_s = protocol.dt_s;
-    SolverConfig settling = base;
-    ContactCoefficients c = scene.grain_grain;
-    c.friction = protocol.settling_friction;
-    settling.contacts.set(kGrainType, kGrainType, c);
+    const SolverConfig settling = with_settling_friction(base, scene, protocol);
 
     const double rho = scene.grain_material().density_kg_m3;
-    InsertionSpec ins;
+    InsertionSpec ins = protocol_insertion(scene, protocol, protocol.inserted_grains);
     ins.container_radius_m = 0.5 * scene.bed.diameter_m;
-    ins.floor_y_m = scene.bed.height_m;
-    ins.grain_count = protocol.inserted_grains;
-    ins.diameters_m = scene.grains.diameters_m;
-    ins.number_weights = scene.grains.number_weights;
-    ins.density_kg_m3 = rho;
-    ins.type = kGrainType;
-    ins.seed = scene.run.seed;
-    ins.cell_factor = protocol.insertion_cell_factor;
-    ins.initial_speed_m_s = protocol.insertion_speed_m_s;
 
     PreparedBed out;
     out.inserted_grains = protocol.inserted_grains;

@@ -110,6 +110,7 @@ struct BedProtocol {
 };
 
 struct SleepSettings;
+struct SolverConfig;
 /// The sleeping thresholds of a tiled bed's wall relaxation (BedProtocol::relax_*); its sleepers
 /// never wake (the interior is held fixed while the band along the wall relaxes against it).
 SleepSettings relax_sleep_settings(const Scene& scene, const BedProtocol& protocol);
@@ -169,6 +170,12 @@ struct PreparedBed {
 /// bed bit for bit, for any thread count. \throws NumericalError when the settled column's surface
 /// (mean + 2 std) is not at least half a mean diameter above h_bed.
 PreparedBed prepare_bed(const Scene& scene, const BedProtocol& protocol, const BedProgressCallback& progress = {});
+
+/// The protocol's insertion of `grain_count` grains (sizes, seed, cells, speeds, floor at h_bed);
+/// the caller sets the region (container_radius_m, or square_half_width_m for a periodic block).
+InsertionSpec protocol_insertion(const Scene& scene, const BedProtocol& protocol, std::size_t grain_count);
+/// `config` with the grain-grain friction of the settling stage (protocol.settling_friction).
+SolverConfig with_settling_friction(SolverConfig config, const Scene& scene, const BedProtocol& protocol);
 
 /// A tiled bed (sim/README.md, "Tiled beds"): the protocol in a periodic block of side
 /// protocol.tile_width_m (a floor, periodic in x and z), the block tiled over the container, the

@@ -206,22 +206,10 @@ PreparedBed prepare_tiled_bed(const Scene& scene, const BedProtocol& protocol, c
     SolverConfig block = base;
     block.walls.erase(block.walls.begin() + 1);  // the cylinder
     block.stability.energy_growth_fraction = 1e300;
-    SolverConfig settling = block;
-    ContactCoefficients c = scene.grain_grain;
-    c.friction = protocol.settling_friction;
-    settling.contacts.set(kGrainType, kGrainType, c);
+    const SolverConfig settling = with_settling_friction(block, scene, protocol);
 
-    InsertionSpec ins;
+    InsertionSpec ins = protocol_insertion(scene, protocol, protocol.block_inserted_grains);
     ins.square_half_width_m = 0.5 * W;
-    ins.floor_y_m = scene.bed.height_m;
-    ins.grain_count = protocol.block_inserted_grains;
-    ins.diameters_m = scene.grains.diameters_m;
-    ins.number_weights = scene.grains.number_weights;
-    ins.density_kg_m3 = rho;
-    ins.type = kGrainType;
-    ins.seed = scene.run.seed;
-    ins.cell_factor = protocol.insertion_cell_factor;
-    ins.initial_speed_m_s = protocol.insertion_speed_m_s;
 
     PreparedBed out;
     out.inserted_grains = protocol.block_inserted_grains;
