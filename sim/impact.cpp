@@ -301,14 +301,16 @@ void ImpactRun::sample()
         if (v2 < rest2) continue;
         const double x = p.position_m(0, c), y = p.position_m(1, c), z = p.position_m(2, c);
         bool matters = in_region(x, z);
-        const double vx = p.velocity_m_s(0, c), vz = p.velocity_m_s(2, c), rho2 = x * x + z * z;
-        // In the wall band and not flying inwards: held against the wall (orbiting it), not in flight.
-        const bool held = rho2 >= inner2 && (x * vx + z * vz) > -0.5 * std::sqrt(rho2 * (vx * vx + vz * vz));
-        if (!matters && !held && y < 0.0 && gravity > 0.0) {
-            // Above the surface: where it comes down to y = 0 in free flight (y down).
-            const double vy = p.velocity_m_s(1, c);
-            const double t = (-vy + std::sqrt(vy * vy - 2.0 * gravity * y)) / gravity;
-            matters = in_region(x + vx * t, z + vz * t);
+        if (!matters && y < 0.0 && gravity > 0.0) {
+            const double vx = p.velocity_m_s(0, c), vz = p.velocity_m_s(2, c), rho2 = x * x + z * z;
+            // In the wall band and not flying inwards: held against the wall (orbiting it), not in flight.
+            const bool held = rho2 >= inner2 && (x * vx + z * vz) > -0.5 * std::sqrt(rho2 * (vx * vx + vz * vz));
+            if (!held) {
+                // Above the surface: where it comes down to y = 0 in free flight (y down).
+                const double vy = p.velocity_m_s(1, c);
+                const double t = (-vy + std::sqrt(vy * vy - 2.0 * gravity * y)) / gravity;
+                matters = in_region(x + vx * t, z + vz * t);
+            }
         }
         if (matters) {
             region_v2 = std::max(region_v2, v2);
