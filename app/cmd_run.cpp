@@ -328,7 +328,11 @@ int run(const RunOptions& o)
         rf.run_metrics.emplace_back("awake_fraction_peak", peak / n);
         rf.run_metrics.emplace_back("wakes", static_cast<double>(ss.wakes));
         rf.run_metrics.emplace_back("sleeps", static_cast<double>(ss.sleeps));
-        rf.run_series = {{"awake_grains", awake}, {"awake_time_s", impact.awake_time_s()}};  // name order, as read back
+        const std::vector<double>& listed = impact.listed_grains();
+        double listed_sum = 0.0;
+        for (double a : listed) listed_sum += a;
+        rf.run_metrics.emplace_back("listed_fraction_mean", listed.empty() ? 0.0 : listed_sum / static_cast<double>(listed.size()) / n);
+        rf.run_series = {{"awake_grains", awake}, {"awake_time_s", impact.awake_time_s()}, {"listed_grains", listed}};  // name order, as read back
     }
     rf.run_notes = {
         {"end_reason", sim::to_string(st.projectile_end)},

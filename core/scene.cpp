@@ -776,6 +776,7 @@ Scene read_scene(const toml::table& root, const std::vector<std::string>& files)
     r.boolean_flag("run", "sleeping", s.run.sleeping);
     r.number("run", "sleep_speed_factor", s.run.sleep_speed_factor, Range{0.0, 1.0, true, false, ""});
     r.number("run", "sleep_hold_s", s.run.sleep_hold_s, Range{0.0, 1.0, false, false, "s"});
+    r.number("run", "sleep_drift_diameters", s.run.sleep_drift_diameters, Range{0.0, 1.0, false, false, ""});
     r.number("run", "wake_speed_factor", s.run.wake_speed_factor, Range{1.0, 100.0, false, false, ""});
     r.number("run", "wake_force_factor", s.run.wake_force_factor, Range{0.0, 1000.0, true, false, ""});
     r.number("run", "wake_shell_diameters", s.run.wake_shell_diameters, Range{0.0, 2.0, false, false, ""});
@@ -1126,6 +1127,7 @@ std::string to_toml(const Scene& s)
     w.raw(std::string("sleeping = ") + (s.run.sleeping ? "true" : "false"));
     w.number("sleep_speed_factor", s.run.sleep_speed_factor);
     w.number("sleep_hold_s", s.run.sleep_hold_s);
+    w.number("sleep_drift_diameters", s.run.sleep_drift_diameters);
     w.number("wake_speed_factor", s.run.wake_speed_factor);
     w.number("wake_force_factor", s.run.wake_force_factor);
     w.number("wake_shell_diameters", s.run.wake_shell_diameters);

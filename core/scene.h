@@ -117,6 +117,7 @@ struct RunSpec {
     bool sleeping = false;
     double sleep_speed_factor = 0.0;   ///< quiet below this x sqrt(g <d>) (speed and |omega| R)
     double sleep_hold_s = 0.0;         ///< quiet this long, with every body it touches, to fall asleep
+    double sleep_drift_diameters = 0.0; ///< > 0: quiet also means within this x <d> of where the quiet began
     double wake_speed_factor = 0.0;    ///< wakes when its force change would have set it moving this x the sleep speed...
     double wake_force_factor = 0.0;    ///< ...or a lasting force change exceeds this x its weight m g
     double wake_shell_diameters = 0.0; ///< a waking grain wakes the sleepers within this x <d> of its surface

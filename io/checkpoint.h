@@ -23,7 +23,7 @@
 
 namespace cratersim {
 
-inline constexpr std::uint32_t kCheckpointFormatVersion = 3;  // 2: sleeping-grain state; 3: rest region
+inline constexpr std::uint32_t kCheckpointFormatVersion = 4;  // 2: sleeping-grain state; 3: rest region; 4: quiet anchors
 
 struct Checkpoint {
     std::string program_version;

@@ -49,7 +49,8 @@
 // /run                           attributes: run metrics (float64, e.g. wall_time_s) and run
 //                                notes (string, e.g. end_reason), told apart by their type;
 //                                datasets: run series, 1-D float64 of any length (e.g.
-//                                awake_time_s and awake_grains: sleeping grains over time)
+//                                awake_time_s, awake_grains and listed_grains: sleeping
+//                                grains over time)
 //
 // Datasets of grains, trajectories and elevation maps are chunked, compressed (shuffle +
 // deflate) and checksummed (Fletcher-32) when not empty. The file format is HDF5 1.8 (readable by HDF5 >= 1.8 and h5py).

@@ -232,6 +232,7 @@ SleepSettings relax_sleep_settings(const Scene& scene, const BedProtocol& protoc
     r.run.sleeping = true;
     r.run.sleep_speed_factor = protocol.relax_sleep_speed_factor;
     r.run.sleep_hold_s = protocol.relax_sleep_hold_s;
+    r.run.sleep_drift_diameters = 0.0;  // the speed alone, whatever the impact uses
     r.run.wake_speed_factor = protocol.relax_wake_speed_factor;
     r.run.wake_force_factor = protocol.relax_wake_force_factor;
     r.run.wake_shell_diameters = 0.0;

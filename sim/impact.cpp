@@ -56,6 +56,7 @@ SleepSettings scene_sleep_settings(const Scene& scene)
     const double d = scene.grains.mean_diameter_m();
     z.speed_m_s = scene.run.sleep_speed_m_s(scene.gravity_m_s2, d);
     z.hold_s = scene.run.sleep_hold_s;
+    z.drift_m = scene.run.sleep_drift_diameters * d;
     z.wake_speed_m_s = scene.run.wake_speed_factor * z.speed_m_s;
     z.wake_force_fraction = scene.run.wake_force_factor;
     z.wake_shell_m = scene.run.wake_shell_diameters * d;
@@ -327,6 +328,7 @@ void ImpactRun::sample()
     if (scene_.run.sleeping) {
         awake_time_s_.push_back(solver_.time_s());
         awake_grains_.push_back(static_cast<double>(solver_.awake_grains()));
+        listed_grains_.push_back(static_cast<double>(solver_.neighbor_lists().active_count()));
     }
     status_.max_grain_speed_m_s = std::sqrt(std::max(vmax2, 0.0));
     status_.fastest_grain_position_m = p.position_m.col(static_cast<Eigen::Index>(fastest));
@@ -406,6 +408,7 @@ void ImpactRun::save(StateWriter& out) const
     out.value(next_snapshot_s_);
     out.vector(awake_time_s_);
     out.vector(awake_grains_);
+    out.vector(listed_grains_);
     out.value(self->path_end_(0));
     out.value(self->path_end_(1));
     auto count = static_cast<std::uint64_t>(snapshots_.size());
@@ -432,6 +435,7 @@ void ImpactRun::load(StateReader& in)
     in.value(next_snapshot_s_);
     in.vector(awake_time_s_);
     in.vector(awake_grains_);
+    in.vector(listed_grains_);
     in.value(path_end_(0));
     in.value(path_end_(1));
     std::uint64_t count = 0;

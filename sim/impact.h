@@ -106,6 +106,8 @@ public:
     /// With sleeping grains: the grains awake at each trajectory sample (times in s); empty without.
     const std::vector<double>& awake_time_s() const { return awake_time_s_; }
     const std::vector<double>& awake_grains() const { return awake_grains_; }
+    /// ...and the grains in the lists then (awake plus the sleepers around them: what a step costs).
+    const std::vector<double>& listed_grains() const { return listed_grains_; }
 
     /// The run's state (solver, trajectory, snapshots, timers) for a checkpoint.
     void save(StateWriter& out) const;
@@ -132,7 +134,7 @@ private:
     ImpactStatus status_;
     Trajectory trajectory_;
     std::vector<GrainField> snapshots_;
-    std::vector<double> awake_time_s_, awake_grains_;
+    std::vector<double> awake_time_s_, awake_grains_, listed_grains_;
     double rest_region_m_ = 0.0;
     Eigen::Vector2d path_end_ = Eigen::Vector2d::Zero();  ///< (x, z) of the projectile, last seen in the bed
 };

@@ -34,7 +34,7 @@ void Particles::append(const std::vector<Sphere>& spheres)
     const std::size_t n0 = size();
     const std::size_t n = n0 + spheres.size();
     const auto cols = static_cast<Eigen::Index>(n);
-    for (Eigen::Matrix3Xd* m : {&position_m, &velocity_m_s, &angular_velocity_rad_s, &force_n, &torque_n_m, &sleep_force_n, &wake_impulse_n_s})
+    for (Eigen::Matrix3Xd* m : {&position_m, &velocity_m_s, &angular_velocity_rad_s, &force_n, &torque_n_m, &sleep_force_n, &wake_impulse_n_s, &quiet_anchor_m})
         m->conservativeResize(3, cols);
     radius_m.resize(n);
     mass_kg.resize(n);
@@ -57,6 +57,7 @@ void Particles::append(const std::vector<Sphere>& spheres)
         torque_n_m.col(c).setZero();
         sleep_force_n.col(c).setZero();
         wake_impulse_n_s.col(c).setZero();
+        quiet_anchor_m.col(c) = s.position_m;
         const double r = s.radius_m;
         const double m = s.density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * r * r * r;
         radius_m[i] = r;
@@ -91,6 +92,7 @@ void Particles::permute(const std::vector<ParticleIndex>& order, Particles& s)
     permute_vector(quiet_steps, order, s.quiet_steps);
     permute_matrix(sleep_force_n, order, s.sleep_force_n);
     permute_matrix(wake_impulse_n_s, order, s.wake_impulse_n_s);
+    permute_matrix(quiet_anchor_m, order, s.quiet_anchor_m);
 }
 
 namespace {
@@ -129,7 +131,7 @@ void Particles::rearrange(const std::vector<ParticleIndex>& order,
     for (auto [m, sm] : {std::pair{&position_m, &s.position_m}, {&velocity_m_s, &s.velocity_m_s},
                          {&angular_velocity_rad_s, &s.angular_velocity_rad_s}, {&force_n, &s.force_n},
                          {&torque_n_m, &s.torque_n_m}, {&sleep_force_n, &s.sleep_force_n},
-                         {&wake_impulse_n_s, &s.wake_impulse_n_s}})
+                         {&wake_impulse_n_s, &s.wake_impulse_n_s}, {&quiet_anchor_m, &s.quiet_anchor_m}})
         rearrange_matrix(*m, order, moves, *sm);
     rearrange_vector(radius_m, order, moves, s.radius_m);
     rearrange_vector(mass_kg, order, moves, s.mass_kg);

@@ -52,6 +52,8 @@ struct Particles {
     std::vector<std::uint32_t> quiet_steps;  ///< consecutive steps below the sleep speed (saturates)
     Eigen::Matrix3Xd sleep_force_n;          ///< contact force when it fell asleep (its wake reference), in N
     Eigen::Matrix3Xd wake_impulse_n_s;       ///< sum of (force - sleep_force) dt while asleep, in N s
+    /// Where the grain's quiet steps began (SleepSettings::drift_m: a quiet grain stays within that of it), in m.
+    Eigen::Matrix3Xd quiet_anchor_m;
 
     std::size_t size() const { return radius_m.size(); }
     /// A fixed particle (inv_mass_1_kg = inv_inertia_1_kg_m2 = 0) is held in place, like a grain
@@ -98,6 +100,7 @@ struct Particles {
         a.vector(quiet_steps);
         a.matrix(sleep_force_n);
         a.matrix(wake_impulse_n_s);
+        a.matrix(quiet_anchor_m);
     }
 };
 

@@ -56,13 +56,14 @@ Solver::Solver(SolverConfig config, Particles particles) : config_(std::move(con
     if (config_.sleep.enabled) {
         const SleepSettings& z = config_.sleep;
         if (!(z.speed_m_s > 0.0) || !(z.wake_force_fraction > 0.0) || !(z.hold_s >= 0.0) || !(z.wake_speed_m_s >= 0.0) ||
-            !(z.wake_shell_m >= 0.0) || !(z.halo_m >= 0.0) || z.check_interval_steps < 0)
-            throw InputError("solver: sleeping needs a positive speed and wake force, and non-negative hold, wake "
-                             "speed, shell and halo");
+            !(z.wake_shell_m >= 0.0) || !(z.halo_m >= 0.0) || !(z.drift_m >= 0.0) || z.check_interval_steps < 0)
+            throw InputError("solver: sleeping needs a positive speed and wake force, and non-negative hold, drift, "
+                             "wake speed, shell and halo");
         sleep_hold_steps_ = static_cast<std::uint32_t>(std::min(4.0e9, std::ceil(z.hold_s / config_.dt_s - 1e-9)));
         sleep_check_every_ = z.check_interval_steps > 0 ? static_cast<std::uint64_t>(z.check_interval_steps)
                                                         : std::max<std::uint64_t>(1, sleep_hold_steps_ / 8);
         sleep_speed2_ = z.speed_m_s * z.speed_m_s;
+        sleep_drift2_ = z.drift_m * z.drift_m;
         wake_speed_m_s_ = z.wake_speed_m_s > 0.0 ? z.wake_speed_m_s : z.speed_m_s;
         // Memory of the wake impulse: a lasting force change of wake_force_fraction m g reaches
         // the wake impulse m v_wake (g: 9.81 m/s^2 where there is no gravity).
@@ -363,12 +364,22 @@ NeighborLists::Displacement Solver::initial_integrate()
     const std::uint8_t* asleep = p.asleep.data();
     std::uint32_t* quiet = p.quiet_steps.data();
     const bool sleep = sleeping();
-    const double s2 = sleep_speed2_;
-    // Quiet: speed and |omega| R below the sleep speed (after the first half kick).
+    const double s2 = sleep_speed2_, drift2 = sleep_drift2_;
+    double* anchor = p.quiet_anchor_m.data();
+    // Quiet: speed and |omega| R below the sleep speed (after the first half kick) and, with a
+    // drift limit, the position within it of where the quiet steps began (re-anchored here at
+    // every step that is not quiet).
     auto count_quiet = [&](std::size_t i) {
         const double v2 = v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2];
         const double w2 = (w[3 * i] * w[3 * i] + w[3 * i + 1] * w[3 * i + 1] + w[3 * i + 2] * w[3 * i + 2]) * rad[i] * rad[i];
-        quiet[i] = v2 < s2 && w2 < s2 ? (quiet[i] < UINT32_MAX ? quiet[i] + 1 : quiet[i]) : 0;
+        bool q = v2 < s2 && w2 < s2;
+        if (drift2 > 0.0) {
+            const double a0 = x[3 * i] - anchor[3 * i], a1 = x[3 * i + 1] - anchor[3 * i + 1], a2 = x[3 * i + 2] - anchor[3 * i + 2];
+            q = q && a0 * a0 + a1 * a1 + a2 * a2 < drift2;
+            if (!q)
+                for (int d = 0; d < 3; ++d) anchor[3 * i + d] = x[3 * i + d];
+        }
+        quiet[i] = q ? (quiet[i] < UINT32_MAX ? quiet[i] + 1 : quiet[i]) : 0;
     };
     double small = 0.0;
     bool bad = false;
@@ -1370,6 +1381,7 @@ void Solver::wake_pass()
         if (!asleep[s]) continue;
         asleep[s] = 0;
         p.quiet_steps[s] = 0;
+        p.quiet_anchor_m.col(s) = p.position_m.col(s);
         kick(s);
         ++wakes_;
     }
@@ -1451,6 +1463,7 @@ std::size_t Solver::sleep_quiet_grains()
         const bool quiet = p.velocity_m_s.col(c).squaredNorm() < sleep_speed2_ &&
                            p.angular_velocity_rad_s.col(c).squaredNorm() * r * r < sleep_speed2_;
         p.quiet_steps[i] = quiet ? std::max(p.quiet_steps[i], sleep_hold_steps_) : 0;
+        p.quiet_anchor_m.col(c) = p.position_m.col(c);
     }
     const std::size_t n = sleep_pass();
     if (need_rebuild_) rebuild_lists();

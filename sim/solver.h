@@ -36,7 +36,8 @@ struct StabilityLimits {
 };
 
 /// Sleeping grains (sim/README.md, "Sleeping grains"). A grain falls asleep when it has been quiet
-/// (speed and |omega| R below `speed_m_s`) for `hold_s`, and so has every body it touches; it is
+/// (speed and |omega| R below `speed_m_s`, and, when `drift_m` > 0, within `drift_m` of where its
+/// quiet steps began) for `hold_s`, and so has every body it touches; it is
 /// then held at rest (v = omega = 0) and costs nothing: it is not integrated, and a contact between
 /// two sleepers is neither listed nor evaluated (its history is kept). The sleepers near an awake
 /// body (the halo) are listed and their forces evaluated; one wakes, in the same step, when a
@@ -50,6 +51,10 @@ struct SleepSettings {
     bool enabled = false;
     double speed_m_s = 0.0;            ///< quiet below this speed (and |omega| R below it)
     double hold_s = 0.0;               ///< quiet this long, with every body it touches, to fall asleep
+    /// > 0: quiet also means within this distance of where the quiet steps began, so that a grain
+    /// shaken in place by an elastic wave (fast, but going nowhere) can sleep while one creeping
+    /// at the same speed cannot; 0: the speed alone
+    double drift_m = 0.0;
     double wake_speed_m_s = 0.0;       ///< wakes when the force change's impulse / m exceeds this; 0: speed_m_s
     double wake_force_fraction = 1.0;  ///< ...or a lasting force change exceeds this x m g
     double wake_shell_m = 0.0;         ///< a waking grain wakes the sleepers within this surface gap
@@ -251,6 +256,7 @@ private:
     std::uint32_t sleep_hold_steps_ = 0;
     std::uint64_t sleep_check_every_ = 1;
     double sleep_speed2_ = 0.0;     ///< squared quiet speed
+    double sleep_drift2_ = 0.0;     ///< squared quiet drift (0: none)
     double wake_speed_m_s_ = 0.0;   ///< the wake impulse per unit mass
     double wake_memory_s_ = 0.0, wake_decay_ = 1.0;
     bool need_rebuild_ = false;     ///< grains changed state: rebuild before the next step

@@ -184,6 +184,49 @@ TEST(Sleep, DroppedGrainWakesTheRegionItDisturbsAndTheBedSleepsAgain)
     EXPECT_TRUE(s.particles().asleep[s.index_of(500)]);
 }
 
+/// A grain between two fixed grains, pressed by both (1 um overlap each side) and pushed along the
+/// line at 0.01 m/s: it rattles in place (a Hertz oscillation: period ~0.4 ms, amplitude ~0.6 um,
+/// nearly undamped). And, far from them, a free grain creeping at half that speed.
+Particles rattler_and_creeper()
+{
+    const double r = 1.25e-3, gap = 2.0 * r - 1e-6;
+    Sphere left = grain({-gap, 0, 0}, {0, 0, 0}, r), right = grain({gap, 0, 0}, {0, 0, 0}, r);
+    left.fixed = right.fixed = true;
+    Particles p;
+    p.append({left, grain({0, 0, 0}, {0.01, 0, 0}, r), right, grain({0, 0.02, 0}, {0.005, 0, 0}, r)});
+    return p;
+}
+
+TEST(Sleep, DriftLimitLetsAGrainShakenInPlaceSleepButNotOneThatCreeps)
+{
+    SolverConfig c = basic_config(0.99, 0.5, 0.3, RollingModel::Epsd2, 1e-6);
+    c.sleep = sleep_settings();  // both grains are below its sleep speed (0.02 m/s)
+    c.sleep.hold_s = 2e-3;       // five periods of the rattle
+    c.sleep.wake = false;        // the question here is only who falls asleep
+    const std::uint64_t steps = 20000;  // ten hold times
+    const auto asleep = [](const Solver& s, std::uint32_t id) {
+        const Particles& q = s.particles();
+        for (std::size_t i = 0; i < q.size(); ++i)
+            if (q.id[i] == id) return q.asleep[i] != 0;
+        ADD_FAILURE() << "no particle with id " << id;
+        return false;
+    };
+    {  // The speed alone: both sleep.
+        Solver s(c, rattler_and_creeper());
+        s.step(steps);
+        EXPECT_TRUE(asleep(s, 1));
+        EXPECT_TRUE(asleep(s, 3));
+    }
+    {  // Within 2 um of where the quiet began: the rattler (1.2 um end to end) sleeps; the creeper
+       // (10 um per hold time) never stays within it long enough.
+        c.sleep.drift_m = 2e-6;
+        Solver s(c, rattler_and_creeper());
+        s.step(steps);
+        EXPECT_TRUE(asleep(s, 1));
+        EXPECT_FALSE(asleep(s, 3));
+    }
+}
+
 TEST(Sleep, WithWakingOffSleepersAreFixedBodies)
 {
     // The same drop on the sleeping bed, sleepers pinned (SleepSettings::wake = false, a tiled
@@ -258,13 +301,15 @@ TEST(Sleep, CollisionWithASleepingGrainIsTheCollisionWithARestingOne)
 }
 
 /// The settled bed, asleep, with a 10 mm projectile coming in at 1 m/s.
-Solver impact(int threads)
+Solver impact(int threads, double drift_m = 0.0)
 {
     Particles p = settled_bed();
     double top = 1.0;
     for (Eigen::Index i = 0; i < p.position_m.cols(); ++i) top = std::min(top, p.position_m(1, i));
     p.add(Sphere{{0.001, top - 0.0065, 0.0005}, {0.3, 1.0, 0}, {0, 0, 30}, 0.005, 7865, 2});
-    Solver s(bed_config(true, threads), p);
+    SolverConfig c = bed_config(true, threads);
+    c.sleep.drift_m = drift_m;
+    Solver s(c, p);
     s.sleep_quiet_grains();
     return s;
 }
@@ -273,30 +318,35 @@ TEST(Sleep, ImpactIsBitIdenticalForAnyThreadCount)
 {
     std::vector<Eigen::Matrix3Xd> x;
     std::vector<SolverStats> st;
-    for (int threads : {1, 2, 3}) {
-        Solver s = impact(threads);
-        s.step(3000);
-        x.push_back(to_grain_field(s.particles(), {"grain", "wall", "projectile"}, s.time_s()).position_m);
-        st.push_back(s.stats());
-    }
-    EXPECT_GT(st[0].wakes, 10u);
-    EXPECT_GT(st[0].awake_grains, 0u);
-    for (std::size_t k = 1; k < x.size(); ++k) {
-        EXPECT_EQ(std::memcmp(x[0].data(), x[k].data(), sizeof(double) * x[0].size()), 0) << "run " << k;
-        EXPECT_EQ(st[k].wakes, st[0].wakes);
-        EXPECT_EQ(st[k].sleeps, st[0].sleeps);
+    for (double drift : {0.0, 10e-6}) {  // the speed alone, and with a drift limit
+        x.clear();
+        st.clear();
+        for (int threads : {1, 2, 3}) {
+            Solver s = impact(threads, drift);
+            s.step(3000);
+            x.push_back(to_grain_field(s.particles(), {"grain", "wall", "projectile"}, s.time_s()).position_m);
+            st.push_back(s.stats());
+        }
+        EXPECT_GT(st[0].wakes, 10u);
+        EXPECT_GT(st[0].awake_grains, 0u);
+        for (std::size_t k = 1; k < x.size(); ++k) {
+            EXPECT_EQ(std::memcmp(x[0].data(), x[k].data(), sizeof(double) * x[0].size()), 0) << "run " << k;
+            EXPECT_EQ(st[k].wakes, st[0].wakes);
+            EXPECT_EQ(st[k].sleeps, st[0].sleeps);
+        }
     }
 }
 
 TEST(Sleep, SavedStateContinuesBitForBit)
 {
-    Solver a = impact(2);
+    // With a drift limit: the quiet anchors are part of the state.
+    Solver a = impact(2, 10e-6);
     a.step(1500);
     std::vector<std::byte> bytes;
     StateWriter w(bytes);
     a.save_state(w);
     a.step(1500);
-    Solver b = impact(1);
+    Solver b = impact(1, 10e-6);
     StateReader r(bytes.data(), bytes.size(), "state");
     b.load_state(r);
     b.step(1500);
