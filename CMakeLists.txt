@@ -30,7 +30,7 @@ include(CratersimWarnings)
 include(CratersimEmbed)
 
 # Modules in dependency order; app/ (the command line) comes last.
-foreach(module core io sim morphology render app)
+foreach(module core io sim morphology render pipeline app)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt")
     add_subdirectory(${module})
   endif()

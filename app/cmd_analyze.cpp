@@ -10,7 +10,7 @@
 #include <string>
 
 #include "app/command.h"
-#include "app/run_analysis.h"
+#include "pipeline/run_analysis.h"
 #include "app/validators.h"
 #include "core/errors.h"
 #include "core/log.h"
@@ -131,7 +131,7 @@ int analyze(const AnalyzeOptions& o)
         check_rewritable(o.run_path);
         if (!o.out_dir.empty()) check_out_dir(o.out_dir);
         RunFile run = read_run_file(o.run_path);
-        const morphology::CraterAnalysis a = analyze_run(run, o.run_path, ao);
+        const morphology::CraterAnalysis a = pipeline::analyze_run(run, o.run_path, ao);
         Report report = morphology::analysis_report(a);
         report.add("source", o.run_path);
         if (!o.out_dir.empty()) write_outputs(a, report, o.out_dir);

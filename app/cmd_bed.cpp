@@ -7,7 +7,7 @@
 #include <memory>
 #include <string>
 
-#include "app/bed_cache.h"
+#include "pipeline/bed_cache.h"
 #include "app/command.h"
 #include "app/validators.h"
 #include "core/format.h"
@@ -42,7 +42,7 @@ int bed(const BedOptions& o)
 {
     Scene scene = load_scene(o.scene_path);
     if (o.threads >= 0) scene.run.threads = o.threads;
-    const std::string dir = o.cache_dir.empty() ? default_bed_cache_dir() : o.cache_dir;
+    const std::string dir = o.cache_dir.empty() ? pipeline::default_bed_cache_dir() : o.cache_dir;
     const auto t0 = std::chrono::steady_clock::now();
     auto last = t0 - std::chrono::hours(1);
     std::string last_phase;
@@ -56,7 +56,7 @@ int bed(const BedOptions& o)
                       p.time_s, p.kinetic_energy_per_grain_j, p.grains_settled, p.grains, seconds(p.eta_s).c_str());
         log_info(b);
     };
-    const CachedBed c = prepare_or_load_bed(scene, dir, progress);
+    const pipeline::CachedBed c = pipeline::prepare_or_load_bed(scene, dir, progress);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const sim::BedMeasurement& m = c.measurement;
     const double d = scene.grains.mean_diameter_m();

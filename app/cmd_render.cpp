@@ -11,7 +11,7 @@
 #include <string>
 
 #include "app/command.h"
-#include "app/run_views.h"
+#include "pipeline/run_views.h"
 #include "core/errors.h"
 #include "core/format.h"
 #include "core/report.h"
@@ -60,12 +60,12 @@ int run_render(const RenderOptions& o)
     render::ViewOptions vo;
     vo.width = w;
     vo.height = h;
-    check_view_outputs(o.run_path, o.view, o.plane, o.out);
+    pipeline::check_view_outputs(o.run_path, o.view, o.plane, o.out);
     const RunFile run = read_run_file(o.run_path);
     Report report;
     report.add("run_file", o.run_path);
     Report& images = report.child("images");
-    render_view(run, o.run_path, o.view, o.plane, vo, o.out, images);
+    pipeline::render_view(run, o.run_path, o.view, o.plane, vo, o.out, images);
     if (o.json) {
         std::fputs(report.to_json().c_str(), stdout);
     } else {

@@ -31,7 +31,7 @@ function(cratersim_add_test_suite name)
     PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT})
 endfunction()
 
-foreach(module core io sim morphology render app fuzz)
+foreach(module core io sim morphology render pipeline app fuzz)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt")
     add_subdirectory(${module})
   endif()

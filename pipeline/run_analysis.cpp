@@ -1,12 +1,12 @@
 // SPDX-License-Identifier: MIT
 // Morphology of a run file: which grains, which impact point.
-#include "app/run_analysis.h"
+#include "pipeline/run_analysis.h"
 
 #include <algorithm>
 
 #include "core/errors.h"
 
-namespace cratersim::app {
+namespace cratersim::pipeline {
 
 const GrainField& final_grain_field(const RunFile& run, const std::string& path)
 {
@@ -62,4 +62,4 @@ morphology::CraterAnalysis analyze_run(const RunFile& run, const std::string& pa
     }
 }
 
-}  // namespace cratersim::app
+}  // namespace cratersim::pipeline

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // The standard views of a run file.
-#include "app/run_views.h"
+#include "pipeline/run_views.h"
 
 #include <algorithm>
 #include <array>
@@ -10,12 +10,12 @@
 #include <filesystem>
 #include <optional>
 
-#include "app/run_analysis.h"
+#include "pipeline/run_analysis.h"
 #include "core/errors.h"
 #include "core/format.h"
 #include "core/output_file.h"
 
-namespace cratersim::app {
+namespace cratersim::pipeline {
 
 namespace {
 
@@ -189,4 +189,4 @@ void render_view(const RunFile& run, const std::string& run_path, const std::str
     }
 }
 
-}  // namespace cratersim::app
+}  // namespace cratersim::pipeline

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // Cached prepared beds: key, lookup, preparation, atomic save through the run file.
-#include "app/bed_cache.h"
+#include "pipeline/bed_cache.h"
 
 #include <chrono>
 #include <cstdlib>
@@ -12,7 +12,7 @@
 #include "io/run_file.h"
 #include "sim/contact_model.h"
 
-namespace cratersim::app {
+namespace cratersim::pipeline {
 
 namespace {
 
@@ -125,4 +125,4 @@ CachedBed prepare_or_load_bed(const Scene& scene, const std::string& cache_dir, 
     return out;
 }
 
-}  // namespace cratersim::app
+}  // namespace cratersim::pipeline

@@ -8,7 +8,7 @@
 #include "io/run_file.h"
 #include "morphology/analyze.h"
 
-namespace cratersim::app {
+namespace cratersim::pipeline {
 
 /// The run's final grain field, else its bed (what analyses and views are made of).
 /// \throws InputError naming `path` when the run holds neither.
@@ -28,4 +28,4 @@ std::optional<std::array<double, 4>> clipped_window(const RunFile& run, const Gr
 morphology::CraterAnalysis analyze_run(const RunFile& run, const std::string& path,
                                        morphology::AnalysisOptions options = {});
 
-}  // namespace cratersim::app
+}  // namespace cratersim::pipeline

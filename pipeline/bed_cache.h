@@ -9,7 +9,7 @@
 #include "core/scene.h"
 #include "sim/bed_prep.h"
 
-namespace cratersim::app {
+namespace cratersim::pipeline {
 
 /// The cache folder: $CRATERSIM_BED_CACHE, else $XDG_CACHE_HOME/cratersim/beds, else
 /// $HOME/.cache/cratersim/beds, else ./cratersim-beds.
@@ -39,4 +39,4 @@ struct CachedBed {
 CachedBed prepare_or_load_bed(const Scene& scene, const std::string& cache_dir,
                               const sim::BedProgressCallback& progress = {});
 
-}  // namespace cratersim::app
+}  // namespace cratersim::pipeline

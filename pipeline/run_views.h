@@ -9,7 +9,7 @@
 #include "io/run_file.h"
 #include "render/views.h"
 
-namespace cratersim::app {
+namespace cratersim::pipeline {
 
 /// `RUN_<suffix>.png` beside the run file.
 std::string default_view_path(const std::string& run_path, const std::string& suffix);
@@ -28,4 +28,4 @@ void check_view_outputs(const std::string& run_path, const std::string& view, co
 void render_view(const RunFile& run, const std::string& run_path, const std::string& view, const std::string& plane,
                  render::ViewOptions vo, const std::string& out, Report& images);
 
-}  // namespace cratersim::app
+}  // namespace cratersim::pipeline
