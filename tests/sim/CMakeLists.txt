@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: MIT
 cratersim_add_test_suite(sim_tests
-  SOURCES bed_prep_test.cpp contact_batch_test.cpp contact_test.cpp impact_test.cpp sleep_test.cpp solver_test.cpp
+  SOURCES bed_prep_test.cpp contact_batch_test.cpp contact_test.cpp golden_test.cpp impact_test.cpp sleep_test.cpp
+    solver_test.cpp
   LIBS cratersim::sim)
 # Replaces the global operator new to count allocations: its own executable.
 cratersim_add_test_suite(sim_alloc_tests
