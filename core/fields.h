@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // Plain value types that pass between modules and into the run file: grain fields, projectile
-// trajectories, elevation maps, classifications. Frame and units: ../shared/DESIGN.md.
+// trajectories, elevation maps, classifications. Frame and units: docs/frame.md, sections 1-2.
 #pragma once
 
 #include <cstdint>

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Elastic material properties and the contact time scales derived from them (Hertz-Mindlin as in
-// LIGGGHTS 3.8, ../shared/LIGGGHTS-CONTACT.md section 5.2). Shared by scene validation and sim.
+// LIGGGHTS 3.8; docs/contact-model.md, sections 3 'Effective properties' and 11 'Time scales').
+// Shared by scene validation and sim.
 #pragma once
 
 #include <string>

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // The scene: everything that determines a run, read from TOML, resolved against the paper's
-// defaults (datasets/defaults/paper.toml) and validated. Frame and units: ../shared/DESIGN.md
-// (SI; x along the impact, y down, z = x cross y; degrees only in `alpha_deg`).
+// defaults (datasets/defaults/paper.toml) and validated. Frame and units: docs/frame.md, sections 1-3
+// (SI; x along the impact, y down, z = x cross y; degrees only in `*_deg` keys).
 #pragma once
 
 #include <array>
@@ -18,7 +18,7 @@ namespace cratersim {
 
 using Vec3 = std::array<double, 3>;
 
-/// Rolling-resistance sub-model, as LIGGGHTS `rolling_friction` (../shared/LIGGGHTS-CONTACT.md 5.5).
+/// Rolling-resistance sub-model, as LIGGGHTS `rolling_friction` (docs/contact-model.md, section 8).
 enum class RollingModel { None, Cdt, Epsd2 };
 
 /// Coefficients of one kind of contact (paper, table III).

@@ -5,7 +5,7 @@
 
 // Schema "cratersim-run", version 1
 // ----------------------------------
-// Every quantity is SI, in the scene frame of ../shared/DESIGN.md (x along the impact, y down).
+// Every quantity is SI, in the scene frame of docs/frame.md, section 1 (x along the impact, y down).
 // Strings are fixed-length NUL-padded UTF-8 (variable-length ones, which older files and other
 // tools hold, are read too: they sit in HDF5's global heap, which carries no checksum, and a
 // damaged heap made HDF5 read out of bounds); numbers little-endian IEEE float64

@@ -3,7 +3,7 @@
 // orthographic top view coloured by elevation (paper fig. 4), oblique perspective view with
 // lighting, trajectory overlays (paper figs. 5 and 11) and crater-outline overlays. Colour maps
 // are perceptually uniform (viridis), with a colour bar and a scale bar in mm.
-// Frame (../shared/DESIGN.md): x along the impact, y down, z = x cross y; elevation = -y.
+// Frame (docs/frame.md, section 1 'Frame'): x along the impact, y down, z = x cross y; elevation = -y.
 // In top views x points right and z up (the left of the motion is up); in side views x right,
 // elevation up.
 #pragma once

@@ -16,7 +16,7 @@ ContactTable::ContactTable(std::vector<Material> materials, std::vector<std::str
     for (std::size_t t = 0; t < count_; ++t) {
         const Material& m = materials_[t];
         if (names_[t].empty()) names_[t] = m.name.empty() ? "type" + std::to_string(t) : m.name;
-        // LIGGGHTS's sanity checks (../shared/LIGGGHTS-CONTACT.md 5.2).
+        // LIGGGHTS's sanity checks (docs/contact-model.md, section 4 'Material checks').
         if (!(m.youngs_modulus_pa >= 5e6) || !(m.poisson_ratio >= 0.0 && m.poisson_ratio <= 0.5) ||
             !(m.density_kg_m3 > 0.0))
             throw InputError("material '" + m.name + "' needs E >= 5e6 Pa, 0 <= nu <= 0.5, rho > 0");

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Hertz-Mindlin contact coefficients per pair of contact types, as LIGGGHTS 3.8
 // `pair gran model hertz tangential history` with `rolling_friction cdt|epsd2`
-// (../shared/LIGGGHTS-CONTACT.md 5.2). Types are rows of one table shared by particles and walls.
+// (docs/contact-model.md, sections 3-5). Types are rows of one table shared by particles and walls.
 #pragma once
 
 #include <string>

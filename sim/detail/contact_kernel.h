@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-// The Hertz-Mindlin contact law of LIGGGHTS 3.8 for one contact (../shared/LIGGGHTS-CONTACT.md
-// 5.1-5.5): normal Hertz spring-dashpot, tangential history spring with Coulomb cap, rolling
+// The Hertz-Mindlin contact law of LIGGGHTS 3.8 for one contact (docs/contact-model.md, sections
+// 2-9): normal Hertz spring-dashpot, tangential history spring with Coulomb cap, rolling
 // resistance CDT or EPSD2. Inlined into the solver's loops; the rolling model is a template
 // parameter, chosen once per step, so there is no per-contact dispatch.
 #pragma once
@@ -61,7 +61,7 @@ template <RollingModel kRolling, bool kWall, bool kUpdate>
     const double vtr[3] = {vt[0] - (w[1] * en[2] - w[2] * en[1]), vt[1] - (w[2] * en[0] - w[0] * en[2]),
                            vt[2] - (w[0] * en[1] - w[1] * en[0])};
 
-    // Normal: Hertz spring-dashpot (5.3).
+    // Normal: Hertz spring-dashpot (docs/contact-model.md, section 5 'Normal force').
     const double reff = kWall ? c.ri : c.reff;
     const double sqrtval = std::sqrt(reff * c.deltan);
     const double sn = p.sn_factor * sqrtval;  // 2 E* sqrt(R* deltan)
@@ -75,7 +75,7 @@ template <RollingModel kRolling, bool kWall, bool kUpdate>
     const double gammat = p.tangential_damping_factor * root_sn_m;
     const double fn = kn * c.deltan - gamman * vn;
 
-    // Tangential: history spring, projected on the contact plane, Coulomb cap (5.4). The history
+    // Tangential: history spring, projected on the contact plane, Coulomb cap (section 6). The history
     // is read into registers and written back at the end.
     double shear[3] = {hist[0], hist[1], hist[2]};
     if constexpr (update_history) {
@@ -122,7 +122,7 @@ template <RollingModel kRolling, bool kWall, bool kUpdate>
         out.tj[d] = -crj * tor[d];
     }
 
-    // Rolling resistance (5.5): torque_i -= M_r, torque_j += M_r.
+    // Rolling resistance (section 8): torque_i -= M_r, torque_j += M_r.
     if constexpr (kRolling != RollingModel::None) {
         double wrel[3];
         if constexpr (kWall) {
