@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: MIT
 # app: the `cratersim` command. Parses arguments and calls the libraries (the jobs are in
 # pipeline/); no logic of its own.
-add_executable(cratersim main.cpp cmd_analyze.cpp cmd_bed.cpp cmd_bench.cpp cmd_check.cpp cmd_info.cpp
+add_executable(cratersim main.cpp cmd_analyze.cpp cmd_bed.cpp cmd_bench.cpp cmd_check.cpp cmd_info.cpp cmd_sweep.cpp interrupt.cpp
   cmd_morphology_report.cpp cmd_render.cpp cmd_run.cpp)
 target_link_libraries(cratersim PRIVATE cratersim::pipeline
   cratersim::core cratersim::io cratersim::sim cratersim::morphology cratersim::render CLI11::CLI11)

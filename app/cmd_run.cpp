@@ -1,12 +1,13 @@
 // SPDX-License-Identifier: MIT
 // `cratersim run [SCENE]`: the main job (pipeline/impact_job.h) with a progress line on stderr,
 // SIGINT/SIGTERM turned into a checkpoint, and the closing summary on stdout.
-#include <csignal>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "app/command.h"
+#include "app/interrupt.h"
 #include "app/validators.h"
 #include "core/scene.h"
 #include "pipeline/impact_job.h"
@@ -27,37 +28,29 @@ struct RunOptions {
     double checkpoint_every_s = -1.0;  // < 0: the scene's run.checkpoint_interval_s
 };
 
-/// Set by SIGINT / SIGTERM: the job then writes a checkpoint and stops.
-volatile std::sig_atomic_t g_interrupted = 0;
-extern "C" void on_interrupt(int) { g_interrupted = 1; }
-
-/// The progress on stderr (pipeline::StderrProgress), and SIGINT/SIGTERM turned into a stop with a
-/// checkpoint (the previous handlers come back on destruction).
+/// The progress on stderr, and SIGINT/SIGTERM while the impact steps turned into a stop with a
+/// checkpoint (before, during the bed's preparation, they end the program as usual).
 class InterruptibleProgress final : public pipeline::StderrProgress {
 public:
-    InterruptibleProgress()
+    void impact_started(const sim::ImpactRun& run, bool resumed) override
     {
-        g_interrupted = 0;
-        old_int_ = std::signal(SIGINT, on_interrupt);
-        old_term_ = std::signal(SIGTERM, on_interrupt);
+        guard_.emplace();  // before the first progress line: a test waits for it to signal
+        StderrProgress::impact_started(run, resumed);
     }
-    ~InterruptibleProgress() override
+    void impact_finished(const sim::ImpactRun& run) override
     {
-        std::signal(SIGINT, old_int_);
-        std::signal(SIGTERM, old_term_);
+        StderrProgress::impact_finished(run);
+        guard_.reset();
     }
-    InterruptibleProgress(const InterruptibleProgress&) = delete;
-    InterruptibleProgress& operator=(const InterruptibleProgress&) = delete;
-
     bool stop_requested() override
     {
-        if (g_interrupted) finish_line();
-        return g_interrupted != 0;
+        if (!guard_ || !InterruptGuard::requested()) return false;
+        finish_line();
+        return true;
     }
 
 private:
-    void (*old_int_)(int) = SIG_DFL;
-    void (*old_term_)(int) = SIG_DFL;
+    std::optional<InterruptGuard> guard_;
 };
 
 int run(const RunOptions& o)

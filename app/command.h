@@ -41,6 +41,9 @@ void add_bed_command(CLI::App& cli, Registry& registry);
 /// `cratersim run [SCENE] [--out RUN.h5] [--json] [--resume] ...` (cmd_run.cpp): the main job.
 void add_run_command(CLI::App& cli, Registry& registry);
 
+/// `cratersim sweep SWEEP.toml [--out DIR] [--render] [--json] ...` (cmd_sweep.cpp): many impacts.
+void add_sweep_command(CLI::App& cli, Registry& registry);
+
 /// Runs the main job on the embedded default scene: what `cratersim` does with no subcommand.
 int run_default_job();
 

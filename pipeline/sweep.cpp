@@ -1,0 +1,435 @@
+// SPDX-License-Identifier: MIT
+#include "pipeline/sweep.h"
+
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include <toml++/toml.h>
+
+#include "core/errors.h"
+#include "core/format.h"
+#include "core/log.h"
+#include "core/output_file.h"
+#include "io/checkpoint.h"
+#include "io/run_file.h"
+
+namespace cratersim::pipeline {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+/// Shortest text that reads back as the same double ("0.559", not "0.55900000000000005").
+std::string number_text(double v)
+{
+    char b[64];
+    const auto r = std::to_chars(b, b + sizeof b, v);
+    return std::string(b, r.ptr);
+}
+
+/// A scalar of the sweep file as TOML value text, or an error.
+std::string value_text(const toml::node& n, const std::string& where)
+{
+    if (const auto* i = n.as_integer()) return std::to_string(i->get());
+    if (const auto* d = n.as_floating_point()) {
+        if (!std::isfinite(d->get())) throw InputError(where + ": not a finite number");
+        return number_text(d->get());
+    }
+    if (const auto* b = n.as_boolean()) return b->get() ? "true" : "false";
+    if (const auto* s = n.as_string()) {
+        const std::string& t = s->get();
+        if (t.find_first_of("\"\\\n\r") != std::string::npos) throw InputError(where + ": quotes, backslashes and line breaks are not allowed");
+        return "\"" + t + "\"";
+    }
+    throw InputError(where + ": give a number, a string or true/false");
+}
+
+std::string at_line(const std::string& path, const toml::node& n)
+{
+    return path + ":" + std::to_string(n.source().begin.line);
+}
+
+/// "impact.alpha_deg" -> {"impact", "alpha_deg"}; checked.
+std::pair<std::string, std::string> split_key(const std::string& key, const std::string& where)
+{
+    const auto dot = key.rfind('.');
+    if (dot == std::string::npos || dot == 0 || dot + 1 == key.size())
+        throw InputError(where + ": \"" + key + "\": give a scene key as section.key (e.g. \"impact.alpha_deg\")");
+    if (key == "output.path") throw InputError(where + ": \"output.path\": the sweep names each case's run file itself");
+    return {key.substr(0, dot), key.substr(dot + 1)};
+}
+
+/// An axis's values: a list, or { from, to, count } (count >= 2, evenly spaced, both ends in).
+std::vector<std::string> axis_values(const std::string& key, const toml::node& n, const std::string& path)
+{
+    const std::string where = at_line(path, n) + ": [axes] \"" + key + "\"";
+    std::vector<std::string> out;
+    if (const auto* a = n.as_array()) {
+        if (a->empty()) throw InputError(where + ": an empty list");
+        for (const toml::node& v : *a) out.push_back(value_text(v, where));
+        return out;
+    }
+    if (const auto* t = n.as_table()) {
+        const auto from = (*t)["from"].value<double>(), to = (*t)["to"].value<double>();
+        const auto count = (*t)["count"].value<std::int64_t>();
+        for (const auto& [k, v] : *t)
+            if (k != "from" && k != "to" && k != "count")
+                throw InputError(where + ": unknown key \"" + std::string(k.str()) + "\" (a range has from, to, count)");
+        if (!from || !to || !count || !std::isfinite(*from) || !std::isfinite(*to))
+            throw InputError(where + ": a range needs from and to (numbers) and count (an integer)");
+        if (*count < 2 || *count > 10000) throw InputError(where + ": count = " + std::to_string(*count) + ": give 2 to 10000");
+        for (std::int64_t k = 0; k < *count; ++k)
+            out.push_back(number_text(*from + (*to - *from) * static_cast<double>(k) / static_cast<double>(*count - 1)));
+        return out;
+    }
+    return {value_text(n, where)};  // a single value: the same for every case
+}
+
+/// The keys of a table in the order they appear in the file (toml++ keeps them sorted).
+std::vector<std::pair<std::string, const toml::node*>> in_file_order(const toml::table& t)
+{
+    std::vector<std::pair<std::string, const toml::node*>> v;
+    for (const auto& [k, n] : t) v.emplace_back(std::string(k.str()), &n);
+    std::stable_sort(v.begin(), v.end(), [](const auto& a, const auto& b) {
+        const auto& sa = a.second->source().begin;
+        const auto& sb = b.second->source().begin;
+        return sa.line != sb.line ? sa.line < sb.line : sa.column < sb.column;
+    });
+    return v;
+}
+
+/// A case's scene file: the base included, the case's keys by section, the run file named.
+std::string case_scene_text(const SweepPlan& plan, const SweepCase& c, const std::string& include)
+{
+    std::string t = "# Sweep " + plan.path + ", " + c.name + ": " + c.label() + " (written by cratersim sweep)\n";
+    t += "include = [\"" + include + "\"]\n";
+    std::vector<std::string> sections;
+    for (const auto& [key, value] : c.settings) {
+        const std::string s = split_key(key, plan.path).first;
+        if (std::find(sections.begin(), sections.end(), s) == sections.end()) sections.push_back(s);
+    }
+    for (const std::string& s : sections) {
+        t += "\n[" + s + "]\n";
+        for (const auto& [key, value] : c.settings)
+            if (split_key(key, plan.path).first == s) t += split_key(key, plan.path).second + " = " + value + "\n";
+    }
+    t += "\n[output]\npath = \"" + c.run_path + "\"\n";
+    return t;
+}
+
+/// The scene with what does not change results cleared (threads, checkpoints, output path).
+std::string result_toml(Scene s)
+{
+    s.run.threads = 0;
+    s.run.checkpoint_interval_s = 0.0;
+    s.output.path.clear();
+    return to_toml(s);
+}
+
+std::string failed_path(const SweepCase& c) { return c.run_path + ".failed"; }
+
+std::string read_text(const std::string& path)
+{
+    std::ifstream in(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+constexpr const char* kFailedSeparator = "\n--- scene ---\n";
+
+/// The reason a case failed, when its failure note is for this scene; empty otherwise.
+std::string failure_of(const SweepCase& c)
+{
+    if (!fs::exists(failed_path(c))) return {};
+    const std::string t = read_text(failed_path(c));
+    const auto sep = t.find(kFailedSeparator);
+    if (sep == std::string::npos || t.substr(sep + std::strlen(kFailedSeparator)) != c.scene_text) return {};
+    return t.substr(0, sep);
+}
+
+/// True when the case's run file exists, reads, and holds the case's scene.
+bool complete(const SweepCase& c, RunFile* out = nullptr)
+{
+    if (!fs::exists(c.run_path)) return false;
+    try {
+        RunFile rf = read_run_file(c.run_path);
+        if (result_toml(rf.scene) != result_toml(c.scene)) return false;
+        if (out) *out = std::move(rf);
+        return true;
+    } catch (const InputError& e) {
+        log_warn("sweep: " + c.run_path + " is unreadable (" + e.what() + "): the case runs again");
+        return false;
+    }
+}
+
+std::string csv_field(const std::string& s)
+{
+    if (s.find_first_of(",\"\n") == std::string::npos) return s;
+    std::string q = "\"";
+    for (char ch : s) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+    return q + "\"";
+}
+
+double metric(const Metrics& m, const std::string& name, double otherwise = std::nan(""))
+{
+    for (const auto& [k, v] : m)
+        if (k == name) return v;
+    return otherwise;
+}
+
+std::string note(const RunFile& rf, const std::string& name)
+{
+    for (const auto& [k, v] : rf.run_notes)
+        if (k == name) return v;
+    return {};
+}
+
+std::string num(double v) { return std::isfinite(v) ? number_text(v) : std::string(); }
+
+}  // namespace
+
+std::string SweepCase::label() const
+{
+    std::string s;
+    for (const auto& [key, value] : settings) {
+        if (!s.empty()) s += ", ";
+        s += key.substr(key.rfind('.') + 1) + " = " + value;
+    }
+    return s.empty() ? "the base scene" : s;
+}
+
+SweepPlan load_sweep(const std::string& path, const std::string& out_dir)
+{
+    SweepPlan plan;
+    plan.path = path;
+    plan.out_dir = out_dir;
+    toml::table root;
+    try {
+        root = toml::parse_file(path);
+    } catch (const toml::parse_error& e) {
+        throw InputError(path + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
+    }
+    for (const auto& [k, n] : root)
+        if (k != "scene" && k != "axes" && k != "case")
+            throw InputError(at_line(path, n) + ": unknown key \"" + std::string(k.str()) + "\" (a sweep has scene, [axes] or [[case]])");
+    std::string include = "scenes/default.toml";  // the embedded default scene
+    if (const toml::node* s = root.get("scene")) {
+        if (!s->is_string()) throw InputError(at_line(path, *s) + ": scene: give the base scene's file name");
+        plan.base_scene = s->as_string()->get();
+        fs::path base = plan.base_scene;
+        if (base.is_relative()) base = fs::path(path).parent_path() / base;
+        if (!fs::is_regular_file(base)) throw InputError(at_line(path, *s) + ": scene = \"" + plan.base_scene + "\": no such file (" + base.string() + ")");
+        include = fs::absolute(base).lexically_normal().string();
+        if (include.find_first_of("\"\\") != std::string::npos) throw InputError(at_line(path, *s) + ": scene: a path with quotes or backslashes");
+    }
+    const toml::node* axes = root.get("axes");
+    const toml::node* table = root.get("case");
+    if (axes && table) throw InputError(path + ": give [axes] (a cross product) or [[case]] (a table), not both");
+    if (!axes && !table) throw InputError(path + ": nothing to vary: give [axes] or [[case]] tables");
+
+    std::vector<std::vector<std::pair<std::string, std::string>>> settings;
+    if (axes) {
+        if (!axes->is_table()) throw InputError(at_line(path, *axes) + ": axes: give a table [axes]");
+        std::vector<std::pair<std::string, std::vector<std::string>>> ax;
+        for (const auto& [key, node] : in_file_order(*axes->as_table())) {
+            split_key(key, at_line(path, *node) + ": [axes]");
+            ax.emplace_back(key, axis_values(key, *node, path));
+            plan.keys.push_back(key);
+        }
+        if (ax.empty()) throw InputError(at_line(path, *axes) + ": [axes] is empty");
+        std::size_t n = 1;
+        for (const auto& a : ax) {
+            n *= a.second.size();
+            if (n > 100000) throw InputError(path + ": [axes] make more than 100000 cases");
+        }
+        for (std::size_t k = 0; k < n; ++k) {
+            std::vector<std::pair<std::string, std::string>> c;
+            std::size_t rest = k, stride = n;
+            for (const auto& [key, values] : ax) {
+                stride /= values.size();
+                c.emplace_back(key, values[rest / stride]);
+                rest %= stride;
+            }
+            settings.push_back(std::move(c));
+        }
+    } else {
+        const toml::array* cases = table->as_array();
+        if (!cases || !cases->is_array_of_tables() || cases->empty())
+            throw InputError(at_line(path, *table) + ": case: give [[case]] tables");
+        for (const toml::node& t : *cases) {
+            std::vector<std::pair<std::string, std::string>> c;
+            for (const auto& [key, node] : in_file_order(*t.as_table())) {
+                const std::string where = at_line(path, *node) + ": [[case]] \"" + key + "\"";
+                split_key(key, where);
+                c.emplace_back(key, value_text(*node, where));
+                if (std::find(plan.keys.begin(), plan.keys.end(), key) == plan.keys.end()) plan.keys.push_back(key);
+            }
+            settings.push_back(std::move(c));
+        }
+    }
+    const fs::path dir = fs::absolute(out_dir).lexically_normal();
+    if (dir.string().find_first_of("\"\\") != std::string::npos)
+        throw InputError("--out " + out_dir + ": a folder with quotes or backslashes in its path");
+    for (std::size_t k = 0; k < settings.size(); ++k) {
+        SweepCase c;
+        c.index = k + 1;
+        char name[32];
+        std::snprintf(name, sizeof name, "case-%04zu", c.index);
+        c.name = name;
+        c.settings = std::move(settings[k]);
+        c.scene_path = (dir / "cases" / (c.name + ".toml")).string();
+        c.run_path = (dir / "runs" / (c.name + ".h5")).string();
+        c.scene_text = case_scene_text(plan, c, include);
+        try {
+            c.scene = load_scene_text(c.scene_text, c.scene_path);
+        } catch (const InputError& e) {
+            throw InputError(path + ": " + c.name + " (" + c.label() + "): " + e.what());
+        }
+        plan.cases.push_back(std::move(c));
+    }
+    return plan;
+}
+
+std::string write_sweep_summary(const SweepPlan& plan)
+{
+    // Columns: the case, its varied keys, then what every run file holds.
+    std::vector<std::string> head{"case", "status"};
+    for (const std::string& k : plan.keys) head.push_back(k);
+    const std::vector<std::string> fixed{
+        "alpha_deg", "speed_m_s", "fall_height_m", "froude", "spin_nu", "spin_sense", "packing_fraction", "bed_seed",
+        "bed_diameter_m", "bed_height_m", "sleeping", "dt_s", "grain_count", "bed_phi", "fate", "fate_margin",
+        "crater_class", "crater_margin", "delta_x_over_dp", "delta_y_over_dp", "delta_z_over_dp"};
+    head.insert(head.end(), fixed.begin(), fixed.end());
+    std::vector<std::string> crater_keys;
+    std::vector<std::vector<std::string>> rows;
+    std::vector<std::map<std::string, std::string>> crater_values;
+    for (const SweepCase& c : plan.cases) {
+        std::vector<std::string> row{c.name};
+        std::map<std::string, std::string> cm;
+        RunFile rf;
+        const bool ok = complete(c, &rf);
+        const std::string why = ok ? std::string() : failure_of(c);
+        row.push_back(ok ? "done" : why.empty() ? "pending" : "failed");
+        for (const std::string& k : plan.keys) {
+            std::string v;
+            for (const auto& [key, value] : c.settings)
+                if (key == k) v = value.size() >= 2 && value.front() == '"' ? value.substr(1, value.size() - 2) : value;
+            row.push_back(v);
+        }
+        const Scene& s = c.scene;
+        const SceneDerived d = derive(s);
+        row.insert(row.end(), {num(s.impact.alpha_deg), num(d.impact_speed_m_s), num(d.fall_height_m), num(d.froude),
+                               num(d.spin_nu), d.spin_sense, num(s.bed.packing_fraction), std::to_string(s.run.seed),
+                               num(s.bed.diameter_m), num(s.bed.height_m), s.run.sleeping ? "true" : "false",
+                               num(s.run.dt_s)});
+        if (ok) {
+            row.insert(row.end(), {num(metric(rf.run_metrics, "grain_count")), num(metric(rf.run_metrics, "bed_phi")),
+                                   rf.fate ? rf.fate->label : "", rf.fate ? num(rf.fate->margin) : "",
+                                   rf.crater_class ? rf.crater_class->label : "",
+                                   rf.crater_class ? num(rf.crater_class->margin) : ""});
+            const Metrics empty;
+            const Metrics& ff = rf.fate ? rf.fate->features : empty;
+            for (const char* k : {"delta_x_over_dp", "delta_y_over_dp", "delta_z_over_dp"}) row.push_back(num(metric(ff, k)));
+            for (const auto& [k, v] : rf.crater_metrics) {
+                if (std::find(crater_keys.begin(), crater_keys.end(), k) == crater_keys.end()) crater_keys.push_back(k);
+                cm[k] = num(v);
+            }
+            cm["end_reason"] = note(rf, "end_reason");
+            cm["simulated_time_s"] = num(metric(rf.run_metrics, "simulated_time_s"));
+            cm["wall_time_s"] = num(metric(rf.run_metrics, "wall_time_s"));
+        } else {
+            row.resize(row.size() + 9);
+            if (!why.empty()) cm["error"] = why;
+        }
+        rows.push_back(std::move(row));
+        crater_values.push_back(std::move(cm));
+    }
+    for (const std::string& k : crater_keys) head.push_back(k);
+    for (const char* k : {"end_reason", "simulated_time_s", "wall_time_s", "error"}) head.emplace_back(k);
+    std::string csv;
+    for (std::size_t k = 0; k < head.size(); ++k) csv += (k ? "," : "") + csv_field(head[k]);
+    csv += "\n";
+    const std::size_t tail_from = head.size() - crater_keys.size() - 4;
+    for (std::size_t r = 0; r < rows.size(); ++r) {
+        std::vector<std::string>& row = rows[r];
+        for (std::size_t k = tail_from; k < head.size(); ++k) {
+            const auto it = crater_values[r].find(head[k]);
+            row.push_back(it == crater_values[r].end() ? std::string() : it->second);
+        }
+        for (std::size_t k = 0; k < row.size(); ++k) csv += (k ? "," : "") + csv_field(row[k]);
+        csv += "\n";
+    }
+    const std::string path = (fs::path(plan.out_dir) / "summary.csv").string();
+    write_text_atomically(path, csv);
+    return path;
+}
+
+SweepResult run_sweep(const SweepPlan& plan, const SweepOptions& o, SweepObserver& observer)
+{
+    SweepResult r;
+    r.total = plan.cases.size();
+    std::error_code ec;
+    for (const char* sub : {"cases", "runs"}) {
+        fs::create_directories(fs::path(plan.out_dir) / sub, ec);
+        if (ec) throw IoError("sweep: cannot create " + (fs::path(plan.out_dir) / sub).string() + ": " + ec.message());
+    }
+    for (const SweepCase& c : plan.cases)
+        if (read_text(c.scene_path) != c.scene_text) write_text_atomically(c.scene_path, c.scene_text);
+    std::vector<char> finished(plan.cases.size(), 0);
+    for (std::size_t k = 0; k < plan.cases.size(); ++k) {
+        const SweepCase& c = plan.cases[k];
+        if (complete(c)) {
+            finished[k] = 1;
+            ++r.done;
+        } else if (!failure_of(c).empty()) {
+            finished[k] = 1;
+            ++r.failed;
+        }
+    }
+    for (std::size_t k = 0; k < plan.cases.size(); ++k) {
+        if (finished[k]) continue;
+        const SweepCase& c = plan.cases[k];
+        Scene s = c.scene;
+        if (o.threads >= 0) s.run.threads = o.threads;
+        JobOptions jo;
+        jo.out = c.run_path;
+        jo.scene_name = c.scene_path;
+        jo.cache_dir = o.cache_dir;
+        jo.resume = fs::exists(checkpoint_path(c.run_path));
+        jo.render = o.render;
+        observer.case_started(c, r.done + r.failed, r.total);
+        const auto t0 = std::chrono::steady_clock::now();
+        const auto wall = [&t0] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+        ++r.ran;
+        try {
+            const JobResult jr = run_impact(s, jo, observer);
+            if (jr.outcome == JobOutcome::Interrupted) {
+                r.interrupted = true;
+                break;
+            }
+            ++r.done;
+            observer.case_ended(c, "done", jr.run.fate ? jr.run.fate->label + " / " + jr.run.crater_class->label : "", wall());
+        } catch (const NumericalError& e) {
+            write_text_atomically(failed_path(c), std::string(e.what()) + kFailedSeparator + c.scene_text);
+            ++r.failed;
+            observer.case_ended(c, "failed", e.what(), wall());
+        } catch (const InputError& e) {
+            write_text_atomically(failed_path(c), std::string(e.what()) + kFailedSeparator + c.scene_text);
+            ++r.failed;
+            observer.case_ended(c, "failed", e.what(), wall());
+        }
+        r.summary_path = write_sweep_summary(plan);
+    }
+    r.summary_path = write_sweep_summary(plan);
+    return r;
+}
+
+}  // namespace cratersim::pipeline
