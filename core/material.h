@@ -8,6 +8,13 @@
 
 namespace cratersim {
 
+/// The limits of the contact law's inputs (LIGGGHTS 3.8's sanity checks, docs/contact-model.md,
+/// section 4 'Material checks'): one source, read by the scene validator (so that `cratersim
+/// check` refuses with file:line what the solver could not take) and by the contact table.
+inline constexpr double kMinYoungsModulusPa = 5e6;  ///< E >= this
+inline constexpr double kMaxPoissonRatio = 0.5;     ///< 0 <= nu < this
+inline constexpr double kMinRestitution = 0.05;     ///< this < e <= 1
+
 /// An elastic, isotropic material.
 struct Material {
     std::string name;

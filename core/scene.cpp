@@ -278,8 +278,9 @@ Range positive(const char* unit) { return Range{0.0, HUGE_VAL, true, true, unit}
 Range non_negative(const char* unit) { return Range{0.0, HUGE_VAL, false, true, unit}; }
 Range any_finite(const char* unit) { return Range{-HUGE_VAL, HUGE_VAL, true, true, unit}; }
 
-const Range kRestitution{0.0, 1.0, true, false, ""};
-const Range kPoisson{0.0, 0.5, false, true, ""};
+const Range kRestitution{kMinRestitution, 1.0, true, false, ""};
+const Range kPoisson{0.0, kMaxPoissonRatio, false, true, ""};
+const Range kYoungs{kMinYoungsModulusPa, HUGE_VAL, false, true, "Pa"};
 const Range kPacking{0.50, 0.66, true, true, ""};
 const Range kAlpha{0.0, 90.0, true, false, "degrees"};
 const Range kRepose{0.0, 90.0, true, true, "degrees"};
@@ -703,7 +704,7 @@ Scene read_scene(const toml::table& root, const std::vector<std::string>& files)
                 }
                 Material m;
                 m.name = name;
-                r.number(sec, "youngs_modulus_pa", m.youngs_modulus_pa, positive("Pa"));
+                r.number(sec, "youngs_modulus_pa", m.youngs_modulus_pa, kYoungs);
                 r.number(sec, "poisson_ratio", m.poisson_ratio, kPoisson);
                 r.number(sec, "density_kg_m3", m.density_kg_m3, positive("kg/m^3"));
                 s.materials[name] = m;

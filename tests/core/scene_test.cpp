@@ -106,13 +106,18 @@ TEST(SceneRejects, NonPositiveSizes)
     EXPECT_EQ(rejection("[bed]\nheight_m = 0\n"), "scene.toml:2: bed.height_m = 0: out of range: allowed (0, inf) m");
 }
 
-TEST(SceneRejects, RestitutionOutsideZeroOne)
+// The contact law's own limits (core/material.h, LIGGGHTS's checks), refused here with file:line
+// rather than by the solver when the run starts.
+TEST(SceneRejects, RestitutionOutsideTheContactLawsRange)
 {
     EXPECT_EQ(rejection("[contact.grain_grain]\nrestitution = 0.0\n"),
-              "scene.toml:2: contact.grain_grain.restitution = 0.0: out of range: allowed (0, 1]");
+              "scene.toml:2: contact.grain_grain.restitution = 0.0: out of range: allowed (0.05, 1]");
+    EXPECT_EQ(rejection("[contact.grain_grain]\nrestitution = 0.05\n"),
+              "scene.toml:2: contact.grain_grain.restitution = 0.05: out of range: allowed (0.05, 1]");
     EXPECT_EQ(rejection("[contact.grain_wall]\nrestitution = 1.2\n"),
-              "scene.toml:2: contact.grain_wall.restitution = 1.2: out of range: allowed (0, 1]");
+              "scene.toml:2: contact.grain_wall.restitution = 1.2: out of range: allowed (0.05, 1]");
     EXPECT_EQ(rejection("[contact.grain_wall]\nrestitution = 1.0\n"), "");
+    EXPECT_EQ(rejection("[contact.grain_wall]\nrestitution = 0.06\n"), "");
 }
 
 TEST(SceneRejects, NegativeFriction)
@@ -167,7 +172,10 @@ TEST(SceneRejects, PoissonRatioAndModulus)
     EXPECT_EQ(rejection("[materials.sand]\npoisson_ratio = 0.5\n"),
               "scene.toml:2: materials.sand.poisson_ratio = 0.5: out of range: allowed [0, 0.5)");
     EXPECT_EQ(rejection("[materials.sand]\nyoungs_modulus_pa = 0.0\n"),
-              "scene.toml:2: materials.sand.youngs_modulus_pa = 0.0: out of range: allowed (0, inf) Pa");
+              "scene.toml:2: materials.sand.youngs_modulus_pa = 0.0: out of range: allowed [5e+06, inf) Pa");
+    EXPECT_EQ(rejection("[materials.sand]\nyoungs_modulus_pa = 1e6\n"),
+              "scene.toml:2: materials.sand.youngs_modulus_pa = 1e+06: out of range: allowed [5e+06, inf) Pa");
+    EXPECT_EQ(rejection("[materials.sand]\nyoungs_modulus_pa = 5e6\n"), "");
 }
 
 TEST(SceneRejects, EveryProblemOnItsOwnLine)
