@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -298,78 +299,108 @@ SweepPlan load_sweep(const std::string& path, const std::string& out_dir)
     return plan;
 }
 
-std::string write_sweep_summary(const SweepPlan& plan)
+namespace {
+
+/// The summary's columns before the crater metrics: the case, its varied keys, then what every
+/// case has.
+std::vector<std::string> leading_columns(const SweepPlan& plan)
 {
-    // Columns: the case, its varied keys, then what every run file holds.
     std::vector<std::string> head{"case", "status"};
-    for (const std::string& k : plan.keys) head.push_back(k);
-    const std::vector<std::string> fixed{
-        "alpha_deg", "speed_m_s", "fall_height_m", "froude", "spin_nu", "spin_sense", "packing_fraction", "bed_seed",
-        "bed_diameter_m", "bed_height_m", "sleeping", "dt_s", "grain_count", "bed_phi", "fate", "fate_margin",
-        "crater_class", "crater_margin", "delta_x_over_dp", "delta_y_over_dp", "delta_z_over_dp"};
-    head.insert(head.end(), fixed.begin(), fixed.end());
-    std::vector<std::string> crater_keys;
-    std::vector<std::vector<std::string>> rows;
-    std::vector<std::map<std::string, std::string>> crater_values;
-    for (const SweepCase& c : plan.cases) {
-        std::vector<std::string> row{c.name};
-        std::map<std::string, std::string> cm;
-        RunFile rf;
-        const bool ok = complete(c, &rf);
-        const std::string why = ok ? std::string() : failure_of(c);
-        row.push_back(ok ? "done" : why.empty() ? "pending" : "failed");
-        for (const std::string& k : plan.keys) {
-            std::string v;
-            for (const auto& [key, value] : c.settings)
-                if (key == k) v = value.size() >= 2 && value.front() == '"' ? value.substr(1, value.size() - 2) : value;
-            row.push_back(v);
-        }
-        const Scene& s = c.scene;
-        const SceneDerived d = derive(s);
-        row.insert(row.end(), {num(s.impact.alpha_deg), num(d.impact_speed_m_s), num(d.fall_height_m), num(d.froude),
-                               num(d.spin_nu), d.spin_sense, num(s.bed.packing_fraction), std::to_string(s.run.seed),
-                               num(s.bed.diameter_m), num(s.bed.height_m), s.run.sleeping ? "true" : "false",
-                               num(s.run.dt_s)});
-        if (ok) {
-            row.insert(row.end(), {num(metric(rf.run_metrics, "grain_count")), num(metric(rf.run_metrics, "bed_phi")),
-                                   rf.fate ? rf.fate->label : "", rf.fate ? num(rf.fate->margin) : "",
-                                   rf.crater_class ? rf.crater_class->label : "",
-                                   rf.crater_class ? num(rf.crater_class->margin) : ""});
-            const Metrics empty;
-            const Metrics& ff = rf.fate ? rf.fate->features : empty;
-            for (const char* k : {"delta_x_over_dp", "delta_y_over_dp", "delta_z_over_dp"}) row.push_back(num(metric(ff, k)));
-            for (const auto& [k, v] : rf.crater_metrics) {
-                if (std::find(crater_keys.begin(), crater_keys.end(), k) == crater_keys.end()) crater_keys.push_back(k);
-                cm[k] = num(v);
-            }
-            cm["end_reason"] = note(rf, "end_reason");
-            cm["simulated_time_s"] = num(metric(rf.run_metrics, "simulated_time_s"));
-            cm["wall_time_s"] = num(metric(rf.run_metrics, "wall_time_s"));
-        } else {
-            row.resize(row.size() + 9);
-            if (!why.empty()) cm["error"] = why;
-        }
-        rows.push_back(std::move(row));
-        crater_values.push_back(std::move(cm));
+    head.insert(head.end(), plan.keys.begin(), plan.keys.end());
+    for (const char* k : {"alpha_deg", "speed_m_s", "fall_height_m", "froude", "spin_nu", "spin_sense", "packing_fraction",
+                          "bed_seed", "bed_diameter_m", "bed_height_m", "sleeping", "dt_s", "grain_count", "bed_phi", "fate",
+                          "fate_margin", "crater_class", "crater_margin", "delta_x_over_dp", "delta_y_over_dp",
+                          "delta_z_over_dp"})
+        head.emplace_back(k);
+    return head;
+}
+
+/// One case's row: the leading columns, then the crater metrics and the rest by name.
+struct CaseRow {
+    std::vector<std::string> leading;
+    Metrics crater;  ///< in the run file's order
+    std::map<std::string, std::string> tail;  ///< end_reason, simulated_time_s, wall_time_s, error
+};
+
+CaseRow case_row(const SweepPlan& plan, const SweepCase& c)
+{
+    CaseRow out;
+    std::vector<std::string>& row = out.leading;
+    row.push_back(c.name);
+    RunFile rf;
+    const bool ok = complete(c, &rf);
+    const std::string why = ok ? std::string() : failure_of(c);
+    row.push_back(ok ? "done" : why.empty() ? "pending" : "failed");
+    for (const std::string& k : plan.keys) {
+        std::string v;
+        for (const auto& [key, value] : c.settings)
+            if (key == k) v = value.size() >= 2 && value.front() == '"' ? value.substr(1, value.size() - 2) : value;
+        row.push_back(v);
     }
-    for (const std::string& k : crater_keys) head.push_back(k);
-    for (const char* k : {"end_reason", "simulated_time_s", "wall_time_s", "error"}) head.emplace_back(k);
+    const Scene& s = c.scene;
+    const SceneDerived d = derive(s);
+    row.insert(row.end(), {num(s.impact.alpha_deg), num(d.impact_speed_m_s), num(d.fall_height_m), num(d.froude),
+                           num(d.spin_nu), d.spin_sense, num(s.bed.packing_fraction), std::to_string(s.run.seed),
+                           num(s.bed.diameter_m), num(s.bed.height_m), s.run.sleeping ? "true" : "false", num(s.run.dt_s)});
+    if (!ok) {
+        row.resize(row.size() + 9);
+        if (!why.empty()) out.tail["error"] = why;
+        return out;
+    }
+    row.insert(row.end(), {num(metric(rf.run_metrics, "grain_count")), num(metric(rf.run_metrics, "bed_phi")),
+                           rf.fate ? rf.fate->label : "", rf.fate ? num(rf.fate->margin) : "",
+                           rf.crater_class ? rf.crater_class->label : "", rf.crater_class ? num(rf.crater_class->margin) : ""});
+    const Metrics none;
+    const Metrics& ff = rf.fate ? rf.fate->features : none;
+    for (const char* k : {"delta_x_over_dp", "delta_y_over_dp", "delta_z_over_dp"}) row.push_back(num(metric(ff, k)));
+    out.crater = rf.crater_metrics;
+    out.tail["end_reason"] = note(rf, "end_reason");
+    out.tail["simulated_time_s"] = num(metric(rf.run_metrics, "simulated_time_s"));
+    out.tail["wall_time_s"] = num(metric(rf.run_metrics, "wall_time_s"));
+    return out;
+}
+
+/// Writes DIR/summary.csv; `rows[k]` caches case k's row (filled here where empty: a case's run
+/// file is read once, not at every summary).
+std::string write_summary(const SweepPlan& plan, std::vector<std::optional<CaseRow>>& rows)
+{
+    rows.resize(plan.cases.size());
+    std::vector<std::string> crater_keys;
+    for (std::size_t k = 0; k < plan.cases.size(); ++k) {
+        if (!rows[k]) rows[k] = case_row(plan, plan.cases[k]);
+        for (const auto& [name, v] : rows[k]->crater)
+            if (std::find(crater_keys.begin(), crater_keys.end(), name) == crater_keys.end()) crater_keys.push_back(name);
+    }
+    std::vector<std::string> head = leading_columns(plan);
+    head.insert(head.end(), crater_keys.begin(), crater_keys.end());
+    const std::vector<std::string> tail{"end_reason", "simulated_time_s", "wall_time_s", "error"};
+    head.insert(head.end(), tail.begin(), tail.end());
     std::string csv;
-    for (std::size_t k = 0; k < head.size(); ++k) csv += (k ? "," : "") + csv_field(head[k]);
-    csv += "\n";
-    const std::size_t tail_from = head.size() - crater_keys.size() - 4;
-    for (std::size_t r = 0; r < rows.size(); ++r) {
-        std::vector<std::string>& row = rows[r];
-        for (std::size_t k = tail_from; k < head.size(); ++k) {
-            const auto it = crater_values[r].find(head[k]);
-            row.push_back(it == crater_values[r].end() ? std::string() : it->second);
-        }
-        for (std::size_t k = 0; k < row.size(); ++k) csv += (k ? "," : "") + csv_field(row[k]);
+    const auto line = [&csv](const std::vector<std::string>& fields) {
+        for (std::size_t k = 0; k < fields.size(); ++k) csv += (k ? "," : "") + csv_field(fields[k]);
         csv += "\n";
+    };
+    line(head);
+    for (const auto& r : rows) {
+        std::vector<std::string> fields = r->leading;
+        for (const std::string& name : crater_keys) fields.push_back(num(metric(r->crater, name)));
+        for (const std::string& name : tail) {
+            const auto it = r->tail.find(name);
+            fields.push_back(it == r->tail.end() ? std::string() : it->second);
+        }
+        line(fields);
     }
     const std::string path = (fs::path(plan.out_dir) / "summary.csv").string();
     write_text_atomically(path, csv);
     return path;
+}
+
+}  // namespace
+
+std::string write_sweep_summary(const SweepPlan& plan)
+{
+    std::vector<std::optional<CaseRow>> rows;
+    return write_summary(plan, rows);
 }
 
 SweepResult run_sweep(const SweepPlan& plan, const SweepOptions& o, SweepObserver& observer)
@@ -383,6 +414,7 @@ SweepResult run_sweep(const SweepPlan& plan, const SweepOptions& o, SweepObserve
     }
     for (const SweepCase& c : plan.cases)
         if (read_text(c.scene_path) != c.scene_text) write_text_atomically(c.scene_path, c.scene_text);
+    std::vector<std::optional<CaseRow>> rows(plan.cases.size());
     std::vector<char> finished(plan.cases.size(), 0);
     for (std::size_t k = 0; k < plan.cases.size(); ++k) {
         const SweepCase& c = plan.cases[k];
@@ -426,9 +458,10 @@ SweepResult run_sweep(const SweepPlan& plan, const SweepOptions& o, SweepObserve
             ++r.failed;
             observer.case_ended(c, "failed", e.what(), wall());
         }
-        r.summary_path = write_sweep_summary(plan);
+        rows[k].reset();  // its state changed
+        r.summary_path = write_summary(plan, rows);
     }
-    r.summary_path = write_sweep_summary(plan);
+    r.summary_path = write_summary(plan, rows);
     return r;
 }
 
