@@ -14,6 +14,9 @@ namespace cratersim {
 inline constexpr double kMinYoungsModulusPa = 5e6;  ///< E >= this
 inline constexpr double kMaxPoissonRatio = 0.5;     ///< 0 <= nu < this
 inline constexpr double kMinRestitution = 0.05;     ///< this < e <= 1
+/// Largest dt accepted by validation, as a fraction of the critical (smallest) Rayleigh time; a
+/// run that blows up suggests a dt below it.
+inline constexpr double kMaxDtOverRayleigh = 0.2;
 
 /// An elastic, isotropic material.
 struct Material {

@@ -213,9 +213,6 @@ inline constexpr double kWallBandDiameters = 5.0;
 /// Sizes the container for `scene`'s impact (whatever its bed.diameter_m / height_m say).
 BedSizing estimate_bed_size(const Scene& scene);
 
-/// Largest dt accepted by validation, as a fraction of the critical Rayleigh time.
-inline constexpr double kMaxDtOverRayleigh = 0.2;
-
 /// Reads, resolves and validates a scene file. Resolution order: the embedded paper defaults,
 /// then each file of the scene's top-level `include = [...]` (relative to the scene's folder, else
 /// an embedded datasets/ path), then the scene itself; later values win.

@@ -1058,7 +1058,7 @@ void Solver::fail(const std::string& cause) const
     if (tr > 0.0) {
         msg += " = " + fmt("%.3g", dt / tr) + " T_R (smallest Rayleigh time " + fmt("%.3g", tr) + " s, " +
                min_rayleigh_pair_ + ")";
-        const double stable = dt > 0.2 * tr ? 0.2 * tr : 0.5 * dt;
+        const double stable = dt > kMaxDtOverRayleigh * tr ? kMaxDtOverRayleigh * tr : 0.5 * dt;
         msg += "; a stable dt would be <= " + fmt("%.3g", stable) + " s (" + fmt("%.3g", stable / tr) + " T_R)";
     }
     throw NumericalError(msg);
