@@ -278,6 +278,21 @@ Range positive(const char* unit) { return Range{0.0, HUGE_VAL, true, true, unit}
 Range non_negative(const char* unit) { return Range{0.0, HUGE_VAL, false, true, unit}; }
 Range any_finite(const char* unit) { return Range{-HUGE_VAL, HUGE_VAL, true, true, unit}; }
 
+// Plausible ranges of physical keys: generous bounds past which a value is a typo or a unit
+// slip, not an experiment (README, "Scene files"). A speed of 1e308 m/s or a rolling friction of
+// 1e308 is refused here, with its line, instead of running to a meaningless or unstable result.
+Range up_to(double hi, const char* unit) { return Range{0.0, hi, true, false, unit}; }
+Range zero_to(double hi, const char* unit) { return Range{0.0, hi, false, false, unit}; }
+const Range kFriction = zero_to(10.0, "");           // Coulomb coefficients are O(0.1-1)
+const Range kRollingFriction = zero_to(1.0, "");     // O(0.01-0.5)
+const Range kGravity = up_to(1000.0, "m/s^2");       // up to ~100 g (centrifuges)
+const Range kDensity = up_to(30000.0, "kg/m^3");     // osmium: 22 590
+const Range kGrainDiameter = up_to(0.1, "m");
+const Range kProjectileDiameter = up_to(10.0, "m");
+const Range kImpactSpeed = up_to(1000.0, "m/s");
+const Range kFallHeight = up_to(50000.0, "m");       // sqrt(2 g h) <= 1000 m/s
+const Range kSpinRate{-1e5, 1e5, false, false, "rad/s"};
+const Range kSpinNu{-100.0, 100.0, false, false, ""};
 const Range kRestitution{kMinRestitution, 1.0, true, false, ""};
 const Range kPoisson{0.0, kMaxPoissonRatio, false, true, ""};
 const Range kYoungs{kMinYoungsModulusPa, HUGE_VAL, false, true, "Pa"};
@@ -572,8 +587,8 @@ void read_contact(Reader& r, const std::string& role, ContactCoefficients& c)
     const std::string sec = "contact." + role;
     r.mark_known("contact", role);
     r.number(sec, "restitution", c.restitution, kRestitution);
-    r.number(sec, "friction", c.friction, non_negative(""));
-    r.number(sec, "rolling_friction", c.rolling_friction, non_negative(""));
+    r.number(sec, "friction", c.friction, kFriction);
+    r.number(sec, "rolling_friction", c.rolling_friction, kRollingFriction);
 }
 
 // Cross-field checks; only run on fields that read cleanly.
@@ -688,7 +703,7 @@ Scene read_scene(const toml::table& root, const std::vector<std::string>& files)
     s.sources = files;
 
     r.mark_known("", "include");
-    r.number("", "gravity_m_s2", s.gravity_m_s2, positive("m/s^2"));
+    r.number("", "gravity_m_s2", s.gravity_m_s2, kGravity);
 
     // Materials: any names, three properties each.
     r.mark_known("", "materials");
@@ -706,7 +721,7 @@ Scene read_scene(const toml::table& root, const std::vector<std::string>& files)
                 m.name = name;
                 r.number(sec, "youngs_modulus_pa", m.youngs_modulus_pa, kYoungs);
                 r.number(sec, "poisson_ratio", m.poisson_ratio, kPoisson);
-                r.number(sec, "density_kg_m3", m.density_kg_m3, positive("kg/m^3"));
+                r.number(sec, "density_kg_m3", m.density_kg_m3, kDensity);
                 s.materials[name] = m;
             }
         } else {
@@ -723,12 +738,12 @@ Scene read_scene(const toml::table& root, const std::vector<std::string>& files)
 
     r.mark_known("", "grains");
     r.string("grains", "material", s.grains.material);
-    r.number_array("grains", "diameters_m", s.grains.diameters_m, positive("m"));
+    r.number_array("grains", "diameters_m", s.grains.diameters_m, kGrainDiameter);
     r.number_array("grains", "number_weights", s.grains.number_weights, non_negative(""));
 
     r.mark_known("", "projectile");
     r.string("projectile", "material", s.projectile.material);
-    r.number("projectile", "diameter_m", s.projectile.diameter_m, positive("m"));
+    r.number("projectile", "diameter_m", s.projectile.diameter_m, kProjectileDiameter);
 
     r.mark_known("", "bed");
     r.number_or_auto("bed", "diameter_m", s.bed.diameter_m, s.bed.diameter_auto, positive("m"));
@@ -746,8 +761,8 @@ Scene read_scene(const toml::table& root, const std::vector<std::string>& files)
 
     r.mark_known("", "impact");
     r.number("impact", "alpha_deg", s.impact.alpha_deg, kAlpha);
-    r.optional_number("impact", "speed_m_s", s.impact.speed_m_s, positive("m/s"));
-    r.optional_number("impact", "fall_height_m", s.impact.fall_height_m, positive("m"));
+    r.optional_number("impact", "speed_m_s", s.impact.speed_m_s, kImpactSpeed);
+    r.optional_number("impact", "fall_height_m", s.impact.fall_height_m, kFallHeight);
     {
         std::vector<double> p;
         r.number_array("impact", "point_m", p, any_finite("m"), 2);
@@ -757,11 +772,11 @@ Scene read_scene(const toml::table& root, const std::vector<std::string>& files)
     r.enumeration("impact.spin", "axis", s.impact.spin.axis, kSpinNames);
     {
         std::vector<double> w;
-        r.number_array("impact.spin", "vector_rad_s", w, any_finite("rad/s"), 3);
+        r.number_array("impact.spin", "vector_rad_s", w, kSpinRate, 3);
         if (w.size() == 3) s.impact.spin.vector_rad_s = {w[0], w[1], w[2]};
     }
-    r.optional_number("impact.spin", "rate_rad_s", s.impact.spin.rate_rad_s, any_finite("rad/s"));
-    r.optional_number("impact.spin", "nu", s.impact.spin.nu, any_finite(""));
+    r.optional_number("impact.spin", "rate_rad_s", s.impact.spin.rate_rad_s, kSpinRate);
+    r.optional_number("impact.spin", "nu", s.impact.spin.nu, kSpinNu);
 
     r.mark_known("", "run");
     r.number("run", "dt_s", s.run.dt_s, positive("s"));

@@ -100,9 +100,9 @@ TEST(SceneRejects, WrongType)
 TEST(SceneRejects, NonPositiveSizes)
 {
     EXPECT_EQ(rejection("[projectile]\ndiameter_m = -0.01\n"),
-              "scene.toml:2: projectile.diameter_m = -0.01: out of range: allowed (0, inf) m");
+              "scene.toml:2: projectile.diameter_m = -0.01: out of range: allowed (0, 10] m");
     EXPECT_EQ(rejection("[grains]\ndiameters_m = [0.0021, 0.0]\nnumber_weights = [1.0, 1.0]\n"),
-              "scene.toml:2: grains.diameters_m[1] = 0.0: out of range: allowed (0, inf) m");
+              "scene.toml:2: grains.diameters_m[1] = 0.0: out of range: allowed (0, 0.1] m");
     EXPECT_EQ(rejection("[bed]\nheight_m = 0\n"), "scene.toml:2: bed.height_m = 0: out of range: allowed (0, inf) m");
 }
 
@@ -120,12 +120,25 @@ TEST(SceneRejects, RestitutionOutsideTheContactLawsRange)
     EXPECT_EQ(rejection("[contact.grain_wall]\nrestitution = 0.06\n"), "");
 }
 
+TEST(SceneRejects, ImplausibleValuesWithTheirRange)
+{
+    EXPECT_EQ(rejection("[impact]\nspeed_m_s = 1e308\n"),
+              "scene.toml:2: impact.speed_m_s = 1e+308: out of range: allowed (0, 1000] m/s");
+    EXPECT_EQ(rejection("[contact.grain_grain]\nrolling_friction = 1e308\n"),
+              "scene.toml:2: contact.grain_grain.rolling_friction = 1e+308: out of range: allowed [0, 1]");
+    EXPECT_EQ(rejection("[materials.sand]\ndensity_kg_m3 = 2.6e6\n"),
+              "scene.toml:2: materials.sand.density_kg_m3 = 2600000.0: out of range: allowed (0, 30000] kg/m^3");
+    EXPECT_EQ(rejection("[impact.spin]\naxis = \"transverse\"\nnu = 1e9\n"),
+              "scene.toml:3: impact.spin.nu = 1e+09: out of range: allowed [-100, 100]");
+    EXPECT_EQ(rejection("[impact]\nspeed_m_s = 1000\n"), "");
+}
+
 TEST(SceneRejects, NegativeFriction)
 {
     EXPECT_EQ(rejection("[contact.grain_projectile]\nfriction = -0.1\n"),
-              "scene.toml:2: contact.grain_projectile.friction = -0.1: out of range: allowed [0, inf)");
+              "scene.toml:2: contact.grain_projectile.friction = -0.1: out of range: allowed [0, 10]");
     EXPECT_EQ(rejection("[contact.grain_grain]\nrolling_friction = -1e-3\n"),
-              "scene.toml:2: contact.grain_grain.rolling_friction = -0.001: out of range: allowed [0, inf)");
+              "scene.toml:2: contact.grain_grain.rolling_friction = -0.001: out of range: allowed [0, 1]");
     EXPECT_EQ(rejection("[contact.grain_grain]\nfriction = 0.0\n"), "");
 }
 
@@ -182,7 +195,7 @@ TEST(SceneRejects, EveryProblemOnItsOwnLine)
 {
     EXPECT_EQ(rejection("[impact]\nalpha_deg = 120.0\n[contact.grain_grain]\nfriction = -1.0\nfrcition = 0.3\n"),
               "scene.toml:2: impact.alpha_deg = 120.0: out of range: allowed (0, 90] degrees\n"
-              "scene.toml:4: contact.grain_grain.friction = -1.0: out of range: allowed [0, inf)\n"
+              "scene.toml:4: contact.grain_grain.friction = -1.0: out of range: allowed [0, 10]\n"
               "scene.toml:5: contact.grain_grain.frcition: unknown key (did you mean 'friction'?)");
 }
 
