@@ -47,4 +47,11 @@ public:
     using std::runtime_error::runtime_error;
 };
 
+/// A broken invariant of the program's own logic (a bug, never bad input): thrown by
+/// CRATERSIM_CHECK / CRATERSIM_DCHECK (core/check.h); the command exits 1 ("internal error").
+class LogicError : public std::logic_error {
+public:
+    using std::logic_error::logic_error;
+};
+
 }  // namespace cratersim

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "core/check.h"
 #include "core/errors.h"
 
 namespace cratersim::sim {
@@ -27,7 +28,7 @@ ContactTable::ContactTable(std::vector<Material> materials, std::vector<std::str
 
 void ContactTable::set(TypeId a, TypeId b, const ContactCoefficients& c)
 {
-    if (a >= count_ || b >= count_) throw InputError("contact type out of range");
+    CRATERSIM_CHECK(a < count_ && b < count_, "contact type out of range");
     if (!(c.restitution > kMinRestitution && c.restitution <= 1.0) || !(c.friction >= 0.0) || !(c.rolling_friction >= 0.0))
         throw InputError("contact " + names_[a] + "-" + names_[b] +
                          ": need 0.05 < restitution <= 1, friction >= 0, rolling_friction >= 0");

@@ -10,6 +10,7 @@
 
 #include <omp.h>
 
+#include "core/check.h"
 #include "core/errors.h"
 #include "core/log.h"
 #include "core/material.h"
@@ -47,12 +48,13 @@ double block_sum(const std::vector<double>& v, std::size_t n)
 Solver::Solver(SolverConfig config, Particles particles) : config_(std::move(config)), particles_(std::move(particles))
 {
     const ContactTable& t = config_.contacts;
-    if (!(config_.dt_s > 0.0)) throw InputError("solver: dt must be positive");
-    if (t.type_count() == 0) throw InputError("solver: the contact table is empty");
-    if (config_.stability.check_interval_steps < 1) throw InputError("solver: check interval must be >= 1");
-    if (config_.walls.size() > static_cast<std::size_t>(detail::WallBatch::kCapacity))
-        throw InputError("solver: at most " + std::to_string(detail::WallBatch::kCapacity) + " walls (got " +
-                         std::to_string(config_.walls.size()) + ")");
+    // The configuration is made by code from a validated scene: what is wrong here is a bug.
+    CRATERSIM_CHECK(config_.dt_s > 0.0, "solver: dt must be positive");
+    CRATERSIM_CHECK(t.type_count() > 0, "solver: the contact table is empty");
+    CRATERSIM_CHECK(config_.stability.check_interval_steps >= 1, "solver: check interval must be >= 1");
+    CRATERSIM_CHECK(config_.walls.size() <= static_cast<std::size_t>(detail::WallBatch::kCapacity),
+                    "solver: at most " + std::to_string(detail::WallBatch::kCapacity) + " walls (got " +
+                        std::to_string(config_.walls.size()) + ")");
     if (config_.sleep.enabled) {
         const SleepSettings& z = config_.sleep;
         if (!(z.speed_m_s > 0.0) || !(z.wake_force_fraction > 0.0) || !(z.hold_s >= 0.0) || !(z.wake_speed_m_s >= 0.0) ||
