@@ -171,6 +171,22 @@ bool complete(const SweepCase& c, RunFile* out = nullptr)
     }
 }
 
+/// True when the case has a checkpoint of its own scene (one left by an edited sweep file is
+/// not resumed: the case starts afresh and replaces it).
+bool resumable(const SweepCase& c)
+{
+    const std::string ckpt = checkpoint_path(c.run_path);
+    if (!fs::exists(ckpt)) return false;
+    try {
+        const Checkpoint k = read_checkpoint(ckpt);
+        if (result_toml(load_scene_text(k.scene_toml, ckpt + ":scene")) == result_toml(c.scene)) return true;
+        log_warn("sweep: " + ckpt + " holds another scene than " + c.scene_path + ": the case starts afresh");
+    } catch (const InputError& e) {
+        log_warn("sweep: " + ckpt + " cannot be resumed (" + e.what() + "): the case starts afresh");
+    }
+    return false;
+}
+
 std::string csv_field(const std::string& s)
 {
     if (s.find_first_of(",\"\n") == std::string::npos) return s;
@@ -435,7 +451,7 @@ SweepResult run_sweep(const SweepPlan& plan, const SweepOptions& o, SweepObserve
         jo.out = c.run_path;
         jo.scene_name = c.scene_path;
         jo.cache_dir = o.cache_dir;
-        jo.resume = fs::exists(checkpoint_path(c.run_path));
+        jo.resume = resumable(c);
         jo.render = o.render;
         observer.case_started(c, r.done + r.failed, r.total);
         const auto t0 = std::chrono::steady_clock::now();

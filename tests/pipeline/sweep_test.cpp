@@ -178,6 +178,8 @@ TEST(Sweep, RunsOnceStopsAndResumesToTheSameSummary)
     EXPECT_EQ(rs.done, 2u);
     EXPECT_TRUE(fs::exists(checkpoint_path(part.cases[2].run_path)));
     EXPECT_NE(read_file(rs.summary_path).find("case-0003,pending"), std::string::npos);
+    // A checkpoint of another scene (an edited sweep file) is not resumed: that case starts afresh.
+    fs::copy_file(checkpoint_path(part.cases[2].run_path), checkpoint_path(part.cases[3].run_path));
     Recorder rest;
     const SweepResult rr = run_sweep(part, o, rest);
     EXPECT_EQ(rest.started, 2);
