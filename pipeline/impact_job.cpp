@@ -40,16 +40,6 @@ Checkpoint make_checkpoint(const sim::ImpactRun& run, const Scene& scene, double
     return c;
 }
 
-/// The scene with the settings that do not change results (threads, checkpoint interval) reset,
-/// to compare a checkpoint's scene with the one given.
-std::string result_scene_toml(Scene s)
-{
-    s.run.threads = 0;
-    s.run.checkpoint_interval_s = 0.0;
-    s.output.path.clear();
-    return to_toml(s);
-}
-
 /// Refuses, before any work, a run file that could not be written.
 void check_run_output(const std::string& out)
 {
@@ -244,6 +234,14 @@ void render_standard_views(const RunFile& rf, const std::string& out, bool crate
 }
 
 }  // namespace
+
+std::string result_scene_toml(Scene s)
+{
+    s.run.threads = 0;
+    s.run.checkpoint_interval_s = 0.0;
+    s.output.path.clear();
+    return to_toml(s);
+}
 
 JobResult run_impact(Scene scene, const JobOptions& o, JobObserver& observer)
 {

@@ -69,6 +69,11 @@ struct JobResult {
     int render_failures = 0;      ///< views that failed to render (the run file is complete)
 };
 
+/// The scene as TOML with the settings that do not change results (threads, checkpoint interval,
+/// output path) reset: two scenes with the same text give the same run, bit for bit. Compares a
+/// checkpoint's or a run file's scene with the one given.
+std::string result_scene_toml(Scene scene);
+
 /// Runs the job of `scene` (as loaded, with any overrides already applied).
 /// \throws InputError (bad output path, a checkpoint of another scene, ...), NumericalError (the
 ///         run went unstable; the last periodic checkpoint is kept and named), IoError.

@@ -127,15 +127,6 @@ std::string case_scene_text(const SweepPlan& plan, const SweepCase& c, const std
     return t;
 }
 
-/// The scene with what does not change results cleared (threads, checkpoints, output path).
-std::string result_toml(Scene s)
-{
-    s.run.threads = 0;
-    s.run.checkpoint_interval_s = 0.0;
-    s.output.path.clear();
-    return to_toml(s);
-}
-
 std::string failed_path(const SweepCase& c) { return c.run_path + ".failed"; }
 
 std::string read_text(const std::string& path)
@@ -162,7 +153,7 @@ bool complete(const SweepCase& c, RunFile* out = nullptr)
     if (!fs::exists(c.run_path)) return false;
     try {
         RunFile rf = read_run_file(c.run_path);
-        if (result_toml(rf.scene) != result_toml(c.scene)) return false;
+        if (result_scene_toml(rf.scene) != result_scene_toml(c.scene)) return false;
         if (out) *out = std::move(rf);
         return true;
     } catch (const InputError& e) {
@@ -179,7 +170,7 @@ bool resumable(const SweepCase& c)
     if (!fs::exists(ckpt)) return false;
     try {
         const Checkpoint k = read_checkpoint(ckpt);
-        if (result_toml(load_scene_text(k.scene_toml, ckpt + ":scene")) == result_toml(c.scene)) return true;
+        if (result_scene_toml(load_scene_text(k.scene_toml, ckpt + ":scene")) == result_scene_toml(c.scene)) return true;
         log_warn("sweep: " + ckpt + " holds another scene than " + c.scene_path + ": the case starts afresh");
     } catch (const InputError& e) {
         log_warn("sweep: " + ckpt + " cannot be resumed (" + e.what() + "): the case starts afresh");
