@@ -22,6 +22,8 @@ namespace {
 
 using testing::run_cratersim;
 using testing::TempDir;
+using testing::read_file;
+using testing::spawn_cratersim;
 namespace fs = std::filesystem;
 
 // 9 mm sphere at 60 deg and 1 m/s into a 30 mm bed of ~600 grains, run to a 40 ms time cap:
@@ -32,29 +34,7 @@ const char* kScene = "[bed]\ndiameter_m = 0.03\nheight_m = 0.012\nsettling_frict
                      "[run]\nend_time_s = 0.04\nthreads = 1\n"
                      "[output]\npath = \"run.h5\"\n";
 
-/// Starts `cratersim args...` without waiting; stdout and stderr to `log`.out and `log`.err.
-pid_t spawn(const std::vector<std::string>& args, const std::string& log)
-{
-    const pid_t pid = ::fork();
-    if (pid == 0) {
-        const std::string out = log + ".out", err = log + ".err";
-        if (!std::freopen(out.c_str(), "w", stdout) || !std::freopen(err.c_str(), "w", stderr)) _exit(127);
-        std::vector<std::string> a{CRATERSIM_BINARY};
-        a.insert(a.end(), args.begin(), args.end());
-        std::vector<char*> argv;
-        for (std::string& s : a) argv.push_back(s.data());
-        argv.push_back(nullptr);
-        ::execv(argv[0], argv.data());
-        _exit(127);
-    }
-    return pid;
-}
 
-std::string read_file(const std::string& path)
-{
-    std::ifstream in(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
 
 TEST(RunCli, KilledRunResumesToTheSameFinalStateBitForBit)
 {
@@ -72,7 +52,7 @@ TEST(RunCli, KilledRunResumesToTheSameFinalStateBitForBit)
 
     // Checkpoints every 0.05 s of wall time; killed as soon as one exists.
     const std::string out = dir.file("killed.h5");
-    const pid_t pid = spawn({"run", scene, "--out", out, "--cache-dir", cache, "--no-render", "--checkpoint-every", "0.05"},
+    const pid_t pid = spawn_cratersim({"run", scene, "--out", out, "--cache-dir", cache, "--no-render", "--checkpoint-every", "0.05"},
                             dir.file("killed"));
     const auto t0 = std::chrono::steady_clock::now();
     while (!fs::exists(checkpoint_path(out)) && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
@@ -111,7 +91,7 @@ TEST(RunCli, KilledRunResumesToTheSameFinalStateBitForBit)
     // SIGTERM (or Ctrl-C) mid-run, no periodic checkpoints: the run writes one, says how to go on,
     // exits 130; resumed, it ends where the uninterrupted run ended.
     const std::string term_out = dir.file("terminated.h5");
-    const pid_t term = spawn({"run", scene, "--out", term_out, "--cache-dir", cache, "--no-render", "--checkpoint-every", "0"},
+    const pid_t term = spawn_cratersim({"run", scene, "--out", term_out, "--cache-dir", cache, "--no-render", "--checkpoint-every", "0"},
                              dir.file("terminated"));
     const auto t1 = std::chrono::steady_clock::now();
     // The first progress line comes after the loop's signal handlers are in place.

@@ -28,6 +28,8 @@ namespace {
 
 namespace fs = std::filesystem;
 using testing::TempDir;
+using testing::read_file;
+using testing::spawn_cratersim;
 
 // The shipped CI sweep (four cases on the tiny bed of the run tests, 20 ms each).
 const std::string kShipped = std::string(CRATERSIM_TEST_DATA_DIR) + "/../../datasets/sweeps/";
@@ -42,11 +44,6 @@ std::string shipped_sweep(const TempDir& dir)
 /// The base scene, for the refusal tests.
 const char* kBase = "[bed]\ndiameter_m = 0.03\nheight_m = 0.012\n[projectile]\ndiameter_m = 0.009\n[impact]\nalpha_deg = 60.0\nspeed_m_s = 1.0\n";
 
-std::string read_file(const std::string& path)
-{
-    std::ifstream in(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
 
 /// The summary without its wall_time_s column (the only one a resumed case changes).
 std::string without_wall_time(const std::string& csv)
@@ -188,22 +185,6 @@ TEST(Sweep, RunsOnceStopsAndResumesToTheSameSummary)
     EXPECT_EQ(without_wall_time(read_file(rr.summary_path)), without_wall_time(summary));
 }
 
-/// Starts `cratersim args...` without waiting; its output to /dev/null.
-pid_t spawn(const std::vector<std::string>& args)
-{
-    const pid_t pid = ::fork();
-    if (pid == 0) {
-        if (!std::freopen("/dev/null", "w", stdout) || !std::freopen("/dev/null", "w", stderr)) _exit(127);
-        std::vector<std::string> a{CRATERSIM_BINARY};
-        a.insert(a.end(), args.begin(), args.end());
-        std::vector<char*> argv;
-        for (std::string& s : a) argv.push_back(s.data());
-        argv.push_back(nullptr);
-        ::execv(argv[0], argv.data());
-        _exit(127);
-    }
-    return pid;
-}
 
 TEST(Sweep, KilledSweepRestartedEndsWithTheSameSummary)
 {
@@ -216,7 +197,7 @@ TEST(Sweep, KilledSweepRestartedEndsWithTheSameSummary)
     // Killed as soon as the first case's run file is there (the second case is then in flight,
     // without a checkpoint: it runs again from its start).
     const std::string killed = dir.file("killed");
-    const pid_t pid = spawn({"sweep", sweep, "--out", killed, "--cache-dir", cache, "--threads", "1"});
+    const pid_t pid = spawn_cratersim({"sweep", sweep, "--out", killed, "--cache-dir", cache, "--threads", "1"}, dir.file("killed"));
     const auto t0 = std::chrono::steady_clock::now();
     while (!fs::exists(killed + "/runs/case-0001.h5") && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
         std::this_thread::sleep_for(std::chrono::milliseconds(2));

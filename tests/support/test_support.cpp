@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -97,6 +98,29 @@ CommandResult run_cratersim(const std::vector<std::string>& args, const std::str
     r.out = slurp(out_path);
     r.err = slurp(err_path);
     return r;
+}
+
+int spawn_cratersim(const std::vector<std::string>& args, const std::string& log)
+{
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+        const std::string out = log + ".out", err = log + ".err";
+        if (!std::freopen(out.c_str(), "w", stdout) || !std::freopen(err.c_str(), "w", stderr)) _exit(127);
+        std::vector<std::string> a{CRATERSIM_BINARY};
+        a.insert(a.end(), args.begin(), args.end());
+        std::vector<char*> argv;
+        for (std::string& x : a) argv.push_back(x.data());
+        argv.push_back(nullptr);
+        ::execv(argv[0], argv.data());
+        _exit(127);
+    }
+    return pid;
+}
+
+std::string read_file(const std::string& path)
+{
+    std::ifstream in(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
 }  // namespace cratersim::testing

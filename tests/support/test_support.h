@@ -36,4 +36,11 @@ struct CommandResult {
 /// Runs the built `cratersim` binary with `args` (no shell), in `cwd` when given.
 CommandResult run_cratersim(const std::vector<std::string>& args, const std::string& cwd = "");
 
+/// Starts the built `cratersim` binary with `args` without waiting (for tests that signal it);
+/// its stdout and stderr go to `log`.out and `log`.err. Returns the child's pid (waitpid it).
+int spawn_cratersim(const std::vector<std::string>& args, const std::string& log);
+
+/// The whole contents of a file (empty when it cannot be read).
+std::string read_file(const std::string& path);
+
 }  // namespace cratersim::testing
