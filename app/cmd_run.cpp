@@ -3,7 +3,6 @@
 // SIGINT/SIGTERM turned into a checkpoint, and the closing summary on stdout.
 #include <cstdio>
 #include <memory>
-#include <optional>
 #include <string>
 
 #include "app/command.h"
@@ -11,7 +10,6 @@
 #include "app/validators.h"
 #include "core/scene.h"
 #include "pipeline/impact_job.h"
-#include "pipeline/progress.h"
 
 namespace cratersim::app {
 
@@ -26,31 +24,6 @@ struct RunOptions {
     bool no_render = false;
     int threads = -1;                 // < 0: the scene's run.threads
     double checkpoint_every_s = -1.0;  // < 0: the scene's run.checkpoint_interval_s
-};
-
-/// The progress on stderr, and SIGINT/SIGTERM while the impact steps turned into a stop with a
-/// checkpoint (before, during the bed's preparation, they end the program as usual).
-class InterruptibleProgress final : public pipeline::StderrProgress {
-public:
-    void impact_started(const sim::ImpactRun& run, bool resumed) override
-    {
-        guard_.emplace();  // before the first progress line: a test waits for it to signal
-        StderrProgress::impact_started(run, resumed);
-    }
-    void impact_finished(const sim::ImpactRun& run) override
-    {
-        StderrProgress::impact_finished(run);
-        guard_.reset();
-    }
-    bool stop_requested() override
-    {
-        if (!guard_ || !InterruptGuard::requested()) return false;
-        finish_line();
-        return true;
-    }
-
-private:
-    std::optional<InterruptGuard> guard_;
 };
 
 int run(const RunOptions& o)

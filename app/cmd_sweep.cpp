@@ -16,7 +16,6 @@
 #include "core/log.h"
 #include "core/report.h"
 #include "io/checkpoint.h"
-#include "pipeline/progress.h"
 #include "pipeline/sweep.h"
 
 namespace cratersim::app {
@@ -32,8 +31,8 @@ struct SweepOptions {
     bool json = false;
 };
 
-/// Forwards each case's job to a StderrProgress, prints a line per case, and stops on SIGINT or
-/// SIGTERM while a case steps.
+/// Forwards each case's job to an InterruptibleProgress (its progress line; SIGINT or SIGTERM while
+/// it steps stops the sweep with a checkpoint), and prints a line per case.
 class SweepProgress final : public pipeline::SweepObserver {
 public:
     void case_started(const pipeline::SweepCase& c, std::size_t done, std::size_t total) override
@@ -59,31 +58,16 @@ public:
     }
     void bed_progress(const sim::BedProgress& p) override { job_->bed_progress(p); }
     void bed_ready(const pipeline::CachedBed& bed) override { job_->bed_ready(bed); }
-    void impact_started(const sim::ImpactRun& run, bool resumed) override
-    {
-        guard_.emplace();
-        job_->impact_started(run, resumed);
-    }
+    void impact_started(const sim::ImpactRun& run, bool resumed) override { job_->impact_started(run, resumed); }
     void impact_advanced(const sim::ImpactRun& run) override { job_->impact_advanced(run); }
-    void impact_finished(const sim::ImpactRun& run) override
-    {
-        job_->impact_finished(run);
-        guard_.reset();
-    }
+    void impact_finished(const sim::ImpactRun& run) override { job_->impact_finished(run); }
     void checkpoint_written(const std::string& path, double t) override { job_->checkpoint_written(path, t); }
-    bool stop_requested() override
-    {
-        if (!guard_ || !InterruptGuard::requested()) return false;
-        job_.reset();  // ends its progress line
-        return true;
-    }
+    bool stop_requested() override { return job_->stop_requested(); }
 
 private:
     double since_start() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count(); }
 
-    class Job final : public pipeline::StderrProgress {};
-    std::optional<Job> job_;
-    std::optional<InterruptGuard> guard_;
+    std::optional<InterruptibleProgress> job_;
     std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
     std::size_t total_ = 0, done_before_ = 0, ran_ = 0, failed_ = 0;
     double ran_wall_s_ = 0.0;
