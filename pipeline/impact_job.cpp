@@ -177,7 +177,7 @@ RunFile assemble_run_file(const Scene& scene, const CachedBed& bed, const sim::I
     return rf;
 }
 
-Report closing_summary(const Scene& scene, const CachedBed& bed, const sim::ImpactRun& impact, const JobOptions& o,
+Report closing_summary(const Scene& scene, const SceneDerived& d, const CachedBed& bed, const sim::ImpactRun& impact, const JobOptions& o,
                        const JobResult& r, double wall_total)
 {
     const sim::ImpactStatus& st = impact.status();
@@ -202,7 +202,7 @@ Report closing_summary(const Scene& scene, const CachedBed& bed, const sim::Impa
     Report& cm = report.child("crater");
     for (const auto& [k, v] : r.run.crater_metrics) cm.add(k, v);
     report.child("fate_features") = morphology::fate_report(r.fate);
-    report.child("derived") = derived_report(derive(scene));
+    report.child("derived") = derived_report(d);
     return report;
 }
 
@@ -336,7 +336,7 @@ JobResult run_impact(Scene scene, const JobOptions& o, JobObserver& observer)
 
     result.run_path = o.out;
     result.simulated_time_s = st.time_s;
-    result.summary = closing_summary(scene, bed, impact, o, result, wall_total);
+    result.summary = closing_summary(scene, d, bed, impact, o, result, wall_total);
     if (o.render) render_standard_views(result.run, o.out, found, result);
     return result;
 }
