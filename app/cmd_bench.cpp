@@ -293,7 +293,7 @@ int bench(const BenchOptions& o)
     r.add("grains", static_cast<std::int64_t>(o.grains));
     r.add("steps", static_cast<std::int64_t>(o.steps));
     r.add("dt_s", config.dt_s);
-    r.add("contact_model", std::string("hertz, tangential history, rolling ") + to_string(config.rolling_model));
+    r.add("contact_model", describe(config.contacts.model()));
     r.add("bed_from_cache", cached);
     r.add("settle_wall_s", settle_wall_s);
     r.add("settle_simulated_s", settle_sim_s);

@@ -9,7 +9,7 @@ endif()
 configure_file(version.h.in "${CMAKE_CURRENT_BINARY_DIR}/include/core/version.h" @ONLY)
 
 add_library(cratersim_core STATIC
-  embedded.cpp errors.cpp fields.cpp capacity.cpp format.cpp input_file.cpp log.cpp output_file.cpp material.cpp report.cpp scene.cpp)
+  contact_models.cpp embedded.cpp errors.cpp fields.cpp capacity.cpp format.cpp input_file.cpp log.cpp output_file.cpp material.cpp report.cpp scene.cpp)
 add_library(cratersim::core ALIAS cratersim_core)
 target_include_directories(cratersim_core PUBLIC
   "${PROJECT_SOURCE_DIR}" "${CMAKE_CURRENT_BINARY_DIR}/include")

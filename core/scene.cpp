@@ -96,20 +96,19 @@ Vec3 Scene::spin_rad_s() const
 bool Scene::operator==(const Scene& o) const
 {
     return materials == o.materials && bed == o.bed && grains == o.grains &&
-           projectile == o.projectile && impact == o.impact && rolling_model == o.rolling_model &&
+           projectile == o.projectile && impact == o.impact && normal_model == o.normal_model &&
+           rolling_model == o.rolling_model && characteristic_velocity_m_s == o.characteristic_velocity_m_s &&
            grain_grain == o.grain_grain && grain_projectile == o.grain_projectile &&
            grain_wall == o.grain_wall && projectile_wall == o.projectile_wall && run == o.run &&
            output == o.output && gravity_m_s2 == o.gravity_m_s2;
 }
 
-const char* to_string(RollingModel m)
+ContactModel Scene::contact_model() const
 {
-    switch (m) {
-    case RollingModel::None: return "none";
-    case RollingModel::Cdt: return "cdt";
-    case RollingModel::Epsd2: return "epsd2";
-    }
-    return "?";
+    ContactModel m;
+    m.normal = normal_model;
+    m.rolling = rolling_model;
+    return m;
 }
 
 const char* to_string(BedMethod m)
@@ -574,8 +573,6 @@ private:
 
 const std::vector<std::pair<std::string, BedMethod>> kBedMethodNames = {
     {"auto", BedMethod::Auto}, {"poured", BedMethod::Poured}, {"tiled", BedMethod::Tiled}};
-const std::vector<std::pair<std::string, RollingModel>> kRollingNames = {
-    {"epsd2", RollingModel::Epsd2}, {"cdt", RollingModel::Cdt}, {"none", RollingModel::None}};
 const std::vector<std::pair<std::string, SpinAxis>> kSpinNames = {
     {"vector", SpinAxis::Vector},
     {"transverse", SpinAxis::Transverse},
@@ -618,6 +615,16 @@ void check_scene(Reader& r, const toml::table& root, Scene& s, std::vector<Diagn
         for (double w : s.grains.number_weights) sum += w;
         if (!(sum > 0.0)) r.error(node("grains.number_weights"), "grains.number_weights", "weights sum to 0: at least one must be positive");
     }
+
+    // The sub-models' own coefficients: given exactly when the chosen entry reads them.
+    const toml::node* vchar = node("contact.characteristic_velocity_m_s");
+    if (s.normal_model == NormalModel::Hooke && !vchar)
+        r.error(node("contact.normal_model"), "contact.characteristic_velocity_m_s",
+                "missing: normal_model = \"hooke\" needs it (the speed its stiffness is set for, in (0, 1000] m/s; "
+                "usually the impact speed)");
+    else if (s.normal_model != NormalModel::Hooke && vchar)
+        r.error(vchar, "contact.characteristic_velocity_m_s",
+                "only read by normal_model = \"hooke\": remove it, or set contact.normal_model = \"hooke\"");
 
     // Speed or fall height: exactly one, the most specific file winning when they come from two files.
     const toml::node* sp = node("impact.speed_m_s");
@@ -730,7 +737,9 @@ Scene read_scene(const toml::table& root, const std::vector<std::string>& files)
     }
 
     r.mark_known("", "contact");
-    r.enumeration("contact", "rolling_model", s.rolling_model, kRollingNames);
+    r.enumeration("contact", "normal_model", s.normal_model, sub_model_names<NormalModel>());
+    r.enumeration("contact", "rolling_model", s.rolling_model, sub_model_names<RollingModel>());
+    r.optional_number("contact", "characteristic_velocity_m_s", s.characteristic_velocity_m_s, kImpactSpeed);
     read_contact(r, "grain_grain", s.grain_grain);
     read_contact(r, "grain_projectile", s.grain_projectile);
     read_contact(r, "grain_wall", s.grain_wall);
@@ -1083,7 +1092,9 @@ std::string to_toml(const Scene& s)
         w.number("density_kg_m3", m.density_kg_m3);
     }
     w.section("contact");
+    w.string("normal_model", to_string(s.normal_model));
     w.string("rolling_model", to_string(s.rolling_model));
+    if (s.characteristic_velocity_m_s) w.number("characteristic_velocity_m_s", *s.characteristic_velocity_m_s);
     write_contact(w, "grain_grain", s.grain_grain);
     write_contact(w, "grain_projectile", s.grain_projectile);
     write_contact(w, "grain_wall", s.grain_wall);

@@ -11,15 +11,13 @@
 #include <string>
 #include <vector>
 
+#include "core/contact_models.h"
 #include "core/material.h"
 #include "core/report.h"
 
 namespace cratersim {
 
 using Vec3 = std::array<double, 3>;
-
-/// Rolling-resistance sub-model, as LIGGGHTS `rolling_friction` (docs/contact-model.md, section 8).
-enum class RollingModel { None, Cdt, Epsd2 };
 
 /// Coefficients of one kind of contact (paper, table III).
 struct ContactCoefficients {
@@ -140,7 +138,11 @@ struct Scene {
     GrainSpec grains;
     ProjectileSpec projectile;
     ImpactSpec impact;
+    NormalModel normal_model = NormalModel::Hertz;
     RollingModel rolling_model = RollingModel::None;
+    /// V of the Hooke law's stiffness (contact.characteristic_velocity_m_s): set with normal_model
+    /// "hooke" only
+    std::optional<double> characteristic_velocity_m_s;
     ContactCoefficients grain_grain, grain_projectile, grain_wall, projectile_wall;
     RunSpec run;
     OutputSpec output;
@@ -152,6 +154,8 @@ struct Scene {
     const Material& grain_material() const { return materials.at(grains.material); }
     const Material& projectile_material() const { return materials.at(projectile.material); }
     const Material& wall_material() const { return materials.at(bed.wall_material); }
+    /// The contact law: the scene's normal and rolling sub-models (the other slots have one entry).
+    ContactModel contact_model() const;
 
     /// Impact speed V_p, in m/s (from the speed or the fall height).
     double impact_speed_m_s() const;
@@ -237,7 +241,6 @@ Report scene_report(const Scene& scene);
 /// The derived numbers as a report, keys with SI unit suffixes.
 Report derived_report(const SceneDerived& d);
 
-const char* to_string(RollingModel m);
 const char* to_string(BedMethod m);
 const char* to_string(SpinAxis a);
 

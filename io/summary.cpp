@@ -112,6 +112,7 @@ Report summarize(const RunFile& run)
     scene.add("bed_diameter_m", s.bed.diameter_m);
     scene.add("bed_height_m", s.bed.height_m);
     scene.add("packing_fraction", s.bed.packing_fraction);
+    scene.add("normal_model", to_string(s.normal_model));
     scene.add("rolling_model", to_string(s.rolling_model));
     scene.add("dt_s", s.run.dt_s);
     scene.add("seed", static_cast<std::int64_t>(s.run.seed));

@@ -14,7 +14,6 @@ SolverConfig scene_solver_config(const Scene& s)
 {
     SolverConfig c;
     c.contacts = scene_contact_table(s);
-    c.rolling_model = s.rolling_model;
     c.gravity_m_s2 = Eigen::Vector3d(0.0, s.gravity_m_s2, 0.0);
     c.dt_s = s.run.dt_s;
     c.threads = s.run.threads;

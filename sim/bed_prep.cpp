@@ -276,6 +276,10 @@ std::string bed_key_text(const Scene& s, const BedProtocol& p)
     coeffs("contact.grain_grain", s.grain_grain);
     coeffs("contact.grain_wall", s.grain_wall);
     line("contact.rolling_model", to_string(s.rolling_model));
+    if (s.normal_model != NormalModel::Hertz) {  // (Hertz beds keep the keys they always had)
+        line("contact.normal_model", to_string(s.normal_model));
+        line("contact.characteristic_velocity_m_s", num(s.characteristic_velocity_m_s.value_or(0.0)));
+    }
     line("gravity_m_s2", num(s.gravity_m_s2));
     line("run.seed", std::to_string(s.run.seed));
     line("protocol.settling_friction", num(p.settling_friction));

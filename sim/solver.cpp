@@ -15,7 +15,7 @@
 #include "core/log.h"
 #include "core/material.h"
 #include "sim/detail/contact_batch.h"
-#include "sim/detail/contact_kernel.h"
+#include "sim/detail/contact_law.h"
 
 namespace cratersim::sim {
 
@@ -176,7 +176,7 @@ void Solver::setup()
     // Keep the lists (and so the contact history) when only values changed; re-initialise when
     // particles were added or removed.
     if (lists_.pair_offsets.size() != particles_.size() + 1 || lists_initialized_for_ != particles_.size())
-        lists_.init(particles_, ns, config_.walls.size(), history_width(config_.rolling_model));
+        lists_.init(particles_, ns, config_.walls.size(), history_width(config_.contacts.model()));
     if (lists_initialized_for_ != particles_.size()) uniform_type_known_ = false;
     lists_initialized_for_ = particles_.size();
     rebuild_lists();
@@ -474,27 +474,20 @@ bool Solver::large_left_halo() const
 void Solver::compute_forces(bool step)
 {
     large_out_.resize(kSlot * lists_.large_j.size());
-    switch (config_.rolling_model) {
-        case RollingModel::None:
-            step ? compute_forces_t<RollingModel::None, true>() : compute_forces_t<RollingModel::None, false>();
-            break;
-        case RollingModel::Cdt:
-            step ? compute_forces_t<RollingModel::Cdt, true>() : compute_forces_t<RollingModel::Cdt, false>();
-            break;
-        case RollingModel::Epsd2:
-            step ? compute_forces_t<RollingModel::Epsd2, true>() : compute_forces_t<RollingModel::Epsd2, false>();
-            break;
-    }
+    with_contact_model(config_.contacts.model(), [&](auto law) {
+        step ? compute_forces_t<decltype(law), true>() : compute_forces_t<decltype(law), false>();
+    });
 }
 
 // Order of the sums, the same for any split into ranges (so for any thread count): a particle's
 // force and torque start at zero, then take the large particles' contacts (list order), then its
 // pairs as the second body (pair order: cross pairs from earlier ranges come first), then its own
 // row (pair order), then its walls. Large particles: their list entries in order, then walls.
-template <RollingModel kRolling, bool kStep>
+template <class Law, bool kStep>
 void Solver::compute_forces_t()
 {
-    constexpr int kWidth = history_width(kRolling);
+    constexpr int kWidth = Law::kHistory;
+    const ContactModel model = Law::kModel;
     Particles& p = particles_;
     NeighborLists& L = lists_;
     const PairParams* params = config_.contacts.params_data();
@@ -553,7 +546,7 @@ void Solver::compute_forces_t()
         c.reff = bi.r * rj / (bi.r + rj);
         const double mj = mass[j];
         c.meff = bi.m * mj / (bi.m + mj);
-        detail::hertz_mindlin<kRolling, false, kStep>(bi.params[type[j]], c, hist, dt, o);
+        detail::contact_law<Law, false, kStep>(bi.params[type[j]], c, hist, dt, o);
     };
     // One pair: false (and its history cleared) when not touching, as LIGGGHTS resets it.
     auto pair = [&](const Body& bi, std::size_t j, double* hist, detail::ContactOutput& o) __attribute__((always_inline)) {
@@ -612,7 +605,7 @@ void Solver::compute_forces_t()
     };
     auto evaluate_walls = [&](detail::WallBatch& wb, int nw) {
         if (nw == 0) return;
-        detail::evaluate_wall_batch(kRolling, kStep, wb, nw, dt);
+        detail::evaluate_wall_batch(model, kStep, wb, nw, dt);
         if constexpr (kStep)
             for (int l = 0; l < nw; ++l) {
                 double* hist = L.wall_history.data() + static_cast<std::size_t>(kWidth) * wb.contact[l];
@@ -671,7 +664,7 @@ void Solver::compute_forces_t()
         int n = 0;
         auto evaluate = [&] {
             fill_lanes(cb, n);
-            detail::evaluate_contact_batch(kRolling, kStep, cb, n, dt);
+            detail::evaluate_contact_batch(model, kStep, cb, n, dt);
             for (int q = 0; q < n; ++q) {
                 if constexpr (kStep) {
                     double* h = history + static_cast<std::size_t>(kWidth) * cb.pair[q];
@@ -805,7 +798,7 @@ void Solver::compute_forces_t()
         // Out of line, so that the distance loop keeps its values in registers.
         auto flush = [&](int n, std::size_t upto) __attribute__((noinline)) {
             fill_lanes(batch, n);
-            detail::evaluate_contact_batch(kRolling, kStep, batch, n, dt);
+            detail::evaluate_contact_batch(model, kStep, batch, n, dt);
             for (int q = 0; q < n; ++q) {
                 const std::size_t i = batch.row[q], j = batch.col[q];
                 if constexpr (kStep) {
@@ -923,7 +916,7 @@ Solver::Measure Solver::measure() const
     const NeighborLists& L = lists_;
     const ContactTable& table = config_.contacts;
     const int width = L.history_width();
-    const bool epsd2 = config_.rolling_model == RollingModel::Epsd2;
+    const ContactModel& model = table.model();
     // The particles measured: the active block and the large particles (every particle without
     // sleeping), as compact indices c: particle at(c).
     const std::size_t act = L.active_count(), ns = L.small_count();
@@ -940,8 +933,9 @@ Solver::Measure Solver::measure() const
         const double rsum = rad[i] + rad[j];
         if (r2 >= rsum * rsum) return;
         const double deltan = rsum - std::sqrt(r2);
-        e += detail::contact_elastic_energy<false>(table.params(p.type[i], p.type[j]), rad[i], rad[j], deltan, hist,
-                                                   epsd2);
+        const double meff = p.mass_kg[i] * p.mass_kg[j] / (p.mass_kg[i] + p.mass_kg[j]);
+        e += detail::contact_elastic_energy<false>(model, table.params(p.type[i], p.type[j]), rad[i], rad[j], meff,
+                                                   deltan, hist);
         ratio = std::max(ratio, deltan / std::min(rad[i], rad[j]));
     };
     const auto ni = static_cast<std::int64_t>(n);
@@ -957,8 +951,9 @@ Solver::Measure Solver::measure() const
             const Wall& wall = config_.walls[L.wall_index[k]];
             const double deltan = rad[i] - wall.distance(x + 3 * i, en);
             if (!(deltan > 0.0)) continue;
-            e += detail::contact_elastic_energy<true>(table.params(p.type[i], wall.type), rad[i], 0.0, deltan,
-                                                      L.wall_history.data() + static_cast<std::size_t>(width) * k, epsd2);
+            e += detail::contact_elastic_energy<true>(model, table.params(p.type[i], wall.type), rad[i], 0.0,
+                                                      p.mass_kg[i], deltan,
+                                                      L.wall_history.data() + static_cast<std::size_t>(width) * k);
             ratio = std::max(ratio, deltan / rad[i]);
         }
         row_energy_[c] = e;
@@ -1163,7 +1158,7 @@ bool within_gap(const double* x, const double* rad, std::size_t a, std::size_t b
 
 }  // namespace
 
-template <RollingModel kRolling>
+template <class Law>
 void Solver::frozen_sum_t(std::size_t i)
 {
     // The contacts of sleeper i with other sleepers (frozen pairs) and with walls, in a fixed
@@ -1203,7 +1198,7 @@ void Solver::frozen_sum_t(std::size_t i)
         std::copy(L.pair_history.data() + static_cast<std::size_t>(width) * k,
                   L.pair_history.data() + static_cast<std::size_t>(width) * (k + 1), h);
         detail::ContactOutput o;
-        detail::hertz_mindlin<kRolling, false, false>(params[p.type[a] * n_types + p.type[b]], c, h, config_.dt_s, o);
+        detail::contact_law<Law, false, false>(params[p.type[a] * n_types + p.type[b]], c, h, config_.dt_s, o);
         for (int d = 0; d < 3; ++d) {
             z[d] += sign * o.f[d];
             z[3 + d] += sign > 0.0 ? o.ti[d] : o.tj[d];
@@ -1238,7 +1233,7 @@ void Solver::frozen_sum_t(std::size_t i)
         std::copy(L.wall_history.data() + static_cast<std::size_t>(width) * k,
                   L.wall_history.data() + static_cast<std::size_t>(width) * (k + 1), h);
         detail::ContactOutput o;
-        detail::hertz_mindlin<kRolling, true, false>(params[p.type[i] * n_types + wall.type], c, h, config_.dt_s, o);
+        detail::contact_law<Law, true, false>(params[p.type[i] * n_types + wall.type], c, h, config_.dt_s, o);
         for (int d = 0; d < 3; ++d) {
             z[d] += o.f[d];
             z[3 + d] += o.ti[d];
@@ -1248,11 +1243,7 @@ void Solver::frozen_sum_t(std::size_t i)
 
 void Solver::frozen_sum(std::size_t i)
 {
-    switch (config_.rolling_model) {
-        case RollingModel::None: frozen_sum_t<RollingModel::None>(i); break;
-        case RollingModel::Cdt: frozen_sum_t<RollingModel::Cdt>(i); break;
-        case RollingModel::Epsd2: frozen_sum_t<RollingModel::Epsd2>(i); break;
-    }
+    with_contact_model(config_.contacts.model(), [&](auto law) { frozen_sum_t<decltype(law)>(i); });
 }
 
 void Solver::refreeze(const std::vector<std::uint32_t>& changed)

@@ -66,8 +66,7 @@ struct SleepSettings {
 };
 
 struct SolverConfig {
-    ContactTable contacts;
-    RollingModel rolling_model = RollingModel::None;
+    ContactTable contacts;  ///< the law (contacts.model()) and its coefficients per pair of types
     std::vector<Wall> walls;
     Eigen::Vector3d gravity_m_s2{0.0, 9.81, 0.0};  ///< +g y: y points down
     double dt_s = 0.0;
@@ -180,7 +179,7 @@ private:
     NeighborLists::Displacement initial_integrate();
     /// Forces and torques; `step`: also updates the contact history and gives the second half kick.
     void compute_forces(bool step);
-    template <RollingModel kRolling, bool kStep>
+    template <class Law, bool kStep>
     void compute_forces_t();
     void check_stability();
     bool sleeping() const { return config_.sleep.enabled; }
@@ -192,7 +191,7 @@ private:
     std::size_t sleep_pass();
     /// The frozen sum of listed sleeper i: its contacts with sleepers and walls (sleeping only).
     void frozen_sum(std::size_t i);
-    template <RollingModel kRolling>
+    template <class Law>
     void frozen_sum_t(std::size_t i);
     /// Freezes or thaws the pairs of grains that changed state, and retakes the sums concerned.
     void refreeze(const std::vector<std::uint32_t>& changed);

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The batch contact law: detail::hertz_mindlin applied lane by lane in a loop the compiler
+// The batch contact law: detail::contact_law applied lane by lane in a loop the compiler
 // vectorises. No intrinsics: the loop body is the scalar law itself (the reference path), and the
 // instruction set is only a compiler target. Compiled with -ffp-contract=off (sim/CMakeLists.txt):
 // an FMA would round differently from the scalar multiply and add; and with -fno-trapping-math, so
@@ -9,16 +9,16 @@
 
 #include <cmath>
 
-#include "sim/detail/contact_kernel.h"
+#include "sim/detail/contact_law.h"
 
 namespace cratersim::sim::detail {
 
 namespace {
 
-template <RollingModel kRolling, bool kUpdate>
+template <class Law, bool kUpdate>
 [[gnu::always_inline]] inline void batch_loop(ContactBatch& b, int n, double dt)
 {
-    constexpr int kWidth = history_width(kRolling);
+    constexpr int kWidth = Law::kHistory;
     for (int l = 0; l < n; ++l) {
         // Exactly the solver's scalar contact setup (en, r, deltan, m*), then the law.
         const double r = std::sqrt(b.r2[l]);
@@ -40,7 +40,7 @@ template <RollingModel kRolling, bool kUpdate>
         double hist[kWidth];
         for (int k = 0; k < kWidth; ++k) hist[k] = b.hist[k][l];
         ContactOutput o;
-        hertz_mindlin<kRolling, false, kUpdate>(p, c, hist, dt, o);
+        contact_law<Law, false, kUpdate>(p, c, hist, dt, o);
         for (int d = 0; d < 3; ++d) {
             b.f[d][l] = o.f[d];
             b.ti[d][l] = o.ti[d];
@@ -51,10 +51,10 @@ template <RollingModel kRolling, bool kUpdate>
     }
 }
 
-template <RollingModel kRolling, bool kUpdate>
+template <class Law, bool kUpdate>
 [[gnu::always_inline]] inline void wall_loop(WallBatch& b, int n, double dt)
 {
-    constexpr int kWidth = history_width(kRolling);
+    constexpr int kWidth = Law::kHistory;
     for (int l = 0; l < n; ++l) {
         // Exactly the solver's scalar wall contact setup, then the law.
         ContactInput c;
@@ -74,7 +74,7 @@ template <RollingModel kRolling, bool kUpdate>
         double hist[kWidth];
         for (int k = 0; k < kWidth; ++k) hist[k] = b.hist[k][l];
         ContactOutput o;
-        hertz_mindlin<kRolling, true, kUpdate>(p, c, hist, dt, o);
+        contact_law<Law, true, kUpdate>(p, c, hist, dt, o);
         for (int d = 0; d < 3; ++d) {
             b.f[d][l] = o.f[d];
             b.ti[d][l] = o.ti[d];
@@ -84,49 +84,45 @@ template <RollingModel kRolling, bool kUpdate>
     }
 }
 
-// One entry point per (model, update) pair, each cloned for AVX-512, AVX2 and the x86-64 baseline
-// (resolved once, at load time). avx512f and avx2 do not enable FMA in GCC, and contraction is
-// off anyway. Not on other architectures: the plain build there.
+// One entry point per (update, wall) pair, each cloned for AVX-512, AVX2 and the x86-64 baseline
+// (resolved once, at load time); each dispatches on the law once per call (with_contact_model, inlined
+// so that every law's loop is compiled for the clone's target). avx512f and avx2 do not enable FMA in
+// GCC, and contraction is off anyway. Not on other architectures: the plain build there.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 #define CRATERSIM_BATCH_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
 #else
 #define CRATERSIM_BATCH_CLONES
 #endif
 
-CRATERSIM_BATCH_CLONES void batch_none(ContactBatch& b, int n, double dt) { batch_loop<RollingModel::None, true>(b, n, dt); }
-CRATERSIM_BATCH_CLONES void batch_none_fixed(ContactBatch& b, int n, double dt) { batch_loop<RollingModel::None, false>(b, n, dt); }
-CRATERSIM_BATCH_CLONES void batch_cdt(ContactBatch& b, int n, double dt) { batch_loop<RollingModel::Cdt, true>(b, n, dt); }
-CRATERSIM_BATCH_CLONES void batch_cdt_fixed(ContactBatch& b, int n, double dt) { batch_loop<RollingModel::Cdt, false>(b, n, dt); }
-CRATERSIM_BATCH_CLONES void batch_epsd2(ContactBatch& b, int n, double dt) { batch_loop<RollingModel::Epsd2, true>(b, n, dt); }
-CRATERSIM_BATCH_CLONES void batch_epsd2_fixed(ContactBatch& b, int n, double dt) { batch_loop<RollingModel::Epsd2, false>(b, n, dt); }
+template <bool kUpdate>
+[[gnu::always_inline]] inline void batch_any(const ContactModel& m, ContactBatch& b, int n, double dt)
+{
+    with_contact_model(m, [&](auto law) __attribute__((always_inline)) { batch_loop<decltype(law), kUpdate>(b, n, dt); });
+}
 
-CRATERSIM_BATCH_CLONES void wall_none(WallBatch& b, int n, double dt) { wall_loop<RollingModel::None, true>(b, n, dt); }
-CRATERSIM_BATCH_CLONES void wall_none_fixed(WallBatch& b, int n, double dt) { wall_loop<RollingModel::None, false>(b, n, dt); }
-CRATERSIM_BATCH_CLONES void wall_cdt(WallBatch& b, int n, double dt) { wall_loop<RollingModel::Cdt, true>(b, n, dt); }
-CRATERSIM_BATCH_CLONES void wall_cdt_fixed(WallBatch& b, int n, double dt) { wall_loop<RollingModel::Cdt, false>(b, n, dt); }
-CRATERSIM_BATCH_CLONES void wall_epsd2(WallBatch& b, int n, double dt) { wall_loop<RollingModel::Epsd2, true>(b, n, dt); }
-CRATERSIM_BATCH_CLONES void wall_epsd2_fixed(WallBatch& b, int n, double dt) { wall_loop<RollingModel::Epsd2, false>(b, n, dt); }
+template <bool kUpdate>
+[[gnu::always_inline]] inline void wall_any(const ContactModel& m, WallBatch& b, int n, double dt)
+{
+    with_contact_model(m, [&](auto law) __attribute__((always_inline)) { wall_loop<decltype(law), kUpdate>(b, n, dt); });
+}
+
+CRATERSIM_BATCH_CLONES void batch_step(ContactModel m, ContactBatch& b, int n, double dt) { batch_any<true>(m, b, n, dt); }
+CRATERSIM_BATCH_CLONES void batch_fixed(ContactModel m, ContactBatch& b, int n, double dt) { batch_any<false>(m, b, n, dt); }
+CRATERSIM_BATCH_CLONES void wall_step(ContactModel m, WallBatch& b, int n, double dt) { wall_any<true>(m, b, n, dt); }
+CRATERSIM_BATCH_CLONES void wall_fixed(ContactModel m, WallBatch& b, int n, double dt) { wall_any<false>(m, b, n, dt); }
 
 #undef CRATERSIM_BATCH_CLONES
 
 }  // namespace
 
-void evaluate_contact_batch(RollingModel rolling, bool update, ContactBatch& b, int n, double dt)
+void evaluate_contact_batch(const ContactModel& model, bool update, ContactBatch& b, int n, double dt)
 {
-    switch (rolling) {
-        case RollingModel::None: update ? batch_none(b, n, dt) : batch_none_fixed(b, n, dt); break;
-        case RollingModel::Cdt: update ? batch_cdt(b, n, dt) : batch_cdt_fixed(b, n, dt); break;
-        case RollingModel::Epsd2: update ? batch_epsd2(b, n, dt) : batch_epsd2_fixed(b, n, dt); break;
-    }
+    update ? batch_step(model, b, n, dt) : batch_fixed(model, b, n, dt);
 }
 
-void evaluate_wall_batch(RollingModel rolling, bool update, WallBatch& b, int n, double dt)
+void evaluate_wall_batch(const ContactModel& model, bool update, WallBatch& b, int n, double dt)
 {
-    switch (rolling) {
-        case RollingModel::None: update ? wall_none(b, n, dt) : wall_none_fixed(b, n, dt); break;
-        case RollingModel::Cdt: update ? wall_cdt(b, n, dt) : wall_cdt_fixed(b, n, dt); break;
-        case RollingModel::Epsd2: update ? wall_epsd2(b, n, dt) : wall_epsd2_fixed(b, n, dt); break;
-    }
+    update ? wall_step(model, b, n, dt) : wall_fixed(model, b, n, dt);
 }
 
 }  // namespace cratersim::sim::detail

@@ -1,15 +1,17 @@
 // SPDX-License-Identifier: MIT
 // The contact law over a batch of touching particle-particle contacts, stored as structure of
 // arrays so that the compiler evaluates several contacts at once (SIMD lanes). Each lane runs the
-// very same scalar code as detail::hertz_mindlin (contact_kernel.h): without FMA contraction
+// very same scalar code as detail::contact_law (contact_law.h): without FMA contraction
 // (this file's translation unit is compiled with -ffp-contract=off) every lane gives the bits the
 // scalar law gives, so results do not depend on the instruction set picked at run time, on the
 // batch a contact falls in, or on the lane it takes.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+#include <utility>
 
-#include "core/scene.h"
+#include "core/contact_models.h"
 #include "sim/contact_model.h"
 
 namespace cratersim::sim::detail {
@@ -35,11 +37,9 @@ struct ContactBatch {
     /// the pair, so the solver computes them once per list build (two divisions fewer per contact
     /// in the law, which is bound by its divisions and square roots).
     double reff[kCapacity], meff[kCapacity];
-    // The pair's coefficients (the PairParams fields the law reads).
-    double sn_factor[kCapacity], st_factor[kCapacity], kn_factor[kCapacity];
-    double damping_factor[kCapacity], tangential_damping_factor[kCapacity], friction[kCapacity],
-        rolling_friction[kCapacity];
-    double hist[6][kCapacity];  ///< history in, updated history out (3 or 6 rows used)
+    /// The pair's coefficients: row k holds PairParams field kLaneCoefficients[k].
+    double coef[kLaneCoefficientCount][kCapacity];
+    double hist[6][kCapacity];  ///< history in, updated history out (the law's kHistory rows used)
     double f[3][kCapacity];     ///< force on i
     double ti[3][kCapacity];    ///< torque on i
     double tj[3][kCapacity];    ///< torque on j
@@ -56,9 +56,7 @@ struct WallBatch {
     double deltan[kCapacity];          ///< overlap, > 0
     double v[3][kCapacity], w[3][kCapacity];
     double ri[kCapacity], mi[kCapacity];
-    double sn_factor[kCapacity], st_factor[kCapacity], kn_factor[kCapacity];
-    double damping_factor[kCapacity], tangential_damping_factor[kCapacity], friction[kCapacity],
-        rolling_friction[kCapacity];
+    double coef[kLaneCoefficientCount][kCapacity];  ///< as ContactBatch::coef
     double hist[6][kCapacity];  ///< history in, updated history out
     double f[3][kCapacity];     ///< force on the particle
     double ti[3][kCapacity];    ///< torque on the particle
@@ -66,15 +64,11 @@ struct WallBatch {
 
 /// Sets lane l's coefficients (the PairParams fields the law reads) in a ContactBatch or WallBatch.
 template <class Batch>
-inline void set_lane_params(Batch& b, int l, const PairParams& p)
+[[gnu::always_inline]] inline void set_lane_params(Batch& b, int l, const PairParams& p)
 {
-    b.sn_factor[l] = p.sn_factor;
-    b.st_factor[l] = p.st_factor;
-    b.kn_factor[l] = p.kn_factor;
-    b.damping_factor[l] = p.damping_factor;
-    b.tangential_damping_factor[l] = p.tangential_damping_factor;
-    b.friction[l] = p.friction;
-    b.rolling_friction[l] = p.rolling_friction;
+    [&]<std::size_t... K>(std::index_sequence<K...>) __attribute__((always_inline)) {
+        ((b.coef[K][l] = p.*kLaneCoefficients[K]), ...);
+    }(std::make_index_sequence<kLaneCoefficientCount>{});
 }
 
 /// Lane l's coefficients, as set by set_lane_params (the other fields zero).
@@ -82,25 +76,21 @@ template <class Batch>
 [[gnu::always_inline]] inline PairParams lane_params(const Batch& b, int l)
 {
     PairParams p;
-    p.sn_factor = b.sn_factor[l];
-    p.st_factor = b.st_factor[l];
-    p.kn_factor = b.kn_factor[l];
-    p.damping_factor = b.damping_factor[l];
-    p.tangential_damping_factor = b.tangential_damping_factor[l];
-    p.friction = b.friction[l];
-    p.rolling_friction = b.rolling_friction[l];
+    [&]<std::size_t... K>(std::index_sequence<K...>) __attribute__((always_inline)) {
+        ((p.*kLaneCoefficients[K] = b.coef[K][l]), ...);
+    }(std::make_index_sequence<kLaneCoefficientCount>{});
     return p;
 }
 
 /// Evaluates lanes [0, n) of `b` (n <= kCapacity), every lane with the bits of the scalar wall law
 /// (as evaluate_contact_batch).
-void evaluate_wall_batch(RollingModel rolling, bool update, WallBatch& b, int n, double dt);
+void evaluate_wall_batch(const ContactModel& model, bool update, WallBatch& b, int n, double dt);
 
-/// Evaluates lanes [0, n) of `b` (n <= kCapacity): the law of hertz_mindlin<rolling, false,
-/// update> for each lane, with en, r and deltan derived from d, r2 and the radii as the solver's
+/// Evaluates lanes [0, n) of `b` (n <= kCapacity): the law of contact_law<Law, false, update>
+/// (Law: the law of `model`) for each lane, with en, r and deltan derived from d, r2 and the radii as the solver's
 /// scalar path derives them. Dispatches once per call to an AVX-512, AVX2 or baseline
 /// build of the loop (GCC target_clones, chosen at load time from cpuid): the release binary stays
 /// portable and every build gives identical bits.
-void evaluate_contact_batch(RollingModel rolling, bool update, ContactBatch& b, int n, double dt);
+void evaluate_contact_batch(const ContactModel& model, bool update, ContactBatch& b, int n, double dt);
 
 }  // namespace cratersim::sim::detail

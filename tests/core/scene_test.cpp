@@ -215,13 +215,29 @@ TEST(SceneRejects, UnknownMaterialWithSuggestion)
 TEST(SceneRejects, UnknownEnumValue)
 {
     EXPECT_EQ(rejection("[contact]\nrolling_model = \"epsd\"\n"),
-              "scene.toml:2: contact.rolling_model = \"epsd\": unknown value: allowed \"epsd2\", \"cdt\", \"none\"");
+              "scene.toml:2: contact.rolling_model = \"epsd\": unknown value: allowed \"none\", \"cdt\", \"epsd2\"");
+    // The allowed values come from the slot tables (core/contact_models.h).
+    EXPECT_EQ(rejection("[contact]\nnormal_model = \"hook\"\n"),
+              "scene.toml:2: contact.normal_model = \"hook\": unknown value: allowed \"hertz\", \"hooke\"");
+}
+
+TEST(SceneRejects, HookeNeedsItsCharacteristicVelocityAndHertzDoesNotReadIt)
+{
+    EXPECT_EQ(rejection("[contact]\nnormal_model = \"hooke\"\n"),
+              "scene.toml:2: contact.characteristic_velocity_m_s: missing: normal_model = \"hooke\" needs it (the speed "
+              "its stiffness is set for, in (0, 1000] m/s; usually the impact speed)");
+    EXPECT_EQ(rejection("[contact]\ncharacteristic_velocity_m_s = 3.0\n"),
+              "scene.toml:2: contact.characteristic_velocity_m_s: only read by normal_model = \"hooke\": remove it, or "
+              "set contact.normal_model = \"hooke\"");
+    EXPECT_EQ(rejection("[contact]\nnormal_model = \"hooke\"\ncharacteristic_velocity_m_s = 0.0\n"),
+              "scene.toml:3: contact.characteristic_velocity_m_s = 0.0: out of range: allowed (0, 1000] m/s");
+    EXPECT_EQ(rejection("[contact]\nnormal_model = \"hooke\"\ncharacteristic_velocity_m_s = 3.0\n"), "");
 }
 
 TEST(SceneRejects, WeightsDoNotMatchDiameters)
 {
     EXPECT_EQ(rejection("[grains]\ndiameters_m = [0.002, 0.003]\n"),
-              "<datasets>/defaults/paper.toml:53: grains.number_weights: has 5 entries for 2 diameters: give one "
+              "<datasets>/defaults/paper.toml:54: grains.number_weights: has 5 entries for 2 diameters: give one "
               "weight per diameter");
 }
 
@@ -346,6 +362,7 @@ TEST(SceneRoundTrip, ResolveWriteReadGivesTheSameScene)
              std::string("[impact.spin]\naxis = \"impact_direction\"\nnu = 0.3\n[bed]\nsettling_friction = 0.1\n"
                          "[contact]\nrolling_model = \"cdt\"\n[run]\nseed = 123456789012\ndt_s = 1.7e-6\n"
                          "[output]\npath = \"a \\\"quoted\\\" name.h5\"\n"),
+             std::string("[contact]\nnormal_model = \"hooke\"\ncharacteristic_velocity_m_s = 3.13\n"),
          }) {
         const Scene a = load_scene_text(text, "a.toml");
         const std::string written = to_toml(a);

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // The vectorised batch law against the scalar law, bit for bit: every lane of
 // detail::evaluate_contact_batch (whichever instruction set the loader picked) must give the bits of
-// detail::hertz_mindlin, for every rolling model, sticking and sliding contacts, capped and uncapped
+// detail::contact_law, for every law of the slot tables (normal x rolling), sticking and sliding contacts, capped and uncapped
 // rolling springs, and a batch length that leaves a remainder after the vector lanes.
 #include <algorithm>
 #include <cmath>
@@ -12,7 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "sim/detail/contact_batch.h"
-#include "sim/detail/contact_kernel.h"
+#include "sim/detail/contact_law.h"
 #include "sim/detail/distance_pass.h"
 #include "sim_test_util.h"
 
@@ -23,36 +23,33 @@ using detail::ContactBatch;
 
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
-// The scalar law (the reference) for a model and update flag chosen at run time.
+// The scalar law (the reference) for a law and update flag chosen at run time.
 template <bool kWall>
-void scalar_law(RollingModel model, bool update, const PairParams& p, const detail::ContactInput& c, double* hist,
-                double dt, detail::ContactOutput& o)
+void scalar_law(const ContactModel& model, bool update, const PairParams& p, const detail::ContactInput& c,
+                double* hist, double dt, detail::ContactOutput& o)
 {
-    switch (model) {
-        case RollingModel::None:
-            update ? detail::hertz_mindlin<RollingModel::None, kWall, true>(p, c, hist, dt, o)
-                   : detail::hertz_mindlin<RollingModel::None, kWall, false>(p, c, hist, dt, o);
-            break;
-        case RollingModel::Cdt:
-            update ? detail::hertz_mindlin<RollingModel::Cdt, kWall, true>(p, c, hist, dt, o)
-                   : detail::hertz_mindlin<RollingModel::Cdt, kWall, false>(p, c, hist, dt, o);
-            break;
-        case RollingModel::Epsd2:
-            update ? detail::hertz_mindlin<RollingModel::Epsd2, kWall, true>(p, c, hist, dt, o)
-                   : detail::hertz_mindlin<RollingModel::Epsd2, kWall, false>(p, c, hist, dt, o);
-            break;
-    }
+    with_contact_model(model, [&](auto law) {
+        update ? detail::contact_law<decltype(law), kWall, true>(p, c, hist, dt, o)
+               : detail::contact_law<decltype(law), kWall, false>(p, c, hist, dt, o);
+    });
+}
+
+// The table of a law: the paper's sand and steel, Hooke at 1 m/s.
+ContactTable table_for(const ContactModel& m)
+{
+    return test::basic_config(0.6, 0.5, 0.3, m.rolling, 2e-6, m.normal, 1.0).contacts;
 }
 
 TEST(ContactBatch, EveryLaneGivesTheScalarLawBitForBit)
 {
-    const ContactTable table = test::basic_config(0.6, 0.5, 0.3, RollingModel::Epsd2, 2e-6).contacts;
-    const PairParams& p = table.params(0, 0);
     const double dt = 2e-6;
     std::mt19937_64 rng(12111);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
-    for (const RollingModel model : {RollingModel::None, RollingModel::Cdt, RollingModel::Epsd2})
+    for (const ContactModel& model : test::all_contact_models())
         for (const bool update : {true, false}) {
+            SCOPED_TRACE(describe(model));
+            const ContactTable table = table_for(model);
+            const PairParams& p = table.params(0, 0);
             const int width = history_width(model);
             const int n = ContactBatch::kCapacity - 5;  // vector lanes and a remainder
             ContactBatch b;
@@ -119,17 +116,18 @@ TEST(ContactBatch, EveryLaneGivesTheScalarLawBitForBit)
         }
 }
 
-// The wall batch against the scalar wall law, bit for bit, for every rolling model, sticking and
+// The wall batch against the scalar wall law, bit for bit, for every law, sticking and
 // sliding contacts, capped and uncapped rolling springs.
 TEST(ContactBatch, EveryWallLaneGivesTheScalarWallLawBitForBit)
 {
-    const ContactTable table = test::basic_config(0.6, 0.5, 0.3, RollingModel::Epsd2, 2e-6).contacts;
-    const PairParams& p = table.params(0, 1);
     const double dt = 2e-6;
     std::mt19937_64 rng(777);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
-    for (const RollingModel model : {RollingModel::None, RollingModel::Cdt, RollingModel::Epsd2})
+    for (const ContactModel& model : test::all_contact_models())
         for (const bool update : {true, false}) {
+            SCOPED_TRACE(describe(model));
+            const ContactTable table = table_for(model);
+            const PairParams& p = table.params(0, 1);
             const int width = history_width(model);
             const int n = detail::WallBatch::kCapacity - 3;
             detail::WallBatch b;

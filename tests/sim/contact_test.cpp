@@ -30,12 +30,13 @@ struct Collision {
     double max_overlap_m = 0.0;
 };
 
-Collision head_on(double e, double v)
+/// `normal`, `v_char`: the normal law (Hooke's characteristic velocity).
+Collision head_on(double e, double v, NormalModel normal = NormalModel::Hertz, double v_char = 0.0)
 {
     const double r = 1.25e-3, dt = 2.5e-7;
     Particles p;
     p.append({grain({-r - 1e-5, 0, 0}, {0.5 * v, 0, 0}), grain({r + 1e-5, 0, 0}, {-0.5 * v, 0, 0})});
-    Solver s(basic_config(e, 0.5, 0.0, RollingModel::None, dt), p);
+    Solver s(basic_config(e, 0.5, 0.0, RollingModel::None, dt, normal, v_char), p);
     int in_contact = 0;
     double max_overlap = 0.0;
     for (int k = 0; k < 100000; ++k) {
@@ -89,11 +90,67 @@ TEST(Contact, ElasticHeadOnMaxOverlapIsHertzian)
     }
 }
 
+// The Hooke law (LIGGGHTS model hooke): a damped linear oscillator, so the restitution is the input
+// exactly and the contact lasts half a damped period, pi / sqrt(kn / m* - (gamma_n / 2 m*)^2), with
+// kn = 16/15 sqrt(R*) E* (15 m* V^2 / (16 sqrt(R*) E*))^(1/5) and gamma_n = sqrt(4 m* kn / (1 + (pi / ln e)^2)).
+// Its stiffness is set so that at the characteristic velocity V the largest overlap is Hertz's.
+double hooke_kn(double meff, double reff, double youngs_eff, double v_char)
+{
+    return 16.0 / 15.0 * std::sqrt(reff) * youngs_eff *
+           std::pow(15.0 * meff * v_char * v_char / (16.0 * std::sqrt(reff) * youngs_eff), 0.2);
+}
+
+TEST(Contact, HookeHeadOnRestitutionMatchesInput)
+{
+    for (double e : {0.3, 0.6, 0.9}) {
+        const Collision c = head_on(e, 1.0, NormalModel::Hooke, 1.0);
+        std::printf("Hooke head-on e = %.2f: measured %.5f (%.3f %%)\n", e, c.restitution, 100 * (c.restitution / e - 1));
+        EXPECT_NEAR(c.restitution, e, kRestitutionTol * e) << "e = " << e;
+    }
+}
+
+TEST(Contact, HookeHeadOnDurationIsHalfTheDampedPeriod)
+{
+    const double r = 1.25e-3;
+    const double meff = 0.5 * test::kSand.density_kg_m3 * 4.0 / 3.0 * M_PI * r * r * r;
+    const double kn = hooke_kn(meff, 0.5 * r, effective_youngs_modulus(test::kSand, test::kSand), 1.0);
+    for (double e : {0.5, 0.9, 1.0}) {
+        const double log_e = std::log(e);
+        const double gamma = std::sqrt(4.0 * meff * kn * log_e * log_e / (log_e * log_e + M_PI * M_PI));
+        const double expected = M_PI / std::sqrt(kn / meff - gamma * gamma / (4.0 * meff * meff));
+        // The duration does not depend on the impact speed (a linear spring).
+        for (double v : {0.5, 2.0}) {
+            const Collision c = head_on(e, v, NormalModel::Hooke, 1.0);
+            std::printf("Hooke head-on e = %.2f at %.1f m/s: duration %.4e s, expected %.4e s (%.3f %%)\n", e, v,
+                        c.duration_s, expected, 100 * (c.duration_s / expected - 1));
+            EXPECT_NEAR(c.duration_s, expected, kDurationTol * expected) << "e = " << e << ", v = " << v;
+        }
+    }
+}
+
+TEST(Contact, HookeMaxOverlapAtItsCharacteristicVelocityIsHertzian)
+{
+    const double r = 1.25e-3;
+    const double m = test::kSand.density_kg_m3 * 4.0 / 3.0 * M_PI * r * r * r;
+    // (At 2V = 40 m/s the overlap would pass the solver's blow-up limit, 0.3 of the radius.)
+    for (double v : {1.0, 5.0}) {
+        const double hertz = hertz_max_overlap(0.5 * m, 0.5 * r, effective_youngs_modulus(test::kSand, test::kSand), v);
+        const Collision c = head_on(1.0, v, NormalModel::Hooke, v);
+        std::printf("Hooke head-on at V = %.0f m/s: max overlap %.4e m, Hertz %.4e m (%.3f %%)\n", v, c.max_overlap_m,
+                    hertz, 100 * (c.max_overlap_m / hertz - 1));
+        EXPECT_NEAR(c.max_overlap_m, hertz, 0.01 * hertz) << v << " m/s";
+        // Twice as fast as V: the linear spring overlaps twice as far (Hertz: 2^(4/5)).
+        const Collision fast = head_on(1.0, 2.0 * v, NormalModel::Hooke, v);
+        EXPECT_NEAR(fast.max_overlap_m, 2.0 * hertz, 0.02 * hertz) << v << " m/s";
+    }
+}
+
 TEST(Contact, DropOnBottomWallRestitutionUsesWallMaterial)
 {
     const double r = 1.25e-3, dt = 2.5e-7;
+    for (const NormalModel normal : {NormalModel::Hertz, NormalModel::Hooke})
     for (double e : {0.3, 0.6, 0.9}) {
-        SolverConfig c = basic_config(e, 0.5, 0.0, RollingModel::None, dt);
+        SolverConfig c = basic_config(e, 0.5, 0.0, RollingModel::None, dt, normal, 1.0);
         c.gravity_m_s2 = Vector3d(0, kG, 0);
         c.walls.push_back(Wall::plane(Vector3d::Zero(), -Vector3d::UnitY(), 1));
         Particles p;
@@ -114,8 +171,8 @@ TEST(Contact, DropOnBottomWallRestitutionUsesWallMaterial)
                 break;
             }
         }
-        std::printf("wall drop e = %.2f: measured %.5f\n", e, v_out / v_in);
-        EXPECT_NEAR(v_out / v_in, e, kRestitutionTol * e);
+        std::printf("wall drop (%s) e = %.2f: measured %.5f\n", to_string(normal).c_str(), e, v_out / v_in);
+        EXPECT_NEAR(v_out / v_in, e, kRestitutionTol * e) << to_string(normal);
     }
 }
 

@@ -14,7 +14,7 @@
 #include <gtest/gtest.h>
 
 #include "sim/bed.h"
-#include "sim/detail/contact_kernel.h"
+#include "sim/detail/contact_law.h"
 #include "sim/solver.h"
 #include "sim_test_util.h"
 
@@ -436,7 +436,9 @@ TEST(Sleep, ListedSleeperForceIsTheSumOfItsContacts)
                 double hh[6];
                 std::copy(h, h + 6, hh);
                 detail::ContactOutput o;
-                detail::hertz_mindlin<RollingModel::Epsd2, false, false>(t.params(0, 0), c, hh, kDt, o);
+                using Law = ContactLaw<NormalModel::Hertz, DampingModel::Restitution, TangentialModel::History,
+                                       RollingModel::Epsd2>;
+                detail::contact_law<Law, false, false>(t.params(0, 0), c, hh, kDt, o);
                 for (int q = 0; q < 3; ++q) f[q] += sign * o.f[q];
             };
             for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k)

@@ -1,13 +1,15 @@
 // SPDX-License-Identifier: MIT
-// The Hertz-Mindlin contact law of LIGGGHTS 3.8 for one contact (docs/contact-model.md, sections
-// 2-9): normal Hertz spring-dashpot, tangential history spring with Coulomb cap, rolling
-// resistance CDT or EPSD2. Inlined into the solver's loops; the rolling model is a template
-// parameter, chosen once per step, so there is no per-contact dispatch.
+// The contact law for one contact, composed of one entry per sub-model slot (core/contact_models.h;
+// docs/contact-model.md, sections 2-10): the normal spring (Hertz or Hooke), the dashpots from the
+// restitution coefficient, the tangential history spring with its Coulomb cap, and the rolling
+// resistance (none, CDT or EPSD2). Inlined into the solver's loops; the law is a template
+// parameter (ContactLaw<...>, chosen once per step by with_contact_model), so there is no
+// per-contact dispatch.
 #pragma once
 
 #include <cmath>
 
-#include "core/scene.h"
+#include "core/contact_models.h"
 #include "sim/contact_model.h"
 
 namespace cratersim::sim::detail {
@@ -34,13 +36,39 @@ struct ContactOutput {
 
 inline double dot3(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
-/// Evaluates the contact law and updates `hist` (3 shear values, then 3 rolling-torque values for
-/// EPSD2) when `kUpdate`. `kWall`: j is a wall (R* = R_i, rolling velocity from wr). Always inlined
-/// into the solver's loops, so that the input and output stay in registers.
-template <RollingModel kRolling, bool kWall, bool kUpdate>
-[[gnu::always_inline]] inline void hertz_mindlin(const PairParams& p, const ContactInput& c, double* hist,
-                                                 double dt, ContactOutput& out)
+/// The normal slot's stiffnesses at overlap deltan: kn (normal spring, F = kn deltan), kt
+/// (tangential spring) and kd (the stiffness the dashpots are set from: gamma = factor sqrt(kd m*)).
+struct Stiffness {
+    double kn, kt, kd;
+};
+
+template <NormalModel kNormal>
+[[gnu::always_inline]] inline Stiffness normal_stiffness(const PairParams& p, double reff, double meff, double deltan)
 {
+    if constexpr (kNormal == NormalModel::Hertz) {
+        // S_n = 2 E* sqrt(R* deltan), S_t = 8 G* sqrt(R* deltan), kn = 4/3 E* sqrt(R* deltan) (section 5).
+        const double sqrtval = std::sqrt(reff * deltan);
+        const double sn = p.sn_factor * sqrtval;
+        const double st = p.st_factor * sqrtval;
+        const double kn = p.kn_factor * sqrtval;
+        return {kn, st, sn};
+    } else {  // Hooke: kn from the characteristic velocity, independent of the overlap; kt = kn.
+        const double kn = p.hooke_stiffness * std::pow(reff * reff * meff, 0.2);
+        return {kn, kn, kn};
+    }
+}
+
+/// Evaluates the contact law `Law` (a ContactLaw<...>) and updates `hist` (Law::kHistory values:
+/// 3 shear values, then 3 rolling-torque values for EPSD2) when `kUpdate`. `kWall`: j is a wall
+/// (R* = R_i, rolling velocity from wr). Always inlined into the solver's loops, so that the input
+/// and output stay in registers.
+template <class Law, bool kWall, bool kUpdate>
+[[gnu::always_inline]] inline void contact_law(const PairParams& p, const ContactInput& c, double* hist, double dt,
+                                               ContactOutput& out)
+{
+    static_assert(Law::kDamping == DampingModel::Restitution && Law::kTangential == TangentialModel::History,
+                  "a new damping or tangential entry needs its law here");
+    constexpr RollingModel kRolling = Law::kRolling;
     constexpr bool update_history = kUpdate;
     const double* en = c.en;
     const double vn = dot3(c.vr, en);
@@ -61,22 +89,21 @@ template <RollingModel kRolling, bool kWall, bool kUpdate>
     const double vtr[3] = {vt[0] - (w[1] * en[2] - w[2] * en[1]), vt[1] - (w[2] * en[0] - w[0] * en[2]),
                            vt[2] - (w[0] * en[1] - w[1] * en[0])};
 
-    // Normal: Hertz spring-dashpot (docs/contact-model.md, section 5 'Normal force').
+    // Normal slot: the spring (section 5 'Normal force').
     const double reff = kWall ? c.ri : c.reff;
-    const double sqrtval = std::sqrt(reff * c.deltan);
-    const double sn = p.sn_factor * sqrtval;  // 2 E* sqrt(R* deltan)
-    const double st = p.st_factor * sqrtval;  // 8 G* sqrt(R* deltan)
-    const double kn = p.kn_factor * sqrtval;  // 4/3 E* sqrt(R* deltan)
-    const double kt = st;
-    // gamma = damping_factor sqrt(S m*) for both dashpots; S_t / S_n is a constant of the pair, so
-    // gamma_t comes from the same square root (the law is bound by its divisions and roots).
-    const double root_sn_m = std::sqrt(sn * c.meff);
-    const double gamman = p.damping_factor * root_sn_m;
-    const double gammat = p.tangential_damping_factor * root_sn_m;
+    const Stiffness k = normal_stiffness<Law::kNormal>(p, reff, c.meff, c.deltan);
+    const double kn = k.kn;
+    const double kt = k.kt;
+    // Damping slot (restitution): gamma = factor sqrt(k_d m*) for both dashpots; the tangential
+    // factor is a constant of the pair, so gamma_t comes from the same square root (the law is bound
+    // by its divisions and roots).
+    const double root_kd_m = std::sqrt(k.kd * c.meff);
+    const double gamman = p.damping_factor * root_kd_m;
+    const double gammat = p.tangential_damping_factor * root_kd_m;
     const double fn = kn * c.deltan - gamman * vn;
 
-    // Tangential: history spring, projected on the contact plane, Coulomb cap (section 6). The history
-    // is read into registers and written back at the end.
+    // Tangential slot (history): spring, projected on the contact plane, Coulomb cap (section 6).
+    // The history is read into registers and written back at the end.
     double shear[3] = {hist[0], hist[1], hist[2]};
     if constexpr (update_history) {
         shear[0] += vtr[0] * dt;
@@ -122,7 +149,7 @@ template <RollingModel kRolling, bool kWall, bool kUpdate>
         out.tj[d] = -crj * tor[d];
     }
 
-    // Rolling resistance (section 8): torque_i -= M_r, torque_j += M_r.
+    // Rolling slot (section 8): torque_i -= M_r, torque_j += M_r.
     if constexpr (kRolling != RollingModel::None) {
         double wrel[3];
         if constexpr (kWall) {
@@ -147,6 +174,7 @@ template <RollingModel kRolling, bool kWall, bool kUpdate>
             const double mn = dot3(m, en);
             for (int d = 0; d < 3; ++d) mr[d] = wmag > 0.0 ? m[d] - mn * en[d] : 0.0;
         } else {  // Epsd2: incremental spring kr = kt R*^2, capped at mu_r R* |Fn|, no dashpot.
+            static_assert(kRolling == RollingModel::Epsd2, "a new rolling entry needs its law here");
             const double wn = dot3(wrel, en);
             const double kr_dt = kt * reff * reff * dt;
             const double mr_old[3] = {hist[3], hist[4], hist[5]};
@@ -165,18 +193,26 @@ template <RollingModel kRolling, bool kWall, bool kUpdate>
     }
 }
 
-/// Elastic energy stored in one contact, in J: Hertz 2/5 kn deltan^2 plus the tangential spring
-/// 1/2 kt |shear|^2, plus the EPSD2 rolling spring 1/2 |M_r|^2 / kr when `epsd2`.
+/// Elastic energy stored in one contact of law `m`, in J: the normal spring (Hertz 2/5 kn deltan^2,
+/// Hooke 1/2 kn deltan^2) plus the tangential spring 1/2 kt |shear|^2, plus the EPSD2 rolling
+/// spring 1/2 |M_r|^2 / kr. `meff`: m* (wall: m_i).
 template <bool kWall>
-inline double contact_elastic_energy(const PairParams& p, double ri, double rj, double deltan, const double* hist,
-                                     bool epsd2)
+inline double contact_elastic_energy(const ContactModel& m, const PairParams& p, double ri, double rj, double meff,
+                                     double deltan, const double* hist)
 {
     const double reff = kWall ? ri : ri * rj / (ri + rj);
-    const double sqrtval = std::sqrt(reff * deltan);
-    const double kn = 4.0 / 3.0 * p.youngs_eff_pa * sqrtval;
-    const double kt = 8.0 * p.shear_eff_pa * sqrtval;
-    double e = 0.4 * kn * deltan * deltan + 0.5 * kt * dot3(hist, hist);
-    if (epsd2 && kt > 0.0) e += 0.5 * dot3(hist + 3, hist + 3) / (kt * reff * reff);
+    double kn = 0.0, kt = 0.0, e = 0.0;
+    if (m.normal == NormalModel::Hertz) {
+        const double sqrtval = std::sqrt(reff * deltan);
+        kn = 4.0 / 3.0 * p.youngs_eff_pa * sqrtval;
+        kt = 8.0 * p.shear_eff_pa * sqrtval;
+        e = 0.4 * kn * deltan * deltan;
+    } else {
+        kn = kt = p.hooke_stiffness * std::pow(reff * reff * meff, 0.2);
+        e = 0.5 * kn * deltan * deltan;
+    }
+    e += 0.5 * kt * dot3(hist, hist);
+    if (m.rolling == RollingModel::Epsd2 && kt > 0.0) e += 0.5 * dot3(hist + 3, hist + 3) / (kt * reff * reff);
     return e;
 }
 
