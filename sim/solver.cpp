@@ -16,8 +16,11 @@
 #include "core/material.h"
 #include "sim/detail/contact_batch.h"
 #include "sim/detail/contact_law.h"
+#include "sim/detail/force_schedule.h"
 
 namespace cratersim::sim {
+
+using detail::PairLive;
 
 namespace {
 
@@ -45,7 +48,8 @@ double block_sum(const std::vector<double>& v, std::size_t n)
 
 }  // namespace
 
-Solver::Solver(SolverConfig config, Particles particles) : config_(std::move(config)), particles_(std::move(particles))
+Solver::Solver(SolverConfig config, Particles particles)
+    : config_(std::move(config)), particles_(std::move(particles)), sched_(std::make_unique<detail::ForceSchedule>())
 {
     const ContactTable& t = config_.contacts;
     // The configuration is made by code from a validated scene: what is wrong here is a bug.
@@ -74,7 +78,7 @@ Solver::Solver(SolverConfig config, Particles particles) : config_(std::move(con
         wake_decay_ = std::exp(-config_.dt_s / wake_memory_s_);
     }
     threads_ = config_.threads > 0 ? config_.threads : omp_get_max_threads();
-    distance_pass_ = config_.scalar_distance_pass ? &detail::distance_pass_scalar : detail::distance_pass();
+    sched_->distance_pass = config_.scalar_distance_pass ? &detail::distance_pass_scalar : detail::distance_pass();
     const std::size_t n = particles_.size();
     // Types present, and a check that every pair that can meet has coefficients.
     std::vector<char> present(t.type_count(), 0);
@@ -134,6 +138,9 @@ Solver::Solver(SolverConfig config, Particles particles) : config_(std::move(con
     if (n > 0 && !std::isfinite(min_rayleigh_s_)) min_rayleigh_s_ = 0.0;
     setup();
 }
+
+Solver::Solver(Solver&&) noexcept = default;
+Solver::~Solver() = default;
 
 Particles& Solver::modify_particles()
 {
@@ -260,13 +267,13 @@ void Solver::partition_rows()
     // thread and handed out dynamically: a thread descheduled by other load holds up one range, not
     // a whole share. More ranges mean more cross pairs (about 10 % of the pairs at 16 ranges on the
     // 100k-grain bed). The results do not depend on the number of ranges.
-    const std::size_t ranges = parallel() ? kRangesPerThread * static_cast<std::size_t>(threads_) : 1;
+    const std::size_t ranges = parallel() ? detail::kRangesPerThread * static_cast<std::size_t>(threads_) : 1;
     const auto cost = [&](std::size_t i) { return static_cast<double>(L.pair_offsets[i]) + 0.5 * static_cast<double>(i); };
-    row_begin_.assign(ranges + 1, ns);
-    row_begin_[0] = 0;
+    sched_->row_begin.assign(ranges + 1, ns);
+    sched_->row_begin[0] = 0;
     for (std::size_t r = 1; r < ranges; ++r) {
         const double target = cost(ns) * static_cast<double>(r) / static_cast<double>(ranges);
-        std::size_t lo = row_begin_[r - 1], hi = ns;  // first row with cost >= target
+        std::size_t lo = sched_->row_begin[r - 1], hi = ns;  // first row with cost >= target
         while (lo < hi) {
             const std::size_t mid = lo + (hi - lo) / 2;
             if (cost(mid) < target)
@@ -274,38 +281,38 @@ void Solver::partition_rows()
             else
                 hi = mid;
         }
-        row_begin_[r] = lo;
+        sched_->row_begin[r] = lo;
     }
     // Cross pairs: second body in a later range. Listed in pair order; each range's incoming ones
     // in pair order too (so that every particle sums its contacts in pair order, whatever the split).
     // Pairs into sleepers outside the active block (from the halo's rows) are cross pairs too, that
     // no range takes in: a sleeper there is not summed.
-    cross_.clear();
-    cross_in_offsets_.assign(ranges + 1, 0);
+    sched_->cross.clear();
+    sched_->cross_in_offsets.assign(ranges + 1, 0);
     if (ranges > 1 || ns < L.small_count()) {
         for (std::size_t r = 0; r < ranges; ++r)
-            for (std::size_t i = row_begin_[r]; i < row_begin_[r + 1]; ++i)
+            for (std::size_t i = sched_->row_begin[r]; i < sched_->row_begin[r + 1]; ++i)
                 for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k)
-                    if (L.pair_j[k] >= row_begin_[r + 1]) {
-                        cross_.push_back({static_cast<std::uint32_t>(i), k});
+                    if (L.pair_j[k] >= sched_->row_begin[r + 1]) {
+                        sched_->cross.push_back({static_cast<std::uint32_t>(i), k});
                         if (L.pair_j[k] >= ns) continue;
-                        const auto to = std::upper_bound(row_begin_.begin(), row_begin_.end(), L.pair_j[k]) - row_begin_.begin() - 1;
-                        ++cross_in_offsets_[static_cast<std::size_t>(to) + 1];
+                        const auto to = std::upper_bound(sched_->row_begin.begin(), sched_->row_begin.end(), L.pair_j[k]) - sched_->row_begin.begin() - 1;
+                        ++sched_->cross_in_offsets[static_cast<std::size_t>(to) + 1];
                     }
-        for (std::size_t r = 0; r < ranges; ++r) cross_in_offsets_[r + 1] += cross_in_offsets_[r];
-        cross_in_.resize(cross_in_offsets_[ranges]);
-        std::vector<std::uint32_t>& next = cross_fill_;
-        next.assign(cross_in_offsets_.begin(), cross_in_offsets_.end() - 1);
-        for (std::size_t c = 0; c < cross_.size(); ++c) {
-            const ParticleIndex j = L.pair_j[cross_[c].k];
+        for (std::size_t r = 0; r < ranges; ++r) sched_->cross_in_offsets[r + 1] += sched_->cross_in_offsets[r];
+        sched_->cross_in.resize(sched_->cross_in_offsets[ranges]);
+        std::vector<std::uint32_t>& next = sched_->cross_fill;
+        next.assign(sched_->cross_in_offsets.begin(), sched_->cross_in_offsets.end() - 1);
+        for (std::size_t c = 0; c < sched_->cross.size(); ++c) {
+            const ParticleIndex j = L.pair_j[sched_->cross[c].k];
             if (j >= ns) continue;
-            const auto to = std::upper_bound(row_begin_.begin(), row_begin_.end(), j) - row_begin_.begin() - 1;
-            cross_in_[next[static_cast<std::size_t>(to)]++] = static_cast<std::uint32_t>(c);
+            const auto to = std::upper_bound(sched_->row_begin.begin(), sched_->row_begin.end(), j) - sched_->row_begin.begin() - 1;
+            sched_->cross_in[next[static_cast<std::size_t>(to)]++] = static_cast<std::uint32_t>(c);
         }
     } else {
-        cross_in_.clear();
+        sched_->cross_in.clear();
     }
-    cross_out_.resize(kSlot * cross_.size());
+    sched_->cross_out.resize(detail::kSlot * sched_->cross.size());
     // Every small particle of the same type (with sleeping: the whole store's small particles, once;
     // types never change).
     if (!sleeping() || !uniform_type_known_) {
@@ -317,23 +324,23 @@ void Solver::partition_rows()
     // Pairs whose history may be non-zero (0 guarantees it is zero, so the force pass skips the
     // reset of a pair that stays apart). Derived from the history itself: nothing to save.
     const auto width = static_cast<std::size_t>(L.history_width());
-    pair_live_.resize(L.pair_j.size());
-    pair_row_.resize(L.pair_j.size());
-    pair_reff_.resize(L.pair_j.size());
-    pair_meff_.resize(L.pair_j.size());
+    sched_->pair_live.resize(L.pair_j.size());
+    sched_->pair_row.resize(L.pair_j.size());
+    sched_->pair_reff.resize(L.pair_j.size());
+    sched_->pair_meff.resize(L.pair_j.size());
     const double* rad = particles_.radius_m.data();
     const double* mass = particles_.mass_kg.data();
     for (std::size_t i = 0; i < ns; ++i)
         for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k) {
             const std::size_t j = L.pair_j[k];
-            pair_row_[k] = static_cast<std::uint32_t>(i);
+            sched_->pair_row[k] = static_cast<std::uint32_t>(i);
             // The expressions of the scalar path (solver's contact setup), so the same bits.
-            pair_reff_[k] = rad[i] * rad[j] / (rad[i] + rad[j]);
-            pair_meff_[k] = mass[i] * mass[j] / (mass[i] + mass[j]);
+            sched_->pair_reff[k] = rad[i] * rad[j] / (rad[i] + rad[j]);
+            sched_->pair_meff[k] = mass[i] * mass[j] / (mass[i] + mass[j]);
         }
     for (std::size_t k = 0; k < L.pair_j.size(); ++k) {
         const double* h = L.pair_history.data() + width * k;
-        pair_live_[k] = std::any_of(h, h + width, [](double v) { return v != 0.0; }) ? PairLive::Maybe : PairLive::Zero;
+        sched_->pair_live[k] = std::any_of(h, h + width, [](double v) { return v != 0.0; }) ? PairLive::Maybe : PairLive::Zero;
     }
     halo_.clear();
     if (sleeping()) {
@@ -343,7 +350,7 @@ void Solver::partition_rows()
             if (!asleep[i]) continue;
             halo_.push_back(static_cast<std::uint32_t>(i));
             for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k)
-                if (asleep[L.pair_j[k]]) pair_live_[k] = PairLive::Frozen;
+                if (asleep[L.pair_j[k]]) sched_->pair_live[k] = PairLive::Frozen;
         }
         frozen_ft_.assign(6 * ns, 0.0);
         for (const std::uint32_t i : halo_) frozen_sum(i);
@@ -471,47 +478,85 @@ bool Solver::large_left_halo() const
     return false;
 }
 
-void Solver::compute_forces(bool step)
-{
-    large_out_.resize(kSlot * lists_.large_j.size());
-    with_contact_model(config_.contacts.model(), [&](auto law) {
-        step ? compute_forces_t<decltype(law), true>() : compute_forces_t<decltype(law), false>();
-    });
-}
+namespace {
 
-// Order of the sums, the same for any split into ranges (so for any thread count): a particle's
-// force and torque start at zero, then take the large particles' contacts (list order), then its
-// pairs as the second body (pair order: cross pairs from earlier ranges come first), then its own
-// row (pair order), then its walls. Large particles: their list entries in order, then walls.
+// The force pass of one step for the law `Law`, as named passes over one context (the arrays and
+// the schedule it reads and writes). Order of the sums, the same for any split into ranges (so for
+// any thread count): a particle's force and torque start at zero, then take the large particles'
+// contacts (list order), then its pairs as the second body (pair order: cross pairs from earlier
+// ranges come first), then its own row (pair order), then its walls. Large particles: their list
+// entries in order, then walls. `kStep`: also updates the contact history and gives the second
+// half kick.
 template <class Law, bool kStep>
-void Solver::compute_forces_t()
-{
-    constexpr int kWidth = Law::kHistory;
-    const ContactModel model = Law::kModel;
-    Particles& p = particles_;
-    NeighborLists& L = lists_;
-    const PairParams* params = config_.contacts.params_data();
-    const std::size_t n_types = config_.contacts.type_count();
-    const double dt = config_.dt_s;
-    const HalfKick kick(p, dt, config_.gravity_m_s2);
-    const double* x = p.position_m.data();
-    double* v = p.velocity_m_s.data();
-    double* w = p.angular_velocity_rad_s.data();
-    double* f = p.force_n.data();
-    double* t = p.torque_n_m.data();
-    const double* rad = p.radius_m.data();
-    const double* mass = p.mass_kg.data();
-    const TypeId* type = p.type.data();
-    const std::uint8_t* asleep = p.asleep.data();
-    const double* frozen_ft = frozen_ft_.data();
-    const std::size_t ns = L.small_count();
+struct ForcePass {
+    static constexpr int kWidth = Law::kHistory;
+    static constexpr ContactModel kModel = Law::kModel;
+    using ForceSchedule = detail::ForceSchedule;
 
-    // The first body of a pair, read once per row.
+    const SolverConfig& config;
+    NeighborLists& L;
+    ForceSchedule& s;
+    const HalfKick kick;
+    const PairParams* params;
+    std::size_t n_types;
+    double dt;
+    std::size_t n_particles;
+    const double* x;
+    double* v;
+    double* w;
+    double* f;
+    double* t;
+    const double* rad;
+    const double* mass;
+    const TypeId* type;
+    const std::uint8_t* asleep;
+    const double* frozen_ft;  ///< per listed sleeper: force and torque of its frozen contacts
+    std::size_t ns;           ///< small particles
+    bool uniform_small_type;  ///< every small particle has the same type
+    double* history;          ///< the pair list's history
+    const double* pair_reff;
+    const double* pair_meff;
+
+    ForcePass(const SolverConfig& c, Particles& p, NeighborLists& lists, ForceSchedule& sched, const double* frozen,
+              bool uniform)
+        : config(c),
+          L(lists),
+          s(sched),
+          kick(p, c.dt_s, c.gravity_m_s2),
+          params(c.contacts.params_data()),
+          n_types(c.contacts.type_count()),
+          dt(c.dt_s),
+          n_particles(p.size()),
+          x(p.position_m.data()),
+          v(p.velocity_m_s.data()),
+          w(p.angular_velocity_rad_s.data()),
+          f(p.force_n.data()),
+          t(p.torque_n_m.data()),
+          rad(p.radius_m.data()),
+          mass(p.mass_kg.data()),
+          type(p.type.data()),
+          asleep(p.asleep.data()),
+          frozen_ft(frozen),
+          ns(lists.small_count()),
+          uniform_small_type(uniform),
+          history(lists.pair_history.data()),
+          pair_reff(sched.pair_reff.data()),
+          pair_meff(sched.pair_meff.data())
+    {
+    }
+
+    /// Every pass, on the threads of the calling parallel region's team (or alone).
+    void run(bool parallel, int threads);
+
+    // ---- Scalar pairs (the large particles' lists) ----
+
+    /// The first body of a pair, read once per row.
     struct Body {
         double x[3], v[3], w[3], r, m;
         const PairParams* params;  // its row of the pair table
     };
-    auto body = [&](std::size_t i) {
+    Body body(std::size_t i) const
+    {
         Body b;
         for (int d = 0; d < 3; ++d) {
             b.x[d] = x[3 * i + d];
@@ -522,10 +567,11 @@ void Solver::compute_forces_t()
         b.m = mass[i];
         b.params = params + type[i] * n_types;
         return b;
-    };
-    // The contact law for a touching pair, from its centre offset d = x_i - x_j and r2 = |d|^2.
-    auto contact = [&](const Body& bi, std::size_t j, const double* dv, double r2, double* hist,
-                       detail::ContactOutput& o) __attribute__((always_inline)) {
+    }
+    /// The contact law for a touching pair, from its centre offset d = x_i - x_j and r2 = |d|^2.
+    [[gnu::always_inline]] void contact(const Body& bi, std::size_t j, const double* dv, double r2, double* hist,
+                                        detail::ContactOutput& o) const
+    {
         const double rj = rad[j];
         const double rsum = bi.r + rj;
         const double r = std::sqrt(r2);
@@ -547,9 +593,10 @@ void Solver::compute_forces_t()
         const double mj = mass[j];
         c.meff = bi.m * mj / (bi.m + mj);
         detail::contact_law<Law, false, kStep>(bi.params[type[j]], c, hist, dt, o);
-    };
-    // One pair: false (and its history cleared) when not touching, as LIGGGHTS resets it.
-    auto pair = [&](const Body& bi, std::size_t j, double* hist, detail::ContactOutput& o) __attribute__((always_inline)) {
+    }
+    /// One pair: false (and its history cleared) when not touching, as LIGGGHTS resets it.
+    [[gnu::always_inline]] bool pair(const Body& bi, std::size_t j, double* hist, detail::ContactOutput& o) const
+    {
         const double dv[3] = {bi.x[0] - x[3 * j], bi.x[1] - x[3 * j + 1], bi.x[2] - x[3 * j + 2]};
         const double r2 = dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2];
         const double rsum = bi.r + rad[j];
@@ -559,9 +606,10 @@ void Solver::compute_forces_t()
         }
         contact(bi, j, dv, r2, hist, o);
         return true;
-    };
-    // A pair into a slot: force on i, torque on i, torque on j, touching flag.
-    auto pair_to_slot = [&](std::size_t i, std::size_t j, double* hist, double* out) {
+    }
+    /// A pair into a slot: force on i, torque on i, torque on j, touching flag.
+    void pair_to_slot(std::size_t i, std::size_t j, double* hist, double* out) const
+    {
         detail::ContactOutput o;
         const bool touching = pair(body(i), j, hist, o);
         for (int k = 0; k < 3; ++k) {
@@ -570,15 +618,18 @@ void Solver::compute_forces_t()
             out[6 + k] = touching ? o.tj[k] : 0.0;
         }
         out[9] = touching ? 1.0 : 0.0;
-    };
+    }
+
+    // ---- Walls ----
     // Wall contacts go through a wall batch (the vectorised wall law, the scalar law's bits).
-    // append_walls: particle i's touching wall contacts appended at lane nw, in wall-list order (the
-    // history of those apart reset, as LIGGGHTS does); at most one per wall, and there are at most
-    // WallBatch::kCapacity walls (the constructor checks). evaluate_walls: lanes [0, nw) evaluated
-    // and their history written back.
-    auto append_walls = [&](std::size_t i, detail::WallBatch& wb, int& nw) {
+
+    /// Particle i's touching wall contacts appended at lane nw, in wall-list order (the history of
+    /// those apart reset, as LIGGGHTS does); at most one per wall, and there are at most
+    /// WallBatch::kCapacity walls (the solver's constructor checks).
+    void append_walls(std::size_t i, detail::WallBatch& wb, int& nw) const
+    {
         for (std::uint32_t k = L.wall_offsets[i]; k < L.wall_offsets[i + 1]; ++k) {
-            const Wall& wall = config_.walls[L.wall_index[k]];
+            const Wall& wall = config.walls[L.wall_index[k]];
             double* hist = L.wall_history.data() + static_cast<std::size_t>(kWidth) * k;
             double en[3];
             const double dist = wall.distance(x + 3 * i, en);
@@ -602,36 +653,32 @@ void Solver::compute_forces_t()
             for (int q = 0; q < kWidth; ++q) wb.hist[q][nw] = hist[q];
             ++nw;
         }
-    };
-    auto evaluate_walls = [&](detail::WallBatch& wb, int nw) {
+    }
+    /// Lanes [0, nw) evaluated and their history written back.
+    void evaluate_walls(detail::WallBatch& wb, int nw) const
+    {
         if (nw == 0) return;
-        detail::evaluate_wall_batch(model, kStep, wb, nw, dt);
+        detail::evaluate_wall_batch(kModel, kStep, wb, nw, dt);
         if constexpr (kStep)
             for (int l = 0; l < nw; ++l) {
                 double* hist = L.wall_history.data() + static_cast<std::size_t>(kWidth) * wb.contact[l];
                 for (int q = 0; q < kWidth; ++q) hist[q] = wb.hist[q][l];
             }
-    };
-    // Range r of small particles: everything but the cross and large pairs' evaluation. Its rows
-    // run in two passes over a batch of touching pairs: the distance pass appends every touching
-    // pair of the rows, in pair order, to the batch (and clears the history of pairs no longer
-    // touching); when the batch is full, and at the end, it is evaluated at once (the vectorised
-    // law) and added to both bodies in pair order, and the rows completed by then are finished
-    // (own cross slots, walls, second half kick). Every particle sums its contacts in the same order
-    // as a one-row-at-a-time loop would, so the batch's size and the split do not change any bit.
-    using detail::set_lane_params;
-    // One type for every small particle (the usual bed): the lanes' coefficients are set once.
-    auto set_uniform_params = [&](detail::ContactBatch& bt) {
-        if (!uniform_small_type_ || ns == 0) return;
+    }
+
+    // ---- Batches of touching pairs ----
+
+    /// One type for every small particle (the usual bed): the lanes' coefficients are set once.
+    void set_uniform_params(detail::ContactBatch& bt) const
+    {
+        if (!uniform_small_type || ns == 0) return;
         const PairParams& pp = params[type[0] * n_types + type[0]];
-        for (int q = 0; q < detail::ContactBatch::kCapacity; ++q) set_lane_params(bt, q, pp);
-    };
-    // Bodies, per-pair values, coefficients and history of lanes [0, n), whose rows, columns and
-    // pairs are set.
-    double* const history = L.pair_history.data();
-    const double* const pair_reff = pair_reff_.data();
-    const double* const pair_meff = pair_meff_.data();
-    auto fill_lanes = [&](detail::ContactBatch& bt, int n) __attribute__((always_inline)) {
+        for (int q = 0; q < detail::ContactBatch::kCapacity; ++q) detail::set_lane_params(bt, q, pp);
+    }
+    /// Bodies, per-pair values, coefficients and history of lanes [0, n), whose rows, columns and
+    /// pairs are set.
+    [[gnu::always_inline]] void fill_lanes(detail::ContactBatch& bt, int n) const
+    {
         // All the batch's loads requested at once (the history and the second bodies are cache
         // misses, independent of one another).
         for (int q = 0; q < n; ++q) {
@@ -650,264 +697,337 @@ void Solver::compute_forces_t()
             bt.rj[q] = rad[j];
             bt.reff[q] = pair_reff[bt.pair[q]];
             bt.meff[q] = pair_meff[bt.pair[q]];
-            if (!uniform_small_type_) set_lane_params(bt, q, params[type[i] * n_types + type[j]]);
+            if (!uniform_small_type) detail::set_lane_params(bt, q, params[type[i] * n_types + type[j]]);
             const double* h = history + static_cast<std::size_t>(kWidth) * bt.pair[q];
             for (int k = 0; k < kWidth; ++k) bt.hist[k][q] = h[k];
         }
-    };
-    // Cross pairs [c0, c1) into their slots, through the batch law as the ranges' own pairs (a
-    // slot holds the values the pair gives in place, bit for bit).
-    auto cross_chunk = [&](std::size_t c0, std::size_t c1) {
-        detail::ContactBatch cb;
-        std::uint32_t slot[detail::ContactBatch::kCapacity];
-        set_uniform_params(cb);
-        int n = 0;
-        auto evaluate = [&] {
-            fill_lanes(cb, n);
-            detail::evaluate_contact_batch(model, kStep, cb, n, dt);
-            for (int q = 0; q < n; ++q) {
-                if constexpr (kStep) {
-                    double* h = history + static_cast<std::size_t>(kWidth) * cb.pair[q];
-                    for (int k = 0; k < kWidth; ++k) h[k] = cb.hist[k][q];
-                }
-                double* out = cross_out_.data() + kSlot * slot[q];
-                for (int d = 0; d < 3; ++d) {
-                    out[d] = cb.f[d][q];
-                    out[3 + d] = cb.ti[d][q];
-                    out[6 + d] = cb.tj[d][q];
-                }
-                out[9] = 1.0;
-                pair_live_[cb.pair[q]] = PairLive::Maybe;
-            }
-            n = 0;
-        };
-        for (std::size_t c = c0; c < c1; ++c) {
-            const std::size_t i = cross_[c].i, k = cross_[c].k, j = L.pair_j[k];
-            if (pair_live_[k] == PairLive::Frozen) {  // two sleepers: in their frozen sums
-                cross_out_[kSlot * c + 9] = 0.0;   // the slot's touching flag: nothing to add
-                continue;
-            }
-            const double dv[3] = {x[3 * i] - x[3 * j], x[3 * i + 1] - x[3 * j + 1], x[3 * i + 2] - x[3 * j + 2]};
-            const double r2 = dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2];
-            const double rsum = rad[i] + rad[j];
-            if (r2 >= rsum * rsum) {  // apart: a zero slot, the history reset as LIGGGHTS does
-                double* out = cross_out_.data() + kSlot * c;
-                std::fill(out, out + kSlot, 0.0);
-                std::fill(history + static_cast<std::size_t>(kWidth) * k, history + static_cast<std::size_t>(kWidth) * (k + 1), 0.0);
-                pair_live_[k] = PairLive::Zero;
-                continue;
-            }
-            cb.row[n] = static_cast<std::uint32_t>(i);
-            cb.col[n] = static_cast<std::uint32_t>(j);
-            cb.pair[n] = static_cast<std::uint32_t>(k);
-            for (int d = 0; d < 3; ++d) cb.d[d][n] = dv[d];
-            cb.r2[n] = r2;
-            slot[n] = static_cast<std::uint32_t>(c);
-            if (++n == detail::ContactBatch::kCapacity) evaluate();
-        }
-        if (n > 0) evaluate();
-    };
-    auto range = [&](std::size_t r) {
-        const std::size_t a = row_begin_[r], b = row_begin_[r + 1];
-        if constexpr (!kStep) {  // a step's drift pass zeroed them (initial_integrate)
-            std::fill(f + 3 * a, f + 3 * b, 0.0);
-            std::fill(t + 3 * a, t + 3 * b, 0.0);
-        }
-        for (std::size_t k = 0; k < L.large_j.size(); ++k) {
-            const std::size_t j = L.large_j[k];
-            const double* o = large_out_.data() + kSlot * k;
-            if (j < a || j >= b || o[9] == 0.0) continue;
-            for (int d = 0; d < 3; ++d) {
-                f[3 * j + d] -= o[d];
-                t[3 * j + d] += o[6 + d];
-            }
-        }
-        for (std::uint32_t q = cross_in_offsets_[r]; q < cross_in_offsets_[r + 1]; ++q) {
-            const std::uint32_t c = cross_in_[q];
-            const double* o = cross_out_.data() + kSlot * c;
-            if (o[9] == 0.0) continue;
-            const std::size_t j = L.pair_j[cross_[c].k];
-            for (int d = 0; d < 3; ++d) {
-                f[3 * j + d] -= o[d];
-                t[3 * j + d] += o[6 + d];
-            }
-        }
-        // This range's cross pairs are a contiguous run of cross_; they end their rows (j ascends).
-        std::size_t finish_cross = 0;
-        if (!cross_.empty())
-            finish_cross = static_cast<std::size_t>(
-                std::lower_bound(cross_.begin(), cross_.end(), a, [](const CrossPair& cp, std::size_t row) { return cp.i < row; }) -
-                cross_.begin());
+    }
+
+    // ---- Phase 1: cross pairs and the large particles' lists ----
+
+    /// Cross pairs [c0, c1) into their slots, through the batch law as the ranges' own pairs (a slot
+    /// holds the values the pair gives in place, bit for bit).
+    void cross_chunk(std::size_t c0, std::size_t c1) const;
+    /// Entry k of the large particles' lists into its slot.
+    void large_entry(std::size_t k) const
+    {
+        // Row of entry k: the slot l with large_offsets[l] <= k < large_offsets[l + 1].
+        const auto it = std::upper_bound(L.large_offsets.begin(), L.large_offsets.end(), static_cast<std::uint32_t>(k));
+        const std::size_t l = static_cast<std::size_t>(it - L.large_offsets.begin()) - 1;
+        pair_to_slot(ns + l, L.large_j[k], L.large_history.data() + static_cast<std::size_t>(kWidth) * k,
+                     s.large_out.data() + detail::kSlot * k);
+    }
+
+    // ---- Phase 2: each range of small particles, and the large particles ----
+
+    /// A range's state while its rows are evaluated and finished.
+    struct Range {
+        std::size_t a = 0, b = 0;     ///< rows [a, b)
+        std::size_t finish_cross = 0; ///< next of the range's own cross slots to add
+        std::size_t finished = 0;     ///< rows [a, finished) are done
         detail::ContactBatch batch;
-        set_uniform_params(batch);
-        std::size_t finished = a;  // rows [a, finished) are done
-        // Wall contacts of the rows being finished, evaluated together (the vectorised wall law),
-        // then added row by row in wall-list order.
+        /// Wall contacts of the rows being finished, evaluated together (the vectorised wall law),
+        /// then added row by row in wall-list order.
         detail::WallBatch wall_batch;
-        int wall_lane = 0, wall_n = 0;  // next lane to add, lanes evaluated
-        // Collects and evaluates the touching wall contacts of rows [from, ...) until the batch
-        // could not take another row's; returns the first row not collected.
-        auto collect_walls = [&](std::size_t from, std::size_t upto) {
-            int nw = 0;
-            std::size_t i = from;
-            // A sleeper's wall contacts are in its frozen sum.
-            const auto walls_of = [&](std::size_t row) { return asleep[row] ? 0 : static_cast<int>(L.wall_offsets[row + 1] - L.wall_offsets[row]); };
-            for (; i < upto && nw + walls_of(i) <= detail::WallBatch::kCapacity; ++i)
-                if (!asleep[i]) append_walls(i, wall_batch, nw);
-            evaluate_walls(wall_batch, nw);
-            wall_lane = 0;
-            wall_n = nw;
-            return i;
-        };
-        // A completed row: its cross slots (evaluated in phase 1), its walls (collected above), the
-        // second half kick (nothing reads particle i after its row).
-        auto finish_row = [&](std::size_t i) {
-            double fi[3] = {f[3 * i], f[3 * i + 1], f[3 * i + 2]};
-            double ti[3] = {t[3 * i], t[3 * i + 1], t[3 * i + 2]};
-            for (; finish_cross < cross_.size() && cross_[finish_cross].i == i; ++finish_cross) {
-                const double* o = cross_out_.data() + kSlot * finish_cross;
-                if (o[9] == 0.0) continue;
-                for (int d = 0; d < 3; ++d) {
-                    fi[d] += o[d];
-                    ti[d] += o[3 + d];
-                }
-            }
-            for (; wall_lane < wall_n && wall_batch.row[wall_lane] == i; ++wall_lane)
-                for (int d = 0; d < 3; ++d) {
-                    fi[d] += wall_batch.f[d][wall_lane];
-                    ti[d] += wall_batch.ti[d][wall_lane];
-                }
-            if (asleep[i]) {
-                // A sleeper: its contacts with other sleepers and walls, which do not change while
-                // they all sleep, come as one sum; it is held (its force is its wake test).
-                const double* z = frozen_ft + 6 * i;
-                for (int d = 0; d < 3; ++d) {
-                    fi[d] += z[d];
-                    ti[d] += z[3 + d];
-                }
-            }
-            for (int d = 0; d < 3; ++d) {
-                f[3 * i + d] = fi[d];
-                t[3 * i + d] = ti[d];
-            }
-            if constexpr (kStep)
-                if (!asleep[i]) kick(i, fi, ti);
-        };
-        // Evaluates the first n contacts of the batch, adds them to both bodies in pair order and
-        // finishes rows [finished, upto).
-        // Out of line, so that the distance loop keeps its values in registers.
-        auto flush = [&](int n, std::size_t upto) __attribute__((noinline)) {
-            fill_lanes(batch, n);
-            detail::evaluate_contact_batch(model, kStep, batch, n, dt);
-            for (int q = 0; q < n; ++q) {
-                const std::size_t i = batch.row[q], j = batch.col[q];
-                if constexpr (kStep) {
-                    double* h = history + static_cast<std::size_t>(kWidth) * batch.pair[q];
-                    for (int k = 0; k < kWidth; ++k) h[k] = batch.hist[k][q];
-                }
-                for (int d = 0; d < 3; ++d) {
-                    f[3 * i + d] += batch.f[d][q];
-                    t[3 * i + d] += batch.ti[d][q];
-                    f[3 * j + d] -= batch.f[d][q];
-                    t[3 * j + d] += batch.tj[d][q];
-                }
-            }
-            while (finished < upto) {
-                const std::size_t stop = collect_walls(finished, upto);
-                for (; finished < stop; ++finished) finish_row(finished);
-            }
-        };
-        // The distance pass fills the batch; each time it stops (batch full, or the range's end),
-        // the batch is flushed and the rows completed by then are finished.
-        detail::DistanceRows rows;
-        rows.offsets = L.pair_offsets.data();
-        rows.cols = L.pair_j.data();
-        rows.rows = pair_row_.data();
-        rows.x = x;
-        rows.count = p.size();
-        rows.radius = rad;
-        rows.v = v;
-        rows.w = w;
-        rows.history = history;
-        rows.live = pair_live_.data();
-        rows.width = kWidth;
-        rows.range_end = static_cast<std::uint32_t>(b);
-        rows.last_pair = rows.offsets[b] > 0 ? rows.offsets[b] - 1 : 0;
-        detail::DistanceCursor cursor{a, rows.offsets[a]};
-        while (true) {
-            const int n = distance_pass_(rows, cursor, b, batch, 0);
-            if (cursor.i >= b) {
-                flush(n, b);
-                break;
-            }
-            flush(n, cursor.i);
-        }
+        int wall_lane = 0, wall_n = 0;  ///< next lane to add, lanes evaluated
     };
-    // Large particles: their entries in list order, then walls; then the second half kick.
-    auto large = [&] {
-        for (std::size_t b = ns; b < p.size(); ++b)
-            for (int d = 0; d < 3; ++d) f[3 * b + d] = t[3 * b + d] = 0.0;
-        for (std::size_t l = 0; l < L.large_count(); ++l)
-            for (std::uint32_t k = L.large_offsets[l]; k < L.large_offsets[l + 1]; ++k) {
-                const double* o = large_out_.data() + kSlot * k;
-                if (o[9] == 0.0) continue;
-                const std::size_t b = ns + l, j = L.large_j[k];
-                for (int d = 0; d < 3; ++d) {
-                    f[3 * b + d] += o[d];
-                    t[3 * b + d] += o[3 + d];
-                }
-                if (j >= ns)
-                    for (int d = 0; d < 3; ++d) {
-                        f[3 * j + d] -= o[d];
-                        t[3 * j + d] += o[6 + d];
-                    }
+    /// Range r of small particles: everything but the cross and large pairs' evaluation. Its rows
+    /// run in two passes over a batch of touching pairs: the distance pass appends every touching
+    /// pair of the rows, in pair order, to the batch (and clears the history of pairs no longer
+    /// touching); when the batch is full, and at the end, it is evaluated at once (the vectorised
+    /// law) and added to both bodies in pair order, and the rows completed by then are finished
+    /// (own cross slots, walls, second half kick). Every particle sums its contacts in the same
+    /// order as a one-row-at-a-time loop would, so the batch's size and the split do not change
+    /// any bit.
+    void range(std::size_t r) const;
+    /// Collects and evaluates the touching wall contacts of rows [from, ...) until the batch could
+    /// not take another row's; returns the first row not collected.
+    std::size_t collect_walls(Range& g, std::size_t from, std::size_t upto) const;
+    /// A completed row: its cross slots (evaluated in phase 1), its walls (collected above), the
+    /// second half kick (nothing reads particle i after its row).
+    void finish_row(Range& g, std::size_t i) const;
+    /// Evaluates the first n contacts of the batch, adds them to both bodies in pair order and
+    /// finishes rows [finished, upto). Out of line, so that the distance loop keeps its values in
+    /// registers.
+    [[gnu::noinline]] void flush(Range& g, int n, std::size_t upto) const;
+    /// Large particles: their entries in list order, then walls; then the second half kick.
+    void large() const;
+};
+
+template <class Law, bool kStep>
+void ForcePass<Law, kStep>::cross_chunk(std::size_t c0, std::size_t c1) const
+{
+    detail::ContactBatch cb;
+    std::uint32_t slot[detail::ContactBatch::kCapacity];
+    set_uniform_params(cb);
+    int n = 0;
+    auto evaluate = [&] {
+        fill_lanes(cb, n);
+        detail::evaluate_contact_batch(kModel, kStep, cb, n, dt);
+        for (int q = 0; q < n; ++q) {
+            if constexpr (kStep) {
+                double* h = history + static_cast<std::size_t>(kWidth) * cb.pair[q];
+                for (int k = 0; k < kWidth; ++k) h[k] = cb.hist[k][q];
             }
-        detail::WallBatch wb;
-        for (std::size_t b = ns; b < p.size(); ++b) {
-            double fi[3] = {f[3 * b], f[3 * b + 1], f[3 * b + 2]};
-            double ti[3] = {t[3 * b], t[3 * b + 1], t[3 * b + 2]};
-            int nw = 0;
-            append_walls(b, wb, nw);
-            evaluate_walls(wb, nw);
-            for (int l = 0; l < nw; ++l)
-                for (int d = 0; d < 3; ++d) {
-                    fi[d] += wb.f[d][l];
-                    ti[d] += wb.ti[d][l];
-                }
+            double* out = s.cross_out.data() + detail::kSlot * slot[q];
             for (int d = 0; d < 3; ++d) {
-                f[3 * b + d] = fi[d];
-                t[3 * b + d] = ti[d];
+                out[d] = cb.f[d][q];
+                out[3 + d] = cb.ti[d][q];
+                out[6 + d] = cb.tj[d][q];
             }
-            if constexpr (kStep) kick(b);
+            out[9] = 1.0;
+            s.pair_live[cb.pair[q]] = PairLive::Maybe;
         }
+        n = 0;
     };
+    for (std::size_t c = c0; c < c1; ++c) {
+        const std::size_t i = s.cross[c].i, k = s.cross[c].k, j = L.pair_j[k];
+        if (s.pair_live[k] == PairLive::Frozen) {  // two sleepers: in their frozen sums
+            s.cross_out[detail::kSlot * c + 9] = 0.0;  // the slot's touching flag: nothing to add
+            continue;
+        }
+        const double dv[3] = {x[3 * i] - x[3 * j], x[3 * i + 1] - x[3 * j + 1], x[3 * i + 2] - x[3 * j + 2]};
+        const double r2 = dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2];
+        const double rsum = rad[i] + rad[j];
+        if (r2 >= rsum * rsum) {  // apart: a zero slot, the history reset as LIGGGHTS does
+            double* out = s.cross_out.data() + detail::kSlot * c;
+            std::fill(out, out + detail::kSlot, 0.0);
+            std::fill(history + static_cast<std::size_t>(kWidth) * k, history + static_cast<std::size_t>(kWidth) * (k + 1),
+                      0.0);
+            s.pair_live[k] = PairLive::Zero;
+            continue;
+        }
+        cb.row[n] = static_cast<std::uint32_t>(i);
+        cb.col[n] = static_cast<std::uint32_t>(j);
+        cb.pair[n] = static_cast<std::uint32_t>(k);
+        for (int d = 0; d < 3; ++d) cb.d[d][n] = dv[d];
+        cb.r2[n] = r2;
+        slot[n] = static_cast<std::uint32_t>(c);
+        if (++n == detail::ContactBatch::kCapacity) evaluate();
+    }
+    if (n > 0) evaluate();
+}
+
+template <class Law, bool kStep>
+std::size_t ForcePass<Law, kStep>::collect_walls(Range& g, std::size_t from, std::size_t upto) const
+{
+    int nw = 0;
+    std::size_t i = from;
+    // A sleeper's wall contacts are in its frozen sum.
+    const auto walls_of = [&](std::size_t row) {
+        return asleep[row] ? 0 : static_cast<int>(L.wall_offsets[row + 1] - L.wall_offsets[row]);
+    };
+    for (; i < upto && nw + walls_of(i) <= detail::WallBatch::kCapacity; ++i)
+        if (!asleep[i]) append_walls(i, g.wall_batch, nw);
+    evaluate_walls(g.wall_batch, nw);
+    g.wall_lane = 0;
+    g.wall_n = nw;
+    return i;
+}
+
+template <class Law, bool kStep>
+void ForcePass<Law, kStep>::finish_row(Range& g, std::size_t i) const
+{
+    double fi[3] = {f[3 * i], f[3 * i + 1], f[3 * i + 2]};
+    double ti[3] = {t[3 * i], t[3 * i + 1], t[3 * i + 2]};
+    for (; g.finish_cross < s.cross.size() && s.cross[g.finish_cross].i == i; ++g.finish_cross) {
+        const double* o = s.cross_out.data() + detail::kSlot * g.finish_cross;
+        if (o[9] == 0.0) continue;
+        for (int d = 0; d < 3; ++d) {
+            fi[d] += o[d];
+            ti[d] += o[3 + d];
+        }
+    }
+    for (; g.wall_lane < g.wall_n && g.wall_batch.row[g.wall_lane] == i; ++g.wall_lane)
+        for (int d = 0; d < 3; ++d) {
+            fi[d] += g.wall_batch.f[d][g.wall_lane];
+            ti[d] += g.wall_batch.ti[d][g.wall_lane];
+        }
+    if (asleep[i]) {
+        // A sleeper: its contacts with other sleepers and walls, which do not change while they all
+        // sleep, come as one sum; it is held (its force is its wake test).
+        const double* z = frozen_ft + 6 * i;
+        for (int d = 0; d < 3; ++d) {
+            fi[d] += z[d];
+            ti[d] += z[3 + d];
+        }
+    }
+    for (int d = 0; d < 3; ++d) {
+        f[3 * i + d] = fi[d];
+        t[3 * i + d] = ti[d];
+    }
+    if constexpr (kStep)
+        if (!asleep[i]) kick(i, fi, ti);
+}
+
+template <class Law, bool kStep>
+void ForcePass<Law, kStep>::flush(Range& g, int n, std::size_t upto) const
+{
+    detail::ContactBatch& batch = g.batch;
+    fill_lanes(batch, n);
+    detail::evaluate_contact_batch(kModel, kStep, batch, n, dt);
+    for (int q = 0; q < n; ++q) {
+        const std::size_t i = batch.row[q], j = batch.col[q];
+        if constexpr (kStep) {
+            double* h = history + static_cast<std::size_t>(kWidth) * batch.pair[q];
+            for (int k = 0; k < kWidth; ++k) h[k] = batch.hist[k][q];
+        }
+        for (int d = 0; d < 3; ++d) {
+            f[3 * i + d] += batch.f[d][q];
+            t[3 * i + d] += batch.ti[d][q];
+            f[3 * j + d] -= batch.f[d][q];
+            t[3 * j + d] += batch.tj[d][q];
+        }
+    }
+    while (g.finished < upto) {
+        const std::size_t stop = collect_walls(g, g.finished, upto);
+        for (; g.finished < stop; ++g.finished) finish_row(g, g.finished);
+    }
+}
+
+template <class Law, bool kStep>
+void ForcePass<Law, kStep>::range(std::size_t r) const
+{
+    Range g;
+    g.a = s.row_begin[r];
+    g.b = s.row_begin[r + 1];
+    const std::size_t a = g.a, b = g.b;
+    if constexpr (!kStep) {  // a step's drift pass zeroed them (initial_integrate)
+        std::fill(f + 3 * a, f + 3 * b, 0.0);
+        std::fill(t + 3 * a, t + 3 * b, 0.0);
+    }
+    for (std::size_t k = 0; k < L.large_j.size(); ++k) {
+        const std::size_t j = L.large_j[k];
+        const double* o = s.large_out.data() + detail::kSlot * k;
+        if (j < a || j >= b || o[9] == 0.0) continue;
+        for (int d = 0; d < 3; ++d) {
+            f[3 * j + d] -= o[d];
+            t[3 * j + d] += o[6 + d];
+        }
+    }
+    for (std::uint32_t q = s.cross_in_offsets[r]; q < s.cross_in_offsets[r + 1]; ++q) {
+        const std::uint32_t c = s.cross_in[q];
+        const double* o = s.cross_out.data() + detail::kSlot * c;
+        if (o[9] == 0.0) continue;
+        const std::size_t j = L.pair_j[s.cross[c].k];
+        for (int d = 0; d < 3; ++d) {
+            f[3 * j + d] -= o[d];
+            t[3 * j + d] += o[6 + d];
+        }
+    }
+    // This range's cross pairs are a contiguous run of cross; they end their rows (j ascends).
+    if (!s.cross.empty())
+        g.finish_cross = static_cast<std::size_t>(
+            std::lower_bound(s.cross.begin(), s.cross.end(), a,
+                             [](const ForceSchedule::CrossPair& cp, std::size_t row) { return cp.i < row; }) -
+            s.cross.begin());
+    set_uniform_params(g.batch);
+    g.finished = a;
+    // The distance pass fills the batch; each time it stops (batch full, or the range's end), the
+    // batch is flushed and the rows completed by then are finished.
+    detail::DistanceRows rows;
+    rows.offsets = L.pair_offsets.data();
+    rows.cols = L.pair_j.data();
+    rows.rows = s.pair_row.data();
+    rows.x = x;
+    rows.count = n_particles;
+    rows.radius = rad;
+    rows.v = v;
+    rows.w = w;
+    rows.history = history;
+    rows.live = s.pair_live.data();
+    rows.width = kWidth;
+    rows.range_end = static_cast<std::uint32_t>(b);
+    rows.last_pair = rows.offsets[b] > 0 ? rows.offsets[b] - 1 : 0;
+    detail::DistanceCursor cursor{a, rows.offsets[a]};
+    while (true) {
+        const int n = s.distance_pass(rows, cursor, b, g.batch, 0);
+        if (cursor.i >= b) {
+            flush(g, n, b);
+            break;
+        }
+        flush(g, n, cursor.i);
+    }
+}
+
+template <class Law, bool kStep>
+void ForcePass<Law, kStep>::large() const
+{
+    for (std::size_t b = ns; b < n_particles; ++b)
+        for (int d = 0; d < 3; ++d) f[3 * b + d] = t[3 * b + d] = 0.0;
+    for (std::size_t l = 0; l < L.large_count(); ++l)
+        for (std::uint32_t k = L.large_offsets[l]; k < L.large_offsets[l + 1]; ++k) {
+            const double* o = s.large_out.data() + detail::kSlot * k;
+            if (o[9] == 0.0) continue;
+            const std::size_t b = ns + l, j = L.large_j[k];
+            for (int d = 0; d < 3; ++d) {
+                f[3 * b + d] += o[d];
+                t[3 * b + d] += o[3 + d];
+            }
+            if (j >= ns)
+                for (int d = 0; d < 3; ++d) {
+                    f[3 * j + d] -= o[d];
+                    t[3 * j + d] += o[6 + d];
+                }
+        }
+    detail::WallBatch wb;
+    for (std::size_t b = ns; b < n_particles; ++b) {
+        double fi[3] = {f[3 * b], f[3 * b + 1], f[3 * b + 2]};
+        double ti[3] = {t[3 * b], t[3 * b + 1], t[3 * b + 2]};
+        int nw = 0;
+        append_walls(b, wb, nw);
+        evaluate_walls(wb, nw);
+        for (int l = 0; l < nw; ++l)
+            for (int d = 0; d < 3; ++d) {
+                fi[d] += wb.f[d][l];
+                ti[d] += wb.ti[d][l];
+            }
+        for (int d = 0; d < 3; ++d) {
+            f[3 * b + d] = fi[d];
+            t[3 * b + d] = ti[d];
+        }
+        if constexpr (kStep) kick(b);
+    }
+}
+
+template <class Law, bool kStep>
+void ForcePass<Law, kStep>::run(bool parallel, int threads)
+{
     constexpr std::size_t kCrossChunk = 1024;
-    const auto n_cross_chunks = static_cast<std::int64_t>((cross_.size() + kCrossChunk - 1) / kCrossChunk);
+    const auto n_cross_chunks = static_cast<std::int64_t>((s.cross.size() + kCrossChunk - 1) / kCrossChunk);
     const auto n_large = static_cast<std::int64_t>(L.large_j.size());
-    const auto n_ranges = static_cast<std::int64_t>(row_begin_.size() - 1);
-#pragma omp parallel if (parallel()) num_threads(threads_)
+    const auto n_ranges = static_cast<std::int64_t>(s.row_begin.size() - 1);
+#pragma omp parallel if (parallel) num_threads(threads)
     {
         // Phase 1: pairs whose two bodies are in different ranges, and the large particles' lists.
 #pragma omp for schedule(dynamic, 1) nowait
         for (std::int64_t c = 0; c < n_cross_chunks; ++c) {
             const auto c0 = static_cast<std::size_t>(c) * kCrossChunk;
-            cross_chunk(c0, std::min(cross_.size(), c0 + kCrossChunk));
+            cross_chunk(c0, std::min(s.cross.size(), c0 + kCrossChunk));
         }
 #pragma omp for schedule(static)
-        for (std::int64_t k = 0; k < n_large; ++k) {
-            // Row of entry k: the slot l with large_offsets[l] <= k < large_offsets[l + 1].
-            const auto it = std::upper_bound(L.large_offsets.begin(), L.large_offsets.end(), static_cast<std::uint32_t>(k));
-            const std::size_t l = static_cast<std::size_t>(it - L.large_offsets.begin()) - 1;
-            pair_to_slot(ns + l, L.large_j[static_cast<std::size_t>(k)],
-                         L.large_history.data() + static_cast<std::size_t>(kWidth) * static_cast<std::size_t>(k),
-                         large_out_.data() + kSlot * static_cast<std::size_t>(k));
-        }
+        for (std::int64_t k = 0; k < n_large; ++k) large_entry(static_cast<std::size_t>(k));
         // Phase 2: each range on its own (it writes only its own particles), the large ones aside.
 #pragma omp for schedule(dynamic, 1) nowait
         for (std::int64_t r = 0; r < n_ranges; ++r) range(static_cast<std::size_t>(r));
 #pragma omp single nowait
         large();
     }
+}
+
+}  // namespace
+
+void Solver::compute_forces(bool step)
+{
+    sched_->large_out.resize(detail::kSlot * lists_.large_j.size());
+    with_contact_model(config_.contacts.model(), [&](auto law) {
+        if (step)
+            ForcePass<decltype(law), true>(config_, particles_, lists_, *sched_, frozen_ft_.data(), uniform_small_type_)
+                .run(parallel(), threads_);
+        else
+            ForcePass<decltype(law), false>(config_, particles_, lists_, *sched_, frozen_ft_.data(), uniform_small_type_)
+                .run(parallel(), threads_);
+    });
 }
 
 Solver::Measure Solver::measure() const
@@ -1113,7 +1233,7 @@ void Solver::load_state(StateReader& in)
     // The force schedule follows from the lists (and the thread count, which results do not
     // depend on); the last forces came with the particles.
     partition_rows();
-    large_out_.resize(kSlot * lists_.large_j.size());
+    sched_->large_out.resize(detail::kSlot * lists_.large_j.size());
     dirty_ = false;
 }
 
@@ -1192,8 +1312,8 @@ void Solver::frozen_sum_t(std::size_t i)
         c.deltan = rsum - r;
         c.ri = rad[a];
         c.rj = rad[b];
-        c.reff = pair_reff_[k];
-        c.meff = pair_meff_[k];
+        c.reff = sched_->pair_reff[k];
+        c.meff = sched_->pair_meff[k];
         double h[6];
         std::copy(L.pair_history.data() + static_cast<std::size_t>(width) * k,
                   L.pair_history.data() + static_cast<std::size_t>(width) * (k + 1), h);
@@ -1205,10 +1325,10 @@ void Solver::frozen_sum_t(std::size_t i)
         }
     };
     for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k)
-        if (pair_live_[k] == PairLive::Frozen) pair(i, L.pair_j[k], k, 1.0);
+        if (sched_->pair_live[k] == PairLive::Frozen) pair(i, L.pair_j[k], k, 1.0);
     for (std::uint32_t q = L.rev_offsets[i]; q < L.rev_offsets[i + 1]; ++q) {
         const std::uint32_t k = L.rev_pair[q];
-        if (pair_live_[k] == PairLive::Frozen) pair(pair_row_[k], i, k, -1.0);
+        if (sched_->pair_live[k] == PairLive::Frozen) pair(sched_->pair_row[k], i, k, -1.0);
     }
     for (std::uint32_t k = L.wall_offsets[i]; k < L.wall_offsets[i + 1]; ++k) {
         const Wall& wall = config_.walls[L.wall_index[k]];
@@ -1260,16 +1380,16 @@ void Solver::refreeze(const std::vector<std::uint32_t>& changed)
         for (std::uint32_t k = L.pair_offsets[g]; k < L.pair_offsets[g + 1]; ++k) {
             const std::size_t j = L.pair_j[k];
             const bool both = asleep[g] && asleep[j];
-            if (both == (pair_live_[k] == PairLive::Frozen)) continue;
-            pair_live_[k] = both ? PairLive::Frozen : PairLive::Maybe;
+            if (both == (sched_->pair_live[k] == PairLive::Frozen)) continue;
+            sched_->pair_live[k] = both ? PairLive::Frozen : PairLive::Maybe;
             if (j < act && asleep[j]) affected_.push_back(static_cast<std::uint32_t>(j));
         }
         for (std::uint32_t q = L.rev_offsets[g]; q < L.rev_offsets[g + 1]; ++q) {
             const std::uint32_t k = L.rev_pair[q];
-            const std::size_t r = pair_row_[k];
+            const std::size_t r = sched_->pair_row[k];
             const bool both = asleep[g] && asleep[r];
-            if (both == (pair_live_[k] == PairLive::Frozen)) continue;
-            pair_live_[k] = both ? PairLive::Frozen : PairLive::Maybe;
+            if (both == (sched_->pair_live[k] == PairLive::Frozen)) continue;
+            sched_->pair_live[k] = both ? PairLive::Frozen : PairLive::Maybe;
             if (asleep[r]) affected_.push_back(static_cast<std::uint32_t>(r));
         }
     }
@@ -1323,7 +1443,7 @@ void Solver::wake_pass()
     }
     // Touched by a moving body: the sleepers in contact (the pair's touching flag of this step's
     // force pass) with an awake grain moving faster than the sleep speed.
-    const PairLive* live = pair_live_.data();
+    const PairLive* live = sched_->pair_live.data();
     for (std::size_t i = 0; i < act; ++i) {
         if (!moving(i)) continue;
         for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k) {
@@ -1335,7 +1455,7 @@ void Solver::wake_pass()
         }
         for (std::uint32_t q = L.rev_offsets[i]; q < L.rev_offsets[i + 1]; ++q) {
             const std::uint32_t k = L.rev_pair[q];
-            const std::size_t r = pair_row_[k];
+            const std::size_t r = sched_->pair_row[k];
             if (asleep[r] && live[k] == PairLive::Maybe) {
                 woken_.push_back(static_cast<std::uint32_t>(r));
                 ++wakes_by_touch_;
@@ -1362,7 +1482,7 @@ void Solver::wake_pass()
         }
         if (shell > 0.0)
             for (std::uint32_t r = L.rev_offsets[s]; r < L.rev_offsets[s + 1]; ++r) {
-                const std::size_t i = pair_row_[L.rev_pair[r]];
+                const std::size_t i = sched_->pair_row[L.rev_pair[r]];
                 if (asleep[i] && within_gap(x, rad, i, s, shell)) woken_.push_back(static_cast<std::uint32_t>(i));
             }
     }
@@ -1408,7 +1528,7 @@ std::size_t Solver::sleep_pass()
             ok = settled(j) || !within_gap(x, rad, i, j, 0.0);
         }
         for (std::uint32_t q = L.rev_offsets[i]; q < L.rev_offsets[i + 1] && ok; ++q) {
-            const std::size_t r = pair_row_[L.rev_pair[q]];
+            const std::size_t r = sched_->pair_row[L.rev_pair[q]];
             ok = settled(r) || !within_gap(x, rad, r, i, 0.0);
         }
         if (ok) sleepers_.push_back(static_cast<std::uint32_t>(i));
@@ -1430,7 +1550,7 @@ std::size_t Solver::sleep_pass()
             if (j < act && p.asleep[j] == 1 && within_gap(x, rad, i, j, 0.0)) p.asleep[j] = 2;
         }
         for (std::uint32_t q = L.rev_offsets[i]; q < L.rev_offsets[i + 1]; ++q) {
-            const std::size_t r = pair_row_[L.rev_pair[q]];
+            const std::size_t r = sched_->pair_row[L.rev_pair[q]];
             if (p.asleep[r] == 1 && within_gap(x, rad, r, i, 0.0)) p.asleep[r] = 2;
         }
     }
@@ -1469,10 +1589,10 @@ std::size_t Solver::memory_bytes() const
     const Particles& p = particles_;
     const std::size_t n = p.size();
     const std::size_t particle_bytes = n * (15 * sizeof(double) + 4 * sizeof(double) + sizeof(TypeId) + sizeof(std::uint32_t));
-    return particle_bytes + lists_.memory_bytes() + (cross_out_.capacity() + large_out_.capacity()) * sizeof(double) +
-           cross_.capacity() * sizeof(CrossPair) + (cross_in_.capacity() + cross_fill_.capacity()) * sizeof(std::uint32_t) +
-           pair_live_.capacity() + pair_row_.capacity() * sizeof(std::uint32_t) +
-           (pair_reff_.capacity() + pair_meff_.capacity()) * sizeof(double) + (row_energy_.capacity() + row_ratio_.capacity()) * sizeof(double);
+    return particle_bytes + lists_.memory_bytes() + (sched_->cross_out.capacity() + sched_->large_out.capacity()) * sizeof(double) +
+           sched_->cross.capacity() * sizeof(detail::ForceSchedule::CrossPair) + (sched_->cross_in.capacity() + sched_->cross_fill.capacity()) * sizeof(std::uint32_t) +
+           sched_->pair_live.capacity() + sched_->pair_row.capacity() * sizeof(std::uint32_t) +
+           (sched_->pair_reff.capacity() + sched_->pair_meff.capacity()) * sizeof(double) + (row_energy_.capacity() + row_ratio_.capacity()) * sizeof(double);
 }
 
 }  // namespace cratersim::sim

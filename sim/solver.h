@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -19,13 +20,16 @@
 #include "core/report.h"
 #include "core/scene.h"
 #include "sim/contact_model.h"
-#include "sim/detail/distance_pass.h"
 #include "sim/neighbor_list.h"
 #include "sim/particles.h"
 #include "sim/state_archive.h"
 #include "sim/walls.h"
 
 namespace cratersim::sim {
+
+namespace detail {
+struct ForceSchedule;
+}  // namespace detail
 
 /// When the solver declares a run numerically failed (it then throws NumericalError).
 struct StabilityLimits {
@@ -120,6 +124,8 @@ public:
 
     /// \throws InputError for an inconsistent configuration (dt, missing pair coefficients...).
     Solver(SolverConfig config, Particles particles);
+    Solver(Solver&&) noexcept;
+    ~Solver();
 
     /// Advances n steps of dt. \throws NumericalError naming the cause and a stable dt.
     void step(std::uint64_t n = 1);
@@ -177,10 +183,9 @@ private:
     void partition_rows();
     /// First half kick and drift; returns the largest displacement since the last rebuild.
     NeighborLists::Displacement initial_integrate();
-    /// Forces and torques; `step`: also updates the contact history and gives the second half kick.
+    /// Forces and torques; `step`: also updates the contact history and gives the second half kick
+    /// (the passes of solver.cpp's ForcePass, for the configured law).
     void compute_forces(bool step);
-    template <class Law, bool kStep>
-    void compute_forces_t();
     void check_stability();
     bool sleeping() const { return config_.sleep.enabled; }
     /// A large particle has moved beyond the sleepers listed around it (sleeping only).
@@ -213,31 +218,9 @@ private:
     std::uint64_t step_ = 0;
     bool dirty_ = true;
     std::size_t lists_initialized_for_ = static_cast<std::size_t>(-1);
-    // Force schedule, redone at every full rebuild: the small particles are split into ranges of
-    // rows [row_begin_[r], row_begin_[r + 1]), one per thread; a range writes only its own
-    // particles. Pairs whose second body lies in a later range ("cross" pairs) are evaluated first
-    // into slots (kSlot doubles: force on i, torque on i, torque on j, touching flag).
-    static constexpr std::size_t kSlot = 10;
-    static constexpr std::size_t kRangesPerThread = 8;
-    struct CrossPair {
-        std::uint32_t i, k;  ///< row and pair index
-    };
-    std::vector<std::size_t> row_begin_;
-    std::vector<CrossPair> cross_;                 ///< in pair order
-    std::vector<std::uint32_t> cross_in_offsets_;  ///< per range: [off[r], off[r + 1]) of cross_in_
-    std::vector<std::uint32_t> cross_in_;          ///< cross_ indices whose j is in range r, in pair order
-    std::vector<std::uint32_t> cross_fill_;        ///< scratch
-    std::vector<double> cross_out_;                ///< kSlot per cross pair
-    std::vector<double> large_out_;                ///< kSlot per large-list entry
-    // Per pair: Zero guarantees a zero history, so that the force pass resets only the history of
-    // pairs that have just separated. Derived from the history at every partition_rows() (nothing to
-    // save). An enum rather than a char type: its stores do not alias every other object.
-    using PairLive = detail::PairLive;
-    std::vector<PairLive> pair_live_;
-    // Per small pair, derived at every partition_rows() as pair_live_: its first body, R* and m*.
-    std::vector<std::uint32_t> pair_row_;
-    std::vector<double> pair_reff_, pair_meff_;
-    detail::DistancePassFn distance_pass_ = nullptr;  ///< scalar or AVX-512 (the same bits)
+    /// The force schedule: the split of the contacts over threads and the per-pair values derived
+    /// at every partition (sim/detail/force_schedule.h; redone by partition_rows()).
+    std::unique_ptr<detail::ForceSchedule> sched_;
     bool uniform_small_type_ = false;  ///< every small particle has the same type (derived)
     bool uniform_type_known_ = false;  ///< with sleeping, derived once (an O(bed) scan)
     mutable std::vector<double> row_energy_, row_ratio_;

@@ -11,6 +11,7 @@
 
 #include "core/errors.h"
 #include "sim/bed.h"
+#include "sim/detail/distance_pass.h"
 #include "sim/solver.h"
 #include "sim_test_util.h"
 
