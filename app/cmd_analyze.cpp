@@ -108,7 +108,7 @@ void check_rewritable(const std::string& run_path)
     if (::access(run_path.c_str(), F_OK) != 0) return;
     check_output_file(run_path, "");
     const std::string real = resolve_links(run_path);
-    check_output_file(xdmf_path(real), "");
+    check_output_file(io::xdmf_path(real), "");
     struct stat st {};
     if (::stat(real.c_str(), &st) == 0 && st.st_nlink > 1)
         log_warn("analyze: " + run_path + " has " + std::to_string(st.st_nlink) +
@@ -130,7 +130,7 @@ int analyze(const AnalyzeOptions& o)
                              "the grains)");
         check_rewritable(o.run_path);
         if (!o.out_dir.empty()) check_out_dir(o.out_dir);
-        RunFile run = read_run_file(o.run_path);
+        io::RunFile run = io::read_run_file(o.run_path);
         const morphology::CraterAnalysis a = pipeline::analyze_run(run, o.run_path, ao);
         Report report = morphology::analysis_report(a);
         report.add("source", o.run_path);
@@ -138,7 +138,7 @@ int analyze(const AnalyzeOptions& o)
         run.elevation = a.map;
         run.crater_metrics = a.metrics();
         run.crater_class = a.classification();
-        write_run_file(o.run_path, run);  // atomic: the old file stays whole until the new one is
+        io::write_run_file(o.run_path, run);  // atomic: the old file stays whole until the new one is
         std::fputs(o.json ? report.to_json().c_str() : report.to_text().c_str(), stdout);
         return 0;
     }

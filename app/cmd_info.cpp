@@ -19,15 +19,15 @@ struct InfoOptions {
 
 int info(const InfoOptions& o)
 {
-    const RunFile run = read_run_file(o.run_path);
+    const io::RunFile run = io::read_run_file(o.run_path);
     if (o.json) {
         Report r;
         r.add("run_file", o.run_path);
-        r.append(summarize(run));
+        r.append(io::summarize(run));
         std::fputs(r.to_json().c_str(), stdout);
         return 0;
     }
-    std::printf("# run file %s\n%s", o.run_path.c_str(), summarize(run).to_text().c_str());
+    std::printf("# run file %s\n%s", o.run_path.c_str(), io::summarize(run).to_text().c_str());
     return 0;
 }
 

@@ -61,7 +61,7 @@ int run_render(const RenderOptions& o)
     vo.width = w;
     vo.height = h;
     pipeline::check_view_outputs(o.run_path, o.view, o.plane, o.out);
-    const RunFile run = read_run_file(o.run_path);
+    const io::RunFile run = io::read_run_file(o.run_path);
     Report report;
     report.add("run_file", o.run_path);
     Report& images = report.child("images");

@@ -40,7 +40,7 @@ public:
         total_ = total;
         done_before_ = done;
         log_info("sweep: " + c.name + " (" + std::to_string(c.index) + "/" + std::to_string(total) + "): " + c.label() +
-                 (std::filesystem::exists(checkpoint_path(c.run_path)) ? " (resuming)" : ""));
+                 (std::filesystem::exists(io::checkpoint_path(c.run_path)) ? " (resuming)" : ""));
         job_.emplace();
     }
     void case_ended(const pipeline::SweepCase& c, const std::string& status, const std::string& why, double wall_s) override

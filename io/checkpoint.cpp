@@ -14,7 +14,7 @@
 #include "core/input_file.h"
 #include "io/detail/atomic_file.h"
 
-namespace cratersim {
+namespace cratersim::io {
 
 namespace {
 
@@ -140,4 +140,4 @@ Checkpoint read_checkpoint(const std::string& path)
     return c;
 }
 
-}  // namespace cratersim
+}  // namespace cratersim::io

@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-namespace cratersim {
+namespace cratersim::io {
 
 inline constexpr std::uint32_t kCheckpointFormatVersion = 4;  // 2: sleeping-grain state; 3: rest region; 4: quiet anchors
 
@@ -44,4 +44,4 @@ void write_checkpoint(const std::string& path, const Checkpoint& checkpoint);
 ///         format version.
 Checkpoint read_checkpoint(const std::string& path);
 
-}  // namespace cratersim
+}  // namespace cratersim::io

@@ -21,10 +21,10 @@
 #include "io/detail/layout.h"
 #include "io/detail/xdmf.h"
 
-namespace cratersim {
+namespace cratersim::io {
 
 namespace fs = std::filesystem;
-using namespace io::detail;
+using namespace detail;
 
 namespace {
 
@@ -570,4 +570,4 @@ RunFile read_run_file(const std::string& path)
     }
 }
 
-}  // namespace cratersim
+}  // namespace cratersim::io

@@ -69,7 +69,7 @@
 #include "core/scene.h"
 #include "core/version.h"
 
-namespace cratersim {
+namespace cratersim::io {
 
 /// Value of the root attribute `schema`.
 inline constexpr const char* kRunSchemaName = "cratersim-run";
@@ -145,4 +145,4 @@ RunFile read_run_file(const std::string& path);
 /// Absent parts are left out. Keys are snake_case with SI unit suffixes.
 Report summarize(const RunFile& run);
 
-}  // namespace cratersim
+}  // namespace cratersim::io

@@ -6,7 +6,7 @@
 
 #include "io/run_file.h"
 
-namespace cratersim {
+namespace cratersim::io {
 
 namespace {
 
@@ -142,4 +142,4 @@ Report summarize(const RunFile& run)
     return r;
 }
 
-}  // namespace cratersim
+}  // namespace cratersim::io

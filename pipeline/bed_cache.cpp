@@ -21,14 +21,14 @@ namespace fs = std::filesystem;
 constexpr const char* kKeyNote = "bed_key";
 constexpr const char* kHashNote = "bed_key_hash";
 
-double metric(const RunFile& f, const std::string& key)
+double metric(const io::RunFile& f, const std::string& key)
 {
     for (const auto& [k, v] : f.run_metrics)
         if (k == key) return v;
     return 0.0;
 }
 
-std::string note(const RunFile& f, const std::string& key)
+std::string note(const io::RunFile& f, const std::string& key)
 {
     for (const auto& [k, v] : f.run_notes)
         if (k == key) return v;
@@ -63,7 +63,7 @@ CachedBed prepare_or_load_bed(const Scene& scene, const std::string& cache_dir, 
 
     if (fs::exists(out.path)) {
         try {
-            RunFile f = read_run_file(out.path);
+            io::RunFile f = io::read_run_file(out.path);
             if (f.bed && note(f, kKeyNote) == out.key_text) {
                 out.bed = std::move(*f.bed);
                 out.cached = true;
@@ -104,7 +104,7 @@ CachedBed prepare_or_load_bed(const Scene& scene, const std::string& cache_dir, 
                                          scene.wall_material().name};
     out.bed = sim::to_grain_field(p.grains, names, p.simulated_time_s);
 
-    RunFile f;
+    io::RunFile f;
     f.scene = scene;
     f.bed = out.bed;
     f.run_notes = {{kKeyNote, out.key_text}, {kHashNote, out.key_hash}, {"bed_method", to_string(out.protocol.method)}};
@@ -121,7 +121,7 @@ CachedBed prepare_or_load_bed(const Scene& scene, const std::string& cache_dir, 
         f.run_metrics.emplace_back("image_rebuilds", static_cast<double>(p.image_rebuilds));
         f.run_metrics.emplace_back("wall_rattlers", static_cast<double>(p.wall_rattlers));
     }
-    write_run_file(out.path, f);
+    io::write_run_file(out.path, f);
     return out;
 }
 

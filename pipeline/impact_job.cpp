@@ -27,9 +27,9 @@ using Clock = std::chrono::steady_clock;
 
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-Checkpoint make_checkpoint(const sim::ImpactRun& run, const Scene& scene, double wall_s)
+io::Checkpoint make_checkpoint(const sim::ImpactRun& run, const Scene& scene, double wall_s)
 {
-    Checkpoint c;
+    io::Checkpoint c;
     c.program_version = kVersion;
     c.git_hash = kGitHash;
     c.scene_toml = to_toml(scene);
@@ -53,14 +53,14 @@ void check_run_output(const std::string& out)
 }
 
 /// The checkpoint to resume from, checked against the scene; nothing when not resuming.
-std::optional<Checkpoint> checkpoint_to_resume(const Scene& scene, const JobOptions& o, const std::string& ckpt)
+std::optional<io::Checkpoint> checkpoint_to_resume(const Scene& scene, const JobOptions& o, const std::string& ckpt)
 {
     if (!o.resume) {
         if (std::filesystem::exists(ckpt))
             log_warn("run: " + ckpt + " is left from an interrupted run; starting afresh (cratersim run --resume continues it)");
         return std::nullopt;
     }
-    Checkpoint c = read_checkpoint(ckpt);
+    io::Checkpoint c = io::read_checkpoint(ckpt);
     const Scene stored = load_scene_text(c.scene_toml, ckpt + ":scene");
     if (result_scene_toml(stored) != result_scene_toml(scene))
         throw InputError(ckpt + ": was written for another scene than " + o.scene_name +
@@ -73,7 +73,7 @@ std::optional<Checkpoint> checkpoint_to_resume(const Scene& scene, const JobOpti
 
 /// The sleeping-grain figures of a run: awake fraction (mean, peak), wakes, sleeps, the listed
 /// fraction, and the awake and listed counts over time.
-void add_sleep_figures(const sim::ImpactRun& impact, const sim::SolverStats& ss, RunFile& rf)
+void add_sleep_figures(const sim::ImpactRun& impact, const sim::SolverStats& ss, io::RunFile& rf)
 {
     const double n = static_cast<double>(impact.grain_count());
     const auto mean = [n](const std::vector<double>& v) {
@@ -94,7 +94,7 @@ void add_sleep_figures(const sim::ImpactRun& impact, const sim::SolverStats& ss,
 
 /// How close the crater and the projectile (in the bed) came to the container wall; past the wall
 /// band, a warning with the bed diameter to use (and `suggested_bed_diameter_m` in the run file).
-void check_wall_band(const Scene& scene, const sim::ImpactStatus& st, const morphology::CraterAnalysis& crater, RunFile& rf)
+void check_wall_band(const Scene& scene, const sim::ImpactStatus& st, const morphology::CraterAnalysis& crater, io::RunFile& rf)
 {
     const double r_p = 0.5 * scene.projectile.diameter_m;
     const double wall_r = 0.5 * scene.bed.diameter_m, band = kWallBandDiameters * scene.grains.mean_diameter_m();
@@ -123,12 +123,12 @@ void check_wall_band(const Scene& scene, const sim::ImpactStatus& st, const morp
 }
 
 /// The run file's contents after the impact: grains, trajectory, fate, crater, run figures.
-RunFile assemble_run_file(const Scene& scene, const CachedBed& bed, const sim::ImpactRun& impact, const SceneDerived& d,
+io::RunFile assemble_run_file(const Scene& scene, const CachedBed& bed, const sim::ImpactRun& impact, const SceneDerived& d,
                           const JobOptions& o, double wall_total, double impact_wall, std::uint64_t steps0,
                           JobResult& result, morphology::CraterAnalysis& crater)
 {
     const sim::ImpactStatus& st = impact.status();
-    RunFile rf;
+    io::RunFile rf;
     rf.scene = scene;
     rf.bed = bed.bed;
     rf.grains = impact.grain_field();
@@ -207,7 +207,7 @@ Report closing_summary(const Scene& scene, const SceneDerived& d, const CachedBe
 }
 
 /// The standard views beside the run file, described under "images" in the summary.
-void render_standard_views(const RunFile& rf, const std::string& out, bool crater_found, JobResult& r)
+void render_standard_views(const io::RunFile& rf, const std::string& out, bool crater_found, JobResult& r)
 {
     Report& images = r.summary.child("images");
     render::ViewOptions vo;
@@ -247,8 +247,8 @@ JobResult run_impact(Scene scene, const JobOptions& o, JobObserver& observer)
 {
     check_run_output(o.out);
     scene.output.path = o.out;
-    const std::string ckpt = checkpoint_path(o.out);
-    std::optional<Checkpoint> resume_from = checkpoint_to_resume(scene, o, ckpt);
+    const std::string ckpt = io::checkpoint_path(o.out);
+    std::optional<io::Checkpoint> resume_from = checkpoint_to_resume(scene, o, ckpt);
 
     const SceneDerived d = derive(scene);
     log_info("run: " + o.scene_name + ": alpha = " + format_sig(scene.impact.alpha_deg, 4) + " deg, V_p = " +
@@ -288,7 +288,7 @@ JobResult run_impact(Scene scene, const JobOptions& o, JobObserver& observer)
             impact.advance(1);
             observer.impact_advanced(impact);
             if (observer.stop_requested()) {
-                write_checkpoint(ckpt, make_checkpoint(impact, scene, wall_before + since(t_impact)));
+                io::write_checkpoint(ckpt, make_checkpoint(impact, scene, wall_before + since(t_impact)));
                 result.outcome = JobOutcome::Interrupted;
                 result.checkpoint_path = ckpt;
                 result.simulated_time_s = impact.status().time_s;
@@ -297,7 +297,7 @@ JobResult run_impact(Scene scene, const JobOptions& o, JobObserver& observer)
                 return result;
             }
             if (scene.run.checkpoint_interval_s > 0.0 && since(last_ckpt) >= scene.run.checkpoint_interval_s) {
-                write_checkpoint(ckpt, make_checkpoint(impact, scene, wall_before + since(t_impact)));
+                io::write_checkpoint(ckpt, make_checkpoint(impact, scene, wall_before + since(t_impact)));
                 last_ckpt = Clock::now();
                 last_ckpt_time_s = impact.status().time_s;
                 observer.checkpoint_written(ckpt, last_ckpt_time_s);
@@ -330,7 +330,7 @@ JobResult run_impact(Scene scene, const JobOptions& o, JobObserver& observer)
                  format_sig(impact.rest_region_m(), 3) + " m of the projectile's path), up to " +
                  format_sig(st.straggler_max_speed_m_s, 3) + " m/s, on average " + format_sig(st.straggler_mean_radius_m, 3) +
                  " m from the container's axis: not waited for (they do not reach the crater)");
-    write_run_file(o.out, result.run);
+    io::write_run_file(o.out, result.run);
     std::error_code ec;
     std::filesystem::remove(ckpt, ec);
 
@@ -344,7 +344,7 @@ JobResult run_impact(Scene scene, const JobOptions& o, JobObserver& observer)
 std::string summary_text(const JobResult& r, const Scene& scene)
 {
     const double dp = scene.projectile.diameter_m;
-    const RunFile& rf = r.run;
+    const io::RunFile& rf = r.run;
     const auto note = [&rf](const char* k) {
         for (const auto& [name, value] : rf.run_notes)
             if (name == k) return value;

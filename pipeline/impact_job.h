@@ -60,7 +60,7 @@ struct JobResult {
     std::string run_path;         ///< the run file (Finished)
     std::string checkpoint_path;  ///< where the state went (Interrupted)
     double simulated_time_s = 0.0;
-    RunFile run;                  ///< what was written (Finished)
+    io::RunFile run;                  ///< what was written (Finished)
     morphology::FateDecision fate;
     std::optional<morphology::CraterMetrics> crater;  ///< when a crater was found
     std::string crater_message;   ///< why there is none, otherwise

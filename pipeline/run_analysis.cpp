@@ -8,14 +8,14 @@
 
 namespace cratersim::pipeline {
 
-const GrainField& final_grain_field(const RunFile& run, const std::string& path)
+const GrainField& final_grain_field(const io::RunFile& run, const std::string& path)
 {
     if (run.grains) return *run.grains;
     if (run.bed) return *run.bed;
     throw InputError(path + ": holds no grain field (neither /grains nor /bed)");
 }
 
-morphology::PlanePoint impact_point(const RunFile& run)
+morphology::PlanePoint impact_point(const io::RunFile& run)
 {
     if (run.trajectory) {
         const std::size_t k = run.trajectory->first_contact(0.5 * run.scene.projectile.diameter_m);
@@ -27,7 +27,7 @@ morphology::PlanePoint impact_point(const RunFile& run)
     return {run.scene.impact.point_m[0], run.scene.impact.point_m[1]};
 }
 
-std::optional<std::array<double, 4>> clipped_window(const RunFile& run, const GrainField& g)
+std::optional<std::array<double, 4>> clipped_window(const io::RunFile& run, const GrainField& g)
 {
     const double radius = 0.5 * run.scene.bed.diameter_m;
     if (g.size() == 0 || !(radius > 0.0)) return std::nullopt;
@@ -42,7 +42,7 @@ std::optional<std::array<double, 4>> clipped_window(const RunFile& run, const Gr
     return e;
 }
 
-morphology::CraterAnalysis analyze_run(const RunFile& run, const std::string& path, morphology::AnalysisOptions options)
+morphology::CraterAnalysis analyze_run(const io::RunFile& run, const std::string& path, morphology::AnalysisOptions options)
 {
     const morphology::PlanePoint p = impact_point(run);
     if (!options.crater.impact_point) options.crater.impact_point = p;

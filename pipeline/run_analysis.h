@@ -12,20 +12,20 @@ namespace cratersim::pipeline {
 
 /// The run's final grain field, else its bed (what analyses and views are made of).
 /// \throws InputError naming `path` when the run holds neither.
-const GrainField& final_grain_field(const RunFile& run, const std::string& path);
+const GrainField& final_grain_field(const io::RunFile& run, const std::string& path);
 
 /// Where the projectile first touched the undisturbed surface (x, z): the first trajectory
 /// sample whose lowest point reaches y = 0; without a trajectory, the scene's impact point.
-morphology::PlanePoint impact_point(const RunFile& run);
+morphology::PlanePoint impact_point(const io::RunFile& run);
 
 /// Horizontal window {x_min, x_max, z_min, z_max} (m) of the grains' extent (centres +- r)
 /// clipped to the container and a margin (10 % of its radius plus two grain diameters), or
 /// nothing when no grain lies outside that: a grain thrown far away must not stretch the map or
 /// the view (and, stretched enough, make it too large to compute).
-std::optional<std::array<double, 4>> clipped_window(const RunFile& run, const GrainField& grains);
+std::optional<std::array<double, 4>> clipped_window(const io::RunFile& run, const GrainField& grains);
 
 /// Runs the morphology pipeline on the run's grains, centred on its impact point.
-morphology::CraterAnalysis analyze_run(const RunFile& run, const std::string& path,
+morphology::CraterAnalysis analyze_run(const io::RunFile& run, const std::string& path,
                                        morphology::AnalysisOptions options = {});
 
 }  // namespace cratersim::pipeline

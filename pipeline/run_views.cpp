@@ -19,7 +19,7 @@ namespace cratersim::pipeline {
 
 namespace {
 
-std::optional<render::SphereShape> final_projectile(const RunFile& run)
+std::optional<render::SphereShape> final_projectile(const io::RunFile& run)
 {
     if (!run.trajectory || run.trajectory->size() == 0) return std::nullopt;
     const auto last = static_cast<Eigen::Index>(run.trajectory->size() - 1);
@@ -45,7 +45,7 @@ void describe(Report& images, const std::string& view, const std::string& path, 
 
 // The crater's outline, equivalent ellipse and L_x / L_z arrows (drawn just outside the outline,
 // as in the paper's figure 2b), with the class and main metrics in the legend.
-render::CraterOverlay outline_overlay(const RunFile& run, const morphology::CraterAnalysis& a,
+render::CraterOverlay outline_overlay(const io::RunFile& run, const morphology::CraterAnalysis& a,
                                       const std::array<double, 4>& region)
 {
     const morphology::CraterMetrics& m = a.crater.metrics;
@@ -104,7 +104,7 @@ namespace {
 
 // The region of a view of `grains`: the renderer's own (their extent) unless grains lie far
 // outside the container, then the container's (stragglers drawn where they fall inside it).
-std::optional<std::array<double, 4>> view_region(const RunFile& run, const GrainField& grains)
+std::optional<std::array<double, 4>> view_region(const io::RunFile& run, const GrainField& grains)
 {
     auto w = clipped_window(run, grains);
     if (!w) return std::nullopt;
@@ -112,7 +112,7 @@ std::optional<std::array<double, 4>> view_region(const RunFile& run, const Grain
     return std::array<double, 4>{(*w)[0] - pad, (*w)[1] + pad, (*w)[2] - pad, (*w)[3] + pad};
 }
 
-const GrainField& drawable_field(const RunFile& run, const std::string& run_path)
+const GrainField& drawable_field(const io::RunFile& run, const std::string& run_path)
 {
     const GrainField& g = final_grain_field(run, run_path);
     if (g.size() == 0)
@@ -123,7 +123,7 @@ const GrainField& drawable_field(const RunFile& run, const std::string& run_path
 
 }  // namespace
 
-void render_view(const RunFile& run, const std::string& run_path, const std::string& view, const std::string& plane,
+void render_view(const io::RunFile& run, const std::string& run_path, const std::string& view, const std::string& plane,
                  render::ViewOptions vo, const std::string& out, Report& images)
 {
     check_view_outputs(run_path, view, plane, out);

@@ -25,7 +25,7 @@ void check_view_outputs(const std::string& run_path, const std::string& view, co
 /// "snapshots") of `run` (read from `run_path`) to `out` (empty: default_view_path) and describes
 /// each image written as a child of `images` (path, size, grains drawn, elevation range, time).
 /// \throws InputError when the run lacks what the view needs; RenderError, IoError.
-void render_view(const RunFile& run, const std::string& run_path, const std::string& view, const std::string& plane,
+void render_view(const io::RunFile& run, const std::string& run_path, const std::string& view, const std::string& plane,
                  render::ViewOptions vo, const std::string& out, Report& images);
 
 }  // namespace cratersim::pipeline

@@ -148,11 +148,11 @@ std::string failure_of(const SweepCase& c)
 }
 
 /// True when the case's run file exists, reads, and holds the case's scene.
-bool complete(const SweepCase& c, RunFile* out = nullptr)
+bool complete(const SweepCase& c, io::RunFile* out = nullptr)
 {
     if (!fs::exists(c.run_path)) return false;
     try {
-        RunFile rf = read_run_file(c.run_path);
+        io::RunFile rf = io::read_run_file(c.run_path);
         if (result_scene_toml(rf.scene) != result_scene_toml(c.scene)) return false;
         if (out) *out = std::move(rf);
         return true;
@@ -166,10 +166,10 @@ bool complete(const SweepCase& c, RunFile* out = nullptr)
 /// not resumed: the case starts afresh and replaces it).
 bool resumable(const SweepCase& c)
 {
-    const std::string ckpt = checkpoint_path(c.run_path);
+    const std::string ckpt = io::checkpoint_path(c.run_path);
     if (!fs::exists(ckpt)) return false;
     try {
-        const Checkpoint k = read_checkpoint(ckpt);
+        const io::Checkpoint k = io::read_checkpoint(ckpt);
         if (result_scene_toml(load_scene_text(k.scene_toml, ckpt + ":scene")) == result_scene_toml(c.scene)) return true;
         log_warn("sweep: " + ckpt + " holds another scene than " + c.scene_path + ": the case starts afresh");
     } catch (const InputError& e) {
@@ -193,7 +193,7 @@ double metric(const Metrics& m, const std::string& name, double otherwise = std:
     return otherwise;
 }
 
-std::string note(const RunFile& rf, const std::string& name)
+std::string note(const io::RunFile& rf, const std::string& name)
 {
     for (const auto& [k, v] : rf.run_notes)
         if (k == name) return v;
@@ -334,7 +334,7 @@ CaseRow case_row(const SweepPlan& plan, const SweepCase& c)
     CaseRow out;
     std::vector<std::string>& row = out.leading;
     row.push_back(c.name);
-    RunFile rf;
+    io::RunFile rf;
     const bool ok = complete(c, &rf);
     const std::string why = ok ? std::string() : failure_of(c);
     row.push_back(ok ? "done" : why.empty() ? "pending" : "failed");

@@ -51,7 +51,7 @@ TEST(BedCli, PreparesCachesReusesAndRebuildsOnAChangedParameter)
     EXPECT_EQ(json_value(second.out, "phi"), json_value(first.out, "phi"));
 
     // The file holds the bed and the key's inputs.
-    const RunFile f = read_run_file(file.substr(1, file.size() - 2));
+    const io::RunFile f = io::read_run_file(file.substr(1, file.size() - 2));
     ASSERT_TRUE(f.bed.has_value());
     EXPECT_EQ(std::to_string(f.bed->size()), json_value(first.out, "grain_count"));
     bool has_key = false;

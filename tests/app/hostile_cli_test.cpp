@@ -43,9 +43,9 @@ void expect_refusal(const CommandResult& r, const std::string& contains, const s
     EXPECT_NE(r.err.find(contains), std::string::npos) << r.err;
 }
 
-RunFile small_run()
+io::RunFile small_run()
 {
-    RunFile run;
+    io::RunFile run;
     run.scene = load_default_scene();
     run.grains = testing::synthetic_bed(0.03, 1.25e-3, 3, 0.012, 0.005);
     run.trajectory = testing::straight_trajectory(10, {-0.02, -0.0125, 0.0}, {-0.002, -0.0035, 0.0}, 9e-3);
@@ -131,13 +131,13 @@ TEST(HostileAnalyze, RewriteFollowsTheLinkAndKeepsTheMode)
     TempDir dir;
     fs::create_directory(dir.file("data"));
     const std::string real = dir.file("data/run.h5");
-    write_run_file(real, small_run());
+    io::write_run_file(real, small_run());
     ::chmod(real.c_str(), 0600);
     fs::create_symlink("data/run.h5", dir.file("link.h5"));
     const auto r = run_cratersim({"analyze", dir.file("link.h5")});
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_TRUE(fs::is_symlink(dir.file("link.h5")));
-    EXPECT_TRUE(read_run_file(real).elevation.has_value());  // the target holds the results
+    EXPECT_TRUE(io::read_run_file(real).elevation.has_value());  // the target holds the results
     struct stat st {};
     ASSERT_EQ(::stat(real.c_str(), &st), 0);
     EXPECT_EQ(st.st_mode & 0777, 0600u);
@@ -150,7 +150,7 @@ TEST(HostileAnalyze, ReadOnlyRunFileIsRefusedAndUnchanged)
 {
     TempDir dir;
     const std::string path = dir.file("run.h5");
-    write_run_file(path, small_run());
+    io::write_run_file(path, small_run());
     ::chmod(path.c_str(), 0444);
     const std::string before = slurp(path);
     expect_refusal(run_cratersim({"analyze", path}), path + ": is read-only: not replaced");
@@ -162,7 +162,7 @@ TEST(HostileAnalyze, HardLinksAreSaidToBeSplit)
 {
     TempDir dir;
     const std::string path = dir.file("run.h5");
-    write_run_file(path, small_run());
+    io::write_run_file(path, small_run());
     fs::create_hard_link(path, dir.file("backup.h5"));
     const auto r = run_cratersim({"analyze", path});
     ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -178,7 +178,7 @@ TEST(HostileRender, SizeIsParsedWholeAndCheckedFirst)
     for (const std::string size : {"4294968320x1024", "1024x-16", "15x15", "8193x16", "16x16x16", "0x0"})
         expect_refusal(run_cratersim({"render", dir.file("none.h5"), "--size", size}), "--size " + size + ": ");
     const std::string path = dir.file("run.h5");
-    write_run_file(path, small_run());
+    io::write_run_file(path, small_run());
     for (const std::string size : {"16x16", "16x8192"}) {
         const auto r = run_cratersim({"render", path, "--size", size, "--out", dir.file("s.png")});
         EXPECT_EQ(r.exit_code, 0) << size << ": " << r.err;
@@ -189,7 +189,7 @@ TEST(HostileRender, OutputPathsAreCheckedBeforeRendering)
 {
     TempDir dir;
     const std::string path = dir.file("run.h5");
-    write_run_file(path, small_run());
+    io::write_run_file(path, small_run());
     const auto before = dir.entries();
     expect_refusal(run_cratersim({"render", path, "--out", dir.path()}), "is a folder; give a file name", "--out ");
     expect_refusal(run_cratersim({"render", path, "--out", dir.file("missing/x.png")}),
@@ -203,10 +203,10 @@ TEST(HostileRender, OutputPathsAreCheckedBeforeRendering)
 TEST(HostileRender, EmptyGrainFieldIsBadInput)
 {
     TempDir dir;
-    RunFile run = small_run();
+    io::RunFile run = small_run();
     run.grains = GrainField{};
     const std::string path = dir.file("run.h5");
-    write_run_file(path, run);
+    io::write_run_file(path, run);
     expect_refusal(run_cratersim({"render", path, "--size", "64x64"}), "holds no grains: nothing to draw");
     EXPECT_FALSE(fs::exists(dir.file("run_top.png")));
 }
@@ -215,7 +215,7 @@ TEST(HostileRender, StaleTemporaryOfADeadProcessIsRemoved)
 {
     TempDir dir;
     const std::string path = dir.file("run.h5");
-    write_run_file(path, small_run());
+    io::write_run_file(path, small_run());
     const pid_t dead = ::fork();
     if (dead == 0) ::_exit(0);
     ::waitpid(dead, nullptr, 0);

@@ -16,9 +16,9 @@ namespace {
 using testing::run_cratersim;
 using testing::TempDir;
 
-RunFile small_run(bool with_trajectory)
+io::RunFile small_run(bool with_trajectory)
 {
-    RunFile run;
+    io::RunFile run;
     run.scene = load_default_scene();
     run.grains = testing::synthetic_bed(0.03, 1.25e-3, 3, 0.012, 0.005);
     if (with_trajectory) {
@@ -32,7 +32,7 @@ TEST(RenderCli, WritesEachViewAtTheRequestedSize)
 {
     TempDir dir;
     const std::string path = dir.file("run.h5");
-    write_run_file(path, small_run(true));
+    io::write_run_file(path, small_run(true));
     for (const std::vector<std::string>& extra :
          {std::vector<std::string>{"--view", "top"}, {"--view", "oblique"}, {"--view", "trajectory", "--plane", "side"}}) {
         std::vector<std::string> args{"render", path, "--size", "320x240"};
@@ -55,7 +55,7 @@ TEST(RenderCli, BadInputExitsTwoAndWritesNothing)
 {
     TempDir dir;
     const std::string path = dir.file("run.h5");
-    write_run_file(path, small_run(false));
+    io::write_run_file(path, small_run(false));
     const auto before = dir.entries();
 
     const auto size = run_cratersim({"render", path, "--size", "10x5000000"});
@@ -84,11 +84,11 @@ TEST(AnalyzeRunCli, WritesMapMetricsAndClassIntoTheRunFile)
 {
     TempDir dir;
     const std::string path = dir.file("run.h5");
-    write_run_file(path, small_run(true));
+    io::write_run_file(path, small_run(true));
     const auto r = run_cratersim({"analyze", path, "--json"});
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_NE(r.out.find("\"shape_class\": \"circle\""), std::string::npos) << r.out;
-    const RunFile back = read_run_file(path);
+    const io::RunFile back = io::read_run_file(path);
     ASSERT_TRUE(back.elevation.has_value());
     ASSERT_TRUE(back.crater_class.has_value());
     EXPECT_EQ(back.crater_class->label, "circle");
@@ -104,9 +104,9 @@ TEST(AnalyzeRunCli, RunWithoutGrainsIsBadInput)
 {
     TempDir dir;
     const std::string path = dir.file("empty.h5");
-    RunFile run;
+    io::RunFile run;
     run.scene = load_default_scene();
-    write_run_file(path, run);
+    io::write_run_file(path, run);
     const auto r = run_cratersim({"analyze", path});
     EXPECT_EQ(r.exit_code, 2);
     EXPECT_EQ(r.err, "cratersim: error: " + path + ": holds no grain field (neither /grains nor /bed)\n");

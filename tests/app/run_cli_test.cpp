@@ -46,30 +46,30 @@ TEST(RunCli, KilledRunResumesToTheSameFinalStateBitForBit)
     const auto whole = run_cratersim({"run", scene, "--out", dir.file("whole.h5"), "--cache-dir", cache, "--no-render",
                                       "--checkpoint-every", "0", "--json"});
     ASSERT_EQ(whole.exit_code, 0) << whole.err;
-    const RunFile a = read_run_file(dir.file("whole.h5"));
+    const io::RunFile a = io::read_run_file(dir.file("whole.h5"));
     ASSERT_TRUE(a.grains && a.trajectory && a.fate && a.crater_class);
-    EXPECT_FALSE(fs::exists(checkpoint_path(dir.file("whole.h5"))));  // removed once complete
+    EXPECT_FALSE(fs::exists(io::checkpoint_path(dir.file("whole.h5"))));  // removed once complete
 
     // Checkpoints every 0.05 s of wall time; killed as soon as one exists.
     const std::string out = dir.file("killed.h5");
     const pid_t pid = spawn_cratersim({"run", scene, "--out", out, "--cache-dir", cache, "--no-render", "--checkpoint-every", "0.05"},
                             dir.file("killed"));
     const auto t0 = std::chrono::steady_clock::now();
-    while (!fs::exists(checkpoint_path(out)) && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
+    while (!fs::exists(io::checkpoint_path(out)) && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
     ::kill(pid, SIGKILL);
     int status = 0;
     ::waitpid(pid, &status, 0);
     ASSERT_TRUE(WIFSIGNALED(status)) << "the run finished before it could be killed: make it longer";
-    ASSERT_TRUE(fs::exists(checkpoint_path(out)));
+    ASSERT_TRUE(fs::exists(io::checkpoint_path(out)));
     EXPECT_FALSE(fs::exists(out));  // nothing that looks finished
 
     // A damaged copy of the checkpoint is refused, and nothing is written.
     const std::string damaged_out = dir.file("damaged.h5");
-    std::string bytes = read_file(checkpoint_path(out));
+    std::string bytes = read_file(io::checkpoint_path(out));
     ASSERT_GT(bytes.size(), 1000u);
     bytes[bytes.size() / 2] ^= 0x5A;
-    std::ofstream(checkpoint_path(damaged_out), std::ios::binary) << bytes;
+    std::ofstream(io::checkpoint_path(damaged_out), std::ios::binary) << bytes;
     const auto damaged = run_cratersim({"run", scene, "--out", damaged_out, "--cache-dir", cache, "--no-render", "--resume"});
     EXPECT_EQ(damaged.exit_code, 2) << damaged.err;
     EXPECT_NE(damaged.err.find("corrupt"), std::string::npos) << damaged.err;
@@ -80,13 +80,13 @@ TEST(RunCli, KilledRunResumesToTheSameFinalStateBitForBit)
                                         "--threads", "2", "--checkpoint-every", "0"});
     ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
     EXPECT_NE(resumed.err.find("resumed from"), std::string::npos) << resumed.err;
-    const RunFile b = read_run_file(out);
+    const io::RunFile b = io::read_run_file(out);
     ASSERT_TRUE(b.grains && b.trajectory);
     EXPECT_TRUE(*b.grains == *a.grains);
     EXPECT_TRUE(*b.trajectory == *a.trajectory);
     EXPECT_EQ(b.fate, a.fate);
     EXPECT_EQ(b.crater_metrics, a.crater_metrics);
-    EXPECT_FALSE(fs::exists(checkpoint_path(out)));
+    EXPECT_FALSE(fs::exists(io::checkpoint_path(out)));
 
     // SIGTERM (or Ctrl-C) mid-run, no periodic checkpoints: the run writes one, says how to go on,
     // exits 130; resumed, it ends where the uninterrupted run ended.
@@ -103,11 +103,11 @@ TEST(RunCli, KilledRunResumesToTheSameFinalStateBitForBit)
     ASSERT_TRUE(WIFEXITED(status));
     EXPECT_EQ(WEXITSTATUS(status), 130);
     EXPECT_NE(read_file(dir.file("terminated.err")).find("--resume"), std::string::npos);
-    ASSERT_TRUE(fs::exists(checkpoint_path(term_out)));
+    ASSERT_TRUE(fs::exists(io::checkpoint_path(term_out)));
     EXPECT_FALSE(fs::exists(term_out));
     const auto term_resumed = run_cratersim({"run", scene, "--out", term_out, "--cache-dir", cache, "--no-render", "--resume"});
     ASSERT_EQ(term_resumed.exit_code, 0) << term_resumed.err;
-    const RunFile c = read_run_file(term_out);
+    const io::RunFile c = io::read_run_file(term_out);
     EXPECT_TRUE(*c.grains == *a.grains);
     EXPECT_TRUE(*c.trajectory == *a.trajectory);
 }
@@ -120,7 +120,7 @@ TEST(RunCli, SummaryAndRunFileHoldFateCraterAndEndReason)
     ASSERT_EQ(r.exit_code, 0) << r.err;
     for (const char* s : {"run file:", "ended:", "fate:", "crater:"}) EXPECT_NE(r.out.find(s), std::string::npos) << r.out;
     EXPECT_NE(r.err.find("Fr = "), std::string::npos) << r.err;  // the resolved numbers are printed
-    const RunFile f = read_run_file(dir.file("r.h5"));
+    const io::RunFile f = io::read_run_file(dir.file("r.h5"));
     ASSERT_TRUE(f.bed && f.grains && f.trajectory && f.fate);
     EXPECT_EQ(f.grains->size(), f.bed->size());  // no grain lost
     std::string end;
@@ -156,10 +156,10 @@ TEST(RunCli, ResumeWithoutCheckpointOrForAnotherSceneIsRefused)
     EXPECT_EQ(none.exit_code, 2);
     EXPECT_NE(none.err.find("no such checkpoint"), std::string::npos) << none.err;
 
-    Checkpoint c;
+    io::Checkpoint c;
     c.scene_toml = std::string(kScene);
     c.scene_toml.replace(c.scene_toml.find("1.0\n"), 4, "2.0\n");  // another speed
-    write_checkpoint(checkpoint_path(dir.file("r.h5")), c);
+    io::write_checkpoint(io::checkpoint_path(dir.file("r.h5")), c);
     const auto other = run_cratersim({"run", scene, "--out", dir.file("r.h5"), "--resume"});
     EXPECT_EQ(other.exit_code, 2);
     EXPECT_NE(other.err.find("another scene"), std::string::npos) << other.err;

@@ -529,9 +529,9 @@ void add_specials(const std::string& dir)
 
 /// A run file like a real one, small: bed, final grains with a crater, snapshots, trajectory,
 /// elevation map, crater metrics and class, fate.
-RunFile base_run()
+io::RunFile base_run()
 {
-    RunFile run;
+    io::RunFile run;
     run.scene = load_default_scene();
     run.bed = testing::synthetic_bed(0.02, 1.25e-3, 3, 0.0, 0.0, 7);
     run.grains = testing::synthetic_bed(0.02, 1.25e-3, 3, 0.008, 0.004);
@@ -666,7 +666,7 @@ TEST(Fuzz, RunFiles)
     Suite suite("run-files");
     TempDir base_dir;
     const std::string base = base_dir.file("base.h5");
-    write_run_file(base, base_run());
+    io::write_run_file(base, base_run());
     const std::string bytes = slurp(base);
     suite.each(50, [&](int k, Rng& rng) {
         TempDir dir;
@@ -720,7 +720,7 @@ TEST(Fuzz, RunFiles)
                 e.sane = [&dir](const Outcome& o) {
                     if (std::string why = analysis_sane(o); !why.empty()) return why;
                     try {
-                        read_run_file(dir.file("run.h5"));
+                        io::read_run_file(dir.file("run.h5"));
                     } catch (const std::exception& ex) {
                         return std::string("the rewritten run file does not read back: ") + ex.what();
                     }
@@ -761,7 +761,7 @@ TEST(Fuzz, Checkpoints)
     TempDir base_dir;
     const std::string scene_path = base_dir.write("scene.toml", scene_text);
     Scene scene = load_scene(scene_path);
-    Checkpoint c;
+    io::Checkpoint c;
     c.program_version = "0.1.0";
     c.git_hash = "fuzz";
     c.threads = 1;
@@ -775,7 +775,7 @@ TEST(Fuzz, Checkpoints)
         Scene other = scene;
         other.impact.alpha_deg = 45.0;
         c.scene_toml = to_toml(rng.chance(0.3) ? other : scene);
-        write_checkpoint(dir.file("r.h5.checkpoint"), c);
+        io::write_checkpoint(dir.file("r.h5.checkpoint"), c);
         std::string b = slurp(dir.file("r.h5.checkpoint"));
         if (c.scene_toml == to_toml(scene) || rng.chance(0.5)) {
             b = damage_bytes(b, rng, what);
@@ -791,7 +791,7 @@ TEST(Fuzz, Checkpoints)
         spit(dir.file("r.h5.checkpoint"), b);
         // A damage that leaves a valid checkpoint of this very scene would start the run: skip it.
         try {
-            const Checkpoint back = read_checkpoint(dir.file("r.h5.checkpoint"));
+            const io::Checkpoint back = io::read_checkpoint(dir.file("r.h5.checkpoint"));
             if (back.scene_toml == to_toml(scene)) return;
         } catch (const InputError&) {
         }
@@ -987,7 +987,7 @@ TEST(Fuzz, AbsurdFlags)
 {
     Suite suite("flags");
     TempDir base_dir;
-    write_run_file(base_dir.file("run.h5"), base_run());
+    io::write_run_file(base_dir.file("run.h5"), base_run());
     const std::string run_bytes = slurp(base_dir.file("run.h5"));
     const std::string src = CRATERSIM_SOURCE_DIR;
     const std::string scene = "[bed]\ndiameter_m = 0.06\nheight_m = 0.03\n[impact]\nalpha_deg = 60.0\nspeed_m_s = 1.0\n";

@@ -20,16 +20,16 @@ using testing::TempDir;
 std::string refusal(const std::string& path)
 {
     try {
-        read_checkpoint(path);
+        io::read_checkpoint(path);
     } catch (const InputError& e) {
         return e.what();
     }
     return "";
 }
 
-Checkpoint sample()
+io::Checkpoint sample()
 {
-    Checkpoint c;
+    io::Checkpoint c;
     c.program_version = "0.1.0";
     c.git_hash = "abc";
     c.scene_toml = "[impact]\nalpha_deg = 60.0\n";
@@ -42,8 +42,8 @@ Checkpoint sample()
 TEST(Checkpoint, RoundTrip)
 {
     TempDir dir;
-    write_checkpoint(dir.file("run.h5.checkpoint"), sample());
-    const Checkpoint back = read_checkpoint(dir.file("run.h5.checkpoint"));
+    io::write_checkpoint(dir.file("run.h5.checkpoint"), sample());
+    const io::Checkpoint back = io::read_checkpoint(dir.file("run.h5.checkpoint"));
     EXPECT_EQ(back.scene_toml, sample().scene_toml);
     EXPECT_EQ(back.payload, sample().payload);
     EXPECT_EQ(back.threads, 2);
@@ -53,14 +53,14 @@ TEST(Checkpoint, DamagedFilesAreRefused)
 {
     TempDir dir;
     const std::string path = dir.file("c");
-    write_checkpoint(path, sample());
+    io::write_checkpoint(path, sample());
     {
         std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
         f.seekp(200);
         f.put('\x55');
     }
     EXPECT_EQ(refusal(path), path + ": checkpoint is corrupt (CRC-32 mismatch)");
-    write_checkpoint(path, sample());
+    io::write_checkpoint(path, sample());
     std::filesystem::resize_file(path, 100);
     EXPECT_NE(refusal(path).find("checkpoint is truncated"), std::string::npos) << refusal(path);
     EXPECT_EQ(refusal(dir.write("text", "hello")), dir.file("text") + ": not a cratersim checkpoint");

@@ -20,7 +20,7 @@ using testing::TempDir;
 
 /// Forks a child that writes `run` to `path` and stops inside the write, right after the first
 /// dataset of /grains; kills it there with SIGKILL. Returns the child's temporary file name.
-std::string write_and_kill(const std::string& path, const RunFile& run)
+std::string write_and_kill(const std::string& path, const io::RunFile& run)
 {
     int pipe_fds[2];
     if (::pipe(pipe_fds) != 0) throw std::runtime_error("pipe failed");
@@ -28,7 +28,7 @@ std::string write_and_kill(const std::string& path, const RunFile& run)
     if (child < 0) throw std::runtime_error("fork failed");
     if (child == 0) {
         ::close(pipe_fds[0]);
-        WriteOptions options;
+        io::WriteOptions options;
         options.progress = [fd = pipe_fds[1]](std::string_view object) {
             if (object != "/grains/position_m") return;
             const char mid_write = 'm';
@@ -36,7 +36,7 @@ std::string write_and_kill(const std::string& path, const RunFile& run)
             for (;;) ::pause();  // wait for the parent's SIGKILL
         };
         try {
-            write_run_file(path, run, options);
+            io::write_run_file(path, run, options);
         } catch (...) {
             ::_exit(2);
         }
@@ -56,9 +56,9 @@ std::string write_and_kill(const std::string& path, const RunFile& run)
     return path + ".tmp-" + std::to_string(child);
 }
 
-RunFile large_run()
+io::RunFile large_run()
 {
-    RunFile run = test::sample_run();
+    io::RunFile run = test::sample_run();
     run.grains = test::sample_grains(100000, 0.5, 11);
     return run;
 }
@@ -69,29 +69,29 @@ TEST(Crash, KilledWriterLeavesNoFinishedLookingFile)
     const std::string path = dir.file("run.h5");
     const std::string temp = write_and_kill(path, large_run());
     EXPECT_FALSE(fs::exists(path));
-    EXPECT_FALSE(fs::exists(xdmf_path(path)));
+    EXPECT_FALSE(fs::exists(io::xdmf_path(path)));
     EXPECT_TRUE(fs::exists(temp)) << "the write was not under way";
     fs::remove(temp);
 
     // A later write over the same path works.
-    const RunFile run = test::sample_run();
-    write_run_file(path, run);
-    EXPECT_EQ(read_run_file(path).grains, run.grains);
+    const io::RunFile run = test::sample_run();
+    io::write_run_file(path, run);
+    EXPECT_EQ(io::read_run_file(path).grains, run.grains);
 }
 
 TEST(Crash, KilledWriterLeavesThePreviousFileIntact)
 {
     const TempDir dir;
     const std::string path = dir.file("run.h5");
-    const RunFile before = test::sample_run();
-    write_run_file(path, before);
-    const std::string xmf_before = test::read_bytes(xdmf_path(path));
+    const io::RunFile before = test::sample_run();
+    io::write_run_file(path, before);
+    const std::string xmf_before = test::read_bytes(io::xdmf_path(path));
 
     fs::remove(write_and_kill(path, large_run()));
-    const RunFile after = read_run_file(path);
+    const io::RunFile after = io::read_run_file(path);
     EXPECT_EQ(after.grains, before.grains);
     EXPECT_EQ(after.snapshots, before.snapshots);
-    EXPECT_EQ(test::read_bytes(xdmf_path(path)), xmf_before);
+    EXPECT_EQ(test::read_bytes(io::xdmf_path(path)), xmf_before);
 }
 
 }  // namespace

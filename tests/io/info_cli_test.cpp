@@ -17,7 +17,7 @@ TEST(InfoCli, SummarisesAGoodFile)
 {
     const TempDir dir;
     const std::string path = dir.file("run.h5");
-    write_run_file(path, test::sample_run());
+    io::write_run_file(path, test::sample_run());
 
     const CommandResult text = run_cratersim({"info", path});
     EXPECT_EQ(text.exit_code, 0) << text.err;

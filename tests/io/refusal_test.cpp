@@ -24,7 +24,7 @@ std::string refusal(const std::string& path)
     ::testing::internal::CaptureStdout();
     std::string message;
     try {
-        read_run_file(path);
+        io::read_run_file(path);
         ADD_FAILURE() << path << " was read";
     } catch (const InputError& e) {
         message = e.what();
@@ -39,7 +39,7 @@ std::string refusal(const std::string& path)
 std::string written(const TempDir& dir, const std::string& name = "run.h5")
 {
     const std::string path = dir.file(name);
-    write_run_file(path, test::sample_run());
+    io::write_run_file(path, test::sample_run());
     return path;
 }
 
@@ -142,7 +142,7 @@ TEST(Refusal, NewerSchemaVersion)
 {
     const TempDir dir;
     const std::string path = written(dir);
-    test::set_root_int_attribute(path, "schema_version", kRunSchemaVersion + 1);
+    test::set_root_int_attribute(path, "schema_version", io::kRunSchemaVersion + 1);
     EXPECT_EQ(refusal(path), path + ": schema version 2 is newer than this cratersim reads (1): read it with a newer cratersim");
 }
 
@@ -195,7 +195,7 @@ TEST(Refusal, FilesWithoutTheSceneChecksumsAreRead)
     const std::string path = written(dir);
     test::delete_attribute(path, "/", "scene_toml_crc32");
     test::delete_attribute(path, "/", "scene_attributes_crc32");
-    EXPECT_NO_THROW(read_run_file(path));
+    EXPECT_NO_THROW(io::read_run_file(path));
 }
 
 TEST(Refusal, GrainFieldsAreValidatedWhenRead)

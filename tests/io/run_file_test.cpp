@@ -27,7 +27,7 @@ void expect_same_bits(const Metrics& a, const Metrics& b)
     }
 }
 
-void expect_same_run(const RunFile& a, const RunFile& b)
+void expect_same_run(const io::RunFile& a, const io::RunFile& b)
 {
     EXPECT_TRUE(a.scene == b.scene);
     EXPECT_EQ(a.program_version, b.program_version);
@@ -49,10 +49,10 @@ void expect_same_run(const RunFile& a, const RunFile& b)
 TEST(RunFile, RoundTripsEveryPartBitForBit)
 {
     const TempDir dir;
-    const RunFile run = test::sample_run();
+    const io::RunFile run = test::sample_run();
     const std::string path = dir.file("run.h5");
-    write_run_file(path, run);
-    const RunFile back = read_run_file(path);
+    io::write_run_file(path, run);
+    const io::RunFile back = io::read_run_file(path);
     expect_same_run(run, back);
     // The NaN no-data cells, negative zeros and subnormals survived as themselves.
     EXPECT_TRUE(std::isnan(back.elevation->elevation_m[0]));
@@ -65,9 +65,9 @@ TEST(RunFile, RoundTripsEveryPartBitForBit)
 TEST(RunFile, RoundTripsWithoutCompressionToo)
 {
     const TempDir dir;
-    const RunFile run = test::sample_run();
-    write_run_file(dir.file("run.h5"), run, WriteOptions{0, {}});
-    expect_same_run(run, read_run_file(dir.file("run.h5")));
+    const io::RunFile run = test::sample_run();
+    io::write_run_file(dir.file("run.h5"), run, io::WriteOptions{0, {}});
+    expect_same_run(run, io::read_run_file(dir.file("run.h5")));
     const auto storage = test::dataset_storage(dir.file("run.h5"), "/grains/position_m");
     EXPECT_FALSE(storage.deflate);
     EXPECT_TRUE(storage.checksum);
@@ -76,11 +76,11 @@ TEST(RunFile, RoundTripsWithoutCompressionToo)
 TEST(RunFile, AbsentOptionalsStayAbsent)
 {
     const TempDir dir;
-    RunFile run;
+    io::RunFile run;
     run.scene = load_default_scene();
     run.created_utc = "2026-03-01T12:00:00Z";
-    write_run_file(dir.file("bare.h5"), run);
-    const RunFile back = read_run_file(dir.file("bare.h5"));
+    io::write_run_file(dir.file("bare.h5"), run);
+    const io::RunFile back = io::read_run_file(dir.file("bare.h5"));
     expect_same_run(run, back);
     EXPECT_FALSE(back.bed || back.grains || back.trajectory || back.elevation || back.crater_class || back.fate);
     EXPECT_TRUE(back.snapshots.empty() && back.crater_metrics.empty() && back.run_notes.empty());
@@ -89,15 +89,15 @@ TEST(RunFile, AbsentOptionalsStayAbsent)
 TEST(RunFile, EmptyFieldsRoundTrip)
 {
     const TempDir dir;
-    RunFile run;
+    io::RunFile run;
     run.scene = load_default_scene();
     run.created_utc = "2026-03-01T12:00:00Z";
     run.grains = GrainField{};              // no grains, no material names
     run.trajectory = Trajectory{};          // no samples
     run.elevation = ElevationMap{};         // 0 x 0
     run.crater_class = Classification{};    // empty label, no features
-    write_run_file(dir.file("empty.h5"), run);
-    const RunFile back = read_run_file(dir.file("empty.h5"));
+    io::write_run_file(dir.file("empty.h5"), run);
+    const io::RunFile back = io::read_run_file(dir.file("empty.h5"));
     expect_same_run(run, back);
     ASSERT_TRUE(back.grains);
     EXPECT_EQ(back.grains->size(), 0u);
@@ -106,13 +106,13 @@ TEST(RunFile, EmptyFieldsRoundTrip)
 TEST(RunFile, StampsCreationTimeAndProvenanceWhenNotGiven)
 {
     const TempDir dir;
-    RunFile run;
+    io::RunFile run;
     run.scene = load_default_scene();
-    write_run_file(dir.file("run.h5"), run);
-    const RunFile back = read_run_file(dir.file("run.h5"));
+    io::write_run_file(dir.file("run.h5"), run);
+    const io::RunFile back = io::read_run_file(dir.file("run.h5"));
     EXPECT_EQ(back.program_version, kVersion);
     EXPECT_EQ(back.git_hash, kGitHash);
-    EXPECT_EQ(back.schema_version, kRunSchemaVersion);
+    EXPECT_EQ(back.schema_version, io::kRunSchemaVersion);
     ASSERT_EQ(back.created_utc.size(), 20u) << back.created_utc;  // 2026-03-01T12:00:00Z
     EXPECT_EQ(back.created_utc[10], 'T');
     EXPECT_EQ(back.created_utc.back(), 'Z');
@@ -121,9 +121,9 @@ TEST(RunFile, StampsCreationTimeAndProvenanceWhenNotGiven)
 TEST(RunFile, SceneIsFlattenedIntoAttributesAndDatasetsAreCompressed)
 {
     const TempDir dir;
-    const RunFile run = test::sample_run();
+    const io::RunFile run = test::sample_run();
     const std::string path = dir.file("run.h5");
-    write_run_file(path, run);
+    io::write_run_file(path, run);
     EXPECT_EQ(test::read_double_attribute_raw(path, "/scene", "impact.alpha_deg"), run.scene.impact.alpha_deg);
     EXPECT_EQ(test::read_double_attribute_raw(path, "/scene", "materials.sand.density_kg_m3"),
               run.scene.materials.at("sand").density_kg_m3);
@@ -139,11 +139,11 @@ TEST(RunFile, SceneIsFlattenedIntoAttributesAndDatasetsAreCompressed)
 TEST(RunFile, OverwritesAnExistingFile)
 {
     const TempDir dir;
-    RunFile run = test::sample_run();
-    write_run_file(dir.file("run.h5"), run);
+    io::RunFile run = test::sample_run();
+    io::write_run_file(dir.file("run.h5"), run);
     run.grains = test::sample_grains(9, 1.0, 7);
-    write_run_file(dir.file("run.h5"), run);
-    EXPECT_EQ(read_run_file(dir.file("run.h5")).grains, run.grains);
+    io::write_run_file(dir.file("run.h5"), run);
+    EXPECT_EQ(io::read_run_file(dir.file("run.h5")).grains, run.grains);
     EXPECT_EQ(dir.entries().size(), 2u);  // run.h5 and run.xmf, no temporaries
 }
 
@@ -151,9 +151,9 @@ TEST(RunFile, ProgressHookSeesEveryDatasetInOrder)
 {
     const TempDir dir;
     std::vector<std::string> seen;
-    WriteOptions options;
+    io::WriteOptions options;
     options.progress = [&](std::string_view object) { seen.emplace_back(object); };
-    write_run_file(dir.file("run.h5"), test::sample_run(), options);
+    io::write_run_file(dir.file("run.h5"), test::sample_run(), options);
     ASSERT_FALSE(seen.empty());
     EXPECT_EQ(seen.front(), "/");
     EXPECT_EQ(seen.back(), "/run");
@@ -166,41 +166,41 @@ TEST(RunFile, ProgressHookSeesEveryDatasetInOrder)
 TEST(RunFile, ExceptionFromTheHookLeavesNothingBehind)
 {
     const TempDir dir;
-    WriteOptions options;
+    io::WriteOptions options;
     options.progress = [](std::string_view object) {
         if (object == "/grains/velocity_m_s") throw std::runtime_error("cancelled");
     };
-    EXPECT_THROW(write_run_file(dir.file("run.h5"), test::sample_run(), options), std::runtime_error);
+    EXPECT_THROW(io::write_run_file(dir.file("run.h5"), test::sample_run(), options), std::runtime_error);
     EXPECT_EQ(dir.entries().size(), 0u);
 }
 
 TEST(RunFile, InconsistentSizesAreRefusedWithoutWritingAnything)
 {
     const TempDir dir;
-    RunFile run = test::sample_run();
+    io::RunFile run = test::sample_run();
     run.grains->velocity_m_s.resize(3, 4);
     try {
-        write_run_file(dir.file("run.h5"), run);
+        io::write_run_file(dir.file("run.h5"), run);
         FAIL() << "expected IoError";
     } catch (const IoError& e) {
         EXPECT_EQ(std::string(e.what()), dir.file("run.h5") + ": /grains: velocity_m_s has 4 columns for 50 grains");
     }
     run = test::sample_run();
     run.bed->material_id[3] = 2;
-    EXPECT_THROW(write_run_file(dir.file("run.h5"), run), IoError);
+    EXPECT_THROW(io::write_run_file(dir.file("run.h5"), run), IoError);
     run = test::sample_run();
     run.elevation->elevation_m.pop_back();
-    EXPECT_THROW(write_run_file(dir.file("run.h5"), run), IoError);
+    EXPECT_THROW(io::write_run_file(dir.file("run.h5"), run), IoError);
     EXPECT_EQ(dir.entries().size(), 0u);
 }
 
 TEST(RunFile, DuplicateKeysAreRefused)
 {
     const TempDir dir;
-    RunFile run = test::sample_run();
+    io::RunFile run = test::sample_run();
     run.crater_metrics.emplace_back("area_m2", 1.0);
     try {
-        write_run_file(dir.file("run.h5"), run);
+        io::write_run_file(dir.file("run.h5"), run);
         FAIL() << "expected IoError";
     } catch (const IoError& e) {
         // Ours up to the colon; HDF5's own words after it ("attribute already exists" in 1.10).
@@ -210,7 +210,7 @@ TEST(RunFile, DuplicateKeysAreRefused)
     }
     run = test::sample_run();
     run.run_notes.emplace_back("wall_time_s", "a note named like a metric");
-    EXPECT_THROW(write_run_file(dir.file("run.h5"), run), IoError);
+    EXPECT_THROW(io::write_run_file(dir.file("run.h5"), run), IoError);
     EXPECT_EQ(dir.entries().size(), 0u);
 }
 
@@ -219,14 +219,14 @@ TEST(RunFile, UnwritableFolderIsAnIoErrorNamingThePath)
     const TempDir dir;
     const std::string path = dir.file("no/such/folder/run.h5");
     try {
-        write_run_file(path, test::sample_run());
+        io::write_run_file(path, test::sample_run());
         FAIL() << "expected IoError";
     } catch (const IoError& e) {
         const std::string message = e.what();
         EXPECT_EQ(message.rfind(path + ": ", 0), 0u) << message;
         EXPECT_EQ(message.find('\n'), std::string::npos) << message;
     }
-    EXPECT_THROW(write_run_file(dir.file("run.h5"), test::sample_run(), WriteOptions{10, {}}), IoError);
+    EXPECT_THROW(io::write_run_file(dir.file("run.h5"), test::sample_run(), io::WriteOptions{10, {}}), IoError);
 }
 
 // XDMF sidecar ------------------------------------------------------------------------------------
@@ -256,9 +256,9 @@ std::string xml_problem(const std::string& xml)
 TEST(Xdmf, SidecarDescribesTheGrainFieldsByRelativeName)
 {
     const TempDir dir;
-    const RunFile run = test::sample_run();
-    write_run_file(dir.file("crater run.h5"), run);
-    ASSERT_EQ(xdmf_path(dir.file("crater run.h5")), dir.file("crater run.xmf"));
+    const io::RunFile run = test::sample_run();
+    io::write_run_file(dir.file("crater run.h5"), run);
+    ASSERT_EQ(io::xdmf_path(dir.file("crater run.h5")), dir.file("crater run.xmf"));
     const std::string xml = test::read_bytes(dir.file("crater run.xmf"));
     EXPECT_EQ(xml_problem(xml), "");
     EXPECT_EQ(xml.find(dir.path()), std::string::npos) << "absolute path in the sidecar";
@@ -280,9 +280,9 @@ TEST(Xdmf, SidecarDescribesTheGrainFieldsByRelativeName)
 TEST(Xdmf, RunWithoutGrainsGivesAnEmptyButWellFormedDomain)
 {
     const TempDir dir;
-    RunFile run;
+    io::RunFile run;
     run.scene = load_default_scene();
-    write_run_file(dir.file("bare.h5"), run);
+    io::write_run_file(dir.file("bare.h5"), run);
     const std::string xml = test::read_bytes(dir.file("bare.xmf"));
     EXPECT_EQ(xml_problem(xml), "");
     EXPECT_NE(xml.find("<Domain>"), std::string::npos);
@@ -291,17 +291,17 @@ TEST(Xdmf, RunWithoutGrainsGivesAnEmptyButWellFormedDomain)
 
 TEST(Xdmf, PathReplacesTheExtension)
 {
-    EXPECT_EQ(xdmf_path("out/run.h5"), "out/run.xmf");
-    EXPECT_EQ(xdmf_path("run"), "run.xmf");
-    EXPECT_EQ(xdmf_path("a.b/run.hdf5"), "a.b/run.xmf");
+    EXPECT_EQ(io::xdmf_path("out/run.h5"), "out/run.xmf");
+    EXPECT_EQ(io::xdmf_path("run"), "run.xmf");
+    EXPECT_EQ(io::xdmf_path("a.b/run.hdf5"), "a.b/run.xmf");
 }
 
 // Summary -----------------------------------------------------------------------------------------
 
 TEST(Summary, NamesCountsTimesAndClasses)
 {
-    const RunFile run = test::sample_run();
-    const std::string json = summarize(run).to_json();
+    const io::RunFile run = test::sample_run();
+    const std::string json = io::summarize(run).to_json();
     for (const char* expected : {"\"schema\": \"cratersim-run\"", "\"alpha_deg\": 60", "\"bed\": {\n    \"count\": 40",
                                  "\"grains\": {\n    \"count\": 50", "\"time_s\": 0.25", "\"snapshots\": {\n    \"count\": 3",
                                  "\"samples\": 7", "\"end_time_s\": 0.06", "\"rows\": 4", "\"cols\": 5",
@@ -309,15 +309,15 @@ TEST(Summary, NamesCountsTimesAndClasses)
                                  "\"label\": \"tadpole-like \\\"tail\\\" \\\\ left\"", "\"label\": \"penetration\"",
                                  "\"wall_time_s\": 12.5", "\"end_reason\": "})
         EXPECT_NE(json.find(expected), std::string::npos) << expected << "\nin\n" << json;
-    const std::string text = summarize(run).to_text();
+    const std::string text = io::summarize(run).to_text();
     EXPECT_NE(text.find("projectile_final_position_m: 0.045 0.058 6e-07"), std::string::npos) << text;
 }
 
 TEST(Summary, LeavesAbsentPartsOut)
 {
-    RunFile run;
+    io::RunFile run;
     run.scene = load_default_scene();
-    const std::string json = summarize(run).to_json();
+    const std::string json = io::summarize(run).to_json();
     for (const char* absent : {"\"bed\"", "\"grains\"", "\"snapshots\"", "\"trajectory\"", "\"elevation\"", "\"crater\"",
                                "\"fate\"", "\"run\""})
         EXPECT_EQ(json.find(absent), std::string::npos) << absent;
@@ -329,7 +329,7 @@ TEST(RunFile, TextAndAttributesStayUnderChecksums)
     // neither checksummed: a flipped byte there crashed HDF5 on reading (found by the fuzz suite).
     const TempDir dir;
     const std::string path = dir.file("run.h5");
-    write_run_file(path, test::sample_run());
+    io::write_run_file(path, test::sample_run());
     for (const auto& [object, name] : {std::pair<std::string, std::string>{"/", "scene_toml"}, {"/", "schema"},
                                        {"/grains", "material_names"}, {"/crater/class", "label"}}) {
         const test::StringAndHeapStorage s = test::text_storage(path, object, name);

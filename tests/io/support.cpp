@@ -37,9 +37,9 @@ GrainField sample_grains(std::size_t n, double time_s, std::uint64_t seed)
     return g;
 }
 
-RunFile sample_run()
+io::RunFile sample_run()
 {
-    RunFile run;
+    io::RunFile run;
     run.scene = load_default_scene();
     run.scene.output.path = "out/run \"quoted\" \\ name.h5";
     run.created_utc = "2026-03-01T12:00:00Z";

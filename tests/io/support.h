@@ -19,7 +19,7 @@ GrainField sample_grains(std::size_t n, double time_s, std::uint64_t seed);
 /// A run with every optional part present: bed, final grains, three snapshots (one empty),
 /// trajectory, elevation map with no-data cells, crater metrics and class, fate, run metrics
 /// and notes. Strings hold quotes and backslashes.
-RunFile sample_run();
+io::RunFile sample_run();
 
 /// The whole file as bytes.
 std::string read_bytes(const std::string& path);

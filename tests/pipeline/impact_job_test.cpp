@@ -90,7 +90,7 @@ TEST(ImpactJob, RunsInProcessStopsAndResumesBitForBit)
     EXPECT_NEAR(whole.last_time_s, scene.run.end_time_s, sample_s);
     ASSERT_TRUE(a.run.grains && a.run.trajectory && a.run.fate && a.run.crater_class);
     // The file on disk is what was returned.
-    const RunFile on_disk = read_run_file(a.run_path);
+    const io::RunFile on_disk = io::read_run_file(a.run_path);
     ASSERT_TRUE(on_disk.grains);
     EXPECT_TRUE(*on_disk.grains == *a.run.grains);
     EXPECT_EQ(on_disk.fate, a.run.fate);
@@ -105,7 +105,7 @@ TEST(ImpactJob, RunsInProcessStopsAndResumesBitForBit)
     ASSERT_EQ(s.outcome, JobOutcome::Interrupted);
     EXPECT_EQ(stopper.samples, 100);
     EXPECT_EQ(stopper.finishes, 0);
-    EXPECT_EQ(s.checkpoint_path, checkpoint_path(o.out));
+    EXPECT_EQ(s.checkpoint_path, io::checkpoint_path(o.out));
     EXPECT_TRUE(fs::exists(s.checkpoint_path));
     EXPECT_FALSE(fs::exists(o.out));
 

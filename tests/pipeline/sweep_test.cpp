@@ -173,15 +173,15 @@ TEST(Sweep, RunsOnceStopsAndResumesToTheSameSummary)
     const SweepResult rs = run_sweep(part, o, stop);
     EXPECT_TRUE(rs.interrupted);
     EXPECT_EQ(rs.done, 2u);
-    EXPECT_TRUE(fs::exists(checkpoint_path(part.cases[2].run_path)));
+    EXPECT_TRUE(fs::exists(io::checkpoint_path(part.cases[2].run_path)));
     EXPECT_NE(read_file(rs.summary_path).find("case-0003,pending"), std::string::npos);
     // A checkpoint of another scene (an edited sweep file) is not resumed: that case starts afresh.
-    fs::copy_file(checkpoint_path(part.cases[2].run_path), checkpoint_path(part.cases[3].run_path));
+    fs::copy_file(io::checkpoint_path(part.cases[2].run_path), io::checkpoint_path(part.cases[3].run_path));
     Recorder rest;
     const SweepResult rr = run_sweep(part, o, rest);
     EXPECT_EQ(rest.started, 2);
     EXPECT_EQ(rr.done, 4u);
-    EXPECT_FALSE(fs::exists(checkpoint_path(part.cases[2].run_path)));
+    EXPECT_FALSE(fs::exists(io::checkpoint_path(part.cases[2].run_path)));
     EXPECT_EQ(without_wall_time(read_file(rr.summary_path)), without_wall_time(summary));
 }
 
