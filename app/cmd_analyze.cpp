@@ -10,7 +10,6 @@
 #include <string>
 
 #include "app/command.h"
-#include "pipeline/run_analysis.h"
 #include "app/validators.h"
 #include "core/errors.h"
 #include "core/log.h"
@@ -19,6 +18,7 @@
 #include "io/run_file.h"
 #include "morphology/analyze.h"
 #include "morphology/dem_io.h"
+#include "pipeline/run_analysis.h"
 
 namespace cratersim::app {
 
@@ -58,8 +58,7 @@ void check_out_dir(const std::string& dir)
     fs::path up = p.parent_path();
     while (!up.empty() && !fs::exists(fs::symlink_status(up, ec))) up = up.parent_path();
     const fs::path base = up.empty() ? fs::path(".") : up;
-    if (!fs::is_directory(base, ec))
-        throw InputError("--out-dir " + dir + ": " + base.string() + " is not a folder");
+    if (!fs::is_directory(base, ec)) throw InputError("--out-dir " + dir + ": " + base.string() + " is not a folder");
     if (::access(base.c_str(), W_OK | X_OK) != 0)
         throw InputError("--out-dir " + dir + ": cannot create it: " + base.string() + " is not writable");
 }
@@ -92,7 +91,8 @@ void write_outputs(const morphology::CraterAnalysis& a, const Report& report, co
             const fs::path target = final / name;
             copy_mode(target.string(), (s / name).string());
             fs::rename(s / name, target, ec);
-            if (ec) throw IoError("cannot move " + (s / name).string() + " to " + target.string() + ": " + ec.message());
+            if (ec)
+                throw IoError("cannot move " + (s / name).string() + " to " + target.string() + ": " + ec.message());
         }
     } else {
         fs::rename(s, final, ec);
@@ -122,12 +122,14 @@ int analyze(const AnalyzeOptions& o)
     morphology::AnalysisOptions ao;
     ao.crater.grain_diameter_m = o.grain_diameter_m;
     ao.crater.depth_threshold_m = o.threshold_m;
-    if (o.impact_x_m || o.impact_z_m) ao.crater.impact_point = morphology::PlanePoint{o.impact_x_m.value_or(0.0), o.impact_z_m.value_or(0.0)};
+    if (o.impact_x_m || o.impact_z_m)
+        ao.crater.impact_point = morphology::PlanePoint{o.impact_x_m.value_or(0.0), o.impact_z_m.value_or(0.0)};
 
     if (!o.run_path.empty()) {
         if (o.pixel_size_m || o.z_scale_m)
-            throw InputError("analyze: --pixel-size and --z-scale apply to --dem only (a run file's grid is set by "
-                             "the grains)");
+            throw InputError(
+                "analyze: --pixel-size and --z-scale apply to --dem only (a run file's grid is set by "
+                "the grains)");
         check_rewritable(o.run_path);
         if (!o.out_dir.empty()) check_out_dir(o.out_dir);
         io::RunFile run = io::read_run_file(o.run_path);
@@ -164,8 +166,9 @@ void add_analyze_command(CLI::App& cli, Registry& registry)
 {
     auto o = std::make_shared<AnalyzeOptions>();
     CLI::App* sub = cli.add_subcommand(
-        "analyze", "Elevation map, crater region, metrics (area, perimeter, D_eq, L_x, L_z, depth, volume, rim, "
-                   "ellipse, width profile) and shape class of a run file or an external elevation map");
+        "analyze",
+        "Elevation map, crater region, metrics (area, perimeter, D_eq, L_x, L_z, depth, volume, rim, "
+        "ellipse, width profile) and shape class of a run file or an external elevation map");
     sub->add_option("run", o->run_path, "Run file (HDF5): the map, metrics and class are written back into it");
     sub->add_option("--dem", o->dem_path,
                     "External elevation map: GeoTIFF (or any GDAL raster) or 16-bit PNG; 8-bit images need --z-scale")
@@ -186,8 +189,10 @@ void add_analyze_command(CLI::App& cli, Registry& registry)
         ->check(finite_in(1e-9, 100.0, "m"));
     sub->add_option("--threshold", o->threshold_m, "Depth below the undisturbed level that defines the crater, m")
         ->check(finite_in(1e-12, 1e4, "m"));
-    sub->add_option("--impact-x", o->impact_x_m, "Impact point x, m (default: map centre)")->check(finite_in(-1e12, 1e12, "m"));
-    sub->add_option("--impact-z", o->impact_z_m, "Impact point z, m (default: map centre)")->check(finite_in(-1e12, 1e12, "m"));
+    sub->add_option("--impact-x", o->impact_x_m, "Impact point x, m (default: map centre)")
+        ->check(finite_in(-1e12, 1e12, "m"));
+    sub->add_option("--impact-z", o->impact_z_m, "Impact point z, m (default: map centre)")
+        ->check(finite_in(-1e12, 1e12, "m"));
     sub->add_option("--max-cells", o->max_cells,
                     "Largest external raster read, cells (rows x cols; about 35 bytes each in the analysis)")
         ->check(finite_in(1.0, 1e10, "cells"))

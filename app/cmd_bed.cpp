@@ -7,13 +7,13 @@
 #include <memory>
 #include <string>
 
-#include "pipeline/bed_cache.h"
 #include "app/command.h"
 #include "app/validators.h"
 #include "core/format.h"
 #include "core/log.h"
 #include "core/report.h"
 #include "core/scene.h"
+#include "pipeline/bed_cache.h"
 
 namespace cratersim::app {
 
@@ -23,7 +23,7 @@ struct BedOptions {
     std::string scene_path;
     bool json = false;
     std::string cache_dir;  // empty: default_bed_cache_dir()
-    int threads = -1;       // < 0: the scene's run.threads
+    int threads = -1;  // < 0: the scene's run.threads
 };
 
 /// Peak resident memory of this process, in bytes (Linux VmHWM; 0 elsewhere).
@@ -36,7 +36,10 @@ double peak_rss_bytes()
     return 0.0;
 }
 
-std::string seconds(double s) { return s < 0.0 ? std::string("?") : format_number(std::round(s)) + " s"; }
+std::string seconds(double s)
+{
+    return s < 0.0 ? std::string("?") : format_number(std::round(s)) + " s";
+}
 
 int bed(const BedOptions& o)
 {
@@ -52,8 +55,9 @@ int bed(const BedOptions& o)
         last = now;
         last_phase = p.phase;
         char b[256];
-        std::snprintf(b, sizeof b, "bed: %-16s t = %.3f s  KE = %.3g J/grain  settled %zu/%zu  left %s", p.phase.c_str(),
-                      p.time_s, p.kinetic_energy_per_grain_j, p.grains_settled, p.grains, seconds(p.eta_s).c_str());
+        std::snprintf(b, sizeof b, "bed: %-16s t = %.3f s  KE = %.3g J/grain  settled %zu/%zu  left %s",
+                      p.phase.c_str(), p.time_s, p.kinetic_energy_per_grain_j, p.grains_settled, p.grains,
+                      seconds(p.eta_s).c_str());
         log_info(b);
     };
     const pipeline::CachedBed c = pipeline::prepare_or_load_bed(scene, dir, progress);
@@ -110,8 +114,9 @@ void add_bed_command(CLI::App& cli, Registry& registry)
 {
     auto o = std::make_shared<BedOptions>();
     CLI::App* sub = cli.add_subcommand(
-        "bed", "Prepare the scene's granular bed (paper, section II: random insertion, settling under a "
-               "calibrated friction, flat cut, relaxation) or reuse the cached one; report phi and the grain count");
+        "bed",
+        "Prepare the scene's granular bed (paper, section II: random insertion, settling under a "
+        "calibrated friction, flat cut, relaxation) or reuse the cached one; report phi and the grain count");
     sub->add_option("scene", o->scene_path, "Scene file (TOML)")->required()->check(readable_file());
     sub->add_flag("--json", o->json, "Print one JSON object on stdout");
     sub->add_option("--cache-dir", o->cache_dir,

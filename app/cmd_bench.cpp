@@ -4,8 +4,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <memory>
 #include <numbers>
@@ -15,11 +15,11 @@
 
 #include "app/command.h"
 #include "core/errors.h"
+#include "core/format.h"
 #include "core/log.h"
+#include "core/output_file.h"
 #include "core/report.h"
 #include "core/scene.h"
-#include "core/format.h"
-#include "core/output_file.h"
 #include "render/chart.h"
 #include "sim/bed.h"
 #include "sim/impact.h"
@@ -34,11 +34,11 @@ struct BenchOptions {
     std::size_t grains = 100000;
     std::uint64_t steps = 500;
     std::string threads_list = "1,2";
-    std::string bed_cache;        // settled bed file (read if present, else written)
-    std::string liggghts_dir;     // write bed.data and bench.vars there for the LIGGGHTS deck
+    std::string bed_cache;  // settled bed file (read if present, else written)
+    std::string liggghts_dir;  // write bed.data and bench.vars there for the LIGGGHTS deck
     double settle_time_s = 0.15;  // simulated settling cap
     std::string moving_fractions;  // with sleeping grains: step cost against the awake fraction
-    std::string chart_path;        // with --moving-fraction: that as a PNG chart
+    std::string chart_path;  // with --moving-fraction: that as a PNG chart
 };
 
 /// The bench bed: the default scene's grains in a cylinder as wide as the bed is high.
@@ -77,7 +77,8 @@ bool read_cache(const std::string& path, std::size_t n, sim::Particles& p)
     std::vector<sim::Sphere> s(n);
     const double rho = load_default_scene().grain_material().density_kg_m3;
     for (std::size_t i = 0; i < n; ++i)
-        s[i] = sim::Sphere{{rec[4 * i], rec[4 * i + 1], rec[4 * i + 2]}, {0, 0, 0}, {0, 0, 0}, rec[4 * i + 3], rho, sim::kGrainType};
+        s[i] = sim::Sphere{
+            {rec[4 * i], rec[4 * i + 1], rec[4 * i + 2]}, {0, 0, 0}, {0, 0, 0}, rec[4 * i + 3], rho, sim::kGrainType};
     p = sim::Particles{};
     p.append(s);
     return true;
@@ -90,7 +91,8 @@ void write_cache(const std::string& path, const sim::Particles& p)
     out.write(kCacheMagic, 8);
     out.write(reinterpret_cast<const char*>(&n), sizeof n);
     for (std::size_t i = 0; i < p.size(); ++i) {
-        const double rec[4] = {p.position_m(0, static_cast<Eigen::Index>(i)), p.position_m(1, static_cast<Eigen::Index>(i)),
+        const double rec[4] = {p.position_m(0, static_cast<Eigen::Index>(i)),
+                               p.position_m(1, static_cast<Eigen::Index>(i)),
                                p.position_m(2, static_cast<Eigen::Index>(i)), p.radius_m[i]};
         out.write(reinterpret_cast<const char*>(rec), sizeof rec);
     }
@@ -109,12 +111,14 @@ void write_liggghts_data(const std::string& dir, const BenchBed& b, const sim::P
     out << "LIGGGHTS data file: cratersim bench bed, " << p.size() << " grains\n\n";
     out << p.size() << " atoms\n2 atom types\n\n";
     out.precision(17);
-    out << -r << " " << r << " xlo xhi\n" << top - 0.01 << " " << b.floor_y_m + 0.001 << " ylo yhi\n"
+    out << -r << " " << r << " xlo xhi\n"
+        << top - 0.01 << " " << b.floor_y_m + 0.001 << " ylo yhi\n"
         << -r << " " << r << " zlo zhi\n\nAtoms\n\n";
     for (std::size_t i = 0; i < p.size(); ++i) {
         const auto c = static_cast<Eigen::Index>(i);
-        out << i + 1 << " 1 " << 2.0 * p.radius_m[i] << " " << p.mass_kg[i] / (4.0 / 3.0 * std::numbers::pi * std::pow(p.radius_m[i], 3))
-            << " " << p.position_m(0, c) << " " << p.position_m(1, c) << " " << p.position_m(2, c) << "\n";
+        out << i + 1 << " 1 " << 2.0 * p.radius_m[i] << " "
+            << p.mass_kg[i] / (4.0 / 3.0 * std::numbers::pi * std::pow(p.radius_m[i], 3)) << " " << p.position_m(0, c)
+            << " " << p.position_m(1, c) << " " << p.position_m(2, c) << "\n";
     }
     std::ofstream vars(dir + "/bench.vars");
     vars.precision(17);
@@ -166,7 +170,8 @@ void bench_moving(const BenchOptions& o, const BenchBed& b, const sim::Particles
     std::vector<std::size_t> order(n);
     for (std::size_t i = 0; i < n; ++i) order[i] = i;
     std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t c) {
-        return bed.position_m.col(static_cast<Eigen::Index>(a)).squaredNorm() < bed.position_m.col(static_cast<Eigen::Index>(c)).squaredNorm();
+        return bed.position_m.col(static_cast<Eigen::Index>(a)).squaredNorm() <
+               bed.position_m.col(static_cast<Eigen::Index>(c)).squaredNorm();
     });
     std::uint64_t rebuilds = 0;
     auto timed = [&](const sim::SolverConfig& c, const sim::Particles& p, double& awake_mean, double& listed_mean) {
@@ -175,11 +180,13 @@ void bench_moving(const BenchOptions& o, const BenchBed& b, const sim::Particles
         const std::uint64_t r0 = s.stats().full_rebuilds;
         double awake = 0.0, listed = 0.0;
         int samples = 0;
-        s.on_step([&](sim::Solver& sv) {
-            awake += static_cast<double>(sv.awake_grains());
-            listed += static_cast<double>(sv.neighbor_lists().active_count());
-            ++samples;
-        }, 10);
+        s.on_step(
+            [&](sim::Solver& sv) {
+                awake += static_cast<double>(sv.awake_grains());
+                listed += static_cast<double>(sv.neighbor_lists().active_count());
+                ++samples;
+            },
+            10);
         const auto t0 = std::chrono::steady_clock::now();
         s.step(o.steps);
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -216,10 +223,10 @@ void bench_moving(const BenchOptions& o, const BenchBed& b, const sim::Particles
         cost.push_back(step);
         ratio.push_back(step / all_step);
         versus_ideal.push_back(am > 0.0 ? step / all_step / am : 0.0);
-        log_info("bench: moving " + format_sig(f, 3) + ": awake " + format_sig(am, 3) + ", listed " + format_sig(lm, 3) +
-                 ", step cost " + format_sig(step / all_step, 3) + " x the all-awake step (" +
-                 format_sig(step / all_step / std::max(am, 1e-12), 3) + " x the awake fraction), " + std::to_string(rebuilds) +
-                 " rebuilds");
+        log_info("bench: moving " + format_sig(f, 3) + ": awake " + format_sig(am, 3) + ", listed " +
+                 format_sig(lm, 3) + ", step cost " + format_sig(step / all_step, 3) + " x the all-awake step (" +
+                 format_sig(step / all_step / std::max(am, 1e-12), 3) + " x the awake fraction), " +
+                 std::to_string(rebuilds) + " rebuilds");
     }
     m.add("target_fraction", target);
     m.add("awake_fraction", awake);
@@ -229,16 +236,18 @@ void bench_moving(const BenchOptions& o, const BenchBed& b, const sim::Particles
     m.add("cost_over_awake_fraction", versus_ideal);
     if (!o.chart_path.empty()) {
         render::Chart c;
-        c.title = "Step cost with sleeping grains (" + std::to_string(n) + " grains, " + std::to_string(threads) + " thread" +
-                  (threads == 1 ? "" : "s") + ")";
+        c.title = "Step cost with sleeping grains (" + std::to_string(n) + " grains, " + std::to_string(threads) +
+                  " thread" + (threads == 1 ? "" : "s") + ")";
         c.x_label = "awake grains / all grains";
         c.y_label = "step time / all-awake step time";
         c.log_x = c.log_y = true;
         c.legend = render::Chart::Legend::BottomRight;  // below the lines, which rise to the right
-        render::ChartSeries measured{"measured (cratersim bench --moving-fraction)", awake, ratio, render::ChartSeries::Style::LinesAndPoints};
+        render::ChartSeries measured{"measured (cratersim bench --moving-fraction)", awake, ratio,
+                                     render::ChartSeries::Style::LinesAndPoints};
         std::vector<double> ends{std::min(1e-2, *std::min_element(awake.begin(), awake.end())), 1.0};
         render::ChartSeries ideal{"proportional: cost = awake fraction", ends, ends, render::ChartSeries::Style::Line};
-        render::ChartSeries bound{"target bound: 2 x awake fraction", ends, {2.0 * ends[0], 2.0}, render::ChartSeries::Style::DashedLine};
+        render::ChartSeries bound{
+            "target bound: 2 x awake fraction", ends, {2.0 * ends[0], 2.0}, render::ChartSeries::Style::DashedLine};
         c.series = {measured, ideal, bound};
         render::write_chart_png(c, o.chart_path);
         log_info("bench: chart written to " + o.chart_path);
@@ -248,7 +257,8 @@ void bench_moving(const BenchOptions& o, const BenchBed& b, const sim::Particles
 int bench(const BenchOptions& o)
 {
     if (!o.chart_path.empty()) {
-        if (o.moving_fractions.empty()) throw InputError("--chart needs --moving-fraction (it draws the step cost against it)");
+        if (o.moving_fractions.empty())
+            throw InputError("--chart needs --moving-fraction (it draws the step cost against it)");
         check_output_file(o.chart_path, "--chart");
     }
     const std::vector<int> threads = parse_threads(o.threads_list);
@@ -285,7 +295,8 @@ int bench(const BenchOptions& o)
             bed.angular_velocity_rad_s.col(i).setZero();
         }
         if (!o.bed_cache.empty()) write_cache(o.bed_cache, bed);
-        log_info("bench: bed of " + std::to_string(o.grains) + " grains settled in " + std::to_string(settle_wall_s) + " s");
+        log_info("bench: bed of " + std::to_string(o.grains) + " grains settled in " + std::to_string(settle_wall_s) +
+                 " s");
     }
     if (!o.liggghts_dir.empty()) write_liggghts_data(o.liggghts_dir, b, bed);
 
@@ -334,9 +345,10 @@ int bench(const BenchOptions& o)
 void add_bench_command(CLI::App& cli, Registry& registry)
 {
     auto o = std::make_shared<BenchOptions>();
-    CLI::App* sub = cli.add_subcommand(
-        "bench", "Time the DEM step on a settled bed (paper's materials, Hertz-Mindlin + rolling friction): "
-                 "particle-steps per second per thread count, memory per grain, neighbour rebuild fraction");
+    CLI::App* sub =
+        cli.add_subcommand("bench",
+                           "Time the DEM step on a settled bed (paper's materials, Hertz-Mindlin + rolling friction): "
+                           "particle-steps per second per thread count, memory per grain, neighbour rebuild fraction");
     sub->add_flag("--json", o->json, "Print one JSON object on stdout");
     sub->add_option("--grains", o->grains, "Grains in the bed")->capture_default_str();
     sub->add_option("--steps", o->steps, "Timed steps per thread count")->capture_default_str();
@@ -349,8 +361,9 @@ void add_bench_command(CLI::App& cli, Registry& registry)
     sub->add_option("--moving-fraction", o->moving_fractions,
                     "With sleeping grains: step cost against the awake fraction, for these fractions of the bed "
                     "set moving (comma-separated, e.g. 0.01,0.05,0.2,1); the first thread count of --threads-list");
-    sub->add_option("--chart", o->chart_path, "With --moving-fraction: draw the step cost against the awake fraction "
-                                              "into this PNG file");
+    sub->add_option("--chart", o->chart_path,
+                    "With --moving-fraction: draw the step cost against the awake fraction "
+                    "into this PNG file");
     registry.push_back({sub, [o] { return bench(*o); }});
 }
 

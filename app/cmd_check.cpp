@@ -64,10 +64,13 @@ int check(const CheckOptions& o)
     d.add("bed_memory_bytes", memory.bytes);
     std::printf("# derived\n%s", d.to_text().c_str());
     if (scene.bed.diameter_auto || scene.bed.height_auto) {
-        std::printf("\n# sizing (bed.%s = \"auto\")\n%s", scene.bed.diameter_auto ? (scene.bed.height_auto ? "diameter_m, height_m" : "diameter_m") : "height_m",
-                    sizing_report(scene).to_text().c_str());
-        std::printf("# => container %.3f m x %.3f m deep, impact point (%.4f, %.4f) m, about %.0f grains\n", scene.bed.diameter_m,
-                    scene.bed.height_m, scene.impact.point_m[0], scene.impact.point_m[1], derived.expected_grain_count);
+        std::printf(
+            "\n# sizing (bed.%s = \"auto\")\n%s",
+            scene.bed.diameter_auto ? (scene.bed.height_auto ? "diameter_m, height_m" : "diameter_m") : "height_m",
+            sizing_report(scene).to_text().c_str());
+        std::printf("# => container %.3f m x %.3f m deep, impact point (%.4f, %.4f) m, about %.0f grains\n",
+                    scene.bed.diameter_m, scene.bed.height_m, scene.impact.point_m[0], scene.impact.point_m[1],
+                    derived.expected_grain_count);
     }
     return 0;
 }
@@ -77,9 +80,10 @@ int check(const CheckOptions& o)
 void add_check_command(CLI::App& cli, Registry& registry)
 {
     auto o = std::make_shared<CheckOptions>();
-    CLI::App* sub = cli.add_subcommand(
-        "check", "Resolve a scene against the paper's defaults, validate it, and print it with its "
-                 "derived numbers (Fr, nu, Rayleigh time, dt/T_R, grain count, Uehara crater size)");
+    CLI::App* sub =
+        cli.add_subcommand("check",
+                           "Resolve a scene against the paper's defaults, validate it, and print it with its "
+                           "derived numbers (Fr, nu, Rayleigh time, dt/T_R, grain count, Uehara crater size)");
     sub->add_option("scene", o->scene_path, "Scene file (TOML); default: the embedded default scene")
         ->check(readable_file());
     sub->add_flag("--json", o->json, "Print one JSON object on stdout");

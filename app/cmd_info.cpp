@@ -36,9 +36,10 @@ int info(const InfoOptions& o)
 void add_info_command(CLI::App& cli, Registry& registry)
 {
     auto o = std::make_shared<InfoOptions>();
-    CLI::App* sub = cli.add_subcommand(
-        "info", "Read a run file (HDF5) and summarise it: provenance, scene, grain counts and times, "
-                "trajectory, elevation map, crater metrics and classes");
+    CLI::App* sub =
+        cli.add_subcommand("info",
+                           "Read a run file (HDF5) and summarise it: provenance, scene, grain counts and times, "
+                           "trajectory, elevation map, crater metrics and classes");
     // No CLI11 existence check: read_run_file refuses a missing file with the same one-line
     // `FILE: reason` error (exit 2) as a truncated or foreign one.
     sub->add_option("run", o->run_path, "Run file (.h5)")->required();

@@ -32,9 +32,10 @@ int morphology_report(const ReportOptions& o)
         std::printf("%s\n", morphology::stability_report(rows).to_json().c_str());
         return 0;
     }
-    std::printf("# shape-class stability: %d variants per case (rotation, 0.5x-4x resolution, roughness 0.2 d on 3 "
-                "in 4, shift up to 3 d), seed %u\n",
-                o.variants, o.seed);
+    std::printf(
+        "# shape-class stability: %d variants per case (rotation, 0.5x-4x resolution, roughness 0.2 d on 3 "
+        "in 4, shift up to 3 d), seed %u\n",
+        o.variants, o.seed);
     std::printf("%-27s %-13s %-13s %8s %9s %8s %8s %9s %9s\n", "case", "expected", "class", "margin", "unchanged",
                 "m_min", "m_med", "area_err", "perim_err");
     for (const auto& r : rows)
@@ -50,9 +51,10 @@ int morphology_report(const ReportOptions& o)
 void add_morphology_report_command(CLI::App& cli, Registry& registry)
 {
     auto o = std::make_shared<ReportOptions>();
-    CLI::App* sub = cli.add_subcommand(
-        "morphology-report", "Stability table of the crater shape classifier on analytic craters of every class "
-                             "and on the class boundaries (rotated, resampled, roughened, shifted)");
+    CLI::App* sub =
+        cli.add_subcommand("morphology-report",
+                           "Stability table of the crater shape classifier on analytic craters of every class "
+                           "and on the class boundaries (rotated, resampled, roughened, shifted)");
     sub->add_option("--variants", o->variants, "Perturbed variants per case")->check(CLI::Range(1, 10000));
     sub->add_option("--seed", o->seed, "Random seed");
     sub->add_option("--out", o->csv_path, "Also write the table as CSV");

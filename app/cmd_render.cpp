@@ -2,20 +2,20 @@
 // `cratersim render`: off-screen PNG views of a run file (top, oblique, trajectory, snapshots).
 #include <algorithm>
 #include <charconv>
-#include <limits>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
 
 #include "app/command.h"
-#include "pipeline/run_views.h"
 #include "core/errors.h"
 #include "core/format.h"
 #include "core/report.h"
 #include "io/run_file.h"
+#include "pipeline/run_views.h"
 #include "render/views.h"
 
 namespace cratersim::app {
@@ -82,9 +82,10 @@ void add_render_command(CLI::App& cli, Registry& registry)
 {
     auto o = std::make_shared<RenderOptions>();
     CLI::App* sub = cli.add_subcommand(
-        "render", "Render a run file off-screen to PNG: top view coloured by elevation, oblique view with the "
-                  "projectile, trajectory over the bed (top or side), crater outline with its ellipse and L_x/L_z, "
-                  "or the grain snapshots as an image sequence");
+        "render",
+        "Render a run file off-screen to PNG: top view coloured by elevation, oblique view with the "
+        "projectile, trajectory over the bed (top or side), crater outline with its ellipse and L_x/L_z, "
+        "or the grain snapshots as an image sequence");
     sub->add_option("run", o->run_path, "Run file (.h5)")->required();
     sub->add_option("--view", o->view, "top, oblique, trajectory, outline or snapshots")
         ->check(CLI::IsMember({"top", "oblique", "trajectory", "outline", "snapshots"}))

@@ -17,12 +17,12 @@ namespace {
 
 struct RunOptions {
     std::string scene_path;  // empty: the embedded default scene
-    std::string out;         // empty: the scene's output.path
-    std::string cache_dir;   // empty: default_bed_cache_dir()
+    std::string out;  // empty: the scene's output.path
+    std::string cache_dir;  // empty: default_bed_cache_dir()
     bool json = false;
     bool resume = false;
     bool no_render = false;
-    int threads = -1;                 // < 0: the scene's run.threads
+    int threads = -1;  // < 0: the scene's run.threads
     double checkpoint_every_s = -1.0;  // < 0: the scene's run.checkpoint_interval_s
 };
 
@@ -37,7 +37,8 @@ int run(const RunOptions& o)
     jo.cache_dir = o.cache_dir;
     jo.resume = o.resume;
     jo.render = !o.no_render;
-    jo.resume_hint = "cratersim run " + (o.scene_path.empty() ? "" : o.scene_path + " ") + "--out " + jo.out + " --resume";
+    jo.resume_hint =
+        "cratersim run " + (o.scene_path.empty() ? "" : o.scene_path + " ") + "--out " + jo.out + " --resume";
     pipeline::JobResult r;
     {
         InterruptibleProgress observer;
@@ -57,14 +58,16 @@ void add_run_command(CLI::App& cli, Registry& registry)
 {
     auto o = std::make_shared<RunOptions>();
     CLI::App* sub = cli.add_subcommand(
-        "run", "The main job: prepare (or reuse) the scene's bed, launch the projectile, run the impact to rest, "
-               "classify the projectile's fate and the crater, render the standard views; one run file");
+        "run",
+        "The main job: prepare (or reuse) the scene's bed, launch the projectile, run the impact to rest, "
+        "classify the projectile's fate and the crater, render the standard views; one run file");
     sub->add_option("scene", o->scene_path, "Scene file (TOML); default: the embedded default scene")
         ->check(readable_file());
     sub->add_option("--out", o->out, "Run file to write (default: the scene's output.path)");
     sub->add_flag("--json", o->json, "Print the closing summary as one JSON object on stdout");
     sub->add_flag("--resume", o->resume, "Continue an interrupted run from RUN.h5.checkpoint (bit for bit)");
-    sub->add_option("--cache-dir", o->cache_dir, "Bed cache folder (default: $CRATERSIM_BED_CACHE, else ~/.cache/cratersim/beds)");
+    sub->add_option("--cache-dir", o->cache_dir,
+                    "Bed cache folder (default: $CRATERSIM_BED_CACHE, else ~/.cache/cratersim/beds)");
     sub->add_option("--threads", o->threads, "OpenMP threads (0: all); results do not depend on it")
         ->check(CLI::Range(0, 1024));
     sub->add_option("--checkpoint-every", o->checkpoint_every_s,

@@ -24,7 +24,7 @@ namespace {
 
 struct SweepOptions {
     std::string sweep_path;
-    std::string out;        // empty: ./<sweep file's stem>
+    std::string out;  // empty: ./<sweep file's stem>
     std::string cache_dir;  // empty: default_bed_cache_dir()
     int threads = -1;
     bool render = false;
@@ -43,7 +43,8 @@ public:
                  (std::filesystem::exists(io::checkpoint_path(c.run_path)) ? " (resuming)" : ""));
         job_.emplace();
     }
-    void case_ended(const pipeline::SweepCase& c, const std::string& status, const std::string& why, double wall_s) override
+    void case_ended(const pipeline::SweepCase& c, const std::string& status, const std::string& why,
+                    double wall_s) override
     {
         job_.reset();
         ++ran_;
@@ -51,10 +52,11 @@ public:
         if (status == "failed") ++failed_;
         const std::size_t done = done_before_ + 1, left = total_ - done;
         const double mean = ran_wall_s_ / static_cast<double>(ran_);
-        log_info("sweep: " + c.name + " " + status + (why.empty() ? "" : ": " + why) + " in " + pipeline::clock_text(wall_s) +
-                 "; " + std::to_string(done) + "/" + std::to_string(total_) + " finished, " + std::to_string(failed_) +
-                 " failed here, wall " + pipeline::clock_text(since_start()) + ", left ~ " +
-                 pipeline::clock_text(mean * static_cast<double>(left)) + " (at this call's mean case time)");
+        log_info("sweep: " + c.name + " " + status + (why.empty() ? "" : ": " + why) + " in " +
+                 pipeline::clock_text(wall_s) + "; " + std::to_string(done) + "/" + std::to_string(total_) +
+                 " finished, " + std::to_string(failed_) + " failed here, wall " + pipeline::clock_text(since_start()) +
+                 ", left ~ " + pipeline::clock_text(mean * static_cast<double>(left)) +
+                 " (at this call's mean case time)");
     }
     void bed_progress(const sim::BedProgress& p) override { job_->bed_progress(p); }
     void bed_ready(const pipeline::CachedBed& bed) override { job_->bed_ready(bed); }
@@ -85,8 +87,8 @@ int sweep(const SweepOptions& o)
     SweepProgress progress;
     const pipeline::SweepResult r = pipeline::run_sweep(plan, so, progress);
     if (r.interrupted) {
-        log_warn("sweep: interrupted; the case in flight is in its checkpoint: continue with `cratersim sweep " + o.sweep_path +
-                 " --out " + out + "`");
+        log_warn("sweep: interrupted; the case in flight is in its checkpoint: continue with `cratersim sweep " +
+                 o.sweep_path + " --out " + out + "`");
         return 130;
     }
     Report report;
@@ -101,8 +103,8 @@ int sweep(const SweepOptions& o)
         std::fputs(report.to_json().c_str(), stdout);
     } else {
         std::printf("summary:    %s\n", r.summary_path.c_str());
-        std::printf("cases:      %zu: %zu done, %zu failed (%zu run now, the rest were complete)\n", r.total, r.done, r.failed,
-                    r.ran);
+        std::printf("cases:      %zu: %zu done, %zu failed (%zu run now, the rest were complete)\n", r.total, r.done,
+                    r.failed, r.ran);
     }
     return r.failed > 0 ? 1 : 0;
 }
@@ -113,11 +115,13 @@ void add_sweep_command(CLI::App& cli, Registry& registry)
 {
     auto o = std::make_shared<SweepOptions>();
     CLI::App* sub = cli.add_subcommand(
-        "sweep", "Many impacts from one sweep file (a base scene and the keys to vary, as axes or a case table): "
-                 "each case's run file, resumable, and a summary CSV with one row per case");
+        "sweep",
+        "Many impacts from one sweep file (a base scene and the keys to vary, as axes or a case table): "
+        "each case's run file, resumable, and a summary CSV with one row per case");
     sub->add_option("sweep", o->sweep_path, "Sweep file (TOML)")->required()->check(readable_file());
     sub->add_option("--out", o->out, "Folder for the cases, runs and summary (default: the sweep file's name, here)");
-    sub->add_option("--cache-dir", o->cache_dir, "Bed cache folder (default: $CRATERSIM_BED_CACHE, else ~/.cache/cratersim/beds)");
+    sub->add_option("--cache-dir", o->cache_dir,
+                    "Bed cache folder (default: $CRATERSIM_BED_CACHE, else ~/.cache/cratersim/beds)");
     sub->add_option("--threads", o->threads, "OpenMP threads per case (0: all); results do not depend on it")
         ->check(CLI::Range(0, 1024));
     sub->add_flag("--render", o->render, "Render each case's standard views (PNG) beside its run file");

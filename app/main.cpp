@@ -28,9 +28,12 @@ void print_error(const std::string& message)
     std::string line;
     for (char c : message) {
         const auto u = static_cast<unsigned char>(c);
-        if (c == '\n') line += "\\n";
-        else if (u < 0x20 || u == 0x7f) line += "?";
-        else line += c;
+        if (c == '\n')
+            line += "\\n";
+        else if (u < 0x20 || u == 0x7f)
+            line += "?";
+        else
+            line += c;
     }
     std::fprintf(stderr, "cratersim: error: %s\n", line.c_str());
 }
@@ -46,7 +49,8 @@ void prefer_passive_openmp_wait(char** argv)
 {
     if (std::getenv("OMP_WAIT_POLICY") != nullptr) return;
     const char* started_as = reinterpret_cast<const char*>(getauxval(AT_EXECFN));
-    struct stat self {}, file {};
+    struct stat self {
+    }, file{};
     if (started_as == nullptr || stat("/proc/self/exe", &self) != 0 || stat(started_as, &file) != 0 ||
         self.st_dev != file.st_dev || self.st_ino != file.st_ino)
         return;
@@ -62,9 +66,10 @@ int main(int argc, char** argv)
     prefer_passive_openmp_wait(argv);
     // Temporaries being written are removed if the process is interrupted (SIGINT, SIGTERM).
     install_interrupt_cleanup();
-    CLI::App cli{"cratersim: impact cratering in granular media (DEM, crater morphology, rendering).\n"
-                 "Without a subcommand, runs the main job on the embedded default scene.",
-                 "cratersim"};
+    CLI::App cli{
+        "cratersim: impact cratering in granular media (DEM, crater morphology, rendering).\n"
+        "Without a subcommand, runs the main job on the embedded default scene.",
+        "cratersim"};
     cli.require_subcommand(0, 1);
     cli.set_version_flag("--version", std::string(kVersion) + " (" + kGitHash + ")");
     bool verbose = false, quiet = false;

@@ -19,8 +19,8 @@ namespace cratersim::app {
 /// A finite number in [lo, hi] (`unit` is said in the message, e.g. "m").
 inline CLI::Validator finite_in(double lo, double hi, const std::string& unit)
 {
-    const std::string allowed = "allowed [" + format_number(lo) + ", " + format_number(hi) + "]" +
-                                (unit.empty() ? std::string() : " " + unit);
+    const std::string allowed =
+        "allowed [" + format_number(lo) + ", " + format_number(hi) + "]" + (unit.empty() ? std::string() : " " + unit);
     return CLI::Validator(
         [lo, hi, allowed](std::string& text) -> std::string {
             char* end = nullptr;

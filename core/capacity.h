@@ -20,7 +20,7 @@ std::uint64_t available_memory_bytes();
 
 struct MemoryNeed {
     double grains = 0.0;  ///< expected grain count (phi V_bed / <V_grain>)
-    double bytes = 0.0;   ///< grains x kBedBytesPerGrain
+    double bytes = 0.0;  ///< grains x kBedBytesPerGrain
 };
 
 /// What preparing the scene's bed would take.

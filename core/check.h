@@ -21,15 +21,15 @@ namespace cratersim::detail {
 
 }  // namespace cratersim::detail
 
-#define CRATERSIM_CHECK(condition, message)                                                 \
-    do {                                                                                    \
+#define CRATERSIM_CHECK(condition, message)                                                             \
+    do {                                                                                                \
         if (!(condition)) ::cratersim::detail::check_failed(__FILE__, __LINE__, #condition, (message)); \
     } while (false)
 
 #ifdef NDEBUG
 // Not evaluated (but still compiled, so that it cannot rot).
-#define CRATERSIM_DCHECK(condition, message)    \
-    do {                                        \
+#define CRATERSIM_DCHECK(condition, message)        \
+    do {                                            \
         if (false && !(condition)) (void)(message); \
     } while (false)
 #else

@@ -27,10 +27,10 @@ enum class RollingModel { None, Cdt, Epsd2 };
 
 /// One entry of a slot table.
 struct SubModel {
-    std::string_view name;          ///< its value in the scene file
+    std::string_view name;  ///< its value in the scene file
     std::string_view coefficients;  ///< the scene keys it reads, besides the materials
-    int history = 0;                ///< contact history values it keeps per contact
-    std::string_view summary;       ///< one line for messages and reports
+    int history = 0;  ///< contact history values it keeps per contact
+    std::string_view summary;  ///< one line for messages and reports
 };
 
 /// The slot tables, one per enum, in enum order (kEntries[static_cast<int>(value)]).
@@ -71,7 +71,8 @@ struct SubModelSlot<RollingModel> {
         {"none", "", 0, "no rolling resistance"},
         {"cdt", "rolling_friction", 0, "constant directional torque mu_r kn deltan R* (LIGGGHTS rolling_friction cdt)"},
         {"epsd2", "rolling_friction", 3,
-         "elastic-plastic spring kr = kt R*^2, capped at mu_r R* |Fn| (LIGGGHTS rolling_friction epsd2, Ai et al. 2011)"},
+         "elastic-plastic spring kr = kt R*^2, capped at mu_r R* |Fn| (LIGGGHTS rolling_friction epsd2, Ai et al. "
+         "2011)"},
     }};
 };
 
@@ -118,22 +119,22 @@ constexpr int history_width(const ContactModel& m)
 std::string describe(const ContactModel& m);
 
 /// A contact law known at compile time: the solver's loops are instantiated once per law.
-template <NormalModel N, DampingModel D, TangentialModel T, RollingModel R>
+template <NormalModel kN, DampingModel kD, TangentialModel kT, RollingModel kR>
 struct ContactLaw {
-    static constexpr NormalModel kNormal = N;
-    static constexpr DampingModel kDamping = D;
-    static constexpr TangentialModel kTangential = T;
-    static constexpr RollingModel kRolling = R;
-    static constexpr ContactModel kModel{N, D, T, R};
+    static constexpr NormalModel kNormal = kN;
+    static constexpr DampingModel kDamping = kD;
+    static constexpr TangentialModel kTangential = kT;
+    static constexpr RollingModel kRolling = kR;
+    static constexpr ContactModel kModel{kN, kD, kT, kR};
     static constexpr int kHistory = history_width(kModel);
 };
 
 namespace detail {
 
-template <class E, class F, std::size_t... I>
-[[gnu::always_inline]] inline void visit_slot(E m, F&& f, std::index_sequence<I...>)
+template <class E, class F, std::size_t... kI>
+[[gnu::always_inline]] inline void visit_slot(E m, F&& f, std::index_sequence<kI...>)
 {
-    ((static_cast<std::size_t>(m) == I ? (f(std::integral_constant<E, static_cast<E>(I)>{}), 0) : 0), ...);
+    ((static_cast<std::size_t>(m) == kI ? (f(std::integral_constant<E, static_cast<E>(kI)>{}), 0) : 0), ...);
 }
 
 template <class E, class F>
@@ -150,15 +151,20 @@ template <class E, class F>
 template <class F>
 [[gnu::always_inline]] inline void with_contact_model(const ContactModel& m, F&& f)
 {
-    detail::visit_slot(m.normal, [&](auto n) __attribute__((always_inline)) {
-        detail::visit_slot(m.damping, [&](auto d) __attribute__((always_inline)) {
-            detail::visit_slot(m.tangential, [&](auto t) __attribute__((always_inline)) {
-                detail::visit_slot(m.rolling, [&](auto r) __attribute__((always_inline)) {
-                    f(ContactLaw<decltype(n)::value, decltype(d)::value, decltype(t)::value, decltype(r)::value>{});
+    detail::visit_slot(
+        m.normal, [&](auto n) __attribute__((always_inline)) {
+            detail::visit_slot(
+                m.damping, [&](auto d) __attribute__((always_inline)) {
+                    detail::visit_slot(
+                        m.tangential, [&](auto t) __attribute__((always_inline)) {
+                            detail::visit_slot(
+                                m.rolling, [&](auto r) __attribute__((always_inline)) {
+                                    f(ContactLaw<decltype(n)::value, decltype(d)::value, decltype(t)::value,
+                                                 decltype(r)::value>{});
+                                });
+                        });
                 });
-            });
         });
-    });
 }
 
 }  // namespace cratersim

@@ -10,9 +10,9 @@ namespace cratersim {
 
 /// One problem found in an input file, printed as one line: `file:line: key = value: message`.
 struct Diagnostic {
-    std::string file;     ///< input file the value came from (empty if none)
-    int line = 0;         ///< 1-based line of the value, 0 when unknown
-    std::string key;      ///< dotted key path, e.g. `impact.alpha_deg`
+    std::string file;  ///< input file the value came from (empty if none)
+    int line = 0;  ///< 1-based line of the value, 0 when unknown
+    std::string key;  ///< dotted key path, e.g. `impact.alpha_deg`
     std::string message;  ///< what is wrong and what is allowed
 
     std::string to_string() const;

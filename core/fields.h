@@ -18,11 +18,11 @@ using GrainIndex = std::uint32_t;
 /// State of N spheres at one instant, one column per grain (structure of arrays).
 struct GrainField {
     double time_s = 0.0;
-    Eigen::Matrix3Xd position_m;              ///< centres, scene frame (y down)
+    Eigen::Matrix3Xd position_m;  ///< centres, scene frame (y down)
     Eigen::Matrix3Xd velocity_m_s;
     Eigen::Matrix3Xd angular_velocity_rad_s;
     Eigen::VectorXd radius_m;
-    std::vector<std::uint8_t> material_id;    ///< index into `material_names`
+    std::vector<std::uint8_t> material_id;  ///< index into `material_names`
     std::vector<std::string> material_names;  ///< e.g. {"sand"}
 
     std::size_t size() const { return static_cast<std::size_t>(radius_m.size()); }

@@ -20,12 +20,12 @@ namespace {
 std::string errno_reason(int error)
 {
     switch (error) {
-    case ENOENT: return "no such file";
-    case ENOTDIR: return "no such file (a part of the path is not a folder)";
-    case ELOOP: return "a symbolic link loop (too many levels of symbolic links)";
-    case EACCES: return "permission denied";
-    case ENAMETOOLONG: return "file name too long";
-    default: return std::strerror(error);
+        case ENOENT: return "no such file";
+        case ENOTDIR: return "no such file (a part of the path is not a folder)";
+        case ELOOP: return "a symbolic link loop (too many levels of symbolic links)";
+        case EACCES: return "permission denied";
+        case ENAMETOOLONG: return "file name too long";
+        default: return std::strerror(error);
     }
 }
 
@@ -41,7 +41,10 @@ std::string stat_reason(const struct stat& st)
     throw InputError(std::vector<Diagnostic>{Diagnostic{path, 0, "", reason}});
 }
 
-std::string mib(std::uintmax_t bytes) { return format_sig(static_cast<double>(bytes) / (1024.0 * 1024.0), 3) + " MiB"; }
+std::string mib(std::uintmax_t bytes)
+{
+    return format_sig(static_cast<double>(bytes) / (1024.0 * 1024.0), 3) + " MiB";
+}
 
 }  // namespace
 

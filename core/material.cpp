@@ -27,8 +27,8 @@ double rayleigh_time(const Material& m, double radius_m)
            (0.1631 * m.poisson_ratio + 0.8766);
 }
 
-double hertz_contact_time(double effective_mass_kg, double effective_radius_m,
-                          double effective_modulus_pa, double impact_speed_m_s)
+double hertz_contact_time(double effective_mass_kg, double effective_radius_m, double effective_modulus_pa,
+                          double impact_speed_m_s)
 {
     // Dimensions: kg^2 / (m Pa^2 m/s) = s^5. (The R*^2 of some write-ups is a typo: it gives s^5/m.)
     const double m2 = effective_mass_kg * effective_mass_kg;

@@ -12,8 +12,8 @@ namespace cratersim {
 /// section 4 'Material checks'): one source, read by the scene validator (so that `cratersim
 /// check` refuses with file:line what the solver could not take) and by the contact table.
 inline constexpr double kMinYoungsModulusPa = 5e6;  ///< E >= this
-inline constexpr double kMaxPoissonRatio = 0.5;     ///< 0 <= nu < this
-inline constexpr double kMinRestitution = 0.05;     ///< this < e <= 1
+inline constexpr double kMaxPoissonRatio = 0.5;  ///< 0 <= nu < this
+inline constexpr double kMinRestitution = 0.05;  ///< this < e <= 1
 /// Largest dt accepted by validation, as a fraction of the critical (smallest) Rayleigh time; a
 /// run that blows up suggests a dt below it.
 inline constexpr double kMaxDtOverRayleigh = 0.2;
@@ -22,8 +22,8 @@ inline constexpr double kMaxDtOverRayleigh = 0.2;
 struct Material {
     std::string name;
     double youngs_modulus_pa = 0.0;  ///< E, in Pa
-    double poisson_ratio = 0.0;      ///< nu, dimensionless, in [0, 0.5)
-    double density_kg_m3 = 0.0;      ///< rho, in kg/m^3
+    double poisson_ratio = 0.0;  ///< nu, dimensionless, in [0, 0.5)
+    double density_kg_m3 = 0.0;  ///< rho, in kg/m^3
 
     /// Shear modulus G = E / (2 (1 + nu)), in Pa.
     double shear_modulus_pa() const { return youngs_modulus_pa / (2.0 * (1.0 + poisson_ratio)); }
@@ -44,8 +44,8 @@ double rayleigh_time(const Material& m, double radius_m);
 /// Duration of an elastic Hertz collision, 2.87 (m*^2 / (R* E*^2 v))^(1/5), in s.
 /// \param effective_mass_kg m*, \param effective_radius_m R*, \param effective_modulus_pa E*,
 /// \param impact_speed_m_s normal approach speed v (> 0).
-double hertz_contact_time(double effective_mass_kg, double effective_radius_m,
-                          double effective_modulus_pa, double impact_speed_m_s);
+double hertz_contact_time(double effective_mass_kg, double effective_radius_m, double effective_modulus_pa,
+                          double impact_speed_m_s);
 
 /// Largest overlap of an elastic Hertz collision, (15 m* v^2 / (16 E* sqrt(R*)))^(2/5), in m
 /// (arguments as hertz_contact_time).

@@ -58,7 +58,7 @@ private:
     void release_slots();
     std::string path_;
     bool folder_;
-    int slot_ = -1;               // in the signal handler's registry (-1: none)
+    int slot_ = -1;  // in the signal handler's registry (-1: none)
     std::vector<int> file_slots_;
     bool released_ = false;
 };

@@ -9,11 +9,31 @@
 
 namespace cratersim {
 
-Report& Report::add(const std::string& key, double value) { entries_.emplace_back(key, value); return *this; }
-Report& Report::add(const std::string& key, std::int64_t value) { entries_.emplace_back(key, value); return *this; }
-Report& Report::add(const std::string& key, bool value) { entries_.emplace_back(key, value); return *this; }
-Report& Report::add(const std::string& key, const std::string& value) { entries_.emplace_back(key, value); return *this; }
-Report& Report::add(const std::string& key, const std::vector<double>& values) { entries_.emplace_back(key, values); return *this; }
+Report& Report::add(const std::string& key, double value)
+{
+    entries_.emplace_back(key, value);
+    return *this;
+}
+Report& Report::add(const std::string& key, std::int64_t value)
+{
+    entries_.emplace_back(key, value);
+    return *this;
+}
+Report& Report::add(const std::string& key, bool value)
+{
+    entries_.emplace_back(key, value);
+    return *this;
+}
+Report& Report::add(const std::string& key, const std::string& value)
+{
+    entries_.emplace_back(key, value);
+    return *this;
+}
+Report& Report::add(const std::string& key, const std::vector<double>& values)
+{
+    entries_.emplace_back(key, values);
+    return *this;
+}
 
 Report& Report::child(const std::string& key)
 {
@@ -35,25 +55,28 @@ std::string json_string(const std::string& s)
     std::string out = "\"";
     for (unsigned char c : s) {
         switch (c) {
-        case '"': out += "\\\""; break;
-        case '\\': out += "\\\\"; break;
-        case '\n': out += "\\n"; break;
-        case '\t': out += "\\t"; break;
-        case '\r': out += "\\r"; break;
-        default:
-            if (c < 0x20) {
-                char buf[8];
-                std::snprintf(buf, sizeof buf, "\\u%04x", c);
-                out += buf;
-            } else {
-                out += static_cast<char>(c);
-            }
+            case '"': out += "\\\""; break;
+            case '\\': out += "\\\\"; break;
+            case '\n': out += "\\n"; break;
+            case '\t': out += "\\t"; break;
+            case '\r': out += "\\r"; break;
+            default:
+                if (c < 0x20) {
+                    char buf[8];
+                    std::snprintf(buf, sizeof buf, "\\u%04x", c);
+                    out += buf;
+                } else {
+                    out += static_cast<char>(c);
+                }
         }
     }
     return out + "\"";
 }
 
-std::string json_number(double v) { return std::isfinite(v) ? format_number(v) : "null"; }
+std::string json_number(double v)
+{
+    return std::isfinite(v) ? format_number(v) : "null";
+}
 
 }  // namespace
 
@@ -69,10 +92,14 @@ void Report::json(std::string& out, int indent) const
         std::visit(
             [&](const auto& v) {
                 using T = std::decay_t<decltype(v)>;
-                if constexpr (std::is_same_v<T, double>) out += json_number(v);
-                else if constexpr (std::is_same_v<T, std::int64_t>) out += std::to_string(v);
-                else if constexpr (std::is_same_v<T, bool>) out += v ? "true" : "false";
-                else if constexpr (std::is_same_v<T, std::string>) out += json_string(v);
+                if constexpr (std::is_same_v<T, double>)
+                    out += json_number(v);
+                else if constexpr (std::is_same_v<T, std::int64_t>)
+                    out += std::to_string(v);
+                else if constexpr (std::is_same_v<T, bool>)
+                    out += v ? "true" : "false";
+                else if constexpr (std::is_same_v<T, std::string>)
+                    out += json_string(v);
                 else if constexpr (std::is_same_v<T, std::vector<double>>) {
                     out += "[";
                     for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + json_number(v[i]);
@@ -99,10 +126,14 @@ void Report::text(std::string& out, int indent) const
         std::visit(
             [&](const auto& v) {
                 using T = std::decay_t<decltype(v)>;
-                if constexpr (std::is_same_v<T, double>) out += format_sig(v, 6);
-                else if constexpr (std::is_same_v<T, std::int64_t>) out += std::to_string(v);
-                else if constexpr (std::is_same_v<T, bool>) out += v ? "yes" : "no";
-                else if constexpr (std::is_same_v<T, std::string>) out += v;
+                if constexpr (std::is_same_v<T, double>)
+                    out += format_sig(v, 6);
+                else if constexpr (std::is_same_v<T, std::int64_t>)
+                    out += std::to_string(v);
+                else if constexpr (std::is_same_v<T, bool>)
+                    out += v ? "yes" : "no";
+                else if constexpr (std::is_same_v<T, std::string>)
+                    out += v;
                 else if constexpr (std::is_same_v<T, std::vector<double>>) {
                     for (std::size_t i = 0; i < v.size(); ++i) out += (i ? " " : "") + format_sig(v[i], 6);
                 }

@@ -48,8 +48,7 @@ double GrainSpec::mean_volume_m3() const
 {
     const auto f = number_fractions();
     double v = 0.0;
-    for (std::size_t i = 0; i < f.size(); ++i)
-        v += f[i] * std::numbers::pi / 6.0 * std::pow(diameters_m[i], 3);
+    for (std::size_t i = 0; i < f.size(); ++i) v += f[i] * std::numbers::pi / 6.0 * std::pow(diameters_m[i], 3);
     return v;
 }
 
@@ -81,26 +80,27 @@ Vec3 Scene::spin_rad_s() const
     const SpinSpec& s = impact.spin;
     if (s.axis == SpinAxis::Vector) return s.vector_rad_s;
     double rate = 0.0;
-    if (s.rate_rad_s) rate = *s.rate_rad_s;
-    else if (s.nu) rate = *s.nu * impact_speed_m_s() / grains.mean_diameter_m();
+    if (s.rate_rad_s)
+        rate = *s.rate_rad_s;
+    else if (s.nu)
+        rate = *s.nu * impact_speed_m_s() / grains.mean_diameter_m();
     const double a = impact.alpha_deg * std::numbers::pi / 180.0;
     switch (s.axis) {
-    case SpinAxis::Transverse: return {0.0, 0.0, rate};
-    case SpinAxis::Vertical: return {0.0, rate, 0.0};
-    case SpinAxis::ImpactDirection: return {rate * std::cos(a), rate * std::sin(a), 0.0};
-    case SpinAxis::Vector: break;
+        case SpinAxis::Transverse: return {0.0, 0.0, rate};
+        case SpinAxis::Vertical: return {0.0, rate, 0.0};
+        case SpinAxis::ImpactDirection: return {rate * std::cos(a), rate * std::sin(a), 0.0};
+        case SpinAxis::Vector: break;
     }
     return s.vector_rad_s;
 }
 
 bool Scene::operator==(const Scene& o) const
 {
-    return materials == o.materials && bed == o.bed && grains == o.grains &&
-           projectile == o.projectile && impact == o.impact && normal_model == o.normal_model &&
-           rolling_model == o.rolling_model && characteristic_velocity_m_s == o.characteristic_velocity_m_s &&
-           grain_grain == o.grain_grain && grain_projectile == o.grain_projectile &&
-           grain_wall == o.grain_wall && projectile_wall == o.projectile_wall && run == o.run &&
-           output == o.output && gravity_m_s2 == o.gravity_m_s2;
+    return materials == o.materials && bed == o.bed && grains == o.grains && projectile == o.projectile &&
+           impact == o.impact && normal_model == o.normal_model && rolling_model == o.rolling_model &&
+           characteristic_velocity_m_s == o.characteristic_velocity_m_s && grain_grain == o.grain_grain &&
+           grain_projectile == o.grain_projectile && grain_wall == o.grain_wall &&
+           projectile_wall == o.projectile_wall && run == o.run && output == o.output && gravity_m_s2 == o.gravity_m_s2;
 }
 
 ContactModel Scene::contact_model() const
@@ -114,9 +114,9 @@ ContactModel Scene::contact_model() const
 const char* to_string(BedMethod m)
 {
     switch (m) {
-    case BedMethod::Auto: return "auto";
-    case BedMethod::Poured: return "poured";
-    case BedMethod::Tiled: return "tiled";
+        case BedMethod::Auto: return "auto";
+        case BedMethod::Poured: return "poured";
+        case BedMethod::Tiled: return "tiled";
     }
     return "?";
 }
@@ -124,10 +124,10 @@ const char* to_string(BedMethod m)
 const char* to_string(SpinAxis a)
 {
     switch (a) {
-    case SpinAxis::Vector: return "vector";
-    case SpinAxis::Transverse: return "transverse";
-    case SpinAxis::Vertical: return "vertical";
-    case SpinAxis::ImpactDirection: return "impact_direction";
+        case SpinAxis::Vector: return "vector";
+        case SpinAxis::Transverse: return "transverse";
+        case SpinAxis::Vertical: return "vertical";
+        case SpinAxis::ImpactDirection: return "impact_direction";
     }
     return "?";
 }
@@ -164,10 +164,10 @@ std::string spin_sense(const Scene& s, const Vec3& w)
 double sign_of_spin(const Scene& s, const Vec3& w)
 {
     switch (s.impact.spin.axis) {
-    case SpinAxis::Transverse: return w[2] < 0 ? -1.0 : 1.0;
-    case SpinAxis::Vertical: return w[1] < 0 ? -1.0 : 1.0;
-    case SpinAxis::ImpactDirection: return w[1] < 0 ? -1.0 : 1.0;  // sign of the j component (paper)
-    case SpinAxis::Vector: break;
+        case SpinAxis::Transverse: return w[2] < 0 ? -1.0 : 1.0;
+        case SpinAxis::Vertical: return w[1] < 0 ? -1.0 : 1.0;
+        case SpinAxis::ImpactDirection: return w[1] < 0 ? -1.0 : 1.0;  // sign of the j component (paper)
+        case SpinAxis::Vector: break;
     }
     return 1.0;  // a general vector has no named component: nu is reported unsigned
 }
@@ -198,20 +198,17 @@ SceneDerived derive(const Scene& s)
     const double rp = 0.5 * s.projectile.diameter_m;
     const double mp = proj.density_kg_m3 * std::numbers::pi / 6.0 * std::pow(s.projectile.diameter_m, 3);
     if (d.impact_speed_m_s > 0) {
-        d.hertz_time_grain_grain_s = hertz_contact_time(0.5 * mg, 0.5 * rg,
-                                                        effective_youngs_modulus(grain, grain),
-                                                        d.impact_speed_m_s);
+        d.hertz_time_grain_grain_s =
+            hertz_contact_time(0.5 * mg, 0.5 * rg, effective_youngs_modulus(grain, grain), d.impact_speed_m_s);
         d.hertz_time_grain_projectile_s = hertz_contact_time(mg * mp / (mg + mp), rg * rp / (rg + rp),
-                                                             effective_youngs_modulus(grain, proj),
-                                                             d.impact_speed_m_s);
+                                                             effective_youngs_modulus(grain, proj), d.impact_speed_m_s);
     }
     const double bed_volume = std::numbers::pi / 4.0 * s.bed.diameter_m * s.bed.diameter_m * s.bed.height_m;
     d.expected_grain_count = s.bed.packing_fraction * bed_volume / s.grains.mean_volume_m3();
 
     // Uehara et al. (paper eq. 4): D_c = 0.90 (rho_p / (rho mu_rep^2))^(1/4) D_p^(3/4) H^(1/4).
     const double mu_rep = std::tan(s.bed.repose_angle_deg * std::numbers::pi / 180.0);
-    d.uehara_crater_diameter_m = 0.90 *
-                                 std::pow(proj.density_kg_m3 / (grain.density_kg_m3 * mu_rep * mu_rep), 0.25) *
+    d.uehara_crater_diameter_m = 0.90 * std::pow(proj.density_kg_m3 / (grain.density_kg_m3 * mu_rep * mu_rep), 0.25) *
                                  std::pow(s.projectile.diameter_m, 0.75) * std::pow(d.fall_height_m, 0.25);
     return d;
 }
@@ -223,7 +220,8 @@ BedSizing estimate_bed_size(const Scene& s)
     const double dp = s.projectile.diameter_m, dmean = s.grains.mean_diameter_m();
     const double mu_rep = std::tan(s.bed.repose_angle_deg * std::numbers::pi / 180.0);
     const double rho_bulk = s.bed.packing_fraction * s.grain_material().density_kg_m3;
-    const double k = 0.14 / mu_rep * std::sqrt(s.projectile_material().density_kg_m3 / rho_bulk) * std::pow(dp, 2.0 / 3.0);
+    const double k =
+        0.14 / mu_rep * std::sqrt(s.projectile_material().density_kg_m3 / rho_bulk) * std::pow(dp, 2.0 / 3.0);
     double depth = k * std::cbrt(d.fall_height_m);
     for (int it = 0; it < 50; ++it) depth = k * std::cbrt(d.fall_height_m + depth);  // H = h + d (contracts fast)
     const double alpha = s.impact.alpha_deg * std::numbers::pi / 180.0;
@@ -273,23 +271,38 @@ struct Range {
     }
 };
 
-Range positive(const char* unit) { return Range{0.0, HUGE_VAL, true, true, unit}; }
-Range non_negative(const char* unit) { return Range{0.0, HUGE_VAL, false, true, unit}; }
-Range any_finite(const char* unit) { return Range{-HUGE_VAL, HUGE_VAL, true, true, unit}; }
+Range positive(const char* unit)
+{
+    return Range{0.0, HUGE_VAL, true, true, unit};
+}
+Range non_negative(const char* unit)
+{
+    return Range{0.0, HUGE_VAL, false, true, unit};
+}
+Range any_finite(const char* unit)
+{
+    return Range{-HUGE_VAL, HUGE_VAL, true, true, unit};
+}
 
 // Plausible ranges of physical keys: generous bounds past which a value is a typo or a unit
 // slip, not an experiment (README, "Scene files"). A speed of 1e308 m/s or a rolling friction of
 // 1e308 is refused here, with its line, instead of running to a meaningless or unstable result.
-Range up_to(double hi, const char* unit) { return Range{0.0, hi, true, false, unit}; }
-Range zero_to(double hi, const char* unit) { return Range{0.0, hi, false, false, unit}; }
-const Range kFriction = zero_to(10.0, "");           // Coulomb coefficients are O(0.1-1)
-const Range kRollingFriction = zero_to(1.0, "");     // O(0.01-0.5)
-const Range kGravity = up_to(1000.0, "m/s^2");       // up to ~100 g (centrifuges)
-const Range kDensity = up_to(30000.0, "kg/m^3");     // osmium: 22 590
+Range up_to(double hi, const char* unit)
+{
+    return Range{0.0, hi, true, false, unit};
+}
+Range zero_to(double hi, const char* unit)
+{
+    return Range{0.0, hi, false, false, unit};
+}
+const Range kFriction = zero_to(10.0, "");  // Coulomb coefficients are O(0.1-1)
+const Range kRollingFriction = zero_to(1.0, "");  // O(0.01-0.5)
+const Range kGravity = up_to(1000.0, "m/s^2");  // up to ~100 g (centrifuges)
+const Range kDensity = up_to(30000.0, "kg/m^3");  // osmium: 22 590
 const Range kGrainDiameter = up_to(0.1, "m");
 const Range kProjectileDiameter = up_to(10.0, "m");
 const Range kImpactSpeed = up_to(1000.0, "m/s");
-const Range kFallHeight = up_to(50000.0, "m");       // sqrt(2 g h) <= 1000 m/s
+const Range kFallHeight = up_to(50000.0, "m");  // sqrt(2 g h) <= 1000 m/s
 const Range kSpinRate{-1e5, 1e5, false, false, "rad/s"};
 const Range kSpinNu{-100.0, 100.0, false, false, ""};
 const Range kRestitution{kMinRestitution, 1.0, true, false, ""};
@@ -402,8 +415,8 @@ public:
     bool number_from(const toml::node* n, const std::string& key, double& out, const Range& r)
     {
         if (!(n->is_floating_point() || n->is_integer())) {
-            error(n, key + " = " + node_text(*n), std::string("wrong type: expected a number") +
-                                                       (*r.unit ? std::string(" in ") + r.unit : ""));
+            error(n, key + " = " + node_text(*n),
+                  std::string("wrong type: expected a number") + (*r.unit ? std::string(" in ") + r.unit : ""));
             return false;
         }
         const double v = *n->value<double>();
@@ -430,14 +443,14 @@ public:
             if (*n->value<std::string>() == "auto")
                 is_auto = true;
             else
-                error(n, path(section, key) + " = " + node_text(*n), std::string("expected a number in ") + r.unit + " or \"auto\"");
+                error(n, path(section, key) + " = " + node_text(*n),
+                      std::string("expected a number in ") + r.unit + " or \"auto\"");
             return;
         }
         number_from(n, path(section, key), out, r);
     }
 
-    void optional_number(const std::string& section, const std::string& key, std::optional<double>& out,
-                         const Range& r)
+    void optional_number(const std::string& section, const std::string& key, std::optional<double>& out, const Range& r)
     {
         out.reset();
         if (const toml::node* n = find(section, key)) {
@@ -447,8 +460,7 @@ public:
     }
 
     template <class Int>
-    void integer(const std::string& section, const std::string& key, Int& out, std::int64_t lo,
-                 std::int64_t hi)
+    void integer(const std::string& section, const std::string& key, Int& out, std::int64_t lo, std::int64_t hi)
     {
         const toml::node* n = require(section, key);
         if (!n) return;
@@ -496,8 +508,8 @@ public:
         error(n, path(section, key) + " = \"" + s + "\"", "unknown value: allowed " + allowed);
     }
 
-    void number_array(const std::string& section, const std::string& key, std::vector<double>& out,
-                      const Range& r, std::size_t fixed_size = 0)
+    void number_array(const std::string& section, const std::string& key, std::vector<double>& out, const Range& r,
+                      std::size_t fixed_size = 0)
     {
         const toml::node* n = require(section, key);
         if (!n) return;
@@ -552,7 +564,8 @@ private:
             if (!is_known) {
                 std::string msg = "unknown key";
                 const std::string guess = closest(key, known_[section]);
-                if (!guess.empty()) msg += " (did you mean '" + guess + "'?)";
+                if (!guess.empty())
+                    msg += " (did you mean '" + guess + "'?)";
                 else if (!known_[section].empty()) {
                     msg += "; known here:";
                     for (const auto& c : known_[section]) msg += " " + c;
@@ -573,11 +586,10 @@ private:
 
 const std::vector<std::pair<std::string, BedMethod>> kBedMethodNames = {
     {"auto", BedMethod::Auto}, {"poured", BedMethod::Poured}, {"tiled", BedMethod::Tiled}};
-const std::vector<std::pair<std::string, SpinAxis>> kSpinNames = {
-    {"vector", SpinAxis::Vector},
-    {"transverse", SpinAxis::Transverse},
-    {"vertical", SpinAxis::Vertical},
-    {"impact_direction", SpinAxis::ImpactDirection}};
+const std::vector<std::pair<std::string, SpinAxis>> kSpinNames = {{"vector", SpinAxis::Vector},
+                                                                  {"transverse", SpinAxis::Transverse},
+                                                                  {"vertical", SpinAxis::Vertical},
+                                                                  {"impact_direction", SpinAxis::ImpactDirection}};
 
 void read_contact(Reader& r, const std::string& role, ContactCoefficients& c)
 {
@@ -613,7 +625,9 @@ void check_scene(Reader& r, const toml::table& root, Scene& s, std::vector<Diagn
     else if (!s.grains.number_weights.empty()) {
         double sum = 0.0;
         for (double w : s.grains.number_weights) sum += w;
-        if (!(sum > 0.0)) r.error(node("grains.number_weights"), "grains.number_weights", "weights sum to 0: at least one must be positive");
+        if (!(sum > 0.0))
+            r.error(node("grains.number_weights"), "grains.number_weights",
+                    "weights sum to 0: at least one must be positive");
     }
 
     // The sub-models' own coefficients: given exactly when the chosen entry reads them.
@@ -644,8 +658,12 @@ void check_scene(Reader& r, const toml::table& root, Scene& s, std::vector<Diagn
     const toml::node* rate = node("impact.spin.rate_rad_s");
     const toml::node* nu = node("impact.spin.nu");
     if (spin.axis == SpinAxis::Vector) {
-        if (rate) r.error(rate, "impact.spin.rate_rad_s", "needs a named axis: set impact.spin.axis to \"transverse\", \"vertical\" or \"impact_direction\"");
-        if (nu) r.error(nu, "impact.spin.nu", "needs a named axis: set impact.spin.axis to \"transverse\", \"vertical\" or \"impact_direction\"");
+        if (rate)
+            r.error(rate, "impact.spin.rate_rad_s",
+                    "needs a named axis: set impact.spin.axis to \"transverse\", \"vertical\" or \"impact_direction\"");
+        if (nu)
+            r.error(nu, "impact.spin.nu",
+                    "needs a named axis: set impact.spin.axis to \"transverse\", \"vertical\" or \"impact_direction\"");
     } else {
         if (rate && nu) {
             if (r.level(rate) == r.level(nu))
@@ -678,14 +696,15 @@ void check_scene(Reader& r, const toml::table& root, Scene& s, std::vector<Diagn
     const double dp = s.projectile.diameter_m;
     if (dp > 0) {
         if (s.bed.diameter_m > 0 && s.bed.diameter_m <= dp)
-            r.error(node("bed.diameter_m"), "bed.diameter_m = " + format_number(s.bed.diameter_m),
-                    "bed smaller than the projectile: allowed (" + format_number(dp) + ", inf) m (projectile.diameter_m)");
+            r.error(
+                node("bed.diameter_m"), "bed.diameter_m = " + format_number(s.bed.diameter_m),
+                "bed smaller than the projectile: allowed (" + format_number(dp) + ", inf) m (projectile.diameter_m)");
         if (s.bed.height_m > 0 && s.bed.height_m <= dp)
             r.error(node("bed.height_m"), "bed.height_m = " + format_number(s.bed.height_m),
-                    "bed shallower than the projectile: allowed (" + format_number(dp) + ", inf) m (projectile.diameter_m)");
+                    "bed shallower than the projectile: allowed (" + format_number(dp) +
+                        ", inf) m (projectile.diameter_m)");
     }
-    if (!s.grains.diameters_m.empty() && s.bed.diameter_m > 0 &&
-        s.bed.diameter_m <= 4.0 * s.grains.max_diameter_m())
+    if (!s.grains.diameters_m.empty() && s.bed.diameter_m > 0 && s.bed.diameter_m <= 4.0 * s.grains.max_diameter_m())
         r.error(node("bed.diameter_m"), "bed.diameter_m = " + format_number(s.bed.diameter_m),
                 "bed narrower than 4 grains: allowed (" + format_number(4.0 * s.grains.max_diameter_m()) + ", inf) m");
 
@@ -696,9 +715,8 @@ void check_scene(Reader& r, const toml::table& root, Scene& s, std::vector<Diagn
                                rayleigh_time(s.projectile_material(), 0.5 * dp));
     if (s.run.dt_s > kMaxDtOverRayleigh * tr) {
         r.error(node("run.dt_s"), "run.dt_s = " + format_number(s.run.dt_s),
-                "above " + format_number(100 * kMaxDtOverRayleigh) + " % of the Rayleigh time " +
-                    format_number(tr) + " s of the softest contact: allowed (0, " +
-                    format_number(kMaxDtOverRayleigh * tr) + "] s");
+                "above " + format_number(100 * kMaxDtOverRayleigh) + " % of the Rayleigh time " + format_number(tr) +
+                    " s of the softest contact: allowed (0, " + format_number(kMaxDtOverRayleigh * tr) + "] s");
     }
 }
 
@@ -765,8 +783,10 @@ Scene read_scene(const toml::table& root, const std::vector<std::string>& files)
     r.number("bed", "repose_angle_deg", s.bed.repose_angle_deg, kRepose);
     r.enumeration("bed", "method", s.bed.method, kBedMethodNames);
     r.number("bed", "tile_width_m", s.bed.tile_width_m, positive("m"));
-    r.number("bed", "wall_margin_diameters", s.bed.wall_margin_diameters, Range{0.0, 1000.0, false, false, "grain diameters"});
-    r.number("bed", "floor_margin_diameters", s.bed.floor_margin_diameters, Range{0.0, 1000.0, false, false, "grain diameters"});
+    r.number("bed", "wall_margin_diameters", s.bed.wall_margin_diameters,
+             Range{0.0, 1000.0, false, false, "grain diameters"});
+    r.number("bed", "floor_margin_diameters", s.bed.floor_margin_diameters,
+             Range{0.0, 1000.0, false, false, "grain diameters"});
 
     r.mark_known("", "impact");
     r.number("impact", "alpha_deg", s.impact.alpha_deg, kAlpha);
@@ -808,7 +828,8 @@ Scene read_scene(const toml::table& root, const std::vector<std::string>& files)
 
     r.mark_known("", "output");
     r.string("output", "path", s.output.path);
-    if (s.output.path.empty()) r.error(root.at_path("output.path").node(), "output.path = \"\"", "empty: give a file name");
+    if (s.output.path.empty())
+        r.error(root.at_path("output.path").node(), "output.path = \"\"", "empty: give a file name");
     r.number("output", "snapshot_interval_s", s.output.snapshot_interval_s, non_negative("s"));
 
     r.report_unknown();
@@ -858,7 +879,10 @@ toml::table parse_text(const std::string& text, const std::string& name)
 }
 
 // Regular files only, of bounded size (not a folder, /dev/zero or a FIFO). \throws InputError.
-std::string read_file(const std::string& path) { return read_input_file(path, kMaxSceneFileBytes, "scene file"); }
+std::string read_file(const std::string& path)
+{
+    return read_input_file(path, kMaxSceneFileBytes, "scene file");
+}
 
 // One source in the resolution chain: its name (for messages) and its text.
 struct Source {
@@ -875,7 +899,8 @@ Source resolve_include(const std::string& include, const std::string& from, cons
         d.line = static_cast<int>(where->source().begin.line);
     }
     d.key = "include = \"" + include + "\"";
-    const fs::path candidate = !from.empty() && from.front() != '<' ? fs::path(from).parent_path() / include : fs::path(include);
+    const fs::path candidate =
+        !from.empty() && from.front() != '<' ? fs::path(from).parent_path() / include : fs::path(include);
     std::error_code ec;
     if (!include.empty() && fs::symlink_status(candidate, ec).type() != fs::file_type::not_found) {
         // Something is there: it must be a readable scene file (not a folder, a device, a loop).
@@ -908,7 +933,8 @@ void collect(Source src, std::vector<Source>& chain, std::vector<std::string>& s
     if (std::find(stack.begin(), stack.end(), id) != stack.end())
         throw InputError(std::vector<Diagnostic>{Diagnostic{src.name, 0, "include", "includes itself (cycle)"}});
     if (stack.size() >= 64)
-        throw InputError(std::vector<Diagnostic>{Diagnostic{src.name, 0, "include", "includes nested deeper than 64 files"}});
+        throw InputError(
+            std::vector<Diagnostic>{Diagnostic{src.name, 0, "include", "includes nested deeper than 64 files"}});
     stack.push_back(id);
     toml::table t = parse_text(src.text, src.name);
     if (const toml::node* inc = t.get("include")) {
@@ -920,9 +946,9 @@ void collect(Source src, std::vector<Source>& chain, std::vector<std::string>& s
         for (const toml::node* item : items) {
             auto s = item->value<std::string>();
             if (!s) {
-                throw InputError(std::vector<Diagnostic>{Diagnostic{
-                    src.name, static_cast<int>(item->source().begin.line), "include",
-                    "wrong type: expected a file name or an array of file names"}});
+                throw InputError(
+                    std::vector<Diagnostic>{Diagnostic{src.name, static_cast<int>(item->source().begin.line), "include",
+                                                       "wrong type: expected a file name or an array of file names"}});
             }
             collect(resolve_include(*s, src.name, item), chain, stack);
         }

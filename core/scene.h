@@ -21,8 +21,8 @@ using Vec3 = std::array<double, 3>;
 
 /// Coefficients of one kind of contact (paper, table III).
 struct ContactCoefficients {
-    double restitution = 0.0;       ///< e, in (0, 1]
-    double friction = 0.0;          ///< Coulomb mu, >= 0
+    double restitution = 0.0;  ///< e, in (0, 1]
+    double friction = 0.0;  ///< Coulomb mu, >= 0
     double rolling_friction = 0.0;  ///< mu_r, >= 0
     bool operator==(const ContactCoefficients&) const = default;
 };
@@ -34,21 +34,21 @@ enum class BedMethod { Auto, Poured, Tiled };
 
 /// The granular bed and its preparation protocol (paper, section II).
 struct BedSpec {
-    double diameter_m = 0.0;          ///< container (cylinder) inner diameter
-    double height_m = 0.0;           ///< h_bed: grains above are deleted after settling
+    double diameter_m = 0.0;  ///< container (cylinder) inner diameter
+    double height_m = 0.0;  ///< h_bed: grains above are deleted after settling
     double packing_fraction = 0.0;  ///< target phi, in (0.50, 0.66)
     std::string wall_material;
     std::optional<double> settling_friction;  ///< grain-grain mu while settling; unset: calibrated from phi
-    double settle_kinetic_energy_j = 0.0;   ///< settled when the mean kinetic energy per grain is below this
-    double relax_time_s = 0.0;               ///< relaxation after the flat cut
+    double settle_kinetic_energy_j = 0.0;  ///< settled when the mean kinetic energy per grain is below this
+    double relax_time_s = 0.0;  ///< relaxation after the flat cut
     double repose_angle_deg = 0.0;  ///< macroscopic friction mu_rep = tan(angle), for the Uehara law
     BedMethod method = BedMethod::Auto;
-    double tile_width_m = 0.0;      ///< side of the periodic block of a tiled bed
+    double tile_width_m = 0.0;  ///< side of the periodic block of a tiled bed
     /// diameter_m / height_m = "auto" in the scene: sized from the impact (estimate_bed_size);
     /// the numbers above then hold the chosen size.
     bool diameter_auto = false;
     bool height_auto = false;
-    double wall_margin_diameters = 0.0;   ///< auto sizing: estimated crater edge to wall, in <d>
+    double wall_margin_diameters = 0.0;  ///< auto sizing: estimated crater edge to wall, in <d>
     double floor_margin_diameters = 0.0;  ///< auto sizing: projectile's estimated lowest point to floor, in <d>
     bool operator==(const BedSpec&) const = default;
 };
@@ -56,8 +56,8 @@ struct BedSpec {
 /// Grain material and size distribution (paper, table I).
 struct GrainSpec {
     std::string material;
-    std::vector<double> diameters_m;      ///< discrete diameters
-    std::vector<double> number_weights;   ///< relative number of grains of each diameter (any scale)
+    std::vector<double> diameters_m;  ///< discrete diameters
+    std::vector<double> number_weights;  ///< relative number of grains of each diameter (any scale)
 
     /// Number fractions (weights normalised to sum 1).
     std::vector<double> number_fractions() const;
@@ -84,14 +84,14 @@ struct SpinSpec {
     SpinAxis axis = SpinAxis::Vector;
     Vec3 vector_rad_s{0.0, 0.0, 0.0};  ///< used when axis == Vector
     std::optional<double> rate_rad_s;  ///< signed component, for a named axis
-    std::optional<double> nu;          ///< signed normalised spin |omega| d / V_p, for a named axis
+    std::optional<double> nu;  ///< signed normalised spin |omega| d / V_p, for a named axis
     bool operator==(const SpinSpec&) const = default;
 };
 
 struct ImpactSpec {
-    double alpha_deg = 0.0;               ///< impact angle from the horizontal, in (0, 90]
-    std::optional<double> speed_m_s;       ///< V_p; exactly one of speed and fall height is set
-    std::optional<double> fall_height_m;   ///< h, V_p = sqrt(2 g h)
+    double alpha_deg = 0.0;  ///< impact angle from the horizontal, in (0, 90]
+    std::optional<double> speed_m_s;  ///< V_p; exactly one of speed and fall height is set
+    std::optional<double> fall_height_m;  ///< h, V_p = sqrt(2 g h)
     std::array<double, 2> point_m{0.0, 0.0};  ///< impact point (x, z) on the surface
     SpinSpec spin;
     bool operator==(const ImpactSpec&) const = default;
@@ -99,34 +99,34 @@ struct ImpactSpec {
 
 struct RunSpec {
     double dt_s = 0.0;
-    double end_time_s = 0.0;             ///< time cap
-    double rest_speed_m_s = 0.0;        ///< projectile at rest below this speed...
+    double end_time_s = 0.0;  ///< time cap
+    double rest_speed_m_s = 0.0;  ///< projectile at rest below this speed...
     double rest_grain_speed_m_s = 0.0;  ///< ...and every grain slower than this...
-    double rest_hold_s = 0.0;           ///< ...held this long
+    double rest_hold_s = 0.0;  ///< ...held this long
     /// Grains that matter for rest: within this x the Uehara crater diameter (at least 2 D_p) of
     /// the projectile's path, or flying to land there; faster grains elsewhere are reported as
     /// stragglers, not waited for.
     double rest_region_factor = 0.0;
-    int threads = 0;                     ///< OpenMP threads, 0 = all cores
+    int threads = 0;  ///< OpenMP threads, 0 = all cores
     std::uint64_t seed = 0;
-    int trajectory_every_steps = 0;     ///< trajectory sample interval
-    double checkpoint_interval_s = 0.0; ///< wall-clock seconds between checkpoints; 0 = none
+    int trajectory_every_steps = 0;  ///< trajectory sample interval
+    double checkpoint_interval_s = 0.0;  ///< wall-clock seconds between checkpoints; 0 = none
     // Sleeping grains (sim/README.md): grains at rest among grains at rest cost nothing.
     bool sleeping = false;
-    double sleep_speed_factor = 0.0;   ///< quiet below this x sqrt(g <d>) (speed and |omega| R)
-    double sleep_hold_s = 0.0;         ///< quiet this long, with every body it touches, to fall asleep
-    double sleep_drift_diameters = 0.0; ///< > 0: quiet also means within this x <d> of where the quiet began
-    double wake_speed_factor = 0.0;    ///< wakes when its force change would have set it moving this x the sleep speed...
-    double wake_force_factor = 0.0;    ///< ...or a lasting force change exceeds this x its weight m g
-    double wake_shell_diameters = 0.0; ///< a waking grain wakes the sleepers within this x <d> of its surface
+    double sleep_speed_factor = 0.0;  ///< quiet below this x sqrt(g <d>) (speed and |omega| R)
+    double sleep_hold_s = 0.0;  ///< quiet this long, with every body it touches, to fall asleep
+    double sleep_drift_diameters = 0.0;  ///< > 0: quiet also means within this x <d> of where the quiet began
+    double wake_speed_factor = 0.0;  ///< wakes when its force change would have set it moving this x the sleep speed...
+    double wake_force_factor = 0.0;  ///< ...or a lasting force change exceeds this x its weight m g
+    double wake_shell_diameters = 0.0;  ///< a waking grain wakes the sleepers within this x <d> of its surface
     /// The sleep speed, in m/s: sleep_speed_factor sqrt(g <d>).
     double sleep_speed_m_s(double gravity_m_s2, double mean_diameter_m) const;
     bool operator==(const RunSpec&) const = default;
 };
 
 struct OutputSpec {
-    std::string path;        ///< run file (relative to the working directory)
-    double snapshot_interval_s = 0.0;   ///< grain snapshots every this long; 0 = none
+    std::string path;  ///< run file (relative to the working directory)
+    double snapshot_interval_s = 0.0;  ///< grain snapshots every this long; 0 = none
     bool operator==(const OutputSpec&) const = default;
 };
 
@@ -170,19 +170,19 @@ struct Scene {
 /// Numbers derived from a scene, printed by `cratersim check` and stored in run files.
 struct SceneDerived {
     double impact_speed_m_s = 0.0;
-    double fall_height_m = 0.0;          ///< h = V_p^2 / (2 g)
-    double froude = 0.0;                 ///< Fr = V_p^2 / (g D_p)
+    double fall_height_m = 0.0;  ///< h = V_p^2 / (2 g)
+    double froude = 0.0;  ///< Fr = V_p^2 / (g D_p)
     Vec3 spin_rad_s{0, 0, 0};
-    double spin_nu = 0.0;                ///< signed |omega| d / V_p (paper eq. 3)
-    std::string spin_sense;            ///< plain words: topspin/backspin, clockwise seen from above...
-    double rayleigh_time_grain_s = 0.0;       ///< at the smallest grain radius
+    double spin_nu = 0.0;  ///< signed |omega| d / V_p (paper eq. 3)
+    std::string spin_sense;  ///< plain words: topspin/backspin, clockwise seen from above...
+    double rayleigh_time_grain_s = 0.0;  ///< at the smallest grain radius
     double rayleigh_time_projectile_s = 0.0;
-    double rayleigh_time_critical_s = 0.0;    ///< the smallest: bounds the time step
+    double rayleigh_time_critical_s = 0.0;  ///< the smallest: bounds the time step
     double dt_over_rayleigh = 0.0;
-    double hertz_time_grain_grain_s = 0.0;       ///< mean grains, approach speed V_p
+    double hertz_time_grain_grain_s = 0.0;  ///< mean grains, approach speed V_p
     double hertz_time_grain_projectile_s = 0.0;  ///< mean grain on projectile, approach speed V_p
-    double expected_grain_count = 0.0;           ///< phi V_bed / <V_grain>
-    double uehara_crater_diameter_m = 0.0;       ///< paper eq. 4 with H = h (penetration not yet known)
+    double expected_grain_count = 0.0;  ///< phi V_bed / <V_grain>
+    double uehara_crater_diameter_m = 0.0;  ///< paper eq. 4 with H = h (penetration not yet known)
 };
 
 SceneDerived derive(const Scene& scene);
@@ -198,15 +198,15 @@ SceneDerived derive(const Scene& scene);
 /// of (0, 0) moves upstream by t / 2 (the capsule centred); any other is kept and sized around.
 /// Both sizes are rounded up to kBedSizeStep_m, so that nearby impacts share cached beds.
 struct BedSizing {
-    double crater_diameter_m = 0.0;   ///< D_c
-    double penetration_m = 0.0;       ///< d (vertical, lowest point of the projectile)
-    double travel_m = 0.0;            ///< t (downrange, +x)
+    double crater_diameter_m = 0.0;  ///< D_c
+    double penetration_m = 0.0;  ///< d (vertical, lowest point of the projectile)
+    double travel_m = 0.0;  ///< t (downrange, +x)
     double wall_margin_m = 0.0;
     double floor_margin_m = 0.0;
-    double capsule_radius_m = 0.0;    ///< rho
+    double capsule_radius_m = 0.0;  ///< rho
     std::array<double, 2> point_m{0.0, 0.0};  ///< the impact point it sizes around
-    double diameter_m = 0.0;          ///< the container that holds the capsule
-    double height_m = 0.0;            ///< d + floor margin (at least D_p + 2 largest grains)
+    double diameter_m = 0.0;  ///< the container that holds the capsule
+    double height_m = 0.0;  ///< d + floor margin (at least D_p + 2 largest grains)
 };
 inline constexpr double kBedSizeStep_m = 0.005;
 /// The wall band: packing next to a wall differs within a few grains (and a tiled bed relaxes a

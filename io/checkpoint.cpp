@@ -20,7 +20,10 @@ namespace {
 
 constexpr char kMagic[16] = {'c', 'r', 'a', 't', 'e', 'r', 's', 'i', 'm', '-', 'c', 'k', 'p', 't', '\n', '\0'};
 
-void put(std::string& out, const void* p, std::size_t n) { out.append(static_cast<const char*>(p), n); }
+void put(std::string& out, const void* p, std::size_t n)
+{
+    out.append(static_cast<const char*>(p), n);
+}
 template <class T>
 void put(std::string& out, T v)
 {
@@ -78,7 +81,10 @@ private:
 
 }  // namespace
 
-std::string checkpoint_path(const std::string& run_path) { return run_path + ".checkpoint"; }
+std::string checkpoint_path(const std::string& run_path)
+{
+    return run_path + ".checkpoint";
+}
 
 void write_checkpoint(const std::string& path, const Checkpoint& c)
 {
@@ -129,8 +135,7 @@ Checkpoint read_checkpoint(const std::string& path)
     const auto n = cur.get<std::uint64_t>();
     if (n != data.size() - sizeof(std::uint32_t) - cur.pos())
         throw InputError(path + ": checkpoint is truncated (payload of " + std::to_string(n) + " bytes announced, " +
-                         std::to_string(data.size() - sizeof(std::uint32_t) - cur.pos()) +
-                         " present)");
+                         std::to_string(data.size() - sizeof(std::uint32_t) - cur.pos()) + " present)");
     std::uint32_t stored = 0;
     std::memcpy(&stored, data.data() + data.size() - sizeof stored, sizeof stored);
     if (stored != crc(data.data(), data.size() - sizeof stored))

@@ -23,7 +23,8 @@
 
 namespace cratersim::io {
 
-inline constexpr std::uint32_t kCheckpointFormatVersion = 4;  // 2: sleeping-grain state; 3: rest region; 4: quiet anchors
+inline constexpr std::uint32_t kCheckpointFormatVersion =
+    4;  // 2: sleeping-grain state; 3: rest region; 4: quiet anchors
 
 struct Checkpoint {
     std::string program_version;

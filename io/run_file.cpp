@@ -47,16 +47,17 @@ void check_columns(const Field& field, const Vectors<Field>& vectors, Eigen::Ind
 {
     for (const auto& [key, member] : vectors)
         if ((field.*member).cols() != n)
-            throw Failure(object, std::string(key) + " has " + std::to_string((field.*member).cols()) + " columns for " +
-                                      std::to_string(n) + " " + per);
+            throw Failure(object, std::string(key) + " has " + std::to_string((field.*member).cols()) +
+                                      " columns for " + std::to_string(n) + " " + per);
 }
 
 void check_material_ids(const GrainField& g, const std::string& object)
 {
     for (std::size_t i = 0; i < g.material_id.size(); ++i)
         if (g.material_id[i] >= g.material_names.size())
-            throw Failure(object, "grain " + std::to_string(i) + " has material_id " + std::to_string(g.material_id[i]) +
-                                      " but there are " + std::to_string(g.material_names.size()) + " material names");
+            throw Failure(object, "grain " + std::to_string(i) + " has material_id " +
+                                      std::to_string(g.material_id[i]) + " but there are " +
+                                      std::to_string(g.material_names.size()) + " material names");
 }
 
 // Checksums of what HDF5 leaves unchecked: text and attribute values (root attributes, int64).
@@ -65,13 +66,13 @@ constexpr const char* kSceneAttributesCrc = "scene_attributes_crc32";
 
 std::uint32_t text_crc32(const std::string& text)
 {
-    return static_cast<std::uint32_t>(crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(text.data()),
-                                            static_cast<uInt>(text.size())));
+    return static_cast<std::uint32_t>(
+        crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(text.data()), static_cast<uInt>(text.size())));
 }
 
 // Values a reader accepts: what a run can produce, with room; beyond is a damaged file.
 constexpr double kMaxAbsPosition = 1e6;  // m
-constexpr double kMaxRadius = 10.0;      // m
+constexpr double kMaxRadius = 10.0;  // m
 
 /// Text from a file, fit for a one-line message: control characters escaped, at most 60 bytes.
 std::string quoted_text(const std::string& text)
@@ -79,12 +80,14 @@ std::string quoted_text(const std::string& text)
     std::string out;
     for (char c : text.substr(0, 60)) {
         const auto u = static_cast<unsigned char>(c);
-        if (c == '\n') out += "\\n";
+        if (c == '\n')
+            out += "\\n";
         else if (u < 0x20 || u == 0x7f) {
             char b[8];
             std::snprintf(b, sizeof b, "\\x%02x", u);
             out += b;
-        } else out += c;
+        } else
+            out += c;
     }
     return text.size() > 60 ? out + "..." : out;
 }
@@ -104,14 +107,14 @@ std::string vector_text(const Eigen::Vector3d& v)
 }
 
 /// Throws unless every column of `m` is finite (and within +-bound when bound > 0).
-void check_vectors(const Eigen::Matrix3Xd& m, const std::string& object, const char* key, const char* per,
-                   double bound)
+void check_vectors(const Eigen::Matrix3Xd& m, const std::string& object, const char* key, const char* per, double bound)
 {
     for (Eigen::Index i = 0; i < m.cols(); ++i) {
         const Eigen::Vector3d v = m.col(i);
         if (!v.allFinite() || (bound > 0 && v.cwiseAbs().maxCoeff() > bound))
-            throw Failure(object, std::string(per) + " " + std::to_string(i) + " has " + key + " = " + vector_text(v) +
-                                      (v.allFinite() ? ": beyond +-1e6 m (corrupt file)" : ": not finite (corrupt file)"));
+            throw Failure(object,
+                          std::string(per) + " " + std::to_string(i) + " has " + key + " = " + vector_text(v) +
+                              (v.allFinite() ? ": beyond +-1e6 m (corrupt file)" : ": not finite (corrupt file)"));
     }
 }
 
@@ -142,12 +145,14 @@ void check_elevation_values(const ElevationMap& e, const std::string& object)
 {
     if (e.elevation_m.empty()) return;  // 0 x 0: no geometry to check
     if (!(std::isfinite(e.cell_size_m) && e.cell_size_m > 0.0))
-        throw Failure(object, "cell_size_m = " + number_text(e.cell_size_m) + ": must be positive and finite (corrupt file)");
+        throw Failure(object,
+                      "cell_size_m = " + number_text(e.cell_size_m) + ": must be positive and finite (corrupt file)");
     if (!std::isfinite(e.origin_x_m) || !std::isfinite(e.origin_z_m) || !std::isfinite(e.reference_level_m))
         throw Failure(object, "origin or reference level is not finite (corrupt file)");
     for (std::size_t i = 0; i < e.elevation_m.size(); ++i)
         if (std::isinf(e.elevation_m[i]))
-            throw Failure(object, "cell " + std::to_string(i) + " holds an infinite elevation (no-data is NaN; corrupt file)");
+            throw Failure(object,
+                          "cell " + std::to_string(i) + " holds an infinite elevation (no-data is NaN; corrupt file)");
 }
 
 std::string utc_now()
@@ -211,7 +216,8 @@ public:
             write_metrics(group, run.run_metrics);
             for (const auto& [key, text] : run.run_notes) write_attribute(group, key, text);
             for (const auto& [name, values] : run.run_series)
-                write_dataset(group, name, values.data(), {static_cast<hsize_t>(values.size())}, options_.compression_level);
+                write_dataset(group, name, values.data(), {static_cast<hsize_t>(values.size())},
+                              options_.compression_level);
         }
         done("/run");
     }
@@ -247,8 +253,10 @@ private:
                     using T = std::decay_t<decltype(v)>;
                     if constexpr (std::is_same_v<T, std::unique_ptr<Report>>) write_flattened(group, *v, name + ".");
                     // Flags as 0/1 integers: HDF5 has no boolean type of its own.
-                    else if constexpr (std::is_same_v<T, bool>) write_attribute(group, name, std::int64_t{v ? 1 : 0});
-                    else write_attribute(group, name, v);
+                    else if constexpr (std::is_same_v<T, bool>)
+                        write_attribute(group, name, std::int64_t{v ? 1 : 0});
+                    else
+                        write_attribute(group, name, v);
                 },
                 value);
         }
@@ -325,8 +333,8 @@ void write_hdf5(const std::string& file_name, const RunFile& run, const WriteOpt
         fail_hdf5("", "cannot set file properties");
     const Handle fcpl = checked(H5Pcreate(H5P_FILE_CREATE), H5Pclose, "", "cannot create file properties");
     keep_in_header(fcpl, "/");
-    Handle file = checked(H5Fcreate(file_name.c_str(), H5F_ACC_TRUNC, fcpl, fapl), H5Fclose, "",
-                          "cannot create " + file_name);
+    Handle file =
+        checked(H5Fcreate(file_name.c_str(), H5F_ACC_TRUNC, fcpl, fapl), H5Fclose, "", "cannot create " + file_name);
     Writer(options).write(file, run);
     if (!file.close()) fail_hdf5("", "cannot finish " + file_name);
 }
@@ -339,8 +347,8 @@ Handle open_shaped(hid_t group, const std::string& name, const std::vector<hsize
     Handle dataset = open_numeric_dataset(group, name);
     const auto dims = dims_of(dataset);
     if (dims != expected)
-        throw Failure(child_path(group, name),
-                      "has shape " + shape_text(dims) + ", expected " + shape_text(expected) + " (one row per " + per + ")");
+        throw Failure(child_path(group, name), "has shape " + shape_text(dims) + ", expected " + shape_text(expected) +
+                                                   " (one row per " + per + ")");
     return dataset;
 }
 
@@ -486,8 +494,10 @@ RunFile read_hdf5(const std::string& path)
     if (has_child(root, "fate")) run.fate = read_classification(root, "fate");
     const Handle group = open_group(root, "run");
     for (const auto& name : attribute_names(group)) {
-        if (attribute_is_string(group, name)) run.run_notes.emplace_back(name, read_string_attribute(group, name));
-        else run.run_metrics.emplace_back(name, read_double_attribute(group, name));
+        if (attribute_is_string(group, name))
+            run.run_notes.emplace_back(name, read_string_attribute(group, name));
+        else
+            run.run_metrics.emplace_back(name, read_double_attribute(group, name));
     }
     for (const auto& name : child_names(group)) {
         const Handle data = open_numeric_dataset(group, name);
@@ -532,8 +542,7 @@ std::string xdmf_path(const std::string& run_path)
 void write_run_file(const std::string& path, const RunFile& run, const WriteOptions& options)
 {
     if (options.compression_level < 0 || options.compression_level > 9)
-        throw IoError(path + ": compression level " + std::to_string(options.compression_level) +
-                      " is outside 0 to 9");
+        throw IoError(path + ": compression level " + std::to_string(options.compression_level) + " is outside 0 to 9");
     const QuietErrors quiet;
     try {
         // Through a symbolic link, the file it names is replaced and the sidecar goes beside it.

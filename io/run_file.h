@@ -78,21 +78,21 @@ inline constexpr int kRunSchemaVersion = 1;
 
 /// Everything one run produces: a plain value type, written and read whole.
 struct RunFile {
-    Scene scene;                                        ///< the resolved scene of the run
-    std::string program_version = kVersion;             ///< program that made the run
-    std::string git_hash = kGitHash;                    ///< commit of that program
-    std::string created_utc;                            ///< ISO 8601; empty: stamped when written
-    int schema_version = kRunSchemaVersion;             ///< as read; files are always written at kRunSchemaVersion
+    Scene scene;  ///< the resolved scene of the run
+    std::string program_version = kVersion;  ///< program that made the run
+    std::string git_hash = kGitHash;  ///< commit of that program
+    std::string created_utc;  ///< ISO 8601; empty: stamped when written
+    int schema_version = kRunSchemaVersion;  ///< as read; files are always written at kRunSchemaVersion
 
-    std::optional<GrainField> bed;                      ///< prepared bed before the impact
-    std::optional<GrainField> grains;                   ///< final grain field
-    std::vector<GrainField> snapshots;                  ///< grain fields during the run, in time order
-    std::optional<Trajectory> trajectory;               ///< projectile path
-    std::optional<ElevationMap> elevation;              ///< crater topography from the final grains
-    Metrics crater_metrics;                             ///< e.g. length_x_m, area_m2 (snake_case, SI suffix)
-    std::optional<Classification> crater_class;         ///< shape class of the crater
-    std::optional<Classification> fate;                 ///< projectile fate
-    Metrics run_metrics;                                ///< e.g. wall_time_s, steps
+    std::optional<GrainField> bed;  ///< prepared bed before the impact
+    std::optional<GrainField> grains;  ///< final grain field
+    std::vector<GrainField> snapshots;  ///< grain fields during the run, in time order
+    std::optional<Trajectory> trajectory;  ///< projectile path
+    std::optional<ElevationMap> elevation;  ///< crater topography from the final grains
+    Metrics crater_metrics;  ///< e.g. length_x_m, area_m2 (snake_case, SI suffix)
+    std::optional<Classification> crater_class;  ///< shape class of the crater
+    std::optional<Classification> fate;  ///< projectile fate
+    Metrics run_metrics;  ///< e.g. wall_time_s, steps
     std::vector<std::pair<std::string, std::string>> run_notes;  ///< e.g. {"end_reason", "projectile at rest"}
     /// Named series, e.g. {"awake_grains", {...}}; read back in name order.
     std::vector<std::pair<std::string, std::vector<double>>> run_series;

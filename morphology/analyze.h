@@ -14,9 +14,9 @@
 namespace cratersim::morphology {
 
 struct AnalysisOptions {
-    RasterOptions raster;        ///< grain fields only
+    RasterOptions raster;  ///< grain fields only
     ReferenceOptions reference;  ///< centre unset: the impact point (grain fields: the origin; maps: the centre)
-    CraterOptions crater;        ///< grain_diameter_m unset: the field's mean diameter (grain fields)
+    CraterOptions crater;  ///< grain_diameter_m unset: the field's mean diameter (grain fields)
     ShapeThresholds shape;
 };
 

@@ -23,9 +23,9 @@ namespace cratersim::morphology {
 std::string to_string(CraterStatus status)
 {
     switch (status) {
-    case CraterStatus::Found: return "found";
-    case CraterStatus::NoCrater: return "no_crater";
-    case CraterStatus::NoData: return "no_data";
+        case CraterStatus::Found: return "found";
+        case CraterStatus::NoCrater: return "no_crater";
+        case CraterStatus::NoData: return "no_data";
     }
     return "unknown";
 }
@@ -60,7 +60,8 @@ double sample(const cv::Mat& g, double col, double row, double outside)
     const auto at = [&](int r, int c) {
         return (r < 0 || c < 0 || r >= g.rows || c >= g.cols) ? outside : static_cast<double>(g.at<float>(r, c));
     };
-    return (1 - fr) * ((1 - fc) * at(r0, c0) + fc * at(r0, c0 + 1)) + fr * ((1 - fc) * at(r0 + 1, c0) + fc * at(r0 + 1, c0 + 1));
+    return (1 - fr) * ((1 - fc) * at(r0, c0) + fc * at(r0, c0 + 1)) +
+           fr * ((1 - fc) * at(r0 + 1, c0) + fc * at(r0 + 1, c0 + 1));
 }
 
 /// Moves every contour point (a boundary cell of the region) along the outline's outward normal to
@@ -172,8 +173,9 @@ CraterMeasurement measure_crater(const ElevationMap& input, const CraterOptions&
     out.metrics.threshold_m = der.threshold_m;
     if (candidates.empty()) {
         out.status = CraterStatus::NoCrater;
-        out.message = detail::sformat("no region deeper than %g m over at least %g m^2 (deepest cell %g m below the level)",
-                                      der.threshold_m, der.min_area_m2, -deepest);
+        out.message =
+            detail::sformat("no region deeper than %g m over at least %g m^2 (deepest cell %g m below the level)",
+                            der.threshold_m, der.min_area_m2, -deepest);
         return out;
     }
 
@@ -209,11 +211,11 @@ CraterMeasurement measure_crater(const ElevationMap& input, const CraterOptions&
     for (int r = 0; r < rows; ++r)
         for (int c = 0; c < cols; ++c) {
             const float v = elev.at<float>(r, c);
-            g.at<float>(r, c) = std::isnan(v) ? static_cast<float>(-der.threshold_m)
-                                              : static_cast<float>(-v - der.threshold_m);
+            g.at<float>(r, c) =
+                std::isnan(v) ? static_cast<float>(-der.threshold_m) : static_cast<float>(-v - der.threshold_m);
         }
-    const std::vector<cv::Point2d> sub = longest->size() >= 3 ? refine_outline(*longest, region, g)
-                                                               : std::vector<cv::Point2d>{};
+    const std::vector<cv::Point2d> sub =
+        longest->size() >= 3 ? refine_outline(*longest, region, g) : std::vector<cv::Point2d>{};
     for (const auto& p : sub)
         out.outline.push_back({map.origin_x_m + (p.x + 0.5) * cell, map.origin_z_m + (p.y + 0.5) * cell});
     if (out.outline.size() < 3) {  // a region of one or two cells: its cell squares
@@ -232,7 +234,8 @@ CraterMeasurement measure_crater(const ElevationMap& input, const CraterOptions&
     CGAL::convex_hull_2(pts.begin(), pts.end(), std::back_inserter(hull));
     for (std::size_t i = 0; i < hull.size(); ++i)
         for (std::size_t j = i + 1; j < hull.size(); ++j)
-            m.feret_max_m = std::max(m.feret_max_m, std::sqrt(CGAL::to_double(CGAL::squared_distance(hull[i], hull[j]))));
+            m.feret_max_m =
+                std::max(m.feret_max_m, std::sqrt(CGAL::to_double(CGAL::squared_distance(hull[i], hull[j]))));
 
     const detail::PolygonMoments mom = detail::polygon_moments(out.outline);
     const detail::EquivalentEllipse ell = detail::equivalent_ellipse(mom);
@@ -251,14 +254,14 @@ CraterMeasurement measure_crater(const ElevationMap& input, const CraterOptions&
     m.semi_minor_m = ell.semi_minor_m;
     m.orientation_rad = ell.orientation_rad;
     m.ellipticity = ell.semi_minor_m > 0 ? ell.semi_major_m / ell.semi_minor_m : 0.0;
-    m.eccentricity = ell.semi_major_m > 0
-                         ? std::sqrt(std::max(0.0, 1.0 - std::pow(ell.semi_minor_m / ell.semi_major_m, 2)))
-                         : 0.0;
+    m.eccentricity =
+        ell.semi_major_m > 0 ? std::sqrt(std::max(0.0, 1.0 - std::pow(ell.semi_minor_m / ell.semi_major_m, 2))) : 0.0;
     m.profile = width_profile(out.outline, mom, ell.orientation_rad, std::max(4, options.profile_stations));
     {
         // Hu's invariants are scale-free: take the outline in cells about its first point.
         std::vector<cv::Point2f> rel;
-        for (const auto& p : sub) rel.emplace_back(static_cast<float>(p.x - sub[0].x), static_cast<float>(p.y - sub[0].y));
+        for (const auto& p : sub)
+            rel.emplace_back(static_cast<float>(p.x - sub[0].x), static_cast<float>(p.y - sub[0].y));
         if (rel.size() >= 3) cv::HuMoments(cv::moments(rel), m.hu_moments.data());
     }
 
@@ -300,7 +303,8 @@ CraterMeasurement measure_crater(const ElevationMap& input, const CraterOptions&
             const PlanePoint p = cell_centre(map, r, c);
             const double th = std::atan2(p.z_m - m.centroid_z_m, p.x_m - m.centroid_x_m);
             const int s = std::clamp(static_cast<int>((th + M_PI) / (2 * M_PI) * kSectors), 0, kSectors - 1);
-            sector_max[static_cast<std::size_t>(s)] = std::max(sector_max[static_cast<std::size_t>(s)], static_cast<double>(v));
+            sector_max[static_cast<std::size_t>(s)] =
+                std::max(sector_max[static_cast<std::size_t>(s)], static_cast<double>(v));
             m.rim_height_max_m = std::max(m.rim_height_max_m, static_cast<double>(v));
             if (v > der.threshold_m) {
                 m.rim_area_m2 += cell2;
@@ -322,7 +326,8 @@ CraterMeasurement measure_crater(const ElevationMap& input, const CraterOptions&
     for (int r = 0; r < rows; ++r) {
         for (int c = 0; c < cols; ++c) {
             const int l = raised_comp.at<int>(r, c);
-            if (l == 0 || !touches_rim[static_cast<std::size_t>(l)] || out.labels[static_cast<std::size_t>(r) * cols + c] != 0)
+            if (l == 0 || !touches_rim[static_cast<std::size_t>(l)] ||
+                out.labels[static_cast<std::size_t>(r) * cols + c] != 0)
                 continue;
             if (dist.at<float>(r, c) * cell <= m.rim_band_m) continue;
             out.labels[static_cast<std::size_t>(r) * cols + c] = 3;
@@ -344,27 +349,41 @@ CraterMeasurement measure_crater(const ElevationMap& input, const CraterOptions&
 Metrics to_metrics(const CraterMetrics& m)
 {
     Metrics out = {
-        {"threshold_m", m.threshold_m},   {"area_m2", m.area_m2},
-        {"mask_area_m2", m.mask_area_m2}, {"perimeter_m", m.perimeter_m},
-        {"d_eq_m", m.d_eq_m},             {"d_area_m", m.d_area_m},
+        {"threshold_m", m.threshold_m},
+        {"area_m2", m.area_m2},
+        {"mask_area_m2", m.mask_area_m2},
+        {"perimeter_m", m.perimeter_m},
+        {"d_eq_m", m.d_eq_m},
+        {"d_area_m", m.d_area_m},
         {"l_x_m", m.l_x_m},
-        {"l_z_m", m.l_z_m},               {"aspect_ratio", m.aspect_ratio},
-        {"feret_max_m", m.feret_max_m},   {"centroid_x_m", m.centroid_x_m},
-        {"centroid_z_m", m.centroid_z_m}, {"semi_major_m", m.semi_major_m},
-        {"semi_minor_m", m.semi_minor_m}, {"orientation_rad", m.orientation_rad},
-        {"ellipticity", m.ellipticity},   {"eccentricity", m.eccentricity},
-        {"max_depth_m", m.max_depth_m},   {"max_depth_x_m", m.max_depth_x_m},
-        {"max_depth_z_m", m.max_depth_z_m}, {"volume_m3", m.volume_m3},
-        {"rim_height_m", m.rim_height_m}, {"rim_height_max_m", m.rim_height_max_m},
-        {"rim_area_m2", m.rim_area_m2},   {"rim_band_m", m.rim_band_m},
-        {"ejecta_area_m2", m.ejecta_area_m2}, {"ejecta_volume_m3", m.ejecta_volume_m3},
+        {"l_z_m", m.l_z_m},
+        {"aspect_ratio", m.aspect_ratio},
+        {"feret_max_m", m.feret_max_m},
+        {"centroid_x_m", m.centroid_x_m},
+        {"centroid_z_m", m.centroid_z_m},
+        {"semi_major_m", m.semi_major_m},
+        {"semi_minor_m", m.semi_minor_m},
+        {"orientation_rad", m.orientation_rad},
+        {"ellipticity", m.ellipticity},
+        {"eccentricity", m.eccentricity},
+        {"max_depth_m", m.max_depth_m},
+        {"max_depth_x_m", m.max_depth_x_m},
+        {"max_depth_z_m", m.max_depth_z_m},
+        {"volume_m3", m.volume_m3},
+        {"rim_height_m", m.rim_height_m},
+        {"rim_height_max_m", m.rim_height_max_m},
+        {"rim_area_m2", m.rim_area_m2},
+        {"rim_band_m", m.rim_band_m},
+        {"ejecta_area_m2", m.ejecta_area_m2},
+        {"ejecta_volume_m3", m.ejecta_volume_m3},
         {"ejecta_extent_m", m.ejecta_extent_m},
         {"touches_map_edge", m.touches_map_edge ? 1.0 : 0.0},
         {"touches_no_data", m.touches_no_data ? 1.0 : 0.0},
         {"outline_simple", m.outline_simple ? 1.0 : 0.0},
         {"pit_count", static_cast<double>(m.pit_count)},
     };
-    for (std::size_t i = 0; i < m.hu_moments.size(); ++i) out.emplace_back("hu_" + std::to_string(i + 1), m.hu_moments[i]);
+    for (std::size_t i = 0; i < m.hu_moments.size(); ++i)
+        out.emplace_back("hu_" + std::to_string(i + 1), m.hu_moments[i]);
     return out;
 }
 

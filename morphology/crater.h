@@ -37,9 +37,9 @@ struct CraterOptions {
 };
 
 enum class CraterStatus {
-    Found,     ///< a crater region was found and measured
+    Found,  ///< a crater region was found and measured
     NoCrater,  ///< the map holds data but no region deep and large enough (flat bed, tiny dent)
-    NoData,    ///< every cell is no-data, or the undisturbed level could not be measured
+    NoData,  ///< every cell is no-data, or the undisturbed level could not be measured
 };
 std::string to_string(CraterStatus status);
 
@@ -48,54 +48,54 @@ std::string to_string(CraterStatus status);
 struct WidthProfile {
     double axis_x = 1.0, axis_z = 0.0;  ///< unit vector of the long axis, towards growing s
     double start_x_m = 0.0, start_z_m = 0.0;  ///< point on the axis where s = 0 (one end of the crater)
-    std::vector<double> s_m;      ///< station abscissae from that end, m
+    std::vector<double> s_m;  ///< station abscissae from that end, m
     std::vector<double> width_m;  ///< total thickness across the axis at each station, m
 };
 
 /// Crater metrics. Elevation relative to the undisturbed level; lengths in m, areas in m^2.
 struct CraterMetrics {
-    double threshold_m = 0;      ///< depth threshold that defined the region
-    double area_m2 = 0;          ///< area inside the sub-cell outline
-    double mask_area_m2 = 0;     ///< cells of the region (holes closed) x cell area
-    double perimeter_m = 0;      ///< length of the sub-cell outline
-    double d_eq_m = 0;           ///< 4 area / perimeter (the paper's equivalent diameter)
+    double threshold_m = 0;  ///< depth threshold that defined the region
+    double area_m2 = 0;  ///< area inside the sub-cell outline
+    double mask_area_m2 = 0;  ///< cells of the region (holes closed) x cell area
+    double perimeter_m = 0;  ///< length of the sub-cell outline
+    double d_eq_m = 0;  ///< 4 area / perimeter (the paper's equivalent diameter)
     /// sqrt(4 area / pi): the diameter of the circle of the same area. Unlike d_eq it does not
     /// follow the outline's grain-scale wiggles (on DEM craters they double the perimeter, so d_eq
     /// comes out near half of this); d_eq <= d_area always (isoperimetric), equal for a circle.
     double d_area_m = 0;
-    double l_x_m = 0;            ///< extent along x (the impact's horizontal direction)
-    double l_z_m = 0;            ///< largest transverse extent (along z)
-    double aspect_ratio = 0;     ///< L_x / L_z
-    double feret_max_m = 0;      ///< largest distance between two outline points (convex hull)
+    double l_x_m = 0;  ///< extent along x (the impact's horizontal direction)
+    double l_z_m = 0;  ///< largest transverse extent (along z)
+    double aspect_ratio = 0;  ///< L_x / L_z
+    double feret_max_m = 0;  ///< largest distance between two outline points (convex hull)
     double centroid_x_m = 0, centroid_z_m = 0;
     double semi_major_m = 0, semi_minor_m = 0;  ///< second-moment equivalent ellipse
     double orientation_rad = 0;  ///< major axis from +x towards +z, (-pi/2, pi/2]
-    double ellipticity = 0;      ///< a / b >= 1 (as in the Robbins & Hynek Mars crater database)
-    double eccentricity = 0;     ///< sqrt(1 - b^2 / a^2)
-    double max_depth_m = 0;      ///< deepest point below the undisturbed level (positive down)
+    double ellipticity = 0;  ///< a / b >= 1 (as in the Robbins & Hynek Mars crater database)
+    double eccentricity = 0;  ///< sqrt(1 - b^2 / a^2)
+    double max_depth_m = 0;  ///< deepest point below the undisturbed level (positive down)
     double max_depth_x_m = 0, max_depth_z_m = 0;
-    double volume_m3 = 0;        ///< excavated volume: depth integrated over the region
-    double rim_height_m = 0;     ///< median over 72 sectors of the highest point in the rim band
-    double rim_height_max_m = 0; ///< highest point of the rim band
-    double rim_area_m2 = 0;      ///< raised cells (above the threshold) in the rim band
-    double rim_band_m = 0;       ///< rim band: cells outside the crater within this distance of it
-    double ejecta_area_m2 = 0;   ///< raised cells beyond the rim band, connected to the rim
+    double volume_m3 = 0;  ///< excavated volume: depth integrated over the region
+    double rim_height_m = 0;  ///< median over 72 sectors of the highest point in the rim band
+    double rim_height_max_m = 0;  ///< highest point of the rim band
+    double rim_area_m2 = 0;  ///< raised cells (above the threshold) in the rim band
+    double rim_band_m = 0;  ///< rim band: cells outside the crater within this distance of it
+    double ejecta_area_m2 = 0;  ///< raised cells beyond the rim band, connected to the rim
     double ejecta_volume_m3 = 0;
     double ejecta_extent_m = 0;  ///< farthest ejecta cell from the crater centroid
     std::array<double, 7> hu_moments{};  ///< Hu's invariants of the outline
     WidthProfile profile;
     bool touches_map_edge = false;  ///< region reaches the map's border: the crater may be cut
-    bool touches_no_data = false;   ///< region borders no-data (a container wall, a data gap)
-    bool outline_simple = true;     ///< sub-cell outline is a simple polygon (CGAL check)
-    int pit_count = 0;              ///< separate regions deeper than the threshold and large enough
+    bool touches_no_data = false;  ///< region borders no-data (a container wall, a data gap)
+    bool outline_simple = true;  ///< sub-cell outline is a simple polygon (CGAL check)
+    int pit_count = 0;  ///< separate regions deeper than the threshold and large enough
 };
 
 /// The crater found in a map.
 struct CraterMeasurement {
     CraterStatus status = CraterStatus::NoCrater;
-    std::string message;             ///< what was found, or why nothing was
-    CraterMetrics metrics;           ///< meaningful when status == Found
-    std::vector<PlanePoint> outline; ///< sub-cell outline, m (closed, not repeated)
+    std::string message;  ///< what was found, or why nothing was
+    CraterMetrics metrics;  ///< meaningful when status == Found
+    std::vector<PlanePoint> outline;  ///< sub-cell outline, m (closed, not repeated)
     /// Per cell: 0 none, 1 crater, 2 rim band (raised), 3 ejecta; rows x cols, row-major.
     std::vector<std::uint8_t> labels;
 };

@@ -61,7 +61,8 @@ ElevationMap fill_small_gaps(const ElevationMap& map)
                 for (int dr = -1; dr <= 1; ++dr)
                     for (int dc = -1; dc <= 1; ++dc) {
                         const int rr = r + dr, cc = c + dc;
-                        if (rr < 0 || cc < 0 || rr >= map.rows || cc >= map.cols || todo.at<std::uint8_t>(rr, cc)) continue;
+                        if (rr < 0 || cc < 0 || rr >= map.rows || cc >= map.cols || todo.at<std::uint8_t>(rr, cc))
+                            continue;
                         const float v = out.at(rr, cc);
                         if (!std::isnan(v)) sum += v, ++n;
                     }

@@ -6,8 +6,8 @@
 #include <array>
 #include <climits>
 #include <cmath>
-#include <cstdlib>
 #include <cstdint>
+#include <cstdlib>
 #include <fstream>
 #include <iterator>
 #include <limits>
@@ -46,7 +46,10 @@ struct QuietGdal {
     static std::string last() { return CPLGetLastErrorMsg(); }
 };
 
-float nan_f() { return std::numeric_limits<float>::quiet_NaN(); }
+float nan_f()
+{
+    return std::numeric_limits<float>::quiet_NaN();
+}
 
 void check_map(const ElevationMap& map)
 {
@@ -57,8 +60,8 @@ void check_map(const ElevationMap& map)
 
 // Plausible numbers of an elevation map (checked on every value a file or flag supplies).
 constexpr double kMinCell = 1e-9, kMaxCell = 1e5;  // m: a nanometre to 100 km
-constexpr double kMaxAbsCoordinate = 1e12;         // m: origins, offsets and the reference level
-constexpr double kMaxAbsElevation = 1e7;           // m: larger is an undeclared no-data value
+constexpr double kMaxAbsCoordinate = 1e12;  // m: origins, offsets and the reference level
+constexpr double kMaxAbsElevation = 1e7;  // m: larger is an undeclared no-data value
 
 [[noreturn]] void refuse(const std::string& path, const std::string& reason)
 {
@@ -128,8 +131,9 @@ void check_band(const std::string& path, GDALRasterBand* band, int band_count, c
     const GDALDataType type = band->GetRasterDataType();
     if (GDALDataTypeIsComplex(type)) refuse(path, "holds complex numbers, not elevations");
     if (GDALGetDataTypeSizeBits(type) <= 8 && !o.z_scale_m)
-        refuse(path, "an 8-bit image (counts 0 to 255, not metres): not an elevation map; give its vertical "
-                     "scale (--z-scale M per count) to read it as one");
+        refuse(path,
+               "an 8-bit image (counts 0 to 255, not metres): not an elevation map; give its vertical "
+               "scale (--z-scale M per count) to read it as one");
 }
 
 // A number of our metadata, parsed whole; `fallback` when the key is absent.
@@ -156,7 +160,7 @@ void write_geotiff(const ElevationMap& map, const std::string& path)
     CSLDestroy(create_options);
     if (!ds) throw IoError("cannot create " + path + ": " + QuietGdal::last());
     // North-up: the first raster row is the largest z.
-    double gt[6] = {map.origin_x_m, map.cell_size_m, 0.0, map.origin_z_m + map.rows * map.cell_size_m, 0.0,
+    double gt[6] = {map.origin_x_m,  map.cell_size_m, 0.0, map.origin_z_m + map.rows * map.cell_size_m, 0.0,
                     -map.cell_size_m};
     ds->SetGeoTransform(gt);
     OGRSpatialReference srs;
@@ -185,8 +189,8 @@ ElevationMap read_geotiff(const std::string& path, const DemReadOptions& options
     if (const std::string reason = unreadable_reason(path); !reason.empty()) refuse(path, reason);
     check_z_scale(path, options);
     QuietGdal quiet;
-    GDALDataset* ds = static_cast<GDALDataset*>(GDALOpenEx(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, nullptr,
-                                                           nullptr, nullptr));
+    GDALDataset* ds = static_cast<GDALDataset*>(
+        GDALOpenEx(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, nullptr, nullptr, nullptr));
     if (!ds) {
         const std::string why = QuietGdal::last();
         refuse(path, "not a raster this program reads (GeoTIFF, PNG or another GDAL format)" +
@@ -294,7 +298,8 @@ std::optional<std::string> find_text_chunk(const std::vector<std::uint8_t>& png,
     while (pos + 12 <= png.size()) {
         const std::uint32_t len = get_u32(&png[pos]);
         if (pos + 12 + len > png.size()) break;
-        const std::string type(png.begin() + static_cast<std::ptrdiff_t>(pos + 4), png.begin() + static_cast<std::ptrdiff_t>(pos + 8));
+        const std::string type(png.begin() + static_cast<std::ptrdiff_t>(pos + 4),
+                               png.begin() + static_cast<std::ptrdiff_t>(pos + 8));
         if (type == "tEXt") {
             const auto* d = &png[pos + 8];
             const std::string body(d, d + len);
@@ -313,8 +318,9 @@ bool has_png_signature(const std::string& path)
 {
     std::ifstream in(path, std::ios::binary);
     char head[8] = {};
-    return in.read(head, sizeof head) && std::equal(std::begin(head), std::end(head), std::begin(kPngSignature),
-                                                    [](char a, std::uint8_t b) { return static_cast<std::uint8_t>(a) == b; });
+    return in.read(head, sizeof head) &&
+           std::equal(std::begin(head), std::end(head), std::begin(kPngSignature),
+                      [](char a, std::uint8_t b) { return static_cast<std::uint8_t>(a) == b; });
 }
 
 // The file's first bytes, where our text chunk sits (right after IHDR), without reading it all.
@@ -340,7 +346,8 @@ double text_value(const std::string& path, const std::string& text, const std::s
     std::istringstream in(text);
     std::string line;
     while (std::getline(in, line))
-        if (line.rfind(key + "=", 0) == 0) return metadata_number(path, key.c_str(), line.c_str() + key.size() + 1, fallback);
+        if (line.rfind(key + "=", 0) == 0)
+            return metadata_number(path, key.c_str(), line.c_str() + key.size() + 1, fallback);
     return fallback;
 }
 
@@ -357,14 +364,16 @@ void write_png16(const ElevationMap& map, const std::string& path)
     for (int r = 0; r < map.rows; ++r)
         for (int c = 0; c < map.cols; ++c) {
             const float v = map.at(map.rows - 1 - r, c);
-            img.at<std::uint16_t>(r, c) = std::isnan(v) ? 0
-                : static_cast<std::uint16_t>(std::clamp(std::lround((v - offset) / scale), 1L, 65535L));
+            img.at<std::uint16_t>(r, c) =
+                std::isnan(v) ? 0
+                              : static_cast<std::uint16_t>(std::clamp(std::lround((v - offset) / scale), 1L, 65535L));
         }
     std::vector<std::uint8_t> png;
     if (!cv::imencode(".png", img, png)) throw IoError("cannot encode " + path);
     const std::string text = detail::sformat(
         "elevation_m = offset_m + scale_m * count; count 0 = no-data; row 0 = largest z (north)\n"
-        "scale_m=%.17g\noffset_m=%.17g\ncell_size_m=%.17g\norigin_x_m=%.17g\norigin_z_m=%.17g\nreference_level_m=%.17g\n",
+        "scale_m=%.17g\noffset_m=%.17g\ncell_size_m=%.17g\norigin_x_m=%.17g\norigin_z_m=%.17g\nreference_level_m=%."
+        "17g\n",
         scale, offset, map.cell_size_m, map.origin_x_m, map.origin_z_m, map.reference_level_m);
     write_bytes(path, with_text_chunk(png, kPngKeyword, text));
 }
@@ -443,8 +452,10 @@ cv::Vec3b diverging(double t)
                                                      cv::Vec3d{10, 60, 140}};
     const double f = (std::clamp(t, -1.0, 1.0) + 1.0) * 2.0;
     const int i = std::min(3, static_cast<int>(f));
-    const cv::Vec3d c = anchors[static_cast<std::size_t>(i)] * (1.0 - (f - i)) + anchors[static_cast<std::size_t>(i) + 1] * (f - i);
-    return {cv::saturate_cast<std::uint8_t>(c[0]), cv::saturate_cast<std::uint8_t>(c[1]), cv::saturate_cast<std::uint8_t>(c[2])};
+    const cv::Vec3d c =
+        anchors[static_cast<std::size_t>(i)] * (1.0 - (f - i)) + anchors[static_cast<std::size_t>(i) + 1] * (f - i);
+    return {cv::saturate_cast<std::uint8_t>(c[0]), cv::saturate_cast<std::uint8_t>(c[1]),
+            cv::saturate_cast<std::uint8_t>(c[2])};
 }
 
 }  // namespace
@@ -453,7 +464,9 @@ void write_color_png(const ElevationMap& map, const std::string& path, const std
 {
     check_map(map);
     auto [lo, hi] = detail::finite_range(map);
-    const double vmax = std::isfinite(lo) ? std::max({std::abs(static_cast<double>(lo)), std::abs(static_cast<double>(hi)), 1e-9}) : 1e-9;
+    const double vmax = std::isfinite(lo)
+                            ? std::max({std::abs(static_cast<double>(lo)), std::abs(static_cast<double>(hi)), 1e-9})
+                            : 1e-9;
     const int f = std::clamp(640 / std::max(map.rows, map.cols), 1, 8);
     const int h = map.rows * f, w = map.cols * f, bar = 130, pad = 20;
     cv::Mat img(std::max(h, 240) + 2 * pad, w + bar + 2 * pad, CV_8UC3, cv::Scalar(255, 255, 255));
@@ -474,7 +487,8 @@ void write_color_png(const ElevationMap& map, const std::string& path, const std
     for (int r = 0; r < bh; ++r)
         cv::line(img, {bx, by + r}, {bx + bw, by + r}, cv::Scalar(diverging(1.0 - 2.0 * r / (bh - 1))), 1);
     cv::rectangle(img, {bx, by}, {bx + bw, by + bh - 1}, cv::Scalar(0, 0, 0), 1);
-    cv::putText(img, "elevation (mm)", {bx - 10, pad + 8}, cv::FONT_HERSHEY_SIMPLEX, 0.42, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    cv::putText(img, "elevation (mm)", {bx - 10, pad + 8}, cv::FONT_HERSHEY_SIMPLEX, 0.42, cv::Scalar(0, 0, 0), 1,
+                cv::LINE_AA);
     for (int k = 0; k <= 4; ++k) {
         const int y = by + static_cast<int>(std::lround((bh - 1) * k / 4.0));
         const double mm = 1e3 * vmax * (1.0 - k / 2.0);

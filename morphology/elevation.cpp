@@ -11,9 +11,9 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/errors.h"
-#include "morphology/detail/text.h"
 #include "morphology/detail/cv_adapters.h"
 #include "morphology/detail/stats.h"
+#include "morphology/detail/text.h"
 
 namespace cratersim::morphology {
 
@@ -44,9 +44,10 @@ ElevationMap rasterize_top_surface(const GrainField& grains, const RasterOptions
         throw InputError(detail::sformat("the elevation map's window [%g, %g] x [%g, %g] m is empty", x0, x1, z0, z1));
     const double cols_d = std::ceil((x1 - x0) / cell), rows_d = std::ceil((z1 - z0) / cell);
     if (!(cols_d * rows_d <= 2e8))
-        throw InputError(detail::sformat("the grains spread over %.3g x %.3g m: an elevation map of %g m cells "
-                                         "(a quarter grain) would need %.3g cells, more than the 2e8 allowed",
-                                         x1 - x0, z1 - z0, cell, cols_d * rows_d));
+        throw InputError(
+            detail::sformat("the grains spread over %.3g x %.3g m: an elevation map of %g m cells "
+                            "(a quarter grain) would need %.3g cells, more than the 2e8 allowed",
+                            x1 - x0, z1 - z0, cell, cols_d * rows_d));
 
     ElevationMap map;
     map.cols = static_cast<int>(cols_d);
@@ -62,7 +63,9 @@ ElevationMap rasterize_top_surface(const GrainField& grains, const RasterOptions
         const auto gi = static_cast<Eigen::Index>(g);
         const double gx = p(0, gi), top_centre = -p(1, gi), gz = p(2, gi), rad = r(gi);
         // Clamped as doubles first: a grain far outside the window must not overflow the cast.
-        const auto index = [cell](double d, int hi) { return static_cast<int>(std::clamp(std::floor(d / cell), -1.0, double(hi) + 1.0)); };
+        const auto index = [cell](double d, int hi) {
+            return static_cast<int>(std::clamp(std::floor(d / cell), -1.0, double(hi) + 1.0));
+        };
         const int c_lo = std::max(0, index(gx - rad - x0, map.cols));
         const int c_hi = std::min(map.cols - 1, index(gx + rad - x0, map.cols));
         const int r_lo = std::max(0, index(gz - rad - z0, map.rows));
@@ -149,10 +152,11 @@ std::string to_string(const ElevationMap& map)
     for (float v : map.elevation_m) valid += std::isnan(v) ? 0 : 1;
     const auto [lo, hi] = detail::finite_range(map);
     const double total = std::max<double>(1.0, static_cast<double>(map.elevation_m.size()));
-    return detail::sformat("ElevationMap %d x %d cells of %g m at (%g, %g) m, %.1f %% valid, elevation %g..%g m, "
-                  "reference level %g m",
-                  map.rows, map.cols, map.cell_size_m, map.origin_x_m, map.origin_z_m, 100.0 * static_cast<double>(valid) / total,
-                  valid ? lo : 0.0f, valid ? hi : 0.0f, map.reference_level_m);
+    return detail::sformat(
+        "ElevationMap %d x %d cells of %g m at (%g, %g) m, %.1f %% valid, elevation %g..%g m, "
+        "reference level %g m",
+        map.rows, map.cols, map.cell_size_m, map.origin_x_m, map.origin_z_m, 100.0 * static_cast<double>(valid) / total,
+        valid ? lo : 0.0f, valid ? hi : 0.0f, map.reference_level_m);
 }
 
 }  // namespace cratersim::morphology

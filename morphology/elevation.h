@@ -48,13 +48,13 @@ struct ReferenceOptions {
 
 /// The measured undisturbed surface.
 struct ReferenceLevel {
-    bool valid = false;           ///< false when the annulus holds no data
-    double level_m = 0.0;         ///< median elevation of the annulus (robust to rim and ejecta), m
-    double roughness_m = 0.0;     ///< 1.4826 x median absolute deviation in the annulus, m
+    bool valid = false;  ///< false when the annulus holds no data
+    double level_m = 0.0;  ///< median elevation of the annulus (robust to rim and ejecta), m
+    double roughness_m = 0.0;  ///< 1.4826 x median absolute deviation in the annulus, m
     double inner_radius_m = 0.0;  ///< annulus used, m
     double outer_radius_m = 0.0;
-    long cells = 0;               ///< cells that entered the median
-    std::string message;          ///< why it is not valid, when it is not
+    long cells = 0;  ///< cells that entered the median
+    std::string message;  ///< why it is not valid, when it is not
 };
 
 /// Measures the undisturbed level of a map in its far field (median over an annulus; see

@@ -16,13 +16,13 @@ namespace cratersim::morphology {
 std::string to_string(Fate f)
 {
     switch (f) {
-    case Fate::None: return "none";
-    case Fate::PartialBurying: return "partial_burying";
-    case Fate::Penetration: return "penetration";
-    case Fate::SubsurfaceGlide: return "subsurface_glide";
-    case Fate::SubsurfaceRise: return "subsurface_rise";
-    case Fate::RetainedRicochet: return "retained_ricochet";
-    case Fate::Ricochet: return "ricochet";
+        case Fate::None: return "none";
+        case Fate::PartialBurying: return "partial_burying";
+        case Fate::Penetration: return "penetration";
+        case Fate::SubsurfaceGlide: return "subsurface_glide";
+        case Fate::SubsurfaceRise: return "subsurface_rise";
+        case Fate::RetainedRicochet: return "retained_ricochet";
+        case Fate::Ricochet: return "ricochet";
     }
     return "none";
 }
@@ -30,15 +30,15 @@ std::string to_string(Fate f)
 namespace {
 
 // The six threshold tests of the tree, in the order of FateThresholds.
-enum Test { Leaves, Migrated, BuriedAtEnd, SubmergedAtDeepest, Rises, Rebounds, TestCount };
-using Outcomes = std::array<bool, TestCount>;
+enum Test { kLeaves, kMigrated, kBuriedAtEnd, kSubmergedAtDeepest, kRises, kRebounds, kTestCount };
+using Outcomes = std::array<bool, kTestCount>;
 
 Fate decide(const Outcomes& o, bool left_by_run)
 {
-    if (left_by_run || o[Leaves]) return Fate::Ricochet;
-    if (!o[Migrated]) return o[BuriedAtEnd] ? Fate::Penetration : Fate::PartialBurying;
-    if (o[SubmergedAtDeepest]) return o[Rises] ? Fate::SubsurfaceRise : Fate::SubsurfaceGlide;
-    return o[Rebounds] ? Fate::RetainedRicochet : Fate::PartialBurying;
+    if (left_by_run || o[kLeaves]) return Fate::Ricochet;
+    if (!o[kMigrated]) return o[kBuriedAtEnd] ? Fate::Penetration : Fate::PartialBurying;
+    if (o[kSubmergedAtDeepest]) return o[kRises] ? Fate::SubsurfaceRise : Fate::SubsurfaceGlide;
+    return o[kRebounds] ? Fate::RetainedRicochet : Fate::PartialBurying;
 }
 
 // Upward speed (-v_y) at sample k: the recorded velocity, else a backward difference.
@@ -107,22 +107,22 @@ FateDecision classify_fate(const Trajectory& t, double projectile_radius_m, cons
 
     // Each test as (feature - threshold) / scale: > 0 passes, |.| is the distance to its boundary.
     // Ties go to the lower side except for the travel (>=), as documented.
-    std::array<double, TestCount> s{};
-    s[Leaves] = (f.max_bottom_elevation_m - clearance) / (th.clearance_scale_dp * dp);
-    s[Migrated] = (f.horizontal_travel_m - th.travel_dp * dp) / (th.travel_scale_dp * dp);
-    s[BuriedAtEnd] = (f.final_depth_top_m - th.submerged_top_dp * dp) / (th.depth_scale_dp * dp);
-    s[SubmergedAtDeepest] = (f.max_depth_top_m - th.submerged_top_dp * dp) / (th.depth_scale_dp * dp);
-    s[Rises] = (f.rise_after_deepest_m - th.rise_dp * dp) / (th.rise_scale_dp * dp);
-    s[Rebounds] = (f.rise_after_deepest_m - th.rebound_rise_dp * dp) / (th.rise_scale_dp * dp);
+    std::array<double, kTestCount> s{};
+    s[kLeaves] = (f.max_bottom_elevation_m - clearance) / (th.clearance_scale_dp * dp);
+    s[kMigrated] = (f.horizontal_travel_m - th.travel_dp * dp) / (th.travel_scale_dp * dp);
+    s[kBuriedAtEnd] = (f.final_depth_top_m - th.submerged_top_dp * dp) / (th.depth_scale_dp * dp);
+    s[kSubmergedAtDeepest] = (f.max_depth_top_m - th.submerged_top_dp * dp) / (th.depth_scale_dp * dp);
+    s[kRises] = (f.rise_after_deepest_m - th.rise_dp * dp) / (th.rise_scale_dp * dp);
+    s[kRebounds] = (f.rise_after_deepest_m - th.rebound_rise_dp * dp) / (th.rise_scale_dp * dp);
     Outcomes o{};
-    for (int i = 0; i < TestCount; ++i) o[i] = i == Migrated ? s[i] >= 0 : s[i] > 0;
+    for (int i = 0; i < kTestCount; ++i) o[i] = i == kMigrated ? s[i] >= 0 : s[i] > 0;
     d.fate = decide(o, left_by_run);
 
     // Margin: the nearest single-test crossing that changes the fate (a crossing the tree does not
     // look at on this path, or that leads to the same fate, is no boundary).
     double best = std::numeric_limits<double>::infinity();
     Fate other = d.fate;
-    for (int i = 0; i < TestCount; ++i) {
+    for (int i = 0; i < kTestCount; ++i) {
         Outcomes flipped = o;
         flipped[i] = !flipped[i];
         const Fate g = decide(flipped, left_by_run);
@@ -131,7 +131,7 @@ FateDecision classify_fate(const Trajectory& t, double projectile_radius_m, cons
     if (left_by_run) {
         // No feature bounds a ricochet the run loop saw leave; the height test, if it also passed,
         // may say it is clearer still.
-        d.margin = std::max(th.ended_by_margin, o[Leaves] ? s[Leaves] : 0.0);
+        d.margin = std::max(th.ended_by_margin, o[kLeaves] ? s[kLeaves] : 0.0);
     } else {
         d.margin = best;
         d.nearest_boundary = to_string(d.fate) + "|" + to_string(other);
@@ -174,13 +174,16 @@ Report fate_report(const FateDecision& d)
     r.add("contact_index", static_cast<std::int64_t>(f.contact_index));
     r.add("contact_time_s", f.contact_time_s);
     const double dp = d.projectile_diameter_m;
-    const std::pair<const char*, double> lengths[] = {
-        {"final_depth_center", f.final_depth_center_m}, {"final_depth_top", f.final_depth_top_m},
-        {"max_depth_center", f.max_depth_center_m},     {"max_depth_top", f.max_depth_top_m},
-        {"horizontal_travel", f.horizontal_travel_m},   {"rise_after_deepest", f.rise_after_deepest_m},
-        {"max_bottom_elevation", f.max_bottom_elevation_m},
-        {"delta_x", f.delta_x_m},                       {"delta_y", f.delta_y_m},
-        {"delta_z", f.delta_z_m}};
+    const std::pair<const char*, double> lengths[] = {{"final_depth_center", f.final_depth_center_m},
+                                                      {"final_depth_top", f.final_depth_top_m},
+                                                      {"max_depth_center", f.max_depth_center_m},
+                                                      {"max_depth_top", f.max_depth_top_m},
+                                                      {"horizontal_travel", f.horizontal_travel_m},
+                                                      {"rise_after_deepest", f.rise_after_deepest_m},
+                                                      {"max_bottom_elevation", f.max_bottom_elevation_m},
+                                                      {"delta_x", f.delta_x_m},
+                                                      {"delta_y", f.delta_y_m},
+                                                      {"delta_z", f.delta_z_m}};
     for (const auto& [name, v] : lengths) {
         r.add(std::string(name) + "_m", v);
         r.add(std::string(name) + "_over_dp", v / dp);

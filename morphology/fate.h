@@ -50,9 +50,9 @@ struct FateThresholds {
     /// (2.5 grains), above the grain-scale settling of a projectile that just stops.
     double rebound_rise_dp = 0.25;
     double clearance_scale_dp = 0.25;  ///< scale of the margin for h
-    double travel_scale_dp = 0.5;      ///< for s
-    double depth_scale_dp = 0.2;       ///< for b and m (two grains)
-    double rise_scale_dp = 0.2;        ///< for r (both rise thresholds)
+    double travel_scale_dp = 0.5;  ///< for s
+    double depth_scale_dp = 0.2;  ///< for b and m (two grains)
+    double rise_scale_dp = 0.2;  ///< for r (both rise thresholds)
     /// Margin of a ricochet decided by `ended_by` alone (no feature bounds it): a clear member.
     double ended_by_margin = 1.0;
 };
@@ -63,12 +63,13 @@ struct FateFeatures {
     double final_depth_center_m = 0.0;
     double final_depth_top_m = 0.0;  ///< final centre depth - R: > 0 means wholly below the surface
     double max_depth_center_m = 0.0;
-    double max_depth_top_m = 0.0;            ///< max centre depth - R
-    double horizontal_travel_m = 0.0;        ///< |(delta_x, delta_z)|: from first contact to the end
-    double rise_after_deepest_m = 0.0;       ///< max centre depth - final centre depth (>= 0)
-    double max_bottom_elevation_m = 0.0;     ///< highest elevation of the lowest point after contact
-    bool left_surface = false;               ///< bottom rose above the clearance, or `ended_by` says it left
-    double exit_upward_speed_m_s = 0.0;      ///< -v_y when it left (first sample above the clearance, else the last), 0 if it never did
+    double max_depth_top_m = 0.0;  ///< max centre depth - R
+    double horizontal_travel_m = 0.0;  ///< |(delta_x, delta_z)|: from first contact to the end
+    double rise_after_deepest_m = 0.0;  ///< max centre depth - final centre depth (>= 0)
+    double max_bottom_elevation_m = 0.0;  ///< highest elevation of the lowest point after contact
+    bool left_surface = false;  ///< bottom rose above the clearance, or `ended_by` says it left
+    double exit_upward_speed_m_s =
+        0.0;  ///< -v_y when it left (first sample above the clearance, else the last), 0 if it never did
     double delta_x_m = 0.0, delta_y_m = 0.0, delta_z_m = 0.0;  ///< final position minus position at first contact
 };
 

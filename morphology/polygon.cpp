@@ -52,7 +52,8 @@ double polygon_perimeter(const Polygon& p)
 EquivalentEllipse equivalent_ellipse(const PolygonMoments& m)
 {
     const double tr = m.cxx_m2 + m.czz_m2;
-    const double disc = std::sqrt(std::max(0.0, 0.25 * (m.cxx_m2 - m.czz_m2) * (m.cxx_m2 - m.czz_m2) + m.cxz_m2 * m.cxz_m2));
+    const double disc =
+        std::sqrt(std::max(0.0, 0.25 * (m.cxx_m2 - m.czz_m2) * (m.cxx_m2 - m.czz_m2) + m.cxz_m2 * m.cxz_m2));
     EquivalentEllipse e;
     e.semi_major_m = 2.0 * std::sqrt(std::max(0.0, 0.5 * tr + disc));
     e.semi_minor_m = 2.0 * std::sqrt(std::max(0.0, 0.5 * tr - disc));

@@ -12,12 +12,12 @@ namespace cratersim::morphology {
 std::string to_string(ShapeClass c)
 {
     switch (c) {
-    case ShapeClass::None: return "none";
-    case ShapeClass::Circle: return "circle";
-    case ShapeClass::Ellipse: return "ellipse";
-    case ShapeClass::Tadpole: return "tadpole";
-    case ShapeClass::Goutte: return "goutte";
-    case ShapeClass::Transitional: return "transitional";
+        case ShapeClass::None: return "none";
+        case ShapeClass::Circle: return "circle";
+        case ShapeClass::Ellipse: return "ellipse";
+        case ShapeClass::Tadpole: return "tadpole";
+        case ShapeClass::Goutte: return "goutte";
+        case ShapeClass::Transitional: return "transitional";
     }
     return "none";
 }

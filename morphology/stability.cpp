@@ -56,7 +56,10 @@ CraterAnalysis run(const SyntheticCrater& c)
     return analyze(render_synthetic(c), o);
 }
 
-double rel(double a, double b) { return std::abs(a - b) / std::max(std::abs(b), 1e-300); }
+double rel(double a, double b)
+{
+    return std::abs(a - b) / std::max(std::abs(b), 1e-300);
+}
 
 void metric_errors(const StabilityCase& sc, StabilityRow& row)
 {
@@ -154,9 +157,10 @@ Report stability_report(const std::vector<StabilityRow>& rows)
 
 std::string stability_csv(const std::vector<StabilityRow>& rows)
 {
-    std::string out = "case,expected,near_boundary,reference_class,reference_margin,variants,unchanged,"
-                      "fraction_unchanged,margin_min,margin_median,area_rel_error,perimeter_rel_error,"
-                      "d_eq_rel_error,l_x_rel_error,l_z_rel_error,max_depth_rel_error,volume_rel_error\n";
+    std::string out =
+        "case,expected,near_boundary,reference_class,reference_margin,variants,unchanged,"
+        "fraction_unchanged,margin_min,margin_median,area_rel_error,perimeter_rel_error,"
+        "d_eq_rel_error,l_x_rel_error,l_z_rel_error,max_depth_rel_error,volume_rel_error\n";
     for (const auto& r : rows)
         out += detail::sformat("%s,%s,%d,%s,%.4f,%d,%d,%.4f,%.4f,%.4f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f\n",
                                r.name.c_str(), to_string(r.expected).c_str(), r.near_boundary ? 1 : 0,

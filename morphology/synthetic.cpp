@@ -15,7 +15,10 @@ namespace cratersim::morphology {
 
 namespace {
 
-double ellipse_half_width(double q, double u) { return q * std::sqrt(std::max(0.0, 1.0 - u * u)); }
+double ellipse_half_width(double q, double u)
+{
+    return q * std::sqrt(std::max(0.0, 1.0 - u * u));
+}
 
 double drop_half_width(double q, double m, double u)
 {
@@ -38,16 +41,19 @@ double OutlineShape::half_width(double u) const
 {
     if (u < -1.0 || u > 1.0) return 0.0;
     switch (family) {
-    case OutlineFamily::Ellipse: return ellipse_half_width(q, u);
-    case OutlineFamily::Drop: return drop_half_width(q, m, u);
-    case OutlineFamily::Tadpole: return tadpole_half_width(rho, tau, u);
-    case OutlineFamily::Blend:
-        return (1.0 - lambda) * drop_half_width(q, m, u) + lambda * tadpole_half_width(rho, tau, u);
+        case OutlineFamily::Ellipse: return ellipse_half_width(q, u);
+        case OutlineFamily::Drop: return drop_half_width(q, m, u);
+        case OutlineFamily::Tadpole: return tadpole_half_width(rho, tau, u);
+        case OutlineFamily::Blend:
+            return (1.0 - lambda) * drop_half_width(q, m, u) + lambda * tadpole_half_width(rho, tau, u);
     }
     return 0.0;
 }
 
-double OutlineShape::star_u() const { return family == OutlineFamily::Ellipse ? 0.0 : -0.5; }
+double OutlineShape::star_u() const
+{
+    return family == OutlineFamily::Ellipse ? 0.0 : -0.5;
+}
 
 namespace {
 
@@ -93,7 +99,8 @@ private:
 
 std::uint32_t hash3(std::int64_t i, std::int64_t k, std::uint32_t seed)
 {
-    auto h = static_cast<std::uint64_t>(i) * 0x9E3779B97F4A7C15ull ^ static_cast<std::uint64_t>(k) * 0xC2B2AE3D27D4EB4Full ^
+    auto h = static_cast<std::uint64_t>(i) * 0x9E3779B97F4A7C15ull ^
+             static_cast<std::uint64_t>(k) * 0xC2B2AE3D27D4EB4Full ^
              (static_cast<std::uint64_t>(seed) + 0x165667B19E3779F9ull);
     h ^= h >> 33;
     h *= 0xff51afd7ed558ccdull;
@@ -120,8 +127,9 @@ void check(const SyntheticCrater& c)
 {
     if (!(c.length_m > 0) || !(c.depth_m > 0) || !(c.grain_diameter_m > 0) || !(c.map_size_factor > 1.0) ||
         c.rim_width <= 0 || c.cell_size_m < 0)
-        throw InputError("synthetic crater: length, depth, grain diameter and rim width must be positive, "
-                         "map_size_factor above 1");
+        throw InputError(
+            "synthetic crater: length, depth, grain diameter and rim width must be positive, "
+            "map_size_factor above 1");
 }
 
 }  // namespace

@@ -13,17 +13,17 @@ namespace cratersim::morphology {
 /// crater length L/2 (u along the long axis, head at u = -1), star-shaped about (star_u, 0).
 enum class OutlineFamily {
     Ellipse,  ///< h = q sqrt(1 - u^2); q = 1 is a circle
-    Drop,     ///< teardrop h = q sqrt(1 - u^2) ((1 - u) / 2)^(m/2): round head, tapering tail, m = 0 is an ellipse
+    Drop,  ///< teardrop h = q sqrt(1 - u^2) ((1 - u) / 2)^(m/2): round head, tapering tail, m = 0 is an ellipse
     Tadpole,  ///< circle of radius rho at u = -1 + rho, union a thin ellipse of half-width tau to u = 1
-    Blend,    ///< (1 - lambda) Drop(q, m) + lambda Tadpole(rho, tau): the goutte -> tadpole family
+    Blend,  ///< (1 - lambda) Drop(q, m) + lambda Tadpole(rho, tau): the goutte -> tadpole family
 };
 
 struct OutlineShape {
     OutlineFamily family = OutlineFamily::Ellipse;
-    double q = 1.0;       ///< Ellipse, Drop: half-width scale (b / a for the ellipse)
-    double m = 1.0;       ///< Drop: taper exponent
-    double rho = 0.4;     ///< Tadpole: head radius, half-lengths
-    double tau = 0.12;    ///< Tadpole: tail half-width, half-lengths
+    double q = 1.0;  ///< Ellipse, Drop: half-width scale (b / a for the ellipse)
+    double m = 1.0;  ///< Drop: taper exponent
+    double rho = 0.4;  ///< Tadpole: head radius, half-lengths
+    double tau = 0.12;  ///< Tadpole: tail half-width, half-lengths
     double lambda = 0.0;  ///< Blend: 0 drop, 1 tadpole
 
     /// Half-width at u, half-lengths (0 outside [-1, 1]).
@@ -40,19 +40,19 @@ struct OutlineShape {
 /// lattice of spacing d in the scene frame (independent of the cell size), amplitude `noise_m`.
 struct SyntheticCrater {
     OutlineShape shape;
-    double length_m = 0.06;        ///< outline length along the long axis, m
-    double depth_m = 0.012;        ///< H, m
-    double rim_height_m = 0.002;   ///< H_rim, m
-    double rim_width = 0.12;       ///< w, fraction of R(theta)
-    double rotation_rad = 0.0;     ///< long axis angle from +x towards +z, head towards -x at 0
-    double centre_x_m = 0.0;       ///< centre of the outline's extent, m
+    double length_m = 0.06;  ///< outline length along the long axis, m
+    double depth_m = 0.012;  ///< H, m
+    double rim_height_m = 0.002;  ///< H_rim, m
+    double rim_width = 0.12;  ///< w, fraction of R(theta)
+    double rotation_rad = 0.0;  ///< long axis angle from +x towards +z, head towards -x at 0
+    double centre_x_m = 0.0;  ///< centre of the outline's extent, m
     double centre_z_m = 0.0;
     double grain_diameter_m = 2.5e-3;
-    double cell_size_m = 0.0;      ///< 0: d / 4
-    double noise_m = 0.0;          ///< roughness amplitude (peak), m
+    double cell_size_m = 0.0;  ///< 0: d / 4
+    double noise_m = 0.0;  ///< roughness amplitude (peak), m
     unsigned noise_seed = 1;
     double map_size_factor = 2.2;  ///< square map of side factor x length, centred on (0, 0)
-    double base_level_m = 0.0;     ///< absolute elevation of the undisturbed surface, m
+    double base_level_m = 0.0;  ///< absolute elevation of the undisturbed surface, m
 };
 
 /// Renders the crater as an elevation map (absolute: the undisturbed surface at base_level_m,

@@ -52,11 +52,12 @@ std::string default_bed_cache_dir()
     return "cratersim-beds";
 }
 
-CachedBed prepare_or_load_bed(const Scene& scene, const std::string& cache_dir, const sim::BedProgressCallback& progress)
+CachedBed prepare_or_load_bed(const Scene& scene, const std::string& cache_dir,
+                              const sim::BedProgressCallback& progress)
 {
     CachedBed out;
-    out.protocol = sim::resolve_bed_protocol(scene, scene.bed.settling_friction ? sim::PackingCalibration{}
-                                                                                 : sim::load_packing_calibration());
+    out.protocol = sim::resolve_bed_protocol(
+        scene, scene.bed.settling_friction ? sim::PackingCalibration{} : sim::load_packing_calibration());
     out.key_text = sim::bed_key_text(scene, out.protocol);
     out.key_hash = sim::bed_key_hash(out.key_text);
     out.path = (fs::path(cache_dir) / ("bed-" + out.key_hash + ".h5")).string();

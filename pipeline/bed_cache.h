@@ -16,19 +16,19 @@ namespace cratersim::pipeline {
 std::string default_bed_cache_dir();
 
 struct CachedBed {
-    GrainField bed;                    ///< the prepared bed (grains in id order)
-    sim::BedProtocol protocol;         ///< as resolved for the scene
-    sim::BedMeasurement measurement;   ///< measured on `bed`
-    std::string path;                  ///< the bed file
-    std::string key_text;              ///< inputs that determine the bed (stored in the file)
-    std::string key_hash;              ///< 16 hex digits, in the file name
-    bool cached = false;               ///< read from the cache rather than prepared
+    GrainField bed;  ///< the prepared bed (grains in id order)
+    sim::BedProtocol protocol;  ///< as resolved for the scene
+    sim::BedMeasurement measurement;  ///< measured on `bed`
+    std::string path;  ///< the bed file
+    std::string key_text;  ///< inputs that determine the bed (stored in the file)
+    std::string key_hash;  ///< 16 hex digits, in the file name
+    bool cached = false;  ///< read from the cache rather than prepared
     std::size_t inserted_grains = 0;
     double simulated_time_s = 0.0;
     bool settled = false;
     double solver_bytes_per_grain = 0.0;  ///< largest solver footprint / grains it held
-    double preparation_wall_s = 0.0;      ///< wall time of the preparation (when it was made)
-    double column_surface_std_m = 0.0;    ///< settled column's top surface before the cut
+    double preparation_wall_s = 0.0;  ///< wall time of the preparation (when it was made)
+    double column_surface_std_m = 0.0;  ///< settled column's top surface before the cut
 };
 
 /// Returns the cached bed of `scene` from `cache_dir`, or prepares it (reporting progress) and

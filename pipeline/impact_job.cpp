@@ -25,7 +25,10 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double since(Clock::time_point t0)
+{
+    return std::chrono::duration<double>(Clock::now() - t0).count();
+}
 
 io::Checkpoint make_checkpoint(const sim::ImpactRun& run, const Scene& scene, double wall_s)
 {
@@ -57,7 +60,8 @@ std::optional<io::Checkpoint> checkpoint_to_resume(const Scene& scene, const Job
 {
     if (!o.resume) {
         if (std::filesystem::exists(ckpt))
-            log_warn("run: " + ckpt + " is left from an interrupted run; starting afresh (cratersim run --resume continues it)");
+            log_warn("run: " + ckpt +
+                     " is left from an interrupted run; starting afresh (cratersim run --resume continues it)");
         return std::nullopt;
     }
     io::Checkpoint c = io::read_checkpoint(ckpt);
@@ -67,7 +71,8 @@ std::optional<io::Checkpoint> checkpoint_to_resume(const Scene& scene, const Job
                          " (only run.threads and run.checkpoint_interval_s may differ)");
     if (c.git_hash != kGitHash)
         log_warn("run: " + ckpt + " was written by cratersim " + c.program_version + " (" + c.git_hash + "), this is " +
-                 kVersion + " (" + kGitHash + "): the result matches an uninterrupted run of that build only if the physics code is the same");
+                 kVersion + " (" + kGitHash +
+                 "): the result matches an uninterrupted run of that build only if the physics code is the same");
     return c;
 }
 
@@ -89,12 +94,14 @@ void add_sleep_figures(const sim::ImpactRun& impact, const sim::SolverStats& ss,
     rf.run_metrics.emplace_back("sleeps", static_cast<double>(ss.sleeps));
     rf.run_metrics.emplace_back("listed_fraction_mean", mean(impact.listed_grains()));
     // Name order, as read back.
-    rf.run_series = {{"awake_grains", awake}, {"awake_time_s", impact.awake_time_s()}, {"listed_grains", impact.listed_grains()}};
+    rf.run_series = {
+        {"awake_grains", awake}, {"awake_time_s", impact.awake_time_s()}, {"listed_grains", impact.listed_grains()}};
 }
 
 /// How close the crater and the projectile (in the bed) came to the container wall; past the wall
 /// band, a warning with the bed diameter to use (and `suggested_bed_diameter_m` in the run file).
-void check_wall_band(const Scene& scene, const sim::ImpactStatus& st, const morphology::CraterAnalysis& crater, io::RunFile& rf)
+void check_wall_band(const Scene& scene, const sim::ImpactStatus& st, const morphology::CraterAnalysis& crater,
+                     io::RunFile& rf)
 {
     const double r_p = 0.5 * scene.projectile.diameter_m;
     const double wall_r = 0.5 * scene.bed.diameter_m, band = kWallBandDiameters * scene.grains.mean_diameter_m();
@@ -114,18 +121,21 @@ void check_wall_band(const Scene& scene, const sim::ImpactStatus& st, const morp
     const double reach = std::max(projectile_reach, crater_reach);
     if (reach <= wall_r - band && !st.reached_wall_in_bed) return;
     const double margin = std::max(scene.bed.wall_margin_diameters * scene.grains.mean_diameter_m(), band);
-    const double suggest = std::ceil((2.0 * (std::max(reach, wall_r) + margin)) / kBedSizeStep_m - 1e-9) * kBedSizeStep_m;
+    const double suggest =
+        std::ceil((2.0 * (std::max(reach, wall_r) + margin)) / kBedSizeStep_m - 1e-9) * kBedSizeStep_m;
     rf.run_metrics.emplace_back("suggested_bed_diameter_m", suggest);
     log_warn(std::string("run: the ") + (crater_reach >= projectile_reach ? "crater" : "projectile (in the bed)") +
-             " reached the wall band (within " + format_sig(band, 3) + " m of the container wall): the bed is too small "
-             "for this impact and the wall may have shaped it; use bed.diameter_m = " + format_sig(suggest, 4) +
-             (scene.bed.diameter_auto ? " (or raise bed.wall_margin_diameters)" : "") + " or more");
+             " reached the wall band (within " + format_sig(band, 3) +
+             " m of the container wall): the bed is too small "
+             "for this impact and the wall may have shaped it; use bed.diameter_m = " +
+             format_sig(suggest, 4) + (scene.bed.diameter_auto ? " (or raise bed.wall_margin_diameters)" : "") +
+             " or more");
 }
 
 /// The run file's contents after the impact: grains, trajectory, fate, crater, run figures.
-io::RunFile assemble_run_file(const Scene& scene, const CachedBed& bed, const sim::ImpactRun& impact, const SceneDerived& d,
-                          const JobOptions& o, double wall_total, double impact_wall, std::uint64_t steps0,
-                          JobResult& result, morphology::CraterAnalysis& crater)
+io::RunFile assemble_run_file(const Scene& scene, const CachedBed& bed, const sim::ImpactRun& impact,
+                              const SceneDerived& d, const JobOptions& o, double wall_total, double impact_wall,
+                              std::uint64_t steps0, JobResult& result, morphology::CraterAnalysis& crater)
 {
     const sim::ImpactStatus& st = impact.status();
     io::RunFile rf;
@@ -134,7 +144,8 @@ io::RunFile assemble_run_file(const Scene& scene, const CachedBed& bed, const si
     rf.grains = impact.grain_field();
     rf.snapshots = impact.snapshots();
     rf.trajectory = impact.trajectory();
-    result.fate = morphology::classify_fate(*rf.trajectory, 0.5 * scene.projectile.diameter_m, sim::to_string(st.projectile_end));
+    result.fate =
+        morphology::classify_fate(*rf.trajectory, 0.5 * scene.projectile.diameter_m, sim::to_string(st.projectile_end));
     rf.fate = result.fate.classification();
     crater = analyze_run(rf, o.out);
     rf.elevation = crater.map;
@@ -142,7 +153,8 @@ io::RunFile assemble_run_file(const Scene& scene, const CachedBed& bed, const si
     rf.crater_class = crater.classification();
 
     const sim::SolverStats ss = impact.solver().stats();
-    const double particle_steps = static_cast<double>(st.steps - steps0) * static_cast<double>(impact.solver().particles().size());
+    const double particle_steps =
+        static_cast<double>(st.steps - steps0) * static_cast<double>(impact.solver().particles().size());
     rf.run_metrics = {
         {"impact_speed_m_s", d.impact_speed_m_s},
         {"fall_height_m", d.fall_height_m},
@@ -177,8 +189,8 @@ io::RunFile assemble_run_file(const Scene& scene, const CachedBed& bed, const si
     return rf;
 }
 
-Report closing_summary(const Scene& scene, const SceneDerived& d, const CachedBed& bed, const sim::ImpactRun& impact, const JobOptions& o,
-                       const JobResult& r, double wall_total)
+Report closing_summary(const Scene& scene, const SceneDerived& d, const CachedBed& bed, const sim::ImpactRun& impact,
+                       const JobOptions& o, const JobResult& r, double wall_total)
 {
     const sim::ImpactStatus& st = impact.status();
     const double dp = scene.projectile.diameter_m;
@@ -251,9 +263,9 @@ JobResult run_impact(Scene scene, const JobOptions& o, JobObserver& observer)
     std::optional<io::Checkpoint> resume_from = checkpoint_to_resume(scene, o, ckpt);
 
     const SceneDerived d = derive(scene);
-    log_info("run: " + o.scene_name + ": alpha = " + format_sig(scene.impact.alpha_deg, 4) + " deg, V_p = " +
-             format_sig(d.impact_speed_m_s, 4) + " m/s (h = " + format_sig(d.fall_height_m, 4) + " m), Fr = " +
-             format_sig(d.froude, 4) + ", nu = " + format_sig(d.spin_nu, 4) + " (" + d.spin_sense + ")");
+    log_info("run: " + o.scene_name + ": alpha = " + format_sig(scene.impact.alpha_deg, 4) +
+             " deg, V_p = " + format_sig(d.impact_speed_m_s, 4) + " m/s (h = " + format_sig(d.fall_height_m, 4) +
+             " m), Fr = " + format_sig(d.froude, 4) + ", nu = " + format_sig(d.spin_nu, 4) + " (" + d.spin_sense + ")");
 
     const CachedBed bed = prepare_or_load_bed(scene, o.cache_dir.empty() ? default_bed_cache_dir() : o.cache_dir,
                                               [&](const sim::BedProgress& p) { observer.bed_progress(p); });
@@ -292,8 +304,8 @@ JobResult run_impact(Scene scene, const JobOptions& o, JobObserver& observer)
                 result.outcome = JobOutcome::Interrupted;
                 result.checkpoint_path = ckpt;
                 result.simulated_time_s = impact.status().time_s;
-                log_warn("run: interrupted at t = " + format_sig(impact.status().time_s, 6) + " s; the state is in " + ckpt +
-                         (o.resume_hint.empty() ? std::string() : ": continue with `" + o.resume_hint + "`"));
+                log_warn("run: interrupted at t = " + format_sig(impact.status().time_s, 6) + " s; the state is in " +
+                         ckpt + (o.resume_hint.empty() ? std::string() : ": continue with `" + o.resume_hint + "`"));
                 return result;
             }
             if (scene.run.checkpoint_interval_s > 0.0 && since(last_ckpt) >= scene.run.checkpoint_interval_s) {
@@ -305,8 +317,8 @@ JobResult run_impact(Scene scene, const JobOptions& o, JobObserver& observer)
         }
     } catch (const NumericalError& e) {
         if (last_ckpt_time_s >= 0.0)
-            throw NumericalError(std::string(e.what()) + ". The last checkpoint (t = " + format_sig(last_ckpt_time_s, 6) +
-                                 " s) is kept: " + ckpt);
+            throw NumericalError(std::string(e.what()) + ". The last checkpoint (t = " +
+                                 format_sig(last_ckpt_time_s, 6) + " s) is kept: " + ckpt);
         throw;
     }
     observer.impact_finished(impact);
@@ -328,7 +340,8 @@ JobResult run_impact(Scene scene, const JobOptions& o, JobObserver& observer)
     if (st.stragglers > 0)
         log_info("run: " + std::to_string(st.stragglers) + " grain(s) still moving outside the rest region (within " +
                  format_sig(impact.rest_region_m(), 3) + " m of the projectile's path), up to " +
-                 format_sig(st.straggler_max_speed_m_s, 3) + " m/s, on average " + format_sig(st.straggler_mean_radius_m, 3) +
+                 format_sig(st.straggler_max_speed_m_s, 3) + " m/s, on average " +
+                 format_sig(st.straggler_mean_radius_m, 3) +
                  " m from the container's axis: not waited for (they do not reach the crater)");
     io::write_run_file(o.out, result.run);
     std::error_code ec;
@@ -354,17 +367,18 @@ std::string summary_text(const JobResult& r, const Scene& scene)
     for (const auto& [name, value] : rf.run_metrics)
         if (name == "wall_time_s") wall = value;
     std::string s = "run file:   " + r.run_path + "\n";
-    s += "ended:      " + note("end_reason") + " (run: " + note("run_end") + ") at t = " + format_sig(r.simulated_time_s, 4) +
-         " s after " + clock_text(wall) + " of wall time\n";
-    s += "fate:       " + r.fate.classification().label + " (margin " + format_sig(r.fate.margin, 2) + "); delta/D_p = (" +
-         format_sig(r.fate.features.delta_x_m / dp, 3) + ", " + format_sig(r.fate.features.delta_y_m / dp, 3) + ", " +
-         format_sig(r.fate.features.delta_z_m / dp, 3) + ")\n";
+    s += "ended:      " + note("end_reason") + " (run: " + note("run_end") +
+         ") at t = " + format_sig(r.simulated_time_s, 4) + " s after " + clock_text(wall) + " of wall time\n";
+    s += "fate:       " + r.fate.classification().label + " (margin " + format_sig(r.fate.margin, 2) +
+         "); delta/D_p = (" + format_sig(r.fate.features.delta_x_m / dp, 3) + ", " +
+         format_sig(r.fate.features.delta_y_m / dp, 3) + ", " + format_sig(r.fate.features.delta_z_m / dp, 3) + ")\n";
     s += "crater:     " + rf.crater_class->label + " (margin " + format_sig(rf.crater_class->margin, 2) + ")";
     if (r.crater) {
         const morphology::CraterMetrics& m = *r.crater;
         s += ": L_x = " + format_sig(m.l_x_m * 1e3, 3) + " mm, L_z = " + format_sig(m.l_z_m * 1e3, 3) +
              " mm, L_x/L_z = " + format_sig(m.aspect_ratio, 3) + ", D_eq = " + format_sig(m.d_eq_m * 1e3, 3) +
-             " mm (area-equivalent " + format_sig(m.d_area_m * 1e3, 3) + " mm), depth = " + format_sig(m.max_depth_m * 1e3, 3) + " mm";
+             " mm (area-equivalent " + format_sig(m.d_area_m * 1e3, 3) +
+             " mm), depth = " + format_sig(m.max_depth_m * 1e3, 3) + " mm";
     } else {
         s += ": " + r.crater_message;
     }
@@ -396,7 +410,8 @@ std::string progress_line(const sim::ImpactRun& run, double rate, bool where)
     std::string bar(static_cast<std::size_t>(filled), '#');
     bar.resize(kWidth, '.');
     char b[320];
-    std::snprintf(b, sizeof b, "run: [%s] t = %.4f / %.3g s  %5.0f steps/s  left <= %s  projectile %s %.3g m/s  grains <= %.3g m/s",
+    std::snprintf(b, sizeof b,
+                  "run: [%s] t = %.4f / %.3g s  %5.0f steps/s  left <= %s  projectile %s %.3g m/s  grains <= %.3g m/s",
                   bar.c_str(), s.time_s, cap, rate, clock_text(left).c_str(),
                   s.projectile_active ? (s.contacted ? "in contact," : "flying,") : "gone,", s.projectile_speed_m_s,
                   s.max_region_grain_speed_m_s);

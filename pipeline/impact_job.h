@@ -22,11 +22,11 @@
 namespace cratersim::pipeline {
 
 struct JobOptions {
-    std::string out;          ///< the run file to write (RUN.h5); its checkpoint is RUN.h5.checkpoint
-    std::string scene_name;   ///< how messages and the run file name the scene (its path)
-    std::string cache_dir;    ///< bed cache folder; empty: default_bed_cache_dir()
-    bool resume = false;      ///< continue from RUN.h5.checkpoint (it must hold this scene)
-    bool render = true;       ///< the standard views (PNG) beside the run file
+    std::string out;  ///< the run file to write (RUN.h5); its checkpoint is RUN.h5.checkpoint
+    std::string scene_name;  ///< how messages and the run file name the scene (its path)
+    std::string cache_dir;  ///< bed cache folder; empty: default_bed_cache_dir()
+    bool resume = false;  ///< continue from RUN.h5.checkpoint (it must hold this scene)
+    bool render = true;  ///< the standard views (PNG) beside the run file
     std::string resume_hint;  ///< the command that resumes an interrupted job (for its message)
 };
 
@@ -51,22 +51,22 @@ public:
 };
 
 enum class JobOutcome {
-    Finished,     ///< run file written (and views, unless rendering failed: see render_failures)
+    Finished,  ///< run file written (and views, unless rendering failed: see render_failures)
     Interrupted,  ///< stopped on request; the state is in the checkpoint, nothing else written
 };
 
 struct JobResult {
     JobOutcome outcome = JobOutcome::Finished;
-    std::string run_path;         ///< the run file (Finished)
+    std::string run_path;  ///< the run file (Finished)
     std::string checkpoint_path;  ///< where the state went (Interrupted)
     double simulated_time_s = 0.0;
-    io::RunFile run;                  ///< what was written (Finished)
+    io::RunFile run;  ///< what was written (Finished)
     morphology::FateDecision fate;
     std::optional<morphology::CraterMetrics> crater;  ///< when a crater was found
-    std::string crater_message;   ///< why there is none, otherwise
-    Report summary;               ///< the closing summary (`cratersim run --json`)
+    std::string crater_message;  ///< why there is none, otherwise
+    Report summary;  ///< the closing summary (`cratersim run --json`)
     std::vector<std::string> images;  ///< the views written
-    int render_failures = 0;      ///< views that failed to render (the run file is complete)
+    int render_failures = 0;  ///< views that failed to render (the run file is complete)
 };
 
 /// The scene as TOML with the settings that do not change results (threads, checkpoint interval,

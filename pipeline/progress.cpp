@@ -17,22 +17,25 @@ StderrProgress::StderrProgress()
 {
 }
 
-StderrProgress::~StderrProgress() { finish_line(); }
+StderrProgress::~StderrProgress()
+{
+    finish_line();
+}
 
 void StderrProgress::bed_progress(const sim::BedProgress& p)
 {
     if (Clock::now() - last_bed_line_ < std::chrono::seconds(5)) return;
     last_bed_line_ = Clock::now();
     char b[200];
-    std::snprintf(b, sizeof b, "bed: %-16s t = %.3f s  settled %zu/%zu grains", p.phase.c_str(), p.time_s, p.grains_settled,
-                  p.grains);
+    std::snprintf(b, sizeof b, "bed: %-16s t = %.3f s  settled %zu/%zu grains", p.phase.c_str(), p.time_s,
+                  p.grains_settled, p.grains);
     log_info(b);
 }
 
 void StderrProgress::bed_ready(const CachedBed& bed)
 {
-    log_info("run: bed " + bed.path + (bed.cached ? " (cached)" : " (prepared)") + ": " + std::to_string(bed.bed.size()) +
-             " grains, phi = " + format_sig(bed.measurement.phi, 4));
+    log_info("run: bed " + bed.path + (bed.cached ? " (cached)" : " (prepared)") + ": " +
+             std::to_string(bed.bed.size()) + " grains, phi = " + format_sig(bed.measurement.phi, 4));
 }
 
 void StderrProgress::impact_started(const sim::ImpactRun& run, bool /*resumed*/)

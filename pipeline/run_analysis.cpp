@@ -42,7 +42,8 @@ std::optional<std::array<double, 4>> clipped_window(const io::RunFile& run, cons
     return e;
 }
 
-morphology::CraterAnalysis analyze_run(const io::RunFile& run, const std::string& path, morphology::AnalysisOptions options)
+morphology::CraterAnalysis analyze_run(const io::RunFile& run, const std::string& path,
+                                       morphology::AnalysisOptions options)
 {
     const morphology::PlanePoint p = impact_point(run);
     if (!options.crater.impact_point) options.crater.impact_point = p;

@@ -10,10 +10,10 @@
 #include <filesystem>
 #include <optional>
 
-#include "pipeline/run_analysis.h"
 #include "core/errors.h"
 #include "core/format.h"
 #include "core/output_file.h"
+#include "pipeline/run_analysis.h"
 
 namespace cratersim::pipeline {
 
@@ -68,7 +68,8 @@ render::CraterOverlay outline_overlay(const io::RunFile& run, const morphology::
     const double xz = x1 + gap <= region[1] - inset ? x1 + gap : std::max(x0 - gap, region[0] + inset);
     ov.l_z_m = std::array<std::array<double, 2>, 2>{{{xz, zc - 0.5 * m.l_z_m}, {xz, zc + 0.5 * m.l_z_m}}};
     ov.legend.push_back("class: " + a.classification().label + " (margin " + format_sig(a.shape.margin, 2) + ")");
-    ov.legend.push_back("Lx/Lz = " + format_sig(m.aspect_ratio, 3) + ", D_eq = " + format_sig(m.d_eq_m * 1e3, 3) + " mm");
+    ov.legend.push_back("Lx/Lz = " + format_sig(m.aspect_ratio, 3) + ", D_eq = " + format_sig(m.d_eq_m * 1e3, 3) +
+                        " mm");
     ov.legend.push_back("max depth = " + format_sig(m.max_depth_m * 1e3, 3) + " mm");
     if (run.fate) ov.legend.push_back("fate: " + run.fate->label);
     return ov;
@@ -94,7 +95,7 @@ void check_view_outputs(const std::string& run_path, const std::string& view, co
             throw InputError("--out " + out + ": images are written as PNG only: give a name ending in .png");
         return;
     }
-    const std::string suffix = view == "trajectory" ? (plane == "side" ? "trajectory_side" : "trajectory_top")
+    const std::string suffix = view == "trajectory"  ? (plane == "side" ? "trajectory_side" : "trajectory_top")
                                : view == "snapshots" ? "snapshot_0000"
                                                      : view;
     check_output_file(default_view_path(run_path, suffix), "");
@@ -127,7 +128,9 @@ void render_view(const io::RunFile& run, const std::string& run_path, const std:
                  render::ViewOptions vo, const std::string& out, Report& images)
 {
     check_view_outputs(run_path, view, plane, out);
-    const auto out_for = [&](const std::string& suffix) { return out.empty() ? default_view_path(run_path, suffix) : out; };
+    const auto out_for = [&](const std::string& suffix) {
+        return out.empty() ? default_view_path(run_path, suffix) : out;
+    };
     if ((view == "top" || view == "oblique" || view == "outline" || view == "snapshots") && !vo.region_m)
         vo.region_m = view_region(run, drawable_field(run, run_path));
     if (view == "top") {
@@ -148,8 +151,9 @@ void render_view(const io::RunFile& run, const std::string& run_path, const std:
         const bool side = plane == "side";
         vo.title = side ? "trajectory, side view" : "trajectory, top view";
         const GrainField* background = run.grains ? &*run.grains : (run.bed ? &*run.bed : nullptr);
-        const auto r = render::render_trajectory(*run.trajectory, 0.5 * run.scene.projectile.diameter_m, background,
-                                                 side ? render::TrajectoryPlane::Side : render::TrajectoryPlane::Top, vo);
+        const auto r =
+            render::render_trajectory(*run.trajectory, 0.5 * run.scene.projectile.diameter_m, background,
+                                      side ? render::TrajectoryPlane::Side : render::TrajectoryPlane::Top, vo);
         const std::string suffix = side ? "trajectory_side" : "trajectory_top";
         render::write_png(out_for(suffix), r.image);
         describe(images, suffix, out_for(suffix), r);
@@ -173,7 +177,8 @@ void render_view(const io::RunFile& run, const std::string& run_path, const std:
         render::write_png(out_for("outline"), r.image);
         describe(images, "outline", out_for("outline"), r);
     } else if (view == "snapshots") {
-        if (run.snapshots.empty()) throw InputError(run_path + ": holds no grain snapshots (/snapshots): nothing to render");
+        if (run.snapshots.empty())
+            throw InputError(run_path + ": holds no grain snapshots (/snapshots): nothing to render");
         // One colour range for the whole sequence, from the final field, so frames compare.
         const auto final_view = render::render_top_view(drawable_field(run, run_path), vo);
         vo.elevation_min_m = final_view.info.elevation_min_m;

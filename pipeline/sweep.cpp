@@ -48,7 +48,8 @@ std::string value_text(const toml::node& n, const std::string& where)
     if (const auto* b = n.as_boolean()) return b->get() ? "true" : "false";
     if (const auto* s = n.as_string()) {
         const std::string& t = s->get();
-        if (t.find_first_of("\"\\\n\r") != std::string::npos) throw InputError(where + ": quotes, backslashes and line breaks are not allowed");
+        if (t.find_first_of("\"\\\n\r") != std::string::npos)
+            throw InputError(where + ": quotes, backslashes and line breaks are not allowed");
         return "\"" + t + "\"";
     }
     throw InputError(where + ": give a number, a string or true/false");
@@ -65,7 +66,8 @@ std::pair<std::string, std::string> split_key(const std::string& key, const std:
     const auto dot = key.rfind('.');
     if (dot == std::string::npos || dot == 0 || dot + 1 == key.size())
         throw InputError(where + ": \"" + key + "\": give a scene key as section.key (e.g. \"impact.alpha_deg\")");
-    if (key == "output.path") throw InputError(where + ": \"output.path\": the sweep names each case's run file itself");
+    if (key == "output.path")
+        throw InputError(where + ": \"output.path\": the sweep names each case's run file itself");
     return {key.substr(0, dot), key.substr(dot + 1)};
 }
 
@@ -84,12 +86,15 @@ std::vector<std::string> axis_values(const std::string& key, const toml::node& n
         const auto count = (*t)["count"].value<std::int64_t>();
         for (const auto& [k, v] : *t)
             if (k != "from" && k != "to" && k != "count")
-                throw InputError(where + ": unknown key \"" + std::string(k.str()) + "\" (a range has from, to, count)");
+                throw InputError(where + ": unknown key \"" + std::string(k.str()) +
+                                 "\" (a range has from, to, count)");
         if (!from || !to || !count || !std::isfinite(*from) || !std::isfinite(*to))
             throw InputError(where + ": a range needs from and to (numbers) and count (an integer)");
-        if (*count < 2 || *count > 10000) throw InputError(where + ": count = " + std::to_string(*count) + ": give 2 to 10000");
+        if (*count < 2 || *count > 10000)
+            throw InputError(where + ": count = " + std::to_string(*count) + ": give 2 to 10000");
         for (std::int64_t k = 0; k < *count; ++k)
-            out.push_back(number_text(*from + (*to - *from) * static_cast<double>(k) / static_cast<double>(*count - 1)));
+            out.push_back(
+                number_text(*from + (*to - *from) * static_cast<double>(k) / static_cast<double>(*count - 1)));
         return out;
     }
     return {value_text(n, where)};  // a single value: the same for every case
@@ -127,7 +132,10 @@ std::string case_scene_text(const SweepPlan& plan, const SweepCase& c, const std
     return t;
 }
 
-std::string failed_path(const SweepCase& c) { return c.run_path + ".failed"; }
+std::string failed_path(const SweepCase& c)
+{
+    return c.run_path + ".failed";
+}
 
 std::string read_text(const std::string& path)
 {
@@ -170,7 +178,8 @@ bool resumable(const SweepCase& c)
     if (!fs::exists(ckpt)) return false;
     try {
         const io::Checkpoint k = io::read_checkpoint(ckpt);
-        if (result_scene_toml(load_scene_text(k.scene_toml, ckpt + ":scene")) == result_scene_toml(c.scene)) return true;
+        if (result_scene_toml(load_scene_text(k.scene_toml, ckpt + ":scene")) == result_scene_toml(c.scene))
+            return true;
         log_warn("sweep: " + ckpt + " holds another scene than " + c.scene_path + ": the case starts afresh");
     } catch (const InputError& e) {
         log_warn("sweep: " + ckpt + " cannot be resumed (" + e.what() + "): the case starts afresh");
@@ -200,7 +209,10 @@ std::string note(const io::RunFile& rf, const std::string& name)
     return {};
 }
 
-std::string num(double v) { return std::isfinite(v) ? number_text(v) : std::string(); }
+std::string num(double v)
+{
+    return std::isfinite(v) ? number_text(v) : std::string();
+}
 
 }  // namespace
 
@@ -227,16 +239,20 @@ SweepPlan load_sweep(const std::string& path, const std::string& out_dir)
     }
     for (const auto& [k, n] : root)
         if (k != "scene" && k != "axes" && k != "case")
-            throw InputError(at_line(path, n) + ": unknown key \"" + std::string(k.str()) + "\" (a sweep has scene, [axes] or [[case]])");
+            throw InputError(at_line(path, n) + ": unknown key \"" + std::string(k.str()) +
+                             "\" (a sweep has scene, [axes] or [[case]])");
     std::string include = "scenes/default.toml";  // the embedded default scene
     if (const toml::node* s = root.get("scene")) {
         if (!s->is_string()) throw InputError(at_line(path, *s) + ": scene: give the base scene's file name");
         plan.base_scene = s->as_string()->get();
         fs::path base = plan.base_scene;
         if (base.is_relative()) base = fs::path(path).parent_path() / base;
-        if (!fs::is_regular_file(base)) throw InputError(at_line(path, *s) + ": scene = \"" + plan.base_scene + "\": no such file (" + base.string() + ")");
+        if (!fs::is_regular_file(base))
+            throw InputError(at_line(path, *s) + ": scene = \"" + plan.base_scene + "\": no such file (" +
+                             base.string() + ")");
         include = fs::absolute(base).lexically_normal().string();
-        if (include.find_first_of("\"\\") != std::string::npos) throw InputError(at_line(path, *s) + ": scene: a path with quotes or backslashes");
+        if (include.find_first_of("\"\\") != std::string::npos)
+            throw InputError(at_line(path, *s) + ": scene: a path with quotes or backslashes");
     }
     const toml::node* axes = root.get("axes");
     const toml::node* table = root.get("case");
@@ -314,10 +330,11 @@ std::vector<std::string> leading_columns(const SweepPlan& plan)
 {
     std::vector<std::string> head{"case", "status"};
     head.insert(head.end(), plan.keys.begin(), plan.keys.end());
-    for (const char* k : {"alpha_deg", "speed_m_s", "fall_height_m", "froude", "spin_nu", "spin_sense", "packing_fraction",
-                          "bed_seed", "bed_diameter_m", "bed_height_m", "sleeping", "dt_s", "grain_count", "bed_phi", "fate",
-                          "fate_margin", "crater_class", "crater_margin", "delta_x_over_dp", "delta_y_over_dp",
-                          "delta_z_over_dp"})
+    for (const char* k :
+         {"alpha_deg",        "speed_m_s",       "fall_height_m",  "froude",       "spin_nu",      "spin_sense",
+          "packing_fraction", "bed_seed",        "bed_diameter_m", "bed_height_m", "sleeping",     "dt_s",
+          "grain_count",      "bed_phi",         "fate",           "fate_margin",  "crater_class", "crater_margin",
+          "delta_x_over_dp",  "delta_y_over_dp", "delta_z_over_dp"})
         head.emplace_back(k);
     return head;
 }
@@ -346,17 +363,19 @@ CaseRow case_row(const SweepPlan& plan, const SweepCase& c)
     }
     const Scene& s = c.scene;
     const SceneDerived d = derive(s);
-    row.insert(row.end(), {num(s.impact.alpha_deg), num(d.impact_speed_m_s), num(d.fall_height_m), num(d.froude),
-                           num(d.spin_nu), d.spin_sense, num(s.bed.packing_fraction), std::to_string(s.run.seed),
-                           num(s.bed.diameter_m), num(s.bed.height_m), s.run.sleeping ? "true" : "false", num(s.run.dt_s)});
+    row.insert(row.end(),
+               {num(s.impact.alpha_deg), num(d.impact_speed_m_s), num(d.fall_height_m), num(d.froude), num(d.spin_nu),
+                d.spin_sense, num(s.bed.packing_fraction), std::to_string(s.run.seed), num(s.bed.diameter_m),
+                num(s.bed.height_m), s.run.sleeping ? "true" : "false", num(s.run.dt_s)});
     if (!ok) {
         row.resize(row.size() + 9);
         if (!why.empty()) out.tail["error"] = why;
         return out;
     }
-    row.insert(row.end(), {num(metric(rf.run_metrics, "grain_count")), num(metric(rf.run_metrics, "bed_phi")),
-                           rf.fate ? rf.fate->label : "", rf.fate ? num(rf.fate->margin) : "",
-                           rf.crater_class ? rf.crater_class->label : "", rf.crater_class ? num(rf.crater_class->margin) : ""});
+    row.insert(row.end(),
+               {num(metric(rf.run_metrics, "grain_count")), num(metric(rf.run_metrics, "bed_phi")),
+                rf.fate ? rf.fate->label : "", rf.fate ? num(rf.fate->margin) : "",
+                rf.crater_class ? rf.crater_class->label : "", rf.crater_class ? num(rf.crater_class->margin) : ""});
     const Metrics none;
     const Metrics& ff = rf.fate ? rf.fate->features : none;
     for (const char* k : {"delta_x_over_dp", "delta_y_over_dp", "delta_z_over_dp"}) row.push_back(num(metric(ff, k)));
@@ -376,7 +395,8 @@ std::string write_summary(const SweepPlan& plan, std::vector<std::optional<CaseR
     for (std::size_t k = 0; k < plan.cases.size(); ++k) {
         if (!rows[k]) rows[k] = case_row(plan, plan.cases[k]);
         for (const auto& [name, v] : rows[k]->crater)
-            if (std::find(crater_keys.begin(), crater_keys.end(), name) == crater_keys.end()) crater_keys.push_back(name);
+            if (std::find(crater_keys.begin(), crater_keys.end(), name) == crater_keys.end())
+                crater_keys.push_back(name);
     }
     std::vector<std::string> head = leading_columns(plan);
     head.insert(head.end(), crater_keys.begin(), crater_keys.end());
@@ -446,7 +466,9 @@ SweepResult run_sweep(const SweepPlan& plan, const SweepOptions& o, SweepObserve
         jo.render = o.render;
         observer.case_started(c, r.done + r.failed, r.total);
         const auto t0 = std::chrono::steady_clock::now();
-        const auto wall = [&t0] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+        const auto wall = [&t0] {
+            return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        };
         ++r.ran;
         try {
             const JobResult jr = run_impact(s, jo, observer);
@@ -455,7 +477,8 @@ SweepResult run_sweep(const SweepPlan& plan, const SweepOptions& o, SweepObserve
                 break;
             }
             ++r.done;
-            observer.case_ended(c, "done", jr.run.fate ? jr.run.fate->label + " / " + jr.run.crater_class->label : "", wall());
+            observer.case_ended(c, "done", jr.run.fate ? jr.run.fate->label + " / " + jr.run.crater_class->label : "",
+                                wall());
         } catch (const NumericalError& e) {
             write_text_atomically(failed_path(c), std::string(e.what()) + kFailedSeparator + c.scene_text);
             ++r.failed;

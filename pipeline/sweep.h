@@ -36,22 +36,22 @@
 namespace cratersim::pipeline {
 
 struct SweepCase {
-    std::size_t index = 0;   ///< from 1, in the sweep file's order
-    std::string name;        ///< case-NNNN
+    std::size_t index = 0;  ///< from 1, in the sweep file's order
+    std::string name;  ///< case-NNNN
     std::vector<std::pair<std::string, std::string>> settings;  ///< scene key, value as TOML text
     std::string scene_path;  ///< DIR/cases/case-NNNN.toml
     std::string scene_text;  ///< its contents
-    Scene scene;             ///< as resolved and validated
-    std::string run_path;    ///< DIR/runs/case-NNNN.h5
+    Scene scene;  ///< as resolved and validated
+    std::string run_path;  ///< DIR/runs/case-NNNN.h5
     /// "alpha_deg = 60, speed_m_s = 4" (the keys' last parts).
     std::string label() const;
 };
 
 struct SweepPlan {
-    std::string path;                   ///< the sweep file
+    std::string path;  ///< the sweep file
     std::string out_dir;
-    std::string base_scene;             ///< as written in the sweep file (empty: the default scene)
-    std::vector<std::string> keys;      ///< the varied scene keys, in the file's order
+    std::string base_scene;  ///< as written in the sweep file (empty: the default scene)
+    std::vector<std::string> keys;  ///< the varied scene keys, in the file's order
     std::vector<SweepCase> cases;
 };
 
@@ -67,18 +67,20 @@ public:
     virtual void case_started(const SweepCase& /*c*/, std::size_t /*done*/, std::size_t /*total*/) {}
     /// Case `c` ended: "done" or "failed" (with `why`), after `wall_s` of wall time here.
     virtual void case_ended(const SweepCase& /*c*/, const std::string& /*status*/, const std::string& /*why*/,
-                            double /*wall_s*/) {}
+                            double /*wall_s*/)
+    {
+    }
 };
 
 struct SweepOptions {
     std::string cache_dir;  ///< bed cache; empty: default_bed_cache_dir()
-    int threads = -1;       ///< < 0: each scene's run.threads
-    bool render = false;    ///< the standard views of every case
+    int threads = -1;  ///< < 0: each scene's run.threads
+    bool render = false;  ///< the standard views of every case
 };
 
 struct SweepResult {
     std::size_t total = 0, done = 0, failed = 0;
-    std::size_t ran = 0;       ///< cases run (or resumed) by this call
+    std::size_t ran = 0;  ///< cases run (or resumed) by this call
     bool interrupted = false;  ///< stopped on request: the case in flight is in its checkpoint
     std::string summary_path;  ///< DIR/summary.csv
 };

@@ -10,14 +10,14 @@ namespace cratersim::render {
 
 struct ChartSeries {
     enum class Style { LinesAndPoints, Line, DashedLine, Points };
-    std::string label;            ///< legend text
-    std::vector<double> x, y;     ///< same length; on a log axis, values <= 0 are left out
+    std::string label;  ///< legend text
+    std::vector<double> x, y;  ///< same length; on a log axis, values <= 0 are left out
     Style style = Style::LinesAndPoints;
 };
 
 struct Chart {
     std::string title;
-    std::string x_label, y_label;   ///< with units, e.g. "awake grains / all grains"
+    std::string x_label, y_label;  ///< with units, e.g. "awake grains / all grains"
     bool log_x = false, log_y = false;
     enum class Legend { TopLeft, BottomRight } legend = Legend::TopLeft;  ///< inside the plot box
     std::vector<ChartSeries> series;

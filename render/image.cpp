@@ -71,7 +71,8 @@ Image read_png(const std::string& path)
     cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
     Image img(rgb.cols, rgb.rows);
     for (int y = 0; y < rgb.rows; ++y)
-        std::copy_n(rgb.ptr<std::uint8_t>(y), rgb.cols * 3, img.rgb.data() + static_cast<std::size_t>(y) * rgb.cols * 3);
+        std::copy_n(rgb.ptr<std::uint8_t>(y), rgb.cols * 3,
+                    img.rgb.data() + static_cast<std::size_t>(y) * rgb.cols * 3);
     return img;
 }
 

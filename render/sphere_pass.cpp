@@ -2,9 +2,9 @@
 // OSMesa (Mesa llvmpipe) OpenGL 4.5 core context and the sphere-impostor pass: one instanced quad
 // per sphere, ray-cast in the fragment shader with exact depth, written to a float framebuffer.
 #define GL_GLEXT_PROTOTYPES 1
-#include <GL/osmesa.h>
 #include <GL/gl.h>
 #include <GL/glext.h>
+#include <GL/osmesa.h>
 
 #include <algorithm>
 #include <cstring>
@@ -89,11 +89,15 @@ void main() {
 std::string shader_log(GLuint obj, bool program)
 {
     GLint len = 0;
-    if (program) glGetProgramiv(obj, GL_INFO_LOG_LENGTH, &len);
-    else glGetShaderiv(obj, GL_INFO_LOG_LENGTH, &len);
+    if (program)
+        glGetProgramiv(obj, GL_INFO_LOG_LENGTH, &len);
+    else
+        glGetShaderiv(obj, GL_INFO_LOG_LENGTH, &len);
     std::string log(static_cast<std::size_t>(std::max(len, 1)), '\0');
-    if (program) glGetProgramInfoLog(obj, len, nullptr, log.data());
-    else glGetShaderInfoLog(obj, len, nullptr, log.data());
+    if (program)
+        glGetProgramInfoLog(obj, len, nullptr, log.data());
+    else
+        glGetShaderInfoLog(obj, len, nullptr, log.data());
     return log;
 }
 
@@ -114,14 +118,23 @@ class Context {
 public:
     Context()
     {
-        const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 24,
-                               OSMESA_PROFILE, OSMESA_CORE_PROFILE,
-                               OSMESA_CONTEXT_MAJOR_VERSION, 4, OSMESA_CONTEXT_MINOR_VERSION, 5, 0};
+        const int attribs[] = {OSMESA_FORMAT,
+                               OSMESA_RGBA,
+                               OSMESA_DEPTH_BITS,
+                               24,
+                               OSMESA_PROFILE,
+                               OSMESA_CORE_PROFILE,
+                               OSMESA_CONTEXT_MAJOR_VERSION,
+                               4,
+                               OSMESA_CONTEXT_MINOR_VERSION,
+                               5,
+                               0};
         ctx_ = OSMesaCreateContextAttribs(attribs, nullptr);
         if (!ctx_)
-            throw RenderError("no OpenGL context: OSMesa could not create an OpenGL 4.5 core context (Mesa's llvmpipe "
-                              "is needed; check the libosmesa6 package and that MESA_GL_VERSION_OVERRIDE is not "
-                              "set below 4.5)");
+            throw RenderError(
+                "no OpenGL context: OSMesa could not create an OpenGL 4.5 core context (Mesa's llvmpipe "
+                "is needed; check the libosmesa6 package and that MESA_GL_VERSION_OVERRIDE is not "
+                "set below 4.5)");
         if (!OSMesaMakeCurrent(ctx_, dummy_, GL_UNSIGNED_BYTE, 1, 1)) {
             OSMesaDestroyContext(ctx_);
             throw RenderError("no OpenGL context: OSMesaMakeCurrent failed");
@@ -139,7 +152,8 @@ private:
 void check_gl(const char* what)
 {
     const GLenum e = glGetError();
-    if (e != GL_NO_ERROR) throw RenderError(std::string("OpenGL error during ") + what + " (code " + std::to_string(e) + ")");
+    if (e != GL_NO_ERROR)
+        throw RenderError(std::string("OpenGL error during ") + what + " (code " + std::to_string(e) + ")");
 }
 
 }  // namespace

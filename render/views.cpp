@@ -275,7 +275,8 @@ SurfaceBuffer ortho_pass(const SphereBatch& batch, const PlotFrame& f, int ss, b
     const double hu = 0.5 * (f.u_max_m - f.u_min_m), hv = 0.5 * (f.v_max_m - f.v_min_m);
     cam.proj = orthographic(-hu, hu, -hv, hv, 0.0, far_coord - eye_along + pad);
     const auto t0 = std::chrono::steady_clock::now();
-    SurfaceBuffer buf = detail::render_spheres(batch, cam, f.width * ss, f.height * ss, Eigen::Vector3f(0.35f, 0.45f, 1.0f));
+    SurfaceBuffer buf =
+        detail::render_spheres(batch, cam, f.width * ss, f.height * ss, Eigen::Vector3f(0.35f, 0.45f, 1.0f));
     seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return buf;
 }
@@ -305,7 +306,9 @@ void colour_range(const SurfaceBuffer& buf, const ViewOptions& o, double grain_r
         const auto [mn, mx] = std::minmax_element(v.begin(), v.end());
         lo = *mn, hi = *mx;
     } else if (!v.empty()) {
-        const auto at = [&](double q) { return v.begin() + static_cast<std::ptrdiff_t>(q * static_cast<double>(v.size() - 1)); };
+        const auto at = [&](double q) {
+            return v.begin() + static_cast<std::ptrdiff_t>(q * static_cast<double>(v.size() - 1));
+        };
         const auto p01 = at(0.01), p99 = at(0.99);
         std::nth_element(v.begin(), p01, v.end());
         const float q_lo = *p01;  // read now: the next partition moves what lies at p01
@@ -363,8 +366,10 @@ void compose(const SurfaceBuffer& buf, int ss, double relief, double fade, Image
         }
     }
     cv::Mat lo;
-    if (ss > 1) cv::resize(hi, lo, cv::Size(f.width, f.height), 0, 0, cv::INTER_AREA);
-    else lo = hi;
+    if (ss > 1)
+        cv::resize(hi, lo, cv::Size(f.width, f.height), 0, 0, cv::INTER_AREA);
+    else
+        lo = hi;
     for (int y = 0; y < f.height; ++y)
         for (int x = 0; x < f.width; ++x) {
             const cv::Vec3f c = lo.at<cv::Vec3f>(y, x);
@@ -391,10 +396,19 @@ void compose(const SurfaceBuffer& buf, int ss, double relief, double fade, Image
 // ---------------------------------------------------------------------------------------------
 // Annotations (OpenCV drawing on the RGB canvas)
 
-cv::Mat as_mat(Image& img) { return cv::Mat(img.height, img.width, CV_8UC3, img.rgb.data()); }
+cv::Mat as_mat(Image& img)
+{
+    return cv::Mat(img.height, img.width, CV_8UC3, img.rgb.data());
+}
 
-double font_scale(const Image& img) { return std::max(0.35, std::min(img.width, img.height) / 1400.0); }
-int thickness(const Image& img) { return std::max(1, std::min(img.width, img.height) / 700); }
+double font_scale(const Image& img)
+{
+    return std::max(0.35, std::min(img.width, img.height) / 1400.0);
+}
+int thickness(const Image& img)
+{
+    return std::max(1, std::min(img.width, img.height) / 700);
+}
 
 void text(Image& img, const std::string& s, cv::Point at, double scale, cv::Scalar colour = {0, 0, 0})
 {
@@ -466,7 +480,8 @@ void draw_scale_bar(Image& img, const PlotFrame& f, RenderInfo& info)
     const int x0 = f.x0 + f.width / 20;
     const int y0 = f.y0 + f.height - f.height / 20 - h;
     cv::Mat m = as_mat(img);
-    cv::rectangle(m, cv::Point(x0 - 2, y0 - 2), cv::Point(x0 + px + 1, y0 + h + 1), cv::Scalar(255, 255, 255), cv::FILLED);
+    cv::rectangle(m, cv::Point(x0 - 2, y0 - 2), cv::Point(x0 + px + 1, y0 + h + 1), cv::Scalar(255, 255, 255),
+                  cv::FILLED);
     cv::rectangle(m, cv::Point(x0, y0), cv::Point(x0 + px - 1, y0 + h - 1), cv::Scalar(0, 0, 0), cv::FILLED);
     const double fs = font_scale(img);
     const std::string label = mm_label(len) + " mm";
@@ -500,7 +515,10 @@ cv::Mat plot_area(Image& img, const PlotFrame& f)
 {
     return as_mat(img)(cv::Rect(f.x0, f.y0, f.width, f.height));
 }
-cv::Point in_plot(const PlotFrame& f, cv::Point p) { return {p.x - f.x0, p.y - f.y0}; }
+cv::Point in_plot(const PlotFrame& f, cv::Point p)
+{
+    return {p.x - f.x0, p.y - f.y0};
+}
 
 void draw_legend(Image& img, const PlotFrame& f, const std::vector<std::string>& lines)
 {
@@ -517,10 +535,12 @@ void draw_legend(Image& img, const PlotFrame& f, const std::vector<std::string>&
     // Inside the plot or not at all.
     if (w + 3 * pad > f.width || static_cast<int>(lines.size()) * (h + 4) + 3 * pad > f.height) return;
     cv::Mat m = as_mat(img);
-    cv::rectangle(m, cv::Point(x0, y0), cv::Point(x0 + w + 2 * pad, y0 + static_cast<int>(lines.size()) * (h + 4) + pad),
+    cv::rectangle(m, cv::Point(x0, y0),
+                  cv::Point(x0 + w + 2 * pad, y0 + static_cast<int>(lines.size()) * (h + 4) + pad),
                   cv::Scalar(255, 255, 255), cv::FILLED);
-    cv::rectangle(m, cv::Point(x0, y0), cv::Point(x0 + w + 2 * pad, y0 + static_cast<int>(lines.size()) * (h + 4) + pad),
-                  cv::Scalar(0, 0, 0), 1);
+    cv::rectangle(m, cv::Point(x0, y0),
+                  cv::Point(x0 + w + 2 * pad, y0 + static_cast<int>(lines.size()) * (h + 4) + pad), cv::Scalar(0, 0, 0),
+                  1);
     for (std::size_t i = 0; i < lines.size(); ++i)
         text(img, lines[i], cv::Point(x0 + pad, y0 + pad + static_cast<int>(i + 1) * (h + 4) - base), fs);
 }
@@ -554,7 +574,8 @@ Rendered ortho_view(const SphereBatch& batch, std::size_t total, const std::arra
     return r;
 }
 
-std::array<double, 4> checked_region(const std::optional<std::array<double, 4>>& given, const std::array<double, 4>& fallback)
+std::array<double, 4> checked_region(const std::optional<std::array<double, 4>>& given,
+                                     const std::array<double, 4>& fallback)
 {
     const std::array<double, 4> reg = given.value_or(fallback);
     if (!(reg[1] > reg[0]) || !(reg[3] > reg[2]) || !std::isfinite(reg[0] + reg[1] + reg[2] + reg[3]))
@@ -567,7 +588,8 @@ std::array<double, 4> checked_region(const std::optional<std::array<double, 4>>&
 Rendered render_top_view(const GrainField& grains, const ViewOptions& options)
 {
     const SphereBatch batch = make_batch(grains, visible_grains(grains, options.cull_hidden, 0.0));
-    std::array<double, 4> fallback = batch.size() ? padded(extent(batch, false), 0.0) : std::array<double, 4>{-0.05, 0.05, -0.05, 0.05};
+    std::array<double, 4> fallback =
+        batch.size() ? padded(extent(batch, false), 0.0) : std::array<double, 4>{-0.05, 0.05, -0.05, 0.05};
     const double pad = 0.02 * std::max(fallback[1] - fallback[0], fallback[3] - fallback[2]);
     fallback = padded(fallback, pad);
     return ortho_view(batch, grains.size(), checked_region(options.region_m, fallback), false, options, 0.3, 0.0,
@@ -584,14 +606,16 @@ Rendered render_oblique_view(const GrainField& grains, const std::optional<Spher
     if (o.region_m) e = checked_region(o.region_m, e);
     // Look at the region's centre on the surface; fit a sphere around the region in the view.
     Eigen::Vector3d target(0.5 * (e[0] + e[1]), 0.0, 0.5 * (e[2] + e[3]));
-    if (options.target_m) target = Eigen::Vector3d((*options.target_m)[0], (*options.target_m)[1], (*options.target_m)[2]);
+    if (options.target_m)
+        target = Eigen::Vector3d((*options.target_m)[0], (*options.target_m)[1], (*options.target_m)[2]);
     const double radius = 0.5 * std::hypot(e[1] - e[0], e[3] - e[2]);
     const double fov = options.fov_deg * std::numbers::pi / 180.0;
     if (!(fov > 0.05 && fov < 3.0)) throw InputError("fov_deg must lie in (3, 170) degrees");
     const double distance = 1.05 * radius / std::sin(fov / 2);
     const double az = options.azimuth_deg * std::numbers::pi / 180.0;
     const double el = options.elevation_deg * std::numbers::pi / 180.0;
-    const Eigen::Vector3d dir(std::sin(az) * std::cos(el), -std::sin(el), -std::cos(az) * std::cos(el));  // target -> eye
+    const Eigen::Vector3d dir(std::sin(az) * std::cos(el), -std::sin(el),
+                              -std::cos(az) * std::cos(el));  // target -> eye
     const Eigen::Vector3d eye = target + distance * dir;
 
     Layout l = bands(o);
@@ -675,7 +699,8 @@ Rendered render_trajectory(const Trajectory& t, double projectile_radius_m, cons
     if (side) {
         // The undisturbed surface, for reference.
         const cv::Point a = in_plot(f, px(f, f.u_min_m, 0.0)), b = in_plot(f, px(f, f.u_max_m, 0.0));
-        for (int x = a.x; x < b.x; x += 12) cv::line(m, cv::Point(x, a.y), cv::Point(std::min(x + 6, b.x), a.y), cv::Scalar(90, 90, 90), 1);
+        for (int x = a.x; x < b.x; x += 12)
+            cv::line(m, cv::Point(x, a.y), cv::Point(std::min(x + 6, b.x), a.y), cv::Scalar(90, 90, 90), 1);
     }
     cv::polylines(m, path, false, colour, lw, cv::LINE_AA);
     // Impact point: the first contact with the undisturbed surface (else the first sample).
@@ -683,7 +708,8 @@ Rendered render_trajectory(const Trajectory& t, double projectile_radius_m, cons
     if (impact == t.size()) impact = 0;
     cv::circle(m, path[impact], rad, cv::Scalar(0, 0, 0), lw, cv::LINE_AA);
     cv::circle(m, path.back(), rad, cv::Scalar(0, 0, 0), cv::FILLED, cv::LINE_AA);
-    draw_legend(r.image, f, {side ? "side view (x, elevation)" : "top view (x, z)", "o impact point", "* final position"});
+    draw_legend(r.image, f,
+                {side ? "side view (x, elevation)" : "top view (x, z)", "o impact point", "* final position"});
     return r;
 }
 
@@ -705,8 +731,8 @@ Rendered render_outline(const GrainField& grains, const CraterOverlay& ov, const
         const auto axis = [&](double a) { return static_cast<int>(std::lround(std::min(a * f.pixels_per_m(), 1e6))); };
         const cv::Size axes(axis(ov.ellipse_semi_major_m), axis(ov.ellipse_semi_minor_m));
         // Image y points down, so an angle from +x towards +z (up) is clockwise negative in OpenCV.
-        cv::ellipse(m, c, axes, -ov.ellipse_orientation_rad * 180.0 / std::numbers::pi, 0, 360, cv::Scalar(255, 255, 255), lw,
-                    cv::LINE_AA);
+        cv::ellipse(m, c, axes, -ov.ellipse_orientation_rad * 180.0 / std::numbers::pi, 0, 360,
+                    cv::Scalar(255, 255, 255), lw, cv::LINE_AA);
     }
     const auto arrow = [&](const std::array<std::array<double, 2>, 2>& s, const char* label) {
         const cv::Point a = at(s[0][0], s[0][1]), b = at(s[1][0], s[1][1]);

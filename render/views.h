@@ -22,7 +22,7 @@ namespace cratersim::render {
 /// of the image (x right, y down; pixel (i, j) covers [i, i+1) x [j, j+1)).
 struct PlotFrame {
     double u_min_m = 0, u_max_m = 1, v_min_m = 0, v_max_m = 1;  ///< world extent shown
-    int x0 = 0, y0 = 0, width = 1, height = 1;                  ///< pixel rectangle in the image
+    int x0 = 0, y0 = 0, width = 1, height = 1;  ///< pixel rectangle in the image
 
     double pixels_per_m() const { return width / (u_max_m - u_min_m); }
     /// Continuous pixel coordinates of world point (u, v).
@@ -35,7 +35,7 @@ inline constexpr int kMinImageSide = 16;
 inline constexpr int kMaxImageSide = 8192;
 
 struct ViewOptions {
-    int width = 1024;   ///< image size in pixels (kMinImageSide to kMaxImageSide a side)
+    int width = 1024;  ///< image size in pixels (kMinImageSide to kMaxImageSide a side)
     int height = 1024;
     /// Colour range. Default: the visible surface's 1st to 99th percentile, extended to its
     /// extremes through closely spaced values; surface beyond the range (a grain in flight) is
@@ -47,7 +47,7 @@ struct ViewOptions {
     std::optional<std::array<double, 4>> region_m;
     bool color_bar = true;  ///< dropped on images too small to hold it beside the plot
     bool scale_bar = true;
-    std::string title;      ///< dropped on images too small to hold it above the plot
+    std::string title;  ///< dropped on images too small to hold it above the plot
     /// Supersampling factor per axis for anti-aliasing; 0 = automatic (2 up to 2048 px, else 1).
     int supersample = 0;
     /// Skip grains that cannot be seen from above (hidden under the grains over them).
@@ -92,9 +92,9 @@ Rendered render_top_view(const GrainField& grains, const ViewOptions& options = 
 
 struct ObliqueOptions {
     ViewOptions view;
-    double azimuth_deg = 20.0;    ///< camera around the vertical; 0 = on the -z side, looking towards +z
+    double azimuth_deg = 20.0;  ///< camera around the vertical; 0 = on the -z side, looking towards +z
     double elevation_deg = 35.0;  ///< camera above the horizon
-    double fov_deg = 30.0;        ///< vertical field of view
+    double fov_deg = 30.0;  ///< vertical field of view
     std::optional<std::array<double, 3>> target_m;  ///< point looked at; default: the impact area
 };
 

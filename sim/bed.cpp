@@ -18,7 +18,8 @@ SolverConfig scene_solver_config(const Scene& s)
     c.dt_s = s.run.dt_s;
     c.threads = s.run.threads;
     c.walls.push_back(Wall::plane(Eigen::Vector3d(0.0, s.bed.height_m, 0.0), -Eigen::Vector3d::UnitY(), kWallType));
-    c.walls.push_back(Wall::cylinder(Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitY(), 0.5 * s.bed.diameter_m, kWallType));
+    c.walls.push_back(
+        Wall::cylinder(Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitY(), 0.5 * s.bed.diameter_m, kWallType));
     return c;
 }
 
@@ -28,7 +29,7 @@ std::vector<Sphere> lattice_packing(const PackingSpec& spec)
         throw InputError("packing: diameters and weights must be non-empty and of equal length");
     const double d_max = *std::max_element(spec.diameters_m.begin(), spec.diameters_m.end());
     const double s = spec.spacing_factor * d_max;  // nearest-neighbour distance
-    const double a = s * std::sqrt(2.0);          // FCC cube edge
+    const double a = s * std::sqrt(2.0);  // FCC cube edge
     const double r_in = spec.container_radius_m - 0.5 * s;
     if (!(r_in > 0.0)) throw InputError("packing: container too small for one grain");
     const double total_w = std::accumulate(spec.number_weights.begin(), spec.number_weights.end(), 0.0);
@@ -49,8 +50,9 @@ std::vector<Sphere> lattice_packing(const PackingSpec& spec)
                         if (x * x + z * z > r_in * r_in) continue;
                         const double y = spec.floor_y_m - 0.5 * s - (layer + e.y()) * a;
                         Sphere g;
-                        g.position_m = Eigen::Vector3d(x + jitter * (2 * rng.uniform() - 1), y + jitter * (2 * rng.uniform() - 1),
-                                                       z + jitter * (2 * rng.uniform() - 1));
+                        g.position_m =
+                            Eigen::Vector3d(x + jitter * (2 * rng.uniform() - 1), y + jitter * (2 * rng.uniform() - 1),
+                                            z + jitter * (2 * rng.uniform() - 1));
                         g.radius_m = 0.5 * spec.diameters_m[draw_weighted(spec.number_weights, total_w, rng)];
                         g.density_kg_m3 = spec.density_kg_m3;
                         g.type = spec.type;

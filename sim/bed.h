@@ -20,9 +20,9 @@ SolverConfig scene_solver_config(const Scene& scene);
 /// Grains on a jittered face-centred cubic lattice inside a vertical cylinder, from the floor up.
 struct PackingSpec {
     double container_radius_m = 0.0;  ///< cylinder around the y axis
-    double floor_y_m = 0.0;           ///< bottom plane (y down): grains at y < floor
+    double floor_y_m = 0.0;  ///< bottom plane (y down): grains at y < floor
     std::size_t grain_count = 0;
-    std::vector<double> diameters_m;     ///< discrete diameters...
+    std::vector<double> diameters_m;  ///< discrete diameters...
     std::vector<double> number_weights;  ///< ...and their relative numbers
     double density_kg_m3 = 0.0;
     TypeId type = kGrainType;
@@ -35,7 +35,7 @@ struct PackingSpec {
 std::vector<Sphere> lattice_packing(const PackingSpec& spec);
 
 struct SettleResult {
-    double time_s = 0.0;                  ///< simulated time spent
+    double time_s = 0.0;  ///< simulated time spent
     double kinetic_energy_per_particle_j = 0.0;
     bool settled = false;
 };

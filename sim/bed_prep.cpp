@@ -216,8 +216,9 @@ BedProtocol resolve_bed_protocol(const Scene& scene, const PackingCalibration& t
     // Tiled: a periodic block of whole insertion cells (at least 8 a side), its own grain count.
     const double cell = p.insertion_cell_factor * scene.grains.max_diameter_m();
     const double tile = std::max(8.0, std::round(scene.bed.tile_width_m / cell)) * cell;
-    p.method = scene.bed.method != BedMethod::Auto ? scene.bed.method
-                                                    : (scene.bed.diameter_m >= 3.0 * tile ? BedMethod::Tiled : BedMethod::Poured);
+    p.method = scene.bed.method != BedMethod::Auto
+                   ? scene.bed.method
+                   : (scene.bed.diameter_m >= 3.0 * tile ? BedMethod::Tiled : BedMethod::Poured);
     if (p.method == BedMethod::Tiled) {
         p.tile_width_m = tile;
         p.block_inserted_grains = static_cast<std::size_t>(
@@ -337,12 +338,14 @@ BedMeasurement measure_bed(const Particles& g, const Scene& scene, const BedProt
     m.surface = top_surface(g.position_m, r, surface_radius(scene, protocol), protocol.surface_cell_diameters * d);
     m.probe = ProbeRegion{R - margin, m.surface.mean_y_m + margin, floor - margin};
     m.phi = packing_fraction(g.position_m, r, m.probe);
-    m.profile = packing_profile(g.position_m, r, R - margin, m.surface.mean_y_m, floor, protocol.profile_slab_diameters * d);
+    m.profile =
+        packing_profile(g.position_m, r, R - margin, m.surface.mean_y_m, floor, protocol.profile_slab_diameters * d);
     m.max_overlap_over_diameter = max_overlap_over_diameter(g.position_m, r);
     for (std::size_t i = 0; i < g.size(); ++i) {
         const auto c = static_cast<Eigen::Index>(i);
         const double tol = 0.005 * 2.0 * r[i];
-        if (std::hypot(g.position_m(0, c), g.position_m(2, c)) + r[i] > R + tol || g.position_m(1, c) + r[i] > floor + tol)
+        if (std::hypot(g.position_m(0, c), g.position_m(2, c)) + r[i] > R + tol ||
+            g.position_m(1, c) + r[i] > floor + tol)
             ++m.outside_container;
     }
     m.kinetic_energy_per_grain_j = g.size() ? g.kinetic_energy_j() / static_cast<double>(g.size()) : 0.0;
@@ -367,7 +370,8 @@ struct StageRun {
     /// min_time_s has passed, or max_stage_time_s. Returns whether the criterion was met.
     bool run(Solver& s, const std::string& phase, double min_time_s)
     {
-        const auto steps = static_cast<std::uint64_t>(std::max(1.0, std::round(protocol.check_interval_s / s.config().dt_s)));
+        const auto steps =
+            static_cast<std::uint64_t>(std::max(1.0, std::round(protocol.check_interval_s / s.config().dt_s)));
         const auto wall0 = Clock::now();
         const double t0 = s.time_s();
         std::vector<std::pair<double, double>> history;  // (t, ln KE)
@@ -395,7 +399,8 @@ struct StageRun {
                 // Time left: exponential decay of the kinetic energy over the last ten checks.
                 const double wall_per_sim = std::chrono::duration<double>(Clock::now() - wall0).count() / t;
                 double left_s = -1.0;
-                if (done) left_s = 0.0;
+                if (done)
+                    left_s = 0.0;
                 else if (history.size() > 10) {
                     const auto& [ta, la] = history[history.size() - 11];
                     const double slope = (history.back().second - la) / (t - ta);
@@ -487,8 +492,8 @@ PreparedBed prepare_bed(const Scene& scene, const BedProtocol& protocol, const B
     }
     // The settled column must reach h_bed everywhere in the centre, with a grain to spare.
     const double d = scene.grains.mean_diameter_m();
-    const SurfaceStats top =
-        top_surface(grains.position_m, grains.radius_m, surface_radius(scene, protocol), protocol.surface_cell_diameters * d);
+    const SurfaceStats top = top_surface(grains.position_m, grains.radius_m, surface_radius(scene, protocol),
+                                         protocol.surface_cell_diameters * d);
     out.column_surface = top;
     if (!(top.mean_y_m + 2.0 * top.std_m < -0.5 * d))
         throw NumericalError("bed: the settled grains reach only " + num(scene.bed.height_m - top.mean_y_m) +

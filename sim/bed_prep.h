@@ -59,7 +59,7 @@ struct InsertionSpec {
     /// When positive, a square box [-a, a) x [-a, a) in x and z instead of the cylinder (a periodic
     /// block: 2a must be a whole number of cells, so that the cells tile across its faces).
     double square_half_width_m = 0.0;
-    double floor_y_m = 0.0;           ///< bottom plane (y down): grains at y < floor
+    double floor_y_m = 0.0;  ///< bottom plane (y down): grains at y < floor
     std::size_t grain_count = 0;
     std::vector<double> diameters_m;
     std::vector<double> number_weights;
@@ -82,31 +82,31 @@ std::vector<std::size_t> exact_counts(const std::vector<double>& number_weights,
 
 /// Everything of the preparation that is not in the scene, resolved from it.
 struct BedProtocol {
-    double settling_friction = 0.0;     ///< grain-grain mu while settling
+    double settling_friction = 0.0;  ///< grain-grain mu while settling
     bool friction_from_calibration = false;
-    double dt_s = 0.0;                  ///< time step of the preparation: max(run.dt_s, 0.15 T_R)
-    std::size_t inserted_grains = 0;    ///< grains inserted (the cut removes the excess)
-    double insertion_cell_factor = 1.05;   ///< InsertionSpec::cell_factor
-    double insertion_speed_m_s = 0.05;     ///< InsertionSpec::initial_speed_m_s
-    double max_stage_time_s = 4.0;      ///< simulated time cap of each settling stage
-    double check_interval_s = 0.005;    ///< kinetic energy tested (and progress told) this often
+    double dt_s = 0.0;  ///< time step of the preparation: max(run.dt_s, 0.15 T_R)
+    std::size_t inserted_grains = 0;  ///< grains inserted (the cut removes the excess)
+    double insertion_cell_factor = 1.05;  ///< InsertionSpec::cell_factor
+    double insertion_speed_m_s = 0.05;  ///< InsertionSpec::initial_speed_m_s
+    double max_stage_time_s = 4.0;  ///< simulated time cap of each settling stage
+    double check_interval_s = 0.005;  ///< kinetic energy tested (and progress told) this often
     double probe_margin_diameters = 3.0;  ///< probe region this many mean diameters from walls,
-                                          ///< surface and bottom
+        ///< surface and bottom
     double profile_slab_diameters = 1.0;  ///< slab thickness of the phi profile
     double surface_cell_diameters = 2.0;  ///< top surface: highest grain top per cell of this side
-    int version = 1;                    ///< bumped whenever the protocol's code changes its beds
+    int version = 1;  ///< bumped whenever the protocol's code changes its beds
     // Tiled beds (prepare_tiled_bed).
     BedMethod method = BedMethod::Poured;  ///< resolved: never Auto
-    double tile_width_m = 0.0;             ///< the periodic block's side: a whole number of insertion cells
-    std::size_t block_inserted_grains = 0; ///< grains inserted in the block
-    double wall_band_diameters = 3.0;      ///< grains this close to the wall relax awake after the tiling
+    double tile_width_m = 0.0;  ///< the periodic block's side: a whole number of insertion cells
+    std::size_t block_inserted_grains = 0;  ///< grains inserted in the block
+    double wall_band_diameters = 3.0;  ///< grains this close to the wall relax awake after the tiling
     /// Sleeping during that relaxation: the protocol's own thresholds (RunSpec's meaning), not the
     /// scene's run.* ones, so that a bed does not depend on how its impacts are run.
     double relax_sleep_speed_factor = 0.1;
     double relax_sleep_hold_s = 0.002;
     double relax_wake_speed_factor = 2.0;
     double relax_wake_force_factor = 5.0;
-    int tiled_version = 3;                 ///< bumped whenever the tiling's code changes its beds (2: fixed interior; 3: rattlers)
+    int tiled_version = 3;  ///< bumped whenever the tiling's code changes its beds (2: fixed interior; 3: rattlers)
 };
 
 struct SleepSettings;
@@ -131,10 +131,10 @@ std::string bed_key_hash(const std::string& key_text);
 
 /// Measurements of a bed in its container (floor at y = floor_y_m, surface near y = 0).
 struct BedMeasurement {
-    double phi = 0.0;               ///< in the probe region, exact volumes; 0 when the region is empty
+    double phi = 0.0;  ///< in the probe region, exact volumes; 0 when the region is empty
     ProbeRegion probe;
-    std::vector<PhiSlab> profile;   ///< phi in slabs of the cylinder rho < R - margin, surface down
-    SurfaceStats surface;           ///< top surface in cells of surface_cell_diameters, rho < surface_radius
+    std::vector<PhiSlab> profile;  ///< phi in slabs of the cylinder rho < R - margin, surface down
+    SurfaceStats surface;  ///< top surface in cells of surface_cell_diameters, rho < surface_radius
     double max_overlap_over_diameter = 0.0;
     std::size_t outside_container = 0;  ///< grains crossing the cylinder or the floor (> 1e-3 r)
     double kinetic_energy_per_grain_j = 0.0;
@@ -145,12 +145,12 @@ BedMeasurement measure_bed(const Particles& grains, const Scene& scene, const Be
 
 /// Progress of a preparation, told every check interval.
 struct BedProgress {
-    std::string phase;                ///< "settle", "restore friction", "relax"
-    double time_s = 0.0;              ///< simulated time since the start
+    std::string phase;  ///< "settle", "restore friction", "relax"
+    double time_s = 0.0;  ///< simulated time since the start
     double kinetic_energy_per_grain_j = 0.0;
     std::size_t grains = 0;
-    std::size_t grains_settled = 0;   ///< grains whose own kinetic energy is below the criterion
-    double eta_s = -1.0;              ///< estimated wall time left in this phase; < 0: unknown
+    std::size_t grains_settled = 0;  ///< grains whose own kinetic energy is below the criterion
+    double eta_s = -1.0;  ///< estimated wall time left in this phase; < 0: unknown
 };
 using BedProgressCallback = std::function<void(const BedProgress&)>;
 
@@ -159,11 +159,11 @@ struct PreparedBed {
     BedMeasurement measurement;
     std::size_t inserted_grains = 0;
     double simulated_time_s = 0.0;
-    bool settled = false;              ///< every stage reached the kinetic-energy criterion
+    bool settled = false;  ///< every stage reached the kinetic-energy criterion
     std::size_t solver_memory_bytes = 0;  ///< largest Solver::memory_bytes() during the preparation
-    SurfaceStats column_surface;       ///< top surface of the settled column before the cut
-    int image_rebuilds = 0;            ///< tiled: times the block's periodic images were made anew
-    std::size_t wall_rattlers = 0;     ///< tiled: grains still moving when the wall band was done
+    SurfaceStats column_surface;  ///< top surface of the settled column before the cut
+    int image_rebuilds = 0;  ///< tiled: times the block's periodic images were made anew
+    std::size_t wall_rattlers = 0;  ///< tiled: grains still moving when the wall band was done
 };
 
 /// Runs the protocol (poured or tiled, as resolved). Deterministic: same scene and protocol, same
@@ -185,6 +185,7 @@ SolverConfig with_settling_friction(SolverConfig config, const Scene& scene, con
 /// (at most kWallRattlerFraction of the grains, for bed.relax_time_s: grains that slide round the
 /// wall without settling; they stay in the bed, counted in wall_rattlers).
 inline constexpr double kWallRattlerFraction = 1e-4;
-PreparedBed prepare_tiled_bed(const Scene& scene, const BedProtocol& protocol, const BedProgressCallback& progress = {});
+PreparedBed prepare_tiled_bed(const Scene& scene, const BedProtocol& protocol,
+                              const BedProgressCallback& progress = {});
 
 }  // namespace cratersim::sim

@@ -26,8 +26,8 @@ ContactTable::ContactTable(std::vector<Material> materials, std::vector<std::str
         const Material& m = materials_[t];
         if (names_[t].empty()) names_[t] = m.name.empty() ? "type" + std::to_string(t) : m.name;
         // LIGGGHTS's sanity checks (docs/contact-model.md, section 4 'Material checks').
-        if (!(m.youngs_modulus_pa >= kMinYoungsModulusPa) || !(m.poisson_ratio >= 0.0 && m.poisson_ratio < kMaxPoissonRatio) ||
-            !(m.density_kg_m3 > 0.0))
+        if (!(m.youngs_modulus_pa >= kMinYoungsModulusPa) ||
+            !(m.poisson_ratio >= 0.0 && m.poisson_ratio < kMaxPoissonRatio) || !(m.density_kg_m3 > 0.0))
             throw InputError("material '" + m.name + "' needs E >= 5e6 Pa, 0 <= nu < 0.5, rho > 0");
     }
     params_.assign(count_ * count_, PairParams{});
@@ -37,7 +37,8 @@ ContactTable::ContactTable(std::vector<Material> materials, std::vector<std::str
 void ContactTable::set(TypeId a, TypeId b, const ContactCoefficients& c)
 {
     CRATERSIM_CHECK(a < count_ && b < count_, "contact type out of range");
-    if (!(c.restitution > kMinRestitution && c.restitution <= 1.0) || !(c.friction >= 0.0) || !(c.rolling_friction >= 0.0))
+    if (!(c.restitution > kMinRestitution && c.restitution <= 1.0) || !(c.friction >= 0.0) ||
+        !(c.rolling_friction >= 0.0))
         throw InputError("contact " + names_[a] + "-" + names_[b] +
                          ": need 0.05 < restitution <= 1, friction >= 0, rolling_friction >= 0");
     PairParams p;

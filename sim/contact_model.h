@@ -19,12 +19,12 @@ namespace cratersim::sim {
 /// Per-pair constants of the contact law, derived once from materials and coefficients. The law's
 /// loops read the fields listed in kLaneCoefficients (copied into the batches' lanes).
 struct PairParams {
-    double youngs_eff_pa = 0.0;   ///< E*, 1/E* = (1-nu_i^2)/E_i + (1-nu_j^2)/E_j
-    double shear_eff_pa = 0.0;    ///< G*, 1/G* = 2(2-nu_i)(1+nu_i)/E_i + 2(2-nu_j)(1+nu_j)/E_j
+    double youngs_eff_pa = 0.0;  ///< E*, 1/E* = (1-nu_i^2)/E_i + (1-nu_j^2)/E_j
+    double shear_eff_pa = 0.0;  ///< G*, 1/G* = 2(2-nu_i)(1+nu_i)/E_i + 2(2-nu_j)(1+nu_j)/E_j
     /// gamma_n = damping_factor sqrt(k_d m*), k_d the normal law's damping stiffness: Hertz
     /// -2 sqrt(5/6) beta with k_d = S_n; Hooke -2 beta with k_d = kn (beta < 0, so both >= 0)
     double damping_factor = 0.0;
-    double friction = 0.0;        ///< Coulomb mu
+    double friction = 0.0;  ///< Coulomb mu
     double rolling_friction = 0.0;  ///< mu_r
     // Factors of sqrt(R* deltan) in the contact law, precomputed (same values as computed inline).
     double sn_factor = 0.0;  ///< 2 E*
@@ -42,10 +42,14 @@ struct PairParams {
 /// The PairParams fields the law reads, in the order the batches store them (one row each).
 /// A sub-model with a coefficient of its own adds its field here.
 inline constexpr double PairParams::*kLaneCoefficients[] = {
-    &PairParams::sn_factor,      &PairParams::st_factor,
-    &PairParams::kn_factor,      &PairParams::damping_factor,
-    &PairParams::tangential_damping_factor, &PairParams::friction,
-    &PairParams::rolling_friction, &PairParams::hooke_stiffness,
+    &PairParams::sn_factor,
+    &PairParams::st_factor,
+    &PairParams::kn_factor,
+    &PairParams::damping_factor,
+    &PairParams::tangential_damping_factor,
+    &PairParams::friction,
+    &PairParams::rolling_friction,
+    &PairParams::hooke_stiffness,
 };
 inline constexpr int kLaneCoefficientCount = static_cast<int>(std::size(kLaneCoefficients));
 

@@ -120,11 +120,13 @@ void serialize_field(Archive& a, GrainField& f)
     a.matrix(f.angular_velocity_rad_s);
     std::vector<double> r(f.radius_m.data(), f.radius_m.data() + f.radius_m.size());
     a.vector(r);
-    if constexpr (Archive::kReading) f.radius_m = Eigen::Map<Eigen::VectorXd>(r.data(), static_cast<Eigen::Index>(r.size()));
+    if constexpr (Archive::kReading)
+        f.radius_m = Eigen::Map<Eigen::VectorXd>(r.data(), static_cast<Eigen::Index>(r.size()));
     a.vector(f.material_id);
     auto names = static_cast<std::uint64_t>(f.material_names.size());
     a.value(names);
-    if constexpr (Archive::kReading) f.material_names.resize(static_cast<std::size_t>(std::min<std::uint64_t>(names, 256)));
+    if constexpr (Archive::kReading)
+        f.material_names.resize(static_cast<std::size_t>(std::min<std::uint64_t>(names, 256)));
     for (std::string& s : f.material_names) a.string(s);
 }
 
@@ -172,13 +174,17 @@ void serialize_status(Archive& a, ImpactStatus& s)
 }  // namespace
 
 ImpactRun::ImpactRun(const Scene& scene, const GrainField& bed)
-    : scene_(scene), launch_(scene_launch(scene)), grain_count_(bed.size()),
-      solver_(impact_config(scene), initial_particles(scene, bed, launch_)), end_time_s_(scene.run.end_time_s),
+    : scene_(scene),
+      launch_(scene_launch(scene)),
+      grain_count_(bed.size()),
+      solver_(impact_config(scene), initial_particles(scene, bed, launch_)),
+      end_time_s_(scene.run.end_time_s),
       sample_dt_s_(scene.run.dt_s * scene.run.trajectory_every_steps)
 {
     if (scene.run.trajectory_every_steps < 1) throw InputError("impact: run.trajectory_every_steps must be >= 1");
     next_snapshot_s_ = 0.0;
-    rest_region_m_ = std::max(scene.run.rest_region_factor * derive(scene).uehara_crater_diameter_m, 2.0 * scene.projectile.diameter_m);
+    rest_region_m_ = std::max(scene.run.rest_region_factor * derive(scene).uehara_crater_diameter_m,
+                              2.0 * scene.projectile.diameter_m);
     path_end_ = Eigen::Vector2d(launch_.contact_position_m.x(), launch_.contact_position_m.z());
     // The prepared bed has been settled to rest: its quiet grains start asleep.
     solver_.sleep_quiet_grains();
@@ -346,7 +352,8 @@ void ImpactRun::sample()
         record_trajectory();
         const double lowest = x.y() + r;  // y of the lowest point (y down)
         // The wall region: the projectile within half a mean grain diameter of the cylinder.
-        const bool at_wall = std::hypot(x.x(), x.z()) + r >= 0.5 * scene_.bed.diameter_m - 0.5 * scene_.grains.mean_diameter_m();
+        const bool at_wall =
+            std::hypot(x.x(), x.z()) + r >= 0.5 * scene_.bed.diameter_m - 0.5 * scene_.grains.mean_diameter_m();
         if (lowest >= 0.0) status_.contacted = true;
         if (lowest >= 0.0 && at_wall) status_.reached_wall_in_bed = true;
         const bool at_rest = status_.projectile_speed_m_s < scene_.run.rest_speed_m_s && grains_quiet;
@@ -398,7 +405,7 @@ Trajectory ImpactRun::trajectory() const
 void ImpactRun::save(StateWriter& out) const
 {
     auto* self = const_cast<ImpactRun*>(this);  // the writer only reads
-    out.tag(0x494D5043u);                        // "IMPC"
+    out.tag(0x494D5043u);  // "IMPC"
     auto grains = static_cast<std::uint64_t>(grain_count_);
     out.value(grains);
     solver_.save_state(out);

@@ -22,11 +22,11 @@ namespace cratersim::sim {
 
 /// Why the projectile's part of the run ended.
 enum class ImpactEnd {
-    Running,     ///< not ended yet
-    Rest,        ///< projectile below run.rest_speed_m_s and every grain that matters (ImpactStatus) below run.rest_grain_speed_m_s, held run.rest_hold_s
+    Running,  ///< not ended yet
+    Rest,  ///< projectile below run.rest_speed_m_s and every grain that matters (ImpactStatus) below run.rest_grain_speed_m_s, held run.rest_hold_s
     LeftDomain,  ///< above the surface, it reached the container's wall region (the modelled bed ends there)
     Rebounding,  ///< airborne after contact, moving up fast enough to rise Rebound::min_rise_dp D_p above the surface
-    TimeCap,     ///< run.end_time_s reached first
+    TimeCap,  ///< run.end_time_s reached first
 };
 /// "running", "rest", "left_domain", "rebounding", "time_cap".
 const char* to_string(ImpactEnd e);
@@ -34,7 +34,7 @@ const char* to_string(ImpactEnd e);
 /// Criteria of "clearly rebounding away", in units of D_p. Documented in sim/README.md.
 struct ReboundCriteria {
     double min_clearance_dp = 0.25;  ///< lowest point this far above the undisturbed surface...
-    double min_rise_dp = 0.5;        ///< ...and moving up fast enough to rise this far above it
+    double min_rise_dp = 0.5;  ///< ...and moving up fast enough to rise this far above it
 };
 
 /// Where and how the projectile starts: on the ballistic path that reaches the surface (its
@@ -44,7 +44,7 @@ struct Launch {
     Eigen::Vector3d velocity_m_s = Eigen::Vector3d::Zero();
     Eigen::Vector3d spin_rad_s = Eigen::Vector3d::Zero();
     Eigen::Vector3d contact_position_m = Eigen::Vector3d::Zero();  ///< centre when it reaches y = 0
-    double gap_m = 0.0;        ///< height of the lowest point above the surface at the start
+    double gap_m = 0.0;  ///< height of the lowest point above the surface at the start
     double time_to_contact_s = 0.0;
 };
 
@@ -59,8 +59,8 @@ Launch scene_launch(const Scene& scene);
 struct ImpactStatus {
     double time_s = 0.0;
     std::uint64_t steps = 0;
-    bool projectile_active = true;      ///< false once it left or rebounded (it is then parked)
-    bool contacted = false;             ///< its lowest point has reached y = 0
+    bool projectile_active = true;  ///< false once it left or rebounded (it is then parked)
+    bool contacted = false;  ///< its lowest point has reached y = 0
     Eigen::Vector3d projectile_position_m = Eigen::Vector3d::Zero();
     double projectile_speed_m_s = 0.0;
     double max_grain_speed_m_s = 0.0;
@@ -69,14 +69,14 @@ struct ImpactStatus {
     /// Uehara crater diameters of the projectile's path, at least 2 D_p, and out of the wall band of
     /// kWallBandDiameters <d>) or flying to land in it.
     double max_region_grain_speed_m_s = 0.0;
-    std::size_t stragglers = 0;             ///< grains outside it moving faster than run.rest_grain_speed_m_s
+    std::size_t stragglers = 0;  ///< grains outside it moving faster than run.rest_grain_speed_m_s
     double straggler_max_speed_m_s = 0.0;
-    double straggler_mean_radius_m = 0.0;   ///< their mean distance from the container's axis
-    double rest_held_s = 0.0;           ///< how long the rest criterion has held
+    double straggler_mean_radius_m = 0.0;  ///< their mean distance from the container's axis
+    double rest_held_s = 0.0;  ///< how long the rest criterion has held
     ImpactEnd projectile_end = ImpactEnd::Running;  ///< why the projectile's tracking ended
-    bool finished = false;              ///< the whole run is over (bed at rest too, or the cap)
-    ImpactEnd run_end = ImpactEnd::Running;         ///< what ended the run: rest or time_cap
-    bool reached_wall_in_bed = false;   ///< it met the wall region inside the bed: the bed is too small
+    bool finished = false;  ///< the whole run is over (bed at rest too, or the cap)
+    ImpactEnd run_end = ImpactEnd::Running;  ///< what ended the run: rest or time_cap
+    bool reached_wall_in_bed = false;  ///< it met the wall region inside the bed: the bed is too small
 };
 
 class ImpactRun {

@@ -155,8 +155,9 @@ void NeighborLists::carry_out_large()
     const std::size_t rows = id_at_rebuild_.size() == n_ ? large_count_ : 0;
     auto id = [&](std::size_t i) { return id_at_rebuild_[i]; };
     carry_large_.clear();
-    carry_out(0, rows, large_offsets, large_j, large_history, [&](std::size_t l) { return id(small_count_ + l); }, id,
-              carry_large_);
+    carry_out(
+        0, rows, large_offsets, large_j, large_history, [&](std::size_t l) { return id(small_count_ + l); }, id,
+        carry_large_);
 }
 
 void NeighborLists::build_grid_and_sort(Particles& p, int threads)
@@ -187,8 +188,9 @@ void NeighborLists::build_grid_and_sort(Particles& p, int threads)
         }
         int ix[3];
         for (int d = 0; d < 3; ++d)
-            ix[d] = std::clamp(static_cast<int>(std::floor((p.position_m(d, static_cast<Eigen::Index>(i)) - lo[d]) / cell_m_)),
-                               0, dims_[d] - 1);
+            ix[d] = std::clamp(
+                static_cast<int>(std::floor((p.position_m(d, static_cast<Eigen::Index>(i)) - lo[d]) / cell_m_)), 0,
+                dims_[d] - 1);
         const std::uint32_t c = static_cast<std::uint32_t>(ix[0] + dims_[0] * (ix[1] + dims_[1] * ix[2]));
         cell_of_[i] = c;
         ++cell_start_[c + 1];
@@ -229,7 +231,8 @@ void NeighborLists::build_pairs(const Particles& p, int threads)
         for (std::int64_t i = 0; i < ns; ++i) {
             const std::uint32_t c = cell_of_[static_cast<std::size_t>(i)];
             const int cx = static_cast<int>(c % static_cast<std::uint32_t>(dims_[0]));
-            const int cy = static_cast<int>((c / static_cast<std::uint32_t>(dims_[0])) % static_cast<std::uint32_t>(dims_[1]));
+            const int cy =
+                static_cast<int>((c / static_cast<std::uint32_t>(dims_[0])) % static_cast<std::uint32_t>(dims_[1]));
             const int cz = static_cast<int>(c / static_cast<std::uint32_t>(dims_[0] * dims_[1]));
             std::uint32_t count = 0;
             std::uint32_t out = pass == 1 ? pair_offsets[static_cast<std::size_t>(i)] : 0;
@@ -276,10 +279,12 @@ void NeighborLists::build_walls(const Particles& p, const std::vector<Wall>& wal
     const auto rows = static_cast<std::int64_t>(act + large_count_);
     const double skin = settings_.skin_m;
     for (int pass = 0; pass < 2; ++pass) {
-#pragma omp parallel for if (act + large_count_ >= settings_.parallel_min_particles) num_threads(threads) schedule(static)
+#pragma omp parallel for if (act + large_count_ >= settings_.parallel_min_particles) num_threads(threads) \
+    schedule(static)
         for (std::int64_t ii = 0; ii < rows; ++ii) {
-            const auto i = static_cast<std::int64_t>(static_cast<std::size_t>(ii) < act ? static_cast<std::size_t>(ii)
-                                                                                         : small_count_ + (static_cast<std::size_t>(ii) - act));
+            const auto i = static_cast<std::int64_t>(static_cast<std::size_t>(ii) < act
+                                                         ? static_cast<std::size_t>(ii)
+                                                         : small_count_ + (static_cast<std::size_t>(ii) - act));
             const bool large = static_cast<std::size_t>(i) >= small_count_;
             std::uint32_t count = 0;
             std::uint32_t out = pass == 1 ? wall_offsets[static_cast<std::size_t>(i)] : 0;
@@ -327,8 +332,10 @@ void NeighborLists::build_large(const Particles& p)
             bool empty = false;
             for (int d = 0; d < 3; ++d) {
                 const double xb = p.position_m(d, bc);
-                lo_i[d] = static_cast<int>(std::floor(std::clamp((xb - reach - grid_lo_[d]) / cell_m_, -1.0, dims_[d] + 1.0)));
-                hi_i[d] = static_cast<int>(std::floor(std::clamp((xb + reach - grid_lo_[d]) / cell_m_, -1.0, dims_[d] + 1.0)));
+                lo_i[d] = static_cast<int>(
+                    std::floor(std::clamp((xb - reach - grid_lo_[d]) / cell_m_, -1.0, dims_[d] + 1.0)));
+                hi_i[d] = static_cast<int>(
+                    std::floor(std::clamp((xb + reach - grid_lo_[d]) / cell_m_, -1.0, dims_[d] + 1.0)));
                 // Edge cells hold every particle clamped into them.
                 lo_i[d] = std::clamp(lo_i[d], 0, dims_[d] - 1);
                 hi_i[d] = std::clamp(hi_i[d], 0, dims_[d] - 1);
@@ -424,10 +431,11 @@ std::size_t NeighborLists::memory_bytes() const
     auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
     return bytes(pair_offsets) + bytes(pair_j) + bytes(pair_history) + bytes(rev_offsets) + bytes(rev_pair) +
            bytes(large_offsets) + bytes(large_j) + bytes(large_history) + bytes(wall_offsets) + bytes(wall_index) +
-           bytes(wall_history) + bytes(is_large_by_id_) + bytes(index_of_id_) + bytes(id_at_rebuild_) + bytes(cell_start_) + bytes(cell_of_) +
-           bytes(order_) + bytes(counts_) + bytes(carry_pairs_) + bytes(carry_large_) + bytes(carry_walls_) +
-           frozen_.memory_bytes() + bytes(sg_start_) + bytes(sg_count_) + bytes(sg_block_) + bytes(sg_entries_) + bytes(sg_cell_of_id_) +
-           bytes(mark_) + bytes(marked_) + bytes(moves_) + bytes(joined_) + bytes(sort_next_) + bytes(outside_offsets_) + bytes(outside_j_) +
+           bytes(wall_history) + bytes(is_large_by_id_) + bytes(index_of_id_) + bytes(id_at_rebuild_) +
+           bytes(cell_start_) + bytes(cell_of_) + bytes(order_) + bytes(counts_) + bytes(carry_pairs_) +
+           bytes(carry_large_) + bytes(carry_walls_) + frozen_.memory_bytes() + bytes(sg_start_) + bytes(sg_count_) +
+           bytes(sg_block_) + bytes(sg_entries_) + bytes(sg_cell_of_id_) + bytes(mark_) + bytes(marked_) +
+           bytes(moves_) + bytes(joined_) + bytes(sort_next_) + bytes(outside_offsets_) + bytes(outside_j_) +
            static_cast<std::size_t>(reference_position_.size()) * sizeof(double);
 }
 

@@ -18,20 +18,20 @@
 namespace cratersim::sim {
 
 struct NeighborSettings {
-    double skin_m = 0.0;               ///< Verlet skin; lists hold pairs closer than R_i + R_j + skin
+    double skin_m = 0.0;  ///< Verlet skin; lists hold pairs closer than R_i + R_j + skin
     double large_radius_factor = 2.0;  ///< particles above this times the median radius are "large"
     std::size_t parallel_min_particles = 2048;  ///< fewer particles: loops run on one thread
     /// Sleeping grains (Particles::asleep) stay out of the lists unless an awake body is near: only
     /// the awake grains and the sleepers within the list cutoff plus `halo_m` of one (the halo)
     /// are listed (sim/README.md, "Sleeping grains").
     bool sleeping = false;
-    double halo_m = 0.0;        ///< halo width beyond the list cutoff, in m
+    double halo_m = 0.0;  ///< halo width beyond the list cutoff, in m
     double large_halo_m = 0.0;  ///< further reach of a large body's halo (its travel between full rebuilds), in m
 };
 
 /// Counters for reports.
 struct NeighborStats {
-    std::uint64_t full_rebuilds = 0;   ///< grid + all lists, particles re-sorted by cell
+    std::uint64_t full_rebuilds = 0;  ///< grid + all lists, particles re-sorted by cell
     std::uint64_t large_rebuilds = 0;  ///< large particles' lists only
 };
 
@@ -131,8 +131,9 @@ private:
     void build_large(const Particles& p);
     /// Appends the contacts with history of rows [r0, r1) to `out`, keyed by ids.
     template <class Col, class RowKey, class ColKey>
-    void carry_out(std::size_t r0, std::size_t r1, const std::vector<std::uint32_t>& offsets, const std::vector<Col>& cols,
-                   const std::vector<double>& history, RowKey row_key, ColKey col_key, std::vector<Carry>& out) const;
+    void carry_out(std::size_t r0, std::size_t r1, const std::vector<std::uint32_t>& offsets,
+                   const std::vector<Col>& cols, const std::vector<double>& history, RowKey row_key, ColKey col_key,
+                   std::vector<Carry>& out) const;
     /// Saves the history of every contact of the current lists, keyed by the ids of the last rebuild.
     void carry_out_all();
     void carry_out_large();
@@ -152,7 +153,7 @@ private:
     std::vector<std::uint8_t> is_large_by_id_;
     std::vector<ParticleIndex> index_of_id_;
     std::vector<std::uint32_t> id_at_rebuild_;  ///< p.id as the lists last saw it (rows are these)
-    bool carried_ = false;                      ///< init() has already saved the history
+    bool carried_ = false;  ///< init() has already saved the history
     Eigen::Matrix3Xd reference_position_;
     // Grid over small particles.
     Eigen::Vector3d grid_lo_ = Eigen::Vector3d::Zero();
@@ -186,10 +187,10 @@ private:
     std::vector<std::uint32_t> sort_next_;
     std::vector<std::uint32_t> outside_offsets_;  ///< scratch: halo rows' neighbours outside the block
     std::vector<ParticleIndex> outside_j_;
-    std::vector<std::uint8_t> mark_;                 ///< by index, scratch: 1 halo, 2 stays/leaves...
-    std::vector<ParticleIndex> marked_;              ///< indices with a mark
+    std::vector<std::uint8_t> mark_;  ///< by index, scratch: 1 halo, 2 stays/leaves...
+    std::vector<ParticleIndex> marked_;  ///< indices with a mark
     std::vector<std::pair<ParticleIndex, ParticleIndex>> moves_;
-    std::vector<std::uint8_t> joined_;               ///< by new index: came from outside the active block
+    std::vector<std::uint8_t> joined_;  ///< by new index: came from outside the active block
     std::vector<Carry> unmatched_pairs_, unmatched_walls_;
 };
 

@@ -28,7 +28,10 @@ double dist2(const double* x, std::size_t i, std::size_t j)
 }
 
 /// Room for sleepers that arrive later in a cell of the sleep grid.
-std::uint32_t cell_capacity(std::uint32_t count) { return count + 4 + count / 4; }
+std::uint32_t cell_capacity(std::uint32_t count)
+{
+    return count + 4 + count / 4;
+}
 
 }  // namespace
 
@@ -84,7 +87,8 @@ void NeighborLists::add_to_block(std::uint32_t c, int delta)
     // sg_block_[c]: sleepers in the 3 x 3 x 3 cells around c, so that a query around a point whose
     // cell's block is empty costs one load (the awake grains inside an awake region).
     const int cx = static_cast<int>(c % static_cast<std::uint32_t>(sg_dims_[0]));
-    const int cy = static_cast<int>((c / static_cast<std::uint32_t>(sg_dims_[0])) % static_cast<std::uint32_t>(sg_dims_[1]));
+    const int cy =
+        static_cast<int>((c / static_cast<std::uint32_t>(sg_dims_[0])) % static_cast<std::uint32_t>(sg_dims_[1]));
     const int cz = static_cast<int>(c / static_cast<std::uint32_t>(sg_dims_[0] * sg_dims_[1]));
     for (int z = std::max(cz - 1, 0); z <= std::min(cz + 1, sg_dims_[2] - 1); ++z)
         for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, sg_dims_[1] - 1); ++y)
@@ -145,8 +149,10 @@ void NeighborLists::for_sleepers_near(const double* x, double reach, F&& f) cons
     if (reach <= sg_cell_m_ && sg_block_[sleep_cell(x)] == 0) return;
     int lo[3], hi[3];
     for (int d = 0; d < 3; ++d) {
-        lo[d] = static_cast<int>(std::floor(std::clamp((x[d] - reach - sg_lo_[d]) / sg_cell_m_, -1.0, sg_dims_[d] + 1.0)));
-        hi[d] = static_cast<int>(std::floor(std::clamp((x[d] + reach - sg_lo_[d]) / sg_cell_m_, -1.0, sg_dims_[d] + 1.0)));
+        lo[d] =
+            static_cast<int>(std::floor(std::clamp((x[d] - reach - sg_lo_[d]) / sg_cell_m_, -1.0, sg_dims_[d] + 1.0)));
+        hi[d] =
+            static_cast<int>(std::floor(std::clamp((x[d] + reach - sg_lo_[d]) / sg_cell_m_, -1.0, sg_dims_[d] + 1.0)));
         lo[d] = std::clamp(lo[d], 0, sg_dims_[d] - 1);  // edge cells hold every grain clamped into them
         hi[d] = std::clamp(hi[d], 0, sg_dims_[d] - 1);
     }
@@ -316,7 +322,8 @@ void NeighborLists::build_pairs_sleeping(const Particles& p, int threads)
             const auto i = static_cast<std::size_t>(ii);
             const std::uint32_t c = cell_of_[i];
             const int cx = static_cast<int>(c % static_cast<std::uint32_t>(dims_[0]));
-            const int cy = static_cast<int>((c / static_cast<std::uint32_t>(dims_[0])) % static_cast<std::uint32_t>(dims_[1]));
+            const int cy =
+                static_cast<int>((c / static_cast<std::uint32_t>(dims_[0])) % static_cast<std::uint32_t>(dims_[1]));
             const int cz = static_cast<int>(c / static_cast<std::uint32_t>(dims_[0] * dims_[1]));
             std::uint32_t count = 0;
             const std::uint32_t first = pass == 1 ? pair_offsets[i] : 0;

@@ -133,7 +133,8 @@ std::vector<PhiSlab> packing_profile(const Eigen::Matrix3Xd& x, const std::vecto
         for (std::ptrdiff_t k = std::max<std::ptrdiff_t>(k0, 0); k <= k1 && k < static_cast<std::ptrdiff_t>(n); ++k) {
             const ProbeRegion g{radius_m, y_top_m + static_cast<double>(k) * slab_m,
                                 std::min(y_bottom_m, y_top_m + static_cast<double>(k + 1) * slab_m)};
-            part[i * span + static_cast<std::size_t>(k - k0)] = sphere_region_volume(x.col(static_cast<Eigen::Index>(i)), ri, g);
+            part[i * span + static_cast<std::size_t>(k - k0)] =
+                sphere_region_volume(x.col(static_cast<Eigen::Index>(i)), ri, g);
         }
     }
     std::vector<double> solid(n, 0.0);
@@ -141,7 +142,8 @@ std::vector<PhiSlab> packing_profile(const Eigen::Matrix3Xd& x, const std::vecto
         const std::ptrdiff_t k0 = first_slab(i);
         for (std::size_t q = 0; q < span; ++q) {
             const std::ptrdiff_t k = k0 + static_cast<std::ptrdiff_t>(q);
-            if (k >= 0 && k < static_cast<std::ptrdiff_t>(n) && part[i * span + q] != 0.0) solid[static_cast<std::size_t>(k)] += part[i * span + q];
+            if (k >= 0 && k < static_cast<std::ptrdiff_t>(n) && part[i * span + q] != 0.0)
+                solid[static_cast<std::size_t>(k)] += part[i * span + q];
         }
     }
     for (std::size_t k = 0; k < n; ++k) {

@@ -45,11 +45,11 @@ std::vector<PhiSlab> packing_profile(const Eigen::Matrix3Xd& centres_m, const st
 /// the four cells around the axis always count.
 struct SurfaceStats {
     double mean_y_m = 0.0;  ///< mean depth of the cells' tops
-    double std_m = 0.0;     ///< standard deviation of the cells' tops
+    double std_m = 0.0;  ///< standard deviation of the cells' tops
     std::size_t cells = 0;
 };
-SurfaceStats top_surface(const Eigen::Matrix3Xd& centres_m, const std::vector<double>& radii_m,
-                         double radius_m, double cell_m);
+SurfaceStats top_surface(const Eigen::Matrix3Xd& centres_m, const std::vector<double>& radii_m, double radius_m,
+                         double cell_m);
 
 /// Largest overlap (r_i + r_j - |x_i - x_j|, 0 when none) over all pairs, divided by the smaller
 /// diameter of the pair. Cell grid, O(N).

@@ -34,7 +34,8 @@ void Particles::append(const std::vector<Sphere>& spheres)
     const std::size_t n0 = size();
     const std::size_t n = n0 + spheres.size();
     const auto cols = static_cast<Eigen::Index>(n);
-    for (Eigen::Matrix3Xd* m : {&position_m, &velocity_m_s, &angular_velocity_rad_s, &force_n, &torque_n_m, &sleep_force_n, &wake_impulse_n_s, &quiet_anchor_m})
+    for (Eigen::Matrix3Xd* m : {&position_m, &velocity_m_s, &angular_velocity_rad_s, &force_n, &torque_n_m,
+                                &sleep_force_n, &wake_impulse_n_s, &quiet_anchor_m})
         m->conservativeResize(3, cols);
     radius_m.resize(n);
     mass_kg.resize(n);
@@ -118,7 +119,8 @@ void rearrange_matrix(Eigen::Matrix3Xd& a, const std::vector<ParticleIndex>& ord
     for (std::size_t k = 0; k < order.size(); ++k) scratch.col(static_cast<Eigen::Index>(k)) = a.col(order[k]);
     for (std::size_t m = 0; m < moves.size(); ++m)
         scratch.col(static_cast<Eigen::Index>(order.size() + m)) = a.col(moves[m].second);
-    for (std::size_t k = 0; k < order.size(); ++k) a.col(static_cast<Eigen::Index>(k)) = scratch.col(static_cast<Eigen::Index>(k));
+    for (std::size_t k = 0; k < order.size(); ++k)
+        a.col(static_cast<Eigen::Index>(k)) = scratch.col(static_cast<Eigen::Index>(k));
     for (std::size_t m = 0; m < moves.size(); ++m)
         a.col(moves[m].first) = scratch.col(static_cast<Eigen::Index>(order.size() + m));
 }
@@ -128,10 +130,14 @@ void rearrange_matrix(Eigen::Matrix3Xd& a, const std::vector<ParticleIndex>& ord
 void Particles::rearrange(const std::vector<ParticleIndex>& order,
                           const std::vector<std::pair<ParticleIndex, ParticleIndex>>& moves, Particles& s)
 {
-    for (auto [m, sm] : {std::pair{&position_m, &s.position_m}, {&velocity_m_s, &s.velocity_m_s},
-                         {&angular_velocity_rad_s, &s.angular_velocity_rad_s}, {&force_n, &s.force_n},
-                         {&torque_n_m, &s.torque_n_m}, {&sleep_force_n, &s.sleep_force_n},
-                         {&wake_impulse_n_s, &s.wake_impulse_n_s}, {&quiet_anchor_m, &s.quiet_anchor_m}})
+    for (auto [m, sm] : {std::pair{&position_m, &s.position_m},
+                         {&velocity_m_s, &s.velocity_m_s},
+                         {&angular_velocity_rad_s, &s.angular_velocity_rad_s},
+                         {&force_n, &s.force_n},
+                         {&torque_n_m, &s.torque_n_m},
+                         {&sleep_force_n, &s.sleep_force_n},
+                         {&wake_impulse_n_s, &s.wake_impulse_n_s},
+                         {&quiet_anchor_m, &s.quiet_anchor_m}})
         rearrange_matrix(*m, order, moves, *sm);
     rearrange_vector(radius_m, order, moves, s.radius_m);
     rearrange_vector(mass_kg, order, moves, s.mass_kg);
@@ -202,7 +208,7 @@ Particles from_grain_field(const GrainField& field, const std::vector<double>& d
             throw InputError("grain field material id " + std::to_string(m) + " has no density or type");
         const auto c = static_cast<Eigen::Index>(k);
         spheres[k] = Sphere{field.position_m.col(c), field.velocity_m_s.col(c), field.angular_velocity_rad_s.col(c),
-                            field.radius_m(c), density_by_material[m], type_by_material[m]};
+                            field.radius_m(c),       density_by_material[m],    type_by_material[m]};
     }
     Particles p;
     p.append(spheres);

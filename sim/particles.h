@@ -34,14 +34,14 @@ struct Sphere {
 /// Spheres as structure of arrays. The solver may reorder particles (sort by cell); `id` is the
 /// stable identity of each particle (its insertion index) and follows it through reorders.
 struct Particles {
-    Eigen::Matrix3Xd position_m;              ///< centres, scene frame (y down)
+    Eigen::Matrix3Xd position_m;  ///< centres, scene frame (y down)
     Eigen::Matrix3Xd velocity_m_s;
     Eigen::Matrix3Xd angular_velocity_rad_s;
-    Eigen::Matrix3Xd force_n;                 ///< contact force of the last step (no gravity), in N
-    Eigen::Matrix3Xd torque_n_m;              ///< contact torque of the last step, in N m
+    Eigen::Matrix3Xd force_n;  ///< contact force of the last step (no gravity), in N
+    Eigen::Matrix3Xd torque_n_m;  ///< contact torque of the last step, in N m
     std::vector<double> radius_m;
     std::vector<double> mass_kg;
-    std::vector<double> inv_mass_1_kg;        ///< 1 / m, in 1/kg; 0 for a fixed particle
+    std::vector<double> inv_mass_1_kg;  ///< 1 / m, in 1/kg; 0 for a fixed particle
     std::vector<double> inv_inertia_1_kg_m2;  ///< 1 / I, I = 2/5 m R^2 (solid sphere), in 1/(kg m^2); 0 if fixed
     std::vector<TypeId> type;
     std::vector<std::uint32_t> id;
@@ -50,8 +50,8 @@ struct Particles {
     /// 2 asleep, its wake reference taken at its next force evaluation (what to set from outside).
     std::vector<std::uint8_t> asleep;
     std::vector<std::uint32_t> quiet_steps;  ///< consecutive steps below the sleep speed (saturates)
-    Eigen::Matrix3Xd sleep_force_n;          ///< contact force when it fell asleep (its wake reference), in N
-    Eigen::Matrix3Xd wake_impulse_n_s;       ///< sum of (force - sleep_force) dt while asleep, in N s
+    Eigen::Matrix3Xd sleep_force_n;  ///< contact force when it fell asleep (its wake reference), in N
+    Eigen::Matrix3Xd wake_impulse_n_s;  ///< sum of (force - sleep_force) dt while asleep, in N s
     /// Where the grain's quiet steps began (SleepSettings::drift_m: a quiet grain stays within that of it), in m.
     Eigen::Matrix3Xd quiet_anchor_m;
 

@@ -61,10 +61,12 @@ Solver::Solver(SolverConfig config, Particles particles)
                         std::to_string(config_.walls.size()) + ")");
     if (config_.sleep.enabled) {
         const SleepSettings& z = config_.sleep;
-        if (!(z.speed_m_s > 0.0) || !(z.wake_force_fraction > 0.0) || !(z.hold_s >= 0.0) || !(z.wake_speed_m_s >= 0.0) ||
-            !(z.wake_shell_m >= 0.0) || !(z.halo_m >= 0.0) || !(z.drift_m >= 0.0) || z.check_interval_steps < 0)
-            throw InputError("solver: sleeping needs a positive speed and wake force, and non-negative hold, drift, "
-                             "wake speed, shell and halo");
+        if (!(z.speed_m_s > 0.0) || !(z.wake_force_fraction > 0.0) || !(z.hold_s >= 0.0) ||
+            !(z.wake_speed_m_s >= 0.0) || !(z.wake_shell_m >= 0.0) || !(z.halo_m >= 0.0) || !(z.drift_m >= 0.0) ||
+            z.check_interval_steps < 0)
+            throw InputError(
+                "solver: sleeping needs a positive speed and wake force, and non-negative hold, drift, "
+                "wake speed, shell and halo");
         sleep_hold_steps_ = static_cast<std::uint32_t>(std::min(4.0e9, std::ceil(z.hold_s / config_.dt_s - 1e-9)));
         sleep_check_every_ = z.check_interval_steps > 0 ? static_cast<std::uint64_t>(z.check_interval_steps)
                                                         : std::max<std::uint64_t>(1, sleep_hold_steps_ / 8);
@@ -126,15 +128,15 @@ Solver::Solver(SolverConfig config, Particles particles)
     for (const Wall& w : config_.walls) {
         if (w.type >= t.type_count()) throw InputError("solver: wall type not in the table");
         for (TypeId a = 0; a < t.type_count(); ++a)
-            if (present[a] &&
-                std::none_of(time_scales_.begin(), time_scales_.end(),
-                             [&](const PairTimeScales& s) { return s.pair == t.name(a) + "-" + t.name(w.type); }))
+            if (present[a] && std::none_of(time_scales_.begin(), time_scales_.end(), [&](const PairTimeScales& s) {
+                    return s.pair == t.name(a) + "-" + t.name(w.type);
+                }))
                 add_scales(a, w.type, true);
     }
     for (const PairTimeScales& s : time_scales_)
         log_info("sim: " + s.pair + ": Rayleigh time " + fmt("%.3e", s.rayleigh_time_s) + " s, Hertz contact time " +
-                 fmt("%.3e", s.hertz_time_s) + " s at " + fmt("%.3g", s.reference_speed_m_s) + " m/s; dt/T_R = " +
-                 fmt("%.3f", config_.dt_s / s.rayleigh_time_s));
+                 fmt("%.3e", s.hertz_time_s) + " s at " + fmt("%.3g", s.reference_speed_m_s) +
+                 " m/s; dt/T_R = " + fmt("%.3f", config_.dt_s / s.rayleigh_time_s));
     if (n > 0 && !std::isfinite(min_rayleigh_s_)) min_rayleigh_s_ = 0.0;
     setup();
 }
@@ -196,7 +198,7 @@ namespace {
 
 /// One half kick of nve/sphere: v += dt/2 (f/m + g), omega += dt/2 torque/I.
 struct HalfKick {
-    double dtf;    ///< dt / 2
+    double dtf;  ///< dt / 2
     double dg[3];  ///< dt/2 g
     const double* inv_mass;
     const double* inv_inertia;
@@ -206,9 +208,14 @@ struct HalfKick {
     double* w;
 
     HalfKick(Particles& p, double dt, const Eigen::Vector3d& g)
-        : dtf(0.5 * dt), dg{dtf * g[0], dtf * g[1], dtf * g[2]}, inv_mass(p.inv_mass_1_kg.data()),
-          inv_inertia(p.inv_inertia_1_kg_m2.data()), f(p.force_n.data()), t(p.torque_n_m.data()),
-          v(p.velocity_m_s.data()), w(p.angular_velocity_rad_s.data())
+        : dtf(0.5 * dt),
+          dg{dtf * g[0], dtf * g[1], dtf * g[2]},
+          inv_mass(p.inv_mass_1_kg.data()),
+          inv_inertia(p.inv_inertia_1_kg_m2.data()),
+          f(p.force_n.data()),
+          t(p.torque_n_m.data()),
+          v(p.velocity_m_s.data()),
+          w(p.angular_velocity_rad_s.data())
     {
     }
     void operator()(std::size_t i) const { (*this)(i, f + 3 * i, t + 3 * i); }
@@ -268,7 +275,9 @@ void Solver::partition_rows()
     // a whole share. More ranges mean more cross pairs (about 10 % of the pairs at 16 ranges on the
     // 100k-grain bed). The results do not depend on the number of ranges.
     const std::size_t ranges = parallel() ? detail::kRangesPerThread * static_cast<std::size_t>(threads_) : 1;
-    const auto cost = [&](std::size_t i) { return static_cast<double>(L.pair_offsets[i]) + 0.5 * static_cast<double>(i); };
+    const auto cost = [&](std::size_t i) {
+        return static_cast<double>(L.pair_offsets[i]) + 0.5 * static_cast<double>(i);
+    };
     sched_->row_begin.assign(ranges + 1, ns);
     sched_->row_begin[0] = 0;
     for (std::size_t r = 1; r < ranges; ++r) {
@@ -296,7 +305,9 @@ void Solver::partition_rows()
                     if (L.pair_j[k] >= sched_->row_begin[r + 1]) {
                         sched_->cross.push_back({static_cast<std::uint32_t>(i), k});
                         if (L.pair_j[k] >= ns) continue;
-                        const auto to = std::upper_bound(sched_->row_begin.begin(), sched_->row_begin.end(), L.pair_j[k]) - sched_->row_begin.begin() - 1;
+                        const auto to =
+                            std::upper_bound(sched_->row_begin.begin(), sched_->row_begin.end(), L.pair_j[k]) -
+                            sched_->row_begin.begin() - 1;
                         ++sched_->cross_in_offsets[static_cast<std::size_t>(to) + 1];
                     }
         for (std::size_t r = 0; r < ranges; ++r) sched_->cross_in_offsets[r + 1] += sched_->cross_in_offsets[r];
@@ -306,7 +317,8 @@ void Solver::partition_rows()
         for (std::size_t c = 0; c < sched_->cross.size(); ++c) {
             const ParticleIndex j = L.pair_j[sched_->cross[c].k];
             if (j >= ns) continue;
-            const auto to = std::upper_bound(sched_->row_begin.begin(), sched_->row_begin.end(), j) - sched_->row_begin.begin() - 1;
+            const auto to =
+                std::upper_bound(sched_->row_begin.begin(), sched_->row_begin.end(), j) - sched_->row_begin.begin() - 1;
             sched_->cross_in[next[static_cast<std::size_t>(to)]++] = static_cast<std::uint32_t>(c);
         }
     } else {
@@ -317,8 +329,9 @@ void Solver::partition_rows()
     // types never change).
     if (!sleeping() || !uniform_type_known_) {
         const std::size_t all = L.small_count();
-        uniform_small_type_ = std::all_of(particles_.type.begin(), particles_.type.begin() + static_cast<std::ptrdiff_t>(all),
-                                          [&](TypeId t) { return t == *particles_.type.begin(); });
+        uniform_small_type_ =
+            std::all_of(particles_.type.begin(), particles_.type.begin() + static_cast<std::ptrdiff_t>(all),
+                        [&](TypeId t) { return t == *particles_.type.begin(); });
         uniform_type_known_ = sleeping();
     }
     // Pairs whose history may be non-zero (0 guarantees it is zero, so the force pass skips the
@@ -340,7 +353,8 @@ void Solver::partition_rows()
         }
     for (std::size_t k = 0; k < L.pair_j.size(); ++k) {
         const double* h = L.pair_history.data() + width * k;
-        sched_->pair_live[k] = std::any_of(h, h + width, [](double v) { return v != 0.0; }) ? PairLive::Maybe : PairLive::Zero;
+        sched_->pair_live[k] =
+            std::any_of(h, h + width, [](double v) { return v != 0.0; }) ? PairLive::Maybe : PairLive::Zero;
     }
     halo_.clear();
     if (sleeping()) {
@@ -380,10 +394,12 @@ NeighborLists::Displacement Solver::initial_integrate()
     // every step that is not quiet).
     auto count_quiet = [&](std::size_t i) {
         const double v2 = v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2];
-        const double w2 = (w[3 * i] * w[3 * i] + w[3 * i + 1] * w[3 * i + 1] + w[3 * i + 2] * w[3 * i + 2]) * rad[i] * rad[i];
+        const double w2 =
+            (w[3 * i] * w[3 * i] + w[3 * i + 1] * w[3 * i + 1] + w[3 * i + 2] * w[3 * i + 2]) * rad[i] * rad[i];
         bool q = v2 < s2 && w2 < s2;
         if (drift2 > 0.0) {
-            const double a0 = x[3 * i] - anchor[3 * i], a1 = x[3 * i + 1] - anchor[3 * i + 1], a2 = x[3 * i + 2] - anchor[3 * i + 2];
+            const double a0 = x[3 * i] - anchor[3 * i], a1 = x[3 * i + 1] - anchor[3 * i + 1],
+                         a2 = x[3 * i + 2] - anchor[3 * i + 2];
             q = q && a0 * a0 + a1 * a1 + a2 * a2 < drift2;
             if (!q)
                 for (int d = 0; d < 3; ++d) anchor[3 * i + d] = x[3 * i + d];
@@ -396,7 +412,10 @@ NeighborLists::Displacement Solver::initial_integrate()
     // (every small particle without sleeping; a sleeper is held: no kick, no drift). A small
     // particle's force and torque, used for the last time by the kick, are zeroed here for the
     // force pass that follows (it adds every contact to them): one pass over them fewer.
-#pragma omp parallel for if (parallel()) num_threads(threads_) schedule(dynamic, 4096) reduction(max : small) reduction(|| : bad)
+#pragma omp parallel for if (parallel()) num_threads(threads_) schedule(dynamic, 4096) reduction(max      \
+                                                                                                 : small) \
+    reduction(||                                                                                          \
+              : bad)
     for (std::int64_t ii = 0; ii < act; ++ii) {
         const auto i = static_cast<std::size_t>(ii);
         if (asleep[i]) {
@@ -472,7 +491,8 @@ bool Solver::large_left_halo() const
     const std::size_t ns = lists_.small_count();
     const double limit2 = large_halo_m_ * large_halo_m_;
     for (std::size_t i = ns; i < particles_.size(); ++i)
-        if ((particles_.position_m.col(static_cast<Eigen::Index>(i)) - large_full_ref_.col(static_cast<Eigen::Index>(i - ns)))
+        if ((particles_.position_m.col(static_cast<Eigen::Index>(i)) -
+             large_full_ref_.col(static_cast<Eigen::Index>(i - ns)))
                 .squaredNorm() > limit2)
             return true;
     return false;
@@ -494,7 +514,7 @@ struct ForcePass {
     using ForceSchedule = detail::ForceSchedule;
 
     const SolverConfig& config;
-    NeighborLists& L;
+    NeighborLists& lists;
     ForceSchedule& s;
     const HalfKick kick;
     const PairParams* params;
@@ -511,16 +531,16 @@ struct ForcePass {
     const TypeId* type;
     const std::uint8_t* asleep;
     const double* frozen_ft;  ///< per listed sleeper: force and torque of its frozen contacts
-    std::size_t ns;           ///< small particles
+    std::size_t ns;  ///< small particles
     bool uniform_small_type;  ///< every small particle has the same type
-    double* history;          ///< the pair list's history
+    double* history;  ///< the pair list's history
     const double* pair_reff;
     const double* pair_meff;
 
-    ForcePass(const SolverConfig& c, Particles& p, NeighborLists& lists, ForceSchedule& sched, const double* frozen,
+    ForcePass(const SolverConfig& c, Particles& p, NeighborLists& lists_in, ForceSchedule& sched, const double* frozen,
               bool uniform)
         : config(c),
-          L(lists),
+          lists(lists_in),
           s(sched),
           kick(p, c.dt_s, c.gravity_m_s2),
           params(c.contacts.params_data()),
@@ -537,9 +557,9 @@ struct ForcePass {
           type(p.type.data()),
           asleep(p.asleep.data()),
           frozen_ft(frozen),
-          ns(lists.small_count()),
+          ns(lists_in.small_count()),
           uniform_small_type(uniform),
-          history(lists.pair_history.data()),
+          history(lists_in.pair_history.data()),
           pair_reff(sched.pair_reff.data()),
           pair_meff(sched.pair_meff.data())
     {
@@ -628,9 +648,9 @@ struct ForcePass {
     /// WallBatch::kCapacity walls (the solver's constructor checks).
     void append_walls(std::size_t i, detail::WallBatch& wb, int& nw) const
     {
-        for (std::uint32_t k = L.wall_offsets[i]; k < L.wall_offsets[i + 1]; ++k) {
-            const Wall& wall = config.walls[L.wall_index[k]];
-            double* hist = L.wall_history.data() + static_cast<std::size_t>(kWidth) * k;
+        for (std::uint32_t k = lists.wall_offsets[i]; k < lists.wall_offsets[i + 1]; ++k) {
+            const Wall& wall = config.walls[lists.wall_index[k]];
+            double* hist = lists.wall_history.data() + static_cast<std::size_t>(kWidth) * k;
             double en[3];
             const double dist = wall.distance(x + 3 * i, en);
             const double deltan = rad[i] - dist;
@@ -661,7 +681,7 @@ struct ForcePass {
         detail::evaluate_wall_batch(kModel, kStep, wb, nw, dt);
         if constexpr (kStep)
             for (int l = 0; l < nw; ++l) {
-                double* hist = L.wall_history.data() + static_cast<std::size_t>(kWidth) * wb.contact[l];
+                double* hist = lists.wall_history.data() + static_cast<std::size_t>(kWidth) * wb.contact[l];
                 for (int q = 0; q < kWidth; ++q) hist[q] = wb.hist[q][l];
             }
     }
@@ -712,9 +732,10 @@ struct ForcePass {
     void large_entry(std::size_t k) const
     {
         // Row of entry k: the slot l with large_offsets[l] <= k < large_offsets[l + 1].
-        const auto it = std::upper_bound(L.large_offsets.begin(), L.large_offsets.end(), static_cast<std::uint32_t>(k));
-        const std::size_t l = static_cast<std::size_t>(it - L.large_offsets.begin()) - 1;
-        pair_to_slot(ns + l, L.large_j[k], L.large_history.data() + static_cast<std::size_t>(kWidth) * k,
+        const auto it =
+            std::upper_bound(lists.large_offsets.begin(), lists.large_offsets.end(), static_cast<std::uint32_t>(k));
+        const std::size_t l = static_cast<std::size_t>(it - lists.large_offsets.begin()) - 1;
+        pair_to_slot(ns + l, lists.large_j[k], lists.large_history.data() + static_cast<std::size_t>(kWidth) * k,
                      s.large_out.data() + detail::kSlot * k);
     }
 
@@ -722,9 +743,9 @@ struct ForcePass {
 
     /// A range's state while its rows are evaluated and finished.
     struct Range {
-        std::size_t a = 0, b = 0;     ///< rows [a, b)
-        std::size_t finish_cross = 0; ///< next of the range's own cross slots to add
-        std::size_t finished = 0;     ///< rows [a, finished) are done
+        std::size_t a = 0, b = 0;  ///< rows [a, b)
+        std::size_t finish_cross = 0;  ///< next of the range's own cross slots to add
+        std::size_t finished = 0;  ///< rows [a, finished) are done
         detail::ContactBatch batch;
         /// Wall contacts of the rows being finished, evaluated together (the vectorised wall law),
         /// then added row by row in wall-list order.
@@ -781,7 +802,7 @@ void ForcePass<Law, kStep>::cross_chunk(std::size_t c0, std::size_t c1) const
         n = 0;
     };
     for (std::size_t c = c0; c < c1; ++c) {
-        const std::size_t i = s.cross[c].i, k = s.cross[c].k, j = L.pair_j[k];
+        const std::size_t i = s.cross[c].i, k = s.cross[c].k, j = lists.pair_j[k];
         if (s.pair_live[k] == PairLive::Frozen) {  // two sleepers: in their frozen sums
             s.cross_out[detail::kSlot * c + 9] = 0.0;  // the slot's touching flag: nothing to add
             continue;
@@ -792,8 +813,8 @@ void ForcePass<Law, kStep>::cross_chunk(std::size_t c0, std::size_t c1) const
         if (r2 >= rsum * rsum) {  // apart: a zero slot, the history reset as LIGGGHTS does
             double* out = s.cross_out.data() + detail::kSlot * c;
             std::fill(out, out + detail::kSlot, 0.0);
-            std::fill(history + static_cast<std::size_t>(kWidth) * k, history + static_cast<std::size_t>(kWidth) * (k + 1),
-                      0.0);
+            std::fill(history + static_cast<std::size_t>(kWidth) * k,
+                      history + static_cast<std::size_t>(kWidth) * (k + 1), 0.0);
             s.pair_live[k] = PairLive::Zero;
             continue;
         }
@@ -815,7 +836,7 @@ std::size_t ForcePass<Law, kStep>::collect_walls(Range& g, std::size_t from, std
     std::size_t i = from;
     // A sleeper's wall contacts are in its frozen sum.
     const auto walls_of = [&](std::size_t row) {
-        return asleep[row] ? 0 : static_cast<int>(L.wall_offsets[row + 1] - L.wall_offsets[row]);
+        return asleep[row] ? 0 : static_cast<int>(lists.wall_offsets[row + 1] - lists.wall_offsets[row]);
     };
     for (; i < upto && nw + walls_of(i) <= detail::WallBatch::kCapacity; ++i)
         if (!asleep[i]) append_walls(i, g.wall_batch, nw);
@@ -896,8 +917,8 @@ void ForcePass<Law, kStep>::range(std::size_t r) const
         std::fill(f + 3 * a, f + 3 * b, 0.0);
         std::fill(t + 3 * a, t + 3 * b, 0.0);
     }
-    for (std::size_t k = 0; k < L.large_j.size(); ++k) {
-        const std::size_t j = L.large_j[k];
+    for (std::size_t k = 0; k < lists.large_j.size(); ++k) {
+        const std::size_t j = lists.large_j[k];
         const double* o = s.large_out.data() + detail::kSlot * k;
         if (j < a || j >= b || o[9] == 0.0) continue;
         for (int d = 0; d < 3; ++d) {
@@ -909,7 +930,7 @@ void ForcePass<Law, kStep>::range(std::size_t r) const
         const std::uint32_t c = s.cross_in[q];
         const double* o = s.cross_out.data() + detail::kSlot * c;
         if (o[9] == 0.0) continue;
-        const std::size_t j = L.pair_j[s.cross[c].k];
+        const std::size_t j = lists.pair_j[s.cross[c].k];
         for (int d = 0; d < 3; ++d) {
             f[3 * j + d] -= o[d];
             t[3 * j + d] += o[6 + d];
@@ -926,8 +947,8 @@ void ForcePass<Law, kStep>::range(std::size_t r) const
     // The distance pass fills the batch; each time it stops (batch full, or the range's end), the
     // batch is flushed and the rows completed by then are finished.
     detail::DistanceRows rows;
-    rows.offsets = L.pair_offsets.data();
-    rows.cols = L.pair_j.data();
+    rows.offsets = lists.pair_offsets.data();
+    rows.cols = lists.pair_j.data();
     rows.rows = s.pair_row.data();
     rows.x = x;
     rows.count = n_particles;
@@ -955,11 +976,11 @@ void ForcePass<Law, kStep>::large() const
 {
     for (std::size_t b = ns; b < n_particles; ++b)
         for (int d = 0; d < 3; ++d) f[3 * b + d] = t[3 * b + d] = 0.0;
-    for (std::size_t l = 0; l < L.large_count(); ++l)
-        for (std::uint32_t k = L.large_offsets[l]; k < L.large_offsets[l + 1]; ++k) {
+    for (std::size_t l = 0; l < lists.large_count(); ++l)
+        for (std::uint32_t k = lists.large_offsets[l]; k < lists.large_offsets[l + 1]; ++k) {
             const double* o = s.large_out.data() + detail::kSlot * k;
             if (o[9] == 0.0) continue;
-            const std::size_t b = ns + l, j = L.large_j[k];
+            const std::size_t b = ns + l, j = lists.large_j[k];
             for (int d = 0; d < 3; ++d) {
                 f[3 * b + d] += o[d];
                 t[3 * b + d] += o[3 + d];
@@ -995,7 +1016,7 @@ void ForcePass<Law, kStep>::run(bool parallel, int threads)
 {
     constexpr std::size_t kCrossChunk = 1024;
     const auto n_cross_chunks = static_cast<std::int64_t>((s.cross.size() + kCrossChunk - 1) / kCrossChunk);
-    const auto n_large = static_cast<std::int64_t>(L.large_j.size());
+    const auto n_large = static_cast<std::int64_t>(lists.large_j.size());
     const auto n_ranges = static_cast<std::int64_t>(s.row_begin.size() - 1);
 #pragma omp parallel if (parallel) num_threads(threads)
     {
@@ -1007,7 +1028,7 @@ void ForcePass<Law, kStep>::run(bool parallel, int threads)
         }
 #pragma omp for schedule(static)
         for (std::int64_t k = 0; k < n_large; ++k) large_entry(static_cast<std::size_t>(k));
-        // Phase 2: each range on its own (it writes only its own particles), the large ones aside.
+            // Phase 2: each range on its own (it writes only its own particles), the large ones aside.
 #pragma omp for schedule(dynamic, 1) nowait
         for (std::int64_t r = 0; r < n_ranges; ++r) range(static_cast<std::size_t>(r));
 #pragma omp single nowait
@@ -1025,7 +1046,8 @@ void Solver::compute_forces(bool step)
             ForcePass<decltype(law), true>(config_, particles_, lists_, *sched_, frozen_ft_.data(), uniform_small_type_)
                 .run(parallel(), threads_);
         else
-            ForcePass<decltype(law), false>(config_, particles_, lists_, *sched_, frozen_ft_.data(), uniform_small_type_)
+            ForcePass<decltype(law), false>(config_, particles_, lists_, *sched_, frozen_ft_.data(),
+                                            uniform_small_type_)
                 .run(parallel(), threads_);
     });
 }
@@ -1091,14 +1113,16 @@ Solver::Measure Solver::measure() const
         for (std::size_t c = 0; c < n; ++c) {
             const std::size_t i = at(c);
             const auto ic = static_cast<Eigen::Index>(i);
-            row_energy_[c] = p.fixed(i) ? 0.0
-                                        : 0.5 * p.mass_kg[i] * p.velocity_m_s.col(ic).squaredNorm() +
-                                              0.5 / p.inv_inertia_1_kg_m2[i] * p.angular_velocity_rad_s.col(ic).squaredNorm();
+            row_energy_[c] = p.fixed(i)
+                                 ? 0.0
+                                 : 0.5 * p.mass_kg[i] * p.velocity_m_s.col(ic).squaredNorm() +
+                                       0.5 / p.inv_inertia_1_kg_m2[i] * p.angular_velocity_rad_s.col(ic).squaredNorm();
         }
         m.energy.kinetic_j = block_sum(row_energy_, n);
     }
     for (std::size_t c = 0; c < n; ++c)
-        row_energy_[c] = -p.mass_kg[at(c)] * config_.gravity_m_s2.dot(p.position_m.col(static_cast<Eigen::Index>(at(c))));
+        row_energy_[c] =
+            -p.mass_kg[at(c)] * config_.gravity_m_s2.dot(p.position_m.col(static_cast<Eigen::Index>(at(c))));
     m.energy.potential_j = block_sum(row_energy_, n);
     // Worst overlap, located only when asked for (sequential scan of the per-row maxima).
     std::size_t worst_c = 0;
@@ -1111,8 +1135,10 @@ Solver::Measure Solver::measure() const
         m.id_b = kWallId;
         double best = -1.0;
         auto consider = [&](std::size_t j) {
-            const double deltan = rad[worst] + rad[j] - (p.position_m.col(static_cast<Eigen::Index>(worst)) -
-                                                         p.position_m.col(static_cast<Eigen::Index>(j))).norm();
+            const double deltan =
+                rad[worst] + rad[j] -
+                (p.position_m.col(static_cast<Eigen::Index>(worst)) - p.position_m.col(static_cast<Eigen::Index>(j)))
+                    .norm();
             const double ratio = deltan / std::min(rad[worst], rad[j]);
             if (ratio > best) {
                 best = ratio;
@@ -1416,7 +1442,8 @@ void Solver::wake_pass()
         if (!moving(ns + l)) continue;
         for (std::uint32_t k = L.large_offsets[l]; k < L.large_offsets[l + 1]; ++k) {
             const std::size_t j = L.large_j[k];
-            if (j < act && asleep[j] && within_gap(x, rad, ns + l, j, 0.0)) woken_.push_back(static_cast<std::uint32_t>(j));
+            if (j < act && asleep[j] && within_gap(x, rad, ns + l, j, 0.0))
+                woken_.push_back(static_cast<std::uint32_t>(j));
         }
     }
     for (const std::uint32_t s : halo_) {
@@ -1478,7 +1505,8 @@ void Solver::wake_pass()
                 need_rebuild_ = true;
                 continue;
             }
-            if (shell > 0.0 && asleep[j] && within_gap(x, rad, s, j, shell)) woken_.push_back(static_cast<std::uint32_t>(j));
+            if (shell > 0.0 && asleep[j] && within_gap(x, rad, s, j, shell))
+                woken_.push_back(static_cast<std::uint32_t>(j));
         }
         if (shell > 0.0)
             for (std::uint32_t r = L.rev_offsets[s]; r < L.rev_offsets[s + 1]; ++r) {
@@ -1588,11 +1616,15 @@ std::size_t Solver::memory_bytes() const
 {
     const Particles& p = particles_;
     const std::size_t n = p.size();
-    const std::size_t particle_bytes = n * (15 * sizeof(double) + 4 * sizeof(double) + sizeof(TypeId) + sizeof(std::uint32_t));
-    return particle_bytes + lists_.memory_bytes() + (sched_->cross_out.capacity() + sched_->large_out.capacity()) * sizeof(double) +
-           sched_->cross.capacity() * sizeof(detail::ForceSchedule::CrossPair) + (sched_->cross_in.capacity() + sched_->cross_fill.capacity()) * sizeof(std::uint32_t) +
+    const std::size_t particle_bytes =
+        n * (15 * sizeof(double) + 4 * sizeof(double) + sizeof(TypeId) + sizeof(std::uint32_t));
+    return particle_bytes + lists_.memory_bytes() +
+           (sched_->cross_out.capacity() + sched_->large_out.capacity()) * sizeof(double) +
+           sched_->cross.capacity() * sizeof(detail::ForceSchedule::CrossPair) +
+           (sched_->cross_in.capacity() + sched_->cross_fill.capacity()) * sizeof(std::uint32_t) +
            sched_->pair_live.capacity() + sched_->pair_row.capacity() * sizeof(std::uint32_t) +
-           (sched_->pair_reff.capacity() + sched_->pair_meff.capacity()) * sizeof(double) + (row_energy_.capacity() + row_ratio_.capacity()) * sizeof(double);
+           (sched_->pair_reff.capacity() + sched_->pair_meff.capacity()) * sizeof(double) +
+           (row_energy_.capacity() + row_ratio_.capacity()) * sizeof(double);
 }
 
 }  // namespace cratersim::sim

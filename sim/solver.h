@@ -33,10 +33,10 @@ struct ForceSchedule;
 
 /// When the solver declares a run numerically failed (it then throws NumericalError).
 struct StabilityLimits {
-    double max_overlap_fraction = 0.3;   ///< overlap / smaller radius above this: blow-up
-    double energy_growth_fraction = 0.5; ///< E - E_min > this x (kinetic + elastic at E_min): blow-up
-    double energy_floor_j = 1e-15;       ///< per particle, added to the growth allowance
-    int check_interval_steps = 50;       ///< checks every this many steps
+    double max_overlap_fraction = 0.3;  ///< overlap / smaller radius above this: blow-up
+    double energy_growth_fraction = 0.5;  ///< E - E_min > this x (kinetic + elastic at E_min): blow-up
+    double energy_floor_j = 1e-15;  ///< per particle, added to the growth allowance
+    int check_interval_steps = 50;  ///< checks every this many steps
 };
 
 /// Sleeping grains (sim/README.md, "Sleeping grains"). A grain falls asleep when it has been quiet
@@ -53,17 +53,18 @@ struct StabilityLimits {
 /// anything by themselves.
 struct SleepSettings {
     bool enabled = false;
-    double speed_m_s = 0.0;            ///< quiet below this speed (and |omega| R below it)
-    double hold_s = 0.0;               ///< quiet this long, with every body it touches, to fall asleep
+    double speed_m_s = 0.0;  ///< quiet below this speed (and |omega| R below it)
+    double hold_s = 0.0;  ///< quiet this long, with every body it touches, to fall asleep
     /// > 0: quiet also means within this distance of where the quiet steps began, so that a grain
     /// shaken in place by an elastic wave (fast, but going nowhere) can sleep while one creeping
     /// at the same speed cannot; 0: the speed alone
     double drift_m = 0.0;
-    double wake_speed_m_s = 0.0;       ///< wakes when the force change's impulse / m exceeds this; 0: speed_m_s
+    double wake_speed_m_s = 0.0;  ///< wakes when the force change's impulse / m exceeds this; 0: speed_m_s
     double wake_force_fraction = 1.0;  ///< ...or a lasting force change exceeds this x m g
-    double wake_shell_m = 0.0;         ///< a waking grain wakes the sleepers within this surface gap
-    double halo_m = 0.0;               ///< sleepers within the list cutoff plus this of an awake body are listed; 0: the largest grain diameter
-    int check_interval_steps = 0;      ///< sleep decisions every this many steps; 0: the hold time / 8
+    double wake_shell_m = 0.0;  ///< a waking grain wakes the sleepers within this surface gap
+    double halo_m =
+        0.0;  ///< sleepers within the list cutoff plus this of an awake body are listed; 0: the largest grain diameter
+    int check_interval_steps = 0;  ///< sleep decisions every this many steps; 0: the hold time / 8
     /// false: sleepers never wake; they are fixed bodies (a tiled bed's interior, at rest in the
     /// contacts of its periodic block, while the band along the wall relaxes against it).
     bool wake = true;
@@ -74,14 +75,14 @@ struct SolverConfig {
     std::vector<Wall> walls;
     Eigen::Vector3d gravity_m_s2{0.0, 9.81, 0.0};  ///< +g y: y points down
     double dt_s = 0.0;
-    double skin_m = 0.0;              ///< Verlet skin; 0: 0.1 x the smallest diameter
-    double large_radius_factor = 2.0; ///< radius above this x the median: own neighbour lists
-    int threads = 0;                  ///< OpenMP threads; 0: all available
+    double skin_m = 0.0;  ///< Verlet skin; 0: 0.1 x the smallest diameter
+    double large_radius_factor = 2.0;  ///< radius above this x the median: own neighbour lists
+    int threads = 0;  ///< OpenMP threads; 0: all available
     /// Fewer particles than this: loops run on one thread (thread start-up and barriers would cost
     /// more than the work). Results do not depend on it: they are thread-count independent.
     std::size_t parallel_min_particles = 2048;
     StabilityLimits stability;
-    double reference_speed_m_s = 0.0; ///< for the Hertz times reported; 0: max(1 m/s, 2 max |v|)
+    double reference_speed_m_s = 0.0;  ///< for the Hertz times reported; 0: max(1 m/s, 2 max |v|)
     /// The scalar distance pass even where the CPU has AVX-512 (the same bits, slower: for
     /// comparisons and tests; CRATERSIM_SIMD=scalar does it for a whole process).
     bool scalar_distance_pass = false;
@@ -90,9 +91,9 @@ struct SolverConfig {
 
 /// Time scales of one pair of contact types present in a run.
 struct PairTimeScales {
-    std::string pair;             ///< e.g. "grain-wall"
-    double rayleigh_time_s = 0.0; ///< smallest T_R of the two bodies (walls excluded)
-    double hertz_time_s = 0.0;    ///< Hertz duration at reference_speed_m_s, mean radii and masses
+    std::string pair;  ///< e.g. "grain-wall"
+    double rayleigh_time_s = 0.0;  ///< smallest T_R of the two bodies (walls excluded)
+    double hertz_time_s = 0.0;  ///< Hertz duration at reference_speed_m_s, mean radii and masses
     double reference_speed_m_s = 0.0;
 };
 
@@ -110,12 +111,12 @@ struct SolverStats {
     std::uint64_t large_rebuilds = 0;
     double max_overlap_fraction = 0.0;  ///< largest seen at the stability checks
     // Sleeping grains (all 0 when sleeping is off).
-    std::size_t awake_grains = 0;    ///< small particles awake now (all of them without sleeping)
-    std::size_t listed_sleepers = 0; ///< sleepers in the lists (the halo around awake bodies)
-    std::uint64_t wakes = 0;         ///< grains woken so far...
-    std::uint64_t wakes_by_force = 0; ///< ...of which by their force change...
-    std::uint64_t wakes_by_touch = 0; ///< ...by the touch of a moving body (the rest: in a shell)
-    std::uint64_t sleeps = 0;        ///< grains that fell asleep so far
+    std::size_t awake_grains = 0;  ///< small particles awake now (all of them without sleeping)
+    std::size_t listed_sleepers = 0;  ///< sleepers in the lists (the halo around awake bodies)
+    std::uint64_t wakes = 0;  ///< grains woken so far...
+    std::uint64_t wakes_by_force = 0;  ///< ...of which by their force change...
+    std::uint64_t wakes_by_touch = 0;  ///< ...by the touch of a moving body (the rest: in a shell)
+    std::uint64_t sleeps = 0;  ///< grains that fell asleep so far
 };
 
 class Solver {
@@ -237,11 +238,11 @@ private:
     // Sleeping grains.
     std::uint32_t sleep_hold_steps_ = 0;
     std::uint64_t sleep_check_every_ = 1;
-    double sleep_speed2_ = 0.0;     ///< squared quiet speed
-    double sleep_drift2_ = 0.0;     ///< squared quiet drift (0: none)
-    double wake_speed_m_s_ = 0.0;   ///< the wake impulse per unit mass
+    double sleep_speed2_ = 0.0;  ///< squared quiet speed
+    double sleep_drift2_ = 0.0;  ///< squared quiet drift (0: none)
+    double wake_speed_m_s_ = 0.0;  ///< the wake impulse per unit mass
     double wake_memory_s_ = 0.0, wake_decay_ = 1.0;
-    bool need_rebuild_ = false;     ///< grains changed state: rebuild before the next step
+    bool need_rebuild_ = false;  ///< grains changed state: rebuild before the next step
     std::size_t sleepers_since_rebuild_ = 0;
     std::uint64_t last_rebuild_step_ = 0;
     static constexpr std::uint64_t kTransitionRebuildSteps = 16;
@@ -250,7 +251,7 @@ private:
     std::vector<std::uint32_t> halo_;  ///< listed sleepers (indices), derived at partition_rows()
     std::vector<std::uint32_t> woken_, sleepers_, affected_;  ///< scratch of the wake and sleep passes
     std::vector<double> frozen_ft_;  ///< per listed sleeper: force and torque of its frozen contacts
-    std::vector<std::uint8_t> blocked_;            ///< scratch of the sleep pass
+    std::vector<std::uint8_t> blocked_;  ///< scratch of the sleep pass
     std::uint64_t wakes_ = 0, sleeps_ = 0;
     std::uint64_t wakes_by_force_ = 0, wakes_by_touch_ = 0;
 };

@@ -63,7 +63,10 @@ private:
 /// \throws InputError("<what>: ...") when the data ends early or a tag does not match.
 class StateReader {
 public:
-    StateReader(const std::byte* data, std::size_t size, std::string what) : p_(data), end_(data + size), what_(std::move(what)) {}
+    StateReader(const std::byte* data, std::size_t size, std::string what)
+        : p_(data), end_(data + size), what_(std::move(what))
+    {
+    }
     static constexpr bool kReading = true;
 
     template <class T>

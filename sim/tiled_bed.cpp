@@ -35,8 +35,8 @@ struct Images {
     std::size_t reals = 0;
     double side_m = 0.0;
     std::vector<std::uint32_t> real_id;  ///< per image: the grain it copies
-    std::vector<int> sx, sz;             ///< per image: shift in sides along x and z (-1, 0, +1)
-    Eigen::Matrix2Xd built_at;           ///< (x, z) of every grain when the images were made
+    std::vector<int> sx, sz;  ///< per image: shift in sides along x and z (-1, 0, +1)
+    Eigen::Matrix2Xd built_at;  ///< (x, z) of every grain when the images were made
 };
 
 /// Wraps the grains' x and z into [-W/2, W/2) and returns them followed by their images: every
@@ -73,7 +73,8 @@ Particles with_images(std::vector<Sphere> grains, double side, double band, Imag
     }
     im.built_at.resize(2, static_cast<Eigen::Index>(grains.size()));
     for (std::size_t i = 0; i < grains.size(); ++i)
-        im.built_at.col(static_cast<Eigen::Index>(i)) = Eigen::Vector2d(grains[i].position_m.x(), grains[i].position_m.z());
+        im.built_at.col(static_cast<Eigen::Index>(i)) =
+            Eigen::Vector2d(grains[i].position_m.x(), grains[i].position_m.z());
     Particles p;
     p.append(grains);
     p.append(images);
@@ -101,7 +102,8 @@ void follow(Solver& s, const Images& im)
         const auto r = static_cast<Eigen::Index>(ri);
         p.position_m.col(c) = p.position_m.col(r) + Eigen::Vector3d(im.sx[k] * im.side_m, 0.0, im.sz[k] * im.side_m);
         p.velocity_m_s.col(c) = p.velocity_m_s.col(r) + half * (p.inv_mass_1_kg[ri] * p.force_n.col(r) + g);
-        p.angular_velocity_rad_s.col(c) = p.angular_velocity_rad_s.col(r) + half * p.inv_inertia_1_kg_m2[ri] * p.torque_n_m.col(r);
+        p.angular_velocity_rad_s.col(c) =
+            p.angular_velocity_rad_s.col(r) + half * p.inv_inertia_1_kg_m2[ri] * p.torque_n_m.col(r);
     }
 }
 
@@ -117,8 +119,8 @@ std::vector<Sphere> grains_of(const Particles& p, std::size_t reals, double rho,
     for (const std::size_t i : by_id) {
         if (!keep(i)) continue;
         const auto c = static_cast<Eigen::Index>(i);
-        out.push_back(Sphere{p.position_m.col(c), p.velocity_m_s.col(c), p.angular_velocity_rad_s.col(c), p.radius_m[i], rho,
-                             p.type[i]});
+        out.push_back(Sphere{p.position_m.col(c), p.velocity_m_s.col(c), p.angular_velocity_rad_s.col(c), p.radius_m[i],
+                             rho, p.type[i]});
     }
     return out;
 }
@@ -144,7 +146,8 @@ struct BlockStage {
         Images im;
         auto solver = std::make_unique<Solver>(config, with_images(grains, protocol.tile_width_m, band_m, im));
         solver->on_step([&im](Solver& s) { follow(s, im); });
-        const auto steps = static_cast<std::uint64_t>(std::max(1.0, std::round(protocol.check_interval_s / config.dt_s)));
+        const auto steps =
+            static_cast<std::uint64_t>(std::max(1.0, std::round(protocol.check_interval_s / config.dt_s)));
         const double rho = scene.grain_material().density_kg_m3;
         const double criterion = scene.bed.settle_kinetic_energy_j;
         double t = 0.0;
@@ -224,7 +227,8 @@ PreparedBed prepare_tiled_bed(const Scene& scene, const BedProtocol& protocol, c
     {
         Particles col;
         col.append(grains);
-        const SurfaceStats top = top_surface(col.position_m, col.radius_m, 0.45 * W, protocol.surface_cell_diameters * d);
+        const SurfaceStats top =
+            top_surface(col.position_m, col.radius_m, 0.45 * W, protocol.surface_cell_diameters * d);
         out.column_surface = top;
         if (!(top.mean_y_m + 2.0 * top.std_m < -0.5 * d))
             throw NumericalError("bed: the settled block reaches only " + num(scene.bed.height_m - top.mean_y_m) +
@@ -254,13 +258,15 @@ PreparedBed prepare_tiled_bed(const Scene& scene, const BedProtocol& protocol, c
     tiled.append(bed);
     const double band = R - protocol.wall_band_diameters * d;
     for (std::size_t i = 0; i < tiled.size(); ++i)
-        if (std::hypot(tiled.position_m(0, static_cast<Eigen::Index>(i)), tiled.position_m(2, static_cast<Eigen::Index>(i))) < band)
+        if (std::hypot(tiled.position_m(0, static_cast<Eigen::Index>(i)),
+                       tiled.position_m(2, static_cast<Eigen::Index>(i))) < band)
             tiled.asleep[i] = 2;
     Solver relax(wall, std::move(tiled));
     const auto steps = static_cast<std::uint64_t>(std::max(1.0, std::round(protocol.check_interval_s / wall.dt_s)));
     double t = 0.0, rattlers_since = -1.0;
     bool wall_done = false;
-    const auto rattler_limit = static_cast<std::size_t>(kWallRattlerFraction * static_cast<double>(relax.particles().size()));
+    const auto rattler_limit =
+        static_cast<std::size_t>(kWallRattlerFraction * static_cast<double>(relax.particles().size()));
     for (;;) {
         relax.step(steps);
         t += static_cast<double>(steps) * wall.dt_s;
@@ -271,10 +277,13 @@ PreparedBed prepare_tiled_bed(const Scene& scene, const BedProtocol& protocol, c
         // A few grains can slide round the wall for ever (v^2/R mu > g): once only they are left
         // awake, for bed.relax_time_s, the band is done (seen: 27 of 990 000 grains at 13 mm/s, to the
         // 4 s stage cap).
-        if (awake > rattler_limit) rattlers_since = -1.0;
-        else if (rattlers_since < 0.0) rattlers_since = t;
+        if (awake > rattler_limit)
+            rattlers_since = -1.0;
+        else if (rattlers_since < 0.0)
+            rattlers_since = t;
         const bool rattlers_only = rattlers_since >= 0.0 && t - rattlers_since >= scene.bed.relax_time_s - 1e-12;
-        wall_done = t >= scene.bed.relax_time_s - 1e-12 && (awake == 0 || ke < scene.bed.settle_kinetic_energy_j || rattlers_only);
+        wall_done = t >= scene.bed.relax_time_s - 1e-12 &&
+                    (awake == 0 || ke < scene.bed.settle_kinetic_energy_j || rattlers_only);
         out.wall_rattlers = wall_done && !(awake == 0 || ke < scene.bed.settle_kinetic_energy_j) ? awake : 0;
         if (progress) {
             BedProgress b;
@@ -294,8 +303,12 @@ PreparedBed prepare_tiled_bed(const Scene& scene, const BedProtocol& protocol, c
         std::vector<Sphere> final_grains(p.size());
         for (std::size_t i = 0; i < p.size(); ++i) {
             const auto col = static_cast<Eigen::Index>(i);
-            final_grains[p.id[i]] = Sphere{p.position_m.col(col), p.velocity_m_s.col(col), p.angular_velocity_rad_s.col(col),
-                                           p.radius_m[i], rho, p.type[i]};
+            final_grains[p.id[i]] = Sphere{p.position_m.col(col),
+                                           p.velocity_m_s.col(col),
+                                           p.angular_velocity_rad_s.col(col),
+                                           p.radius_m[i],
+                                           rho,
+                                           p.type[i]};
         }
         out.grains.append(final_grains);
     }

@@ -15,7 +15,8 @@ struct Wall {
     enum class Shape { Plane, Cylinder };
     Shape shape = Shape::Plane;
     Eigen::Vector3d point_m = Eigen::Vector3d::Zero();  ///< a point of the plane, or of the cylinder axis
-    Eigen::Vector3d direction = Eigen::Vector3d::UnitY();  ///< plane: unit normal towards the particles; cylinder: unit axis
+    Eigen::Vector3d direction =
+        Eigen::Vector3d::UnitY();  ///< plane: unit normal towards the particles; cylinder: unit axis
     double radius_m = 0.0;  ///< cylinder inner radius (particles inside)
     TypeId type = 0;
 

@@ -18,7 +18,10 @@ namespace cratersim::io::detail {
 
 namespace {
 
-std::string errno_text(int error) { return std::strerror(error); }
+std::string errno_text(int error)
+{
+    return std::strerror(error);
+}
 
 /// fsync of a file or folder. File systems that cannot sync (EINVAL) are let through: the rename
 /// still protects readers from a half-written file, only not against power loss.
@@ -49,8 +52,7 @@ AtomicFile::AtomicFile(const std::string& final_path)
 
 void AtomicFile::commit()
 {
-    if (is_read_only(final_path_))
-        throw IoError(final_path_ + " is read-only: not replaced");
+    if (is_read_only(final_path_)) throw IoError(final_path_ + " is read-only: not replaced");
     if (const int error = sync_path(temp_path(), O_RDONLY))
         throw IoError("cannot flush " + temp_path() + " to disk: " + errno_text(error));
     copy_mode(final_path_, temp_path());

@@ -70,7 +70,10 @@ QuietErrors::QuietErrors()
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
 }
 
-QuietErrors::~QuietErrors() { H5Eset_auto2(H5E_DEFAULT, old_func_, old_data_); }
+QuietErrors::~QuietErrors()
+{
+    H5Eset_auto2(H5E_DEFAULT, old_func_, old_data_);
+}
 
 // Handles -----------------------------------------------------------------------------------------
 
@@ -179,7 +182,8 @@ std::vector<std::string> child_names(hid_t group)
         const ssize_t len = H5Lget_name_by_idx(group, ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
         if (len < 0) fail_hdf5(group, "cannot list group");
         std::string name(static_cast<std::size_t>(len), '\0');
-        if (H5Lget_name_by_idx(group, ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), name.size() + 1, H5P_DEFAULT) < 0)
+        if (H5Lget_name_by_idx(group, ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), name.size() + 1, H5P_DEFAULT) <
+            0)
             fail_hdf5(group, "cannot list group");
         names.push_back(name);
     }
@@ -190,7 +194,10 @@ std::vector<std::string> child_names(hid_t group)
 
 namespace {
 
-std::string attribute_text(const std::string& name) { return "attribute " + name; }
+std::string attribute_text(const std::string& name)
+{
+    return "attribute " + name;
+}
 
 Handle scalar_space(const std::string& object)
 {
@@ -223,8 +230,7 @@ void write_raw_attribute(hid_t object, const std::string& name, hid_t file_type,
 Handle open_attribute(hid_t object, const std::string& name)
 {
     if (!has_attribute(object, name)) throw Failure(path_of(object), attribute_text(name) + " is missing");
-    return checked(H5Aopen(object, name.c_str(), H5P_DEFAULT), H5Aclose, object,
-                   "cannot open " + attribute_text(name));
+    return checked(H5Aopen(object, name.c_str(), H5P_DEFAULT), H5Aclose, object, "cannot open " + attribute_text(name));
 }
 
 /// Opens a one-value attribute of type class `a` or `b` (e.g. integer or float).
@@ -237,8 +243,7 @@ Handle open_single(hid_t object, const std::string& name, H5T_class_t a, H5T_cla
     Handle space = checked(H5Aget_space(attribute), H5Sclose, object, "cannot read " + attribute_text(name));
     const hssize_t n = H5Sget_simple_extent_npoints(space);
     if (n != 1)
-        throw Failure(path_of(object),
-                      attribute_text(name) + " holds " + std::to_string(n) + " values, expected one");
+        throw Failure(path_of(object), attribute_text(name) + " holds " + std::to_string(n) + " values, expected one");
     return attribute;
 }
 
@@ -293,7 +298,8 @@ void write_attribute(hid_t object, const std::string& name, const std::vector<st
     for (const auto& v : values) size = std::max(size, v.size());
     const Handle type = fixed_string_type(size, path);
     std::vector<char> buffer(values.size() * size, '\0');
-    for (std::size_t i = 0; i < values.size(); ++i) std::copy(values[i].begin(), values[i].end(), buffer.begin() + static_cast<std::ptrdiff_t>(i * size));
+    for (std::size_t i = 0; i < values.size(); ++i)
+        std::copy(values[i].begin(), values[i].end(), buffer.begin() + static_cast<std::ptrdiff_t>(i * size));
     write_raw_attribute(object, name, type, type, space, buffer.data(), values.empty());
 }
 
@@ -322,8 +328,7 @@ std::vector<std::string> attribute_names(hid_t object)
 bool attribute_is_string(hid_t object, const std::string& name)
 {
     const Handle attribute = open_attribute(object, name);
-    const Handle type =
-        checked(H5Aget_type(attribute), H5Tclose, object, "cannot read " + attribute_text(name));
+    const Handle type = checked(H5Aget_type(attribute), H5Tclose, object, "cannot read " + attribute_text(name));
     return H5Tget_class(type) == H5T_STRING;
 }
 
@@ -454,12 +459,14 @@ void check_storage(hid_t dataset, const std::string& object, std::size_t element
     const double stored = static_cast<double>(H5Dget_storage_size(dataset));
     // Deflate expands at most ~1032:1; anything beyond that cannot come from the stored bytes.
     if (claimed > 1100.0 * stored + 4096.0)
-        throw Failure(object, "its shape " + shape_text(dims) + " claims " + std::to_string(static_cast<long long>(claimed)) +
-                                  " bytes, more than its " + std::to_string(static_cast<long long>(stored)) +
+        throw Failure(object, "its shape " + shape_text(dims) + " claims " +
+                                  std::to_string(static_cast<long long>(claimed)) + " bytes, more than its " +
+                                  std::to_string(static_cast<long long>(stored)) +
                                   " stored bytes can hold (corrupt file)");
     const Handle dcpl = checked(H5Dget_create_plist(dataset), H5Pclose, object, "cannot read the dataset's layout");
     if (H5Pget_layout(dcpl) != H5D_CHUNKED) {
-        if (stored < claimed) throw Failure(object, "holds fewer bytes than its shape claims (truncated or corrupt file)");
+        if (stored < claimed)
+            throw Failure(object, "holds fewer bytes than its shape claims (truncated or corrupt file)");
         return;
     }
     std::vector<hsize_t> chunk(dims.size());
@@ -474,7 +481,8 @@ void check_storage(hid_t dataset, const std::string& object, std::size_t element
     const Handle space = checked(H5Dget_space(dataset), H5Sclose, object, "cannot read the dataset's shape");
     if (H5Dget_num_chunks(dataset, space, &chunks) < 0) fail_hdf5(object, "cannot count the dataset's chunks");
     if (static_cast<double>(chunks) != expected)
-        throw Failure(object, "has " + std::to_string(chunks) + " of its " + std::to_string(static_cast<long long>(expected)) +
+        throw Failure(object, "has " + std::to_string(chunks) + " of its " +
+                                  std::to_string(static_cast<long long>(expected)) +
                                   " chunks (truncated or corrupt file)");
 }
 
@@ -505,14 +513,16 @@ std::uint32_t attributes_checksum(hid_t object)
         const Handle type = checked(H5Aget_type(attribute), H5Tclose, path, "cannot read " + attribute_text(name));
         const Handle space = checked(H5Aget_space(attribute), H5Sclose, path, "cannot read " + attribute_text(name));
         const hssize_t n = H5Sget_simple_extent_npoints(space);
-        if (n < 0 || n > (1 << 24)) throw Failure(path, attribute_text(name) + " has an unreadable size (corrupt file)");
+        if (n < 0 || n > (1 << 24))
+            throw Failure(path, attribute_text(name) + " has an unreadable size (corrupt file)");
         const H5T_class_t c = H5Tget_class(type);
         const char tag = c == H5T_STRING ? 's' : c == H5T_INTEGER ? 'i' : c == H5T_FLOAT ? 'f' : '?';
         add(&tag, 1);
         const std::int64_t count = n;
         add(&count, sizeof count);
         if (c == H5T_STRING) {
-            for (const std::string& text : read_string_array_attribute(object, name)) add(text.c_str(), text.size() + 1);
+            for (const std::string& text : read_string_array_attribute(object, name))
+                add(text.c_str(), text.size() + 1);
         } else if (c == H5T_INTEGER || c == H5T_FLOAT) {
             const bool integer = c == H5T_INTEGER;
             std::vector<std::int64_t> ints(integer ? static_cast<std::size_t>(n) : 0);

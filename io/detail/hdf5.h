@@ -111,7 +111,8 @@ void write_attribute(hid_t object, const std::string& name, std::int64_t value);
 void write_attribute(hid_t object, const std::string& name, const std::string& value);
 void write_attribute(hid_t object, const std::string& name, const std::vector<double>& values);
 /// Text as fixed-length NUL-padded UTF-8 (one string, or an array of them when not `scalar`).
-void write_attribute(hid_t object, const std::string& name, const std::vector<std::string>& values, bool scalar = false);
+void write_attribute(hid_t object, const std::string& name, const std::vector<std::string>& values,
+                     bool scalar = false);
 
 bool has_attribute(hid_t object, const std::string& name);
 /// Attribute names in creation order where the object tracks it, else in name order.

@@ -14,12 +14,12 @@ std::string xml_escape(const std::string& s)
     std::string out;
     for (char c : s) {
         switch (c) {
-        case '&': out += "&amp;"; break;
-        case '<': out += "&lt;"; break;
-        case '>': out += "&gt;"; break;
-        case '"': out += "&quot;"; break;
-        case '\'': out += "&apos;"; break;
-        default: out += c;
+            case '&': out += "&amp;"; break;
+            case '<': out += "&lt;"; break;
+            case '>': out += "&gt;"; break;
+            case '"': out += "&quot;"; break;
+            case '\'': out += "&apos;"; break;
+            default: out += c;
         }
     }
     return out;
@@ -29,7 +29,10 @@ class Document {
 public:
     explicit Document(std::string h5_name) : h5_(xml_escape(h5_name)) {}
 
-    void line(int indent, const std::string& text) { out_ += std::string(static_cast<std::size_t>(indent), ' ') + text + "\n"; }
+    void line(int indent, const std::string& text)
+    {
+        out_ += std::string(static_cast<std::size_t>(indent), ' ') + text + "\n";
+    }
 
     /// A Polyvertex grid over the grain field stored at `group` (e.g. `/grains`).
     void grain_grid(int indent, const std::string& name, const std::string& group, const GrainField& g)
@@ -37,7 +40,8 @@ public:
         const std::string n = std::to_string(g.size());
         line(indent, "<Grid Name=\"" + xml_escape(name) + "\" GridType=\"Uniform\">");
         line(indent + 2, "<Time Value=\"" + format_number(g.time_s) + "\"/>");
-        line(indent + 2, "<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" + n + "\" NodesPerElement=\"1\"/>");
+        line(indent + 2,
+             "<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" + n + "\" NodesPerElement=\"1\"/>");
         line(indent + 2, "<Geometry GeometryType=\"XYZ\">");
         item(indent + 4, n + " 3", "Float", 8, group + "/" + kPositionDataset);
         line(indent + 2, "</Geometry>");

@@ -11,7 +11,8 @@ namespace cratersim::morphology::detail {
 #if defined(__GNUC__)
 __attribute__((format(printf, 1, 2)))
 #endif
-inline std::string sformat(const char* fmt, ...)
+inline std::string
+sformat(const char* fmt, ...)
 {
     va_list args;
     va_start(args, fmt);

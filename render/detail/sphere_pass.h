@@ -20,7 +20,7 @@ struct Camera {
 /// Spheres to draw: centre (world, m) and radius, plus a material tag per sphere
 /// (0 = coloured by elevation, 1 = the projectile, drawn in a solid colour).
 struct SphereBatch {
-    std::vector<float> xyzr;             ///< 4 floats per sphere
+    std::vector<float> xyzr;  ///< 4 floats per sphere
     std::vector<std::uint8_t> material;  ///< one per sphere
     std::size_t size() const { return material.size(); }
 };
@@ -30,8 +30,8 @@ struct SurfaceBuffer {
     int width = 0;
     int height = 0;
     std::vector<float> elevation_m;  ///< -y of the visible surface point
-    std::vector<float> shade;        ///< Lambert factor max(n . l, 0) in [0, 1]
-    std::vector<float> depth_m;      ///< distance along the view axis (for contact lines)
+    std::vector<float> shade;  ///< Lambert factor max(n . l, 0) in [0, 1]
+    std::vector<float> depth_m;  ///< distance along the view axis (for contact lines)
     std::vector<std::uint8_t> material;
     std::vector<std::uint8_t> hit;
 };

@@ -11,7 +11,8 @@ namespace cratersim::sim::detail {
 /// Cells of side `cell_m` (at least) over the box [lo, hi], at most `max_cells` of them: the side
 /// grows by 1.25 until they fit (sparse, far-flung particles: coarser cells, still correct).
 /// Sets `cell_m` to the side used and `dims` to the cells along x, y, z.
-inline void fit_cell_grid(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double max_cells, double& cell_m, int dims[3])
+inline void fit_cell_grid(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double max_cells, double& cell_m,
+                          int dims[3])
 {
     for (;;) {
         double total = 1.0, n[3];

@@ -97,19 +97,33 @@ template <class Law, bool kUpdate>
 template <bool kUpdate>
 [[gnu::always_inline]] inline void batch_any(const ContactModel& m, ContactBatch& b, int n, double dt)
 {
-    with_contact_model(m, [&](auto law) __attribute__((always_inline)) { batch_loop<decltype(law), kUpdate>(b, n, dt); });
+    with_contact_model(
+        m, [&](auto law) __attribute__((always_inline)) { batch_loop<decltype(law), kUpdate>(b, n, dt); });
 }
 
 template <bool kUpdate>
 [[gnu::always_inline]] inline void wall_any(const ContactModel& m, WallBatch& b, int n, double dt)
 {
-    with_contact_model(m, [&](auto law) __attribute__((always_inline)) { wall_loop<decltype(law), kUpdate>(b, n, dt); });
+    with_contact_model(
+        m, [&](auto law) __attribute__((always_inline)) { wall_loop<decltype(law), kUpdate>(b, n, dt); });
 }
 
-CRATERSIM_BATCH_CLONES void batch_step(ContactModel m, ContactBatch& b, int n, double dt) { batch_any<true>(m, b, n, dt); }
-CRATERSIM_BATCH_CLONES void batch_fixed(ContactModel m, ContactBatch& b, int n, double dt) { batch_any<false>(m, b, n, dt); }
-CRATERSIM_BATCH_CLONES void wall_step(ContactModel m, WallBatch& b, int n, double dt) { wall_any<true>(m, b, n, dt); }
-CRATERSIM_BATCH_CLONES void wall_fixed(ContactModel m, WallBatch& b, int n, double dt) { wall_any<false>(m, b, n, dt); }
+CRATERSIM_BATCH_CLONES void batch_step(ContactModel m, ContactBatch& b, int n, double dt)
+{
+    batch_any<true>(m, b, n, dt);
+}
+CRATERSIM_BATCH_CLONES void batch_fixed(ContactModel m, ContactBatch& b, int n, double dt)
+{
+    batch_any<false>(m, b, n, dt);
+}
+CRATERSIM_BATCH_CLONES void wall_step(ContactModel m, WallBatch& b, int n, double dt)
+{
+    wall_any<true>(m, b, n, dt);
+}
+CRATERSIM_BATCH_CLONES void wall_fixed(ContactModel m, WallBatch& b, int n, double dt)
+{
+    wall_any<false>(m, b, n, dt);
+}
 
 #undef CRATERSIM_BATCH_CLONES
 

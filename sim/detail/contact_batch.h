@@ -24,12 +24,12 @@ struct ContactBatch {
     /// Room beyond the capacity in the arrays the distance pass fills: its vector build stores
     /// eight lanes at a time (distance_pass.h).
     static constexpr int kSlack = 8;
-    std::uint32_t row[kCapacity + kSlack];   ///< first body i
-    std::uint32_t col[kCapacity + kSlack];   ///< second body j (> i)
+    std::uint32_t row[kCapacity + kSlack];  ///< first body i
+    std::uint32_t col[kCapacity + kSlack];  ///< second body j (> i)
     std::uint32_t pair[kCapacity + kSlack];  ///< index in the pair list (history slot)
-    double d[3][kCapacity + kSlack];         ///< x_i - x_j, in m
-    double r2[kCapacity + kSlack];           ///< |x_i - x_j|^2, below (R_i + R_j)^2
-    double vr[3][kCapacity];        ///< v_i - v_j
+    double d[3][kCapacity + kSlack];  ///< x_i - x_j, in m
+    double r2[kCapacity + kSlack];  ///< |x_i - x_j|^2, below (R_i + R_j)^2
+    double vr[3][kCapacity];  ///< v_i - v_j
     double wi[3][kCapacity];
     double wj[3][kCapacity];
     double ri[kCapacity], rj[kCapacity];
@@ -40,35 +40,37 @@ struct ContactBatch {
     /// The pair's coefficients: row k holds PairParams field kLaneCoefficients[k].
     double coef[kLaneCoefficientCount][kCapacity];
     double hist[6][kCapacity];  ///< history in, updated history out (the law's kHistory rows used)
-    double f[3][kCapacity];     ///< force on i
-    double ti[3][kCapacity];    ///< torque on i
-    double tj[3][kCapacity];    ///< torque on j
+    double f[3][kCapacity];  ///< force on i
+    double ti[3][kCapacity];  ///< torque on i
+    double tj[3][kCapacity];  ///< torque on j
 };
 
 /// Touching sphere-wall contacts gathered for one evaluation, as arrays per value (one lane per
 /// contact): the same law with the wall as the second body (hertz_mindlin<rolling, true, update>).
 struct WallBatch {
     static constexpr int kCapacity = 32;
-    std::uint32_t row[kCapacity];      ///< the particle
+    std::uint32_t row[kCapacity];  ///< the particle
     std::uint32_t contact[kCapacity];  ///< index in the wall list (history slot)
-    double en[3][kCapacity];           ///< unit normal from the wall to the particle
-    double r[kCapacity];               ///< centre to wall surface, in m
-    double deltan[kCapacity];          ///< overlap, > 0
+    double en[3][kCapacity];  ///< unit normal from the wall to the particle
+    double r[kCapacity];  ///< centre to wall surface, in m
+    double deltan[kCapacity];  ///< overlap, > 0
     double v[3][kCapacity], w[3][kCapacity];
     double ri[kCapacity], mi[kCapacity];
     double coef[kLaneCoefficientCount][kCapacity];  ///< as ContactBatch::coef
     double hist[6][kCapacity];  ///< history in, updated history out
-    double f[3][kCapacity];     ///< force on the particle
-    double ti[3][kCapacity];    ///< torque on the particle
+    double f[3][kCapacity];  ///< force on the particle
+    double ti[3][kCapacity];  ///< torque on the particle
 };
 
 /// Sets lane l's coefficients (the PairParams fields the law reads) in a ContactBatch or WallBatch.
 template <class Batch>
 [[gnu::always_inline]] inline void set_lane_params(Batch& b, int l, const PairParams& p)
 {
-    [&]<std::size_t... K>(std::index_sequence<K...>) __attribute__((always_inline)) {
-        ((b.coef[K][l] = p.*kLaneCoefficients[K]), ...);
-    }(std::make_index_sequence<kLaneCoefficientCount>{});
+    [&]<std::size_t... kK>(std::index_sequence<kK...>) __attribute__((always_inline))
+    {
+        ((b.coef[kK][l] = p.*kLaneCoefficients[kK]), ...);
+    }
+    (std::make_index_sequence<kLaneCoefficientCount>{});
 }
 
 /// Lane l's coefficients, as set by set_lane_params (the other fields zero).
@@ -76,9 +78,11 @@ template <class Batch>
 [[gnu::always_inline]] inline PairParams lane_params(const Batch& b, int l)
 {
     PairParams p;
-    [&]<std::size_t... K>(std::index_sequence<K...>) __attribute__((always_inline)) {
-        ((p.*kLaneCoefficients[K] = b.coef[K][l]), ...);
-    }(std::make_index_sequence<kLaneCoefficientCount>{});
+    [&]<std::size_t... kK>(std::index_sequence<kK...>) __attribute__((always_inline))
+    {
+        ((p.*kLaneCoefficients[kK] = b.coef[kK][l]), ...);
+    }
+    (std::make_index_sequence<kLaneCoefficientCount>{});
     return p;
 }
 

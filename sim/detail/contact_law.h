@@ -16,15 +16,15 @@ namespace cratersim::sim::detail {
 
 /// One contact's geometry and kinematics. Particle i is the first body; j is a particle or a wall.
 struct ContactInput {
-    double en[3];      ///< unit normal from j (or the wall) to i
-    double r;          ///< centre distance (wall: centre to wall surface), in m
-    double deltan;     ///< overlap, > 0, in m
-    double vr[3];      ///< v_i - v_j (wall: v_i), in m/s
-    double wi[3];      ///< omega_i
-    double wj[3];      ///< omega_j (wall: unused)
-    double ri, rj;     ///< radii (wall: rj unused)
-    double reff;       ///< R* = R_i R_j / (R_i + R_j), computed so (wall: unused, R* = R_i)
-    double meff;       ///< m* = m_i m_j / (m_i + m_j) (wall: m_i)
+    double en[3];  ///< unit normal from j (or the wall) to i
+    double r;  ///< centre distance (wall: centre to wall surface), in m
+    double deltan;  ///< overlap, > 0, in m
+    double vr[3];  ///< v_i - v_j (wall: v_i), in m/s
+    double wi[3];  ///< omega_i
+    double wj[3];  ///< omega_j (wall: unused)
+    double ri, rj;  ///< radii (wall: rj unused)
+    double reff;  ///< R* = R_i R_j / (R_i + R_j), computed so (wall: unused, R* = R_i)
+    double meff;  ///< m* = m_i m_j / (m_i + m_j) (wall: m_i)
 };
 
 /// Force on i and torques on i and j of one contact.
@@ -34,7 +34,10 @@ struct ContactOutput {
     double tj[3];
 };
 
-inline double dot3(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+inline double dot3(const double* a, const double* b)
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
 
 /// The normal slot's stiffnesses at overlap deltan: kn (normal spring, F = kn deltan), kt
 /// (tangential spring) and kd (the stiffness the dashpots are set from: gamma = factor sqrt(kd m*)).
@@ -69,7 +72,6 @@ template <class Law, bool kWall, bool kUpdate>
     static_assert(Law::kDamping == DampingModel::Restitution && Law::kTangential == TangentialModel::History,
                   "a new damping or tangential entry needs its law here");
     constexpr RollingModel kRolling = Law::kRolling;
-    constexpr bool update_history = kUpdate;
     const double* en = c.en;
     const double vn = dot3(c.vr, en);
     const double vt[3] = {c.vr[0] - vn * en[0], c.vr[1] - vn * en[1], c.vr[2] - vn * en[2]};
@@ -105,7 +107,7 @@ template <class Law, bool kWall, bool kUpdate>
     // Tangential slot (history): spring, projected on the contact plane, Coulomb cap (section 6).
     // The history is read into registers and written back at the end.
     double shear[3] = {hist[0], hist[1], hist[2]};
-    if constexpr (update_history) {
+    if constexpr (kUpdate) {
         shear[0] += vtr[0] * dt;
         shear[1] += vtr[1] * dt;
         shear[2] += vtr[2] * dt;
@@ -130,10 +132,10 @@ template <class Law, bool kWall, bool kUpdate>
         const double spring = -kt * shear[d];
         const double capped = spring * ratio;
         ft[d] = sliding ? (shrmag != 0.0 ? capped : 0.0) : spring - gammat * vtr[d];
-        if constexpr (update_history) shear[d] = rescale ? shear[d] * ratio : shear[d];
+        if constexpr (kUpdate) shear[d] = rescale ? shear[d] * ratio : shear[d];
     }
 
-    if constexpr (update_history) {
+    if constexpr (kUpdate) {
         hist[0] = shear[0];
         hist[1] = shear[1];
         hist[2] = shear[2];
@@ -142,8 +144,7 @@ template <class Law, bool kWall, bool kUpdate>
     out.f[0] = fn * en[0] + ft[0];
     out.f[1] = fn * en[1] + ft[1];
     out.f[2] = fn * en[2] + ft[2];
-    const double tor[3] = {en[1] * ft[2] - en[2] * ft[1], en[2] * ft[0] - en[0] * ft[2],
-                           en[0] * ft[1] - en[1] * ft[0]};
+    const double tor[3] = {en[1] * ft[2] - en[2] * ft[1], en[2] * ft[0] - en[0] * ft[2], en[0] * ft[1] - en[1] * ft[0]};
     for (int d = 0; d < 3; ++d) {
         out.ti[d] = -cri * tor[d];
         out.tj[d] = -crj * tor[d];
@@ -178,12 +179,12 @@ template <class Law, bool kWall, bool kUpdate>
             const double wn = dot3(wrel, en);
             const double kr_dt = kt * reff * reff * dt;
             const double mr_old[3] = {hist[3], hist[4], hist[5]};
-            for (int d = 0; d < 3; ++d) mr[d] = update_history ? mr_old[d] + kr_dt * (wrel[d] - wn * en[d]) : mr_old[d];
+            for (int d = 0; d < 3; ++d) mr[d] = kUpdate ? mr_old[d] + kr_dt * (wrel[d] - wn * en[d]) : mr_old[d];
             const double mag = std::sqrt(dot3(mr, mr));
             const double cap = std::fabs(fn) * reff * p.rolling_friction;
             const double factor = cap / mag;  // used only when mag > cap (a select, as above)
             for (int d = 0; d < 3; ++d) mr[d] = mag > cap ? mr[d] * factor : mr[d];
-            if constexpr (update_history)
+            if constexpr (kUpdate)
                 for (int d = 0; d < 3; ++d) hist[3 + d] = mr[d];
         }
         for (int d = 0; d < 3; ++d) {

@@ -104,8 +104,10 @@ namespace {
 // pass's operations in its order (multiplies and adds, no FMA), and the touching lanes compressed
 // to the front and stored at the batch's end (the stores write eight lanes: the batch has
 // ContactBatch::kSlack lanes of room beyond its capacity).
-__attribute__((target("avx512f,avx512vl,avx512bw,avx512dq"))) int
-distance_pass_avx512_impl(const DistanceRows& q, DistanceCursor& cursor, std::size_t row_end, ContactBatch& b, int n)
+__attribute__((target("avx512f,avx512vl,avx512bw,avx512dq"))) int distance_pass_avx512_impl(const DistanceRows& q,
+                                                                                            DistanceCursor& cursor,
+                                                                                            std::size_t row_end,
+                                                                                            ContactBatch& b, int n)
 {
     static_assert(ContactBatch::kSlack >= 8);
     const std::uint32_t* const cols = q.cols;
@@ -144,7 +146,8 @@ distance_pass_avx512_impl(const DistanceRows& q, DistanceCursor& cursor, std::si
         __m512d xi0, xi1, xi2, ri;
         const std::uint32_t i_first = rows[k], i_last = rows[k + (left < 8 ? left : 8) - 1];
         if (i_last - i_first <= 4 && i_first + 8 <= q.count) [[likely]] {
-            const __m512i rel = _mm512_cvtepu32_epi64(_mm256_sub_epi32(i, _mm256_set1_epi32(static_cast<int>(i_first))));
+            const __m512i rel =
+                _mm512_cvtepu32_epi64(_mm256_sub_epi32(i, _mm256_set1_epi32(static_cast<int>(i_first))));
             const __m512i rel3 = _mm512_add_epi64(rel, _mm512_add_epi64(rel, rel));
             const __m512d lo = _mm512_loadu_pd(x + 3 * static_cast<std::size_t>(i_first));
             const __m512d hi = _mm512_loadu_pd(x + 3 * static_cast<std::size_t>(i_first) + 8);
@@ -200,7 +203,10 @@ DistancePassFn distance_pass_avx512()
 
 #else
 
-DistancePassFn distance_pass_avx512() { return nullptr; }
+DistancePassFn distance_pass_avx512()
+{
+    return nullptr;
+}
 
 #endif
 

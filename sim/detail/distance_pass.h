@@ -23,15 +23,15 @@ enum class PairLive : std::uint8_t { Zero, Maybe, Frozen };
 /// What the pass reads and writes, for one range of rows.
 struct DistanceRows {
     const std::uint32_t* offsets = nullptr;  ///< CSR row offsets of the half list
-    const std::uint32_t* cols = nullptr;     ///< second bodies (j > i)
-    const std::uint32_t* rows = nullptr;     ///< first body of every pair (the row it lies in)
-    const double* x = nullptr;               ///< positions, 3 per particle
-    std::size_t count = 0;                   ///< particles in x and radius
+    const std::uint32_t* cols = nullptr;  ///< second bodies (j > i)
+    const std::uint32_t* rows = nullptr;  ///< first body of every pair (the row it lies in)
+    const double* x = nullptr;  ///< positions, 3 per particle
+    std::size_t count = 0;  ///< particles in x and radius
     const double* radius = nullptr;
     const double* v = nullptr;  ///< velocities and angular velocities: only prefetched
     const double* w = nullptr;
     double* history = nullptr;  ///< `width` doubles per pair
-    PairLive* live = nullptr;   ///< one flag per pair
+    PairLive* live = nullptr;  ///< one flag per pair
     int width = 0;
     /// Pairs whose second body is at or after this index are another range's ("cross" pairs): they
     /// are skipped, their flags and history left alone.

@@ -25,12 +25,12 @@ struct ForceSchedule {
         std::uint32_t i, k;  ///< row and pair index
     };
     std::vector<std::size_t> row_begin;
-    std::vector<CrossPair> cross;                 ///< in pair order
+    std::vector<CrossPair> cross;  ///< in pair order
     std::vector<std::uint32_t> cross_in_offsets;  ///< per range: [off[r], off[r + 1]) of cross_in
-    std::vector<std::uint32_t> cross_in;          ///< cross indices whose j is in range r, in pair order
-    std::vector<std::uint32_t> cross_fill;        ///< scratch
-    std::vector<double> cross_out;                ///< kSlot per cross pair
-    std::vector<double> large_out;                ///< kSlot per large-list entry
+    std::vector<std::uint32_t> cross_in;  ///< cross indices whose j is in range r, in pair order
+    std::vector<std::uint32_t> cross_fill;  ///< scratch
+    std::vector<double> cross_out;  ///< kSlot per cross pair
+    std::vector<double> large_out;  ///< kSlot per large-list entry
     /// Per pair: Zero guarantees a zero history, so that the force pass resets only the history of
     /// pairs that have just separated. Derived from the history at every partition (nothing to
     /// save). An enum rather than a char type: its stores do not alias every other object.

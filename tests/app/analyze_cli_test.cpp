@@ -1,12 +1,12 @@
 // SPDX-License-Identifier: MIT
 // `cratersim analyze --dem` and `cratersim morphology-report` end to end: JSON keys, output files,
 // exit codes for bad input.
+#include <sys/wait.h>
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <string>
-#include <sys/wait.h>
 
 #include <gtest/gtest.h>
 
@@ -38,7 +38,8 @@ class AnalyzeCli : public ::testing::Test {
 protected:
     void SetUp() override
     {
-        dir_ = fs::temp_directory_path() / ("cratersim_cli_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+        dir_ = fs::temp_directory_path() /
+               ("cratersim_cli_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
         fs::create_directories(dir_);
         morphology::SyntheticCrater c;
         c.shape.q = 0.6;  // an ellipse
@@ -51,8 +52,8 @@ protected:
 
 TEST_F(AnalyzeCli, JsonSummaryAndOutputs)
 {
-    const CliResult r = run("analyze --dem " + (dir_ / "dem.tif").string() + " --grain-diameter 2.5e-3 --json --out-dir " +
-                      (dir_ / "out").string());
+    const CliResult r = run("analyze --dem " + (dir_ / "dem.tif").string() +
+                            " --grain-diameter 2.5e-3 --json --out-dir " + (dir_ / "out").string());
     ASSERT_EQ(r.code, 0) << r.out;
     for (const char* key : {"\"shape_class\": \"ellipse\"", "\"area_m2\"", "\"perimeter_m\"", "\"d_eq_m\"", "\"l_x_m\"",
                             "\"l_z_m\"", "\"max_depth_m\"", "\"reference_level_m\": -0.00"})
@@ -60,17 +61,18 @@ TEST_F(AnalyzeCli, JsonSummaryAndOutputs)
     for (const char* f : {"elevation.tif", "elevation_16bit.png", "elevation_color.png", "analysis.json"})
         EXPECT_TRUE(fs::exists(dir_ / "out" / f)) << f;
     // The 16-bit PNG written there analyses to the same class.
-    const CliResult png = run("analyze --dem " + (dir_ / "out" / "elevation_16bit.png").string() + " --grain-diameter 2.5e-3 --json");
+    const CliResult png =
+        run("analyze --dem " + (dir_ / "out" / "elevation_16bit.png").string() + " --grain-diameter 2.5e-3 --json");
     EXPECT_EQ(png.code, 0);
     EXPECT_NE(png.out.find("\"shape_class\": \"ellipse\""), std::string::npos);
 }
 
 TEST_F(AnalyzeCli, BadInputExitsTwo)
 {
-    EXPECT_EQ(run("analyze").code, 2);                                   // neither run file nor --dem
-    EXPECT_EQ(run("analyze --dem /no/such/file.tif").code, 2);           // CLI11 ExistingFile
+    EXPECT_EQ(run("analyze").code, 2);  // neither run file nor --dem
+    EXPECT_EQ(run("analyze --dem /no/such/file.tif").code, 2);  // CLI11 ExistingFile
     EXPECT_EQ(run("analyze --dem " + (dir_ / "dem.tif").string() + " --pixel-size -1").code, 2);
-    EXPECT_EQ(run("analyze run.h5").code, 2);                            // run files: not in this build yet
+    EXPECT_EQ(run("analyze run.h5").code, 2);  // run files: not in this build yet
 }
 
 TEST(MorphologyReportCli, WritesTheTable)

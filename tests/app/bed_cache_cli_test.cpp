@@ -25,8 +25,9 @@ std::string json_value(const std::string& json, const std::string& key)
     return json.substr(b, json.find_first_of(",\n", b) - b);
 }
 
-const char* kTinyScene = "[bed]\ndiameter_m = 0.012\nheight_m = 0.01\nsettling_friction = 0.5\n[projectile]\ndiameter_m = 0.009\n"
-                         "[output]\npath = \"x.h5\"\n";
+const char* kTinyScene =
+    "[bed]\ndiameter_m = 0.012\nheight_m = 0.01\nsettling_friction = 0.5\n[projectile]\ndiameter_m = 0.009\n"
+    "[output]\npath = \"x.h5\"\n";
 
 TEST(BedCli, PreparesCachesReusesAndRebuildsOnAChangedParameter)
 {

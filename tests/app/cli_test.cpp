@@ -47,7 +47,8 @@ TEST(Cli, CheckBadSceneExitsTwoWritesNothing)
     const std::string scene = dir.write("bad.toml", "[impact]\nalpha_deg = 120.0\n[output]\npath = \"x.h5\"\n");
     const auto r = run_cratersim({"check", scene}, dir.path());
     EXPECT_EQ(r.exit_code, 2);
-    EXPECT_EQ(r.err, "cratersim: error: " + scene + ":2: impact.alpha_deg = 120.0: out of range: allowed (0, 90] degrees\n");
+    EXPECT_EQ(r.err,
+              "cratersim: error: " + scene + ":2: impact.alpha_deg = 120.0: out of range: allowed (0, 90] degrees\n");
     EXPECT_EQ(r.out, "");
     EXPECT_EQ(dir.entries(), std::vector<std::string>{"bad.toml"});
 }

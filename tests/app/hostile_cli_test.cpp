@@ -62,9 +62,11 @@ TEST(HostileAnalyze, EightBitImagesAndTextAreRefused)
     expect_refusal(run_cratersim({"analyze", "--dem", dir.file("photo.jpg"), "--pixel-size", "1e-3"}),
                    "an 8-bit image (counts 0 to 255, not metres)", dir.file("photo.jpg") + ": ");
     // With its vertical scale it is read (a flat map: no crater, exit 0).
-    const auto scaled = run_cratersim({"analyze", "--dem", dir.file("photo.jpg"), "--pixel-size", "1e-3", "--z-scale", "1e-4"});
+    const auto scaled =
+        run_cratersim({"analyze", "--dem", dir.file("photo.jpg"), "--pixel-size", "1e-3", "--z-scale", "1e-4"});
     EXPECT_EQ(scaled.exit_code, 0) << scaled.err;
-    expect_refusal(run_cratersim({"analyze", "--dem", dir.write("text.tif", "hello\n")}), "not a raster this program reads");
+    expect_refusal(run_cratersim({"analyze", "--dem", dir.write("text.tif", "hello\n")}),
+                   "not a raster this program reads");
     EXPECT_EQ(dir.entries(), (std::vector<std::string>{"photo.jpg", "text.tif"}));
 }
 
@@ -72,15 +74,20 @@ TEST(HostileAnalyze, NumbersFromFlagsAreFiniteAndInRange)
 {
     TempDir dir;
     morphology::write_geotiff(morphology::render_synthetic({}), dir.file("dem.tif"));
-    for (const std::vector<std::string>& flags :
-         {std::vector<std::string>{"--impact-x", "nan"}, {"--impact-z", "inf"}, {"--pixel-size", "1e-300"},
-          {"--pixel-size", "inf"}, {"--grain-diameter", "nan"}, {"--threshold", "-1"}, {"--z-scale", "0"},
-          {"--max-cells", "0"}}) {
+    for (const std::vector<std::string>& flags : {std::vector<std::string>{"--impact-x", "nan"},
+                                                  {"--impact-z", "inf"},
+                                                  {"--pixel-size", "1e-300"},
+                                                  {"--pixel-size", "inf"},
+                                                  {"--grain-diameter", "nan"},
+                                                  {"--threshold", "-1"},
+                                                  {"--z-scale", "0"},
+                                                  {"--max-cells", "0"}}) {
         std::vector<std::string> args{"analyze", "--dem", dir.file("dem.tif")};
         args.insert(args.end(), flags.begin(), flags.end());
         expect_refusal(run_cratersim(args), flags[0] + ": " + flags[1] + ": ");
     }
-    expect_refusal(run_cratersim({"analyze", "--dem", dir.file("dem.tif"), "--z-offset", "1"}), "--z-offset requires --z-scale");
+    expect_refusal(run_cratersim({"analyze", "--dem", dir.file("dem.tif"), "--z-offset", "1"}),
+                   "--z-offset requires --z-scale");
 }
 
 TEST(HostileAnalyze, SymbolicLinkLoopIsNamedAsSuch)
@@ -115,7 +122,8 @@ TEST(HostileAnalyze, OutDirIsWrittenWholeOrNotAtAll)
     std::vector<std::string> names;
     for (const auto& e : fs::directory_iterator(dir.file("new/sub"))) names.push_back(e.path().filename().string());
     std::sort(names.begin(), names.end());
-    EXPECT_EQ(names, (std::vector<std::string>{"analysis.json", "elevation.tif", "elevation_16bit.png", "elevation_color.png"}));
+    EXPECT_EQ(names, (std::vector<std::string>{"analysis.json", "elevation.tif", "elevation_16bit.png",
+                                               "elevation_color.png"}));
     EXPECT_EQ(std::distance(fs::directory_iterator(dir.file("new")), fs::directory_iterator()), 1);
     // Into an existing folder: replaced in place, nothing else left there.
     fs::remove_all(dir.file("out/elevation_color.png"));

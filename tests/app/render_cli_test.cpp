@@ -33,8 +33,9 @@ TEST(RenderCli, WritesEachViewAtTheRequestedSize)
     TempDir dir;
     const std::string path = dir.file("run.h5");
     io::write_run_file(path, small_run(true));
-    for (const std::vector<std::string>& extra :
-         {std::vector<std::string>{"--view", "top"}, {"--view", "oblique"}, {"--view", "trajectory", "--plane", "side"}}) {
+    for (const std::vector<std::string>& extra : {std::vector<std::string>{"--view", "top"},
+                                                  {"--view", "oblique"},
+                                                  {"--view", "trajectory", "--plane", "side"}}) {
         std::vector<std::string> args{"render", path, "--size", "320x240"};
         args.insert(args.end(), extra.begin(), extra.end());
         const auto r = run_cratersim(args);
@@ -60,7 +61,8 @@ TEST(RenderCli, BadInputExitsTwoAndWritesNothing)
 
     const auto size = run_cratersim({"render", path, "--size", "10x5000000"});
     EXPECT_EQ(size.exit_code, 2);
-    EXPECT_EQ(size.err, "cratersim: error: --size 10x5000000: image size is not supported: allowed 16 to 8192 pixels a side\n");
+    EXPECT_EQ(size.err,
+              "cratersim: error: --size 10x5000000: image size is not supported: allowed 16 to 8192 pixels a side\n");
 
     const auto malformed = run_cratersim({"render", path, "--size", "big"});
     EXPECT_EQ(malformed.exit_code, 2);
@@ -68,7 +70,8 @@ TEST(RenderCli, BadInputExitsTwoAndWritesNothing)
 
     const auto traj = run_cratersim({"render", path, "--view", "trajectory"});
     EXPECT_EQ(traj.exit_code, 2);
-    EXPECT_EQ(traj.err, "cratersim: error: " + path + ": holds no projectile trajectory (/trajectory): nothing to draw\n");
+    EXPECT_EQ(traj.err,
+              "cratersim: error: " + path + ": holds no projectile trajectory (/trajectory): nothing to draw\n");
 
     EXPECT_EQ(run_cratersim({"render", path, "--view", "sideways"}).exit_code, 2);
     EXPECT_EQ(dir.entries(), before);

@@ -20,21 +20,20 @@
 namespace cratersim {
 namespace {
 
-using testing::run_cratersim;
-using testing::TempDir;
 using testing::read_file;
+using testing::run_cratersim;
 using testing::spawn_cratersim;
+using testing::TempDir;
 namespace fs = std::filesystem;
 
 // 9 mm sphere at 60 deg and 1 m/s into a 30 mm bed of ~600 grains, run to a 40 ms time cap:
 // long enough to be killed mid-way, short enough for CI.
-const char* kScene = "[bed]\ndiameter_m = 0.03\nheight_m = 0.012\nsettling_friction = 0.5\n"
-                     "[projectile]\ndiameter_m = 0.009\n"
-                     "[impact]\nalpha_deg = 60.0\nspeed_m_s = 1.0\n"
-                     "[run]\nend_time_s = 0.04\nthreads = 1\n"
-                     "[output]\npath = \"run.h5\"\n";
-
-
+const char* kScene =
+    "[bed]\ndiameter_m = 0.03\nheight_m = 0.012\nsettling_friction = 0.5\n"
+    "[projectile]\ndiameter_m = 0.009\n"
+    "[impact]\nalpha_deg = 60.0\nspeed_m_s = 1.0\n"
+    "[run]\nend_time_s = 0.04\nthreads = 1\n"
+    "[output]\npath = \"run.h5\"\n";
 
 TEST(RunCli, KilledRunResumesToTheSameFinalStateBitForBit)
 {
@@ -52,8 +51,9 @@ TEST(RunCli, KilledRunResumesToTheSameFinalStateBitForBit)
 
     // Checkpoints every 0.05 s of wall time; killed as soon as one exists.
     const std::string out = dir.file("killed.h5");
-    const pid_t pid = spawn_cratersim({"run", scene, "--out", out, "--cache-dir", cache, "--no-render", "--checkpoint-every", "0.05"},
-                            dir.file("killed"));
+    const pid_t pid =
+        spawn_cratersim({"run", scene, "--out", out, "--cache-dir", cache, "--no-render", "--checkpoint-every", "0.05"},
+                        dir.file("killed"));
     const auto t0 = std::chrono::steady_clock::now();
     while (!fs::exists(io::checkpoint_path(out)) && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -70,7 +70,8 @@ TEST(RunCli, KilledRunResumesToTheSameFinalStateBitForBit)
     ASSERT_GT(bytes.size(), 1000u);
     bytes[bytes.size() / 2] ^= 0x5A;
     std::ofstream(io::checkpoint_path(damaged_out), std::ios::binary) << bytes;
-    const auto damaged = run_cratersim({"run", scene, "--out", damaged_out, "--cache-dir", cache, "--no-render", "--resume"});
+    const auto damaged =
+        run_cratersim({"run", scene, "--out", damaged_out, "--cache-dir", cache, "--no-render", "--resume"});
     EXPECT_EQ(damaged.exit_code, 2) << damaged.err;
     EXPECT_NE(damaged.err.find("corrupt"), std::string::npos) << damaged.err;
     EXPECT_FALSE(fs::exists(damaged_out));
@@ -91,8 +92,9 @@ TEST(RunCli, KilledRunResumesToTheSameFinalStateBitForBit)
     // SIGTERM (or Ctrl-C) mid-run, no periodic checkpoints: the run writes one, says how to go on,
     // exits 130; resumed, it ends where the uninterrupted run ended.
     const std::string term_out = dir.file("terminated.h5");
-    const pid_t term = spawn_cratersim({"run", scene, "--out", term_out, "--cache-dir", cache, "--no-render", "--checkpoint-every", "0"},
-                             dir.file("terminated"));
+    const pid_t term = spawn_cratersim(
+        {"run", scene, "--out", term_out, "--cache-dir", cache, "--no-render", "--checkpoint-every", "0"},
+        dir.file("terminated"));
     const auto t1 = std::chrono::steady_clock::now();
     // The first progress line comes after the loop's signal handlers are in place.
     while (read_file(dir.file("terminated.err")).find("run: [") == std::string::npos &&
@@ -105,7 +107,8 @@ TEST(RunCli, KilledRunResumesToTheSameFinalStateBitForBit)
     EXPECT_NE(read_file(dir.file("terminated.err")).find("--resume"), std::string::npos);
     ASSERT_TRUE(fs::exists(io::checkpoint_path(term_out)));
     EXPECT_FALSE(fs::exists(term_out));
-    const auto term_resumed = run_cratersim({"run", scene, "--out", term_out, "--cache-dir", cache, "--no-render", "--resume"});
+    const auto term_resumed =
+        run_cratersim({"run", scene, "--out", term_out, "--cache-dir", cache, "--no-render", "--resume"});
     ASSERT_EQ(term_resumed.exit_code, 0) << term_resumed.err;
     const io::RunFile c = io::read_run_file(term_out);
     EXPECT_TRUE(*c.grains == *a.grains);
@@ -116,9 +119,11 @@ TEST(RunCli, SummaryAndRunFileHoldFateCraterAndEndReason)
 {
     TempDir dir;
     const std::string scene = dir.write("tiny.toml", kScene);
-    const auto r = run_cratersim({"run", scene, "--out", dir.file("r.h5"), "--cache-dir", dir.file("cache"), "--no-render"});
+    const auto r =
+        run_cratersim({"run", scene, "--out", dir.file("r.h5"), "--cache-dir", dir.file("cache"), "--no-render"});
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    for (const char* s : {"run file:", "ended:", "fate:", "crater:"}) EXPECT_NE(r.out.find(s), std::string::npos) << r.out;
+    for (const char* s : {"run file:", "ended:", "fate:", "crater:"})
+        EXPECT_NE(r.out.find(s), std::string::npos) << r.out;
     EXPECT_NE(r.err.find("Fr = "), std::string::npos) << r.err;  // the resolved numbers are printed
     const io::RunFile f = io::read_run_file(dir.file("r.h5"));
     ASSERT_TRUE(f.bed && f.grains && f.trajectory && f.fate);

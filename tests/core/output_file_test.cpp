@@ -48,7 +48,8 @@ TEST(OutputFile, PathsAreCheckedBeforeAnyWork)
     const std::string ro = dir.write("ro.csv", "x");
     ::chmod(ro.c_str(), 0444);
     // Refused even to root (who may write anything): nobody is meant to write it.
-    EXPECT_EQ(refusal(ro, "--out"), "--out " + ro + ": is read-only: not replaced (make it writable, or write elsewhere)");
+    EXPECT_EQ(refusal(ro, "--out"),
+              "--out " + ro + ": is read-only: not replaced (make it writable, or write elsewhere)");
     fs::create_symlink("loop2", dir.file("loop1"));
     fs::create_symlink("loop1", dir.file("loop2"));
     EXPECT_NE(refusal(dir.file("loop1"), "--out").find("symbolic link loop"), std::string::npos);
@@ -84,7 +85,8 @@ TEST(OutputFile, StaleTemporariesOfDeadProcessesAreRemoved)
     dir.write("run.h5.tmp-notapid", "not ours");
     const auto removed = remove_stale_temporaries(final);
     EXPECT_EQ(removed.size(), 2u);
-    EXPECT_EQ(dir.entries(), (std::vector<std::string>{"run.h5.tmp-" + std::to_string(::getppid()), "run.h5.tmp-notapid"}));
+    EXPECT_EQ(dir.entries(),
+              (std::vector<std::string>{"run.h5.tmp-" + std::to_string(::getppid()), "run.h5.tmp-notapid"}));
 }
 
 TEST(OutputFile, TemporariesAreRemovedWhenTheProcessIsInterrupted)

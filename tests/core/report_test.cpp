@@ -23,9 +23,10 @@ TEST(Report, JsonIsExactAndEscaped)
     r.add("bad", std::numeric_limits<double>::quiet_NaN());
     r.child("sub").add("x_m", 2.0);
     r.child("empty");
-    EXPECT_EQ(r.to_json(), "{\n  \"area_m2\": 0.1,\n  \"count\": 3,\n  \"ok\": true,\n  \"name\": \"a \\\"b\\\"\\\\\\n\",\n"
-                           "  \"v_m_s\": [1.5, -2e-06],\n  \"bad\": null,\n  \"sub\": {\n    \"x_m\": 2\n  },\n"
-                           "  \"empty\": {}\n}\n");
+    EXPECT_EQ(r.to_json(),
+              "{\n  \"area_m2\": 0.1,\n  \"count\": 3,\n  \"ok\": true,\n  \"name\": \"a \\\"b\\\"\\\\\\n\",\n"
+              "  \"v_m_s\": [1.5, -2e-06],\n  \"bad\": null,\n  \"sub\": {\n    \"x_m\": 2\n  },\n"
+              "  \"empty\": {}\n}\n");
 }
 
 TEST(Format, ShortestRoundTrip)

@@ -64,8 +64,8 @@ TEST(Scene, DefaultsAreThePapersTables)
 
 TEST(Scene, SceneOverridesDefaults)
 {
-    const Scene s = load_scene_text("[impact]\nalpha_deg = 15\nspeed_m_s = 5.0\n[bed]\npacking_fraction = 0.638\n",
-                                    "s.toml");
+    const Scene s =
+        load_scene_text("[impact]\nalpha_deg = 15\nspeed_m_s = 5.0\n[bed]\npacking_fraction = 0.638\n", "s.toml");
     EXPECT_EQ(s.impact.alpha_deg, 15.0);  // an integer is accepted for a number
     EXPECT_EQ(s.bed.packing_fraction, 0.638);
     EXPECT_EQ(s.bed.diameter_m, 0.4);  // untouched default
@@ -223,9 +223,10 @@ TEST(SceneRejects, UnknownEnumValue)
 
 TEST(SceneRejects, HookeNeedsItsCharacteristicVelocityAndHertzDoesNotReadIt)
 {
-    EXPECT_EQ(rejection("[contact]\nnormal_model = \"hooke\"\n"),
-              "scene.toml:2: contact.characteristic_velocity_m_s: missing: normal_model = \"hooke\" needs it (the speed "
-              "its stiffness is set for, in (0, 1000] m/s; usually the impact speed)");
+    EXPECT_EQ(
+        rejection("[contact]\nnormal_model = \"hooke\"\n"),
+        "scene.toml:2: contact.characteristic_velocity_m_s: missing: normal_model = \"hooke\" needs it (the speed "
+        "its stiffness is set for, in (0, 1000] m/s; usually the impact speed)");
     EXPECT_EQ(rejection("[contact]\ncharacteristic_velocity_m_s = 3.0\n"),
               "scene.toml:2: contact.characteristic_velocity_m_s: only read by normal_model = \"hooke\": remove it, or "
               "set contact.normal_model = \"hooke\"");
@@ -265,16 +266,17 @@ TEST(SceneImpact, NamedSpinNeedsOneRate)
 TEST(SceneIncludes, RelativeAndEmbedded)
 {
     TempDir dir;
-    dir.write("glass.toml", "[materials.glass]\nyoungs_modulus_pa = 6.3e10\npoisson_ratio = 0.22\n"
-                            "density_kg_m3 = 2500.0\n[grains]\nmaterial = \"glass\"\n"
-                            "[run]\ndt_s = 2e-7\n");  // stiff glass: T_R is 1.1e-6 s
+    dir.write("glass.toml",
+              "[materials.glass]\nyoungs_modulus_pa = 6.3e10\npoisson_ratio = 0.22\n"
+              "density_kg_m3 = 2500.0\n[grains]\nmaterial = \"glass\"\n"
+              "[run]\ndt_s = 2e-7\n");  // stiff glass: T_R is 1.1e-6 s
     const std::string path =
         dir.write("scene.toml", "include = [\"scenes/default.toml\", \"glass.toml\"]\n[impact]\nalpha_deg = 45.0\n");
     const Scene s = load_scene(path);
     EXPECT_EQ(s.grains.material, "glass");
     EXPECT_EQ(s.grain_material().poisson_ratio, 0.22);
-    EXPECT_EQ(s.bed.diameter_m, 0.10);      // from the embedded default scene
-    EXPECT_EQ(s.impact.alpha_deg, 45.0);    // the scene itself wins
+    EXPECT_EQ(s.bed.diameter_m, 0.10);  // from the embedded default scene
+    EXPECT_EQ(s.impact.alpha_deg, 45.0);  // the scene itself wins
     ASSERT_EQ(s.sources.size(), 4u);
     EXPECT_EQ(s.sources.front(), "<datasets>/defaults/paper.toml");
     EXPECT_EQ(s.sources.back(), path);
@@ -322,11 +324,10 @@ TEST(SceneIncludes, FolderDeviceAndLoopAreRefusedWithTheirReason)
     std::filesystem::create_directory(dir.file("folder"));
     std::filesystem::create_symlink("loop2", dir.file("loop1"));
     std::filesystem::create_symlink("loop1", dir.file("loop2"));
-    for (const auto& [include, reason] :
-         {std::pair<std::string, std::string>{"/tmp", "is a folder, not a file"},
-          {"folder", "is a folder, not a file"},
-          {"/dev/zero", "not a regular file (a device, pipe or socket)"},
-          {"loop1", "a symbolic link loop (too many levels of symbolic links)"}}) {
+    for (const auto& [include, reason] : {std::pair<std::string, std::string>{"/tmp", "is a folder, not a file"},
+                                          {"folder", "is a folder, not a file"},
+                                          {"/dev/zero", "not a regular file (a device, pipe or socket)"},
+                                          {"loop1", "a symbolic link loop (too many levels of symbolic links)"}}) {
         const std::string path = dir.write("scene.toml", "include = \"" + include + "\"\n");
         try {
             load_scene(path);
@@ -376,9 +377,10 @@ TEST(SceneRoundTrip, ResolveWriteReadGivesTheSameScene)
 
 TEST(SceneDerived, DimensionlessGroups)
 {
-    const Scene s = load_scene_text("[impact]\nalpha_deg = 15.0\nspeed_m_s = 5.0\n"
-                                    "[impact.spin]\naxis = \"vertical\"\nrate_rad_s = 900.0\n",
-                                    "s.toml");
+    const Scene s = load_scene_text(
+        "[impact]\nalpha_deg = 15.0\nspeed_m_s = 5.0\n"
+        "[impact.spin]\naxis = \"vertical\"\nrate_rad_s = 900.0\n",
+        "s.toml");
     const SceneDerived d = derive(s);
     EXPECT_DOUBLE_EQ(d.froude, 25.0 / (9.81 * 0.025));  // the paper's Fr = 102 for 5 m/s
     EXPECT_NEAR(d.froude, 102.0, 0.5);
@@ -389,10 +391,10 @@ TEST(SceneDerived, DimensionlessGroups)
     EXPECT_NEAR(d.dt_over_rayleigh, 2e-6 / d.rayleigh_time_grain_s, 1e-15);
     // Uehara et al. with mu_rep = tan(the scene's angle of repose) and H = h.
     const double mu = std::tan(s.bed.repose_angle_deg * std::numbers::pi / 180.0);
-    EXPECT_NEAR(d.uehara_crater_diameter_m,
-                0.9 * std::pow(7865.0 / (2600.0 * mu * mu), 0.25) * std::pow(0.025, 0.75) *
-                    std::pow(25.0 / (2 * 9.81), 0.25),
-                1e-15);
+    EXPECT_NEAR(
+        d.uehara_crater_diameter_m,
+        0.9 * std::pow(7865.0 / (2600.0 * mu * mu), 0.25) * std::pow(0.025, 0.75) * std::pow(25.0 / (2 * 9.81), 0.25),
+        1e-15);
     // phi V_bed / <V_grain>: about 8e5 grains in the paper's 400 mm x 120 mm bed at phi = 0.559.
     EXPECT_NEAR(d.expected_grain_count, 0.559 * M_PI * 0.2 * 0.2 * 0.12 / s.grains.mean_volume_m3(), 1e-6);
 }
@@ -437,9 +439,10 @@ TEST(SceneSizing, AutoHoldsTheEstimatedCraterAndTravel)
     EXPECT_EQ(p.impact.point_m, (std::array<double, 2>{0.02, 0.01}));
     EXPECT_GE(0.5 * p.bed.diameter_m, std::hypot(0.02 + zl.travel_m, 0.01) + rho);
     // Wider margins, a larger bed; a given height stays.
-    const Scene m = load_scene_text("[bed]\ndiameter_m = \"auto\"\nheight_m = 0.05\nwall_margin_diameters = 30.0\n"
-                                    "[impact]\nalpha_deg = 90.0\nspeed_m_s = 4.0\n",
-                                    "margin.toml");
+    const Scene m = load_scene_text(
+        "[bed]\ndiameter_m = \"auto\"\nheight_m = 0.05\nwall_margin_diameters = 30.0\n"
+        "[impact]\nalpha_deg = 90.0\nspeed_m_s = 4.0\n",
+        "margin.toml");
     EXPECT_GE(m.bed.diameter_m, v.bed.diameter_m + 2.0 * 20.0 * v.grains.mean_diameter_m() - kBedSizeStep_m);
     EXPECT_EQ(m.bed.height_m, 0.05);
     EXPECT_FALSE(m.bed.height_auto);
@@ -467,9 +470,10 @@ TEST(SceneDerived, TransverseSpinSense)
 
 TEST(SceneDerived, ImpactDirectionSpinIsAlongTheVelocity)
 {
-    const Scene s = load_scene_text("[impact]\nalpha_deg = 30.0\n[impact.spin]\naxis = \"impact_direction\"\n"
-                                    "rate_rad_s = 100.0\n",
-                                    "s.toml");
+    const Scene s = load_scene_text(
+        "[impact]\nalpha_deg = 30.0\n[impact.spin]\naxis = \"impact_direction\"\n"
+        "rate_rad_s = 100.0\n",
+        "s.toml");
     const Vec3 w = s.spin_rad_s();
     const Vec3 v = s.impact_velocity_m_s();
     EXPECT_NEAR(w[0] * v[1] - w[1] * v[0], 0.0, 1e-9);  // parallel

@@ -35,9 +35,9 @@
 #include <gdal_priv.h>
 #include <gtest/gtest.h>
 #include <hdf5.h>
+#include <zlib.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <zlib.h>
 
 #include "core/errors.h"
 #include "io/checkpoint.h"
@@ -62,7 +62,10 @@ std::uint64_t env_number(const char* name, std::uint64_t fallback)
     return v && *v ? std::strtoull(v, nullptr, 10) : fallback;
 }
 
-std::uint64_t base_seed() { return env_number("CRATERSIM_FUZZ_SEED", 20260318); }
+std::uint64_t base_seed()
+{
+    return env_number("CRATERSIM_FUZZ_SEED", 20260318);
+}
 
 int case_count(int n)
 {
@@ -89,7 +92,10 @@ public:
     std::size_t below(std::size_t n) { return n == 0 ? 0 : std::uniform_int_distribution<std::size_t>(0, n - 1)(g_); }
     bool chance(double p) { return std::uniform_real_distribution<double>(0, 1)(g_) < p; }
     template <class T>
-    const T& pick(const std::vector<T>& v) { return v[below(v.size())]; }
+    const T& pick(const std::vector<T>& v)
+    {
+        return v[below(v.size())];
+    }
     std::uint8_t byte() { return static_cast<std::uint8_t>(below(256)); }
 
 private:
@@ -139,9 +145,11 @@ Snapshot snapshot(const std::string& root)
             std::string id = std::to_string(meta.st_mtim.tv_sec) + "." + std::to_string(meta.st_mtim.tv_nsec);
             if (meta.st_size < (1 << 20)) {
                 const std::string bytes = slurp(it->path().string());
-                id = std::to_string(crc32(0, reinterpret_cast<const Bytef*>(bytes.data()), static_cast<uInt>(bytes.size())));
+                id = std::to_string(
+                    crc32(0, reinterpret_cast<const Bytef*>(bytes.data()), static_cast<uInt>(bytes.size())));
             }
-            s[rel] = "file " + std::to_string(meta.st_size) + " " + id + " mode " + std::to_string(meta.st_mode & 07777);
+            s[rel] =
+                "file " + std::to_string(meta.st_size) + " " + id + " mode " + std::to_string(meta.st_mode & 07777);
         } else {
             s[rel] = "special";
         }
@@ -244,7 +252,8 @@ std::string judge(const Outcome& o, const Snapshot& before, const Snapshot& afte
             ++errors;
             if (line.find("internal error") != std::string::npos) return "an internal error: " + line;
             if (o.code == 2 && !e.names.empty() &&
-                std::none_of(e.names.begin(), e.names.end(), [&](const std::string& n) { return line.find(n) != std::string::npos; }))
+                std::none_of(e.names.begin(), e.names.end(),
+                             [&](const std::string& n) { return line.find(n) != std::string::npos; }))
                 return "the error line names none of the inputs: \"" + line.substr(0, 300) + "\"";
         }
     }
@@ -302,7 +311,8 @@ public:
             for (const auto& a : args) cmd += " '" + a + "'";
             std::string kept;
             if (const char* keep = std::getenv("CRATERSIM_FUZZ_KEEP"); keep && *keep) {
-                const fs::path dst = fs::path(keep) / (name_ + "-" + std::to_string(base_seed()) + "-" + std::to_string(k));
+                const fs::path dst =
+                    fs::path(keep) / (name_ + "-" + std::to_string(base_seed()) + "-" + std::to_string(k));
                 std::error_code ec;
                 fs::create_directories(dst, ec);
                 // Regular files only (the specials are made again by add_specials).
@@ -315,10 +325,9 @@ public:
                 kept = "\n  inputs kept in " + dst.string();
             }
             ADD_FAILURE() << "[fuzz] " << name_ << " case " << k << " (seed " << base_seed() << "): " << problem
-                          << "\n  input: " << what << "\n  command (in " << scratch << "): " << cmd
-                          << "\n  exit " << o.code << ", stderr: " << o.err.substr(0, 1500)
-                          << "\n  stdout: " << o.out.substr(0, 300) << kept
-                          << "\n  rerun: CRATERSIM_FUZZ_SEED=" << base_seed() << " CRATERSIM_FUZZ_CASE=" << k;
+                          << "\n  input: " << what << "\n  command (in " << scratch << "): " << cmd << "\n  exit "
+                          << o.code << ", stderr: " << o.err.substr(0, 1500) << "\n  stdout: " << o.out.substr(0, 300)
+                          << kept << "\n  rerun: CRATERSIM_FUZZ_SEED=" << base_seed() << " CRATERSIM_FUZZ_CASE=" << k;
         }
         return o;
     }
@@ -382,17 +391,45 @@ std::string png_of_size(const std::string& path, int w, int h)
                (std::uint32_t(std::uint8_t(b[i + 2])) << 8) | std::uint8_t(b[i + 3]);
     };
     if (static_cast<int>(u32(16)) != w || static_cast<int>(u32(20)) != h)
-        return path + " is " + std::to_string(u32(16)) + "x" + std::to_string(u32(20)) + ", asked " + std::to_string(w) +
-               "x" + std::to_string(h);
+        return path + " is " + std::to_string(u32(16)) + "x" + std::to_string(u32(20)) + ", asked " +
+               std::to_string(w) + "x" + std::to_string(h);
     return "";
 }
 
 // Mutations of text and bytes ------------------------------------------------------------------------
 
-const std::vector<std::string> kOddValues = {
-    "nan", "inf", "-inf", "+nan", "1e308", "-1e308", "1e999", "0", "0.0", "-0.0", "1e-320", "-1", "-1e-9", "1e9",
-    "1e30", "4294967296", "9223372036854775807", "-9223372036854775808", "0x7fffffff", "1_000", "\"text\"", "\"\"",
-    "[1.0, 2.0]", "[]", "[\"a\", 1]", "{ a = 1 }", "true", "1979-05-27T07:32:00Z", "0.5", "2", "90.0000001", "1e-12"};
+const std::vector<std::string> kOddValues = {"nan",
+                                             "inf",
+                                             "-inf",
+                                             "+nan",
+                                             "1e308",
+                                             "-1e308",
+                                             "1e999",
+                                             "0",
+                                             "0.0",
+                                             "-0.0",
+                                             "1e-320",
+                                             "-1",
+                                             "-1e-9",
+                                             "1e9",
+                                             "1e30",
+                                             "4294967296",
+                                             "9223372036854775807",
+                                             "-9223372036854775808",
+                                             "0x7fffffff",
+                                             "1_000",
+                                             "\"text\"",
+                                             "\"\"",
+                                             "[1.0, 2.0]",
+                                             "[]",
+                                             "[\"a\", 1]",
+                                             "{ a = 1 }",
+                                             "true",
+                                             "1979-05-27T07:32:00Z",
+                                             "0.5",
+                                             "2",
+                                             "90.0000001",
+                                             "1e-12"};
 
 std::string mutate_scene_text(std::string t, Rng& rng, const std::string& self_name, std::string& what)
 {
@@ -401,63 +438,81 @@ std::string mutate_scene_text(std::string t, Rng& rng, const std::string& self_n
     for (int m = 0; m < n && !lines.empty(); ++m) {
         const std::size_t i = rng.below(lines.size());
         switch (rng.below(9)) {
-        case 0:
-        case 1:
-        case 2: {  // a value replaced
-            const auto eq = lines[i].find(" = ");
-            if (eq == std::string::npos) break;
-            const std::string v = rng.pick(kOddValues);
-            what += " | line " + std::to_string(i + 1) + " value -> " + v;
-            lines[i] = lines[i].substr(0, eq + 3) + v;
-            break;
-        }
-        case 3:
-            what += " | line " + std::to_string(i + 1) + " deleted";
-            lines.erase(lines.begin() + static_cast<std::ptrdiff_t>(i));
-            break;
-        case 4:
-            what += " | line " + std::to_string(i + 1) + " doubled";
-            lines.insert(lines.begin() + static_cast<std::ptrdiff_t>(i), lines[i]);
-            break;
-        case 5: {
-            const std::vector<std::string> extra = {"frcition = 0.5", "[unknown_section]", "[bed.extra]\nx = 1",
-                                                    "[materials.new]", "= 1", "[[bed]]", "key with spaces = 1",
-                                                    "\"quoted.key\" = 2", "[impact.spin]\naxis = \"sideways\""};
-            const std::string e = rng.pick(extra);
-            what += " | inserted \"" + e + "\"";
-            lines.insert(lines.begin() + static_cast<std::ptrdiff_t>(i), e);
-            break;
-        }
-        case 6: {
-            const std::vector<std::string> incs = {"\"./" + self_name + "\"", "\"" + self_name + "\"", "\"/dev/zero\"",
-                                                   "\"/tmp\"", "\".\"", "\"missing.toml\"", "\"loop.toml\"",
-                                                   "\"other.toml\"", "\"big.toml\"", "\"fifo.toml\"",
-                                                   "\"defaults/paper.toml\"", "\"scenes/default.toml\"", "42",
-                                                   "[\"other.toml\", 1]", "[\"./other.toml\", \"other.toml\"]",
-                                                   "\"../" + self_name + "\"", "\"\""};
-            const std::string inc = rng.pick(incs);
-            what += " | include = " + inc;
-            lines.insert(lines.begin(), "include = " + inc);
-            break;
-        }
-        case 7: {
-            std::string& l = lines[i];
-            if (l.empty()) break;
-            const std::size_t at = rng.below(l.size());
-            const char c = rng.chance(0.5) ? static_cast<char>(32 + rng.below(95)) : static_cast<char>(rng.byte());
-            what += " | line " + std::to_string(i + 1) + " byte " + std::to_string(at) + " -> " + std::to_string(int(std::uint8_t(c)));
-            l[at] = c;
-            break;
-        }
-        default: {
-            std::string joined;
-            for (const auto& l : lines) joined += l + "\n";
-            const std::size_t cut = rng.below(joined.size() + 1);
-            what += " | truncated at " + std::to_string(cut);
-            joined.resize(cut);
-            lines = lines_of(joined);
-            break;
-        }
+            case 0:
+            case 1:
+            case 2: {  // a value replaced
+                const auto eq = lines[i].find(" = ");
+                if (eq == std::string::npos) break;
+                const std::string v = rng.pick(kOddValues);
+                what += " | line " + std::to_string(i + 1) + " value -> " + v;
+                lines[i] = lines[i].substr(0, eq + 3) + v;
+                break;
+            }
+            case 3:
+                what += " | line " + std::to_string(i + 1) + " deleted";
+                lines.erase(lines.begin() + static_cast<std::ptrdiff_t>(i));
+                break;
+            case 4:
+                what += " | line " + std::to_string(i + 1) + " doubled";
+                lines.insert(lines.begin() + static_cast<std::ptrdiff_t>(i), lines[i]);
+                break;
+            case 5: {
+                const std::vector<std::string> extra = {"frcition = 0.5",
+                                                        "[unknown_section]",
+                                                        "[bed.extra]\nx = 1",
+                                                        "[materials.new]",
+                                                        "= 1",
+                                                        "[[bed]]",
+                                                        "key with spaces = 1",
+                                                        "\"quoted.key\" = 2",
+                                                        "[impact.spin]\naxis = \"sideways\""};
+                const std::string e = rng.pick(extra);
+                what += " | inserted \"" + e + "\"";
+                lines.insert(lines.begin() + static_cast<std::ptrdiff_t>(i), e);
+                break;
+            }
+            case 6: {
+                const std::vector<std::string> incs = {"\"./" + self_name + "\"",
+                                                       "\"" + self_name + "\"",
+                                                       "\"/dev/zero\"",
+                                                       "\"/tmp\"",
+                                                       "\".\"",
+                                                       "\"missing.toml\"",
+                                                       "\"loop.toml\"",
+                                                       "\"other.toml\"",
+                                                       "\"big.toml\"",
+                                                       "\"fifo.toml\"",
+                                                       "\"defaults/paper.toml\"",
+                                                       "\"scenes/default.toml\"",
+                                                       "42",
+                                                       "[\"other.toml\", 1]",
+                                                       "[\"./other.toml\", \"other.toml\"]",
+                                                       "\"../" + self_name + "\"",
+                                                       "\"\""};
+                const std::string inc = rng.pick(incs);
+                what += " | include = " + inc;
+                lines.insert(lines.begin(), "include = " + inc);
+                break;
+            }
+            case 7: {
+                std::string& l = lines[i];
+                if (l.empty()) break;
+                const std::size_t at = rng.below(l.size());
+                const char c = rng.chance(0.5) ? static_cast<char>(32 + rng.below(95)) : static_cast<char>(rng.byte());
+                what += " | line " + std::to_string(i + 1) + " byte " + std::to_string(at) + " -> " +
+                        std::to_string(int(std::uint8_t(c)));
+                l[at] = c;
+                break;
+            }
+            default: {
+                std::string joined;
+                for (const auto& l : lines) joined += l + "\n";
+                const std::size_t cut = rng.below(joined.size() + 1);
+                what += " | truncated at " + std::to_string(cut);
+                joined.resize(cut);
+                lines = lines_of(joined);
+                break;
+            }
         }
     }
     std::string out;
@@ -479,35 +534,36 @@ void flip_bytes(std::string& b, Rng& rng, int n, std::size_t region, std::string
 std::string damage_bytes(std::string b, Rng& rng, std::string& what)
 {
     switch (rng.below(5)) {
-    case 0: {
-        const std::size_t cut = rng.below(b.size());
-        what += "truncated to " + std::to_string(cut) + " of " + std::to_string(b.size()) + " bytes";
-        b.resize(cut);
-        break;
-    }
-    case 1:
-        what += "flipped bytes at";
-        flip_bytes(b, rng, 1 + static_cast<int>(rng.below(8)), b.size(), what);
-        break;
-    case 2:
-        what += "flipped header bytes at";
-        flip_bytes(b, rng, 1 + static_cast<int>(rng.below(4)), 4096, what);
-        break;
-    case 3: {
-        const std::vector<std::string> patterns = {std::string(8, '\xff'), std::string(8, '\0'),
-                                                   std::string("\x00\x00\x00\x00\x00\x00\xf8\x7f", 8),  // NaN
-                                                   std::string("\x00\x00\x00\x00\x00\x00\xf0\x7f", 8)};  // inf
-        const std::size_t at = b.size() > 8 ? rng.below(b.size() - 8) : 0;
-        what += "8-byte pattern at " + std::to_string(at);
-        b.replace(at, std::min<std::size_t>(8, b.size() - at), rng.pick(patterns).substr(0, std::min<std::size_t>(8, b.size() - at)));
-        break;
-    }
-    default: {
-        const std::size_t at = rng.below(b.size()), len = 1 + rng.below(64);
-        what += "erased " + std::to_string(len) + " bytes at " + std::to_string(at);
-        b.erase(at, len);
-        break;
-    }
+        case 0: {
+            const std::size_t cut = rng.below(b.size());
+            what += "truncated to " + std::to_string(cut) + " of " + std::to_string(b.size()) + " bytes";
+            b.resize(cut);
+            break;
+        }
+        case 1:
+            what += "flipped bytes at";
+            flip_bytes(b, rng, 1 + static_cast<int>(rng.below(8)), b.size(), what);
+            break;
+        case 2:
+            what += "flipped header bytes at";
+            flip_bytes(b, rng, 1 + static_cast<int>(rng.below(4)), 4096, what);
+            break;
+        case 3: {
+            const std::vector<std::string> patterns = {std::string(8, '\xff'), std::string(8, '\0'),
+                                                       std::string("\x00\x00\x00\x00\x00\x00\xf8\x7f", 8),  // NaN
+                                                       std::string("\x00\x00\x00\x00\x00\x00\xf0\x7f", 8)};  // inf
+            const std::size_t at = b.size() > 8 ? rng.below(b.size() - 8) : 0;
+            what += "8-byte pattern at " + std::to_string(at);
+            b.replace(at, std::min<std::size_t>(8, b.size() - at),
+                      rng.pick(patterns).substr(0, std::min<std::size_t>(8, b.size() - at)));
+            break;
+        }
+        default: {
+            const std::size_t at = rng.below(b.size()), len = 1 + rng.below(64);
+            what += "erased " + std::to_string(len) + " bytes at " + std::to_string(at);
+            b.erase(at, len);
+            break;
+        }
     }
     return b;
 }
@@ -575,7 +631,11 @@ TEST(Fuzz, SceneFiles)
         spit(dir.file("other.toml"), rng.chance(0.5) ? "include = \"./scene.toml\"\n" : "[impact]\nalpha_deg = 45.0\n");
         Expect e;
         e.names = {"scene.toml", "other.toml", "<datasets>", "loop.toml", "big.toml", "fifo.toml", "include"};
-        e.sane = [](const Outcome& o) { return o.out.find(": valid") != std::string::npos || o.out.find("\"valid\": true") != std::string::npos ? "" : "no 'valid' in the output"; };
+        e.sane = [](const Outcome& o) {
+            return o.out.find(": valid") != std::string::npos || o.out.find("\"valid\": true") != std::string::npos
+                       ? ""
+                       : "no 'valid' in the output";
+        };
         const bool json = rng.chance(0.5);
         std::vector<std::string> args{"check", "scene.toml"};
         if (json) args.push_back("--json");
@@ -587,7 +647,8 @@ TEST(Fuzz, SceneFiles)
         if (k % 2 == 0)
             suite.check(k, what, {"bed", "scene.toml", "--cache-dir", "cache"}, dir.path(), refuse);
         else
-            suite.check(k, what, {"run", "scene.toml", "--out", "r.h5", "--cache-dir", "cache", "--no-render"}, dir.path(), refuse);
+            suite.check(k, what, {"run", "scene.toml", "--out", "r.h5", "--cache-dir", "cache", "--no-render"},
+                        dir.path(), refuse);
     });
 }
 
@@ -597,67 +658,80 @@ TEST(Fuzz, SceneFiles)
 void edit_run_file(const std::string& path, Rng& rng, std::string& what)
 {
     const std::vector<std::pair<std::string, std::uint64_t>> datasets = {
-        {"/grains/radius_m", 1}, {"/grains/position_m", 3}, {"/grains/velocity_m_s", 3}, {"/bed/radius_m", 1},
-        {"/bed/position_m", 3}, {"/grains/angular_velocity_rad_s", 3}, {"/grains/material_id", 1},
-        {"/snapshots/000001/position_m", 3}, {"/trajectory/time_s", 1}, {"/trajectory/position_m", 3},
+        {"/grains/radius_m", 1},         {"/grains/position_m", 3},
+        {"/grains/velocity_m_s", 3},     {"/bed/radius_m", 1},
+        {"/bed/position_m", 3},          {"/grains/angular_velocity_rad_s", 3},
+        {"/grains/material_id", 1},      {"/snapshots/000001/position_m", 3},
+        {"/trajectory/time_s", 1},       {"/trajectory/position_m", 3},
         {"/trajectory/velocity_m_s", 3}, {"/elevation/elevation_m", 1}};
-    const std::vector<double> values = {std::nan(""), std::numeric_limits<double>::infinity(), -1.0, 0.0, 1e300, -1e-3, 1e7, 255.0};
+    const std::vector<double> values = {
+        std::nan(""), std::numeric_limits<double>::infinity(), -1.0, 0.0, 1e300, -1e-3, 1e7, 255.0};
     switch (rng.below(6)) {
-    case 0:
-    case 1: {
-        const auto& [d, width] = rng.pick(datasets);
-        const std::uint64_t index = rng.below(10) * width + rng.below(static_cast<std::size_t>(width));
-        const double v = rng.pick(values);
-        what += "set " + d + "[" + std::to_string(index) + "] = " + std::to_string(v);
-        test::set_dataset_element(path, d, index, v);
-        break;
-    }
-    case 2: {
-        const std::vector<std::pair<std::string, std::string>> attrs = {
-            {"/grains", "time_s"}, {"/elevation", "cell_size_m"}, {"/elevation", "origin_x_m"},
-            {"/scene", "impact.alpha_deg"}, {"/scene", "bed.diameter_m"}, {"/crater/class", "margin"}};
-        const auto& [obj, name] = rng.pick(attrs);
-        const double v = rng.pick(values);
-        what += "set " + obj + " attribute " + name + " = " + std::to_string(v);
-        test::set_double_attribute(path, obj, name, v);
-        break;
-    }
-    case 3: {
-        const std::vector<std::string> objects = {"/grains/radius_m", "/grains", "/bed", "/crater", "/run", "/scene",
-                                                  "/trajectory/time_s", "/snapshots/000000", "/elevation/elevation_m",
-                                                  "/crater/class/features", "/fate"};
-        const std::string obj = rng.pick(objects);
-        what += "deleted " + obj;
-        test::delete_object(path, obj);
-        break;
-    }
-    case 4: {
-        const std::vector<std::pair<std::string, std::string>> roots = {
-            {"schema_version", "int"}, {"schema", "string"}, {"scene_toml", "string"}, {"scene_toml_crc32", "int"},
-            {"created_utc", "int"}};
-        const auto& [name, kind] = rng.pick(roots);
-        if (kind == "int" || rng.chance(0.3)) {
-            const std::vector<std::int64_t> ints = {0, -5, 2, 1, 1ll << 40};
-            const std::int64_t v = rng.pick(ints);
-            what += "root " + name + " = " + std::to_string(v) + " (int)";
-            test::set_root_int_attribute(path, name, v);
-        } else {
-            const std::vector<std::string> texts = {"", "garbage", "[impact]\nalpha_deg = 1e999\n", "cratersim-run",
-                                                    to_toml(load_default_scene())};
-            const std::string v = rng.pick(texts);
-            what += "root " + name + " = \"" + v.substr(0, 30) + "\"";
-            test::set_root_string_attribute(path, name, v);
+        case 0:
+        case 1: {
+            const auto& [d, width] = rng.pick(datasets);
+            const std::uint64_t index = rng.below(10) * width + rng.below(static_cast<std::size_t>(width));
+            const double v = rng.pick(values);
+            what += "set " + d + "[" + std::to_string(index) + "] = " + std::to_string(v);
+            test::set_dataset_element(path, d, index, v);
+            break;
         }
-        break;
-    }
-    default: {
-        const std::vector<std::string> ds = {"/grains/radius_m", "/trajectory/time_s", "/bed/radius_m"};
-        const std::string d = rng.pick(ds);
-        const std::uint64_t rows = rng.chance(0.5) ? 1'000'000'000'000ull : 1 + rng.below(5000);
-        what += "replaced " + d + " by an unwritten dataset of " + std::to_string(rows);
-        test::replace_with_unwritten_dataset(path, d, rows);
-        break;
-    }
+        case 2: {
+            const std::vector<std::pair<std::string, std::string>> attrs = {
+                {"/grains", "time_s"},          {"/elevation", "cell_size_m"}, {"/elevation", "origin_x_m"},
+                {"/scene", "impact.alpha_deg"}, {"/scene", "bed.diameter_m"},  {"/crater/class", "margin"}};
+            const auto& [obj, name] = rng.pick(attrs);
+            const double v = rng.pick(values);
+            what += "set " + obj + " attribute " + name + " = " + std::to_string(v);
+            test::set_double_attribute(path, obj, name, v);
+            break;
+        }
+        case 3: {
+            const std::vector<std::string> objects = {"/grains/radius_m",
+                                                      "/grains",
+                                                      "/bed",
+                                                      "/crater",
+                                                      "/run",
+                                                      "/scene",
+                                                      "/trajectory/time_s",
+                                                      "/snapshots/000000",
+                                                      "/elevation/elevation_m",
+                                                      "/crater/class/features",
+                                                      "/fate"};
+            const std::string obj = rng.pick(objects);
+            what += "deleted " + obj;
+            test::delete_object(path, obj);
+            break;
+        }
+        case 4: {
+            const std::vector<std::pair<std::string, std::string>> roots = {{"schema_version", "int"},
+                                                                            {"schema", "string"},
+                                                                            {"scene_toml", "string"},
+                                                                            {"scene_toml_crc32", "int"},
+                                                                            {"created_utc", "int"}};
+            const auto& [name, kind] = rng.pick(roots);
+            if (kind == "int" || rng.chance(0.3)) {
+                const std::vector<std::int64_t> ints = {0, -5, 2, 1, 1ll << 40};
+                const std::int64_t v = rng.pick(ints);
+                what += "root " + name + " = " + std::to_string(v) + " (int)";
+                test::set_root_int_attribute(path, name, v);
+            } else {
+                const std::vector<std::string> texts = {"", "garbage", "[impact]\nalpha_deg = 1e999\n", "cratersim-run",
+                                                        to_toml(load_default_scene())};
+                const std::string v = rng.pick(texts);
+                what += "root " + name + " = \"" + v.substr(0, 30) + "\"";
+                test::set_root_string_attribute(path, name, v);
+            }
+            break;
+        }
+        default: {
+            const std::vector<std::string> ds = {"/grains/radius_m", "/trajectory/time_s", "/bed/radius_m"};
+            const std::string d = rng.pick(ds);
+            const std::uint64_t rows = rng.chance(0.5) ? 1'000'000'000'000ull : 1 + rng.below(5000);
+            what += "replaced " + d + " by an unwritten dataset of " + std::to_string(rows);
+            test::replace_with_unwritten_dataset(path, d, rows);
+            break;
+        }
     }
 }
 
@@ -693,44 +767,48 @@ TEST(Fuzz, RunFiles)
             e.names = {"run.h5"};
             std::vector<std::string> args;
             switch (rng.below(4)) {
-            case 0:
-                args = {"info", "run.h5"};
-                if (rng.chance(0.5)) args.push_back("--json");
-                e.sane = [json = args.size() == 3](const Outcome& o) { return json ? json_object(o) : std::string(); };
-                break;
-            case 1: {
-                const std::vector<std::string> views = {"top", "oblique", "trajectory", "outline", "snapshots"};
-                const std::string view = rng.pick(views);
-                args = {"render", "run.h5", "--view", view, "--size", "48x40"};
-                if (view == "trajectory") args.insert(args.end(), {"--plane", rng.chance(0.5) ? "top" : "side"});
-                if (view != "snapshots") {
-                    args.insert(args.end(), {"--out", "v.png"});
-                    e.may_write = [](const std::string& p) { return p == "v.png"; };
-                    e.sane = [&dir](const Outcome&) { return png_of_size(dir.file("v.png"), 48, 40); };
-                } else {
-                    e.may_write = [](const std::string& p) { return p.rfind("run_snapshot_", 0) == 0; };
-                }
-                break;
-            }
-            case 2:
-                // analyze writes its results back into the file it read: allowed on exit 0, and the
-                // file must then read back.
-                args = {"analyze", "run.h5", "--json"};
-                e.may_write = [](const std::string& p) { return p == "run.h5" || p == "run.xmf"; };
-                e.sane = [&dir](const Outcome& o) {
-                    if (std::string why = analysis_sane(o); !why.empty()) return why;
-                    try {
-                        io::read_run_file(dir.file("run.h5"));
-                    } catch (const std::exception& ex) {
-                        return std::string("the rewritten run file does not read back: ") + ex.what();
+                case 0:
+                    args = {"info", "run.h5"};
+                    if (rng.chance(0.5)) args.push_back("--json");
+                    e.sane = [json = args.size() == 3](const Outcome& o) {
+                        return json ? json_object(o) : std::string();
+                    };
+                    break;
+                case 1: {
+                    const std::vector<std::string> views = {"top", "oblique", "trajectory", "outline", "snapshots"};
+                    const std::string view = rng.pick(views);
+                    args = {"render", "run.h5", "--view", view, "--size", "48x40"};
+                    if (view == "trajectory") args.insert(args.end(), {"--plane", rng.chance(0.5) ? "top" : "side"});
+                    if (view != "snapshots") {
+                        args.insert(args.end(), {"--out", "v.png"});
+                        e.may_write = [](const std::string& p) { return p == "v.png"; };
+                        e.sane = [&dir](const Outcome&) { return png_of_size(dir.file("v.png"), 48, 40); };
+                    } else {
+                        e.may_write = [](const std::string& p) { return p.rfind("run_snapshot_", 0) == 0; };
                     }
-                    return std::string();
-                };
-                break;
-            default:
-                args = {"analyze", "run.h5", "--out-dir", "o"};
-                e.may_write = [](const std::string& p) { return p == "run.h5" || p == "run.xmf" || p.rfind("o", 0) == 0; };
-                break;
+                    break;
+                }
+                case 2:
+                    // analyze writes its results back into the file it read: allowed on exit 0, and the
+                    // file must then read back.
+                    args = {"analyze", "run.h5", "--json"};
+                    e.may_write = [](const std::string& p) { return p == "run.h5" || p == "run.xmf"; };
+                    e.sane = [&dir](const Outcome& o) {
+                        if (std::string why = analysis_sane(o); !why.empty()) return why;
+                        try {
+                            io::read_run_file(dir.file("run.h5"));
+                        } catch (const std::exception& ex) {
+                            return std::string("the rewritten run file does not read back: ") + ex.what();
+                        }
+                        return std::string();
+                    };
+                    break;
+                default:
+                    args = {"analyze", "run.h5", "--out-dir", "o"};
+                    e.may_write = [](const std::string& p) {
+                        return p == "run.h5" || p == "run.xmf" || p.rfind("o", 0) == 0;
+                    };
+                    break;
             }
             suite.check(k, what, args, dir.path(), e);
         }
@@ -738,7 +816,8 @@ TEST(Fuzz, RunFiles)
     // The special files as run files.
     TempDir dir;
     add_specials(dir.path());
-    for (const std::string& name : std::vector<std::string>{"folder", "loop.toml", "fifo.toml", "zero.h5", "big.toml", "none.h5"})
+    for (const std::string& name :
+         std::vector<std::string>{"folder", "loop.toml", "fifo.toml", "zero.h5", "big.toml", "none.h5"})
         for (const std::string& cmd : std::vector<std::string>{"info", "analyze", "render"}) {
             Expect e;
             e.names = {name};
@@ -757,7 +836,8 @@ std::uint32_t checkpoint_crc(const std::string& b)
 TEST(Fuzz, Checkpoints)
 {
     Suite suite("checkpoints");
-    const std::string scene_text = "[bed]\ndiameter_m = 0.06\nheight_m = 0.03\n[impact]\nalpha_deg = 60.0\nspeed_m_s = 1.0\n";
+    const std::string scene_text =
+        "[bed]\ndiameter_m = 0.06\nheight_m = 0.03\n[impact]\nalpha_deg = 60.0\nspeed_m_s = 1.0\n";
     TempDir base_dir;
     const std::string scene_path = base_dir.write("scene.toml", scene_text);
     Scene scene = load_scene(scene_path);
@@ -811,7 +891,8 @@ std::string png_chunk(const std::string& type, const std::string& data)
     for (int s = 24; s >= 0; s -= 8) out += static_cast<char>((data.size() >> s) & 0xFF);
     const std::string body = type + data;
     out += body;
-    const auto crc = static_cast<std::uint32_t>(crc32(0, reinterpret_cast<const Bytef*>(body.data()), static_cast<uInt>(body.size())));
+    const auto crc = static_cast<std::uint32_t>(
+        crc32(0, reinterpret_cast<const Bytef*>(body.data()), static_cast<uInt>(body.size())));
     for (int s = 24; s >= 0; s -= 8) out += static_cast<char>((crc >> s) & 0xFF);
     return out;
 }
@@ -820,7 +901,8 @@ std::string png_chunk(const std::string& type, const std::string& data)
 std::string with_text(const std::string& png, const std::string& text)
 {
     const std::size_t at = 33;
-    const std::uint32_t len = (std::uint32_t(std::uint8_t(png[at])) << 24) | (std::uint32_t(std::uint8_t(png[at + 1])) << 16) |
+    const std::uint32_t len = (std::uint32_t(std::uint8_t(png[at])) << 24) |
+                              (std::uint32_t(std::uint8_t(png[at + 1])) << 16) |
                               (std::uint32_t(std::uint8_t(png[at + 2])) << 8) | std::uint8_t(png[at + 3]);
     return png.substr(0, at) + png_chunk("tEXt", std::string("cratersim") + '\0' + text) + png.substr(at + 12 + len);
 }
@@ -844,59 +926,80 @@ void edit_tiff(const std::string& path, Rng& rng, std::string& what)
         CPLPopErrorHandler();
         return;
     }
-    const std::vector<double> odd = {std::nan(""), std::numeric_limits<double>::infinity(), 1e-300, -1e-3, 0.0, 1e300, 1e5, 3.0};
+    const std::vector<double> odd = {
+        std::nan(""), std::numeric_limits<double>::infinity(), 1e-300, -1e-3, 0.0, 1e300, 1e5, 3.0};
     double gt[6];
     ds->GetGeoTransform(gt);
     switch (rng.below(5)) {
-    case 0: {
-        const std::size_t i = rng.below(6);
-        gt[i] = rng.pick(odd);
-        what += "geotransform[" + std::to_string(i) + "] = " + std::to_string(gt[i]);
-        ds->SetGeoTransform(gt);
-        break;
-    }
-    case 1: {
-        const double v = rng.pick(odd);
-        what += "no-data = " + std::to_string(v);
-        ds->GetRasterBand(1)->SetNoDataValue(v);
-        break;
-    }
-    case 2: {
-        const double s = rng.pick(odd), o = rng.pick(odd);
-        what += "band scale " + std::to_string(s) + " offset " + std::to_string(o);
-        ds->GetRasterBand(1)->SetScale(s);
-        ds->GetRasterBand(1)->SetOffset(o);
-        break;
-    }
-    case 3: {
-        const std::vector<std::string> texts = {"nan", "inf", "abc", "1e999", "-0.001"};
-        const std::string t = rng.pick(texts);
-        what += "reference level metadata \"" + t + "\"";
-        ds->SetMetadataItem("CRATERSIM_REFERENCE_LEVEL_M", t.c_str());
-        break;
-    }
-    default: {
-        const double v = rng.pick(odd);
-        const int x = static_cast<int>(rng.below(static_cast<std::size_t>(ds->GetRasterXSize())));
-        const int y = static_cast<int>(rng.below(static_cast<std::size_t>(ds->GetRasterYSize())));
-        what += "pixel (" + std::to_string(x) + ", " + std::to_string(y) + ") = " + std::to_string(v);
-        float f = static_cast<float>(v);
-        if (ds->GetRasterBand(1)->RasterIO(GF_Write, x, y, 1, 1, &f, 1, 1, GDT_Float32, 0, 0) != CE_None) what += " (not written)";
-        break;
-    }
+        case 0: {
+            const std::size_t i = rng.below(6);
+            gt[i] = rng.pick(odd);
+            what += "geotransform[" + std::to_string(i) + "] = " + std::to_string(gt[i]);
+            ds->SetGeoTransform(gt);
+            break;
+        }
+        case 1: {
+            const double v = rng.pick(odd);
+            what += "no-data = " + std::to_string(v);
+            ds->GetRasterBand(1)->SetNoDataValue(v);
+            break;
+        }
+        case 2: {
+            const double s = rng.pick(odd), o = rng.pick(odd);
+            what += "band scale " + std::to_string(s) + " offset " + std::to_string(o);
+            ds->GetRasterBand(1)->SetScale(s);
+            ds->GetRasterBand(1)->SetOffset(o);
+            break;
+        }
+        case 3: {
+            const std::vector<std::string> texts = {"nan", "inf", "abc", "1e999", "-0.001"};
+            const std::string t = rng.pick(texts);
+            what += "reference level metadata \"" + t + "\"";
+            ds->SetMetadataItem("CRATERSIM_REFERENCE_LEVEL_M", t.c_str());
+            break;
+        }
+        default: {
+            const double v = rng.pick(odd);
+            const int x = static_cast<int>(rng.below(static_cast<std::size_t>(ds->GetRasterXSize())));
+            const int y = static_cast<int>(rng.below(static_cast<std::size_t>(ds->GetRasterYSize())));
+            what += "pixel (" + std::to_string(x) + ", " + std::to_string(y) + ") = " + std::to_string(v);
+            float f = static_cast<float>(v);
+            if (ds->GetRasterBand(1)->RasterIO(GF_Write, x, y, 1, 1, &f, 1, 1, GDT_Float32, 0, 0) != CE_None)
+                what += " (not written)";
+            break;
+        }
     }
     GDALClose(ds);
     CPLPopErrorHandler();
 }
 
-const std::vector<std::vector<std::string>> kDemFlags = {
-    {"--pixel-size", "1e-3"}, {"--pixel-size", "nan"}, {"--pixel-size", "inf"}, {"--pixel-size", "1e-300"},
-    {"--pixel-size", "-1"}, {"--pixel-size", "0"}, {"--pixel-size", "1e300"}, {"--z-scale", "1e-5"},
-    {"--z-scale", "nan"}, {"--z-scale", "0"}, {"--z-offset", "0.01"}, {"--grain-diameter", "2.5e-3"},
-    {"--grain-diameter", "1e-300"}, {"--threshold", "1e-3"}, {"--threshold", "inf"}, {"--impact-x", "nan"},
-    {"--impact-x", "0.001"}, {"--impact-z", "1e12"}, {"--max-cells", "100"}, {"--max-cells", "1e10"},
-    {"--max-cells", "-1"}, {"--json"}, {"--out-dir", "o"}, {"--out-dir", "dem.tif"}, {"--out-dir", ""},
-    {"--out-dir", "folder/new/deeper"}, {"--bogus"}};
+const std::vector<std::vector<std::string>> kDemFlags = {{"--pixel-size", "1e-3"},
+                                                         {"--pixel-size", "nan"},
+                                                         {"--pixel-size", "inf"},
+                                                         {"--pixel-size", "1e-300"},
+                                                         {"--pixel-size", "-1"},
+                                                         {"--pixel-size", "0"},
+                                                         {"--pixel-size", "1e300"},
+                                                         {"--z-scale", "1e-5"},
+                                                         {"--z-scale", "nan"},
+                                                         {"--z-scale", "0"},
+                                                         {"--z-offset", "0.01"},
+                                                         {"--grain-diameter", "2.5e-3"},
+                                                         {"--grain-diameter", "1e-300"},
+                                                         {"--threshold", "1e-3"},
+                                                         {"--threshold", "inf"},
+                                                         {"--impact-x", "nan"},
+                                                         {"--impact-x", "0.001"},
+                                                         {"--impact-z", "1e12"},
+                                                         {"--max-cells", "100"},
+                                                         {"--max-cells", "1e10"},
+                                                         {"--max-cells", "-1"},
+                                                         {"--json"},
+                                                         {"--out-dir", "o"},
+                                                         {"--out-dir", "dem.tif"},
+                                                         {"--out-dir", ""},
+                                                         {"--out-dir", "folder/new/deeper"},
+                                                         {"--bogus"}};
 
 TEST(Fuzz, ElevationMapsAndImages)
 {
@@ -908,7 +1011,8 @@ TEST(Fuzz, ElevationMapsAndImages)
     TempDir base_dir;
     morphology::write_geotiff(map, base_dir.file("m.tif"));
     morphology::write_png16(map, base_dir.file("m.png"));
-    cv::Mat plain16(40, 50, CV_16U, cv::Scalar(3000)), grey8(40, 50, CV_8U, cv::Scalar(120)), rgb(40, 50, CV_8UC3, cv::Scalar(1, 2, 3));
+    cv::Mat plain16(40, 50, CV_16U, cv::Scalar(3000)), grey8(40, 50, CV_8U, cv::Scalar(120)),
+        rgb(40, 50, CV_8UC3, cv::Scalar(1, 2, 3));
     cv::circle(plain16, {25, 20}, 8, cv::Scalar(1000), cv::FILLED);
     cv::imwrite(base_dir.file("plain16.png"), plain16);
     cv::imwrite(base_dir.file("grey8.png"), grey8);
@@ -924,39 +1028,47 @@ TEST(Fuzz, ElevationMapsAndImages)
         const std::string name = rng.chance(0.1) ? "dem.tif" : "dem" + ext;  // sometimes a PNG named .tif
         std::string b = slurp(base_dir.file(base));
         switch (rng.below(base == "m.png" ? 5 : 3)) {
-        case 0: what += "intact"; break;
-        case 1: b = damage_bytes(b, rng, what); break;
-        case 2:
-            if (base == "m.tif") {
-                spit(dir.file(name), b);
-                edit_tiff(dir.file(name), rng, what);
-                b = slurp(dir.file(name));
-            } else {
-                b = damage_bytes(b, rng, what);
+            case 0: what += "intact"; break;
+            case 1: b = damage_bytes(b, rng, what); break;
+            case 2:
+                if (base == "m.tif") {
+                    spit(dir.file(name), b);
+                    edit_tiff(dir.file(name), rng, what);
+                    b = slurp(dir.file(name));
+                } else {
+                    b = damage_bytes(b, rng, what);
+                }
+                break;
+            case 3: {
+                const std::vector<std::string> texts = {
+                    "scale_m=nan\noffset_m=0\ncell_size_m=1e-3\n",
+                    "scale_m=1e-6\noffset_m=inf\ncell_size_m=1e-3\n",
+                    "scale_m=1e-6\noffset_m=0\ncell_size_m=0\n",
+                    "scale_m=1e-6\noffset_m=0\ncell_size_m=1e-300\n",
+                    "scale_m=1e300\noffset_m=0\ncell_size_m=1e-3\n",
+                    "scale_m=-1\noffset_m=0\ncell_size_m=1e-3\n",
+                    "scale_m=1e-6\noffset_m=0\ncell_size_m=1e-3\norigin_x_m=nan\n",
+                    "garbage",
+                    "",
+                    "scale_m=1e-6\noffset_m=0\ncell_size_m=1e-3\nreference_level_m=1e999\n"};
+                const std::string t = rng.pick(texts);
+                what += "text chunk \"" + t + "\"";
+                b = with_text(b, t);
+                break;
             }
-            break;
-        case 3: {
-            const std::vector<std::string> texts = {
-                "scale_m=nan\noffset_m=0\ncell_size_m=1e-3\n", "scale_m=1e-6\noffset_m=inf\ncell_size_m=1e-3\n",
-                "scale_m=1e-6\noffset_m=0\ncell_size_m=0\n", "scale_m=1e-6\noffset_m=0\ncell_size_m=1e-300\n",
-                "scale_m=1e300\noffset_m=0\ncell_size_m=1e-3\n", "scale_m=-1\noffset_m=0\ncell_size_m=1e-3\n",
-                "scale_m=1e-6\noffset_m=0\ncell_size_m=1e-3\norigin_x_m=nan\n", "garbage", "",
-                "scale_m=1e-6\noffset_m=0\ncell_size_m=1e-3\nreference_level_m=1e999\n"};
-            const std::string t = rng.pick(texts);
-            what += "text chunk \"" + t + "\"";
-            b = with_text(b, t);
-            break;
-        }
-        default: {
-            const std::vector<std::uint32_t> sides = {0, 1, 20000, 65535, 0x7fffffff, 0xffffffff};
-            const std::uint32_t w = rng.pick(sides), h = rng.pick(sides);
-            what += "IHDR size " + std::to_string(w) + " x " + std::to_string(h);
-            b = with_size(b, w, h);
-            break;
-        }
+            default: {
+                const std::vector<std::uint32_t> sides = {0, 1, 20000, 65535, 0x7fffffff, 0xffffffff};
+                const std::uint32_t w = rng.pick(sides), h = rng.pick(sides);
+                what += "IHDR size " + std::to_string(w) + " x " + std::to_string(h);
+                b = with_size(b, w, h);
+                break;
+            }
         }
         spit(dir.file(name), b);
-        std::vector<std::string> args{"analyze", "--dem", rng.chance(0.05) ? rng.pick(std::vector<std::string>{"folder", "loop.toml", "fifo.toml", "zero.h5"}) : name};
+        std::vector<std::string> args{
+            "analyze", "--dem",
+            rng.chance(0.05) ? rng.pick(std::vector<std::string>{"folder", "loop.toml", "fifo.toml", "zero.h5"})
+                             : name};
         const int nflags = static_cast<int>(rng.below(4));
         for (int f = 0; f < nflags; ++f) {
             const auto& fl = rng.pick(kDemFlags);
@@ -990,12 +1102,27 @@ TEST(Fuzz, AbsurdFlags)
     io::write_run_file(base_dir.file("run.h5"), base_run());
     const std::string run_bytes = slurp(base_dir.file("run.h5"));
     const std::string src = CRATERSIM_SOURCE_DIR;
-    const std::string scene = "[bed]\ndiameter_m = 0.06\nheight_m = 0.03\n[impact]\nalpha_deg = 60.0\nspeed_m_s = 1.0\n";
-    const std::vector<std::string> sizes = {"4294968320x1024", "1024x4294967296", "-16x16", "16x16", "15x16", "8193x8",
-                                            "48x40", "0x0", "x", "64", "64x64x64", "1e3x64", "64 x 64", "0x40",
-                                            "99999999999999999999x1", "64X48", ""};
-    const std::vector<std::string> outs = {"v.png", "folder", "missing/v.png", "v.jpg", "", "ro.png", "/dev/null",
-                                           "loop.toml", "V.PNG", "folder/v.png", "run.h5"};
+    const std::string scene =
+        "[bed]\ndiameter_m = 0.06\nheight_m = 0.03\n[impact]\nalpha_deg = 60.0\nspeed_m_s = 1.0\n";
+    const std::vector<std::string> sizes = {"4294968320x1024",
+                                            "1024x4294967296",
+                                            "-16x16",
+                                            "16x16",
+                                            "15x16",
+                                            "8193x8",
+                                            "48x40",
+                                            "0x0",
+                                            "x",
+                                            "64",
+                                            "64x64x64",
+                                            "1e3x64",
+                                            "64 x 64",
+                                            "0x40",
+                                            "99999999999999999999x1",
+                                            "64X48",
+                                            ""};
+    const std::vector<std::string> outs = {"v.png",     "folder",    "missing/v.png", "v.jpg",        "",      "ro.png",
+                                           "/dev/null", "loop.toml", "V.PNG",         "folder/v.png", "run.h5"};
     suite.each(80, [&](int k, Rng& rng) {
         TempDir dir;
         add_specials(dir.path());
@@ -1007,92 +1134,134 @@ TEST(Fuzz, AbsurdFlags)
         Expect e;
         std::string out;
         switch (rng.below(6)) {
-        case 0:
-        case 1: {
-            args = {"render", "run.h5"};
-            std::string size = "48x40";
-            if (rng.chance(0.7)) args.insert(args.end(), {"--size", size = rng.pick(sizes)});
-            if (rng.chance(0.7)) {
-                out = rng.pick(outs);
-                args.insert(args.end(), {"--out", out});
+            case 0:
+            case 1: {
+                args = {"render", "run.h5"};
+                std::string size = "48x40";
+                if (rng.chance(0.7)) args.insert(args.end(), {"--size", size = rng.pick(sizes)});
+                if (rng.chance(0.7)) {
+                    out = rng.pick(outs);
+                    args.insert(args.end(), {"--out", out});
+                }
+                const std::vector<std::string> views = {"top",      "oblique", "trajectory", "outline", "snapshots",
+                                                        "sideways", ""};
+                if (rng.chance(0.6)) args.insert(args.end(), {"--view", rng.pick(views)});
+                if (rng.chance(0.3)) args.insert(args.end(), {"--plane", rng.chance(0.5) ? "side" : "front"});
+                if (rng.chance(0.2)) args.push_back("--json");
+                // Default: 1024x1024 beside the run file; cheaper sizes only when none is asked.
+                if (std::find(args.begin(), args.end(), "--size") == args.end())
+                    args.insert(args.end(), {"--size", "48x40"});
+                e.names = {"--size", "--out", "--view", "--plane", "run.h5", out.empty() ? "--out" : out};
+                e.may_write = [out](const std::string& p) {
+                    return (!out.empty() && (p == out || fs::path(p) == fs::path(out))) || p.rfind("run_", 0) == 0;
+                };
+                break;
             }
-            const std::vector<std::string> views = {"top", "oblique", "trajectory", "outline", "snapshots", "sideways", ""};
-            if (rng.chance(0.6)) args.insert(args.end(), {"--view", rng.pick(views)});
-            if (rng.chance(0.3)) args.insert(args.end(), {"--plane", rng.chance(0.5) ? "side" : "front"});
-            if (rng.chance(0.2)) args.push_back("--json");
-            // Default: 1024x1024 beside the run file; cheaper sizes only when none is asked.
-            if (std::find(args.begin(), args.end(), "--size") == args.end()) args.insert(args.end(), {"--size", "48x40"});
-            e.names = {"--size", "--out", "--view", "--plane", "run.h5", out.empty() ? "--out" : out};
-            e.may_write = [out](const std::string& p) {
-                return (!out.empty() && (p == out || fs::path(p) == fs::path(out))) || p.rfind("run_", 0) == 0;
-            };
-            break;
-        }
-        case 2: {
-            const std::vector<std::vector<std::string>> picks = {
-                {"--variants", "0"}, {"--variants", "-1"}, {"--variants", "1e12"}, {"--variants", "abc"},
-                {"--variants", "99999999999"}, {"--seed", "-1"}, {"--seed", "1e30"}, {"--seed", "x"},
-                {"--out", "missing/t.csv"}, {"--out", "folder"}, {"--out", "ro.png"}, {"--out", ""}, {"--json"}};
-            args = {"morphology-report"};
-            for (int f = 0; f < 1 + static_cast<int>(rng.below(2)); ++f) {
+            case 2: {
+                const std::vector<std::vector<std::string>> picks = {{"--variants", "0"},
+                                                                     {"--variants", "-1"},
+                                                                     {"--variants", "1e12"},
+                                                                     {"--variants", "abc"},
+                                                                     {"--variants", "99999999999"},
+                                                                     {"--seed", "-1"},
+                                                                     {"--seed", "1e30"},
+                                                                     {"--seed", "x"},
+                                                                     {"--out", "missing/t.csv"},
+                                                                     {"--out", "folder"},
+                                                                     {"--out", "ro.png"},
+                                                                     {"--out", ""},
+                                                                     {"--json"}};
+                args = {"morphology-report"};
+                for (int f = 0; f < 1 + static_cast<int>(rng.below(2)); ++f) {
+                    const auto& p = rng.pick(picks);
+                    args.insert(args.end(), p.begin(), p.end());
+                }
+                // A valid command runs the whole table (seconds): keep it cheap, and refused when possible.
+                if (std::find(args.begin(), args.end(), "--variants") == args.end())
+                    args.insert(args.end(), {"--variants", "0"});
+                e.names = {"--variants", "--seed", "--out", "morphology-report"};
+                break;
+            }
+            case 3: {
+                const std::vector<std::vector<std::string>> picks = {{"--threads", "-5"},
+                                                                     {"--threads", "1e9"},
+                                                                     {"--threads", "abc"},
+                                                                     {"--threads", "99999"},
+                                                                     {"--checkpoint-every", "nan"},
+                                                                     {"--checkpoint-every", "-1"},
+                                                                     {"--checkpoint-every", "inf"},
+                                                                     {"--out", "folder"},
+                                                                     {"--out", "missing/r.h5"},
+                                                                     {"--out", "ro.png"},
+                                                                     {"--resume"},
+                                                                     {"--out", "loop.toml"},
+                                                                     {"--bogus"}};
+                const bool bed = rng.chance(0.4);
+                args = {bed ? "bed" : "run", rng.chance(0.8)
+                                                 ? "scene.toml"
+                                                 : rng.pick(std::vector<std::string>{"folder", "fifo.toml", "loop.toml",
+                                                                                     "big.toml", "none.toml"})};
+                // At least one bad flag (or a bad scene), so that nothing is simulated.
                 const auto& p = rng.pick(picks);
-                args.insert(args.end(), p.begin(), p.end());
+                if (bed && (p[0] == "--out" || p[0] == "--resume" || p[0] == "--checkpoint-every"))
+                    args.insert(args.end(), {"--threads", "-1"});
+                else
+                    args.insert(args.end(), p.begin(), p.end());
+                if (!bed && p[0] != "--out") args.insert(args.end(), {"--out", "r.h5"});
+                args.insert(args.end(), {"--cache-dir", "cache"});
+                if (!bed) args.push_back("--no-render");
+                e.names = {"--threads", "--checkpoint-every", "--out",     "scene.toml", "folder",  "fifo.toml",
+                           "loop.toml", "big.toml",           "none.toml", "r.h5",       "--bogus", "ro.png"};
+                e.must_refuse = true;
+                break;
             }
-            // A valid command runs the whole table (seconds): keep it cheap, and refused when possible.
-            if (std::find(args.begin(), args.end(), "--variants") == args.end()) args.insert(args.end(), {"--variants", "0"});
-            e.names = {"--variants", "--seed", "--out", "morphology-report"};
-            break;
-        }
-        case 3: {
-            const std::vector<std::vector<std::string>> picks = {
-                {"--threads", "-5"}, {"--threads", "1e9"}, {"--threads", "abc"}, {"--threads", "99999"},
-                {"--checkpoint-every", "nan"}, {"--checkpoint-every", "-1"}, {"--checkpoint-every", "inf"},
-                {"--out", "folder"}, {"--out", "missing/r.h5"}, {"--out", "ro.png"}, {"--resume"},
-                {"--out", "loop.toml"}, {"--bogus"}};
-            const bool bed = rng.chance(0.4);
-            args = {bed ? "bed" : "run", rng.chance(0.8) ? "scene.toml" : rng.pick(std::vector<std::string>{"folder", "fifo.toml", "loop.toml", "big.toml", "none.toml"})};
-            // At least one bad flag (or a bad scene), so that nothing is simulated.
-            const auto& p = rng.pick(picks);
-            if (bed && (p[0] == "--out" || p[0] == "--resume" || p[0] == "--checkpoint-every"))
-                args.insert(args.end(), {"--threads", "-1"});
-            else
-                args.insert(args.end(), p.begin(), p.end());
-            if (!bed && p[0] != "--out") args.insert(args.end(), {"--out", "r.h5"});
-            args.insert(args.end(), {"--cache-dir", "cache"});
-            if (!bed) args.push_back("--no-render");
-            e.names = {"--threads", "--checkpoint-every", "--out", "scene.toml", "folder", "fifo.toml", "loop.toml",
-                       "big.toml", "none.toml", "r.h5", "--bogus", "ro.png"};
-            e.must_refuse = true;
-            break;
-        }
-        case 4: {
-            const std::vector<std::vector<std::string>> picks = {
-                {"info"}, {"info", "run.h5", "extra"}, {"info", "--json"}, {"check", "none.toml"},
-                {"check", "scene.toml", "scene.toml"}, {"check", "--bogus"}, {"analyze"},
-                {"analyze", "run.h5", "--dem", "run.h5"}, {"analyze", "run.h5", "--pixel-size", "1e-3"},
-                {"--frobnicate"}, {"render"}, {"render", "run.h5", "--size"}, {"bench", "--grains", "abc"},
-                {"bench", "--steps", "x"}, {"info", ""}, {"check", ""}, {"analyze", "--dem", ""}};
-            args = rng.pick(picks);
-            e.names = {};  // usage errors: any one line
-            e.must_refuse = true;
-            break;
-        }
-        default: {
-            args = {"analyze", "run.h5"};
-            const std::vector<std::vector<std::string>> picks = {
-                {"--impact-x", "nan"}, {"--impact-z", "-inf"}, {"--grain-diameter", "0"}, {"--threshold", "1e-300"},
-                {"--out-dir", "ro.png"}, {"--out-dir", "folder/ro"}, {"--out-dir", ""}, {"--out-dir", "o"},
-                {"--grain-diameter", "1e3"}, {"--threshold", "5e-3"}, {"--json"}};
-            for (int f = 0; f < 1 + static_cast<int>(rng.below(2)); ++f) {
-                const auto& p = rng.pick(picks);
-                args.insert(args.end(), p.begin(), p.end());
+            case 4: {
+                const std::vector<std::vector<std::string>> picks = {{"info"},
+                                                                     {"info", "run.h5", "extra"},
+                                                                     {"info", "--json"},
+                                                                     {"check", "none.toml"},
+                                                                     {"check", "scene.toml", "scene.toml"},
+                                                                     {"check", "--bogus"},
+                                                                     {"analyze"},
+                                                                     {"analyze", "run.h5", "--dem", "run.h5"},
+                                                                     {"analyze", "run.h5", "--pixel-size", "1e-3"},
+                                                                     {"--frobnicate"},
+                                                                     {"render"},
+                                                                     {"render", "run.h5", "--size"},
+                                                                     {"bench", "--grains", "abc"},
+                                                                     {"bench", "--steps", "x"},
+                                                                     {"info", ""},
+                                                                     {"check", ""},
+                                                                     {"analyze", "--dem", ""}};
+                args = rng.pick(picks);
+                e.names = {};  // usage errors: any one line
+                e.must_refuse = true;
+                break;
             }
-            e.names = {"--impact-x", "--impact-z", "--grain-diameter", "--threshold", "--out-dir", "run.h5"};
-            e.may_write = [](const std::string& p) {
-                return p == "run.h5" || p == "run.xmf" || p == "o" || p.rfind("o/", 0) == 0 || p.rfind("folder/ro", 0) == 0;
-            };
-            break;
-        }
+            default: {
+                args = {"analyze", "run.h5"};
+                const std::vector<std::vector<std::string>> picks = {{"--impact-x", "nan"},
+                                                                     {"--impact-z", "-inf"},
+                                                                     {"--grain-diameter", "0"},
+                                                                     {"--threshold", "1e-300"},
+                                                                     {"--out-dir", "ro.png"},
+                                                                     {"--out-dir", "folder/ro"},
+                                                                     {"--out-dir", ""},
+                                                                     {"--out-dir", "o"},
+                                                                     {"--grain-diameter", "1e3"},
+                                                                     {"--threshold", "5e-3"},
+                                                                     {"--json"}};
+                for (int f = 0; f < 1 + static_cast<int>(rng.below(2)); ++f) {
+                    const auto& p = rng.pick(picks);
+                    args.insert(args.end(), p.begin(), p.end());
+                }
+                e.names = {"--impact-x", "--impact-z", "--grain-diameter", "--threshold", "--out-dir", "run.h5"};
+                e.may_write = [](const std::string& p) {
+                    return p == "run.h5" || p == "run.xmf" || p == "o" || p.rfind("o/", 0) == 0 ||
+                           p.rfind("folder/ro", 0) == 0;
+                };
+                break;
+            }
         }
         std::string what;
         for (const auto& a : args) what += "'" + a + "' ";

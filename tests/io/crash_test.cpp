@@ -49,8 +49,7 @@ std::string write_and_kill(const std::string& path, const io::RunFile& run)
     ::close(pipe_fds[0]);
     ::kill(child, SIGKILL);
     int status = 0;
-    while (::waitpid(child, &status, 0) < 0 && errno == EINTR) {
-    }
+    while (::waitpid(child, &status, 0) < 0 && errno == EINTR) {}
     EXPECT_TRUE(reached) << "the child never reached the middle of the write";
     EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL) << "child status " << status;
     return path + ".tmp-" + std::to_string(child);

@@ -27,7 +27,8 @@ TEST(InfoCli, SummarisesAGoodFile)
 
     const CommandResult json = run_cratersim({"info", "--json", path});
     EXPECT_EQ(json.exit_code, 0) << json.err;
-    EXPECT_EQ(json.out.rfind("{\n  \"run_file\": \"" + path + "\",\n  \"schema\": \"cratersim-run\"", 0), 0u) << json.out;
+    EXPECT_EQ(json.out.rfind("{\n  \"run_file\": \"" + path + "\",\n  \"schema\": \"cratersim-run\"", 0), 0u)
+        << json.out;
     EXPECT_EQ(json.out.back(), '\n');
     EXPECT_EQ(json.out[json.out.size() - 2], '}');
 }

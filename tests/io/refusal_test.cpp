@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
 // read_run_file refuses damaged and foreign files with one clear line naming the file, and
 // HDF5 prints nothing.
-#include <filesystem>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 
@@ -118,7 +118,8 @@ TEST(Refusal, AnotherSchema)
     const TempDir dir;
     const std::string path = written(dir);
     test::set_root_string_attribute(path, "schema", "someone-else");
-    EXPECT_EQ(refusal(path), path + ": not a cratersim run file: its schema is \"someone-else\", expected \"cratersim-run\"");
+    EXPECT_EQ(refusal(path),
+              path + ": not a cratersim run file: its schema is \"someone-else\", expected \"cratersim-run\"");
 }
 
 TEST(Refusal, QuotedFileTextStaysOnOneLine)
@@ -143,7 +144,8 @@ TEST(Refusal, NewerSchemaVersion)
     const TempDir dir;
     const std::string path = written(dir);
     test::set_root_int_attribute(path, "schema_version", io::kRunSchemaVersion + 1);
-    EXPECT_EQ(refusal(path), path + ": schema version 2 is newer than this cratersim reads (1): read it with a newer cratersim");
+    EXPECT_EQ(refusal(path),
+              path + ": schema version 2 is newer than this cratersim reads (1): read it with a newer cratersim");
 }
 
 TEST(Refusal, MissingDataset)
@@ -230,7 +232,8 @@ TEST(Refusal, TrajectoriesAndMapsAreValidatedWhenRead)
 
     const std::string back = written(dir, "back.h5");
     test::set_dataset_element(back, "/trajectory/time_s", 3, 0.0);
-    EXPECT_EQ(refusal(back), back + ": /trajectory: sample 3 has time_s = 0: times must be finite and increasing (corrupt file)");
+    EXPECT_EQ(refusal(back),
+              back + ": /trajectory: sample 3 has time_s = 0: times must be finite and increasing (corrupt file)");
 
     const std::string map = written(dir, "map.h5");
     test::set_dataset_element(map, "/elevation/elevation_m", 7, -std::numeric_limits<double>::infinity());

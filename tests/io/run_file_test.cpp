@@ -92,10 +92,10 @@ TEST(RunFile, EmptyFieldsRoundTrip)
     io::RunFile run;
     run.scene = load_default_scene();
     run.created_utc = "2026-03-01T12:00:00Z";
-    run.grains = GrainField{};              // no grains, no material names
-    run.trajectory = Trajectory{};          // no samples
-    run.elevation = ElevationMap{};         // 0 x 0
-    run.crater_class = Classification{};    // empty label, no features
+    run.grains = GrainField{};  // no grains, no material names
+    run.trajectory = Trajectory{};  // no samples
+    run.elevation = ElevationMap{};  // 0 x 0
+    run.crater_class = Classification{};  // empty label, no features
     io::write_run_file(dir.file("empty.h5"), run);
     const io::RunFile back = io::read_run_file(dir.file("empty.h5"));
     expect_same_run(run, back);
@@ -157,9 +157,9 @@ TEST(RunFile, ProgressHookSeesEveryDatasetInOrder)
     ASSERT_FALSE(seen.empty());
     EXPECT_EQ(seen.front(), "/");
     EXPECT_EQ(seen.back(), "/run");
-    for (const char* object : {"/scene", "/bed/position_m", "/grains/angular_velocity_rad_s", "/grains/material_id",
-                               "/snapshots/000001/radius_m", "/trajectory/time_s", "/elevation/elevation_m",
-                               "/crater", "/fate"})
+    for (const char* object :
+         {"/scene", "/bed/position_m", "/grains/angular_velocity_rad_s", "/grains/material_id",
+          "/snapshots/000001/radius_m", "/trajectory/time_s", "/elevation/elevation_m", "/crater", "/fate"})
         EXPECT_NE(std::find(seen.begin(), seen.end(), object), seen.end()) << object;
 }
 
@@ -246,7 +246,8 @@ std::string xml_problem(const std::string& xml)
         if (tag[0] != '/') {
             open.push_back(name);
         } else {
-            if (open.empty() || open.back() != name) return "</" + name + "> closes " + (open.empty() ? "nothing" : open.back());
+            if (open.empty() || open.back() != name)
+                return "</" + name + "> closes " + (open.empty() ? "nothing" : open.back());
             open.pop_back();
         }
     }
@@ -302,12 +303,12 @@ TEST(Summary, NamesCountsTimesAndClasses)
 {
     const io::RunFile run = test::sample_run();
     const std::string json = io::summarize(run).to_json();
-    for (const char* expected : {"\"schema\": \"cratersim-run\"", "\"alpha_deg\": 60", "\"bed\": {\n    \"count\": 40",
-                                 "\"grains\": {\n    \"count\": 50", "\"time_s\": 0.25", "\"snapshots\": {\n    \"count\": 3",
-                                 "\"samples\": 7", "\"end_time_s\": 0.06", "\"rows\": 4", "\"cols\": 5",
-                                 "\"no_data_cells\": 2", "\"rim_height_m\": null",
-                                 "\"label\": \"tadpole-like \\\"tail\\\" \\\\ left\"", "\"label\": \"penetration\"",
-                                 "\"wall_time_s\": 12.5", "\"end_reason\": "})
+    for (const char* expected :
+         {"\"schema\": \"cratersim-run\"", "\"alpha_deg\": 60", "\"bed\": {\n    \"count\": 40",
+          "\"grains\": {\n    \"count\": 50", "\"time_s\": 0.25", "\"snapshots\": {\n    \"count\": 3",
+          "\"samples\": 7", "\"end_time_s\": 0.06", "\"rows\": 4", "\"cols\": 5", "\"no_data_cells\": 2",
+          "\"rim_height_m\": null", "\"label\": \"tadpole-like \\\"tail\\\" \\\\ left\"", "\"label\": \"penetration\"",
+          "\"wall_time_s\": 12.5", "\"end_reason\": "})
         EXPECT_NE(json.find(expected), std::string::npos) << expected << "\nin\n" << json;
     const std::string text = io::summarize(run).to_text();
     EXPECT_NE(text.find("projectile_final_position_m: 0.045 0.058 6e-07"), std::string::npos) << text;
@@ -318,8 +319,8 @@ TEST(Summary, LeavesAbsentPartsOut)
     io::RunFile run;
     run.scene = load_default_scene();
     const std::string json = io::summarize(run).to_json();
-    for (const char* absent : {"\"bed\"", "\"grains\"", "\"snapshots\"", "\"trajectory\"", "\"elevation\"", "\"crater\"",
-                               "\"fate\"", "\"run\""})
+    for (const char* absent : {"\"bed\"", "\"grains\"", "\"snapshots\"", "\"trajectory\"", "\"elevation\"",
+                               "\"crater\"", "\"fate\"", "\"run\""})
         EXPECT_EQ(json.find(absent), std::string::npos) << absent;
 }
 
@@ -330,8 +331,10 @@ TEST(RunFile, TextAndAttributesStayUnderChecksums)
     const TempDir dir;
     const std::string path = dir.file("run.h5");
     io::write_run_file(path, test::sample_run());
-    for (const auto& [object, name] : {std::pair<std::string, std::string>{"/", "scene_toml"}, {"/", "schema"},
-                                       {"/grains", "material_names"}, {"/crater/class", "label"}}) {
+    for (const auto& [object, name] : {std::pair<std::string, std::string>{"/", "scene_toml"},
+                                       {"/", "schema"},
+                                       {"/grains", "material_names"},
+                                       {"/crater/class", "label"}}) {
         const test::StringAndHeapStorage s = test::text_storage(path, object, name);
         EXPECT_FALSE(s.variable_length) << object << " " << name;
         EXPECT_EQ(s.attribute_heap_bytes, 0u) << object;

@@ -74,8 +74,11 @@ io::RunFile sample_run()
     e.elevation_m[13] = -std::numeric_limits<float>::quiet_NaN();
     run.elevation = e;
 
-    run.crater_metrics = {{"length_x_m", 0.031}, {"length_z_m", 0.024}, {"aspect_ratio", 0.031 / 0.024},
-                          {"rim_height_m", std::numeric_limits<double>::quiet_NaN()}, {"area_m2", 5.9e-4}};
+    run.crater_metrics = {{"length_x_m", 0.031},
+                          {"length_z_m", 0.024},
+                          {"aspect_ratio", 0.031 / 0.024},
+                          {"rim_height_m", std::numeric_limits<double>::quiet_NaN()},
+                          {"area_m2", 5.9e-4}};
     run.crater_class = Classification{"tadpole-like \"tail\" \\ left", 0.125, {{"eccentricity", 0.8}, {"taper", 0.3}}};
     run.fate = Classification{"penetration", 0.5, {{"final_depth_m", 0.012}}};
     run.run_metrics = {{"wall_time_s", 12.5}, {"steps", 125000.0}};
@@ -90,7 +93,6 @@ std::string read_bytes(const std::string& path)
     out << in.rdbuf();
     return out.str();
 }
-
 
 namespace {
 
@@ -156,8 +158,8 @@ void set_double_attribute(const std::string& path, const std::string& object, co
     const hid_t group = check(H5Oopen(file, object.c_str(), H5P_DEFAULT), "open object");
     check(H5Adelete(group, name.c_str()), "delete attribute");
     const hid_t space = check(H5Screate(H5S_SCALAR), "dataspace");
-    const hid_t attribute = check(H5Acreate2(group, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT),
-                                  "create attribute");
+    const hid_t attribute =
+        check(H5Acreate2(group, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT), "create attribute");
     check(H5Awrite(attribute, H5T_NATIVE_DOUBLE, &value), "write attribute");
     H5Aclose(attribute);
     H5Sclose(space);
@@ -199,7 +201,8 @@ void replace_with_unwritten_dataset(const std::string& path, const std::string& 
     const hid_t space = check(H5Screate_simple(1, &dims, nullptr), "dataspace");
     const hid_t dcpl = check(H5Pcreate(H5P_DATASET_CREATE), "properties");
     check(H5Pset_chunk(dcpl, 1, &chunk), "chunk");
-    const hid_t d = check(H5Dcreate2(file, dataset.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), "create");
+    const hid_t d =
+        check(H5Dcreate2(file, dataset.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), "create");
     H5Dclose(d);
     H5Pclose(dcpl);
     H5Sclose(space);
@@ -209,8 +212,8 @@ void replace_with_unwritten_dataset(const std::string& path, const std::string& 
 StringAndHeapStorage text_storage(const std::string& path, const std::string& object, const std::string& name)
 {
     const hid_t file = check(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open");
-    const hid_t attribute = check(H5Aopen_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT),
-                                  "open attribute");
+    const hid_t attribute =
+        check(H5Aopen_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT), "open attribute");
     const hid_t type = check(H5Aget_type(attribute), "type");
     StringAndHeapStorage s;
     s.variable_length = H5Tis_variable_str(type) > 0;
@@ -235,8 +238,8 @@ void delete_attribute(const std::string& path, const std::string& object, const 
 double read_double_attribute_raw(const std::string& path, const std::string& object, const std::string& name)
 {
     const hid_t file = check(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open");
-    const hid_t attribute = check(H5Aopen_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT),
-                                  "open attribute");
+    const hid_t attribute =
+        check(H5Aopen_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT), "open attribute");
     double value = 0.0;
     check(H5Aread(attribute, H5T_NATIVE_DOUBLE, &value), "read attribute");
     H5Aclose(attribute);

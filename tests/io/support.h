@@ -39,7 +39,7 @@ void set_dataset_element(const std::string& path, const std::string& dataset, st
 void replace_with_unwritten_dataset(const std::string& path, const std::string& dataset, std::uint64_t rows);
 /// How a text attribute and its object's attributes are stored.
 struct StringAndHeapStorage {
-    bool variable_length = false;        ///< in the global heap (no checksum)
+    bool variable_length = false;  ///< in the global heap (no checksum)
     std::uint64_t attribute_heap_bytes = 0;  ///< dense attribute storage (fractal heap); 0: compact
 };
 StringAndHeapStorage text_storage(const std::string& path, const std::string& object, const std::string& name);

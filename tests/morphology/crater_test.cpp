@@ -40,7 +40,10 @@ std::vector<NamedShape> shapes()
 }
 
 // Relative error with a floor (STYLE.md): |a - b| / max(|b|, floor).
-double rel(double a, double b, double floor = 1e-12) { return std::abs(a - b) / std::max(std::abs(b), floor); }
+double rel(double a, double b, double floor = 1e-12)
+{
+    return std::abs(a - b) / std::max(std::abs(b), floor);
+}
 
 TEST(CraterMetrics, MatchAnalyticShapesWithinTwoPercent)
 {
@@ -56,15 +59,18 @@ TEST(CraterMetrics, MatchAnalyticShapesWithinTwoPercent)
             const AnalyticMetrics a = analytic_metrics(c, m.threshold_m);
             const std::string what = s.name + " rotated " + std::to_string(rot);
             EXPECT_LT(rel(m.area_m2, a.area_m2), 0.02) << what << " area " << m.area_m2 << " vs " << a.area_m2;
-            EXPECT_LT(rel(m.perimeter_m, a.perimeter_m), 0.02) << what << " perimeter " << m.perimeter_m << " vs " << a.perimeter_m;
+            EXPECT_LT(rel(m.perimeter_m, a.perimeter_m), 0.02)
+                << what << " perimeter " << m.perimeter_m << " vs " << a.perimeter_m;
             EXPECT_LT(rel(m.d_eq_m, a.d_eq_m), 0.02) << what << " d_eq";
             EXPECT_LT(rel(m.l_x_m, a.l_x_m), 0.02) << what << " l_x " << m.l_x_m << " vs " << a.l_x_m;
             EXPECT_LT(rel(m.l_z_m, a.l_z_m), 0.02) << what << " l_z " << m.l_z_m << " vs " << a.l_z_m;
             EXPECT_LT(rel(m.max_depth_m, a.max_depth_m), 0.02) << what << " depth";
-            EXPECT_LT(rel(m.volume_m3, a.volume_m3), 0.02) << what << " volume " << m.volume_m3 << " vs " << a.volume_m3;
+            EXPECT_LT(rel(m.volume_m3, a.volume_m3), 0.02)
+                << what << " volume " << m.volume_m3 << " vs " << a.volume_m3;
             EXPECT_LT(rel(m.semi_major_m, a.semi_major_m), 0.02) << what << " semi-major";
             EXPECT_LT(rel(m.semi_minor_m, a.semi_minor_m), 0.02) << what << " semi-minor";
-            EXPECT_LT(std::hypot(m.centroid_x_m - a.centroid_x_m, m.centroid_z_m - a.centroid_z_m), 0.02 * a.semi_minor_m);
+            EXPECT_LT(std::hypot(m.centroid_x_m - a.centroid_x_m, m.centroid_z_m - a.centroid_z_m),
+                      0.02 * a.semi_minor_m);
             EXPECT_LT(rel(m.rim_height_m, a.rim_height_m), 0.05) << what << " rim " << m.rim_height_m;
             EXPECT_TRUE(m.outline_simple) << what;
             EXPECT_FALSE(m.touches_map_edge);
@@ -110,7 +116,8 @@ void dig(ElevationMap& m, double x, double z, double radius, double depth)
         for (int c = 0; c < m.cols; ++c) {
             const PlanePoint p = cell_centre(m, r, c);
             const double rho2 = (std::pow(p.x_m - x, 2) + std::pow(p.z_m - z, 2)) / (radius * radius);
-            if (rho2 < 1) m.elevation_m[static_cast<std::size_t>(r) * m.cols + c] -= static_cast<float>(depth * (1 - rho2));
+            if (rho2 < 1)
+                m.elevation_m[static_cast<std::size_t>(r) * m.cols + c] -= static_cast<float>(depth * (1 - rho2));
         }
 }
 
@@ -134,9 +141,9 @@ TEST(CraterRimEjecta, RimBandAndConnectedEjectaOnly)
             const PlanePoint p = cell_centre(m, r, c);
             const double rho = std::hypot(p.x_m, p.z_m);
             float& v = m.elevation_m[static_cast<std::size_t>(r) * m.cols + c];
-            if (rho >= 12e-3 && rho < 16e-3) v = 3e-3f;                                   // rim
-            if (p.x_m >= 16e-3 && p.x_m < 40e-3 && std::abs(p.z_m) < 4e-3) v = 2e-3f;      // ejecta ray
-            if (std::hypot(p.x_m + 45e-3, p.z_m + 45e-3) < 3e-3) v = 2e-3f;                // unrelated mound
+            if (rho >= 12e-3 && rho < 16e-3) v = 3e-3f;  // rim
+            if (p.x_m >= 16e-3 && p.x_m < 40e-3 && std::abs(p.z_m) < 4e-3) v = 2e-3f;  // ejecta ray
+            if (std::hypot(p.x_m + 45e-3, p.z_m + 45e-3) < 3e-3) v = 2e-3f;  // unrelated mound
         }
     const CraterMeasurement got = measure(m);
     ASSERT_EQ(got.status, CraterStatus::Found);

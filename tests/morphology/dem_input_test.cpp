@@ -11,8 +11,8 @@
 
 #include <gdal_priv.h>
 #include <gtest/gtest.h>
-#include <opencv2/imgcodecs.hpp>
 #include <zlib.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include "core/errors.h"
 #include "morphology/analyze.h"
@@ -62,7 +62,8 @@ void write_raw_tiff(const std::string& path, int rows, int cols, const double gt
     if (!sparse) {
         std::vector<double> row(static_cast<std::size_t>(cols), fill);
         for (int r = 0; r < rows; ++r)
-            ASSERT_EQ(ds->GetRasterBand(1)->RasterIO(GF_Write, 0, r, cols, 1, row.data(), cols, 1, GDT_Float64, 0, 0), CE_None);
+            ASSERT_EQ(ds->GetRasterBand(1)->RasterIO(GF_Write, 0, r, cols, 1, row.data(), cols, 1, GDT_Float64, 0, 0),
+                      CE_None);
     }
     GDALClose(ds);
 }
@@ -78,7 +79,8 @@ std::string chunk(const std::string& type, const std::string& data)
     put_u32(out, static_cast<std::uint32_t>(data.size()));
     const std::string body = type + data;
     out += body;
-    put_u32(out, static_cast<std::uint32_t>(crc32(0, reinterpret_cast<const Bytef*>(body.data()), static_cast<uInt>(body.size()))));
+    put_u32(out, static_cast<std::uint32_t>(
+                     crc32(0, reinterpret_cast<const Bytef*>(body.data()), static_cast<uInt>(body.size()))));
     return out;
 }
 
@@ -89,7 +91,8 @@ std::string png_with_text(const std::string& from, const std::string& text)
     const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
     // Our chunk follows IHDR (8 + 25 bytes).
     const std::size_t at = 33;
-    const std::uint32_t len = (std::uint32_t(std::uint8_t(bytes[at])) << 24) | (std::uint32_t(std::uint8_t(bytes[at + 1])) << 16) |
+    const std::uint32_t len = (std::uint32_t(std::uint8_t(bytes[at])) << 24) |
+                              (std::uint32_t(std::uint8_t(bytes[at + 1])) << 16) |
                               (std::uint32_t(std::uint8_t(bytes[at + 2])) << 8) | std::uint8_t(bytes[at + 3]);
     EXPECT_EQ(bytes.substr(at + 4, 4), "tEXt");
     return bytes.substr(0, at) + chunk("tEXt", std::string("cratersim") + '\0' + text) + bytes.substr(at + 12 + len);
@@ -151,9 +154,9 @@ TEST(DemInput, EveryNumberFromAFlagOrFileIsChecked)
 
     // Our PNG's metadata: a NaN cell size, a NaN offset, an infinite scale.
     write_png16(small_map(), dir.file("m.png"));
-    for (const std::string& text :
-         {std::string("scale_m=1e-6\noffset_m=0\ncell_size_m=nan\n"), std::string("scale_m=1e-6\noffset_m=nan\ncell_size_m=1e-3\n"),
-          std::string("scale_m=inf\noffset_m=0\ncell_size_m=1e-3\n")}) {
+    for (const std::string& text : {std::string("scale_m=1e-6\noffset_m=0\ncell_size_m=nan\n"),
+                                    std::string("scale_m=1e-6\noffset_m=nan\ncell_size_m=1e-3\n"),
+                                    std::string("scale_m=inf\noffset_m=0\ncell_size_m=1e-3\n")}) {
         std::ofstream(dir.file("bad.png"), std::ios::binary) << png_with_text(dir.file("m.png"), text);
         EXPECT_NE(refusal(dir.file("bad.png")).find("not a finite number"), std::string::npos) << text;
     }
@@ -165,7 +168,8 @@ TEST(DemInput, SizesAreBoundedFromTheHeader)
     const double gt[6] = {0.0, 1e-3, 0.0, 0.0, 0.0, -1e-3};
     write_raw_tiff(dir.file("huge.tif"), 20000, 20000, gt, GDT_Float32, 0.0, true);  // sparse: a few kB
     const std::string msg = refusal(dir.file("huge.tif"));
-    EXPECT_NE(msg.find("20000 x 20000 pixels (4e+08 cells): larger than the 1e+08 cells read"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("20000 x 20000 pixels (4e+08 cells): larger than the 1e+08 cells read"), std::string::npos)
+        << msg;
     // A PNG header announcing 20000 x 20000 16-bit pixels, with no pixels behind it.
     std::string png = std::string("\x89PNG\r\n\x1a\n", 8);
     std::string ihdr;
@@ -191,7 +195,8 @@ TEST(DemInput, WhatIsNoRasterIsBadInput)
     EXPECT_EQ(refusal("/dev/zero"), "/dev/zero: not a regular file (a device, pipe or socket)");
     fs::create_symlink("b.tif", dir.file("a.tif"));
     fs::create_symlink("a.tif", dir.file("b.tif"));
-    EXPECT_EQ(refusal(dir.file("a.tif")), dir.file("a.tif") + ": a symbolic link loop (too many levels of symbolic links)");
+    EXPECT_EQ(refusal(dir.file("a.tif")),
+              dir.file("a.tif") + ": a symbolic link loop (too many levels of symbolic links)");
     // A PNG cut short: GDAL's libpng messages go into the refusal, none to stderr.
     write_png16(small_map(), dir.file("m.png"));
     fs::resize_file(dir.file("m.png"), fs::file_size(dir.file("m.png")) / 2);

@@ -16,14 +16,14 @@ namespace cratersim::morphology {
 namespace {
 
 constexpr double kRadius = 0.0125;  // D_p = 25 mm, the paper's projectile
-constexpr double kSpeed = 1.0;      // m/s along the path (the classifier only reads shapes and v_y)
+constexpr double kSpeed = 1.0;  // m/s along the path (the classifier only reads shapes and v_y)
 
 struct Path {
-    double alpha_deg = 45.0;                 // approach angle below the horizontal
+    double alpha_deg = 45.0;  // approach angle below the horizontal
     std::vector<Eigen::Vector3d> after_dp;  // vertices after contact, displacements from the contact centre / D_p
-    bool ends_at_rest = true;                // last sample's velocity 0
+    bool ends_at_rest = true;  // last sample's velocity 0
     double radius_m = kRadius;
-    double step_dp = 0.02;                   // sample spacing along the path
+    double step_dp = 0.02;  // sample spacing along the path
 };
 
 // Samples the polyline: an approach of 2 D_p along (cos a, sin a, 0) ending with the centre at
@@ -111,12 +111,10 @@ TEST(FateClassify, SixFatesOfThePaper)
         std::string ended_by;
         Fate expected;
     };
-    const Case cases[] = {{partial_burying(), "rest", Fate::PartialBurying},
-                          {penetration(), "rest", Fate::Penetration},
-                          {subsurface_glide(), "rest", Fate::SubsurfaceGlide},
-                          {subsurface_rise(), "rest", Fate::SubsurfaceRise},
-                          {retained_ricochet(), "rest", Fate::RetainedRicochet},
-                          {ricochet(), "left_domain", Fate::Ricochet}};
+    const Case cases[] = {
+        {partial_burying(), "rest", Fate::PartialBurying},     {penetration(), "rest", Fate::Penetration},
+        {subsurface_glide(), "rest", Fate::SubsurfaceGlide},   {subsurface_rise(), "rest", Fate::SubsurfaceRise},
+        {retained_ricochet(), "rest", Fate::RetainedRicochet}, {ricochet(), "left_domain", Fate::Ricochet}};
     for (const Case& c : cases) {
         const FateDecision d = classify(c.path, c.ended_by);
         EXPECT_EQ(d.fate, c.expected) << to_string(c.expected) << " got " << to_string(d.fate);
@@ -249,8 +247,8 @@ void sweep(const char* name, Make make, double scale_dp, Fate below, Fate above,
         EXPECT_EQ(d.fate, e < 0 ? below : above) << name << " e = " << e << ": " << to_string(d.fate);
         EXPECT_GT(d.margin, 0.0) << name << " e = " << e;
         EXPECT_NEAR(d.margin, std::abs(e) / scale_dp, 1e-8) << name << " e = " << e << " " << d.nearest_boundary;
-        const std::string boundary = e < 0 ? to_string(below) + "|" + to_string(above)
-                                           : to_string(above) + "|" + to_string(below);
+        const std::string boundary =
+            e < 0 ? to_string(below) + "|" + to_string(above) : to_string(above) + "|" + to_string(below);
         EXPECT_EQ(d.nearest_boundary, boundary) << name << " e = " << e;
     }
     if (tie_goes_above) {
@@ -265,8 +263,12 @@ TEST(FateBoundary, TravelSeparatesPenetrationFromGlide)
     const FateThresholds th;
     ASSERT_EQ(th.travel_dp, 2.0);
     // Straight in at 60 deg, ending 1.5 D_p lower (top 1 D_p under) and 2 D_p + e downrange.
-    sweep("travel", [&](double e) { return Path{60, {{th.travel_dp + e, 1.5, 0}}}; }, th.travel_scale_dp,
-          Fate::Penetration, Fate::SubsurfaceGlide, true);
+    sweep(
+        "travel",
+        [&](double e) {
+            return Path{60, {{th.travel_dp + e, 1.5, 0}}};
+        },
+        th.travel_scale_dp, Fate::Penetration, Fate::SubsurfaceGlide, true);
 }
 
 TEST(FateBoundary, FinalTopSeparatesPartialBuryingFromPenetration)
@@ -274,23 +276,32 @@ TEST(FateBoundary, FinalTopSeparatesPartialBuryingFromPenetration)
     const FateThresholds th;
     ASSERT_EQ(th.submerged_top_dp, 0.1);
     // Nearly vertical; the final top depth (centre depth - R) is 0.1 D_p + e.
-    sweep("final top", [&](double e) { return Path{80, {{0.1, 1.0 + th.submerged_top_dp + e, 0}}}; },
-          th.depth_scale_dp, Fate::PartialBurying, Fate::Penetration);
+    sweep(
+        "final top",
+        [&](double e) {
+            return Path{80, {{0.1, 1.0 + th.submerged_top_dp + e, 0}}};
+        },
+        th.depth_scale_dp, Fate::PartialBurying, Fate::Penetration);
 }
 
 TEST(FateBoundary, DeepestTopSeparatesShallowFromSubmergedMigration)
 {
     const FateThresholds th;
     // Migrates 4 D_p without rising: the deepest (= final) top is 0.1 D_p + e.
-    sweep("deepest top, no rise", [&](double e) { return Path{30, {{4.0, 1.0 + th.submerged_top_dp + e, 0}}}; },
-          th.depth_scale_dp, Fate::PartialBurying, Fate::SubsurfaceGlide);
+    sweep(
+        "deepest top, no rise",
+        [&](double e) {
+            return Path{30, {{4.0, 1.0 + th.submerged_top_dp + e, 0}}};
+        },
+        th.depth_scale_dp, Fate::PartialBurying, Fate::SubsurfaceGlide);
     // Migrates and climbs 0.8 D_p after the deepest point, whose top is 0.1 D_p + e.
-    sweep("deepest top, rising",
-          [&](double e) {
-              const double q = 1.0 + th.submerged_top_dp + e;
-              return Path{15, {{1.5, q, 0}, {4.5, q - 0.8, 0}}};
-          },
-          th.depth_scale_dp, Fate::RetainedRicochet, Fate::SubsurfaceRise);
+    sweep(
+        "deepest top, rising",
+        [&](double e) {
+            const double q = 1.0 + th.submerged_top_dp + e;
+            return Path{15, {{1.5, q, 0}, {4.5, q - 0.8, 0}}};
+        },
+        th.depth_scale_dp, Fate::RetainedRicochet, Fate::SubsurfaceRise);
 }
 
 TEST(FateBoundary, RiseSeparatesGlideFromRise)
@@ -298,8 +309,12 @@ TEST(FateBoundary, RiseSeparatesGlideFromRise)
     const FateThresholds th;
     ASSERT_EQ(th.rise_dp, 0.5);
     // Deepest centre 1.5 D_p under, then climbs 0.5 D_p + e while moving 3.5 D_p.
-    sweep("rise", [&](double e) { return Path{30, {{1.5, 2.0, 0}, {5.0, 2.0 - th.rise_dp - e, 0}}}; },
-          th.rise_scale_dp, Fate::SubsurfaceGlide, Fate::SubsurfaceRise);
+    sweep(
+        "rise",
+        [&](double e) {
+            return Path{30, {{1.5, 2.0, 0}, {5.0, 2.0 - th.rise_dp - e, 0}}};
+        },
+        th.rise_scale_dp, Fate::SubsurfaceGlide, Fate::SubsurfaceRise);
 }
 
 TEST(FateBoundary, ReboundRiseSeparatesPartialBuryingFromRetainedRicochet)
@@ -307,9 +322,12 @@ TEST(FateBoundary, ReboundRiseSeparatesPartialBuryingFromRetainedRicochet)
     const FateThresholds th;
     ASSERT_EQ(th.rebound_rise_dp, 0.25);
     // Shallow (deepest top 0.7 D_p above the surface), then climbs 0.25 D_p + e while moving 3.5 D_p.
-    sweep("rebound rise",
-          [&](double e) { return Path{15, {{1.0, 0.3, 0}, {4.5, 0.3 - th.rebound_rise_dp - e, 0}}}; },
-          th.rise_scale_dp, Fate::PartialBurying, Fate::RetainedRicochet);
+    sweep(
+        "rebound rise",
+        [&](double e) {
+            return Path{15, {{1.0, 0.3, 0}, {4.5, 0.3 - th.rebound_rise_dp - e, 0}}};
+        },
+        th.rise_scale_dp, Fate::PartialBurying, Fate::RetainedRicochet);
 }
 
 TEST(FateBoundary, ClearanceSeparatesRetainedRicochetFromRicochet)
@@ -317,9 +335,12 @@ TEST(FateBoundary, ClearanceSeparatesRetainedRicochetFromRicochet)
     const FateThresholds th;
     ASSERT_EQ(th.leave_clearance_dp, 0.5);
     // Shallow dip, a hop whose bottom peaks 0.5 D_p + e above the surface, lands and stops there.
-    sweep("clearance",
-          [&](double e) { return Path{15, {{1.0, 0.45, 0}, {3.0, -th.leave_clearance_dp - e, 0}, {5.0, 0.0, 0}}}; },
-          th.clearance_scale_dp, Fate::RetainedRicochet, Fate::Ricochet);
+    sweep(
+        "clearance",
+        [&](double e) {
+            return Path{15, {{1.0, 0.45, 0}, {3.0, -th.leave_clearance_dp - e, 0}, {5.0, 0.0, 0}}};
+        },
+        th.clearance_scale_dp, Fate::RetainedRicochet, Fate::Ricochet);
     // Only the hop tells them apart: the run ended at rest, and the ricochet lands 5 D_p downrange.
     const FateDecision hop = classify(Path{15, {{1.0, 0.45, 0}, {3.0, -0.7, 0}, {5.0, 0.0, 0}}});
     EXPECT_TRUE(hop.features.left_surface);

@@ -23,8 +23,8 @@ inline void expect_stable(const std::vector<StabilityRow>& rows)
         }
         EXPECT_GE(r.fraction_unchanged, 0.95) << r.name << ": " << r.unchanged << " of " << r.variants;
         EXPECT_GT(r.margin_min, 0.25) << r.name;
-        for (const double e : {r.area_error, r.perimeter_error, r.d_eq_error, r.l_x_error, r.l_z_error,
-                               r.depth_error, r.volume_error})
+        for (const double e :
+             {r.area_error, r.perimeter_error, r.d_eq_error, r.l_x_error, r.l_z_error, r.depth_error, r.volume_error})
             EXPECT_LT(e, 0.02) << r.name;
     }
 }

@@ -27,9 +27,9 @@ namespace cratersim::pipeline {
 namespace {
 
 namespace fs = std::filesystem;
-using testing::TempDir;
 using testing::read_file;
 using testing::spawn_cratersim;
+using testing::TempDir;
 
 // The shipped CI sweep (four cases on the tiny bed of the run tests, 20 ms each).
 const std::string kShipped = std::string(CRATERSIM_TEST_DATA_DIR) + "/../../datasets/sweeps/";
@@ -42,8 +42,9 @@ std::string shipped_sweep(const TempDir& dir)
 }
 
 /// The base scene, for the refusal tests.
-const char* kBase = "[bed]\ndiameter_m = 0.03\nheight_m = 0.012\n[projectile]\ndiameter_m = 0.009\n[impact]\nalpha_deg = 60.0\nspeed_m_s = 1.0\n";
-
+const char* kBase =
+    "[bed]\ndiameter_m = 0.03\nheight_m = 0.012\n[projectile]\ndiameter_m = 0.009\n[impact]\nalpha_deg = "
+    "60.0\nspeed_m_s = 1.0\n";
 
 /// The summary without its wall_time_s column (the only one a resumed case changes).
 std::string without_wall_time(const std::string& csv)
@@ -104,7 +105,7 @@ TEST(Sweep, AxesMakeTheCrossProductOfValidatedScenes)
     EXPECT_EQ(plan.cases[3].label(), "alpha_deg = 60, speed_m_s = 1");
     EXPECT_EQ(plan.cases[3].scene.bed.diameter_m, 0.03);  // the base scene's
     EXPECT_EQ(plan.cases[3].scene.run.end_time_s, 0.02);
-    EXPECT_FALSE(fs::exists(dir.file("out")));            // nothing written yet
+    EXPECT_FALSE(fs::exists(dir.file("out")));  // nothing written yet
 
     // A case table instead.
     const SweepPlan table = load_sweep(
@@ -185,7 +186,6 @@ TEST(Sweep, RunsOnceStopsAndResumesToTheSameSummary)
     EXPECT_EQ(without_wall_time(read_file(rr.summary_path)), without_wall_time(summary));
 }
 
-
 TEST(Sweep, KilledSweepRestartedEndsWithTheSameSummary)
 {
     TempDir dir;
@@ -197,9 +197,11 @@ TEST(Sweep, KilledSweepRestartedEndsWithTheSameSummary)
     // Killed as soon as the first case's run file is there (the second case is then in flight,
     // without a checkpoint: it runs again from its start).
     const std::string killed = dir.file("killed");
-    const pid_t pid = spawn_cratersim({"sweep", sweep, "--out", killed, "--cache-dir", cache, "--threads", "1"}, dir.file("killed"));
+    const pid_t pid =
+        spawn_cratersim({"sweep", sweep, "--out", killed, "--cache-dir", cache, "--threads", "1"}, dir.file("killed"));
     const auto t0 = std::chrono::steady_clock::now();
-    while (!fs::exists(killed + "/runs/case-0001.h5") && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
+    while (!fs::exists(killed + "/runs/case-0001.h5") &&
+           std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
         std::this_thread::sleep_for(std::chrono::milliseconds(2));
     ::kill(pid, SIGKILL);
     int status = 0;
@@ -209,7 +211,8 @@ TEST(Sweep, KilledSweepRestartedEndsWithTheSameSummary)
     const auto restarted = testing::run_cratersim({"sweep", sweep, "--out", killed, "--cache-dir", cache, "--json"});
     ASSERT_EQ(restarted.exit_code, 0) << restarted.err;
     EXPECT_NE(restarted.out.find("\"done\": 4"), std::string::npos) << restarted.out;
-    EXPECT_EQ(without_wall_time(read_file(killed + "/summary.csv")), without_wall_time(read_file(dir.file("whole/summary.csv"))));
+    EXPECT_EQ(without_wall_time(read_file(killed + "/summary.csv")),
+              without_wall_time(read_file(dir.file("whole/summary.csv"))));
 }
 
 }  // namespace

@@ -62,7 +62,8 @@ TEST(Chart, SeriesIsDrawnWhereItsDataSays)
             }
             c.series = {s};
             const std::string path = dir.path() + "/c.png";
-            if (log && sign < 0) c.series.push_back(ChartSeries{"bound", {0.05, 1.0}, {0.1, 2.0}, ChartSeries::Style::DashedLine});
+            if (log && sign < 0)
+                c.series.push_back(ChartSeries{"bound", {0.05, 1.0}, {0.1, 2.0}, ChartSeries::Style::DashedLine});
             write_chart_png(c, path);
             const Image im = read_png(path);
             EXPECT_EQ(im.width, 960);

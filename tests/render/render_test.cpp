@@ -45,7 +45,10 @@ ViewOptions bare(int size, std::array<double, 4> region)
     return o;
 }
 
-bool is_white(Rgb c) { return c[0] == 255 && c[1] == 255 && c[2] == 255; }
+bool is_white(Rgb c)
+{
+    return c[0] == 255 && c[1] == 255 && c[2] == 255;
+}
 
 // Tolerance on a colour channel: 8-bit rounding of the colour map plus the float elevation.
 constexpr int kChannelTolerance = 3;
@@ -90,8 +93,8 @@ TEST(RenderTop, SingleSphereAppearsAtItsPixelsWithItsColour)
 TEST(RenderTop, AxesFollowTheFrame)
 {
     // x to the right; z (left of the motion) up; a higher sphere hides a lower one.
-    const GrainField g = spheres({{0.006, 0.0, 0.0, 0.001}, {0.0, 0.0, 0.006, 0.001}, {-0.006, 0.0, 0.0, 0.001},
-                                  {-0.0055, -0.003, 0.0, 0.001}});
+    const GrainField g = spheres(
+        {{0.006, 0.0, 0.0, 0.001}, {0.0, 0.0, 0.006, 0.001}, {-0.006, 0.0, 0.0, 0.001}, {-0.0055, -0.003, 0.0, 0.001}});
     ViewOptions o = bare(160, {-0.01, 0.01, -0.01, 0.01});
     const Rendered r = render_top_view(g, o);
     const PlotFrame& f = r.info.frame;
@@ -102,8 +105,9 @@ TEST(RenderTop, AxesFollowTheFrame)
     EXPECT_FALSE(is_white(r.image.pixel(static_cast<int>(up[0]), static_cast<int>(up[1]))));
     // Where the raised sphere overlaps the lower one, the surface is the raised one's.
     const auto both = f.to_pixel(-0.0055, 0.0);
-    const float e = r.info.elevation_m[static_cast<std::size_t>(both[1] - f.y0) * f.width +
-                                       static_cast<std::size_t>(both[0] - f.x0)];
+    const float e =
+        r.info
+            .elevation_m[static_cast<std::size_t>(both[1] - f.y0) * f.width + static_cast<std::size_t>(both[0] - f.x0)];
     EXPECT_GT(e, 0.003);
 }
 
@@ -184,7 +188,8 @@ TEST(RenderOblique, ProjectileIsDrawnInSteelGrey)
     const Rendered with = render_oblique_view(g, SphereShape{{0.0, -0.006, 0.0}, 0.0125}, o);
     const Rendered without = render_oblique_view(g, std::nullopt, o);
     // The image centre looks at the projectile: grey (r ~ g ~ b) there, viridis without it.
-    const Rgb c = with.image.pixel(with.info.frame.x0 + with.info.frame.width / 2, with.info.frame.y0 + with.info.frame.height / 2);
+    const Rgb c = with.image.pixel(with.info.frame.x0 + with.info.frame.width / 2,
+                                   with.info.frame.y0 + with.info.frame.height / 2);
     EXPECT_LT(std::abs(int(c[0]) - int(c[2])), 30);
     EXPECT_GT(int(c[0]), 60);
     EXPECT_NE(with.image.rgb, without.image.rgb);
@@ -205,8 +210,10 @@ TEST(RenderTrajectory, ImpactEmptyCircleFinalFilledCircle)
     const double rpx = 0.0125 * f.pixels_per_m();
     EXPECT_EQ(r.image.pixel(static_cast<int>(last[0]), static_cast<int>(last[1])), (Rgb{0, 0, 0}));  // filled
     // Empty: the impact circle's centre is not black, its rim is.
-    EXPECT_NE(r.image.pixel(static_cast<int>(first[0] + 0.3 * rpx), static_cast<int>(first[1] + 0.5 * rpx)), (Rgb{0, 0, 0}));
-    EXPECT_EQ(r.image.pixel(static_cast<int>(first[0]), static_cast<int>(std::lround(first[1] + rpx - 0.5))), (Rgb{0, 0, 0}));
+    EXPECT_NE(r.image.pixel(static_cast<int>(first[0] + 0.3 * rpx), static_cast<int>(first[1] + 0.5 * rpx)),
+              (Rgb{0, 0, 0}));
+    EXPECT_EQ(r.image.pixel(static_cast<int>(first[0]), static_cast<int>(std::lround(first[1] + rpx - 0.5))),
+              (Rgb{0, 0, 0}));
 }
 
 TEST(RenderOutline, OutlineDrawnAtItsGeometry)
@@ -241,7 +248,8 @@ TEST(RenderErrors, UnsupportedSizeIsBadInput)
         render_top_view(g, o);
         FAIL() << "expected InputError";
     } catch (const InputError& e) {
-        EXPECT_NE(std::string(e.what()).find("image size 0x1024 is not supported: allowed 16 to 8192"), std::string::npos)
+        EXPECT_NE(std::string(e.what()).find("image size 0x1024 is not supported: allowed 16 to 8192"),
+                  std::string::npos)
             << e.what();
     }
     o.width = 20000;

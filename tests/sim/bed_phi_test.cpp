@@ -14,9 +14,10 @@ namespace {
 
 void expect_phi(double target)
 {
-    const Scene s = load_scene_text("[bed]\ndiameter_m = 0.05\nheight_m = 0.03\npacking_fraction = " +
-                                        std::to_string(target) + "\n[run]\nseed = 2\n[output]\npath = \"x.h5\"\n",
-                                    "phi.toml");
+    const Scene s =
+        load_scene_text("[bed]\ndiameter_m = 0.05\nheight_m = 0.03\npacking_fraction = " + std::to_string(target) +
+                            "\n[run]\nseed = 2\n[output]\npath = \"x.h5\"\n",
+                        "phi.toml");
     const BedProtocol p = resolve_bed_protocol(s, load_packing_calibration());
     EXPECT_TRUE(p.friction_from_calibration);
     const PreparedBed b = prepare_bed(s, p);
@@ -30,10 +31,19 @@ void expect_phi(double target)
 // beds, whose frictional settling takes several times longer, run with the long label
 // (`scripts/test --long`). tests/sim/CMakeLists.txt builds this file once for each.
 #ifdef CRATERSIM_BED_PHI_LONG
-TEST(BedPhi, Loose0559) { expect_phi(0.559); }
-TEST(BedPhi, Medium0590) { expect_phi(0.590); }
+TEST(BedPhi, Loose0559)
+{
+    expect_phi(0.559);
+}
+TEST(BedPhi, Medium0590)
+{
+    expect_phi(0.590);
+}
 #else
-TEST(BedPhi, Dense0638) { expect_phi(0.638); }
+TEST(BedPhi, Dense0638)
+{
+    expect_phi(0.638);
+}
 #endif
 
 }  // namespace

@@ -19,7 +19,10 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-double ball(double r) { return 4.0 / 3.0 * kPi * r * r * r; }
+double ball(double r)
+{
+    return 4.0 / 3.0 * kPi * r * r * r;
+}
 
 TEST(SphereRegionVolume, WholeSphereInsideAndOutside)
 {
@@ -58,7 +61,8 @@ TEST(SphereRegionVolume, CylinderBoundaryAgreesWithPiecesAndLimits)
     for (int i = 0; i < n; ++i)
         for (int j = 0; j < n; ++j)
             for (int k = 0; k < n; ++k) {
-                const Eigen::Vector3d p = x + Eigen::Vector3d(-r + (i + 0.5) * step, -r + (j + 0.5) * step, -r + (k + 0.5) * step);
+                const Eigen::Vector3d p =
+                    x + Eigen::Vector3d(-r + (i + 0.5) * step, -r + (j + 0.5) * step, -r + (k + 0.5) * step);
                 if ((p - x).norm() < r && std::hypot(p.x(), p.z()) < whole.radius_m) mc += step * step * step;
             }
     EXPECT_NEAR(v / ball(r), mc / ball(r), 3e-3);
@@ -127,7 +131,8 @@ TEST(GridInsertion, ExactCountsSumAndFollowWeights)
 
 TEST(Calibration, ParsesInterpolatesAndRefusesOutOfRange)
 {
-    const auto t = parse_packing_calibration("# c\nsettling_friction,phi,extra\n0.0,0.64,1\n0.5,0.58,1\n1.0,0.56,1\n", "t.csv");
+    const auto t =
+        parse_packing_calibration("# c\nsettling_friction,phi,extra\n0.0,0.64,1\n0.5,0.58,1\n1.0,0.56,1\n", "t.csv");
     EXPECT_NEAR(settling_friction_for(t, 0.61), 0.25, 1e-12);
     EXPECT_NEAR(settling_friction_for(t, 0.57), 0.75, 1e-12);
     EXPECT_EQ(settling_friction_for(t, 0.644), 0.0);  // within the slack: the end row
@@ -142,9 +147,10 @@ TEST(Calibration, ParsesInterpolatesAndRefusesOutOfRange)
 
 Scene tiny_scene()
 {
-    return load_scene_text("[bed]\ndiameter_m = 0.016\nheight_m = 0.01\nsettling_friction = 0.5\n[projectile]\ndiameter_m = 0.009\n"
-                           "[output]\npath = \"x.h5\"\n",
-                           "tiny.toml");
+    return load_scene_text(
+        "[bed]\ndiameter_m = 0.016\nheight_m = 0.01\nsettling_friction = 0.5\n[projectile]\ndiameter_m = 0.009\n"
+        "[output]\npath = \"x.h5\"\n",
+        "tiny.toml");
 }
 
 TEST(BedKey, ChangesWithEveryBedParameterNotWithThreads)

@@ -19,9 +19,10 @@ namespace {
 
 Scene tiny_scene()
 {
-    return load_scene_text("[bed]\ndiameter_m = 0.016\nheight_m = 0.01\nsettling_friction = 0.5\n[projectile]\ndiameter_m = 0.009\n"
-                           "[output]\npath = \"x.h5\"\n",
-                           "tiny.toml");
+    return load_scene_text(
+        "[bed]\ndiameter_m = 0.016\nheight_m = 0.01\nsettling_friction = 0.5\n[projectile]\ndiameter_m = 0.009\n"
+        "[output]\npath = \"x.h5\"\n",
+        "tiny.toml");
 }
 
 struct TinyBed {
@@ -48,8 +49,8 @@ TEST(PrepareBed, TinyBedAtRestFlatContainedWithoutOverlaps)
     EXPECT_EQ(m.outside_container, 0u);
     // Flat: highest grain top per cell of two mean diameters, over the disc 1 d from the wall.
     const double d = t.scene.grains.mean_diameter_m();
-    const SurfaceStats s = top_surface(t.bed.grains.position_m, t.bed.grains.radius_m,
-                                       0.5 * t.scene.bed.diameter_m - d, 2.0 * d);
+    const SurfaceStats s =
+        top_surface(t.bed.grains.position_m, t.bed.grains.radius_m, 0.5 * t.scene.bed.diameter_m - d, 2.0 * d);
     EXPECT_GT(s.cells, 3u);
     EXPECT_LT(s.std_m, 0.3 * d);
     for (std::size_t i = 0; i < t.bed.grains.size(); ++i)
@@ -92,9 +93,10 @@ TEST(PrepareBed, SameSeedSameBedBitForBitAnyThreadCount)
 // A small tiled bed: a 24 mm periodic block (8 insertion cells) tiled over a 60 mm container.
 
 struct SmallTiledBed {
-    Scene scene = load_scene_text("[bed]\ndiameter_m = 0.06\nheight_m = 0.02\nsettling_friction = 0.5\nmethod = \"tiled\"\n"
-                                  "tile_width_m = 0.02\n[projectile]\ndiameter_m = 0.009\n[output]\npath = \"x.h5\"\n",
-                                  "tiled.toml");
+    Scene scene = load_scene_text(
+        "[bed]\ndiameter_m = 0.06\nheight_m = 0.02\nsettling_friction = 0.5\nmethod = \"tiled\"\n"
+        "tile_width_m = 0.02\n[projectile]\ndiameter_m = 0.009\n[output]\npath = \"x.h5\"\n",
+        "tiled.toml");
     BedProtocol protocol = resolve_bed_protocol(scene, {});
     PreparedBed bed = prepare_bed(scene, protocol);
 };

@@ -21,7 +21,10 @@ namespace {
 
 using detail::ContactBatch;
 
-bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+bool same_bits(double a, double b)
+{
+    return std::memcmp(&a, &b, sizeof a) == 0;
+}
 
 // The scalar law (the reference) for a law and update flag chosen at run time.
 template <bool kWall>
@@ -109,7 +112,8 @@ TEST(ContactBatch, EveryLaneGivesTheScalarLawBitForBit)
                     EXPECT_TRUE(same_bits(b.ti[k][l], o.ti[k])) << "lane " << l << " ti" << k;
                     EXPECT_TRUE(same_bits(b.tj[k][l], o.tj[k])) << "lane " << l << " tj" << k;
                 }
-                for (int k = 0; k < width; ++k) EXPECT_TRUE(same_bits(b.hist[k][l], hist[k])) << "lane " << l << " h" << k;
+                for (int k = 0; k < width; ++k)
+                    EXPECT_TRUE(same_bits(b.hist[k][l], hist[k])) << "lane " << l << " h" << k;
                 ++compared;
             }
             EXPECT_EQ(compared, n);
@@ -176,7 +180,8 @@ TEST(ContactBatch, EveryWallLaneGivesTheScalarWallLawBitForBit)
                     EXPECT_TRUE(same_bits(b.f[k][l], o.f[k])) << "lane " << l << " f" << k;
                     EXPECT_TRUE(same_bits(b.ti[k][l], o.ti[k])) << "lane " << l << " ti" << k;
                 }
-                for (int k = 0; k < width; ++k) EXPECT_TRUE(same_bits(b.hist[k][l], hist[k])) << "lane " << l << " h" << k;
+                for (int k = 0; k < width; ++k)
+                    EXPECT_TRUE(same_bits(b.hist[k][l], hist[k])) << "lane " << l << " h" << k;
             }
         }
 }
@@ -203,7 +208,8 @@ TEST(DistancePass, VectorPassGivesTheScalarPassBitForBit)
         const int len = static_cast<int>(13 * u(rng));
         for (int c = 0; c < len; ++c) {
             // Mostly near neighbours (so that a good share touch), some at random, in j order.
-            const std::size_t j = std::min(n_particles - 1, i + 1 + static_cast<std::size_t>(c) + static_cast<std::size_t>(100 * u(rng) * u(rng)));
+            const std::size_t j = std::min(
+                n_particles - 1, i + 1 + static_cast<std::size_t>(c) + static_cast<std::size_t>(100 * u(rng) * u(rng)));
             cols.push_back(static_cast<std::uint32_t>(j));
             rows.push_back(static_cast<std::uint32_t>(i));
         }
@@ -213,7 +219,8 @@ TEST(DistancePass, VectorPassGivesTheScalarPassBitForBit)
     // Put particles close to their list neighbours so that about a third of the pairs touch.
     for (std::size_t k = 0; k < cols.size(); k += 3) {
         const std::size_t i = rows[k], j = cols[k];
-        for (int d = 0; d < 3; ++d) x[3 * j + d] = x[3 * i + d] + (d == 0 ? 0.8 : 0.3) * (radius[i] + radius[j]) * (u(rng) - 0.5);
+        for (int d = 0; d < 3; ++d)
+            x[3 * j + d] = x[3 * i + d] + (d == 0 ? 0.8 : 0.3) * (radius[i] + radius[j]) * (u(rng) - 0.5);
     }
     // A NaN position counts as touching (!(r2 >= rsum^2)), in both passes.
     for (std::size_t r = 10; r < 600; r += 97)
@@ -224,7 +231,9 @@ TEST(DistancePass, VectorPassGivesTheScalarPassBitForBit)
     for (std::size_t k = 0; k < cols.size(); ++k) {
         // A tenth frozen (two sleeping grains): skipped, flag and history kept, touching or not.
         const double draw = u(rng);
-        live[k] = draw < 0.1 ? detail::PairLive::Frozen : draw < 0.45 ? detail::PairLive::Maybe : detail::PairLive::Zero;
+        live[k] = draw < 0.1    ? detail::PairLive::Frozen
+                  : draw < 0.45 ? detail::PairLive::Maybe
+                                : detail::PairLive::Zero;
         for (int c = 0; c < width; ++c) history[width * k + c] = live[k] != detail::PairLive::Zero ? u(rng) : 0.0;
     }
     struct Run {
@@ -304,7 +313,8 @@ TEST(DistancePass, VectorPassGivesTheScalarPassBitForBit)
     EXPECT_GT(reset, 10u);
     EXPECT_GT(kept_cross, 5u);
     EXPECT_GT(kept_frozen, 50u);
-    for (std::size_t l = 0; l < a.pair.size(); ++l) EXPECT_NE(live[a.pair[l]], detail::PairLive::Frozen) << "contact " << l;
+    for (std::size_t l = 0; l < a.pair.size(); ++l)
+        EXPECT_NE(live[a.pair[l]], detail::PairLive::Frozen) << "contact " << l;
     // Rows 0-2 are outside the range: untouched.
     for (std::size_t k = 0; k < offsets[3]; ++k) EXPECT_EQ(a.live[k], live[k]);
 }

@@ -14,14 +14,14 @@
 namespace cratersim::sim {
 namespace {
 
+using Eigen::Vector3d;
 using test::basic_config;
 using test::grain;
-using Eigen::Vector3d;
 
 constexpr double kRestitutionTol = 0.01;  // relative
-constexpr double kDurationTol = 0.02;     // relative, against 2.87 (m*^2 / (R* E*^2 v))^(1/5)
-constexpr double kRollingTol = 0.01;      // relative: 5/7 v0 and the sliding distance
-constexpr double kCdtTol = 0.02;          // relative: deceleration 5/7 mu_r g
+constexpr double kDurationTol = 0.02;  // relative, against 2.87 (m*^2 / (R* E*^2 v))^(1/5)
+constexpr double kRollingTol = 0.01;  // relative: 5/7 v0 and the sliding distance
+constexpr double kCdtTol = 0.02;  // relative: deceleration 5/7 mu_r g
 constexpr double kG = 9.81;
 
 struct Collision {
@@ -104,7 +104,8 @@ TEST(Contact, HookeHeadOnRestitutionMatchesInput)
 {
     for (double e : {0.3, 0.6, 0.9}) {
         const Collision c = head_on(e, 1.0, NormalModel::Hooke, 1.0);
-        std::printf("Hooke head-on e = %.2f: measured %.5f (%.3f %%)\n", e, c.restitution, 100 * (c.restitution / e - 1));
+        std::printf("Hooke head-on e = %.2f: measured %.5f (%.3f %%)\n", e, c.restitution,
+                    100 * (c.restitution / e - 1));
         EXPECT_NEAR(c.restitution, e, kRestitutionTol * e) << "e = " << e;
     }
 }
@@ -149,31 +150,31 @@ TEST(Contact, DropOnBottomWallRestitutionUsesWallMaterial)
 {
     const double r = 1.25e-3, dt = 2.5e-7;
     for (const NormalModel normal : {NormalModel::Hertz, NormalModel::Hooke})
-    for (double e : {0.3, 0.6, 0.9}) {
-        SolverConfig c = basic_config(e, 0.5, 0.0, RollingModel::None, dt, normal, 1.0);
-        c.gravity_m_s2 = Vector3d(0, kG, 0);
-        c.walls.push_back(Wall::plane(Vector3d::Zero(), -Vector3d::UnitY(), 1));
-        Particles p;
-        p.append({grain({0, -r - 1e-5, 0}, {0, 1.0, 0})});
-        Solver s(c, p);
-        double v_in = 0.0, v_out = 0.0;
-        bool touched = false;
-        for (int k = 0; k < 100000; ++k) {
-            const double v_before = s.particles().velocity_m_s(1, 0);
-            s.step();
-            const double y = s.particles().position_m(1, 0);
-            if (!touched && y > -r) {
-                touched = true;
-                v_in = v_before;
+        for (double e : {0.3, 0.6, 0.9}) {
+            SolverConfig c = basic_config(e, 0.5, 0.0, RollingModel::None, dt, normal, 1.0);
+            c.gravity_m_s2 = Vector3d(0, kG, 0);
+            c.walls.push_back(Wall::plane(Vector3d::Zero(), -Vector3d::UnitY(), 1));
+            Particles p;
+            p.append({grain({0, -r - 1e-5, 0}, {0, 1.0, 0})});
+            Solver s(c, p);
+            double v_in = 0.0, v_out = 0.0;
+            bool touched = false;
+            for (int k = 0; k < 100000; ++k) {
+                const double v_before = s.particles().velocity_m_s(1, 0);
+                s.step();
+                const double y = s.particles().position_m(1, 0);
+                if (!touched && y > -r) {
+                    touched = true;
+                    v_in = v_before;
+                }
+                if (touched && y < -r) {
+                    v_out = -s.particles().velocity_m_s(1, 0);
+                    break;
+                }
             }
-            if (touched && y < -r) {
-                v_out = -s.particles().velocity_m_s(1, 0);
-                break;
-            }
+            std::printf("wall drop (%s) e = %.2f: measured %.5f\n", to_string(normal).c_str(), e, v_out / v_in);
+            EXPECT_NEAR(v_out / v_in, e, kRestitutionTol * e) << to_string(normal);
         }
-        std::printf("wall drop (%s) e = %.2f: measured %.5f\n", to_string(normal).c_str(), e, v_out / v_in);
-        EXPECT_NEAR(v_out / v_in, e, kRestitutionTol * e) << to_string(normal);
-    }
 }
 
 /// A sphere resting on the floor (y = 0, normal -y) at its equilibrium overlap.

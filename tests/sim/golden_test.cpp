@@ -64,7 +64,10 @@ std::vector<Row> rows_of(const Particles& p)
     return rows;
 }
 
-std::string golden_path(const std::string& name) { return std::string(CRATERSIM_TEST_DATA_DIR) + "/golden/" + name + ".txt"; }
+std::string golden_path(const std::string& name)
+{
+    return std::string(CRATERSIM_TEST_DATA_DIR) + "/golden/" + name + ".txt";
+}
 
 void write_golden(const std::string& name, const std::string& what, std::uint64_t steps, const std::vector<Row>& rows)
 {
@@ -147,8 +150,11 @@ void check_golden(const std::string& name, const std::string& what, std::uint64_
     }
     EXPECT_LE(dx, g.position_tolerance_m)
         << "positions moved from " << golden_path(name) << " by up to " << dx << " m (particle " << worst << ")\n"
-        << g.header << "If the change of results is intended, regenerate with CRATERSIM_REGENERATE_GOLDEN=1 and say why in the commit.";
-    EXPECT_LE(dv, g.velocity_tolerance_m_s) << "velocities moved from " << golden_path(name) << " by up to " << dv << " m/s";
+        << g.header
+        << "If the change of results is intended, regenerate with CRATERSIM_REGENERATE_GOLDEN=1 and say why in the "
+           "commit.";
+    EXPECT_LE(dv, g.velocity_tolerance_m_s)
+        << "velocities moved from " << golden_path(name) << " by up to " << dv << " m/s";
 }
 
 /// A number in [-1, 1) from an integer hash (the same bits everywhere: no std distributions).
@@ -172,7 +178,8 @@ TEST(Golden, TwoSphereObliqueCollisionWithSpin)
     Solver s(c, p);
     const std::uint64_t steps = 3000;  // contact ~ 0.1 ms: done after about 1500
     s.step(steps);
-    check_golden("two_sphere_collision", "two 2.5 mm grains, 1 m/s oblique with spin, EPSD2, dt 1e-7 s", steps, s.particles());
+    check_golden("two_sphere_collision", "two 2.5 mm grains, 1 m/s oblique with spin, EPSD2, dt 1e-7 s", steps,
+                 s.particles());
 }
 
 TEST(Golden, FourHundredGrainsTwoHundredSteps)
@@ -193,7 +200,8 @@ TEST(Golden, FourHundredGrainsTwoHundredSteps)
     const std::uint64_t steps = 200;
     s.step(steps);
     EXPECT_GT(s.stats().full_rebuilds, 1u);  // grains moved through the lists
-    check_golden("grains400_200_steps", "400 grains thrown in a 12 mm cylinder, gravity, EPSD2, dt 5e-6 s", steps, s.particles());
+    check_golden("grains400_200_steps", "400 grains thrown in a 12 mm cylinder, gravity, EPSD2, dt 5e-6 s", steps,
+                 s.particles());
 }
 
 }  // namespace

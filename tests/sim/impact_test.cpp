@@ -16,11 +16,12 @@ namespace {
 /// A small scene: 9 mm projectile, 40 mm container, 12 mm deep; fast-running settings.
 Scene small_scene(double alpha_deg, double speed, const std::string& extra = "")
 {
-    Scene s = load_scene_text("[bed]\ndiameter_m = 0.04\nheight_m = 0.012\n[projectile]\ndiameter_m = 0.009\n"
-                              "[impact]\nalpha_deg = " +
-                                  std::to_string(alpha_deg) + "\nspeed_m_s = " + std::to_string(speed) +
-                                  "\n[run]\nthreads = 1\ntrajectory_every_steps = 20\nend_time_s = 0.05\n" + extra,
-                              "impact_test.toml");
+    Scene s = load_scene_text(
+        "[bed]\ndiameter_m = 0.04\nheight_m = 0.012\n[projectile]\ndiameter_m = 0.009\n"
+        "[impact]\nalpha_deg = " +
+            std::to_string(alpha_deg) + "\nspeed_m_s = " + std::to_string(speed) +
+            "\n[run]\nthreads = 1\ntrajectory_every_steps = 20\nend_time_s = 0.05\n" + extra,
+        "impact_test.toml");
     return s;
 }
 
@@ -94,7 +95,8 @@ TEST(Impact, FreeFlightFollowsTheParabolaAndSpinIsKept)
     const Launch& l = run.launch();
     for (std::size_t k = 0; k < t.size(); ++k) {
         const double tk = t.time_s[k];
-        const Eigen::Vector3d x = l.position_m + l.velocity_m_s * tk + Eigen::Vector3d(0, 0.5 * s.gravity_m_s2 * tk * tk, 0);
+        const Eigen::Vector3d x =
+            l.position_m + l.velocity_m_s * tk + Eigen::Vector3d(0, 0.5 * s.gravity_m_s2 * tk * tk, 0);
         EXPECT_NEAR((t.position_m.col(static_cast<Eigen::Index>(k)) - x).norm(), 0.0, 1e-14) << k;
         EXPECT_EQ(t.angular_velocity_rad_s.col(static_cast<Eigen::Index>(k)), Eigen::Vector3d(0.0, 300.0, 0.0));
     }
@@ -128,8 +130,8 @@ TEST(Impact, BounceOffAShallowFloorIsRebounding)
     EXPECT_TRUE(run.status().contacted);
     const Trajectory t = run.trajectory();
     const auto last = static_cast<Eigen::Index>(t.size() - 1);
-    EXPECT_LT(t.velocity_m_s(1, last), 0.0);                    // moving up
-    EXPECT_LT(t.position_m(1, last) + 0.0045, -0.25 * 0.009);   // clear of the surface
+    EXPECT_LT(t.velocity_m_s(1, last), 0.0);  // moving up
+    EXPECT_LT(t.position_m(1, last) + 0.0045, -0.25 * 0.009);  // clear of the surface
     EXPECT_GE(run.status().time_s - t.time_s.back(), s.run.rest_hold_s - 1e-12);  // bed held at rest
 }
 
@@ -229,7 +231,10 @@ TEST(Impact, ReachingTheWallInsideTheBedIsFlaggedNotLeaving)
     EXPECT_NE(run.status().projectile_end, ImpactEnd::LeftDomain);
 }
 
-bool same_field(const GrainField& a, const GrainField& b) { return a == b; }
+bool same_field(const GrainField& a, const GrainField& b)
+{
+    return a == b;
+}
 
 TEST(Impact, SavedStateContinuesBitForBit)
 {
@@ -259,7 +264,8 @@ TEST(Impact, SavedStateContinuesBitForBit)
     EXPECT_EQ(resumed.trajectory(), whole.trajectory());
     ASSERT_EQ(resumed.snapshots().size(), whole.snapshots().size());
     EXPECT_GE(whole.snapshots().size(), 3u);
-    for (std::size_t k = 0; k < whole.snapshots().size(); ++k) EXPECT_TRUE(same_field(resumed.snapshots()[k], whole.snapshots()[k]));
+    for (std::size_t k = 0; k < whole.snapshots().size(); ++k)
+        EXPECT_TRUE(same_field(resumed.snapshots()[k], whole.snapshots()[k]));
     // The projectile really was in the bed: the test compares contacts, not free flight.
     EXPECT_TRUE(whole.status().contacted);
 }

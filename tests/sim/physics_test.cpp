@@ -23,9 +23,9 @@ namespace {
 
 using Eigen::Vector3d;
 
-constexpr double kEnergyDriftTol = 1e-3;       // relative, over 1e5 steps
-constexpr double kRepose[2] = {25.0, 40.0};   // degrees
-constexpr double kStableUpTo = 0.2;            // dt / T_R that must run clean
+constexpr double kEnergyDriftTol = 1e-3;  // relative, over 1e5 steps
+constexpr double kRepose[2] = {25.0, 40.0};  // degrees
+constexpr double kStableUpTo = 0.2;  // dt / T_R that must run clean
 
 double seconds_since(std::chrono::steady_clock::time_point t0)
 {
@@ -109,7 +109,8 @@ TEST(Stability, DtSweepIsStableUpToPointTwoRayleighAndEveryFailureIsReported)
             const double rho = std::hypot(q.position_m(0, i), q.position_m(2, i));
             if (!q.position_m.col(i).allFinite() || rho > radius || q.position_m(1, i) > 0.0) inside = false;
         }
-        std::printf("dt = %.2f T_R: stable, KE/grain %.2e J, max overlap %.4f R\n", f, ke, s.stats().max_overlap_fraction);
+        std::printf("dt = %.2f T_R: stable, KE/grain %.2e J, max overlap %.4f R\n", f, ke,
+                    s.stats().max_overlap_fraction);
         EXPECT_TRUE(inside) << "dt = " << f << " T_R: grains left the container without a report";
         EXPECT_LT(ke, 1e-6) << "dt = " << f << " T_R: bed still agitated without a report";
         EXPECT_LT(s.stats().max_overlap_fraction, 0.05) << "dt = " << f << " T_R";
@@ -255,12 +256,12 @@ TEST(Heap, PouredHeapAngleOfReposeWithPaperCoefficients)
 {
     const auto t0 = std::chrono::steady_clock::now();
     constexpr std::size_t kPoured = 1500;
-    constexpr double kDt = 5e-6;                // 0.17 T_R of the smallest grain
-    constexpr double kBaseRadius = 0.045;       // rough base; the heap's toe stays inside it
-    constexpr double kInsertEvery_s = 2e-3;     // an insertion event every 2 ms...
-    constexpr int kPerEvent = 6;                // ...of up to 6 grains...
-    constexpr double kOrifice = 2.5e-3;         // ...within this radius of the axis...
-    constexpr double kFallSpeed = 0.5;          // ...moving down at this speed
+    constexpr double kDt = 5e-6;  // 0.17 T_R of the smallest grain
+    constexpr double kBaseRadius = 0.045;  // rough base; the heap's toe stays inside it
+    constexpr double kInsertEvery_s = 2e-3;  // an insertion event every 2 ms...
+    constexpr int kPerEvent = 6;  // ...of up to 6 grains...
+    constexpr double kOrifice = 2.5e-3;  // ...within this radius of the axis...
+    constexpr double kFallSpeed = 0.5;  // ...moving down at this speed
     const Scene scene = load_default_scene();
     const GrainSpec& sizes = scene.grains;
     const double d_max = *std::max_element(sizes.diameters_m.begin(), sizes.diameters_m.end());
@@ -304,10 +305,11 @@ TEST(Heap, PouredHeapAngleOfReposeWithPaperCoefficients)
             const Particles& q = solver.particles();
             const double y_in = -(heap_top(q) + 2.0 * d_max);  // bottom of the insertion layer (y down)
             std::vector<Sphere> batch;
-            for (int tries = 0; tries < 40 && static_cast<int>(batch.size()) < kPerEvent && poured + batch.size() < kPoured;
-                 ++tries) {
+            for (int tries = 0;
+                 tries < 40 && static_cast<int>(batch.size()) < kPerEvent && poured + batch.size() < kPoured; ++tries) {
                 const double r = 0.5 * draw_diameter(sizes, rng);
-                const double a = 2.0 * M_PI * rng.uniform(), b = (kOrifice - r > 0 ? kOrifice : r) * std::sqrt(rng.uniform());
+                const double a = 2.0 * M_PI * rng.uniform(),
+                             b = (kOrifice - r > 0 ? kOrifice : r) * std::sqrt(rng.uniform());
                 const Vector3d x(b * std::cos(a), y_in - d_max * rng.uniform(), b * std::sin(a));
                 bool free = true;
                 for (std::size_t i = 0; i < q.size() && free; ++i)
@@ -340,11 +342,12 @@ TEST(Heap, PouredHeapAngleOfReposeWithPaperCoefficients)
         lo = std::min(lo, a);
         hi = std::max(hi, a);
     }
-    std::printf("heap: %zu grains poured in %.3f s on a rough base of %zu fixed grains, at rest after %.3f s "
-                "(KE/grain %.2e J), apex %.1f mm above the base; angle of repose %.1f deg (fit over %d bins; "
-                "sectors %.1f-%.1f deg); %.1f s wall\n",
-                poured, pour_s, n_base, s.time_s() - pour_s, ke, 1e3 * (heap_top(q) - base_top), angle, bins, lo, hi,
-                seconds_since(t0));
+    std::printf(
+        "heap: %zu grains poured in %.3f s on a rough base of %zu fixed grains, at rest after %.3f s "
+        "(KE/grain %.2e J), apex %.1f mm above the base; angle of repose %.1f deg (fit over %d bins; "
+        "sectors %.1f-%.1f deg); %.1f s wall\n",
+        poured, pour_s, n_base, s.time_s() - pour_s, ke, 1e3 * (heap_top(q) - base_top), angle, bins, lo, hi,
+        seconds_since(t0));
     EXPECT_LE(ke, scene.bed.settle_kinetic_energy_j) << "the heap did not come to rest";
     EXPECT_GE(angle, kRepose[0]);
     EXPECT_LE(angle, kRepose[1]);

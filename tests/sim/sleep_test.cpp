@@ -142,7 +142,8 @@ TEST(Sleep, DroppedGrainWakesTheRegionItDisturbsAndTheBedSleepsAgain)
         s.on_step([&](Solver& sv) {
             const Particles& p = sv.particles();
             for (std::size_t i = 0; i < p.size(); ++i)
-                if (p.id[i] < 500) vmax[p.id[i]] = std::max(vmax[p.id[i]], p.velocity_m_s.col(static_cast<Eigen::Index>(i)).norm());
+                if (p.id[i] < 500)
+                    vmax[p.id[i]] = std::max(vmax[p.id[i]], p.velocity_m_s.col(static_cast<Eigen::Index>(i)).norm());
         });
         s.step(static_cast<std::uint64_t>(0.02 / kDt));
     }
@@ -177,7 +178,8 @@ TEST(Sleep, DroppedGrainWakesTheRegionItDisturbsAndTheBedSleepsAgain)
         }
     // ...and the woken ones lie within the disturbed region (plus a grain diameter).
     EXPECT_LT(woke.size(), 250u);  // not the whole bed
-    for (const std::uint32_t id : woke) EXPECT_LT(distance(id), reach + 2.9e-3) << "grain " << id << " woke far from the drop";
+    for (const std::uint32_t id : woke)
+        EXPECT_LT(distance(id), reach + 2.9e-3) << "grain " << id << " woke far from the drop";
     s.on_step(nullptr);
     s.step(static_cast<std::uint64_t>(0.15 / kDt));
     EXPECT_EQ(s.awake_grains(), 0u);  // all asleep again, the dropped grain too
@@ -201,8 +203,8 @@ TEST(Sleep, DriftLimitLetsAGrainShakenInPlaceSleepButNotOneThatCreeps)
 {
     SolverConfig c = basic_config(0.99, 0.5, 0.3, RollingModel::Epsd2, 1e-6);
     c.sleep = sleep_settings();  // both grains are below its sleep speed (0.02 m/s)
-    c.sleep.hold_s = 2e-3;       // five periods of the rattle
-    c.sleep.wake = false;        // the question here is only who falls asleep
+    c.sleep.hold_s = 2e-3;  // five periods of the rattle
+    c.sleep.wake = false;  // the question here is only who falls asleep
     const std::uint64_t steps = 20000;  // ten hold times
     const auto asleep = [](const Solver& s, std::uint32_t id) {
         const Particles& q = s.particles();
@@ -218,7 +220,7 @@ TEST(Sleep, DriftLimitLetsAGrainShakenInPlaceSleepButNotOneThatCreeps)
         EXPECT_TRUE(asleep(s, 3));
     }
     {  // Within 2 um of where the quiet began: the rattler (1.2 um end to end) sleeps; the creeper
-       // (10 um per hold time) never stays within it long enough.
+        // (10 um per hold time) never stays within it long enough.
         c.sleep.drift_m = 2e-6;
         Solver s(c, rattler_and_creeper());
         s.step(steps);
@@ -238,7 +240,8 @@ TEST(Sleep, WithWakingOffSleepersAreFixedBodies)
     s.step(static_cast<std::uint64_t>(0.05 / kDt));
     ASSERT_EQ(s.awake_grains(), 0u);
     std::vector<Vector3d> before(500);
-    for (std::uint32_t id = 0; id < 500; ++id) before[id] = s.particles().position_m.col(static_cast<Eigen::Index>(s.index_of(id)));
+    for (std::uint32_t id = 0; id < 500; ++id)
+        before[id] = s.particles().position_m.col(static_cast<Eigen::Index>(s.index_of(id)));
     Vector3d drop;
     with_dropped_grain(s.particles(), drop);  // where to drop it (4 mm above the highest grain)
     s.modify_particles().append({grain(drop, {0, 0.5, 0})});
@@ -394,8 +397,10 @@ TEST(Sleep, ListedRowsHoldEveryTouchingNeighbour)
         for (std::size_t i = 0; i < L.active_count(); ++i, ++rows)
             for (std::size_t j = 0; j < L.small_count(); ++j) {
                 if (j == i) continue;
-                const double gap = (p.position_m.col(static_cast<Eigen::Index>(i)) - p.position_m.col(static_cast<Eigen::Index>(j))).norm() -
-                                   p.radius_m[i] - p.radius_m[j];
+                const double gap =
+                    (p.position_m.col(static_cast<Eigen::Index>(i)) - p.position_m.col(static_cast<Eigen::Index>(j)))
+                        .norm() -
+                    p.radius_m[i] - p.radius_m[j];
                 if (gap < 0.0 && !listed[i].count(j)) ++missing;
             }
     });
@@ -417,13 +422,15 @@ TEST(Sleep, ListedSleeperForceIsTheSumOfItsContacts)
             if (!p.asleep[i] || L.wall_offsets[i + 1] > L.wall_offsets[i]) continue;  // walls: not summed here
             Vector3d f = Vector3d::Zero();
             auto add = [&](std::size_t a, std::size_t b, const double* h, double sign) {
-                const Vector3d d = p.position_m.col(static_cast<Eigen::Index>(a)) - p.position_m.col(static_cast<Eigen::Index>(b));
+                const Vector3d d =
+                    p.position_m.col(static_cast<Eigen::Index>(a)) - p.position_m.col(static_cast<Eigen::Index>(b));
                 const double r = d.norm();
                 if (r >= p.radius_m[a] + p.radius_m[b]) return;
                 detail::ContactInput c;
                 for (int q = 0; q < 3; ++q) {
                     c.en[q] = d[q] / r;
-                    c.vr[q] = p.velocity_m_s(q, static_cast<Eigen::Index>(a)) - p.velocity_m_s(q, static_cast<Eigen::Index>(b));
+                    c.vr[q] = p.velocity_m_s(q, static_cast<Eigen::Index>(a)) -
+                              p.velocity_m_s(q, static_cast<Eigen::Index>(b));
                     c.wi[q] = p.angular_velocity_rad_s(q, static_cast<Eigen::Index>(a));
                     c.wj[q] = p.angular_velocity_rad_s(q, static_cast<Eigen::Index>(b));
                 }

@@ -3,9 +3,9 @@
 // thread count (race test), the projectile's own lists, blow-up reports, time-scale reports.
 #include <cstring>
 #include <map>
-#include <utility>
 #include <set>
 #include <string>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -18,9 +18,9 @@
 namespace cratersim::sim {
 namespace {
 
+using Eigen::Vector3d;
 using test::basic_config;
 using test::grain;
-using Eigen::Vector3d;
 
 /// A chain of n touching grains along x, inserted in reverse x order so that a re-sort permutes them.
 Particles reversed_chain(int n)
@@ -195,8 +195,10 @@ TEST(Solver, ProjectileHasItsOwnListsAndFindsEveryContact)
         std::set<std::uint32_t> listed(L.large_j.begin(), L.large_j.end());
         int touching = 0;
         for (std::size_t j = 0; j < L.small_count(); ++j) {
-            const double gap = (p.position_m.col(static_cast<Eigen::Index>(j)) - p.position_m.col(static_cast<Eigen::Index>(b))).norm() -
-                               p.radius_m[j] - p.radius_m[b];
+            const double gap =
+                (p.position_m.col(static_cast<Eigen::Index>(j)) - p.position_m.col(static_cast<Eigen::Index>(b)))
+                    .norm() -
+                p.radius_m[j] - p.radius_m[b];
             if (gap < 0) {
                 ++touching;
                 EXPECT_TRUE(listed.count(static_cast<std::uint32_t>(j))) << "missing contact with " << j;

@@ -23,8 +23,8 @@ TempDir::TempDir()
 {
     std::random_device rd;
     for (int attempt = 0; attempt < 100; ++attempt) {
-        const fs::path p = fs::temp_directory_path() /
-                           ("cratersim-test-" + std::to_string(::getpid()) + "-" + std::to_string(rd()));
+        const fs::path p =
+            fs::temp_directory_path() / ("cratersim-test-" + std::to_string(::getpid()) + "-" + std::to_string(rd()));
         if (fs::create_directory(p)) {
             path_ = p.string();
             return;
@@ -39,7 +39,10 @@ TempDir::~TempDir()
     fs::remove_all(path_, ec);
 }
 
-std::string TempDir::file(const std::string& name) const { return (fs::path(path_) / name).string(); }
+std::string TempDir::file(const std::string& name) const
+{
+    return (fs::path(path_) / name).string();
+}
 
 std::string TempDir::write(const std::string& name, const std::string& text) const
 {
