@@ -17,7 +17,9 @@ ContactTable::ContactTable(std::vector<Material> materials, std::vector<std::str
       materials_(std::move(materials)),
       names_(std::move(names))
 {
-    if (count_ == 0 || count_ > 256) throw InputError("a contact table needs 1 to 256 types");
+    // Tables are made by code from a validated scene (core/scene.cpp refuses every value refused
+    // here, with its file and line): what fails here is a bug.
+    CRATERSIM_CHECK(count_ > 0 && count_ <= 256, "a contact table needs 1 to 256 types");
     // The scene validator refuses a Hooke scene without its velocity (core/scene.cpp).
     CRATERSIM_CHECK(model_.normal != NormalModel::Hooke || characteristic_velocity_m_s_ > 0.0,
                     "the Hooke law needs a characteristic velocity > 0");
@@ -26,9 +28,9 @@ ContactTable::ContactTable(std::vector<Material> materials, std::vector<std::str
         const Material& m = materials_[t];
         if (names_[t].empty()) names_[t] = m.name.empty() ? "type" + std::to_string(t) : m.name;
         // LIGGGHTS's sanity checks (docs/contact-model.md, section 4 'Material checks').
-        if (!(m.youngs_modulus_pa >= kMinYoungsModulusPa) ||
-            !(m.poisson_ratio >= 0.0 && m.poisson_ratio < kMaxPoissonRatio) || !(m.density_kg_m3 > 0.0))
-            throw InputError("material '" + m.name + "' needs E >= 5e6 Pa, 0 <= nu < 0.5, rho > 0");
+        CRATERSIM_CHECK(m.youngs_modulus_pa >= kMinYoungsModulusPa && m.poisson_ratio >= 0.0 &&
+                            m.poisson_ratio < kMaxPoissonRatio && m.density_kg_m3 > 0.0,
+                        "material '" + m.name + "' needs E >= 5e6 Pa, 0 <= nu < 0.5, rho > 0");
     }
     params_.assign(count_ * count_, PairParams{});
     coefficients_.assign(count_ * count_, ContactCoefficients{});
@@ -37,10 +39,10 @@ ContactTable::ContactTable(std::vector<Material> materials, std::vector<std::str
 void ContactTable::set(TypeId a, TypeId b, const ContactCoefficients& c)
 {
     CRATERSIM_CHECK(a < count_ && b < count_, "contact type out of range");
-    if (!(c.restitution > kMinRestitution && c.restitution <= 1.0) || !(c.friction >= 0.0) ||
-        !(c.rolling_friction >= 0.0))
-        throw InputError("contact " + names_[a] + "-" + names_[b] +
-                         ": need 0.05 < restitution <= 1, friction >= 0, rolling_friction >= 0");
+    CRATERSIM_CHECK(
+        c.restitution > kMinRestitution && c.restitution <= 1.0 && c.friction >= 0.0 && c.rolling_friction >= 0.0,
+        "contact " + names_[a] + "-" + names_[b] +
+            ": need 0.05 < restitution <= 1, friction >= 0, rolling_friction >= 0");
     PairParams p;
     p.youngs_eff_pa = effective_youngs_modulus(materials_[a], materials_[b]);
     p.shear_eff_pa = effective_shear_modulus(materials_[a], materials_[b]);

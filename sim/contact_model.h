@@ -63,7 +63,8 @@ public:
                  double characteristic_velocity_m_s = 0.0);
 
     /// Sets the coefficients of types a and b (both orders).
-    /// \throws InputError when e is outside (0.05, 1], mu or mu_r negative, or a type unknown.
+    /// \throws LogicError when e is outside (0.05, 1], mu or mu_r negative, or a type unknown (the
+    /// scene validator refuses such values first, with their file and line).
     void set(TypeId a, TypeId b, const ContactCoefficients& c);
 
     const ContactModel& model() const { return model_; }

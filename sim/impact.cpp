@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "core/check.h"
 #include "core/errors.h"
 #include "core/material.h"
 #include "sim/bed.h"
@@ -181,7 +182,8 @@ ImpactRun::ImpactRun(const Scene& scene, const GrainField& bed)
       end_time_s_(scene.run.end_time_s),
       sample_dt_s_(scene.run.dt_s * scene.run.trajectory_every_steps)
 {
-    if (scene.run.trajectory_every_steps < 1) throw InputError("impact: run.trajectory_every_steps must be >= 1");
+    // The scene validator refuses it first.
+    CRATERSIM_CHECK(scene.run.trajectory_every_steps >= 1, "impact: run.trajectory_every_steps must be >= 1");
     next_snapshot_s_ = 0.0;
     rest_region_m_ = std::max(scene.run.rest_region_factor * derive(scene).uehara_crater_diameter_m,
                               2.0 * scene.projectile.diameter_m);

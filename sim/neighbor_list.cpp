@@ -10,6 +10,7 @@
 #include <cmath>
 #include <string>
 
+#include "core/check.h"
 #include "core/errors.h"
 
 namespace cratersim::sim {
@@ -43,8 +44,8 @@ void prefix_sum(std::vector<std::uint32_t>& offsets)
 void NeighborLists::init(const Particles& p, const NeighborSettings& settings, std::size_t wall_count,
                          int history_width)
 {
-    if (!(settings.skin_m > 0.0)) throw InputError("neighbour skin must be positive");
-    if (wall_count > 255) throw InputError("at most 255 walls");
+    CRATERSIM_CHECK(settings.skin_m > 0.0, "neighbour skin must be positive");
+    CRATERSIM_CHECK(wall_count <= 255, "at most 255 walls");
     // Lists of an earlier init (particles were added since): keep their history for rebuild().
     carry_out_all();
     carried_ = true;
@@ -90,7 +91,7 @@ void NeighborLists::init(const Particles& p, const NeighborSettings& settings, s
 
 void NeighborLists::rebuild(Particles& p, const std::vector<Wall>& walls, int threads)
 {
-    if (p.size() != n_) throw InputError("particle count changed without re-initialising the neighbour lists");
+    CRATERSIM_CHECK(p.size() == n_, "particle count changed without re-initialising the neighbour lists");
     if (settings_.sleeping) {
         rebuild_sleeping(p, walls, threads);
         return;

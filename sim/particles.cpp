@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "core/check.h"
 #include "core/errors.h"
 
 namespace cratersim::sim {
@@ -47,8 +48,8 @@ void Particles::append(const std::vector<Sphere>& spheres)
     quiet_steps.resize(n, 0);
     for (std::size_t k = 0; k < spheres.size(); ++k) {
         const Sphere& s = spheres[k];
-        if (!(s.radius_m > 0.0) || !(s.density_kg_m3 > 0.0))
-            throw InputError("particle radius and density must be positive");
+        // Grain fields are validated when read (io::read_run_file), densities with the scene.
+        CRATERSIM_CHECK(s.radius_m > 0.0 && s.density_kg_m3 > 0.0, "particle radius and density must be positive");
         const std::size_t i = n0 + k;
         const auto c = static_cast<Eigen::Index>(i);
         position_m.col(c) = s.position_m;

@@ -61,12 +61,11 @@ Solver::Solver(SolverConfig config, Particles particles)
                         std::to_string(config_.walls.size()) + ")");
     if (config_.sleep.enabled) {
         const SleepSettings& z = config_.sleep;
-        if (!(z.speed_m_s > 0.0) || !(z.wake_force_fraction > 0.0) || !(z.hold_s >= 0.0) ||
-            !(z.wake_speed_m_s >= 0.0) || !(z.wake_shell_m >= 0.0) || !(z.halo_m >= 0.0) || !(z.drift_m >= 0.0) ||
-            z.check_interval_steps < 0)
-            throw InputError(
-                "solver: sleeping needs a positive speed and wake force, and non-negative hold, drift, "
-                "wake speed, shell and halo");
+        CRATERSIM_CHECK(z.speed_m_s > 0.0 && z.wake_force_fraction > 0.0 && z.hold_s >= 0.0 &&
+                            z.wake_speed_m_s >= 0.0 && z.wake_shell_m >= 0.0 && z.halo_m >= 0.0 && z.drift_m >= 0.0 &&
+                            z.check_interval_steps >= 0,
+                        "solver: sleeping needs a positive speed and wake force, and non-negative hold, drift, "
+                        "wake speed, shell and halo");
         sleep_hold_steps_ = static_cast<std::uint32_t>(std::min(4.0e9, std::ceil(z.hold_s / config_.dt_s - 1e-9)));
         sleep_check_every_ = z.check_interval_steps > 0 ? static_cast<std::uint64_t>(z.check_interval_steps)
                                                         : std::max<std::uint64_t>(1, sleep_hold_steps_ / 8);
@@ -88,7 +87,7 @@ Solver::Solver(SolverConfig config, Particles particles)
     std::vector<std::size_t> count(t.type_count(), 0);
     for (std::size_t i = 0; i < n; ++i) {
         const TypeId ty = particles_.type[i];
-        if (ty >= t.type_count()) throw InputError("solver: particle type " + std::to_string(ty) + " not in the table");
+        CRATERSIM_CHECK(ty < t.type_count(), "solver: particle type " + std::to_string(ty) + " not in the table");
         present[ty] = 1;
         r_min[ty] = std::min(r_min[ty], particles_.radius_m[i]);
         r_sum[ty] += particles_.radius_m[i];
@@ -101,8 +100,7 @@ Solver::Solver(SolverConfig config, Particles particles)
     const double vref = config_.reference_speed_m_s > 0.0 ? config_.reference_speed_m_s : std::max(1.0, 2.0 * vmax);
     min_rayleigh_s_ = HUGE_VAL;
     auto add_scales = [&](TypeId a, TypeId b, bool wall) {
-        if (!t.params(a, b).defined)
-            throw InputError("solver: no contact coefficients for " + t.name(a) + "-" + t.name(b));
+        CRATERSIM_CHECK(t.params(a, b).defined, "solver: no contact coefficients for " + t.name(a) + "-" + t.name(b));
         PairTimeScales s;
         s.pair = t.name(a) + "-" + t.name(b);
         const double ra = r_sum[a] / static_cast<double>(count[a]), ma = m_sum[a] / static_cast<double>(count[a]);
@@ -126,7 +124,7 @@ Solver::Solver(SolverConfig config, Particles particles)
         for (TypeId b = a; b < t.type_count(); ++b)
             if (present[a] && present[b] && (a != b || count[a] > 1)) add_scales(a, b, false);
     for (const Wall& w : config_.walls) {
-        if (w.type >= t.type_count()) throw InputError("solver: wall type not in the table");
+        CRATERSIM_CHECK(w.type < t.type_count(), "solver: wall type not in the table");
         for (TypeId a = 0; a < t.type_count(); ++a)
             if (present[a] && std::none_of(time_scales_.begin(), time_scales_.end(), [&](const PairTimeScales& s) {
                     return s.pair == t.name(a) + "-" + t.name(w.type);
@@ -1249,7 +1247,7 @@ void Solver::serialize_state(Archive& a)
 
 void Solver::save_state(StateWriter& out) const
 {
-    if (dirty_) throw InputError("solver: state saved between modify_particles() and the next step");
+    CRATERSIM_CHECK(!dirty_, "solver: state saved between modify_particles() and the next step");
     const_cast<Solver*>(this)->serialize_state(out);  // the writer only reads
 }
 

@@ -123,7 +123,8 @@ class Solver {
 public:
     using Callback = std::function<void(Solver&)>;
 
-    /// \throws InputError for an inconsistent configuration (dt, missing pair coefficients...).
+    /// \throws LogicError for an inconsistent configuration (dt, missing pair coefficients...): the
+    /// configuration is made by code from a validated scene.
     Solver(SolverConfig config, Particles particles);
     Solver(Solver&&) noexcept;
     ~Solver();
