@@ -359,9 +359,46 @@ std::string node_text(const toml::node& n)
 
 class Reader {
 public:
-    Reader(const toml::table& root, std::vector<Diagnostic>& errors, std::vector<std::string> files)
-        : root_(root), errors_(errors), files_(std::move(files))
+    /// `texts`: each file's text by name, so that values are quoted in messages as written.
+    Reader(const toml::table& root, std::vector<Diagnostic>& errors, std::vector<std::string> files,
+           const std::map<std::string, std::string>& texts)
+        : root_(root), errors_(errors), files_(std::move(files)), texts_(texts)
     {
+    }
+
+    /// A value as its file spells it (`2.6e6`, `0.551`), else as node_text() prints it.
+    std::string written(const toml::node& n) const
+    {
+        const toml::source_region& src = n.source();
+        if ((n.is_floating_point() || n.is_integer()) && src.path && src.begin.line == src.end.line &&
+            src.end.column > src.begin.column) {
+            const auto it = texts_.find(*src.path);
+            if (it != texts_.end()) {
+                const std::string& text = it->second;
+                std::size_t pos = 0;  // the start of line src.begin.line (1-based)
+                for (toml::source_index l = 1; l < src.begin.line && pos != std::string::npos; ++l) {
+                    pos = text.find('\n', pos);
+                    if (pos != std::string::npos) ++pos;
+                }
+                if (pos != std::string::npos) {
+                    const std::size_t end = text.find('\n', pos);
+                    const std::string line = text.substr(pos, end == std::string::npos ? std::string::npos : end - pos);
+                    const std::size_t b = src.begin.column - 1, e = src.end.column - 1;
+                    if (e <= line.size()) {
+                        std::string t = line.substr(b, e - b);
+                        while (!t.empty() && (t.back() == ' ' || t.back() == '\t' || t.back() == '\r')) t.pop_back();
+                        if (!t.empty() && t.find_first_of("#=\"") == std::string::npos) return t;
+                    }
+                }
+            }
+        }
+        return node_text(n);
+    }
+    /// The value `v` of node `n` for a message: as written when `n` is a number in a file, else
+    /// printed (a value resolved from "auto", or given by no file).
+    std::string value_text(const toml::node* n, double v) const
+    {
+        return n && (n->is_floating_point() || n->is_integer()) ? written(*n) : format_number(v);
     }
 
     // Location and resolution level (index in the include chain) of a node.
@@ -415,13 +452,13 @@ public:
     bool number_from(const toml::node* n, const std::string& key, double& out, const Range& r)
     {
         if (!(n->is_floating_point() || n->is_integer())) {
-            error(n, key + " = " + node_text(*n),
+            error(n, key + " = " + written(*n),
                   std::string("wrong type: expected a number") + (*r.unit ? std::string(" in ") + r.unit : ""));
             return false;
         }
         const double v = *n->value<double>();
         if (!r.contains(v)) {
-            error(n, key + " = " + node_text(*n), "out of range: allowed " + r.describe());
+            error(n, key + " = " + written(*n), "out of range: allowed " + r.describe());
             return false;
         }
         out = v;
@@ -443,7 +480,7 @@ public:
             if (*n->value<std::string>() == "auto")
                 is_auto = true;
             else
-                error(n, path(section, key) + " = " + node_text(*n),
+                error(n, path(section, key) + " = " + written(*n),
                       std::string("expected a number in ") + r.unit + " or \"auto\"");
             return;
         }
@@ -466,12 +503,12 @@ public:
         if (!n) return;
         const std::string k = path(section, key);
         if (!n->is_integer()) {
-            error(n, k + " = " + node_text(*n), "wrong type: expected an integer");
+            error(n, k + " = " + written(*n), "wrong type: expected an integer");
             return;
         }
         const std::int64_t v = *n->value<std::int64_t>();
         if (v < lo || v > hi) {
-            error(n, k + " = " + node_text(*n),
+            error(n, k + " = " + written(*n),
                   "out of range: allowed [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
             return;
         }
@@ -483,7 +520,7 @@ public:
         const toml::node* n = require(section, key);
         if (!n) return;
         if (!n->is_string()) {
-            error(n, path(section, key) + " = " + node_text(*n), "wrong type: expected a string");
+            error(n, path(section, key) + " = " + written(*n), "wrong type: expected a string");
             return;
         }
         out = *n->value<std::string>();
@@ -516,7 +553,7 @@ public:
         const std::string k = path(section, key);
         const toml::array* a = n->as_array();
         if (!a) {
-            error(n, k + " = " + node_text(*n), "wrong type: expected an array of numbers");
+            error(n, k + " = " + written(*n), "wrong type: expected an array of numbers");
             return;
         }
         if (fixed_size && a->size() != fixed_size) {
@@ -542,7 +579,7 @@ public:
         const toml::node* n = require(section, key);
         if (!n) return;
         if (!n->is_boolean()) {
-            error(n, path(section, key) + " = " + node_text(*n), "wrong type: expected true or false");
+            error(n, path(section, key) + " = " + written(*n), "wrong type: expected true or false");
             return;
         }
         out = *n->value<bool>();
@@ -580,6 +617,7 @@ private:
     const toml::table& root_;
     std::vector<Diagnostic>& errors_;
     std::vector<std::string> files_;
+    const std::map<std::string, std::string>& texts_;
     std::map<std::string, std::set<std::string>> known_;
     std::set<std::string> open_;  // sections whose keys are names (materials)
 };
@@ -697,15 +735,15 @@ void check_scene(Reader& r, const toml::table& root, Scene& s, std::vector<Diagn
     if (dp > 0) {
         if (s.bed.diameter_m > 0 && s.bed.diameter_m <= dp)
             r.error(
-                node("bed.diameter_m"), "bed.diameter_m = " + format_number(s.bed.diameter_m),
+                node("bed.diameter_m"), "bed.diameter_m = " + r.value_text(node("bed.diameter_m"), s.bed.diameter_m),
                 "bed smaller than the projectile: allowed (" + format_number(dp) + ", inf) m (projectile.diameter_m)");
         if (s.bed.height_m > 0 && s.bed.height_m <= dp)
-            r.error(node("bed.height_m"), "bed.height_m = " + format_number(s.bed.height_m),
+            r.error(node("bed.height_m"), "bed.height_m = " + r.value_text(node("bed.height_m"), s.bed.height_m),
                     "bed shallower than the projectile: allowed (" + format_number(dp) +
                         ", inf) m (projectile.diameter_m)");
     }
     if (!s.grains.diameters_m.empty() && s.bed.diameter_m > 0 && s.bed.diameter_m <= 4.0 * s.grains.max_diameter_m())
-        r.error(node("bed.diameter_m"), "bed.diameter_m = " + format_number(s.bed.diameter_m),
+        r.error(node("bed.diameter_m"), "bed.diameter_m = " + r.value_text(node("bed.diameter_m"), s.bed.diameter_m),
                 "bed narrower than 4 grains: allowed (" + format_number(4.0 * s.grains.max_diameter_m()) + ", inf) m");
 
     if (errors.size() != before) return;
@@ -714,16 +752,17 @@ void check_scene(Reader& r, const toml::table& root, Scene& s, std::vector<Diagn
     const double tr = std::min(rayleigh_time(s.grain_material(), 0.5 * s.grains.min_diameter_m()),
                                rayleigh_time(s.projectile_material(), 0.5 * dp));
     if (s.run.dt_s > kMaxDtOverRayleigh * tr) {
-        r.error(node("run.dt_s"), "run.dt_s = " + format_number(s.run.dt_s),
+        r.error(node("run.dt_s"), "run.dt_s = " + r.value_text(node("run.dt_s"), s.run.dt_s),
                 "above " + format_number(100 * kMaxDtOverRayleigh) + " % of the Rayleigh time " + format_number(tr) +
                     " s of the softest contact: allowed (0, " + format_number(kMaxDtOverRayleigh * tr) + "] s");
     }
 }
 
-Scene read_scene(const toml::table& root, const std::vector<std::string>& files)
+Scene read_scene(const toml::table& root, const std::vector<std::string>& files,
+                 const std::map<std::string, std::string>& texts)
 {
     std::vector<Diagnostic> errors;
-    Reader r(root, errors, files);
+    Reader r(root, errors, files, texts);
     Scene s;
     s.sources = files;
 
@@ -968,14 +1007,16 @@ Scene load_chain(Source top)
 
     toml::table merged;
     std::vector<std::string> files;
+    std::map<std::string, std::string> texts;
     for (auto& src : chain) {
         if (std::find(files.begin(), files.end(), src.name) != files.end()) continue;  // included twice
         toml::table t = parse_text(src.text, src.name);
         t.erase("include");
         merge_into(merged, std::move(t));
         files.push_back(src.name);
+        texts[src.name] = src.text;
     }
-    return read_scene(merged, files);
+    return read_scene(merged, files, texts);
 }
 
 // ---------------------------------------------------------------------------------------------

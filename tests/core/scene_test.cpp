@@ -123,13 +123,13 @@ TEST(SceneRejects, RestitutionOutsideTheContactLawsRange)
 TEST(SceneRejects, ImplausibleValuesWithTheirRange)
 {
     EXPECT_EQ(rejection("[impact]\nspeed_m_s = 1e308\n"),
-              "scene.toml:2: impact.speed_m_s = 1e+308: out of range: allowed (0, 1000] m/s");
+              "scene.toml:2: impact.speed_m_s = 1e308: out of range: allowed (0, 1000] m/s");
     EXPECT_EQ(rejection("[contact.grain_grain]\nrolling_friction = 1e308\n"),
-              "scene.toml:2: contact.grain_grain.rolling_friction = 1e+308: out of range: allowed [0, 1]");
+              "scene.toml:2: contact.grain_grain.rolling_friction = 1e308: out of range: allowed [0, 1]");
     EXPECT_EQ(rejection("[materials.sand]\ndensity_kg_m3 = 2.6e6\n"),
-              "scene.toml:2: materials.sand.density_kg_m3 = 2600000.0: out of range: allowed (0, 30000] kg/m^3");
+              "scene.toml:2: materials.sand.density_kg_m3 = 2.6e6: out of range: allowed (0, 30000] kg/m^3");
     EXPECT_EQ(rejection("[impact.spin]\naxis = \"transverse\"\nnu = 1e9\n"),
-              "scene.toml:3: impact.spin.nu = 1e+09: out of range: allowed [-100, 100]");
+              "scene.toml:3: impact.spin.nu = 1e9: out of range: allowed [-100, 100]");
     EXPECT_EQ(rejection("[impact]\nspeed_m_s = 1000\n"), "");
 }
 
@@ -138,7 +138,7 @@ TEST(SceneRejects, NegativeFriction)
     EXPECT_EQ(rejection("[contact.grain_projectile]\nfriction = -0.1\n"),
               "scene.toml:2: contact.grain_projectile.friction = -0.1: out of range: allowed [0, 10]");
     EXPECT_EQ(rejection("[contact.grain_grain]\nrolling_friction = -1e-3\n"),
-              "scene.toml:2: contact.grain_grain.rolling_friction = -0.001: out of range: allowed [0, 1]");
+              "scene.toml:2: contact.grain_grain.rolling_friction = -1e-3: out of range: allowed [0, 1]");
     EXPECT_EQ(rejection("[contact.grain_grain]\nfriction = 0.0\n"), "");
 }
 
@@ -151,10 +151,25 @@ TEST(SceneRejects, AlphaOutsideZeroNinety)
     EXPECT_EQ(rejection("[impact]\nalpha_deg = 90.0\n"), "");
 }
 
+TEST(SceneRejects, QuotesValuesAsTheFileWritesThem)
+{
+    // Not as a double prints them (9.5e1 -> 95.0, 2.6e6 -> 2600000.0, 0.551 -> 0.55100000000000005).
+    EXPECT_EQ(rejection("[impact]\nalpha_deg = 9.5e1\n"),
+              "scene.toml:2: impact.alpha_deg = 9.5e1: out of range: allowed (0, 90] degrees");
+    EXPECT_EQ(rejection("[materials.sand]\nyoungs_modulus_pa = 2.6e6   # too soft\n"),
+              "scene.toml:2: materials.sand.youngs_modulus_pa = 2.6e6: out of range: allowed [5e+06, inf) Pa");
+    EXPECT_EQ(rejection("[contact.grain_grain]\nfriction = -0.551\n"),
+              "scene.toml:2: contact.grain_grain.friction = -0.551: out of range: allowed [0, 10]");
+    EXPECT_EQ(rejection("impact = { alpha_deg = 1_000.0 }\n"),
+              "scene.toml:1: impact.alpha_deg = 1_000.0: out of range: allowed (0, 90] degrees");
+    EXPECT_EQ(rejection("[run]\nthreads = -1_0\n"),
+              "scene.toml:2: run.threads = -1_0: out of range: allowed [0, 1024]");
+}
+
 TEST(SceneRejects, PackingFractionOutsideRange)
 {
     EXPECT_EQ(rejection("[bed]\npacking_fraction = 0.50\n"),
-              "scene.toml:2: bed.packing_fraction = 0.5: out of range: allowed (0.5, 0.66)");
+              "scene.toml:2: bed.packing_fraction = 0.50: out of range: allowed (0.5, 0.66)");
     EXPECT_EQ(rejection("[bed]\npacking_fraction = 0.66\n"),
               "scene.toml:2: bed.packing_fraction = 0.66: out of range: allowed (0.5, 0.66)");
     EXPECT_EQ(rejection("[bed]\npacking_fraction = 0.638\n"), "");
@@ -165,7 +180,7 @@ TEST(SceneRejects, TimeStepAboveTwentyPercentOfRayleighTime)
     // The critical Rayleigh time is the smallest sand grain's (R = 1.05 mm): 2.93e-5 s.
     const double tr = rayleigh_time(Material{"sand", 1.0e8, 0.3, 2600.0}, 1.05e-3);
     const std::string msg = rejection("[run]\ndt_s = 1e-5\n");
-    EXPECT_EQ(msg.rfind("scene.toml:2: run.dt_s = 1e-05: above 20 % of the Rayleigh time ", 0), 0u) << msg;
+    EXPECT_EQ(msg.rfind("scene.toml:2: run.dt_s = 1e-5: above 20 % of the Rayleigh time ", 0), 0u) << msg;
     EXPECT_NE(msg.find("allowed (0, " + format_number(0.2 * tr) + "] s"), std::string::npos) << msg;
     EXPECT_EQ(rejection("[run]\ndt_s = " + format_number(0.19 * tr) + "\n"), "");
 }
@@ -187,7 +202,7 @@ TEST(SceneRejects, PoissonRatioAndModulus)
     EXPECT_EQ(rejection("[materials.sand]\nyoungs_modulus_pa = 0.0\n"),
               "scene.toml:2: materials.sand.youngs_modulus_pa = 0.0: out of range: allowed [5e+06, inf) Pa");
     EXPECT_EQ(rejection("[materials.sand]\nyoungs_modulus_pa = 1e6\n"),
-              "scene.toml:2: materials.sand.youngs_modulus_pa = 1e+06: out of range: allowed [5e+06, inf) Pa");
+              "scene.toml:2: materials.sand.youngs_modulus_pa = 1e6: out of range: allowed [5e+06, inf) Pa");
     EXPECT_EQ(rejection("[materials.sand]\nyoungs_modulus_pa = 5e6\n"), "");
 }
 
