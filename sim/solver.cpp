@@ -591,25 +591,10 @@ struct ForcePass {
                                         detail::ContactOutput& o) const
     {
         const double rj = rad[j];
-        const double rsum = bi.r + rj;
-        const double r = std::sqrt(r2);
-        const double inv_r = 1.0 / r;
-        detail::ContactInput c;
-        c.en[0] = dv[0] * inv_r;
-        c.en[1] = dv[1] * inv_r;
-        c.en[2] = dv[2] * inv_r;
-        c.r = r;
-        c.deltan = rsum - r;
-        for (int k = 0; k < 3; ++k) {
-            c.vr[k] = bi.v[k] - v[3 * j + k];
-            c.wi[k] = bi.w[k];
-            c.wj[k] = w[3 * j + k];
-        }
-        c.ri = bi.r;
-        c.rj = rj;
-        c.reff = bi.r * rj / (bi.r + rj);
+        const double vr[3] = {bi.v[0] - v[3 * j], bi.v[1] - v[3 * j + 1], bi.v[2] - v[3 * j + 2]};
         const double mj = mass[j];
-        c.meff = bi.m * mj / (bi.m + mj);
+        const detail::ContactInput c =
+            detail::pair_input(dv, r2, bi.r, rj, vr, bi.w, w + 3 * j, bi.r * rj / (bi.r + rj), bi.m * mj / (bi.m + mj));
         detail::contact_law<Law, false, kStep>(bi.params[type[j]], c, hist, dt, o);
     }
     /// One pair: false (and its history cleared) when not touching, as LIGGGHTS resets it.
@@ -1324,6 +1309,9 @@ void Solver::frozen_sum_t(std::size_t i)
         const double r2 = dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2];
         const double rsum = rad[a] + rad[b];
         if (r2 >= rsum * rsum) return;
+        // Not detail::pair_input: the normal is d / r here (d x (1 / r) there), which the frozen
+        // sums have always used; the two differ in the last bit, and changing it would move the
+        // results of every run with sleeping grains by round-off.
         const double r = std::sqrt(r2);
         detail::ContactInput c;
         for (int d = 0; d < 3; ++d) {
@@ -1360,19 +1348,7 @@ void Solver::frozen_sum_t(std::size_t i)
         const double dist = wall.distance(x + 3 * i, en);
         const double deltan = rad[i] - dist;
         if (!(deltan > 0.0)) continue;
-        detail::ContactInput c;
-        for (int d = 0; d < 3; ++d) {
-            c.en[d] = en[d];
-            c.vr[d] = v[3 * i + d];
-            c.wi[d] = w[3 * i + d];
-            c.wj[d] = 0.0;
-        }
-        c.r = dist;
-        c.deltan = deltan;
-        c.ri = rad[i];
-        c.rj = 0.0;
-        c.reff = rad[i];
-        c.meff = p.mass_kg[i];
+        const detail::ContactInput c = detail::wall_input(en, dist, deltan, v + 3 * i, w + 3 * i, rad[i], p.mass_kg[i]);
         double h[6];
         std::copy(L.wall_history.data() + static_cast<std::size_t>(width) * k,
                   L.wall_history.data() + static_cast<std::size_t>(width) * (k + 1), h);

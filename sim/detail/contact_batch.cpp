@@ -20,22 +20,12 @@ template <class Law, bool kUpdate>
 {
     constexpr int kWidth = Law::kHistory;
     for (int l = 0; l < n; ++l) {
-        // Exactly the solver's scalar contact setup (en, r, deltan, m*), then the law.
-        const double r = std::sqrt(b.r2[l]);
-        const double inv_r = 1.0 / r;
-        ContactInput c;
-        for (int d = 0; d < 3; ++d) {
-            c.en[d] = b.d[d][l] * inv_r;
-            c.vr[d] = b.vr[d][l];
-            c.wi[d] = b.wi[d][l];
-            c.wj[d] = b.wj[d][l];
-        }
-        c.r = r;
-        c.deltan = (b.ri[l] + b.rj[l]) - r;
-        c.ri = b.ri[l];
-        c.rj = b.rj[l];
-        c.reff = b.reff[l];
-        c.meff = b.meff[l];
+        // The solver's scalar contact setup (pair_input), then the law.
+        const double d[3] = {b.d[0][l], b.d[1][l], b.d[2][l]};
+        const double vr[3] = {b.vr[0][l], b.vr[1][l], b.vr[2][l]};
+        const double wi[3] = {b.wi[0][l], b.wi[1][l], b.wi[2][l]};
+        const double wj[3] = {b.wj[0][l], b.wj[1][l], b.wj[2][l]};
+        const ContactInput c = pair_input(d, b.r2[l], b.ri[l], b.rj[l], vr, wi, wj, b.reff[l], b.meff[l]);
         const PairParams p = lane_params(b, l);
         double hist[kWidth];
         for (int k = 0; k < kWidth; ++k) hist[k] = b.hist[k][l];
@@ -56,20 +46,11 @@ template <class Law, bool kUpdate>
 {
     constexpr int kWidth = Law::kHistory;
     for (int l = 0; l < n; ++l) {
-        // Exactly the solver's scalar wall contact setup, then the law.
-        ContactInput c;
-        for (int d = 0; d < 3; ++d) {
-            c.en[d] = b.en[d][l];
-            c.vr[d] = b.v[d][l];
-            c.wi[d] = b.w[d][l];
-            c.wj[d] = 0.0;
-        }
-        c.r = b.r[l];
-        c.deltan = b.deltan[l];
-        c.ri = b.ri[l];
-        c.rj = 0.0;
-        c.reff = b.ri[l];
-        c.meff = b.mi[l];
+        // The wall contact setup (wall_input), then the law.
+        const double en[3] = {b.en[0][l], b.en[1][l], b.en[2][l]};
+        const double v[3] = {b.v[0][l], b.v[1][l], b.v[2][l]};
+        const double w[3] = {b.w[0][l], b.w[1][l], b.w[2][l]};
+        const ContactInput c = wall_input(en, b.r[l], b.deltan[l], v, w, b.ri[l], b.mi[l]);
         const PairParams p = lane_params(b, l);
         double hist[kWidth];
         for (int k = 0; k < kWidth; ++k) hist[k] = b.hist[k][l];

@@ -39,6 +39,52 @@ inline double dot3(const double* a, const double* b)
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
 
+/// The input of a touching pair: the one setup of the solver's scalar path and of the batch lanes,
+/// so that a contact gives the same bits in either. d = x_i - x_j, r2 = |d|^2 < (R_i + R_j)^2,
+/// vr = v_i - v_j; R* and m* of the pair, computed as R_i R_j / (R_i + R_j) and m_i m_j / (m_i + m_j).
+[[gnu::always_inline]] inline ContactInput pair_input(const double* d, double r2, double ri, double rj,
+                                                      const double* vr, const double* wi, const double* wj, double reff,
+                                                      double meff)
+{
+    ContactInput c;
+    const double r = std::sqrt(r2);
+    const double inv_r = 1.0 / r;
+    for (int k = 0; k < 3; ++k) {
+        c.en[k] = d[k] * inv_r;
+        c.vr[k] = vr[k];
+        c.wi[k] = wi[k];
+        c.wj[k] = wj[k];
+    }
+    c.r = r;
+    c.deltan = (ri + rj) - r;
+    c.ri = ri;
+    c.rj = rj;
+    c.reff = reff;
+    c.meff = meff;
+    return c;
+}
+
+/// The input of a sphere-wall contact: the one setup of the wall batch and the frozen sums. en:
+/// unit normal from the wall, dist: centre to wall, deltan = R_i - dist > 0.
+[[gnu::always_inline]] inline ContactInput wall_input(const double* en, double dist, double deltan, const double* v,
+                                                      const double* w, double ri, double mi)
+{
+    ContactInput c;
+    for (int k = 0; k < 3; ++k) {
+        c.en[k] = en[k];
+        c.vr[k] = v[k];
+        c.wi[k] = w[k];
+        c.wj[k] = 0.0;
+    }
+    c.r = dist;
+    c.deltan = deltan;
+    c.ri = ri;
+    c.rj = 0.0;
+    c.reff = ri;
+    c.meff = mi;
+    return c;
+}
+
 /// The normal slot's stiffnesses at overlap deltan: kn (normal spring, F = kn deltan), kt
 /// (tangential spring) and kd (the stiffness the dashpots are set from: gamma = factor sqrt(kd m*)).
 struct Stiffness {
