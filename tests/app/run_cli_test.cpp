@@ -26,14 +26,7 @@ using testing::spawn_cratersim;
 using testing::TempDir;
 namespace fs = std::filesystem;
 
-// 9 mm sphere at 60 deg and 1 m/s into a 30 mm bed of ~600 grains, run to a 40 ms time cap:
-// long enough to be killed mid-way, short enough for CI.
-const char* kScene =
-    "[bed]\ndiameter_m = 0.03\nheight_m = 0.012\nsettling_friction = 0.5\n"
-    "[projectile]\ndiameter_m = 0.009\n"
-    "[impact]\nalpha_deg = 60.0\nspeed_m_s = 1.0\n"
-    "[run]\nend_time_s = 0.04\nthreads = 1\n"
-    "[output]\npath = \"run.h5\"\n";
+const char* const kScene = testing::kTinyRunScene;
 
 TEST(RunCli, KilledRunResumesToTheSameFinalStateBitForBit)
 {

@@ -21,14 +21,7 @@ namespace {
 namespace fs = std::filesystem;
 using testing::TempDir;
 
-// 9 mm sphere at 60 deg and 1 m/s into a 30 mm bed of ~460 grains, to a 40 ms time cap (as the
-// `cratersim run` tests).
-const char* kScene =
-    "[bed]\ndiameter_m = 0.03\nheight_m = 0.012\nsettling_friction = 0.5\n"
-    "[projectile]\ndiameter_m = 0.009\n"
-    "[impact]\nalpha_deg = 60.0\nspeed_m_s = 1.0\n"
-    "[run]\nend_time_s = 0.04\nthreads = 1\n"
-    "[output]\npath = \"run.h5\"\n";
+const char* const kScene = testing::kTinyRunScene;
 
 /// Counts what it is told; asks to stop after `stop_after` samples (0: never).
 class Recorder : public JobObserver {

@@ -43,4 +43,14 @@ int spawn_cratersim(const std::vector<std::string>& args, const std::string& log
 /// The whole contents of a file (empty when it cannot be read).
 std::string read_file(const std::string& path);
 
+/// The tiny scene of the `cratersim run` and run_impact tests: a 9 mm sphere at 60 deg and 1 m/s into
+/// a 30 mm bed of ~460 grains, to a 40 ms time cap (long enough to be killed mid-way, short enough
+/// for CI), written to run.h5.
+inline constexpr const char* kTinyRunScene =
+    "[bed]\ndiameter_m = 0.03\nheight_m = 0.012\nsettling_friction = 0.5\n"
+    "[projectile]\ndiameter_m = 0.009\n"
+    "[impact]\nalpha_deg = 60.0\nspeed_m_s = 1.0\n"
+    "[run]\nend_time_s = 0.04\nthreads = 1\n"
+    "[output]\npath = \"run.h5\"\n";
+
 }  // namespace cratersim::testing
