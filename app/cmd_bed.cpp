@@ -36,10 +36,7 @@ double peak_rss_bytes()
     return 0.0;
 }
 
-std::string seconds(double s)
-{
-    return s < 0.0 ? std::string("?") : format_number(std::round(s)) + " s";
-}
+std::string seconds(double s) { return s < 0.0 ? std::string("?") : format_number(std::round(s)) + " s"; }
 
 int bed(const BedOptions& o)
 {

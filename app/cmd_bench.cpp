@@ -333,10 +333,8 @@ int bench(const BenchOptions& o)
     r.add("bytes_per_grain", bytes_per_grain);
     r.add("neighbor_pairs_per_grain", contacts_per_grain);
     if (!o.moving_fractions.empty()) bench_moving(o, b, bed, config, threads.front(), r);
-    if (o.json)
-        std::fputs(r.to_json().c_str(), stdout);
-    else
-        std::fputs(r.to_text().c_str(), stdout);
+    if (o.json) std::fputs(r.to_json().c_str(), stdout);
+    else std::fputs(r.to_text().c_str(), stdout);
     return 0;
 }
 

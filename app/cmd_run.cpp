@@ -45,10 +45,8 @@ int run(const RunOptions& o)
         r = pipeline::run_impact(scene, jo, observer);
     }
     if (r.outcome == pipeline::JobOutcome::Interrupted) return 130;
-    if (o.json)
-        std::fputs(r.summary.to_json().c_str(), stdout);
-    else
-        std::fputs(pipeline::summary_text(r, scene).c_str(), stdout);
+    if (o.json) std::fputs(r.summary.to_json().c_str(), stdout);
+    else std::fputs(pipeline::summary_text(r, scene).c_str(), stdout);
     return r.render_failures > 0 ? 1 : 0;
 }
 
@@ -77,9 +75,6 @@ void add_run_command(CLI::App& cli, Registry& registry)
     registry.push_back({sub, [o] { return run(*o); }});
 }
 
-int run_default_job()
-{
-    return run(RunOptions{});
-}
+int run_default_job() { return run(RunOptions{}); }
 
 }  // namespace cratersim::app

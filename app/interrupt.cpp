@@ -5,10 +5,7 @@ namespace cratersim::app {
 
 namespace {
 volatile std::sig_atomic_t g_interrupted = 0;
-extern "C" void on_interrupt(int)
-{
-    g_interrupted = 1;
-}
+extern "C" void on_interrupt(int) { g_interrupted = 1; }
 }  // namespace
 
 InterruptGuard::InterruptGuard()
@@ -24,9 +21,6 @@ InterruptGuard::~InterruptGuard()
     std::signal(SIGTERM, old_term_);
 }
 
-bool InterruptGuard::requested()
-{
-    return g_interrupted != 0;
-}
+bool InterruptGuard::requested() { return g_interrupted != 0; }
 
 }  // namespace cratersim::app

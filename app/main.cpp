@@ -28,12 +28,9 @@ void print_error(const std::string& message)
     std::string line;
     for (char c : message) {
         const auto u = static_cast<unsigned char>(c);
-        if (c == '\n')
-            line += "\\n";
-        else if (u < 0x20 || u == 0x7f)
-            line += "?";
-        else
-            line += c;
+        if (c == '\n') line += "\\n";
+        else if (u < 0x20 || u == 0x7f) line += "?";
+        else line += c;
     }
     std::fprintf(stderr, "cratersim: error: %s\n", line.c_str());
 }

@@ -41,10 +41,7 @@ std::string stat_reason(const struct stat& st)
     throw InputError(std::vector<Diagnostic>{Diagnostic{path, 0, "", reason}});
 }
 
-std::string mib(std::uintmax_t bytes)
-{
-    return format_sig(static_cast<double>(bytes) / (1024.0 * 1024.0), 3) + " MiB";
-}
+std::string mib(std::uintmax_t bytes) { return format_sig(static_cast<double>(bytes) / (1024.0 * 1024.0), 3) + " MiB"; }
 
 }  // namespace
 

@@ -14,14 +14,8 @@ std::mutex g_mutex;
 constexpr const char* kPrefix[] = {"error", "warning", "info", "debug"};
 }  // namespace
 
-void set_log_level(LogLevel level)
-{
-    g_level.store(static_cast<int>(level));
-}
-LogLevel log_level()
-{
-    return static_cast<LogLevel>(g_level.load());
-}
+void set_log_level(LogLevel level) { g_level.store(static_cast<int>(level)); }
+LogLevel log_level() { return static_cast<LogLevel>(g_level.load()); }
 
 void log(LogLevel level, std::string_view message)
 {

@@ -60,10 +60,7 @@ extern "C" void remove_temporaries_and_die(int sig)
     std::raise(sig);
 }
 
-std::string errno_text(int e)
-{
-    return std::strerror(e);
-}
+std::string errno_text(int e) { return std::strerror(e); }
 
 }  // namespace
 
@@ -114,10 +111,7 @@ void check_output_file(const std::string& path, const std::string& flag)
     if (::access(folder.c_str(), W_OK | X_OK) != 0) throw InputError(name + ": folder " + folder + " is not writable");
 }
 
-std::string temporary_path(const std::string& final_path)
-{
-    return final_path + ".tmp-" + std::to_string(::getpid());
-}
+std::string temporary_path(const std::string& final_path) { return final_path + ".tmp-" + std::to_string(::getpid()); }
 
 std::vector<std::string> remove_stale_temporaries(const std::string& final_path)
 {
@@ -170,18 +164,13 @@ Temporary::~Temporary()
 {
     if (!released_) {
         std::error_code ec;
-        if (folder_)
-            fs::remove_all(path_, ec);
-        else
-            fs::remove(path_, ec);
+        if (folder_) fs::remove_all(path_, ec);
+        else fs::remove(path_, ec);
     }
     release_slots();
 }
 
-void Temporary::add_file(const std::string& path)
-{
-    file_slots_.push_back(register_path(path));
-}
+void Temporary::add_file(const std::string& path) { file_slots_.push_back(register_path(path)); }
 
 void Temporary::release()
 {

@@ -73,10 +73,7 @@ std::string json_string(const std::string& s)
     return out + "\"";
 }
 
-std::string json_number(double v)
-{
-    return std::isfinite(v) ? format_number(v) : "null";
-}
+std::string json_number(double v) { return std::isfinite(v) ? format_number(v) : "null"; }
 
 }  // namespace
 
@@ -92,14 +89,10 @@ void Report::json(std::string& out, int indent) const
         std::visit(
             [&](const auto& v) {
                 using T = std::decay_t<decltype(v)>;
-                if constexpr (std::is_same_v<T, double>)
-                    out += json_number(v);
-                else if constexpr (std::is_same_v<T, std::int64_t>)
-                    out += std::to_string(v);
-                else if constexpr (std::is_same_v<T, bool>)
-                    out += v ? "true" : "false";
-                else if constexpr (std::is_same_v<T, std::string>)
-                    out += json_string(v);
+                if constexpr (std::is_same_v<T, double>) out += json_number(v);
+                else if constexpr (std::is_same_v<T, std::int64_t>) out += std::to_string(v);
+                else if constexpr (std::is_same_v<T, bool>) out += v ? "true" : "false";
+                else if constexpr (std::is_same_v<T, std::string>) out += json_string(v);
                 else if constexpr (std::is_same_v<T, std::vector<double>>) {
                     out += "[";
                     for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + json_number(v[i]);
@@ -126,14 +119,10 @@ void Report::text(std::string& out, int indent) const
         std::visit(
             [&](const auto& v) {
                 using T = std::decay_t<decltype(v)>;
-                if constexpr (std::is_same_v<T, double>)
-                    out += format_sig(v, 6);
-                else if constexpr (std::is_same_v<T, std::int64_t>)
-                    out += std::to_string(v);
-                else if constexpr (std::is_same_v<T, bool>)
-                    out += v ? "yes" : "no";
-                else if constexpr (std::is_same_v<T, std::string>)
-                    out += v;
+                if constexpr (std::is_same_v<T, double>) out += format_sig(v, 6);
+                else if constexpr (std::is_same_v<T, std::int64_t>) out += std::to_string(v);
+                else if constexpr (std::is_same_v<T, bool>) out += v ? "yes" : "no";
+                else if constexpr (std::is_same_v<T, std::string>) out += v;
                 else if constexpr (std::is_same_v<T, std::vector<double>>) {
                     for (std::size_t i = 0; i < v.size(); ++i) out += (i ? " " : "") + format_sig(v[i], 6);
                 }

@@ -52,15 +52,9 @@ double GrainSpec::mean_volume_m3() const
     return v;
 }
 
-double GrainSpec::min_diameter_m() const
-{
-    return *std::min_element(diameters_m.begin(), diameters_m.end());
-}
+double GrainSpec::min_diameter_m() const { return *std::min_element(diameters_m.begin(), diameters_m.end()); }
 
-double GrainSpec::max_diameter_m() const
-{
-    return *std::max_element(diameters_m.begin(), diameters_m.end());
-}
+double GrainSpec::max_diameter_m() const { return *std::max_element(diameters_m.begin(), diameters_m.end()); }
 
 double Scene::impact_speed_m_s() const
 {
@@ -80,10 +74,8 @@ Vec3 Scene::spin_rad_s() const
     const SpinSpec& s = impact.spin;
     if (s.axis == SpinAxis::Vector) return s.vector_rad_s;
     double rate = 0.0;
-    if (s.rate_rad_s)
-        rate = *s.rate_rad_s;
-    else if (s.nu)
-        rate = *s.nu * impact_speed_m_s() / grains.mean_diameter_m();
+    if (s.rate_rad_s) rate = *s.rate_rad_s;
+    else if (s.nu) rate = *s.nu * impact_speed_m_s() / grains.mean_diameter_m();
     const double a = impact.alpha_deg * std::numbers::pi / 180.0;
     switch (s.axis) {
         case SpinAxis::Transverse: return {0.0, 0.0, rate};
@@ -271,30 +263,15 @@ struct Range {
     }
 };
 
-Range positive(const char* unit)
-{
-    return Range{0.0, HUGE_VAL, true, true, unit};
-}
-Range non_negative(const char* unit)
-{
-    return Range{0.0, HUGE_VAL, false, true, unit};
-}
-Range any_finite(const char* unit)
-{
-    return Range{-HUGE_VAL, HUGE_VAL, true, true, unit};
-}
+Range positive(const char* unit) { return Range{0.0, HUGE_VAL, true, true, unit}; }
+Range non_negative(const char* unit) { return Range{0.0, HUGE_VAL, false, true, unit}; }
+Range any_finite(const char* unit) { return Range{-HUGE_VAL, HUGE_VAL, true, true, unit}; }
 
 // Plausible ranges of physical keys: generous bounds past which a value is a typo or a unit
 // slip, not an experiment (README, "Scene files"). A speed of 1e308 m/s or a rolling friction of
 // 1e308 is refused here, with its line, instead of running to a meaningless or unstable result.
-Range up_to(double hi, const char* unit)
-{
-    return Range{0.0, hi, true, false, unit};
-}
-Range zero_to(double hi, const char* unit)
-{
-    return Range{0.0, hi, false, false, unit};
-}
+Range up_to(double hi, const char* unit) { return Range{0.0, hi, true, false, unit}; }
+Range zero_to(double hi, const char* unit) { return Range{0.0, hi, false, false, unit}; }
 const Range kFriction = zero_to(10.0, "");  // Coulomb coefficients are O(0.1-1)
 const Range kRollingFriction = zero_to(1.0, "");  // O(0.01-0.5)
 const Range kGravity = up_to(1000.0, "m/s^2");  // up to ~100 g (centrifuges)
@@ -477,8 +454,7 @@ public:
         const toml::node* n = require(section, key);
         if (!n) return;
         if (n->is_string()) {
-            if (*n->value<std::string>() == "auto")
-                is_auto = true;
+            if (*n->value<std::string>() == "auto") is_auto = true;
             else
                 error(n, path(section, key) + " = " + written(*n),
                       std::string("expected a number in ") + r.unit + " or \"auto\"");
@@ -601,8 +577,7 @@ private:
             if (!is_known) {
                 std::string msg = "unknown key";
                 const std::string guess = closest(key, known_[section]);
-                if (!guess.empty())
-                    msg += " (did you mean '" + guess + "'?)";
+                if (!guess.empty()) msg += " (did you mean '" + guess + "'?)";
                 else if (!known_[section].empty()) {
                     msg += "; known here:";
                     for (const auto& c : known_[section]) msg += " " + c;
@@ -684,10 +659,8 @@ void check_scene(Reader& r, const toml::table& root, Scene& s, std::vector<Diagn
     if (sp && fh) {
         if (r.level(sp) == r.level(fh))
             r.error(fh, "impact.fall_height_m", "given together with impact.speed_m_s: give one of the two");
-        else if (r.level(fh) > r.level(sp))
-            s.impact.speed_m_s.reset();
-        else
-            s.impact.fall_height_m.reset();
+        else if (r.level(fh) > r.level(sp)) s.impact.speed_m_s.reset();
+        else s.impact.fall_height_m.reset();
     } else if (!sp && !fh) {
         r.error(nullptr, "impact.speed_m_s", "missing: give impact.speed_m_s or impact.fall_height_m");
     }
@@ -706,10 +679,8 @@ void check_scene(Reader& r, const toml::table& root, Scene& s, std::vector<Diagn
         if (rate && nu) {
             if (r.level(rate) == r.level(nu))
                 r.error(nu, "impact.spin.nu", "given together with impact.spin.rate_rad_s: give one of the two");
-            else if (r.level(nu) > r.level(rate))
-                s.impact.spin.rate_rad_s.reset();
-            else
-                s.impact.spin.nu.reset();
+            else if (r.level(nu) > r.level(rate)) s.impact.spin.rate_rad_s.reset();
+            else s.impact.spin.nu.reset();
         } else if (!rate && !nu) {
             r.error(node("impact.spin.axis"), "impact.spin.axis = \"" + std::string(to_string(spin.axis)) + "\"",
                     "needs impact.spin.rate_rad_s or impact.spin.nu");
@@ -918,10 +889,7 @@ toml::table parse_text(const std::string& text, const std::string& name)
 }
 
 // Regular files only, of bounded size (not a folder, /dev/zero or a FIFO). \throws InputError.
-std::string read_file(const std::string& path)
-{
-    return read_input_file(path, kMaxSceneFileBytes, "scene file");
-}
+std::string read_file(const std::string& path) { return read_input_file(path, kMaxSceneFileBytes, "scene file"); }
 
 // One source in the resolution chain: its name (for messages) and its text.
 struct Source {
@@ -980,8 +948,7 @@ void collect(Source src, std::vector<Source>& chain, std::vector<std::string>& s
         std::vector<const toml::node*> items;
         if (const toml::array* a = inc->as_array())
             for (const auto& item : *a) items.push_back(&item);
-        else
-            items.push_back(inc);
+        else items.push_back(inc);
         for (const toml::node* item : items) {
             auto s = item->value<std::string>();
             if (!s) {
@@ -1130,15 +1097,9 @@ Report derived_report(const SceneDerived& d)
     return r;
 }
 
-Scene load_scene(const std::string& path)
-{
-    return load_chain({path, read_file(path)});
-}
+Scene load_scene(const std::string& path) { return load_chain({path, read_file(path)}); }
 
-Scene load_scene_text(const std::string& text, const std::string& name)
-{
-    return load_chain({name, text});
-}
+Scene load_scene_text(const std::string& text, const std::string& name) { return load_chain({name, text}); }
 
 Scene load_default_scene()
 {
@@ -1177,14 +1138,10 @@ std::string to_toml(const Scene& s)
     w.number("diameter_m", s.projectile.diameter_m);
 
     w.section("bed");
-    if (s.bed.diameter_auto)
-        w.string("diameter_m", "auto");
-    else
-        w.number("diameter_m", s.bed.diameter_m);
-    if (s.bed.height_auto)
-        w.string("height_m", "auto");
-    else
-        w.number("height_m", s.bed.height_m);
+    if (s.bed.diameter_auto) w.string("diameter_m", "auto");
+    else w.number("diameter_m", s.bed.diameter_m);
+    if (s.bed.height_auto) w.string("height_m", "auto");
+    else w.number("height_m", s.bed.height_m);
     w.number("packing_fraction", s.bed.packing_fraction);
     w.string("wall_material", s.bed.wall_material);
     if (s.bed.settling_friction) w.number("settling_friction", *s.bed.settling_friction);

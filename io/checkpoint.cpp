@@ -20,10 +20,7 @@ namespace {
 
 constexpr char kMagic[16] = {'c', 'r', 'a', 't', 'e', 'r', 's', 'i', 'm', '-', 'c', 'k', 'p', 't', '\n', '\0'};
 
-void put(std::string& out, const void* p, std::size_t n)
-{
-    out.append(static_cast<const char*>(p), n);
-}
+void put(std::string& out, const void* p, std::size_t n) { out.append(static_cast<const char*>(p), n); }
 template <class T>
 void put(std::string& out, T v)
 {
@@ -81,10 +78,7 @@ private:
 
 }  // namespace
 
-std::string checkpoint_path(const std::string& run_path)
-{
-    return run_path + ".checkpoint";
-}
+std::string checkpoint_path(const std::string& run_path) { return run_path + ".checkpoint"; }
 
 void write_checkpoint(const std::string& path, const Checkpoint& c)
 {

@@ -80,14 +80,12 @@ std::string quoted_text(const std::string& text)
     std::string out;
     for (char c : text.substr(0, 60)) {
         const auto u = static_cast<unsigned char>(c);
-        if (c == '\n')
-            out += "\\n";
+        if (c == '\n') out += "\\n";
         else if (u < 0x20 || u == 0x7f) {
             char b[8];
             std::snprintf(b, sizeof b, "\\x%02x", u);
             out += b;
-        } else
-            out += c;
+        } else out += c;
     }
     return text.size() > 60 ? out + "..." : out;
 }
@@ -253,10 +251,8 @@ private:
                     using T = std::decay_t<decltype(v)>;
                     if constexpr (std::is_same_v<T, std::unique_ptr<Report>>) write_flattened(group, *v, name + ".");
                     // Flags as 0/1 integers: HDF5 has no boolean type of its own.
-                    else if constexpr (std::is_same_v<T, bool>)
-                        write_attribute(group, name, std::int64_t{v ? 1 : 0});
-                    else
-                        write_attribute(group, name, v);
+                    else if constexpr (std::is_same_v<T, bool>) write_attribute(group, name, std::int64_t{v ? 1 : 0});
+                    else write_attribute(group, name, v);
                 },
                 value);
         }
@@ -494,10 +490,8 @@ RunFile read_hdf5(const std::string& path)
     if (has_child(root, "fate")) run.fate = read_classification(root, "fate");
     const Handle group = open_group(root, "run");
     for (const auto& name : attribute_names(group)) {
-        if (attribute_is_string(group, name))
-            run.run_notes.emplace_back(name, read_string_attribute(group, name));
-        else
-            run.run_metrics.emplace_back(name, read_double_attribute(group, name));
+        if (attribute_is_string(group, name)) run.run_notes.emplace_back(name, read_string_attribute(group, name));
+        else run.run_metrics.emplace_back(name, read_double_attribute(group, name));
     }
     for (const auto& name : child_names(group)) {
         const Handle data = open_numeric_dataset(group, name);
@@ -534,10 +528,7 @@ std::string not_hdf5_reason(const std::string& path)
 
 }  // namespace
 
-std::string xdmf_path(const std::string& run_path)
-{
-    return fs::path(run_path).replace_extension(".xmf").string();
-}
+std::string xdmf_path(const std::string& run_path) { return fs::path(run_path).replace_extension(".xmf").string(); }
 
 void write_run_file(const std::string& path, const RunFile& run, const WriteOptions& options)
 {

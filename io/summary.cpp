@@ -10,10 +10,7 @@ namespace cratersim::io {
 
 namespace {
 
-std::vector<double> column(const Eigen::Matrix3Xd& m, Eigen::Index j)
-{
-    return {m(0, j), m(1, j), m(2, j)};
-}
+std::vector<double> column(const Eigen::Matrix3Xd& m, Eigen::Index j) { return {m(0, j), m(1, j), m(2, j)}; }
 
 std::string joined(const std::vector<std::string>& names)
 {

@@ -46,10 +46,7 @@ struct QuietGdal {
     static std::string last() { return CPLGetLastErrorMsg(); }
 };
 
-float nan_f()
-{
-    return std::numeric_limits<float>::quiet_NaN();
-}
+float nan_f() { return std::numeric_limits<float>::quiet_NaN(); }
 
 void check_map(const ElevationMap& map)
 {

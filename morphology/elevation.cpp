@@ -17,10 +17,7 @@
 
 namespace cratersim::morphology {
 
-double mean_grain_diameter(const GrainField& grains)
-{
-    return grains.size() == 0 ? 0.0 : 2.0 * grains.radius_m.mean();
-}
+double mean_grain_diameter(const GrainField& grains) { return grains.size() == 0 ? 0.0 : 2.0 * grains.radius_m.mean(); }
 
 ElevationMap rasterize_top_surface(const GrainField& grains, const RasterOptions& options)
 {

@@ -56,10 +56,7 @@ CraterAnalysis run(const SyntheticCrater& c)
     return analyze(render_synthetic(c), o);
 }
 
-double rel(double a, double b)
-{
-    return std::abs(a - b) / std::max(std::abs(b), 1e-300);
-}
+double rel(double a, double b) { return std::abs(a - b) / std::max(std::abs(b), 1e-300); }
 
 void metric_errors(const StabilityCase& sc, StabilityRow& row)
 {

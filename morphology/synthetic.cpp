@@ -15,10 +15,7 @@ namespace cratersim::morphology {
 
 namespace {
 
-double ellipse_half_width(double q, double u)
-{
-    return q * std::sqrt(std::max(0.0, 1.0 - u * u));
-}
+double ellipse_half_width(double q, double u) { return q * std::sqrt(std::max(0.0, 1.0 - u * u)); }
 
 double drop_half_width(double q, double m, double u)
 {
@@ -50,10 +47,7 @@ double OutlineShape::half_width(double u) const
     return 0.0;
 }
 
-double OutlineShape::star_u() const
-{
-    return family == OutlineFamily::Ellipse ? 0.0 : -0.5;
-}
+double OutlineShape::star_u() const { return family == OutlineFamily::Ellipse ? 0.0 : -0.5; }
 
 namespace {
 

@@ -25,10 +25,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double since(Clock::time_point t0)
-{
-    return std::chrono::duration<double>(Clock::now() - t0).count();
-}
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 io::Checkpoint make_checkpoint(const sim::ImpactRun& run, const Scene& scene, double wall_s)
 {
@@ -329,10 +326,8 @@ JobResult run_impact(Scene scene, const JobOptions& o, JobObserver& observer)
     morphology::CraterAnalysis crater;
     result.run = assemble_run_file(scene, bed, impact, d, o, wall_total, impact_wall, steps0, result, crater);
     const bool found = crater.crater.status == morphology::CraterStatus::Found;
-    if (found)
-        result.crater = crater.crater.metrics;
-    else
-        result.crater_message = crater.crater.message;
+    if (found) result.crater = crater.crater.metrics;
+    else result.crater_message = crater.crater.message;
     if (st.projectile_end == sim::ImpactEnd::TimeCap || st.run_end == sim::ImpactEnd::TimeCap)
         log_warn("run: the time cap run.end_time_s = " + format_sig(scene.run.end_time_s, 4) +
                  " s came first: the projectile or the bed was still moving (raise it to run to rest)");
@@ -392,10 +387,8 @@ std::string clock_text(double seconds)
     if (!(seconds >= 0.0) || !std::isfinite(seconds)) return "?";
     const auto t = static_cast<long>(std::lround(seconds));
     char b[32];
-    if (t >= 3600)
-        std::snprintf(b, sizeof b, "%ldh%02ldm", t / 3600, (t / 60) % 60);
-    else
-        std::snprintf(b, sizeof b, "%ldm%02lds", t / 60, t % 60);
+    if (t >= 3600) std::snprintf(b, sizeof b, "%ldh%02ldm", t / 3600, (t / 60) % 60);
+    else std::snprintf(b, sizeof b, "%ldm%02lds", t / 60, t % 60);
     return b;
 }
 

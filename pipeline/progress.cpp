@@ -17,10 +17,7 @@ StderrProgress::StderrProgress()
 {
 }
 
-StderrProgress::~StderrProgress()
-{
-    finish_line();
-}
+StderrProgress::~StderrProgress() { finish_line(); }
 
 void StderrProgress::bed_progress(const sim::BedProgress& p)
 {

@@ -132,10 +132,7 @@ std::string case_scene_text(const SweepPlan& plan, const SweepCase& c, const std
     return t;
 }
 
-std::string failed_path(const SweepCase& c)
-{
-    return c.run_path + ".failed";
-}
+std::string failed_path(const SweepCase& c) { return c.run_path + ".failed"; }
 
 std::string read_text(const std::string& path)
 {
@@ -209,10 +206,7 @@ std::string note(const io::RunFile& rf, const std::string& name)
     return {};
 }
 
-std::string num(double v)
-{
-    return std::isfinite(v) ? number_text(v) : std::string();
-}
+std::string num(double v) { return std::isfinite(v) ? number_text(v) : std::string(); }
 
 }  // namespace
 

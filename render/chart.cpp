@@ -53,10 +53,7 @@ void pad(Range& r, bool log)
     r.hi += m;
 }
 
-bool usable(double v, bool log)
-{
-    return std::isfinite(v) && (!log || v > 0.0);
-}
+bool usable(double v, bool log) { return std::isfinite(v) && (!log || v > 0.0); }
 
 }  // namespace
 

@@ -89,15 +89,11 @@ void main() {
 std::string shader_log(GLuint obj, bool program)
 {
     GLint len = 0;
-    if (program)
-        glGetProgramiv(obj, GL_INFO_LOG_LENGTH, &len);
-    else
-        glGetShaderiv(obj, GL_INFO_LOG_LENGTH, &len);
+    if (program) glGetProgramiv(obj, GL_INFO_LOG_LENGTH, &len);
+    else glGetShaderiv(obj, GL_INFO_LOG_LENGTH, &len);
     std::string log(static_cast<std::size_t>(std::max(len, 1)), '\0');
-    if (program)
-        glGetProgramInfoLog(obj, len, nullptr, log.data());
-    else
-        glGetShaderInfoLog(obj, len, nullptr, log.data());
+    if (program) glGetProgramInfoLog(obj, len, nullptr, log.data());
+    else glGetShaderInfoLog(obj, len, nullptr, log.data());
     return log;
 }
 

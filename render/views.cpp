@@ -366,10 +366,8 @@ void compose(const SurfaceBuffer& buf, int ss, double relief, double fade, Image
         }
     }
     cv::Mat lo;
-    if (ss > 1)
-        cv::resize(hi, lo, cv::Size(f.width, f.height), 0, 0, cv::INTER_AREA);
-    else
-        lo = hi;
+    if (ss > 1) cv::resize(hi, lo, cv::Size(f.width, f.height), 0, 0, cv::INTER_AREA);
+    else lo = hi;
     for (int y = 0; y < f.height; ++y)
         for (int x = 0; x < f.width; ++x) {
             const cv::Vec3f c = lo.at<cv::Vec3f>(y, x);
@@ -396,19 +394,10 @@ void compose(const SurfaceBuffer& buf, int ss, double relief, double fade, Image
 // ---------------------------------------------------------------------------------------------
 // Annotations (OpenCV drawing on the RGB canvas)
 
-cv::Mat as_mat(Image& img)
-{
-    return cv::Mat(img.height, img.width, CV_8UC3, img.rgb.data());
-}
+cv::Mat as_mat(Image& img) { return cv::Mat(img.height, img.width, CV_8UC3, img.rgb.data()); }
 
-double font_scale(const Image& img)
-{
-    return std::max(0.35, std::min(img.width, img.height) / 1400.0);
-}
-int thickness(const Image& img)
-{
-    return std::max(1, std::min(img.width, img.height) / 700);
-}
+double font_scale(const Image& img) { return std::max(0.35, std::min(img.width, img.height) / 1400.0); }
+int thickness(const Image& img) { return std::max(1, std::min(img.width, img.height) / 700); }
 
 void text(Image& img, const std::string& s, cv::Point at, double scale, cv::Scalar colour = {0, 0, 0})
 {
@@ -511,14 +500,8 @@ cv::Point px(const PlotFrame& f, double u, double v)
 
 // The plot rectangle of an image: overlays drawn on it stay inside the frame (OpenCV clips to a
 // sub-matrix), and point it to image pixels with `in_plot`.
-cv::Mat plot_area(Image& img, const PlotFrame& f)
-{
-    return as_mat(img)(cv::Rect(f.x0, f.y0, f.width, f.height));
-}
-cv::Point in_plot(const PlotFrame& f, cv::Point p)
-{
-    return {p.x - f.x0, p.y - f.y0};
-}
+cv::Mat plot_area(Image& img, const PlotFrame& f) { return as_mat(img)(cv::Rect(f.x0, f.y0, f.width, f.height)); }
+cv::Point in_plot(const PlotFrame& f, cv::Point p) { return {p.x - f.x0, p.y - f.y0}; }
 
 void draw_legend(Image& img, const PlotFrame& f, const std::vector<std::string>& lines)
 {

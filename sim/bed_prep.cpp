@@ -399,8 +399,7 @@ struct StageRun {
                 // Time left: exponential decay of the kinetic energy over the last ten checks.
                 const double wall_per_sim = std::chrono::duration<double>(Clock::now() - wall0).count() / t;
                 double left_s = -1.0;
-                if (done)
-                    left_s = 0.0;
+                if (done) left_s = 0.0;
                 else if (history.size() > 10) {
                     const auto& [ta, la] = history[history.size() - 11];
                     const double slope = (history.back().second - la) / (t - ta);

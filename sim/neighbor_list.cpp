@@ -203,10 +203,8 @@ void NeighborLists::build_grid_and_sort(Particles& p, int threads)
     std::size_t next_large = small_count_;
     for (std::size_t i = 0; i < n_; ++i) {
         const std::uint32_t c = cell_of_[i];
-        if (c == n_cells)
-            order_[next_large++] = static_cast<ParticleIndex>(i);
-        else
-            order_[counts_[c]++] = static_cast<ParticleIndex>(i);
+        if (c == n_cells) order_[next_large++] = static_cast<ParticleIndex>(i);
+        else order_[counts_[c]++] = static_cast<ParticleIndex>(i);
     }
     // Large particles in id order (stable slots for their lists).
     std::sort(order_.begin() + static_cast<std::ptrdiff_t>(small_count_), order_.end(),
@@ -248,10 +246,8 @@ void NeighborLists::build_pairs(const Particles& p, int threads)
                             const double d0 = xi[0] - xj[0], d1 = xi[1] - xj[1], d2 = xi[2] - xj[2];
                             const double cut = rad[i] + rad[j] + skin;
                             if (d0 * d0 + d1 * d1 + d2 * d2 < cut * cut) {
-                                if (pass == 0)
-                                    ++count;
-                                else
-                                    pair_j[out++] = j;
+                                if (pass == 0) ++count;
+                                else pair_j[out++] = j;
                             }
                         }
                     }
@@ -280,8 +276,9 @@ void NeighborLists::build_walls(const Particles& p, const std::vector<Wall>& wal
     const auto rows = static_cast<std::int64_t>(act + large_count_);
     const double skin = settings_.skin_m;
     for (int pass = 0; pass < 2; ++pass) {
-#pragma omp parallel for if (act + large_count_ >= settings_.parallel_min_particles) num_threads(threads) \
-    schedule(static)
+        // clang-format off
+#pragma omp parallel for if (act + large_count_ >= settings_.parallel_min_particles) num_threads(threads) schedule(static)
+        // clang-format on
         for (std::int64_t ii = 0; ii < rows; ++ii) {
             const auto i = static_cast<std::int64_t>(static_cast<std::size_t>(ii) < act
                                                          ? static_cast<std::size_t>(ii)
@@ -294,10 +291,8 @@ void NeighborLists::build_walls(const Particles& p, const std::vector<Wall>& wal
                 const double d = walls[w].distance(p.position_m.data() + 3 * i, en);
                 // Large particles keep every wall: their lists are not rebuilt on their own trigger.
                 if (large || d - p.radius_m[static_cast<std::size_t>(i)] < skin) {
-                    if (pass == 0)
-                        ++count;
-                    else
-                        wall_index[out++] = static_cast<std::uint8_t>(w);
+                    if (pass == 0) ++count;
+                    else wall_index[out++] = static_cast<std::uint8_t>(w);
                 }
             }
             if (pass == 0) wall_offsets[static_cast<std::size_t>(i) + 1] = count;
@@ -402,8 +397,7 @@ void NeighborLists::merge(std::vector<Carry>& carry, const std::vector<std::uint
             while (k < end && cols[k] < carry[q].col) ++k;
             if (k < end && cols[k] == carry[q].col)
                 std::copy(carry[q].h, carry[q].h + width_, history.data() + static_cast<std::size_t>(width_) * k);
-            else if (unmatched)
-                unmatched->push_back(carry[q]);
+            else if (unmatched) unmatched->push_back(carry[q]);
         }
     }
 }

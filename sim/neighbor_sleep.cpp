@@ -28,10 +28,7 @@ double dist2(const double* x, std::size_t i, std::size_t j)
 }
 
 /// Room for sleepers that arrive later in a cell of the sleep grid.
-std::uint32_t cell_capacity(std::uint32_t count)
-{
-    return count + 4 + count / 4;
-}
+std::uint32_t cell_capacity(std::uint32_t count) { return count + 4 + count / 4; }
 
 }  // namespace
 
@@ -336,18 +333,15 @@ void NeighborLists::build_pairs_sleeping(const Particles& p, int threads)
                         for (std::uint32_t j = jb; j < cell_start_[cc + 1]; ++j) {
                             const double cut = rad[i] + rad[j] + skin;
                             if (dist2(x, i, j) < cut * cut) {
-                                if (pass == 0)
-                                    ++count;
-                                else
-                                    pair_j[out++] = j;
+                                if (pass == 0) ++count;
+                                else pair_j[out++] = j;
                             }
                         }
                     }
             // A sleeper of the halo also lists its neighbours outside the active block (found once,
             // below): its force must be whole, the solver tests it for waking.
             const std::uint32_t o0 = outside_offsets_[i], o1 = outside_offsets_[i + 1];
-            if (pass == 0)
-                count += o1 - o0;
+            if (pass == 0) count += o1 - o0;
             else
                 for (std::uint32_t q = o0; q < o1; ++q) pair_j[out++] = outside_j_[q];
             if (pass == 0) pair_offsets[i + 1] = count;

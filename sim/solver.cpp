@@ -232,10 +232,7 @@ struct HalfKick {
 
 }  // namespace
 
-bool Solver::parallel() const
-{
-    return threads_ > 1 && particles_.size() >= config_.parallel_min_particles;
-}
+bool Solver::parallel() const { return threads_ > 1 && particles_.size() >= config_.parallel_min_particles; }
 
 void Solver::rebuild_lists()
 {
@@ -283,10 +280,8 @@ void Solver::partition_rows()
         std::size_t lo = sched_->row_begin[r - 1], hi = ns;  // first row with cost >= target
         while (lo < hi) {
             const std::size_t mid = lo + (hi - lo) / 2;
-            if (cost(mid) < target)
-                lo = mid + 1;
-            else
-                hi = mid;
+            if (cost(mid) < target) lo = mid + 1;
+            else hi = mid;
         }
         sched_->row_begin[r] = lo;
     }
@@ -410,10 +405,10 @@ NeighborLists::Displacement Solver::initial_integrate()
     // (every small particle without sleeping; a sleeper is held: no kick, no drift). A small
     // particle's force and torque, used for the last time by the kick, are zeroed here for the
     // force pass that follows (it adds every contact to them): one pass over them fewer.
-#pragma omp parallel for if (parallel()) num_threads(threads_) schedule(dynamic, 4096) reduction(max      \
-                                                                                                 : small) \
-    reduction(||                                                                                          \
-              : bad)
+    // clang-format would break the pragma's clauses over four lines.
+    // clang-format off
+#pragma omp parallel for if (parallel()) num_threads(threads_) schedule(dynamic, 4096) reduction(max : small) reduction(|| : bad)
+    // clang-format on
     for (std::int64_t ii = 0; ii < act; ++ii) {
         const auto i = static_cast<std::size_t>(ii);
         if (asleep[i]) {
@@ -455,10 +450,8 @@ void Solver::step(std::uint64_t n)
         if (d.small_m2 > jump2 || d.large_m2 > jump2)
             fail("a particle moved " + fmt("%.3g", std::sqrt(std::max(d.small_m2, d.large_m2))) +
                  " m in one step (speed above " + fmt("%.3g", 9.5 * lists_.skin_m() / config_.dt_s) + " m/s)");
-        if (d.small_m2 > half_skin2 || (d.large_m2 > half_skin2 && large_left_halo()))
-            rebuild_lists();
-        else if (d.large_m2 > half_skin2)
-            lists_.rebuild_large(particles_);
+        if (d.small_m2 > half_skin2 || (d.large_m2 > half_skin2 && large_left_halo())) rebuild_lists();
+        else if (d.large_m2 > half_skin2) lists_.rebuild_large(particles_);
         compute_forces(true);  // and the second half kick
         ++step_;
         time_s_ += config_.dt_s;
@@ -1137,10 +1130,7 @@ Solver::Measure Solver::measure() const
     return m;
 }
 
-Energy Solver::energy() const
-{
-    return measure().energy;
-}
+Energy Solver::energy() const { return measure().energy; }
 
 void Solver::check_stability()
 {

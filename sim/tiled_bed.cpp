@@ -277,10 +277,8 @@ PreparedBed prepare_tiled_bed(const Scene& scene, const BedProtocol& protocol, c
         // A few grains can slide round the wall for ever (v^2/R mu > g): once only they are left
         // awake, for bed.relax_time_s, the band is done (seen: 27 of 990 000 grains at 13 mm/s, to the
         // 4 s stage cap).
-        if (awake > rattler_limit)
-            rattlers_since = -1.0;
-        else if (rattlers_since < 0.0)
-            rattlers_since = t;
+        if (awake > rattler_limit) rattlers_since = -1.0;
+        else if (rattlers_since < 0.0) rattlers_since = t;
         const bool rattlers_only = rattlers_since >= 0.0 && t - rattlers_since >= scene.bed.relax_time_s - 1e-12;
         wall_done = t >= scene.bed.relax_time_s - 1e-12 &&
                     (awake == 0 || ke < scene.bed.settle_kinetic_energy_j || rattlers_only);

@@ -18,10 +18,7 @@ namespace cratersim::io::detail {
 
 namespace {
 
-std::string errno_text(int error)
-{
-    return std::strerror(error);
-}
+std::string errno_text(int error) { return std::strerror(error); }
 
 /// fsync of a file or folder. File systems that cannot sync (EINVAL) are let through: the rename
 /// still protects readers from a half-written file, only not against power loss.

@@ -70,10 +70,7 @@ QuietErrors::QuietErrors()
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
 }
 
-QuietErrors::~QuietErrors()
-{
-    H5Eset_auto2(H5E_DEFAULT, old_func_, old_data_);
-}
+QuietErrors::~QuietErrors() { H5Eset_auto2(H5E_DEFAULT, old_func_, old_data_); }
 
 // Handles -----------------------------------------------------------------------------------------
 
@@ -194,10 +191,7 @@ std::vector<std::string> child_names(hid_t group)
 
 namespace {
 
-std::string attribute_text(const std::string& name)
-{
-    return "attribute " + name;
-}
+std::string attribute_text(const std::string& name) { return "attribute " + name; }
 
 Handle scalar_space(const std::string& object)
 {

@@ -97,14 +97,8 @@ CRATERSIM_BATCH_CLONES void batch_fixed(ContactModel m, ContactBatch& b, int n, 
 {
     batch_any<false>(m, b, n, dt);
 }
-CRATERSIM_BATCH_CLONES void wall_step(ContactModel m, WallBatch& b, int n, double dt)
-{
-    wall_any<true>(m, b, n, dt);
-}
-CRATERSIM_BATCH_CLONES void wall_fixed(ContactModel m, WallBatch& b, int n, double dt)
-{
-    wall_any<false>(m, b, n, dt);
-}
+CRATERSIM_BATCH_CLONES void wall_step(ContactModel m, WallBatch& b, int n, double dt) { wall_any<true>(m, b, n, dt); }
+CRATERSIM_BATCH_CLONES void wall_fixed(ContactModel m, WallBatch& b, int n, double dt) { wall_any<false>(m, b, n, dt); }
 
 #undef CRATERSIM_BATCH_CLONES
 

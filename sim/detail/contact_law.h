@@ -34,10 +34,7 @@ struct ContactOutput {
     double tj[3];
 };
 
-inline double dot3(const double* a, const double* b)
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
+inline double dot3(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 /// The input of a touching pair: the one setup of the solver's scalar path and of the batch lanes,
 /// so that a contact gives the same bits in either. d = x_i - x_j, r2 = |d|^2 < (R_i + R_j)^2,

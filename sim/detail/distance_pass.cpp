@@ -203,10 +203,7 @@ DistancePassFn distance_pass_avx512()
 
 #else
 
-DistancePassFn distance_pass_avx512()
-{
-    return nullptr;
-}
+DistancePassFn distance_pass_avx512() { return nullptr; }
 
 #endif
 

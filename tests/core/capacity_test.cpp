@@ -51,10 +51,7 @@ TEST(Capacity, MoreGrainsThanAnIndexCountsAreRefusedEverywhere)
     EXPECT_NE(msg.find("a grain index can count"), std::string::npos) << msg;
 }
 
-TEST(Capacity, ThisMachineHasMemory)
-{
-    EXPECT_GT(available_memory_bytes(), 64u << 20);
-}
+TEST(Capacity, ThisMachineHasMemory) { EXPECT_GT(available_memory_bytes(), 64u << 20); }
 
 }  // namespace
 }  // namespace cratersim

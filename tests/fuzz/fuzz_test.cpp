@@ -62,10 +62,7 @@ std::uint64_t env_number(const char* name, std::uint64_t fallback)
     return v && *v ? std::strtoull(v, nullptr, 10) : fallback;
 }
 
-std::uint64_t base_seed()
-{
-    return env_number("CRATERSIM_FUZZ_SEED", 20260318);
-}
+std::uint64_t base_seed() { return env_number("CRATERSIM_FUZZ_SEED", 20260318); }
 
 int case_count(int n)
 {
@@ -644,8 +641,7 @@ TEST(Fuzz, SceneFiles)
         // What check refuses, bed and run refuse too, before writing anything.
         Expect refuse = e;
         refuse.must_refuse = true;
-        if (k % 2 == 0)
-            suite.check(k, what, {"bed", "scene.toml", "--cache-dir", "cache"}, dir.path(), refuse);
+        if (k % 2 == 0) suite.check(k, what, {"bed", "scene.toml", "--cache-dir", "cache"}, dir.path(), refuse);
         else
             suite.check(k, what, {"run", "scene.toml", "--out", "r.h5", "--cache-dir", "cache", "--no-render"},
                         dir.path(), refuse);
@@ -1205,8 +1201,7 @@ TEST(Fuzz, AbsurdFlags)
                 const auto& p = rng.pick(picks);
                 if (bed && (p[0] == "--out" || p[0] == "--resume" || p[0] == "--checkpoint-every"))
                     args.insert(args.end(), {"--threads", "-1"});
-                else
-                    args.insert(args.end(), p.begin(), p.end());
+                else args.insert(args.end(), p.begin(), p.end());
                 if (!bed && p[0] != "--out") args.insert(args.end(), {"--out", "r.h5"});
                 args.insert(args.end(), {"--cache-dir", "cache"});
                 if (!bed) args.push_back("--no-render");

@@ -40,10 +40,7 @@ std::vector<NamedShape> shapes()
 }
 
 // Relative error with a floor (STYLE.md): |a - b| / max(|b|, floor).
-double rel(double a, double b, double floor = 1e-12)
-{
-    return std::abs(a - b) / std::max(std::abs(b), floor);
-}
+double rel(double a, double b, double floor = 1e-12) { return std::abs(a - b) / std::max(std::abs(b), floor); }
 
 TEST(CraterMetrics, MatchAnalyticShapesWithinTwoPercent)
 {

@@ -22,10 +22,8 @@ TEST(ShapeClass, PrototypesAndBoundaries)
         ASSERT_EQ(a.crater.status, CraterStatus::Found) << c.name;
         EXPECT_EQ(a.shape.shape, c.expected) << c.name;
         EXPECT_EQ(a.classification().label, to_string(c.expected));
-        if (c.near_boundary)
-            EXPECT_LT(a.shape.margin, 0.05) << c.name;  // the classifier knows it is unsure
-        else
-            EXPECT_GT(a.shape.margin, 0.7) << c.name;
+        if (c.near_boundary) EXPECT_LT(a.shape.margin, 0.05) << c.name;  // the classifier knows it is unsure
+        else EXPECT_GT(a.shape.margin, 0.7) << c.name;
     }
 }
 

@@ -45,10 +45,7 @@ ViewOptions bare(int size, std::array<double, 4> region)
     return o;
 }
 
-bool is_white(Rgb c)
-{
-    return c[0] == 255 && c[1] == 255 && c[2] == 255;
-}
+bool is_white(Rgb c) { return c[0] == 255 && c[1] == 255 && c[2] == 255; }
 
 // Tolerance on a colour channel: 8-bit rounding of the colour map plus the float elevation.
 constexpr int kChannelTolerance = 3;

@@ -31,19 +31,10 @@ void expect_phi(double target)
 // beds, whose frictional settling takes several times longer, run with the long label
 // (`scripts/test --long`). tests/sim/CMakeLists.txt builds this file once for each.
 #ifdef CRATERSIM_BED_PHI_LONG
-TEST(BedPhi, Loose0559)
-{
-    expect_phi(0.559);
-}
-TEST(BedPhi, Medium0590)
-{
-    expect_phi(0.590);
-}
+TEST(BedPhi, Loose0559) { expect_phi(0.559); }
+TEST(BedPhi, Medium0590) { expect_phi(0.590); }
 #else
-TEST(BedPhi, Dense0638)
-{
-    expect_phi(0.638);
-}
+TEST(BedPhi, Dense0638) { expect_phi(0.638); }
 #endif
 
 }  // namespace

@@ -19,10 +19,7 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-double ball(double r)
-{
-    return 4.0 / 3.0 * kPi * r * r * r;
-}
+double ball(double r) { return 4.0 / 3.0 * kPi * r * r * r; }
 
 TEST(SphereRegionVolume, WholeSphereInsideAndOutside)
 {

@@ -21,10 +21,7 @@ namespace {
 
 using detail::ContactBatch;
 
-bool same_bits(double a, double b)
-{
-    return std::memcmp(&a, &b, sizeof a) == 0;
-}
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 // The scalar law (the reference) for a law and update flag chosen at run time.
 template <bool kWall>

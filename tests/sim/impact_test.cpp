@@ -231,10 +231,7 @@ TEST(Impact, ReachingTheWallInsideTheBedIsFlaggedNotLeaving)
     EXPECT_NE(run.status().projectile_end, ImpactEnd::LeftDomain);
 }
 
-bool same_field(const GrainField& a, const GrainField& b)
-{
-    return a == b;
-}
+bool same_field(const GrainField& a, const GrainField& b) { return a == b; }
 
 TEST(Impact, SavedStateContinuesBitForBit)
 {
