@@ -245,16 +245,12 @@ inline double contact_elastic_energy(const ContactModel& m, const PairParams& p,
                                      double deltan, const double* hist)
 {
     const double reff = kWall ? ri : ri * rj / (ri + rj);
-    double kn = 0.0, kt = 0.0, e = 0.0;
-    if (m.normal == NormalModel::Hertz) {
-        const double sqrtval = std::sqrt(reff * deltan);
-        kn = 4.0 / 3.0 * p.youngs_eff_pa * sqrtval;
-        kt = 8.0 * p.shear_eff_pa * sqrtval;
-        e = 0.4 * kn * deltan * deltan;
-    } else {
-        kn = kt = p.hooke_stiffness * std::pow(reff * reff * meff, 0.2);
-        e = 0.5 * kn * deltan * deltan;
-    }
+    // The law's own stiffnesses (normal_stiffness), and the integral of its normal spring force.
+    const bool hertz = m.normal == NormalModel::Hertz;
+    const Stiffness k = hertz ? normal_stiffness<NormalModel::Hertz>(p, reff, meff, deltan)
+                              : normal_stiffness<NormalModel::Hooke>(p, reff, meff, deltan);
+    const double kt = k.kt;
+    double e = (hertz ? 0.4 : 0.5) * k.kn * deltan * deltan;
     e += 0.5 * kt * dot3(hist, hist);
     if (m.rolling == RollingModel::Epsd2 && kt > 0.0) e += 0.5 * dot3(hist + 3, hist + 3) / (kt * reff * reff);
     return e;
