@@ -21,11 +21,11 @@ template <class Law, bool kUpdate>
     constexpr int kWidth = Law::kHistory;
     for (int l = 0; l < n; ++l) {
         // The solver's scalar contact setup (pair_input), then the law.
-        const double d[3] = {b.d[0][l], b.d[1][l], b.d[2][l]};
+        const double dx[3] = {b.d[0][l], b.d[1][l], b.d[2][l]};
         const double vr[3] = {b.vr[0][l], b.vr[1][l], b.vr[2][l]};
         const double wi[3] = {b.wi[0][l], b.wi[1][l], b.wi[2][l]};
         const double wj[3] = {b.wj[0][l], b.wj[1][l], b.wj[2][l]};
-        const ContactInput c = pair_input(d, b.r2[l], b.ri[l], b.rj[l], vr, wi, wj, b.reff[l], b.meff[l]);
+        const ContactInput c = pair_input(dx, b.r2[l], b.ri[l], b.rj[l], vr, wi, wj, b.reff[l], b.meff[l]);
         const PairParams p = lane_params(b, l);
         double hist[kWidth];
         for (int k = 0; k < kWidth; ++k) hist[k] = b.hist[k][l];
