@@ -3,5 +3,5 @@
 # pipeline/); no logic of its own.
 add_executable(cratersim main.cpp cmd_analyze.cpp cmd_bed.cpp cmd_bench.cpp cmd_check.cpp cmd_info.cpp cmd_sweep.cpp interrupt.cpp
   cmd_morphology_report.cpp cmd_render.cpp cmd_run.cpp)
-target_link_libraries(cratersim PRIVATE cratersim::pipeline
+target_link_libraries(cratersim PRIVATE cratersim::pipeline cratersim::sweep_mpi
   cratersim::core cratersim::io cratersim::sim cratersim::morphology cratersim::render CLI11::CLI11)

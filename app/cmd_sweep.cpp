@@ -4,6 +4,7 @@
 // SIGINT/SIGTERM turned into a checkpoint of the case in flight.
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -12,11 +13,13 @@
 #include "app/command.h"
 #include "app/interrupt.h"
 #include "app/validators.h"
+#include "core/errors.h"
 #include "core/format.h"
 #include "core/log.h"
 #include "core/report.h"
 #include "io/checkpoint.h"
 #include "pipeline/sweep.h"
+#include "pipeline/sweep_mpi.h"
 
 namespace cratersim::app {
 
@@ -27,6 +30,8 @@ struct SweepOptions {
     std::string out;  // empty: ./<sweep file's stem>
     std::string cache_dir;  // empty: default_bed_cache_dir()
     int threads = -1;
+    int jobs = 1;
+    std::size_t only_case = 0;  // --case K (from 1); 0: all
     bool render = false;
     bool json = false;
 };
@@ -35,28 +40,36 @@ struct SweepOptions {
 /// it steps stops the sweep with a checkpoint), and prints a line per case.
 class SweepProgress final : public pipeline::SweepObserver {
 public:
+    explicit SweepProgress(int jobs = 1) : jobs_(jobs) {}
     void case_started(const pipeline::SweepCase& c, std::size_t done, std::size_t total) override
     {
         total_ = total;
-        done_before_ = done;
+        if (!started_) finished_ = done;
+        started_ = true;
         log_info("sweep: " + c.name + " (" + std::to_string(c.index) + "/" + std::to_string(total) + "): " + c.label() +
                  (std::filesystem::exists(io::checkpoint_path(c.run_path)) ? " (resuming)" : ""));
-        job_.emplace();
+        if (jobs_ == 1) job_.emplace();
     }
     void case_ended(const pipeline::SweepCase& c, const std::string& status, const std::string& why,
                     double wall_s) override
     {
         job_.reset();
-        ++ran_;
-        ran_wall_s_ += wall_s;
+        const bool finished = status == "done" || status == "failed";
+        if (finished) {
+            ++ran_;
+            ran_wall_s_ += wall_s;
+            ++finished_;
+        }
         if (status == "failed") ++failed_;
-        const std::size_t done = done_before_ + 1, left = total_ - done;
-        const double mean = ran_wall_s_ / static_cast<double>(ran_);
+        const std::size_t left = total_ - finished_;
+        const double mean = ran_ ? ran_wall_s_ / static_cast<double>(ran_) : 0.0;
         log_info("sweep: " + c.name + " " + status + (why.empty() ? "" : ": " + why) + " in " +
-                 pipeline::clock_text(wall_s) + "; " + std::to_string(done) + "/" + std::to_string(total_) +
+                 pipeline::clock_text(wall_s) + "; " + std::to_string(finished_) + "/" + std::to_string(total_) +
                  " finished, " + std::to_string(failed_) + " failed here, wall " + pipeline::clock_text(since_start()) +
-                 ", left ~ " + pipeline::clock_text(mean * static_cast<double>(left)) +
-                 " (at this call's mean case time)");
+                 (ran_ ? ", left ~ " + pipeline::clock_text(mean * static_cast<double>(left) / jobs_) +
+                             " (at this call's mean case time" +
+                             (jobs_ > 1 ? ", " + std::to_string(jobs_) + " at once" : "") + ")"
+                       : ""));
     }
     void bed_progress(const sim::BedProgress& p) override { job_->bed_progress(p); }
     void bed_ready(const pipeline::CachedBed& bed) override { job_->bed_ready(bed); }
@@ -64,30 +77,83 @@ public:
     void impact_advanced(const sim::ImpactRun& run) override { job_->impact_advanced(run); }
     void impact_finished(const sim::ImpactRun& run) override { job_->impact_finished(run); }
     void checkpoint_written(const std::string& path, double t) override { job_->checkpoint_written(path, t); }
-    bool stop_requested() override { return job_->stop_requested(); }
+    /// One case in this process: SIGINT/SIGTERM while it steps. Jobs in child processes: a signal
+    /// any time (the guard lives as long as the sweep; the children checkpoint their cases).
+    bool stop_requested() override { return job_ ? job_->stop_requested() : InterruptGuard::requested(); }
 
 private:
     double since_start() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count(); }
 
+    int jobs_;
     std::optional<InterruptibleProgress> job_;
     std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
-    std::size_t total_ = 0, done_before_ = 0, ran_ = 0, failed_ = 0;
+    std::size_t total_ = 0, finished_ = 0, ran_ = 0, failed_ = 0;
+    bool started_ = false;
     double ran_wall_s_ = 0.0;
 };
 
-int sweep(const SweepOptions& o)
+/// A worker rank of an MPI sweep: a line per case (its job's progress lines would interleave with
+/// the other ranks'), and SIGTERM (what mpirun sends on Ctrl-C) while a case steps turned into a
+/// checkpoint.
+class RankProgress final : public pipeline::SweepObserver {
+public:
+    RankProgress()
+    {
+        for (const char* v : {"OMPI_COMM_WORLD_RANK", "PMIX_RANK", "PMI_RANK", "SLURM_PROCID"})
+            if (const char* r = std::getenv(v)) {
+                prefix_ = "sweep: rank " + std::string(r) + ": ";
+                break;
+            }
+    }
+    void case_started(const pipeline::SweepCase& c, std::size_t, std::size_t) override
+    {
+        log_info(prefix_ + c.name + ": " + c.label() +
+                 (std::filesystem::exists(io::checkpoint_path(c.run_path)) ? " (resuming)" : ""));
+    }
+    void case_ended(const pipeline::SweepCase& c, const std::string& status, const std::string& why,
+                    double wall_s) override
+    {
+        log_info(prefix_ + c.name + " " + status + (why.empty() ? "" : ": " + why) + " in " +
+                 pipeline::clock_text(wall_s));
+    }
+    void impact_started(const sim::ImpactRun&, bool) override { guard_.emplace(); }
+    void impact_finished(const sim::ImpactRun&) override { guard_.reset(); }
+    bool stop_requested() override { return guard_ && InterruptGuard::requested(); }
+
+private:
+    std::string prefix_ = "sweep: ";
+    std::optional<InterruptGuard> guard_;
+};
+
+/// `--case K`: one case in this process (what each job of a parallel sweep runs). Exit 0 done,
+/// 1 failed, 130 interrupted; the summary is left to the sweep that runs them all.
+int sweep_one_case(const pipeline::SweepPlan& plan, const pipeline::SweepOptions& so, std::size_t index)
 {
-    const std::string out = o.out.empty() ? std::filesystem::path(o.sweep_path).stem().string() : o.out;
-    const pipeline::SweepPlan plan = pipeline::load_sweep(o.sweep_path, out);
-    log_info("sweep: " + o.sweep_path + ": " + std::to_string(plan.cases.size()) + " cases into " + out);
-    pipeline::SweepOptions so;
-    so.cache_dir = o.cache_dir;
-    so.threads = o.threads;
-    so.render = o.render;
+    if (index > plan.cases.size())
+        throw InputError("--case " + std::to_string(index) + ": " + plan.path + " has cases 1 to " +
+                         std::to_string(plan.cases.size()));
+    pipeline::prepare_sweep_folder(plan);
+    const pipeline::SweepCase& c = plan.cases[index - 1];
     SweepProgress progress;
-    const pipeline::SweepResult r = pipeline::run_sweep(plan, so, progress);
+    progress.case_started(c, 0, plan.cases.size());
+    const auto t0 = std::chrono::steady_clock::now();
+    std::string why;
+    const pipeline::CaseOutcome out = pipeline::run_sweep_case(plan, index - 1, so, progress, &why);
+    if (out == pipeline::CaseOutcome::Interrupted) {
+        log_warn("sweep: " + c.name + " interrupted; it is in its checkpoint");
+        return 130;
+    }
+    const bool done = out == pipeline::CaseOutcome::Done;
+    progress.case_ended(c, done ? "done" : "failed", why,
+                        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    return done ? 0 : 1;
+}
+
+/// The closing lines (or JSON) of a sweep, and its exit code.
+int report_sweep(const SweepOptions& o, const std::string& out, const pipeline::SweepResult& r)
+{
     if (r.interrupted) {
-        log_warn("sweep: interrupted; the case in flight is in its checkpoint: continue with `cratersim sweep " +
+        log_warn("sweep: interrupted; the cases in flight are in their checkpoints: continue with `cratersim sweep " +
                  o.sweep_path + " --out " + out + "`");
         return 130;
     }
@@ -99,14 +165,50 @@ int sweep(const SweepOptions& o)
     report.add("done", static_cast<std::int64_t>(r.done));
     report.add("failed", static_cast<std::int64_t>(r.failed));
     report.add("ran", static_cast<std::int64_t>(r.ran));
+    report.add("lost", static_cast<std::int64_t>(r.lost));
     if (o.json) {
         std::fputs(report.to_json().c_str(), stdout);
     } else {
         std::printf("summary:    %s\n", r.summary_path.c_str());
         std::printf("cases:      %zu: %zu done, %zu failed (%zu run now, the rest were complete)\n", r.total, r.done,
                     r.failed, r.ran);
+        if (r.lost) std::printf("lost:       %zu (their processes died; they run again next time)\n", r.lost);
     }
-    return r.failed > 0 ? 1 : 0;
+    return r.failed > 0 || r.lost > 0 ? 1 : 0;
+}
+
+/// Under mpirun: rank 0 hands out the cases and reports; the others run them.
+int sweep_mpi(const SweepOptions& o, const pipeline::SweepPlan& plan, const pipeline::SweepOptions& so,
+              const std::string& out)
+{
+    if (o.jobs > 1) throw InputError("--jobs: under mpirun the ranks run the cases; give -np instead of --jobs");
+    RankProgress worker;
+    SweepProgress coordinator;
+    std::optional<InterruptGuard> guard;
+    guard.emplace();  // rank 0: a signal any time stops handing out cases
+    const pipeline::MpiSweepResult m = pipeline::run_sweep_mpi(plan, so, coordinator, worker);
+    if (m.rank != 0) return 0;
+    if (m.size > 1) log_info("sweep: " + std::to_string(m.size - 1) + " ranks ran the cases");
+    return report_sweep(o, out, m.sweep);
+}
+
+int sweep(const SweepOptions& o)
+{
+    const std::string out = o.out.empty() ? std::filesystem::path(o.sweep_path).stem().string() : o.out;
+    const pipeline::SweepPlan plan = pipeline::load_sweep(o.sweep_path, out);
+    log_info("sweep: " + o.sweep_path + ": " + std::to_string(plan.cases.size()) + " cases into " + out);
+    pipeline::SweepOptions so;
+    so.cache_dir = o.cache_dir;
+    so.threads = o.threads;
+    so.render = o.render;
+    so.jobs = o.jobs;
+    if (o.only_case) return sweep_one_case(plan, so, o.only_case);
+    if (pipeline::started_by_mpi_launcher()) return sweep_mpi(o, plan, so, out);
+    SweepProgress progress(o.jobs);
+    std::optional<InterruptGuard> guard;
+    if (o.jobs > 1) guard.emplace();
+    const pipeline::SweepResult r = pipeline::run_sweep(plan, so, progress);
+    return report_sweep(o, out, r);
 }
 
 }  // namespace
@@ -124,6 +226,13 @@ void add_sweep_command(CLI::App& cli, Registry& registry)
                     "Bed cache folder (default: $CRATERSIM_BED_CACHE, else ~/.cache/cratersim/beds)");
     sub->add_option("--threads", o->threads, "OpenMP threads per case (0: all); results do not depend on it")
         ->check(CLI::Range(0, 1024));
+    sub->add_option("--jobs", o->jobs,
+                    "Cases at once, each in its own process (its output in DIR/runs/case-NNNN.log); "
+                    "default 1")
+        ->check(CLI::Range(1, 1024));
+    sub->add_option("--case", o->only_case,
+                    "Run only case K (from 1) in this process, as each job does; the summary is not written")
+        ->check(CLI::Range(1, 100000));
     sub->add_flag("--render", o->render, "Render each case's standard views (PNG) beside its run file");
     sub->add_flag("--json", o->json, "Print the closing summary as one JSON object on stdout");
     registry.push_back({sub, [o] { return sweep(*o); }});

@@ -9,6 +9,8 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(HDF5 1.10 REQUIRED COMPONENTS C)
 # zlib (HDF5's own compression library): CRC-32 of checkpoint files.
 find_package(ZLIB REQUIRED)
+# Open MPI (Debian's libopenmpi-dev): sweeps across the nodes of a cluster (pipeline/sweep_mpi.cpp only).
+find_package(MPI 3.0 REQUIRED COMPONENTS CXX)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 # PLplot (Debian: libplplot-dev, and plplot-driver-cairo for PNG): charts; render/chart.cpp only.

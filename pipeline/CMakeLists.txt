@@ -8,3 +8,8 @@ target_include_directories(cratersim_pipeline PUBLIC "${PROJECT_SOURCE_DIR}")
 target_link_libraries(cratersim_pipeline
   PUBLIC cratersim::core cratersim::io cratersim::sim cratersim::morphology cratersim::render
   PRIVATE cratersim::flags tomlplusplus::tomlplusplus)
+
+# The MPI sweep (mpirun -np N cratersim sweep ...): MPI's headers and libraries stay here.
+add_library(cratersim_sweep_mpi STATIC sweep_mpi.cpp)
+add_library(cratersim::sweep_mpi ALIAS cratersim_sweep_mpi)
+target_link_libraries(cratersim_sweep_mpi PUBLIC cratersim::pipeline PRIVATE cratersim::flags MPI::MPI_CXX)

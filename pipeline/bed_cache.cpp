@@ -52,6 +52,13 @@ std::string default_bed_cache_dir()
     return "cratersim-beds";
 }
 
+std::string bed_cache_file(const Scene& scene, const std::string& cache_dir)
+{
+    const sim::BedProtocol protocol = sim::resolve_bed_protocol(
+        scene, scene.bed.settling_friction ? sim::PackingCalibration{} : sim::load_packing_calibration());
+    return (fs::path(cache_dir) / ("bed-" + sim::bed_key_hash(sim::bed_key_text(scene, protocol)) + ".h5")).string();
+}
+
 CachedBed prepare_or_load_bed(const Scene& scene, const std::string& cache_dir,
                               const sim::BedProgressCallback& progress)
 {

@@ -31,6 +31,10 @@ struct CachedBed {
     double column_surface_std_m = 0.0;  ///< settled column's top surface before the cut
 };
 
+/// The file that holds (or will hold) the cached bed of `scene` in `cache_dir`.
+/// \throws InputError for a packing fraction outside the calibration.
+std::string bed_cache_file(const Scene& scene, const std::string& cache_dir);
+
 /// Returns the cached bed of `scene` from `cache_dir`, or prepares it (reporting progress) and
 /// saves it there atomically as `bed-HASH.h5` (a run file with only the bed and the key). A file
 /// whose stored key differs from the scene's (hash collision) or that cannot be read is replaced.

@@ -10,9 +10,17 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <numbers>
 #include <optional>
 #include <set>
 #include <sstream>
+#include <thread>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <toml++/toml.h>
 
@@ -22,6 +30,8 @@
 #include "core/output_file.h"
 #include "io/checkpoint.h"
 #include "io/run_file.h"
+#include "io/table.h"
+#include "pipeline/bed_cache.h"
 
 namespace cratersim::pipeline {
 
@@ -324,11 +334,38 @@ std::vector<std::string> leading_columns(const SweepPlan& plan)
 {
     std::vector<std::string> head{"case", "status"};
     head.insert(head.end(), plan.keys.begin(), plan.keys.end());
-    for (const char* k :
-         {"alpha_deg",        "speed_m_s",       "fall_height_m",  "froude",       "spin_nu",      "spin_sense",
-          "packing_fraction", "bed_seed",        "bed_diameter_m", "bed_height_m", "sleeping",     "dt_s",
-          "grain_count",      "bed_phi",         "fate",           "fate_margin",  "crater_class", "crater_margin",
-          "delta_x_over_dp",  "delta_y_over_dp", "delta_z_over_dp"})
+    for (const char* k : {"alpha_deg",
+                          "speed_m_s",
+                          "fall_height_m",
+                          "froude",
+                          "spin_nu",
+                          "spin_sense",
+                          "packing_fraction",
+                          "bed_seed",
+                          "bed_diameter_m",
+                          "bed_height_m",
+                          "sleeping",
+                          "dt_s",
+                          "projectile_diameter_m",
+                          "projectile_density_kg_m3",
+                          "grain_density_kg_m3",
+                          "repose_mu",
+                          "uehara_prefactor",
+                          "spin_axis",
+                          "spin_x_rad_s",
+                          "spin_y_rad_s",
+                          "spin_z_rad_s",
+                          "grain_count",
+                          "bed_phi",
+                          "fate",
+                          "fate_margin",
+                          "crater_class",
+                          "crater_margin",
+                          "delta_x_over_dp",
+                          "delta_y_over_dp",
+                          "delta_z_over_dp",
+                          "penetration_depth_m",
+                          "total_drop_m"})
         head.emplace_back(k);
     return head;
 }
@@ -361,8 +398,16 @@ CaseRow case_row(const SweepPlan& plan, const SweepCase& c)
                {num(s.impact.alpha_deg), num(d.impact_speed_m_s), num(d.fall_height_m), num(d.froude), num(d.spin_nu),
                 d.spin_sense, num(s.bed.packing_fraction), std::to_string(s.run.seed), num(s.bed.diameter_m),
                 num(s.bed.height_m), s.run.sleeping ? "true" : "false", num(s.run.dt_s)});
+    // The Uehara et al. law (paper eq. 4) as D_c = k H^(1/4): k = 0.90 (rho_p / (rho mu_rep^2))^(1/4) D_p^(3/4).
+    const double mu_rep = std::tan(s.bed.repose_angle_deg * std::numbers::pi / 180.0);
+    const double rho_p = s.projectile_material().density_kg_m3, rho_g = s.grain_material().density_kg_m3;
+    const double k_uehara =
+        0.90 * std::pow(rho_p / (rho_g * mu_rep * mu_rep), 0.25) * std::pow(s.projectile.diameter_m, 0.75);
+    row.insert(row.end(),
+               {num(s.projectile.diameter_m), num(rho_p), num(rho_g), num(mu_rep), num(k_uehara),
+                to_string(s.impact.spin.axis), num(d.spin_rad_s[0]), num(d.spin_rad_s[1]), num(d.spin_rad_s[2])});
     if (!ok) {
-        row.resize(row.size() + 9);
+        row.resize(row.size() + 11);
         if (!why.empty()) out.tail["error"] = why;
         return out;
     }
@@ -373,6 +418,10 @@ CaseRow case_row(const SweepPlan& plan, const SweepCase& c)
     const Metrics none;
     const Metrics& ff = rf.fate ? rf.fate->features : none;
     for (const char* k : {"delta_x_over_dp", "delta_y_over_dp", "delta_z_over_dp"}) row.push_back(num(metric(ff, k)));
+    // delta_y of the paper: how far the projectile went down from first contact; H = h + delta_y.
+    const double penetration = -metric(ff, "delta_y_over_dp") * s.projectile.diameter_m;
+    row.push_back(num(penetration));
+    row.push_back(num(d.fall_height_m + penetration));
     out.crater = rf.crater_metrics;
     out.tail["end_reason"] = note(rf, "end_reason");
     out.tail["simulated_time_s"] = num(metric(rf.run_metrics, "simulated_time_s"));
@@ -397,6 +446,8 @@ std::string write_summary(const SweepPlan& plan, std::vector<std::optional<CaseR
     const std::vector<std::string> tail{"end_reason", "simulated_time_s", "wall_time_s", "error"};
     head.insert(head.end(), tail.begin(), tail.end());
     std::string csv;
+    io::TextTable table;
+    table.columns = head;
     const auto line = [&csv](const std::vector<std::string>& fields) {
         for (std::size_t k = 0; k < fields.size(); ++k) csv += (k ? "," : "") + csv_field(fields[k]);
         csv += "\n";
@@ -410,9 +461,12 @@ std::string write_summary(const SweepPlan& plan, std::vector<std::optional<CaseR
             fields.push_back(it == r->tail.end() ? std::string() : it->second);
         }
         line(fields);
+        table.rows.push_back(std::move(fields));
     }
     const std::string path = (fs::path(plan.out_dir) / "summary.csv").string();
     write_text_atomically(path, csv);
+    io::write_table_h5((fs::path(plan.out_dir) / "summary.h5").string(), "summary", table,
+                       "cratersim sweep " + plan.path + ": one row per case, the columns of summary.csv");
     return path;
 }
 
@@ -424,10 +478,8 @@ std::string write_sweep_summary(const SweepPlan& plan)
     return write_summary(plan, rows);
 }
 
-SweepResult run_sweep(const SweepPlan& plan, const SweepOptions& o, SweepObserver& observer)
+void prepare_sweep_folder(const SweepPlan& plan)
 {
-    SweepResult r;
-    r.total = plan.cases.size();
     std::error_code ec;
     for (const char* sub : {"cases", "runs"}) {
         fs::create_directories(fs::path(plan.out_dir) / sub, ec);
@@ -435,53 +487,223 @@ SweepResult run_sweep(const SweepPlan& plan, const SweepOptions& o, SweepObserve
     }
     for (const SweepCase& c : plan.cases)
         if (read_text(c.scene_path) != c.scene_text) write_text_atomically(c.scene_path, c.scene_text);
-    std::vector<std::optional<CaseRow>> rows(plan.cases.size());
-    std::vector<char> finished(plan.cases.size(), 0);
-    for (std::size_t k = 0; k < plan.cases.size(); ++k) {
-        const SweepCase& c = plan.cases[k];
-        if (complete(c)) {
-            finished[k] = 1;
-            ++r.done;
-        } else if (!failure_of(c).empty()) {
-            finished[k] = 1;
-            ++r.failed;
+}
+
+std::string case_state(const SweepPlan& plan, std::size_t k, std::string* why)
+{
+    const SweepCase& c = plan.cases.at(k);
+    if (complete(c)) return "done";
+    const std::string f = failure_of(c);
+    if (why) *why = f;
+    return f.empty() ? "pending" : "failed";
+}
+
+std::vector<std::size_t> pending_cases(const SweepPlan& plan)
+{
+    std::vector<std::size_t> out;
+    for (std::size_t k = 0; k < plan.cases.size(); ++k)
+        if (case_state(plan, k) == "pending") out.push_back(k);
+    return out;
+}
+
+CaseOutcome run_sweep_case(const SweepPlan& plan, std::size_t k, const SweepOptions& o, SweepObserver& observer,
+                           std::string* why)
+{
+    const SweepCase& c = plan.cases.at(k);
+    if (complete(c)) return CaseOutcome::Done;
+    Scene s = c.scene;
+    if (o.threads >= 0) s.run.threads = o.threads;
+    JobOptions jo;
+    jo.out = c.run_path;
+    jo.scene_name = c.scene_path;
+    jo.cache_dir = o.cache_dir;
+    jo.resume = resumable(c);
+    jo.render = o.render;
+    const auto fail = [&](const std::string& what) {
+        write_text_atomically(failed_path(c), what + kFailedSeparator + c.scene_text);
+        if (why) *why = what;
+        return CaseOutcome::Failed;
+    };
+    try {
+        const JobResult jr = run_impact(s, jo, observer);
+        if (jr.outcome == JobOutcome::Interrupted) return CaseOutcome::Interrupted;
+        if (why) *why = jr.run.fate ? jr.run.fate->label + " / " + jr.run.crater_class->label : "";
+        return CaseOutcome::Done;
+    } catch (const NumericalError& e) {
+        return fail(e.what());
+    } catch (const InputError& e) {
+        return fail(e.what());
+    }
+}
+
+CaseQueue::CaseQueue(const SweepPlan& plan, std::vector<std::size_t> pending, const std::string& cache_dir)
+    : pending_(std::move(pending)), bed_(plan.cases.size())
+{
+    const std::string dir = cache_dir.empty() ? default_bed_cache_dir() : cache_dir;
+    for (std::size_t k : pending_) {
+        try {
+            bed_[k] = bed_cache_file(plan.cases[k].scene, dir);
+        } catch (const InputError&) {
+            bed_[k].clear();  // the case fails at once when it runs, and prepares nothing
         }
     }
-    for (std::size_t k = 0; k < plan.cases.size(); ++k) {
-        if (finished[k]) continue;
+}
+
+std::optional<std::size_t> CaseQueue::next()
+{
+    for (auto it = pending_.begin(); it != pending_.end(); ++it) {
+        const std::size_t k = *it;
+        bool waits = false;
+        if (!bed_[k].empty() && !fs::exists(bed_[k]))
+            for (std::size_t f : in_flight_) waits = waits || bed_[f] == bed_[k];
+        if (waits) continue;
+        pending_.erase(it);
+        in_flight_.push_back(k);
+        return k;
+    }
+    return std::nullopt;
+}
+
+void CaseQueue::finished(std::size_t k)
+{
+    in_flight_.erase(std::remove(in_flight_.begin(), in_flight_.end(), k), in_flight_.end());
+}
+
+namespace {
+
+/// Starts `argv` with its output appended to `log`; the child dies with this process (it is
+/// killed if the sweep is: a restarted sweep never meets a case still running from before).
+pid_t spawn_job(const std::vector<std::string>& argv, const std::string& log)
+{
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+    if (fd < 0) throw IoError("sweep: cannot open " + log + ": " + std::strerror(errno));
+    std::vector<char*> args;
+    for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    const pid_t parent = ::getpid();
+    const pid_t pid = ::fork();
+    if (pid == 0) {  // only async-signal-safe calls until exec
+        ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+        if (::getppid() != parent) ::_exit(127);
+        ::dup2(fd, STDOUT_FILENO);
+        ::dup2(fd, STDERR_FILENO);
+        ::execv(args[0], args.data());
+        ::_exit(127);
+    }
+    const int err = errno;
+    ::close(fd);
+    if (pid < 0) throw IoError(std::string("sweep: cannot start a job: ") + std::strerror(err));
+    return pid;
+}
+
+std::string exit_text(int status)
+{
+    if (WIFSIGNALED(status)) return "was killed by signal " + std::to_string(WTERMSIG(status));
+    return "ended with exit code " + std::to_string(WEXITSTATUS(status));
+}
+
+/// The parallel sweep: `o.jobs` child processes at a time.
+void run_jobs(const SweepPlan& plan, const SweepOptions& o, SweepObserver& observer, SweepResult& r,
+              std::vector<std::optional<CaseRow>>& rows)
+{
+    const std::string program = o.program.empty() ? fs::read_symlink("/proc/self/exe").string() : o.program;
+    CaseQueue queue(plan, pending_cases(plan), o.cache_dir);
+    struct Job {
+        pid_t pid;
+        std::size_t k;
+        std::chrono::steady_clock::time_point t0;
+    };
+    std::vector<Job> jobs;
+    bool stopping = false;
+    while (true) {
+        if (!stopping && observer.stop_requested()) {
+            stopping = true;
+            r.interrupted = true;
+            for (const Job& j : jobs) ::kill(j.pid, SIGTERM);  // each checkpoints its case
+        }
+        while (!stopping && jobs.size() < static_cast<std::size_t>(o.jobs)) {
+            const auto k = queue.next();
+            if (!k) break;
+            const SweepCase& c = plan.cases[*k];
+            std::vector<std::string> argv{
+                program, "sweep", plan.path, "--out", plan.out_dir, "--case", std::to_string(c.index)};
+            if (o.threads >= 0) argv.insert(argv.end(), {"--threads", std::to_string(o.threads)});
+            if (!o.cache_dir.empty()) argv.insert(argv.end(), {"--cache-dir", o.cache_dir});
+            if (o.render) argv.emplace_back("--render");
+            observer.case_started(c, r.done + r.failed, r.total);
+            jobs.push_back({spawn_job(argv, c.run_path.substr(0, c.run_path.size() - 3) + ".log"), *k,
+                            std::chrono::steady_clock::now()});
+            ++r.ran;
+        }
+        if (jobs.empty()) break;
+        bool reaped = false;
+        for (auto it = jobs.begin(); it != jobs.end();) {
+            int status = 0;
+            const pid_t p = ::waitpid(it->pid, &status, WNOHANG);
+            if (p == 0 || (p < 0 && errno == EINTR)) {
+                ++it;
+                continue;
+            }
+            reaped = true;
+            const SweepCase& c = plan.cases[it->k];
+            const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - it->t0).count();
+            std::string why;
+            const std::string state = case_state(plan, it->k, &why);
+            queue.finished(it->k);
+            rows[it->k].reset();
+            if (state == "done") {
+                ++r.done;
+                observer.case_ended(c, "done", "", wall);
+            } else if (state == "failed") {
+                ++r.failed;
+                observer.case_ended(c, "failed", why, wall);
+            } else if (p > 0 && WIFEXITED(status) && WEXITSTATUS(status) == 130) {
+                observer.case_ended(c, "interrupted", "in its checkpoint", wall);
+            } else {
+                ++r.lost;
+                observer.case_ended(c, "lost",
+                                    "its process " + (p < 0 ? std::string("vanished") : exit_text(status)) + " (see " +
+                                        c.run_path.substr(0, c.run_path.size() - 3) + ".log); it runs again next time",
+                                    wall);
+            }
+            it = jobs.erase(it);
+            r.summary_path = write_summary(plan, rows);
+        }
+        if (!reaped) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+}
+
+}  // namespace
+
+SweepResult run_sweep(const SweepPlan& plan, const SweepOptions& o, SweepObserver& observer)
+{
+    SweepResult r;
+    r.total = plan.cases.size();
+    prepare_sweep_folder(plan);
+    std::vector<std::optional<CaseRow>> rows(plan.cases.size());
+    const std::vector<std::size_t> pending = pending_cases(plan);
+    for (std::size_t k = 0; k < plan.cases.size(); ++k)
+        if (std::find(pending.begin(), pending.end(), k) == pending.end())
+            ++(case_state(plan, k) == "done" ? r.done : r.failed);
+    if (o.jobs > 1 && !pending.empty()) {
+        run_jobs(plan, o, observer, r, rows);
+        r.summary_path = write_summary(plan, rows);
+        return r;
+    }
+    for (std::size_t k : pending) {
         const SweepCase& c = plan.cases[k];
-        Scene s = c.scene;
-        if (o.threads >= 0) s.run.threads = o.threads;
-        JobOptions jo;
-        jo.out = c.run_path;
-        jo.scene_name = c.scene_path;
-        jo.cache_dir = o.cache_dir;
-        jo.resume = resumable(c);
-        jo.render = o.render;
         observer.case_started(c, r.done + r.failed, r.total);
         const auto t0 = std::chrono::steady_clock::now();
-        const auto wall = [&t0] {
-            return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        };
         ++r.ran;
-        try {
-            const JobResult jr = run_impact(s, jo, observer);
-            if (jr.outcome == JobOutcome::Interrupted) {
-                r.interrupted = true;
-                break;
-            }
-            ++r.done;
-            observer.case_ended(c, "done", jr.run.fate ? jr.run.fate->label + " / " + jr.run.crater_class->label : "",
-                                wall());
-        } catch (const NumericalError& e) {
-            write_text_atomically(failed_path(c), std::string(e.what()) + kFailedSeparator + c.scene_text);
-            ++r.failed;
-            observer.case_ended(c, "failed", e.what(), wall());
-        } catch (const InputError& e) {
-            write_text_atomically(failed_path(c), std::string(e.what()) + kFailedSeparator + c.scene_text);
-            ++r.failed;
-            observer.case_ended(c, "failed", e.what(), wall());
+        std::string why;
+        const CaseOutcome out = run_sweep_case(plan, k, o, observer, &why);
+        if (out == CaseOutcome::Interrupted) {
+            r.interrupted = true;
+            break;
         }
+        ++(out == CaseOutcome::Done ? r.done : r.failed);
+        observer.case_ended(c, out == CaseOutcome::Done ? "done" : "failed", why,
+                            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
         rows[k].reset();  // its state changed
         r.summary_path = write_summary(plan, rows);
     }

@@ -26,6 +26,7 @@
 #pragma once
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -76,21 +77,66 @@ struct SweepOptions {
     std::string cache_dir;  ///< bed cache; empty: default_bed_cache_dir()
     int threads = -1;  ///< < 0: each scene's run.threads
     bool render = false;  ///< the standard views of every case
+    /// Cases at once. 1: one after the other in this process. N > 1: N child processes of
+    /// `program` (`cratersim sweep FILE --out DIR --case K`), each case's output in
+    /// DIR/runs/case-NNNN.log; no two cases in flight prepare the same bed (a case whose bed another
+    /// case is preparing waits for it).
+    int jobs = 1;
+    std::string program;  ///< the `cratersim` executable of the jobs; empty: this process's own
 };
 
 struct SweepResult {
     std::size_t total = 0, done = 0, failed = 0;
     std::size_t ran = 0;  ///< cases run (or resumed) by this call
-    bool interrupted = false;  ///< stopped on request: the case in flight is in its checkpoint
+    std::size_t lost = 0;  ///< cases whose process died (killed, crashed): they run again next time
+    bool interrupted = false;  ///< stopped on request: the cases in flight are in their checkpoints
     std::string summary_path;  ///< DIR/summary.csv
 };
 
-/// Runs the plan's cases that are not complete, in order, and writes the summary after each.
-/// \throws IoError when the output folder cannot be written.
+/// Runs the plan's cases that are not complete (in order, or `options.jobs` at once), and writes
+/// the summary after each. \throws IoError when the output folder cannot be written.
 SweepResult run_sweep(const SweepPlan& plan, const SweepOptions& options, SweepObserver& observer);
 
-/// Writes DIR/summary.csv from the cases' run files and failure notes (also done by run_sweep).
-/// Returns the path.
+/// Creates DIR/cases and DIR/runs and writes the cases' scene files (those that differ).
+void prepare_sweep_folder(const SweepPlan& plan);
+
+/// The plan's cases (0-based) that are neither complete nor failed, in order.
+std::vector<std::size_t> pending_cases(const SweepPlan& plan);
+
+enum class CaseOutcome { Done, Failed, Interrupted };
+
+/// Runs case `k` (0-based) of the plan in this process, as run_sweep does one case: resumes its
+/// checkpoint, writes its failure note; a complete case is not run again. Does not write the
+/// summary. `why` gets the failure. (What `cratersim sweep --case` and the MPI ranks run.)
+CaseOutcome run_sweep_case(const SweepPlan& plan, std::size_t k, const SweepOptions& options, SweepObserver& observer,
+                           std::string* why = nullptr);
+
+/// The state of case `k` from its files: "done", "failed" (with `why`) or "pending".
+std::string case_state(const SweepPlan& plan, std::size_t k, std::string* why = nullptr);
+
+/// Hands out the pending cases in order, except that a case whose bed is not in the cache while
+/// another case in flight needs that bed waits (that case prepares it; two preparations of one
+/// bed would waste one). Used by the parallel and the MPI sweeps.
+class CaseQueue {
+public:
+    CaseQueue(const SweepPlan& plan, std::vector<std::size_t> pending, const std::string& cache_dir);
+    /// The next case that can start now, marked in flight; none when all left wait or none is left.
+    std::optional<std::size_t> next();
+    /// Case `k` (from next()) is no longer in flight.
+    void finished(std::size_t k);
+    bool empty() const { return pending_.empty(); }
+    std::size_t in_flight() const { return in_flight_.size(); }
+
+private:
+    std::vector<std::size_t> pending_;
+    std::vector<std::string> bed_;  ///< per case of the plan: its bed's cache file ("": unknown)
+    std::vector<std::size_t> in_flight_;
+};
+
+/// Writes DIR/summary.csv from the cases' run files and failure notes (also done by run_sweep),
+/// and DIR/summary.h5 beside it: the same table as the HDF5 table `/summary` (io/table.h: a
+/// float64 field per numeric column, a string field per other, in the CSV's order; empty numbers
+/// are NaN). Returns the CSV's path.
 std::string write_sweep_summary(const SweepPlan& plan);
 
 }  // namespace cratersim::pipeline

@@ -5,6 +5,8 @@
 // unsaved steps and ends with the same summary, wall times aside; bad sweep files are refused with
 // the file, line and key, and nothing written.
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -20,6 +22,8 @@
 
 #include "core/errors.h"
 #include "io/checkpoint.h"
+#include "io/table.h"
+#include "pipeline/bed_cache.h"
 #include "pipeline/sweep.h"
 #include "tests/support/test_support.h"
 
@@ -209,6 +213,142 @@ TEST(Sweep, KilledSweepRestartedEndsWithTheSameSummary)
     ASSERT_TRUE(WIFSIGNALED(status)) << "the sweep ended before it could be killed";
     EXPECT_FALSE(fs::exists(killed + "/runs/case-0004.h5"));
     const auto restarted = testing::run_cratersim({"sweep", sweep, "--out", killed, "--cache-dir", cache, "--json"});
+    ASSERT_EQ(restarted.exit_code, 0) << restarted.err;
+    EXPECT_NE(restarted.out.find("\"done\": 4"), std::string::npos) << restarted.out;
+    EXPECT_EQ(without_wall_time(read_file(killed + "/summary.csv")),
+              without_wall_time(read_file(dir.file("whole/summary.csv"))));
+}
+
+TEST(Sweep, QueueHoldsBackACaseWhoseBedAnotherCaseInFlightPrepares)
+{
+    TempDir dir;
+    dir.write("base.toml", kBase);
+    const SweepPlan plan = load_sweep(
+        dir.write("s.toml", "scene = \"base.toml\"\n[axes]\n\"run.seed\" = [1, 2]\n\"impact.alpha_deg\" = [45, 60]\n"),
+        dir.file("out"));
+    ASSERT_EQ(plan.cases.size(), 4u);  // (seed 1: 45, 60), (seed 2: 45, 60): two beds
+    const std::string cache = dir.file("cache");
+    CaseQueue q(plan, {0, 1, 2, 3}, cache);
+    EXPECT_EQ(q.next(), 0u);  // prepares bed 1
+    EXPECT_EQ(q.next(), 2u);  // case 1 waits for bed 1; case 2 prepares bed 2
+    EXPECT_EQ(q.next(), std::nullopt);
+    EXPECT_EQ(q.in_flight(), 2u);
+    q.finished(0);  // (its preparation failed: nobody prepares bed 1 now)
+    EXPECT_EQ(q.next(), 1u);
+    fs::create_directories(cache);
+    std::ofstream(bed_cache_file(plan.cases[3].scene, cache)) << "bed 2";  // bed 2 is in the cache
+    EXPECT_EQ(q.next(), 3u);  // it no longer waits for case 2
+    EXPECT_TRUE(q.empty());
+}
+
+/// Runs a program (found on PATH) with `args`, its output in `log`; returns its exit code.
+int run_program(const std::vector<std::string>& args, const std::string& log)
+{
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+        if (!std::freopen(log.c_str(), "w", stdout) || !std::freopen(log.c_str(), "a", stderr)) _exit(127);
+        std::vector<char*> argv;
+        for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+        argv.push_back(nullptr);
+        ::execvp(argv[0], argv.data());
+        _exit(127);
+    }
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+/// The summary's rows split into fields (the CI sweep's fields hold no commas or quotes).
+std::vector<std::vector<std::string>> csv_rows(const std::string& csv)
+{
+    std::vector<std::vector<std::string>> rows;
+    std::istringstream in(csv);
+    for (std::string line; std::getline(in, line);) {
+        std::vector<std::string> f;
+        std::size_t a = 0;
+        for (std::size_t b; (b = line.find(',', a)) != std::string::npos; a = b + 1) f.push_back(line.substr(a, b - a));
+        f.push_back(line.substr(a));
+        rows.push_back(std::move(f));
+    }
+    return rows;
+}
+
+TEST(Sweep, JobsAndMpiRanksWriteTheSameSummaryAsOneProcess)
+{
+    TempDir dir;
+    const std::string sweep = shipped_sweep(dir);
+    const std::string cache = dir.file("cache");
+    const auto one = testing::run_cratersim({"sweep", sweep, "--out", dir.file("one"), "--cache-dir", cache});
+    ASSERT_EQ(one.exit_code, 0) << one.err;
+    const std::string reference = without_wall_time(read_file(dir.file("one/summary.csv")));
+
+    // The HDF5 table holds the CSV's fields.
+    const io::TextTable table = io::read_table_h5(dir.file("one/summary.h5"), "summary");
+    const auto rows = csv_rows(read_file(dir.file("one/summary.csv")));
+    ASSERT_EQ(table.rows.size() + 1, rows.size());
+    EXPECT_EQ(table.columns, rows[0]);
+    for (std::size_t r = 0; r < table.rows.size(); ++r) EXPECT_EQ(table.rows[r], rows[r + 1]) << "row " << r + 1;
+
+    const auto jobs = testing::run_cratersim(
+        {"sweep", sweep, "--out", dir.file("jobs"), "--cache-dir", cache, "--jobs", "2", "--threads", "1", "--json"});
+    ASSERT_EQ(jobs.exit_code, 0) << jobs.err;
+    EXPECT_NE(jobs.out.find("\"ran\": 4"), std::string::npos) << jobs.out;
+    EXPECT_EQ(without_wall_time(read_file(dir.file("jobs/summary.csv"))), reference);
+    for (int c = 1; c <= 4; ++c)  // each job's own output
+        EXPECT_NE(read_file(dir.file("jobs/runs/case-000" + std::to_string(c) + ".log")).find("done"),
+                  std::string::npos);
+
+    // Open MPI refuses root unless told; ranks may share the cores here.
+    ::setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 1);
+    ::setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 1);
+    for (const char* np : {"2", "3"}) {
+        const std::string out = dir.file(std::string("mpi") + np), log = out + ".log";
+        const int code = run_program({"mpirun", "-np", np, "--oversubscribe", CRATERSIM_BINARY, "sweep", sweep, "--out",
+                                      out, "--cache-dir", cache, "--threads", "1"},
+                                     log);
+        ASSERT_EQ(code, 0) << "mpirun -np " << np << ": " << read_file(log);
+        EXPECT_EQ(without_wall_time(read_file(out + "/summary.csv")), reference) << "mpirun -np " << np;
+        EXPECT_NE(
+            read_file(log).find(std::string("sweep: ") + (np[0] == '2' ? "1 ranks" : "2 ranks") + " ran the cases"),
+            std::string::npos)
+            << read_file(log);
+    }
+}
+
+TEST(Sweep, KilledParallelSweepRestartedEndsWithTheSameSummary)
+{
+    TempDir dir;
+    const std::string sweep = shipped_sweep(dir);
+    const std::string cache = dir.file("cache");
+    const auto whole = testing::run_cratersim({"sweep", sweep, "--out", dir.file("whole"), "--cache-dir", cache});
+    ASSERT_EQ(whole.exit_code, 0) << whole.err;
+
+    const std::string killed = dir.file("killed");
+    const pid_t pid = spawn_cratersim(
+        {"sweep", sweep, "--out", killed, "--cache-dir", cache, "--threads", "1", "--jobs", "2"}, dir.file("killed"));
+    // Killed as soon as the third case has started (its log is there): it is then in flight.
+    const auto t0 = std::chrono::steady_clock::now();
+    while (!fs::exists(killed + "/runs/case-0003.log") &&
+           std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    ::kill(pid, SIGKILL);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    ASSERT_TRUE(WIFSIGNALED(status)) << "the sweep ended before it could be killed";
+    // Its jobs die with it: no case in flight goes on to write its run file (a restarted sweep
+    // never meets a case still running from before).
+    const auto run_files = [&killed] {
+        int n = 0;
+        for (const auto& e : fs::directory_iterator(killed + "/runs")) n += e.path().extension() == ".h5";
+        return n;
+    };
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    const int at_kill = run_files();
+    EXPECT_LT(at_kill, 4);
+    std::this_thread::sleep_for(std::chrono::seconds(3));  // longer than a case takes
+    EXPECT_EQ(run_files(), at_kill) << "a job outlived its sweep";
+    const auto restarted =
+        testing::run_cratersim({"sweep", sweep, "--out", killed, "--cache-dir", cache, "--jobs", "2", "--json"});
     ASSERT_EQ(restarted.exit_code, 0) << restarted.err;
     EXPECT_NE(restarted.out.find("\"done\": 4"), std::string::npos) << restarted.out;
     EXPECT_EQ(without_wall_time(read_file(killed + "/summary.csv")),
