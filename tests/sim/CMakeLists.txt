@@ -12,18 +12,17 @@ cratersim_add_test_suite(sim_physics_tests
   LIBS cratersim::sim
   LABELS physics
   TIMEOUT 900)
-# The bed protocol on a tiny bed, and the paper's dense bed (phi = 0.638) from the shipped
-# calibration (a few minutes).
+# The bed protocol on a tiny bed, and the tiled bed (a few minutes).
 cratersim_add_test_suite(sim_bed_physics_tests
-  SOURCES bed_phi_test.cpp bed_protocol_test.cpp
+  SOURCES bed_protocol_test.cpp
   LIBS cratersim::sim
   LABELS physics
   TIMEOUT 1200)
-# The loose and medium beds (0.559, 0.590): about 15 minutes each on 2 shared cores, so not in
-# the default run; `scripts/test --long` runs them.
+# The paper's three packing fractions from the shipped calibration (0.559, 0.590: about 15
+# minutes each on 2 shared cores; 0.638: about 5), so not in the default run (CI's time);
+# `scripts/test --long` runs them.
 cratersim_add_test_suite(sim_bed_long_tests
   SOURCES bed_phi_test.cpp
   LIBS cratersim::sim
   LABELS long
   TIMEOUT 3600)
-target_compile_definitions(sim_bed_long_tests PRIVATE CRATERSIM_BED_PHI_LONG)

@@ -27,15 +27,12 @@ void expect_phi(double target)
     ::testing::Test::RecordProperty("settling_friction", std::to_string(p.settling_friction));
 }
 
-// The dense bed settles in minutes and runs with the physics label (CI); the loose and medium
-// beds, whose frictional settling takes several times longer, run with the long label
-// (`scripts/test --long`). tests/sim/CMakeLists.txt builds this file once for each.
-#ifdef CRATERSIM_BED_PHI_LONG
+// Each bed settles for minutes (the dense one about 5 on 2 shared cores, the loose and medium
+// ones several times longer), so all three run with the long label (`scripts/test --long`), not
+// in CI's time; tests/sim/CMakeLists.txt builds this file for that label only.
 TEST(BedPhi, Loose0559) { expect_phi(0.559); }
 TEST(BedPhi, Medium0590) { expect_phi(0.590); }
-#else
 TEST(BedPhi, Dense0638) { expect_phi(0.638); }
-#endif
 
 }  // namespace
 }  // namespace cratersim::sim
