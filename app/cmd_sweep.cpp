@@ -2,12 +2,14 @@
 // `cratersim sweep SWEEP.toml [--out DIR]`: many impacts from one file (pipeline/sweep.h), with a
 // line per case (done / total, failures, wall time, time left), each case's progress line, and
 // SIGINT/SIGTERM turned into a checkpoint of the case in flight.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 
 #include "app/command.h"
@@ -18,6 +20,7 @@
 #include "core/log.h"
 #include "core/report.h"
 #include "io/checkpoint.h"
+#include "pipeline/bed_cache.h"
 #include "pipeline/sweep.h"
 #include "pipeline/sweep_mpi.h"
 
@@ -32,6 +35,7 @@ struct SweepOptions {
     int threads = -1;
     int jobs = 1;
     std::size_t only_case = 0;  // --case K (from 1); 0: all
+    bool plan_only = false;  // --plan
     bool render = false;
     bool json = false;
 };
@@ -177,6 +181,51 @@ int report_sweep(const SweepOptions& o, const std::string& out, const pipeline::
     return r.failed > 0 || r.lost > 0 ? 1 : 0;
 }
 
+/// `--plan`: the cases, their beds and the work they ask for, without running or writing anything.
+int print_plan(const SweepOptions& o, const pipeline::SweepPlan& plan)
+{
+    std::set<std::string> beds;
+    double grain_steps = 0.0, grains_max = 0.0;
+    Report report;
+    std::vector<std::string> lines;
+    for (const pipeline::SweepCase& c : plan.cases) {
+        const SceneDerived d = derive(c.scene);
+        const double steps = c.scene.run.end_time_s / c.scene.run.dt_s;
+        grain_steps += d.expected_grain_count * steps;
+        grains_max = std::max(grains_max, d.expected_grain_count);
+        std::string bed = std::to_string(c.scene.run.seed);
+        try {
+            bed = pipeline::bed_cache_file(c.scene,
+                                           o.cache_dir.empty() ? pipeline::default_bed_cache_dir() : o.cache_dir);
+        } catch (const InputError&) {
+        }
+        beds.insert(bed);
+        char line[512];
+        std::snprintf(line, sizeof line, "%s  %-48s bed %.3f m x %.3f m, ~%.0f grains, %.0f steps%s", c.name.c_str(),
+                      c.label().c_str(), c.scene.bed.diameter_m, c.scene.bed.height_m, d.expected_grain_count, steps,
+                      std::filesystem::exists(bed) ? " (bed cached)" : "");
+        lines.emplace_back(line);
+    }
+    report.add("sweep_file", o.sweep_path);
+    report.add("cases", static_cast<std::int64_t>(plan.cases.size()));
+    report.add("distinct_beds", static_cast<std::int64_t>(beds.size()));
+    report.add("grains_max", grains_max);
+    report.add("grain_steps_upper_bound", grain_steps);
+    if (o.json) {
+        std::fputs(report.to_json().c_str(), stdout);
+        return 0;
+    }
+    for (const std::string& l : lines) std::printf("%s\n", l.c_str());
+    std::printf("cases:        %zu, %zu distinct beds, up to ~%.0f grains\n", plan.cases.size(), beds.size(),
+                grains_max);
+    std::printf(
+        "grain-steps:  %.3g at most (every grain every step to run.end_time_s; a run ends at rest "
+        "before that, and sleeping grains cost little): divide by the rate of `cratersim bench` for an "
+        "upper bound of the wall time\n",
+        grain_steps);
+    return 0;
+}
+
 /// Under mpirun: rank 0 hands out the cases and reports; the others run them.
 int sweep_mpi(const SweepOptions& o, const pipeline::SweepPlan& plan, const pipeline::SweepOptions& so,
               const std::string& out)
@@ -202,6 +251,7 @@ int sweep(const SweepOptions& o)
     so.threads = o.threads;
     so.render = o.render;
     so.jobs = o.jobs;
+    if (o.plan_only) return print_plan(o, plan);
     if (o.only_case) return sweep_one_case(plan, so, o.only_case);
     if (pipeline::started_by_mpi_launcher()) return sweep_mpi(o, plan, so, out);
     SweepProgress progress(o.jobs);
@@ -233,6 +283,8 @@ void add_sweep_command(CLI::App& cli, Registry& registry)
     sub->add_option("--case", o->only_case,
                     "Run only case K (from 1) in this process, as each job does; the summary is not written")
         ->check(CLI::Range(1, 100000));
+    sub->add_flag("--plan", o->plan_only,
+                  "List the cases, their beds and grain counts and the work they ask for; run nothing, write nothing");
     sub->add_flag("--render", o->render, "Render each case's standard views (PNG) beside its run file");
     sub->add_flag("--json", o->json, "Print the closing summary as one JSON object on stdout");
     registry.push_back({sub, [o] { return sweep(*o); }});

@@ -44,6 +44,9 @@ void add_run_command(CLI::App& cli, Registry& registry);
 /// `cratersim sweep SWEEP.toml [--out DIR] [--render] [--json] ...` (cmd_sweep.cpp): many impacts.
 void add_sweep_command(CLI::App& cli, Registry& registry);
 
+/// `cratersim plot SUMMARY.csv --chart NAME [--out FILE] [--json]` (cmd_plot.cpp): sweep charts.
+void add_plot_command(CLI::App& cli, Registry& registry);
+
 /// Runs the main job on the embedded default scene: what `cratersim` does with no subcommand.
 int run_default_job();
 

@@ -13,3 +13,5 @@ target_link_libraries(cratersim_pipeline
 add_library(cratersim_sweep_mpi STATIC sweep_mpi.cpp)
 add_library(cratersim::sweep_mpi ALIAS cratersim_sweep_mpi)
 target_link_libraries(cratersim_sweep_mpi PUBLIC cratersim::pipeline PRIVATE cratersim::flags MPI::MPI_CXX)
+# Sweep charts from a summary (`cratersim plot`).
+target_sources(cratersim_pipeline PRIVATE sweep_charts.cpp)

@@ -418,8 +418,9 @@ CaseRow case_row(const SweepPlan& plan, const SweepCase& c)
     const Metrics none;
     const Metrics& ff = rf.fate ? rf.fate->features : none;
     for (const char* k : {"delta_x_over_dp", "delta_y_over_dp", "delta_z_over_dp"}) row.push_back(num(metric(ff, k)));
-    // delta_y of the paper: how far the projectile went down from first contact; H = h + delta_y.
-    const double penetration = -metric(ff, "delta_y_over_dp") * s.projectile.diameter_m;
+    // delta_y of the paper: how far the projectile went down from first contact (y points down,
+    // docs/frame.md); H = h + delta_y.
+    const double penetration = metric(ff, "delta_y_over_dp") * s.projectile.diameter_m;
     row.push_back(num(penetration));
     row.push_back(num(d.fall_height_m + penetration));
     out.crater = rf.crater_metrics;

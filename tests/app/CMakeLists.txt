@@ -15,3 +15,7 @@ cratersim_add_test_suite(app_run_tests
   LIBS cratersim::core cratersim::io
   LABELS physics
   TIMEOUT 900)
+# `cratersim plot`: charts of a real sweep summary (tests/data/sweep/), refusals. Fast.
+cratersim_add_test_suite(plot_cli_tests
+  SOURCES plot_cli_test.cpp
+  LIBS cratersim::render)

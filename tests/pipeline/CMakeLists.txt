@@ -6,3 +6,7 @@ cratersim_add_test_suite(pipeline_tests
   LIBS cratersim::pipeline
   LABELS physics
   TIMEOUT 900)
+# Sweep charts from a summary CSV (sweep_charts.h): reading, every chart, counts, the fit. Fast.
+cratersim_add_test_suite(sweep_charts_tests
+  SOURCES sweep_charts_test.cpp
+  LIBS cratersim::pipeline cratersim::render)

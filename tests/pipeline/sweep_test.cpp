@@ -219,6 +219,21 @@ TEST(Sweep, KilledSweepRestartedEndsWithTheSameSummary)
               without_wall_time(read_file(dir.file("whole/summary.csv"))));
 }
 
+TEST(Sweep, EveryShippedSweepLoadsAndValidatesEveryCase)
+{
+    TempDir dir;
+    int sweeps = 0;
+    for (const auto& e : fs::directory_iterator(kShipped)) {
+        const std::string name = e.path().filename().string();
+        if (e.path().extension() != ".toml" || name.find("_base") != std::string::npos) continue;
+        ++sweeps;
+        SweepPlan plan;
+        ASSERT_NO_THROW(plan = load_sweep(e.path().string(), dir.file(name))) << name;
+        EXPECT_GE(plan.cases.size(), 4u) << name;
+    }
+    EXPECT_GE(sweeps, 5);  // ci, the README's map, the three paper maps
+}
+
 TEST(Sweep, QueueHoldsBackACaseWhoseBedAnotherCaseInFlightPrepares)
 {
     TempDir dir;
