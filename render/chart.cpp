@@ -630,7 +630,16 @@ void write_figure(const Figure& f, const std::string& path)
             const FigurePanel& p = f.panels[static_cast<std::size_t>(k)];
             std::size_t cat_chars = 0;
             for (const std::string& c : p.y_categories) cat_chars = std::max(cat_chars, shown_length(c));
-            const double left = p.y_categories.empty() ? 0.075 : 0.04 + 0.0075 * static_cast<double>(cat_chars);
+            // Room for the y labels: categories, or log-axis labels longer than the 6 characters
+            // the default margin holds (e.g. 0.000258), so that the axis title is not cut off.
+            std::size_t tick_chars = 6;
+            if (p.log_y && p.y_categories.empty()) {
+                const Axes a = panel_axes(p);
+                for (const auto& [pos, text] : log_labels(a.y.lo, a.y.hi))
+                    tick_chars = std::max(tick_chars, text.size());
+            }
+            const double left = p.y_categories.empty() ? 0.075 + 0.0095 * static_cast<double>(tick_chars - 6)
+                                                       : 0.04 + 0.0075 * static_cast<double>(cat_chars);
             const double x0 = cell_w * (k % cols), y1 = top - cell_h * (k / cols);
             pls.schr(0.0, kTextScale);
             draw_panel(pls, p, x0 + left, x0 + cell_w - 0.02, y1 - cell_h + 0.085, y1 - 0.045);

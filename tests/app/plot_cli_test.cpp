@@ -30,12 +30,6 @@ TEST(PlotCli, DrawsChartsOfARealSummary)
         EXPECT_NE(r.out.find("\"chart\": \"" + std::string(chart) + "\""), std::string::npos) << r.out;
         EXPECT_NE(r.out.find("\"cases\": "), std::string::npos) << r.out;
         EXPECT_NE(r.out.find("\"notes\": "), std::string::npos) << r.out;
-        // The sample's penetration depths are all <= 0: nothing to draw there, said on stderr.
-        if (std::string(chart) == "penetration") {
-            EXPECT_NE(r.err.find("warning: plot penetration: nothing to draw"), std::string::npos) << r.err;
-            EXPECT_FALSE(std::filesystem::exists(dir.file("penetration.png")));
-            continue;
-        }
         const std::string png = dir.file(std::string(chart) + ".png");  // default: beside the summary
         ASSERT_TRUE(std::filesystem::exists(png)) << chart;
         EXPECT_GT(render::read_png(png).width, 0);
