@@ -33,7 +33,7 @@ struct SweepOptions {
     std::string out;  // empty: ./<sweep file's stem>
     std::string cache_dir;  // empty: default_bed_cache_dir()
     int threads = -1;
-    int jobs = 1;
+    int jobs = 0;  // 0: chosen by pipeline::resolve_jobs
     std::size_t only_case = 0;  // --case K (from 1); 0: all
     bool plan_only = false;  // --plan
     bool render = false;
@@ -170,6 +170,7 @@ int report_sweep(const SweepOptions& o, const std::string& out, const pipeline::
     report.add("failed", static_cast<std::int64_t>(r.failed));
     report.add("ran", static_cast<std::int64_t>(r.ran));
     report.add("lost", static_cast<std::int64_t>(r.lost));
+    report.add("jobs", static_cast<std::int64_t>(r.jobs));
     if (o.json) {
         std::fputs(report.to_json().c_str(), stdout);
     } else {
@@ -254,10 +255,14 @@ int sweep(const SweepOptions& o)
     if (o.plan_only) return print_plan(o, plan);
     if (o.only_case) return sweep_one_case(plan, so, o.only_case);
     if (pipeline::started_by_mpi_launcher()) return sweep_mpi(o, plan, so, out);
-    SweepProgress progress(o.jobs);
+    const pipeline::SweepOptions chosen = pipeline::resolve_jobs(so, pipeline::pending_cases(plan).size());
+    if (chosen.jobs > 1)
+        log_info("sweep: " + std::to_string(chosen.jobs) + " cases at once, " + std::to_string(chosen.threads) +
+                 " thread(s) each (--jobs, --threads)");
+    SweepProgress progress(chosen.jobs);
     std::optional<InterruptGuard> guard;
-    if (o.jobs > 1) guard.emplace();
-    const pipeline::SweepResult r = pipeline::run_sweep(plan, so, progress);
+    if (chosen.jobs > 1) guard.emplace();
+    const pipeline::SweepResult r = pipeline::run_sweep(plan, chosen, progress);
     return report_sweep(o, out, r);
 }
 
@@ -277,8 +282,8 @@ void add_sweep_command(CLI::App& cli, Registry& registry)
     sub->add_option("--threads", o->threads, "OpenMP threads per case (0: all); results do not depend on it")
         ->check(CLI::Range(0, 1024));
     sub->add_option("--jobs", o->jobs,
-                    "Cases at once, each in its own process (its output in DIR/runs/case-NNNN.log); "
-                    "default 1")
+                    "Cases at once, each in its own process (its output in DIR/runs/case-NNNN.log); default: "
+                    "one per core (cores / --threads), which here beats threads per case")
         ->check(CLI::Range(1, 1024));
     sub->add_option("--case", o->only_case,
                     "Run only case K (from 1) in this process, as each job does; the summary is not written")

@@ -17,6 +17,7 @@
 #include <thread>
 
 #include <fcntl.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
@@ -676,6 +677,26 @@ void run_jobs(const SweepPlan& plan, const SweepOptions& o, SweepObserver& obser
 
 }  // namespace
 
+int available_cores()
+{
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    if (::sched_getaffinity(0, sizeof set, &set) == 0) return std::max(1, CPU_COUNT(&set));
+    return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
+
+SweepOptions resolve_jobs(const SweepOptions& o, std::size_t pending)
+{
+    SweepOptions r = o;
+    if (o.jobs > 0) return r;
+    const int cores = available_cores();
+    if (o.threads > 0) r.jobs = std::max(1, cores / o.threads);
+    else if (o.threads == 0) r.jobs = 1;
+    else r.jobs = static_cast<int>(std::clamp<std::size_t>(pending, 1, static_cast<std::size_t>(cores)));
+    if (r.jobs > 1 && o.threads < 0) r.threads = std::max(1, cores / r.jobs);
+    return r;
+}
+
 SweepResult run_sweep(const SweepPlan& plan, const SweepOptions& o, SweepObserver& observer)
 {
     SweepResult r;
@@ -686,8 +707,11 @@ SweepResult run_sweep(const SweepPlan& plan, const SweepOptions& o, SweepObserve
     for (std::size_t k = 0; k < plan.cases.size(); ++k)
         if (std::find(pending.begin(), pending.end(), k) == pending.end())
             ++(case_state(plan, k) == "done" ? r.done : r.failed);
-    if (o.jobs > 1 && !pending.empty()) {
-        run_jobs(plan, o, observer, r, rows);
+    const SweepOptions jo = resolve_jobs(o, pending.size());
+    r.jobs = jo.jobs;
+    r.threads = jo.threads;
+    if (jo.jobs > 1 && !pending.empty()) {
+        run_jobs(plan, jo, observer, r, rows);
         r.summary_path = write_summary(plan, rows);
         return r;
     }

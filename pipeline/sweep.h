@@ -77,7 +77,7 @@ struct SweepOptions {
     std::string cache_dir;  ///< bed cache; empty: default_bed_cache_dir()
     int threads = -1;  ///< < 0: each scene's run.threads
     bool render = false;  ///< the standard views of every case
-    /// Cases at once. 1: one after the other in this process. N > 1: N child processes of
+    /// Cases at once. 0: chosen (resolve_jobs). 1: one after the other in this process. N > 1: N child processes of
     /// `program` (`cratersim sweep FILE --out DIR --case K`), each case's output in
     /// DIR/runs/case-NNNN.log; no two cases in flight prepare the same bed (a case whose bed another
     /// case is preparing waits for it).
@@ -85,7 +85,17 @@ struct SweepOptions {
     std::string program;  ///< the `cratersim` executable of the jobs; empty: this process's own
 };
 
+/// The cores this process may run on (its CPU affinity).
+int available_cores();
+
+/// `options` with `jobs = 0` made a number, from what was measured on 2 cores (docs/sweeps.md:
+/// two cases at once with one thread each finish 1.64-1.69x sooner than one at a time with two
+/// threads): with `threads` unset, as many jobs as cores (at most the pending cases) and the cores
+/// shared among them; with `threads` = T > 0, cores / T jobs; with T = 0 (all cores), one.
+SweepOptions resolve_jobs(const SweepOptions& options, std::size_t pending);
+
 struct SweepResult {
+    int jobs = 1, threads = -1;  ///< as run (resolve_jobs)
     std::size_t total = 0, done = 0, failed = 0;
     std::size_t ran = 0;  ///< cases run (or resumed) by this call
     std::size_t lost = 0;  ///< cases whose process died (killed, crashed): they run again next time

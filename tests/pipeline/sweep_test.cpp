@@ -201,8 +201,8 @@ TEST(Sweep, KilledSweepRestartedEndsWithTheSameSummary)
     // Killed as soon as the first case's run file is there (the second case is then in flight,
     // without a checkpoint: it runs again from its start).
     const std::string killed = dir.file("killed");
-    const pid_t pid =
-        spawn_cratersim({"sweep", sweep, "--out", killed, "--cache-dir", cache, "--threads", "1"}, dir.file("killed"));
+    const pid_t pid = spawn_cratersim(
+        {"sweep", sweep, "--out", killed, "--cache-dir", cache, "--threads", "1", "--jobs", "1"}, dir.file("killed"));
     const auto t0 = std::chrono::steady_clock::now();
     while (!fs::exists(killed + "/runs/case-0001.h5") &&
            std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
@@ -256,6 +256,26 @@ TEST(Sweep, QueueHoldsBackACaseWhoseBedAnotherCaseInFlightPrepares)
     EXPECT_TRUE(q.empty());
 }
 
+TEST(Sweep, JobsAreChosenFromTheCoresUnlessGiven)
+{
+    const int cores = available_cores();
+    ASSERT_GE(cores, 1);
+    SweepOptions o;
+    o.jobs = 0;
+    SweepOptions r = resolve_jobs(o, 100);  // threads unset: a job per core, the cores shared
+    EXPECT_EQ(r.jobs, cores);
+    EXPECT_EQ(r.threads, cores > 1 ? 1 : -1);
+    EXPECT_EQ(resolve_jobs(o, 1).jobs, 1);  // never more jobs than pending cases
+    EXPECT_EQ(resolve_jobs(o, 1).threads, -1);  // one job: the scene's threads
+    o.threads = 0;  // every core for each case: one at a time
+    EXPECT_EQ(resolve_jobs(o, 100).jobs, 1);
+    o.threads = 1;
+    EXPECT_EQ(resolve_jobs(o, 100).jobs, cores);
+    o.jobs = 3;  // given: kept
+    EXPECT_EQ(resolve_jobs(o, 100).jobs, 3);
+    EXPECT_EQ(resolve_jobs(o, 100).threads, 1);
+}
+
 /// Runs a program (found on PATH) with `args`, its output in `log`; returns its exit code.
 int run_program(const std::vector<std::string>& args, const std::string& log)
 {
@@ -293,7 +313,8 @@ TEST(Sweep, JobsAndMpiRanksWriteTheSameSummaryAsOneProcess)
     TempDir dir;
     const std::string sweep = shipped_sweep(dir);
     const std::string cache = dir.file("cache");
-    const auto one = testing::run_cratersim({"sweep", sweep, "--out", dir.file("one"), "--cache-dir", cache});
+    const auto one =
+        testing::run_cratersim({"sweep", sweep, "--out", dir.file("one"), "--cache-dir", cache, "--jobs", "1"});
     ASSERT_EQ(one.exit_code, 0) << one.err;
     const std::string reference = without_wall_time(read_file(dir.file("one/summary.csv")));
 
