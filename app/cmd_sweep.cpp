@@ -19,7 +19,6 @@
 #include "core/format.h"
 #include "core/log.h"
 #include "core/report.h"
-#include "io/checkpoint.h"
 #include "pipeline/bed_cache.h"
 #include "pipeline/sweep.h"
 #include "pipeline/sweep_mpi.h"
@@ -50,8 +49,7 @@ public:
         total_ = total;
         if (!started_) finished_ = done;
         started_ = true;
-        log_info("sweep: " + c.name + " (" + std::to_string(c.index) + "/" + std::to_string(total) + "): " + c.label() +
-                 (std::filesystem::exists(io::checkpoint_path(c.run_path)) ? " (resuming)" : ""));
+        log_info("sweep: " + c.name + " (" + std::to_string(c.index) + "/" + std::to_string(total) + "): " + c.label());
         if (jobs_ == 1) job_.emplace();
     }
     void case_ended(const pipeline::SweepCase& c, const std::string& status, const std::string& why,
@@ -111,8 +109,7 @@ public:
     }
     void case_started(const pipeline::SweepCase& c, std::size_t, std::size_t) override
     {
-        log_info(prefix_ + c.name + ": " + c.label() +
-                 (std::filesystem::exists(io::checkpoint_path(c.run_path)) ? " (resuming)" : ""));
+        log_info(prefix_ + c.name + ": " + c.label());
     }
     void case_ended(const pipeline::SweepCase& c, const std::string& status, const std::string& why,
                     double wall_s) override
