@@ -25,6 +25,7 @@
 #include "io/table.h"
 #include "pipeline/bed_cache.h"
 #include "pipeline/sweep.h"
+#include "pipeline/sweep_charts.h"
 #include "tests/support/test_support.h"
 
 namespace cratersim::pipeline {
@@ -324,6 +325,14 @@ TEST(Sweep, JobsAndMpiRanksWriteTheSameSummaryAsOneProcess)
     ASSERT_EQ(table.rows.size() + 1, rows.size());
     EXPECT_EQ(table.columns, rows[0]);
     for (std::size_t r = 0; r < table.rows.size(); ++r) EXPECT_EQ(table.rows[r], rows[r + 1]) << "row " << r + 1;
+
+    // Every chart of the CI sweep's own summary: drawn, or (too few cases for it) said so; never a failure.
+    for (const std::string& chart : sweep_chart_names()) {
+        const std::string png = dir.file("one/" + chart + ".png");
+        const auto p = testing::run_cratersim({"plot", dir.file("one/summary.csv"), "--chart", chart, "--out", png});
+        EXPECT_EQ(p.exit_code, 0) << chart << ": " << p.err;
+        EXPECT_TRUE(fs::exists(png) || p.err.find("nothing to draw") != std::string::npos) << chart << ": " << p.err;
+    }
 
     const auto jobs = testing::run_cratersim(
         {"sweep", sweep, "--out", dir.file("jobs"), "--cache-dir", cache, "--jobs", "2", "--threads", "1", "--json"});
