@@ -4,6 +4,7 @@
 // process) or killed (SIGKILL, through the command) mid-case and run again loses only that case's
 // unsaved steps and ends with the same summary, wall times aside; bad sweep files are refused with
 // the file, line and key, and nothing written.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -358,6 +359,73 @@ TEST(Sweep, JobsAndMpiRanksWriteTheSameSummaryAsOneProcess)
             std::string::npos)
             << read_file(log);
     }
+}
+
+/// The pid of the MPI rank `rank` of a cratersim sweep writing into `out`, or -1.
+pid_t rank_pid(const std::string& out, int rank)
+{
+    for (const auto& e : fs::directory_iterator("/proc")) {
+        const std::string pid = e.path().filename().string();
+        if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
+        std::string cmd = read_file(e.path().string() + "/cmdline");
+        std::replace(cmd.begin(), cmd.end(), '\0', ' ');
+        if (cmd.find("sweep") == std::string::npos || cmd.find(out) == std::string::npos ||
+            cmd.find("mpirun") != std::string::npos)
+            continue;
+        std::string env = read_file(e.path().string() + "/environ");
+        std::replace(env.begin(), env.end(), '\0', '\n');
+        if (env.find("\nOMPI_COMM_WORLD_RANK=" + std::to_string(rank) + "\n") != std::string::npos)
+            return static_cast<pid_t>(std::stol(pid));
+    }
+    return -1;
+}
+
+TEST(Sweep, AnMpiRankThatDiesLosesOnlyItsCaseAndTheRerunPicksItUp)
+{
+    TempDir dir;
+    const std::string sweep = shipped_sweep(dir);
+    const std::string cache = dir.file("cache");
+    const auto whole =
+        testing::run_cratersim({"sweep", sweep, "--out", dir.file("whole"), "--cache-dir", cache, "--jobs", "1"});
+    ASSERT_EQ(whole.exit_code, 0) << whole.err;
+
+    ::setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 1);
+    ::setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 1);
+    const std::string out = dir.file("mpi");
+    const std::vector<std::string> args{
+        "mpirun", "-np",       "3", "--oversubscribe", CRATERSIM_BINARY, "sweep", sweep, "--out", out, "--cache-dir",
+        cache,    "--threads", "1"};
+    const pid_t mpirun = ::fork();
+    if (mpirun == 0) {
+        if (!std::freopen(dir.file("killed.log").c_str(), "w", stdout) ||
+            !std::freopen(dir.file("killed.log").c_str(), "a", stderr))
+            _exit(127);
+        std::vector<char*> argv;
+        for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+        argv.push_back(nullptr);
+        ::execvp(argv[0], argv.data());
+        _exit(127);
+    }
+    // Rank 1 killed as soon as the first case is done (it or rank 2 then has a case in flight).
+    const auto t0 = std::chrono::steady_clock::now();
+    pid_t victim = -1;
+    while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120)) {
+        if (fs::exists(out + "/runs/case-0001.h5") && (victim = rank_pid(out, 1)) > 0) break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    ASSERT_GT(victim, 0) << read_file(dir.file("killed.log"));
+    ::kill(victim, SIGKILL);
+    int status = 0;
+    ::waitpid(mpirun, &status, 0);
+    if (WIFEXITED(status) && WEXITSTATUS(status) == 0 && fs::exists(out + "/runs/case-0004.h5"))
+        GTEST_SKIP() << "the sweep finished before its rank could be killed";
+    EXPECT_FALSE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "mpirun did not notice its rank's death";
+
+    const std::string log = dir.file("rerun.log");
+    const int code = run_program(args, log);
+    ASSERT_EQ(code, 0) << read_file(log);
+    EXPECT_EQ(without_wall_time(read_file(out + "/summary.csv")),
+              without_wall_time(read_file(dir.file("whole/summary.csv"))));
 }
 
 TEST(Sweep, KilledParallelSweepRestartedEndsWithTheSameSummary)
