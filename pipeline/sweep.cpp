@@ -480,6 +480,20 @@ std::string write_sweep_summary(const SweepPlan& plan)
     return write_summary(plan, rows);
 }
 
+struct SummaryWriter::Rows {
+    std::vector<std::optional<CaseRow>> rows;
+};
+
+SummaryWriter::SummaryWriter(const SweepPlan& plan) : plan_(plan), rows_(std::make_unique<Rows>()) {}
+SummaryWriter::~SummaryWriter() = default;
+
+void SummaryWriter::changed(std::size_t k)
+{
+    if (k < rows_->rows.size()) rows_->rows[k].reset();
+}
+
+std::string SummaryWriter::write() { return write_summary(plan_, rows_->rows); }
+
 void prepare_sweep_folder(const SweepPlan& plan)
 {
     std::error_code ec;

@@ -26,6 +26,7 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
@@ -148,5 +149,24 @@ private:
 /// float64 field per numeric column, a string field per other, in the CSV's order; empty numbers
 /// are NaN). Returns the CSV's path.
 std::string write_sweep_summary(const SweepPlan& plan);
+
+/// The summary rewritten after every case, reading each case's run file once (again only after
+/// changed(k)), as run_sweep and the MPI sweep's rank 0 do.
+class SummaryWriter {
+public:
+    explicit SummaryWriter(const SweepPlan& plan);
+    ~SummaryWriter();
+    SummaryWriter(const SummaryWriter&) = delete;
+    SummaryWriter& operator=(const SummaryWriter&) = delete;
+    /// Case `k`'s files changed (it ran, failed or was lost).
+    void changed(std::size_t k);
+    /// Writes DIR/summary.csv and DIR/summary.h5 (as write_sweep_summary); returns the CSV's path.
+    std::string write();
+
+private:
+    struct Rows;
+    const SweepPlan& plan_;
+    std::unique_ptr<Rows> rows_;
+};
 
 }  // namespace cratersim::pipeline

@@ -78,6 +78,7 @@ int shared_threads()
 void coordinate(const SweepPlan& plan, const SweepOptions& o, SweepObserver& observer, int size, SweepResult& r)
 {
     CaseQueue queue(plan, pending_cases(plan), o.cache_dir);
+    SummaryWriter summary(plan);
     std::vector<int> idle;
     int stopped_workers = 0;
     bool stopping = false;
@@ -108,7 +109,8 @@ void coordinate(const SweepPlan& plan, const SweepOptions& o, SweepObserver& obs
                                         "rank " + std::to_string(st.MPI_SOURCE) + (why.empty() ? "" : ": " + why),
                                         wall);
                 }
-                r.summary_path = write_sweep_summary(plan);
+                summary.changed(k);
+                r.summary_path = summary.write();
             }
             idle.push_back(st.MPI_SOURCE);
         }
