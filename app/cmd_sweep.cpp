@@ -35,6 +35,7 @@ struct SweepOptions {
     int jobs = 0;  // 0: chosen by pipeline::resolve_jobs
     std::size_t only_case = 0;  // --case K (from 1); 0: all
     bool plan_only = false;  // --plan
+    bool summary_only = false;  // --summary
     bool render = false;
     bool json = false;
 };
@@ -250,6 +251,11 @@ int sweep(const SweepOptions& o)
     so.render = o.render;
     so.jobs = o.jobs;
     if (o.plan_only) return print_plan(o, plan);
+    if (o.summary_only) {
+        const std::string path = pipeline::write_sweep_summary(plan);
+        std::printf("summary:    %s\n", path.c_str());
+        return 0;
+    }
     if (o.only_case) return sweep_one_case(plan, so, o.only_case);
     if (pipeline::started_by_mpi_launcher()) return sweep_mpi(o, plan, so, out);
     const pipeline::SweepOptions chosen = pipeline::resolve_jobs(so, pipeline::pending_cases(plan).size());
@@ -287,6 +293,9 @@ void add_sweep_command(CLI::App& cli, Registry& registry)
         ->check(CLI::Range(1, 100000));
     sub->add_flag("--plan", o->plan_only,
                   "List the cases, their beds and grain counts and the work they ask for; run nothing, write nothing");
+    sub->add_flag("--summary", o->summary_only,
+                  "Only write DIR/summary.csv and summary.h5 from the run files in DIR (e.g. copied back from a "
+                  "cluster, or while cases run elsewhere); run nothing");
     sub->add_flag("--render", o->render, "Render each case's standard views (PNG) beside its run file");
     sub->add_flag("--json", o->json, "Print the closing summary as one JSON object on stdout");
     registry.push_back({sub, [o] { return sweep(*o); }});

@@ -327,6 +327,14 @@ TEST(Sweep, JobsAndMpiRanksWriteTheSameSummaryAsOneProcess)
     EXPECT_EQ(table.columns, rows[0]);
     for (std::size_t r = 0; r < table.rows.size(); ++r) EXPECT_EQ(table.rows[r], rows[r + 1]) << "row " << r + 1;
 
+    // --summary writes the same summary from the run files, running nothing.
+    fs::remove(dir.file("one/summary.csv"));
+    fs::remove(dir.file("one/summary.h5"));
+    const auto again = testing::run_cratersim({"sweep", sweep, "--out", dir.file("one"), "--summary"});
+    ASSERT_EQ(again.exit_code, 0) << again.err;
+    EXPECT_EQ(without_wall_time(read_file(dir.file("one/summary.csv"))), reference);
+    EXPECT_TRUE(fs::exists(dir.file("one/summary.h5")));
+
     // Every chart of the CI sweep's own summary: drawn, or (too few cases for it) said so; never a failure.
     for (const std::string& chart : sweep_chart_names()) {
         const std::string png = dir.file("one/" + chart + ".png");
