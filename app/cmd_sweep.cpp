@@ -277,7 +277,8 @@ void add_sweep_command(CLI::App& cli, Registry& registry)
     CLI::App* sub = cli.add_subcommand(
         "sweep",
         "Many impacts from one sweep file (a base scene and the keys to vary, as axes or a case table): "
-        "each case's run file, resumable, and a summary CSV with one row per case");
+        "each case's run file, resumable, cases side by side (--jobs) or across nodes (under mpirun), and a "
+        "summary (CSV and HDF5) with one row per case");
     sub->add_option("sweep", o->sweep_path, "Sweep file (TOML)")->required()->check(readable_file());
     sub->add_option("--out", o->out, "Folder for the cases, runs and summary (default: the sweep file's name, here)");
     sub->add_option("--cache-dir", o->cache_dir,
