@@ -394,13 +394,17 @@ TEST(Sleep, ListedRowsHoldEveryTouchingNeighbour)
                 listed[i].insert(L.pair_j[k]);
                 if (L.pair_j[k] < L.active_count()) listed[L.pair_j[k]].insert(i);
             }
+        // Raw coordinates and a cheap test along x first (|dx| >= r_i + r_j cannot touch): the
+        // same answer, fast enough in the sanitizer build (Debug, no inlining of Eigen).
+        const double* x = p.position_m.data();
         for (std::size_t i = 0; i < L.active_count(); ++i, ++rows)
             for (std::size_t j = 0; j < L.small_count(); ++j) {
                 if (j == i) continue;
-                const double gap =
-                    (p.position_m.col(static_cast<Eigen::Index>(i)) - p.position_m.col(static_cast<Eigen::Index>(j)))
-                        .norm() -
-                    p.radius_m[i] - p.radius_m[j];
+                const double reach = p.radius_m[i] + p.radius_m[j];
+                const double dx = x[3 * i] - x[3 * j];
+                if (dx >= reach || -dx >= reach) continue;
+                const double dy = x[3 * i + 1] - x[3 * j + 1], dz = x[3 * i + 2] - x[3 * j + 2];
+                const double gap = std::sqrt(dx * dx + dy * dy + dz * dz) - reach;
                 if (gap < 0.0 && !listed[i].count(j)) ++missing;
             }
     });
