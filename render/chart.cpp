@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <limits>
 #include <mutex>
@@ -61,6 +62,53 @@ void pad(Range& r, bool log, double margin = 0.05)
 
 bool usable(double v, bool log) { return std::isfinite(v) && (!log || v > 0.0); }
 
+std::string read_bytes(const std::string& path);
+void write_bytes(const std::string& path, const std::string& bytes);
+
+/// One PLplot page written whole or not at all: a stream on `device` into a temporary beside
+/// `path` (links followed), `palette` before PLplot starts (cmap0 must be set then), `draw`
+/// after, `rewrite` over the file's bytes once PLplot has written them (may be empty), then the
+/// temporary moved over the file. One stream at a time (PLplot's global state). `what` names
+/// the file in messages ("chart", "figure").
+void plot_page(const std::string& what, const std::string& path, const char* device, int width_px, int height_px,
+               const std::function<void(plstream&)>& palette, const std::function<void(plstream&)>& draw,
+               const std::function<std::string(const std::string&)>& rewrite = {})
+{
+    const std::string target = resolve_links(path);
+    const std::string tmp = temporary_path(target);
+    Temporary guard(tmp);
+    {
+        std::lock_guard<std::mutex> lock(g_plplot);
+        g_plplot_error.clear();
+        plstream pls;
+        pls.sexit(on_plplot_error);
+        pls.sdev(device);
+        pls.sfnam(tmp.c_str());
+        pls.spage(0.0, 0.0, width_px, height_px, 0, 0);
+        palette(pls);
+        pls.init();
+        if (!g_plplot_error.empty())
+            throw IoError(what + " " + path + ": PLplot could not start its driver (" + device +
+                          "; Debian package plplot-driver-cairo): " + g_plplot_error);
+        draw(pls);
+    }  // plstream's destructor ends the page and writes the file
+    std::error_code ec;
+    if (!std::filesystem::exists(tmp, ec) || std::filesystem::file_size(tmp, ec) == 0)
+        throw IoError(what + " " + path + ": PLplot wrote nothing" +
+                      (g_plplot_error.empty() ? "" : ": " + g_plplot_error));
+    if (rewrite) {
+        try {
+            write_bytes(tmp, rewrite(read_bytes(tmp)));
+        } catch (const IoError& e) {
+            throw IoError(what + " " + path + ": " + e.what());
+        }
+    }
+    copy_mode(target, tmp);
+    std::filesystem::rename(tmp, target, ec);
+    if (ec) throw IoError(what + " " + path + ": cannot move it into place: " + ec.message());
+    guard.release();
+}
+
 }  // namespace
 
 void write_chart_png(const Chart& c, const std::string& path)
@@ -82,29 +130,15 @@ void write_chart_png(const Chart& c, const std::string& path)
     pad(xr, c.log_x);
     pad(yr, c.log_y);
 
-    const std::string target = resolve_links(path);
-    const std::string tmp = temporary_path(target);
-    Temporary guard(tmp);
-    {
-        std::lock_guard<std::mutex> lock(g_plplot);
-        g_plplot_error.clear();
-        plstream pls;
-        pls.sexit(on_plplot_error);
-        pls.sdev("pngcairo");
-        pls.sfnam(tmp.c_str());
-        pls.spage(0.0, 0.0, c.width_px, c.height_px, 0, 0);
+    const auto palette = [](plstream& pls) {
         pls.scolbg(255, 255, 255);
         // Palette: 0 background, 1 axes and text (black), then the series' colours.
         pls.scol0(1, 0, 0, 0);
-        const int palette[][3] = {{31, 119, 180},  {214, 39, 40},  {44, 160, 44},
+        const int colours[][3] = {{31, 119, 180},  {214, 39, 40},  {44, 160, 44},
                                   {148, 103, 189}, {255, 127, 14}, {127, 127, 127}};
-        for (int k = 0; k < 6; ++k) pls.scol0(2 + k, palette[k][0], palette[k][1], palette[k][2]);
-        pls.init();
-        if (!g_plplot_error.empty())
-            throw IoError("chart " + path +
-                          ": PLplot could not start its PNG driver (pngcairo; Debian package "
-                          "plplot-driver-cairo): " +
-                          g_plplot_error);
+        for (int k = 0; k < 6; ++k) pls.scol0(2 + k, colours[k][0], colours[k][1], colours[k][2]);
+    };
+    plot_page("chart", path, "pngcairo", c.width_px, c.height_px, palette, [&](plstream& pls) {
         pls.schr(0.0, 1.1);
         pls.col0(1);
         pls.env(xr.lo, xr.hi, yr.lo, yr.hi, 0, (c.log_x ? 10 : 0) + (c.log_y ? 20 : 0));
@@ -150,15 +184,7 @@ void write_chart_png(const Chart& c, const std::string& path)
                    0.02, 0.02, 0.1, 0, 1, 1, 0, 0, n, opts.data(), 1.0, 0.9, 2.0, 0.0, text_colors.data(),
                    labels.data(), nullptr, nullptr, nullptr, nullptr, colors.data(), styles.data(), widths.data(),
                    colors.data(), symbol_scales.data(), symbol_numbers.data(), symbols.data());
-    }  // plstream's destructor ends the page and writes the file
-    std::error_code ec;
-    if (!std::filesystem::exists(tmp, ec) || std::filesystem::file_size(tmp, ec) == 0)
-        throw IoError("chart " + path + ": PLplot wrote nothing" +
-                      (g_plplot_error.empty() ? "" : ": " + g_plplot_error));
-    copy_mode(target, tmp);
-    std::filesystem::rename(tmp, target, ec);
-    if (ec) throw IoError("chart " + path + ": cannot move it into place: " + ec.message());
-    guard.release();
+    });
 }
 
 namespace {
@@ -586,18 +612,7 @@ void write_figure(const Figure& f, const std::string& path)
                                  " x and " + std::to_string(s.y.size()) + " y values");
     const std::vector<LegendEntry> legend = f.legend.empty() ? series_legend(f) : f.legend;
 
-    const std::string target = resolve_links(path);
-    const std::string tmp = temporary_path(target);
-    Temporary guard(tmp);
-    {
-        std::lock_guard<std::mutex> lock(g_plplot);
-        g_plplot_error.clear();
-        plstream pls;
-        pls.sexit(on_plplot_error);
-        const char* device = ext == ".png" ? "pngcairo" : "svgcairo";
-        pls.sdev(device);
-        pls.sfnam(tmp.c_str());
-        pls.spage(0.0, 0.0, f.width_px, f.height_px, 0, 0);
+    const auto palette = [](plstream& pls) {
         pls.scmap0n(16);
         pls.scolbg(255, 255, 255);
         pls.scol0(kBlack, 0, 0, 0);
@@ -606,10 +621,8 @@ void write_figure(const Figure& f, const std::string& path)
             pls.scol0(kPaletteStart + k, kPalette[k][0], kPalette[k][1], kPalette[k][2]);
         pls.scol0(kNoteRed, 170, 20, 20);
         static_assert(kColours <= 16);
-        pls.init();
-        if (!g_plplot_error.empty())
-            throw IoError("figure " + path + ": PLplot could not start its driver (" + device +
-                          "; Debian package plplot-driver-cairo): " + g_plplot_error);
+    };
+    const auto draw = [&](plstream& pls) {
         pls.adv(0);
         pls.col0(kBlack);
 
@@ -660,23 +673,13 @@ void write_figure(const Figure& f, const std::string& path)
             pls.ptex(0.01, bottom - 0.014 - 0.026 * static_cast<double>(k), 1.0, 0.0, 0.0,
                      pl_text(f.footer[k]).c_str());
         }
-    }  // plstream's destructor ends the page and writes the file
-    std::error_code ec;
-    if (!std::filesystem::exists(tmp, ec) || std::filesystem::file_size(tmp, ec) == 0)
-        throw IoError("figure " + path + ": PLplot wrote nothing" +
-                      (g_plplot_error.empty() ? "" : ": " + g_plplot_error));
-    if (!f.metadata.empty()) {
-        const std::string bytes = read_bytes(tmp);
-        try {
-            write_bytes(tmp, ext == ".png" ? add_png_text(bytes, f.metadata) : add_svg_text(bytes, f.metadata));
-        } catch (const IoError& e) {
-            throw IoError("figure " + path + ": " + e.what());
-        }
-    }
-    copy_mode(target, tmp);
-    std::filesystem::rename(tmp, target, ec);
-    if (ec) throw IoError("figure " + path + ": cannot move it into place: " + ec.message());
-    guard.release();
+    };
+    std::function<std::string(const std::string&)> rewrite;
+    if (!f.metadata.empty())
+        rewrite = [&](const std::string& bytes) {
+            return ext == ".png" ? add_png_text(bytes, f.metadata) : add_svg_text(bytes, f.metadata);
+        };
+    plot_page("figure", path, ext == ".png" ? "pngcairo" : "svgcairo", f.width_px, f.height_px, palette, draw, rewrite);
 }
 
 }  // namespace cratersim::render
