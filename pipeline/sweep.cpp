@@ -514,13 +514,18 @@ std::string case_state(const SweepPlan& plan, std::size_t k, std::string* why)
     return f.empty() ? "pending" : "failed";
 }
 
-std::vector<std::size_t> pending_cases(const SweepPlan& plan)
+SweepState sweep_state(const SweepPlan& plan)
 {
-    std::vector<std::size_t> out;
-    for (std::size_t k = 0; k < plan.cases.size(); ++k)
-        if (case_state(plan, k) == "pending") out.push_back(k);
-    return out;
+    SweepState st;
+    for (std::size_t k = 0; k < plan.cases.size(); ++k) {
+        const std::string state = case_state(plan, k);
+        if (state == "pending") st.pending.push_back(k);
+        else ++(state == "done" ? st.done : st.failed);
+    }
+    return st;
 }
+
+std::vector<std::size_t> pending_cases(const SweepPlan& plan) { return sweep_state(plan).pending; }
 
 CaseOutcome run_sweep_case(const SweepPlan& plan, std::size_t k, const SweepOptions& o, SweepObserver& observer,
                            std::string* why)
@@ -619,11 +624,11 @@ std::string exit_text(int status)
 }
 
 /// The parallel sweep: `o.jobs` child processes at a time.
-void run_jobs(const SweepPlan& plan, const SweepOptions& o, SweepObserver& observer, SweepResult& r,
-              std::vector<std::optional<CaseRow>>& rows)
+void run_jobs(const SweepPlan& plan, std::vector<std::size_t> pending, const SweepOptions& o, SweepObserver& observer,
+              SweepResult& r, std::vector<std::optional<CaseRow>>& rows)
 {
     const std::string program = o.program.empty() ? fs::read_symlink("/proc/self/exe").string() : o.program;
-    CaseQueue queue(plan, pending_cases(plan), o.cache_dir);
+    CaseQueue queue(plan, std::move(pending), o.cache_dir);
     struct Job {
         pid_t pid;
         std::size_t k;
@@ -717,15 +722,15 @@ SweepResult run_sweep(const SweepPlan& plan, const SweepOptions& o, SweepObserve
     r.total = plan.cases.size();
     prepare_sweep_folder(plan);
     std::vector<std::optional<CaseRow>> rows(plan.cases.size());
-    const std::vector<std::size_t> pending = pending_cases(plan);
-    for (std::size_t k = 0; k < plan.cases.size(); ++k)
-        if (std::find(pending.begin(), pending.end(), k) == pending.end())
-            ++(case_state(plan, k) == "done" ? r.done : r.failed);
+    const SweepState st = sweep_state(plan);
+    const std::vector<std::size_t>& pending = st.pending;
+    r.done = st.done;
+    r.failed = st.failed;
     const SweepOptions jo = resolve_jobs(o, pending.size());
     r.jobs = jo.jobs;
     r.threads = jo.threads;
     if (jo.jobs > 1 && !pending.empty()) {
-        run_jobs(plan, jo, observer, r, rows);
+        run_jobs(plan, pending, jo, observer, r, rows);
         r.summary_path = write_summary(plan, rows);
         return r;
     }

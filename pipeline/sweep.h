@@ -111,6 +111,13 @@ SweepResult run_sweep(const SweepPlan& plan, const SweepOptions& options, SweepO
 /// Creates DIR/cases and DIR/runs and writes the cases' scene files (those that differ).
 void prepare_sweep_folder(const SweepPlan& plan);
 
+/// Where the plan's cases stand, from their files (each case's files read once).
+struct SweepState {
+    std::vector<std::size_t> pending;  ///< neither complete nor failed (0-based), in order
+    std::size_t done = 0, failed = 0;
+};
+SweepState sweep_state(const SweepPlan& plan);
+
 /// The plan's cases (0-based) that are neither complete nor failed, in order.
 std::vector<std::size_t> pending_cases(const SweepPlan& plan);
 

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "core/errors.h"
@@ -75,9 +76,10 @@ int shared_threads()
     return std::max(1, cores / workers);
 }
 
-void coordinate(const SweepPlan& plan, const SweepOptions& o, SweepObserver& observer, int size, SweepResult& r)
+void coordinate(const SweepPlan& plan, std::vector<std::size_t> pending, const SweepOptions& o, SweepObserver& observer,
+                int size, SweepResult& r)
 {
-    CaseQueue queue(plan, pending_cases(plan), o.cache_dir);
+    CaseQueue queue(plan, std::move(pending), o.cache_dir);
     SummaryWriter summary(plan);
     std::vector<int> idle;
     int stopped_workers = 0;
@@ -193,11 +195,10 @@ MpiSweepResult run_sweep_mpi(const SweepPlan& plan, const SweepOptions& o, Sweep
             log_error(e.what());
             MPI_Abort(MPI_COMM_WORLD, 1);
         }
-        for (std::size_t k = 0; k < plan.cases.size(); ++k) {
-            const std::string s = case_state(plan, k);
-            if (s != "pending") ++(s == "done" ? r.done : r.failed);
-        }
-        coordinate(plan, o, coordinator, mpi.size(), r);
+        SweepState st = sweep_state(plan);
+        r.done = st.done;
+        r.failed = st.failed;
+        coordinate(plan, std::move(st.pending), o, coordinator, mpi.size(), r);
         r.summary_path = write_sweep_summary(plan);
     } else {
         work(plan, o, worker, threads_if_all);
