@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -95,6 +96,17 @@ private:
     std::size_t stop_case_, current_ = 0;
     int stop_after_, samples_ = 0;
 };
+
+/// Polls `ready` every 2 ms until it holds or 120 s have passed; returns whether it held.
+bool wait_until(const std::function<bool()>& ready)
+{
+    const auto t0 = std::chrono::steady_clock::now();
+    while (!ready()) {
+        if (std::chrono::steady_clock::now() - t0 > std::chrono::seconds(120)) return false;
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    return true;
+}
 
 TEST(Sweep, AxesMakeTheCrossProductOfValidatedScenes)
 {
@@ -205,10 +217,7 @@ TEST(Sweep, KilledSweepRestartedEndsWithTheSameSummary)
     const std::string killed = dir.file("killed");
     const pid_t pid = spawn_cratersim(
         {"sweep", sweep, "--out", killed, "--cache-dir", cache, "--threads", "1", "--jobs", "1"}, dir.file("killed"));
-    const auto t0 = std::chrono::steady_clock::now();
-    while (!fs::exists(killed + "/runs/case-0001.h5") &&
-           std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
-        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    wait_until([&] { return fs::exists(killed + "/runs/case-0001.h5"); });
     ::kill(pid, SIGKILL);
     int status = 0;
     ::waitpid(pid, &status, 0);
@@ -415,12 +424,8 @@ TEST(Sweep, AnMpiRankThatDiesLosesOnlyItsCaseAndTheRerunPicksItUp)
         _exit(127);
     }
     // Rank 1 killed as soon as the first case is done (it or rank 2 then has a case in flight).
-    const auto t0 = std::chrono::steady_clock::now();
     pid_t victim = -1;
-    while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120)) {
-        if (fs::exists(out + "/runs/case-0001.h5") && (victim = rank_pid(out, 1)) > 0) break;
-        std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    }
+    wait_until([&] { return fs::exists(out + "/runs/case-0001.h5") && (victim = rank_pid(out, 1)) > 0; });
     ASSERT_GT(victim, 0) << read_file(dir.file("killed.log"));
     ::kill(victim, SIGKILL);
     int status = 0;
@@ -448,10 +453,7 @@ TEST(Sweep, KilledParallelSweepRestartedEndsWithTheSameSummary)
     const pid_t pid = spawn_cratersim(
         {"sweep", sweep, "--out", killed, "--cache-dir", cache, "--threads", "1", "--jobs", "2"}, dir.file("killed"));
     // Killed as soon as the third case has started (its log is there): it is then in flight.
-    const auto t0 = std::chrono::steady_clock::now();
-    while (!fs::exists(killed + "/runs/case-0003.log") &&
-           std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
-        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    wait_until([&] { return fs::exists(killed + "/runs/case-0003.log"); });
     ::kill(pid, SIGKILL);
     int status = 0;
     ::waitpid(pid, &status, 0);
