@@ -22,6 +22,37 @@ std::string to_string(ShapeClass c)
     return "none";
 }
 
+double neck_depth(const std::vector<double>& w, double tolerance)
+{
+    // Upper hull of the points (k, w_k) (monotone chain), then the area between it and w.
+    const std::size_t n = w.size();
+    if (n < 3) return 0.0;
+    std::vector<std::size_t> hull;
+    for (std::size_t k = 0; k < n; ++k) {
+        while (hull.size() >= 2) {
+            const std::size_t a = hull[hull.size() - 2], b = hull.back();
+            const double cross =
+                static_cast<double>(b - a) * (w[k] - w[a]) - (w[b] - w[a]) * static_cast<double>(k - a);
+            if (cross < 0) break;  // b stays above the chord from a to k
+            hull.pop_back();
+        }
+        hull.push_back(k);
+    }
+    const double wmax = *std::max_element(w.begin(), w.end());
+    double gap = 0, over = 0;
+    for (std::size_t h = 0; h + 1 < hull.size(); ++h) {
+        const std::size_t a = hull[h], b = hull[h + 1];
+        for (std::size_t k = a; k < b; ++k) {
+            const double t = static_cast<double>(k - a) / static_cast<double>(b - a);
+            const double top = w[a] + t * (w[b] - w[a]);
+            over += top;
+            gap += std::max(0.0, top - w[k] - tolerance * wmax);
+        }
+    }
+    over += w.back();
+    return over > 0 ? gap / over : 0.0;
+}
+
 ShapeFeatures shape_features(const CraterMetrics& m)
 {
     ShapeFeatures f;
@@ -54,6 +85,7 @@ ShapeFeatures shape_features(const CraterMetrics& m)
         if (t >= 0.5 && t <= 0.85) tail += w[i], ++count;
     }
     f.tail_width = wmax > 0 && count > 0 ? tail / count / wmax : 0.0;
+    f.neck = neck_depth(raw, kNeckTolerance);
     // The head is at s = 0 when head_at_start; s grows along the profile axis.
     const double head_dir_x = head_at_start ? -m.profile.axis_x : m.profile.axis_x;
     f.head_x_sign = std::abs(head_dir_x) < 1e-9 ? 0 : head_dir_x > 0 ? 1 : -1;
@@ -85,16 +117,19 @@ ShapeDecision classify_shape(const CraterMetrics& m, const ShapeThresholds& t)
         } else {
             bounds.push_back({ds, "ellipse|asymmetric"});
             const double dg = (f.tail_width - t.goutte_tail) / t.tail_scale;
+            const double dn = (t.convex_neck - f.neck) / t.neck_scale;
             const double dt = (t.tadpole_tail - f.tail_width) / t.tail_scale;
-            if (dg >= 0) {
+            if (dg >= 0 || dn >= 0) {
                 d.shape = ShapeClass::Goutte;
-                bounds.push_back({dg, "goutte|transitional"});
+                bounds.push_back(dg >= dn ? Bound{dg, "goutte|transitional"}
+                                          : Bound{dn, dt >= 0 ? "goutte|tadpole" : "goutte|transitional"});
             } else if (dt >= 0) {
                 d.shape = ShapeClass::Tadpole;
                 bounds.push_back({dt, "transitional|tadpole"});
+                bounds.push_back({-dn, "goutte|tadpole"});
             } else {
                 d.shape = ShapeClass::Transitional;
-                bounds.push_back({-dg, "goutte|transitional"});
+                bounds.push_back({std::min(-dg, -dn), "goutte|transitional"});
                 bounds.push_back({-dt, "transitional|tadpole"});
             }
         }
@@ -114,6 +149,7 @@ Classification ShapeDecision::to_classification() const
     c.features = {{"elongation", features.elongation},
                   {"asymmetry", features.asymmetry},
                   {"tail_width", features.tail_width},
+                  {"neck", features.neck},
                   {"head_x_sign", static_cast<double>(features.head_x_sign)}};
     return c;
 }

@@ -22,7 +22,8 @@ std::vector<StabilityCase> stability_cases()
         c.near_boundary = boundary;
         return c;
     };
-    OutlineShape circle, ellipse, edge_ellipse, drop, edge_drop, tadpole, transitional, edge_goutte, edge_tadpole;
+    OutlineShape circle, ellipse, edge_ellipse, drop, edge_drop, tadpole, transitional, edge_goutte, edge_tadpole,
+        pointed20, pointed30;
     ellipse.q = 0.6;
     edge_ellipse.q = 0.87;
     drop.family = edge_drop.family = OutlineFamily::Drop;
@@ -32,14 +33,19 @@ std::vector<StabilityCase> stability_cases()
     transitional.family = edge_goutte.family = edge_tadpole.family = OutlineFamily::Blend;
     transitional.q = edge_goutte.q = edge_tadpole.q = 0.8;
     transitional.lambda = 0.55;
-    edge_goutte.lambda = 0.385;
+    edge_goutte.lambda = 0.418;  // where the neck reaches convex_neck (T = 0.567)
     edge_tadpole.lambda = 0.715;
+    pointed20.family = pointed30.family = OutlineFamily::PointedDrop;
+    pointed20.half_angle_deg = 20.0;
+    pointed30.half_angle_deg = 30.0;
     return {
         make("circle", circle, ShapeClass::Circle, false),
         make("ellipse", ellipse, ShapeClass::Ellipse, false),
         make("goutte", drop, ShapeClass::Goutte, false),
         make("tadpole", tadpole, ShapeClass::Tadpole, false),
         make("transitional", transitional, ShapeClass::Transitional, false),
+        make("pointed_drop_20", pointed20, ShapeClass::Goutte, false),
+        make("pointed_drop_30", pointed30, ShapeClass::Goutte, false),
         make("edge_circle_ellipse", edge_ellipse, ShapeClass::Circle, true),
         make("edge_ellipse_goutte", edge_drop, ShapeClass::Goutte, true),
         make("edge_goutte_transitional", edge_goutte, ShapeClass::Transitional, true),
@@ -84,8 +90,12 @@ void metric_errors(const StabilityCase& sc, StabilityRow& row)
 
 std::vector<StabilityRow> run_stability(const StabilityOptions& options)
 {
+    return run_stability(options, stability_cases());
+}
+
+std::vector<StabilityRow> run_stability(const StabilityOptions& options, const std::vector<StabilityCase>& cases)
+{
     std::vector<StabilityRow> rows;
-    const std::vector<StabilityCase> cases = stability_cases();
     for (std::size_t ci = 0; ci < cases.size(); ++ci) {
         const StabilityCase& sc = cases[ci];
         StabilityRow row;

@@ -21,8 +21,10 @@ struct StabilityCase {
 };
 
 /// The five class prototypes (circle, ellipse b/a = 0.6, goutte = teardrop q = 0.8 m = 1, tadpole
-/// rho = 0.4 tau = 0.12, transitional = blend 0.55) and four boundary shapes (ellipse b/a = 0.87,
-/// teardrop m = 0.4, blends on the goutte|transitional and transitional|tadpole boundaries).
+/// rho = 0.4 tau = 0.12, transitional = blend 0.55), the textbook drop (round head, straight tangent
+/// sides meeting at a point) at half-angles 20 and 30 degrees (goutte), and four boundary shapes
+/// (ellipse b/a = 0.87, teardrop m = 0.4, blends on the goutte|transitional and
+/// transitional|tadpole boundaries).
 std::vector<StabilityCase> stability_cases();
 
 struct StabilityOptions {
@@ -49,8 +51,10 @@ struct StabilityRow {
            volume_error = 0;
 };
 
-/// Runs the sweep (deterministic for a given seed).
+/// Runs the sweep over `stability_cases()` (deterministic for a given seed).
 std::vector<StabilityRow> run_stability(const StabilityOptions& options = {});
+/// The same sweep over other cases.
+std::vector<StabilityRow> run_stability(const StabilityOptions& options, const std::vector<StabilityCase>& cases);
 
 Report stability_report(const std::vector<StabilityRow>& rows);
 std::string stability_csv(const std::vector<StabilityRow>& rows);

@@ -32,6 +32,16 @@ double tadpole_half_width(double rho, double tau, double u)
     return std::max(head, tail);
 }
 
+/// Head circle of radius r centred at u = -1 + r; the tangents from the apex (u = 1) touch it at
+/// u_t = u_c + r sin(beta); length r + r / sin(beta) = 2 fixes r.
+double pointed_drop_half_width(double half_angle_deg, double u)
+{
+    const double beta = half_angle_deg * M_PI / 180.0, sb = std::sin(beta);
+    const double r = 2.0 / (1.0 + 1.0 / sb), uc = -1.0 + r, ut = uc + r * sb;
+    if (u <= ut) return std::sqrt(std::max(0.0, r * r - (u - uc) * (u - uc)));
+    return std::max(0.0, (1.0 - u) * std::tan(beta));
+}
+
 }  // namespace
 
 double OutlineShape::half_width(double u) const
@@ -43,11 +53,20 @@ double OutlineShape::half_width(double u) const
         case OutlineFamily::Tadpole: return tadpole_half_width(rho, tau, u);
         case OutlineFamily::Blend:
             return (1.0 - lambda) * drop_half_width(q, m, u) + lambda * tadpole_half_width(rho, tau, u);
+        case OutlineFamily::PointedDrop: return pointed_drop_half_width(half_angle_deg, u);
     }
     return 0.0;
 }
 
-double OutlineShape::star_u() const { return family == OutlineFamily::Ellipse ? 0.0 : -0.5; }
+double OutlineShape::star_u() const
+{
+    if (family == OutlineFamily::Ellipse) return 0.0;
+    if (family == OutlineFamily::PointedDrop) {  // the head's centre
+        const double sb = std::sin(half_angle_deg * M_PI / 180.0);
+        return -1.0 + 2.0 / (1.0 + 1.0 / sb);
+    }
+    return -0.5;
+}
 
 namespace {
 
@@ -120,10 +139,11 @@ double value_noise(double x, double z, std::uint32_t seed)
 void check(const SyntheticCrater& c)
 {
     if (!(c.length_m > 0) || !(c.depth_m > 0) || !(c.grain_diameter_m > 0) || !(c.map_size_factor > 1.0) ||
-        c.rim_width <= 0 || c.cell_size_m < 0)
+        c.rim_width <= 0 || c.cell_size_m < 0 ||
+        (c.shape.family == OutlineFamily::PointedDrop && !(c.shape.half_angle_deg > 0 && c.shape.half_angle_deg < 90)))
         throw InputError(
             "synthetic crater: length, depth, grain diameter and rim width must be positive, "
-            "map_size_factor above 1");
+            "map_size_factor above 1, a pointed drop's half-angle in (0, 90) degrees");
 }
 
 }  // namespace

@@ -16,6 +16,9 @@ enum class OutlineFamily {
     Drop,  ///< teardrop h = q sqrt(1 - u^2) ((1 - u) / 2)^(m/2): round head, tapering tail, m = 0 is an ellipse
     Tadpole,  ///< circle of radius rho at u = -1 + rho, union a thin ellipse of half-width tau to u = 1
     Blend,  ///< (1 - lambda) Drop(q, m) + lambda Tadpole(rho, tau): the goutte -> tadpole family
+    /// The textbook drop: a round head whose straight sides, tangent to it, meet at a point (the
+    /// tail's apex at u = 1) at the half-angle `half_angle_deg`; convex for every half-angle.
+    PointedDrop,
 };
 
 struct OutlineShape {
@@ -25,6 +28,7 @@ struct OutlineShape {
     double rho = 0.4;  ///< Tadpole: head radius, half-lengths
     double tau = 0.12;  ///< Tadpole: tail half-width, half-lengths
     double lambda = 0.0;  ///< Blend: 0 drop, 1 tadpole
+    double half_angle_deg = 20.0;  ///< PointedDrop: half-angle of the tail's tip, (0, 90) degrees
 
     /// Half-width at u, half-lengths (0 outside [-1, 1]).
     double half_width(double u) const;

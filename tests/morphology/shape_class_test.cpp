@@ -27,6 +27,54 @@ TEST(ShapeClass, PrototypesAndBoundaries)
     }
 }
 
+// The textbook drop (a round head whose straight sides, tangent to it, meet at a point) is
+// goutte-like ("drop-like") at every half-angle of 10-30 degrees, although its tail width T runs
+// from 0.39 to 0.56, across the transitional and tadpole bands: it has no neck. Classes only: below
+// ~15 degrees the last millimetres of the tip are narrower than a grain and the grain-scale outline
+// rounds them off (L_x 3 % short at 10 degrees), a limit of the map, not of the classifier.
+TEST(ShapeClass, TextbookDropsAreGoutteAtEveryHalfAngle)
+{
+    std::vector<StabilityCase> drops;
+    for (const double beta : {10.0, 15.0, 20.0, 25.0, 30.0}) {
+        StabilityCase c;
+        c.name = "pointed_drop_" + std::to_string(static_cast<int>(beta));
+        c.crater.shape.family = OutlineFamily::PointedDrop;
+        c.crater.shape.half_angle_deg = beta;
+        c.expected = ShapeClass::Goutte;
+        drops.push_back(c);
+
+        AnalysisOptions o;
+        o.crater.grain_diameter_m = c.crater.grain_diameter_m;
+        const ShapeFeatures f = analyze(render_synthetic(c.crater), o).shape.features;
+        EXPECT_LT(f.tail_width, 0.58) << c.name;  // the tail-width rule alone would not call it goutte
+        EXPECT_LT(f.neck, 0.001) << c.name;
+    }
+    StabilityOptions o;
+    o.variants = 12;
+    for (const StabilityRow& r : run_stability(o, drops)) {
+        EXPECT_EQ(r.reference, ShapeClass::Goutte) << r.name;
+        EXPECT_GT(r.reference_margin, 0.7) << r.name;
+        EXPECT_GE(r.fraction_unchanged, 0.95) << r.name;
+        EXPECT_GT(r.margin_min, 0.25) << r.name;
+    }
+}
+
+TEST(ShapeClass, NeckOfConcaveAndNeckedProfiles)
+{
+    // A concave profile has no neck whatever its taper; a head, a neck and a tail of constant
+    // width has one, and dips shallower than the tolerance are not counted.
+    const std::vector<double> taper = {4, 7, 9, 10, 9.5, 8, 6, 4, 2, 0};
+    EXPECT_LT(neck_depth(taper, 0.0), 1e-12);
+    const std::vector<double> tadpole = {6, 9, 10, 9, 4, 3, 3, 3, 3, 2};
+    const double n = neck_depth(tadpole, 0.0);
+    EXPECT_GT(n, 0.15);
+    EXPECT_LT(neck_depth(tadpole, 0.03), n);
+    std::vector<double> noisy = taper;
+    noisy[6] -= 0.2;  // 2 % of max w below the hull
+    EXPECT_GT(neck_depth(noisy, 0.0), 0.0);
+    EXPECT_EQ(neck_depth(noisy, 0.03), 0.0);
+}
+
 TEST(ShapeClass, HeadDirectionFollowsRotation)
 {
     SyntheticCrater c;
