@@ -6,4 +6,4 @@ add_executable(cratersim main.cpp cmd_analyze.cpp cmd_bed.cpp cmd_bench.cpp cmd_
 target_link_libraries(cratersim PRIVATE cratersim::pipeline cratersim::sweep_mpi
   cratersim::core cratersim::io cratersim::sim cratersim::morphology cratersim::render CLI11::CLI11)
 # `cratersim plot` (sweep charts).
-target_sources(cratersim PRIVATE cmd_plot.cpp)
+target_sources(cratersim PRIVATE cmd_plot.cpp cmd_study.cpp)

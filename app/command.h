@@ -46,6 +46,8 @@ void add_sweep_command(CLI::App& cli, Registry& registry);
 
 /// `cratersim plot SUMMARY.csv --chart NAME [--out FILE] [--json]` (cmd_plot.cpp): sweep charts.
 void add_plot_command(CLI::App& cli, Registry& registry);
+/// `cratersim study speed-accuracy STUDY.toml`: speed against accuracy (pipeline/study.h).
+void add_study_command(CLI::App& cli, Registry& registry);
 
 /// Runs the main job on the embedded default scene: what `cratersim` does with no subcommand.
 int run_default_job();

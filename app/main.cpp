@@ -84,6 +84,7 @@ int main(int argc, char** argv)
     app::add_run_command(cli, commands);
     app::add_sweep_command(cli, commands);
     app::add_plot_command(cli, commands);
+    app::add_study_command(cli, commands);
 
     try {
         cli.parse(argc, argv);

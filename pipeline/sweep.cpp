@@ -33,6 +33,7 @@
 #include "io/run_file.h"
 #include "io/table.h"
 #include "pipeline/bed_cache.h"
+#include "pipeline/detail/sweep_file.h"
 
 namespace cratersim::pipeline {
 
@@ -40,89 +41,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-/// Shortest text that reads back as the same double ("0.559", not "0.55900000000000005").
-std::string number_text(double v)
-{
-    char b[64];
-    const auto r = std::to_chars(b, b + sizeof b, v);
-    return std::string(b, r.ptr);
-}
-
-/// A scalar of the sweep file as TOML value text, or an error.
-std::string value_text(const toml::node& n, const std::string& where)
-{
-    if (const auto* i = n.as_integer()) return std::to_string(i->get());
-    if (const auto* d = n.as_floating_point()) {
-        if (!std::isfinite(d->get())) throw InputError(where + ": not a finite number");
-        return number_text(d->get());
-    }
-    if (const auto* b = n.as_boolean()) return b->get() ? "true" : "false";
-    if (const auto* s = n.as_string()) {
-        const std::string& t = s->get();
-        if (t.find_first_of("\"\\\n\r") != std::string::npos)
-            throw InputError(where + ": quotes, backslashes and line breaks are not allowed");
-        return "\"" + t + "\"";
-    }
-    throw InputError(where + ": give a number, a string or true/false");
-}
-
-std::string at_line(const std::string& path, const toml::node& n)
-{
-    return path + ":" + std::to_string(n.source().begin.line);
-}
-
-/// "impact.alpha_deg" -> {"impact", "alpha_deg"}; checked.
-std::pair<std::string, std::string> split_key(const std::string& key, const std::string& where)
-{
-    const auto dot = key.rfind('.');
-    if (dot == std::string::npos || dot == 0 || dot + 1 == key.size())
-        throw InputError(where + ": \"" + key + "\": give a scene key as section.key (e.g. \"impact.alpha_deg\")");
-    if (key == "output.path")
-        throw InputError(where + ": \"output.path\": the sweep names each case's run file itself");
-    return {key.substr(0, dot), key.substr(dot + 1)};
-}
-
-/// An axis's values: a list, or { from, to, count } (count >= 2, evenly spaced, both ends in).
-std::vector<std::string> axis_values(const std::string& key, const toml::node& n, const std::string& path)
-{
-    const std::string where = at_line(path, n) + ": [axes] \"" + key + "\"";
-    std::vector<std::string> out;
-    if (const auto* a = n.as_array()) {
-        if (a->empty()) throw InputError(where + ": an empty list");
-        for (const toml::node& v : *a) out.push_back(value_text(v, where));
-        return out;
-    }
-    if (const auto* t = n.as_table()) {
-        const auto from = (*t)["from"].value<double>(), to = (*t)["to"].value<double>();
-        const auto count = (*t)["count"].value<std::int64_t>();
-        for (const auto& [k, v] : *t)
-            if (k != "from" && k != "to" && k != "count")
-                throw InputError(where + ": unknown key \"" + std::string(k.str()) +
-                                 "\" (a range has from, to, count)");
-        if (!from || !to || !count || !std::isfinite(*from) || !std::isfinite(*to))
-            throw InputError(where + ": a range needs from and to (numbers) and count (an integer)");
-        if (*count < 2 || *count > 10000)
-            throw InputError(where + ": count = " + std::to_string(*count) + ": give 2 to 10000");
-        for (std::int64_t k = 0; k < *count; ++k)
-            out.push_back(
-                number_text(*from + (*to - *from) * static_cast<double>(k) / static_cast<double>(*count - 1)));
-        return out;
-    }
-    return {value_text(n, where)};  // a single value: the same for every case
-}
-
-/// The keys of a table in the order they appear in the file (toml++ keeps them sorted).
-std::vector<std::pair<std::string, const toml::node*>> in_file_order(const toml::table& t)
-{
-    std::vector<std::pair<std::string, const toml::node*>> v;
-    for (const auto& [k, n] : t) v.emplace_back(std::string(k.str()), &n);
-    std::stable_sort(v.begin(), v.end(), [](const auto& a, const auto& b) {
-        const auto& sa = a.second->source().begin;
-        const auto& sb = b.second->source().begin;
-        return sa.line != sb.line ? sa.line < sb.line : sa.column < sb.column;
-    });
-    return v;
-}
+using detail::at_line;
+using detail::axis_values;
+using detail::in_file_order;
+using detail::number_text;
+using detail::split_key;
+using detail::value_text;
 
 /// A case's scene file: the base included, the case's keys by section, the run file named.
 std::string case_scene_text(const SweepPlan& plan, const SweepCase& c, const std::string& include)
@@ -231,17 +155,37 @@ std::string SweepCase::label() const
     return s.empty() ? "the base scene" : s;
 }
 
+namespace {
+
+SweepPlan plan_from_table(const toml::table& root, const std::string& path, const std::string& out_dir);
+
+}  // namespace
+
 SweepPlan load_sweep(const std::string& path, const std::string& out_dir)
+{
+    try {
+        return plan_from_table(toml::parse_file(path), path, out_dir);
+    } catch (const toml::parse_error& e) {
+        throw InputError(path + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
+    }
+}
+
+SweepPlan load_sweep_text(const std::string& text, const std::string& path, const std::string& out_dir)
+{
+    try {
+        return plan_from_table(toml::parse(text, path), path, out_dir);
+    } catch (const toml::parse_error& e) {
+        throw InputError(path + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
+    }
+}
+
+namespace {
+
+SweepPlan plan_from_table(const toml::table& root, const std::string& path, const std::string& out_dir)
 {
     SweepPlan plan;
     plan.path = path;
     plan.out_dir = out_dir;
-    toml::table root;
-    try {
-        root = toml::parse_file(path);
-    } catch (const toml::parse_error& e) {
-        throw InputError(path + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
-    }
     for (const auto& [k, n] : root)
         if (k != "scene" && k != "axes" && k != "case")
             throw InputError(at_line(path, n) + ": unknown key \"" + std::string(k.str()) +
@@ -327,6 +271,8 @@ SweepPlan load_sweep(const std::string& path, const std::string& out_dir)
     return plan;
 }
 
+}  // namespace
+
 namespace {
 
 /// The summary's columns before the crater metrics: the case, its varied keys, then what every
@@ -375,7 +321,7 @@ std::vector<std::string> leading_columns(const SweepPlan& plan)
 struct CaseRow {
     std::vector<std::string> leading;
     Metrics crater;  ///< in the run file's order
-    std::map<std::string, std::string> tail;  ///< end_reason, simulated_time_s, wall_time_s, error
+    std::map<std::string, std::string> tail;  ///< end_reason, simulated_time_s, wall_time_s, steps, ..., error
 };
 
 CaseRow case_row(const SweepPlan& plan, const SweepCase& c)
@@ -428,6 +374,17 @@ CaseRow case_row(const SweepPlan& plan, const SweepCase& c)
     out.tail["end_reason"] = note(rf, "end_reason");
     out.tail["simulated_time_s"] = num(metric(rf.run_metrics, "simulated_time_s"));
     out.tail["wall_time_s"] = num(metric(rf.run_metrics, "wall_time_s"));
+    // What a speed-accuracy study (pipeline/study.h) weighs: the work done and where a method fails.
+    const double steps = metric(rf.run_metrics, "steps");
+    out.tail["steps"] = num(steps);
+    out.tail["particle_steps"] = num(steps * metric(rf.run_metrics, "grain_count"));
+    out.tail["awake_fraction_mean"] = num(metric(rf.run_metrics, "awake_fraction_mean"));
+    out.tail["max_overlap_fraction"] = num(metric(rf.run_metrics, "max_overlap_fraction"));
+    out.tail["projectile_wall_clearance_m"] = num(metric(rf.run_metrics, "projectile_wall_clearance_m"));
+    out.tail["crater_wall_clearance_m"] = num(metric(rf.run_metrics, "crater_wall_clearance_m"));
+    out.tail["suggested_bed_diameter_m"] = num(metric(rf.run_metrics, "suggested_bed_diameter_m"));
+    out.tail["grain_diameter_m"] = num(s.grains.mean_diameter_m());
+    out.tail["map_cell_size_m"] = rf.elevation ? num(rf.elevation->cell_size_m) : "";
     return out;
 }
 
@@ -445,7 +402,19 @@ std::string write_summary(const SweepPlan& plan, std::vector<std::optional<CaseR
     }
     std::vector<std::string> head = leading_columns(plan);
     head.insert(head.end(), crater_keys.begin(), crater_keys.end());
-    const std::vector<std::string> tail{"end_reason", "simulated_time_s", "wall_time_s", "error"};
+    const std::vector<std::string> tail{"end_reason",
+                                        "simulated_time_s",
+                                        "wall_time_s",
+                                        "steps",
+                                        "particle_steps",
+                                        "awake_fraction_mean",
+                                        "max_overlap_fraction",
+                                        "projectile_wall_clearance_m",
+                                        "crater_wall_clearance_m",
+                                        "suggested_bed_diameter_m",
+                                        "grain_diameter_m",
+                                        "map_cell_size_m",
+                                        "error"};
     head.insert(head.end(), tail.begin(), tail.end());
     std::string csv;
     io::TextTable table;

@@ -61,6 +61,9 @@ struct SweepPlan {
 /// Writes nothing. \throws InputError naming the sweep file, the key and what is wrong, or the
 /// case and its scene's problem.
 SweepPlan load_sweep(const std::string& path, const std::string& out_dir);
+/// The same from the sweep file's text (`path` names it in messages and in the cases' scenes;
+/// a relative `scene` is taken relative to it).
+SweepPlan load_sweep_text(const std::string& text, const std::string& path, const std::string& out_dir);
 
 /// What a sweep tells its caller, besides each case's JobObserver calls.
 class SweepObserver : public JobObserver {

@@ -284,9 +284,13 @@ Axes panel_axes(const FigurePanel& p)
             a.x.add(p.log_x && !cx ? std::log10(s.x[i]) : s.x[i]);
             a.y.add(p.log_y && !cy ? std::log10(s.y[i]) : s.y[i]);
         }
-    if (a.x.valid())
+    if (a.x.valid()) {
         for (double r : p.y_references)
             if (usable(r, p.log_y && !cy)) a.y.add(p.log_y && !cy ? std::log10(r) : r);
+        for (const auto& [lo, hi] : p.y_bands)
+            for (double r : {lo, hi})
+                if (usable(r, p.log_y && !cy)) a.y.add(p.log_y && !cy ? std::log10(r) : r);
+    }
     if (cx) a.x = Range{-0.5, static_cast<double>(p.x_categories.size()) - 0.5};
     if (cy) a.y = Range{-0.5, static_cast<double>(p.y_categories.size()) - 0.5};
     if (!a.x.valid()) a.x = Range{0.0, 1.0};
@@ -349,6 +353,16 @@ void draw_panel(plstream& pls, const FigurePanel& p, double vx0, double vx1, dou
         pls.line(5, bx, by);
         pls.col0(w > 0.55 ? 0 : kBlack);
         pls.ptex(c.col, c.row, 1.0, 0.0, 0.5, pl_text(c.text).c_str());
+    }
+
+    for (const auto& [lo, hi] : p.y_bands) {
+        if (!usable(lo, ly) || !usable(hi, ly)) continue;
+        const double y0 = ly ? std::log10(lo) : lo, y1 = ly ? std::log10(hi) : hi;
+        PLFLT xs[4] = {a.x.lo, a.x.hi, a.x.hi, a.x.lo};
+        PLFLT ys[4] = {y0, y0, y1, y1};
+        pls.scol0(kScratch, 228, 228, 228);
+        pls.col0(kScratch);
+        pls.fill(4, xs, ys);
     }
 
     pls.col0(kGrey);

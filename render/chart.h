@@ -72,6 +72,8 @@ struct FigurePanel {
     std::vector<FigureCell> cells;  ///< a heat map on the category grid (x_ and y_categories)
     /// Horizontal reference lines (grey, dashed), e.g. y = 0.
     std::vector<double> y_references;
+    /// Horizontal bands (y from, y to) shaded light grey under the data, e.g. a tolerance.
+    std::vector<std::pair<double, double>> y_bands;
     std::vector<std::string> notes;  ///< drawn inside the panel, top left (e.g. "too few cases: ...")
 };
 
