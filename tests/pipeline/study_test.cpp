@@ -20,6 +20,7 @@ namespace cratersim::pipeline {
 namespace {
 
 using testing::read_file;
+using testing::run_cratersim;
 using testing::TempDir;
 
 const char* kBase =
@@ -188,6 +189,33 @@ TEST(Study, ErrorsAgainstTheReferenceOnTheSameSeedWithinTheSeedSpreadOrThreePerc
     const std::string json = study_report(r).to_json();
     EXPECT_NE(json.find("\"fast\""), std::string::npos);
     EXPECT_NE(json.find("\"pareto\": true"), std::string::npos);
+}
+
+TEST(Study, EveryShippedStudyLoads)
+{
+    const std::filesystem::path dir = std::string(CRATERSIM_TEST_DATA_DIR) + "/../../datasets/studies";
+    int studies = 0;
+    for (const auto& e : std::filesystem::directory_iterator(dir)) {
+        const std::string name = e.path().filename().string();
+        if (e.path().extension() != ".toml" || name.ends_with("_base.toml")) continue;  // base scenes
+        TempDir out;
+        const StudyPlan plan = load_study(e.path().string(), out.file("o"));
+        EXPECT_GE(plan.cases.size(), 4u) << name;
+        ++studies;
+    }
+    EXPECT_GE(studies, 2);
+}
+
+TEST(Study, CommandRefusesABadStudyWithExitTwoAndWritesNothing)
+{
+    TempDir dir;
+    const std::string bad = study_file(dir, "scene = \"base.toml\"\nseeds = [1]\n[reference]\n[vary]\nbogus = [1]\n");
+    const auto r = run_cratersim({"study", "speed-accuracy", bad, "--out", dir.file("out")});
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_NE(r.err.find("study.toml:5"), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir.file("out")));
+    const auto none = run_cratersim({"study", "speed-accuracy", dir.file("missing.toml")});
+    EXPECT_EQ(none.exit_code, 2);
 }
 
 }  // namespace
