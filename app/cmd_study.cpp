@@ -70,8 +70,7 @@ int study(const StudyOptions& o)
     } else {
         pipeline::write_sweep_summary(plan.sweep);
     }
-    const pipeline::SummaryTable summary =
-        pipeline::read_summary_csv((fs::path(out) / "summary.csv").string());
+    const pipeline::SummaryTable summary = pipeline::read_summary_csv((fs::path(out) / "summary.csv").string());
     const pipeline::StudyResult result = pipeline::evaluate_study(plan, summary);
     const std::string csv = (fs::path(out) / "study.csv").string();
     write_text_atomically(csv, pipeline::study_csv(result));
@@ -93,8 +92,8 @@ int study(const StudyOptions& o)
             for (const std::string& f : s.failures) verdict += (verdict.empty() ? "" : "; ") + f;
             if (s.pareto) verdict += " [Pareto]";
             std::printf("%-28s %10s %8s %10s  %s\n", s.name.c_str(), format_sig(s.wall_time_s, 4).c_str(),
-                        s.reference ? "1" : format_sig(s.speedup, 3).c_str(),
-                        format_sig(s.normalized_error, 3).c_str(), verdict.c_str());
+                        s.reference ? "1" : format_sig(s.speedup, 3).c_str(), format_sig(s.normalized_error, 3).c_str(),
+                        verdict.c_str());
         }
         std::printf("study:      %s\nchart:      %s, %s\n", csv.c_str(), png.c_str(), svg.c_str());
     }

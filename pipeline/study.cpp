@@ -99,8 +99,7 @@ StudyPlan load_study(const std::string& path, const std::string& out_dir)
         throw InputError(path + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
     }
     for (const auto& [k, n] : root)
-        if (k != "scene" && k != "seeds" && k != "setting_seeds" && k != "reference" && k != "setting" &&
-            k != "vary")
+        if (k != "scene" && k != "seeds" && k != "setting_seeds" && k != "reference" && k != "setting" && k != "vary")
             throw InputError(at_line(path, n) + ": unknown key \"" + std::string(k.str()) +
                              "\" (a study has scene, seeds, setting_seeds, [reference], [[setting]] and [vary])");
     std::string scene_line;
@@ -128,8 +127,9 @@ StudyPlan load_study(const std::string& path, const std::string& out_dir)
     reference.seeds = ref_seeds;
     const toml::node* ref = root.get("reference");
     if (!ref || !ref->is_table())
-        throw InputError(path + ": [reference]: give the most faithful setting's scene keys (e.g. \"run.sleeping\" = "
-                                "false)");
+        throw InputError(path +
+                         ": [reference]: give the most faithful setting's scene keys (e.g. \"run.sleeping\" = "
+                         "false)");
     reference.keys = scene_keys(*ref->as_table(), path, "[reference]", &reference.name);
     plan.settings.push_back(reference);
 
@@ -192,8 +192,9 @@ StudyPlan load_study(const std::string& path, const std::string& out_dir)
             if (why.rfind(cases, 0) == 0 && why.find(": ") != std::string::npos) why = why.substr(why.find(": ") + 2);
             const bool varied = !s.reference && si >= first_varied;
             if (!varied)
-                throw InputError(path + ": " + (s.reference ? std::string("[reference]") : "setting \"" + s.name + "\"") +
-                                 " (" + settings_text(s.keys) + "): " + why);
+                throw InputError(path + ": " +
+                                 (s.reference ? std::string("[reference]") : "setting \"" + s.name + "\"") + " (" +
+                                 settings_text(s.keys) + "): " + why);
             s.refused = why;
         }
         if (si >= first_varied) {
@@ -332,7 +333,8 @@ StudyResult evaluate_study(const StudyPlan& plan, const SummaryTable& summary)
         c.particle_steps = row && c_ps ? summary.number(*row, *c_ps) : kNaN;
         const auto ref_it = ref_values.find(c.seed);
         const auto lab_it = ref_labels.find(c.seed);
-        if (lab_it != ref_labels.end()) c.reference_fate = lab_it->second.first, c.reference_class = lab_it->second.second;
+        if (lab_it != ref_labels.end())
+            c.reference_fate = lab_it->second.first, c.reference_class = lab_it->second.second;
         c.errors.resize(nm);
         c.normalized_error = kNaN;
         if (c.status == "failed") {
@@ -368,7 +370,8 @@ StudyResult evaluate_study(const StudyPlan& plan, const SummaryTable& summary)
                 c.failures.push_back("fate flip: " + c.fate + " (reference: " + c.reference_fate + ")");
             if (c_cell && c_d) {
                 const double cell = summary.number(*row, *c_cell), d = summary.number(*row, *c_d);
-                if (cell > 0.5 * d) c.failures.push_back("map too coarse: cell " + format_sig(cell / d, 3) + " d > d/2");
+                if (cell > 0.5 * d)
+                    c.failures.push_back("map too coarse: cell " + format_sig(cell / d, 3) + " d > d/2");
             }
             if (c_end && !ref_end.empty()) {
                 const std::string end = summary.text(*row, *c_end);
@@ -399,8 +402,9 @@ StudyResult evaluate_study(const StudyPlan& plan, const SummaryTable& summary)
             if (c.status != "done") continue;
             if (std::isfinite(c.wall_time_s)) wall += c.wall_time_s, ++done;
             if (std::isfinite(c.normalized_error))
-                s.normalized_error = std::isfinite(s.normalized_error) ? std::max(s.normalized_error, c.normalized_error)
-                                                                       : c.normalized_error;
+                s.normalized_error = std::isfinite(s.normalized_error)
+                                         ? std::max(s.normalized_error, c.normalized_error)
+                                         : c.normalized_error;
             for (std::size_t m = 0; m < nm; ++m) {
                 const double e = c.errors[m].normalized;
                 if (!std::isfinite(e)) continue;
@@ -434,8 +438,9 @@ StudyResult evaluate_study(const StudyPlan& plan, const SummaryTable& summary)
 std::string study_csv(const StudyResult& r)
 {
     const std::vector<StudyMetric>& metrics = study_metrics();
-    std::string csv = "case,setting,reference,seed,status,wall_time_s,particle_steps,speedup,fate,reference_fate,"
-                      "crater_class,reference_class";
+    std::string csv =
+        "case,setting,reference,seed,status,wall_time_s,particle_steps,speedup,fate,reference_fate,"
+        "crater_class,reference_class";
     for (const StudyMetric& m : metrics)
         for (const char* suffix : {"", "_reference", "_error", "_relative_error", "_tolerance"})
             csv += "," + m.column + suffix;
@@ -519,7 +524,7 @@ void write_study_chart(const StudyResult& r, const std::string& path, const std:
     for (const StudySettingResult& s : r.settings)
         if (std::isfinite(s.normalized_error)) top = std::max(top, s.normalized_error);
     const double fail_y = top * 2.0;
-    static const Marker markers[] = {Marker::Circle, Marker::Square, Marker::TriangleUp, Marker::Diamond,
+    static const Marker markers[] = {Marker::Circle,       Marker::Square,     Marker::TriangleUp, Marker::Diamond,
                                      Marker::TriangleDown, Marker::OpenCircle, Marker::OpenSquare};
     for (std::size_t p = 0; p < titles.size(); ++p) {
         FigurePanel panel;
@@ -563,15 +568,17 @@ void write_study_chart(const StudyResult& r, const std::string& path, const std:
         e.label = s.name + (s.reference ? " (reference)" : "") +
                   (std::isfinite(s.speedup) && !s.reference ? ", " + format_sig(s.speedup, 3) + "x" : "") +
                   (s.free ? ", free" : "");
-        e.marker = s.reference ? Marker::Star : !s.failures.empty() ? Marker::Cross
-                                                                    : markers[(si - 1) % std::size(markers)];
+        e.marker = s.reference           ? Marker::Star
+                   : !s.failures.empty() ? Marker::Cross
+                                         : markers[(si - 1) % std::size(markers)];
         e.color = s.reference ? -2 : static_cast<int>((si - 1) % render::kFigurePaletteSize);
         fig.legend.push_back(e);
     }
     fig.legend.push_back({"Pareto front", Marker::None, true, false, -1});
     fig.legend.push_back({"error / tolerance = 1", Marker::None, true, true, -1});
-    fig.footer.push_back("tolerance: the reference's seed spread (max - min over its seeds) or 3 % (of D_{p} for δ), "
-                         "whichever is larger; shaded: inside it.");
+    fig.footer.push_back(
+        "tolerance: the reference's seed spread (max - min over its seeds) or 3 % (of D_{p} for δ), "
+        "whichever is larger; shaded: inside it.");
     fig.footer.push_back("Errors below " + format_sig(kErrorFloor, 2) + " are drawn at " + format_sig(kErrorFloor, 2) +
                          "; failed settings are crosses (refused ones have no point).");
     for (const StudySettingResult& s : r.settings)

@@ -115,9 +115,9 @@ std::string summary_csv()
         "grain_diameter_m,end_reason,error\n";
     const std::string ref = ",partial_burying,circle,100,1e9,0.5,0.6,0,";
     return head +  //
-           "case-0001,done" + ref + "0.040,0.040,0.040,0.010,1e-6,0.002,,6e-4,2.5e-3,rest,\n" +
-           "case-0002,done" + ref + "0.044,0.040,0.040,0.010,1e-6,0.002,,6e-4,2.5e-3,rest,\n" +
-           "case-0003,done" + ref + "0.042,0.040,0.040,0.010,1e-6,0.002,,6e-4,2.5e-3,rest,\n" +
+           "case-0001,done" + ref + "0.040,0.040,0.040,0.010,1e-6,0.002,,6e-4,2.5e-3,rest,\n" + "case-0002,done" + ref +
+           "0.044,0.040,0.040,0.010,1e-6,0.002,,6e-4,2.5e-3,rest,\n" + "case-0003,done" + ref +
+           "0.042,0.040,0.040,0.010,1e-6,0.002,,6e-4,2.5e-3,rest,\n" +
            // fast: L_x off by 0.003 (inside the spread), D_area by 2 % (inside 3 %): free, 10x faster.
            "case-0004,done,partial_burying,circle,10,1e8,0.5,0.6,0.01,0.043,0.040,0.0408,0.010,1e-6,0.002,,6e-4,"
            "2.5e-3,rest,\n" +
