@@ -841,6 +841,8 @@ Scene read_scene(const toml::table& root, const std::vector<std::string>& files,
     if (s.output.path.empty())
         r.error(root.at_path("output.path").node(), "output.path = \"\"", "empty: give a file name");
     r.number("output", "snapshot_interval_s", s.output.snapshot_interval_s, non_negative("s"));
+    r.number("output", "map_cell_diameters", s.output.map_cell_diameters,
+             Range{kMinMapCellDiameters, kMaxMapCellDiameters, false, false, "grain diameters"});
 
     r.report_unknown();
     if (errors.empty()) check_scene(r, root, s, errors);
@@ -1186,6 +1188,7 @@ std::string to_toml(const Scene& s)
     w.section("output");
     w.string("path", s.output.path);
     w.number("snapshot_interval_s", s.output.snapshot_interval_s);
+    w.number("map_cell_diameters", s.output.map_cell_diameters);
     return w.str();
 }
 

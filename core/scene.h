@@ -127,6 +127,7 @@ struct RunSpec {
 struct OutputSpec {
     std::string path;  ///< run file (relative to the working directory)
     double snapshot_interval_s = 0.0;  ///< grain snapshots every this long; 0 = none
+    double map_cell_diameters = 0.0;  ///< the elevation map's cell edge, in mean grain diameters
     bool operator==(const OutputSpec&) const = default;
 };
 
@@ -213,6 +214,9 @@ inline constexpr double kBedSizeStep_m = 0.005;
 /// band of 3 <d> along its wall): a crater or a projectile in the bed coming this close (in <d>)
 /// to the wall is flagged by the run, with the diameter to use instead.
 inline constexpr double kWallBandDiameters = 5.0;
+/// The allowed elevation-map cell edges (output.map_cell_diameters), in mean grain diameters: d/16
+/// to 4 d (a study sweeps it to where the crater's metrics fail; beyond d/2 it flags the map as coarse).
+inline constexpr double kMinMapCellDiameters = 0.0625, kMaxMapCellDiameters = 4.0;
 
 /// Sizes the container for `scene`'s impact (whatever its bed.diameter_m / height_m say).
 BedSizing estimate_bed_size(const Scene& scene);

@@ -49,6 +49,8 @@ morphology::CraterAnalysis analyze_run(const io::RunFile& run, const std::string
     if (!options.crater.impact_point) options.crater.impact_point = p;
     if (!options.reference.centre) options.reference.centre = p;
     if (options.crater.grain_diameter_m <= 0.0) options.crater.grain_diameter_m = run.scene.grains.mean_diameter_m();
+    if (options.raster.cell_size_m <= 0.0)
+        options.raster.cell_size_m = run.scene.output.map_cell_diameters * run.scene.grains.mean_diameter_m();
     const GrainField& grains = final_grain_field(run, path);
     if (const auto w = clipped_window(run, grains); w && !options.raster.x_min_m) {
         options.raster.x_min_m = (*w)[0];

@@ -62,8 +62,10 @@ std::string case_scene_text(const SweepPlan& plan, const SweepCase& c, const std
         t += "\n[" + s + "]\n";
         for (const auto& [key, value] : c.settings)
             if (split_key(key, plan.path).first == s) t += split_key(key, plan.path).second + " = " + value + "\n";
+        if (s == "output") t += "path = \"" + c.run_path + "\"\n";  // a table is opened once
     }
-    t += "\n[output]\npath = \"" + c.run_path + "\"\n";
+    if (std::find(sections.begin(), sections.end(), "output") == sections.end())
+        t += "\n[output]\npath = \"" + c.run_path + "\"\n";
     return t;
 }
 

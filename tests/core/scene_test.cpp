@@ -131,6 +131,9 @@ TEST(SceneRejects, ImplausibleValuesWithTheirRange)
     EXPECT_EQ(rejection("[impact.spin]\naxis = \"transverse\"\nnu = 1e9\n"),
               "scene.toml:3: impact.spin.nu = 1e9: out of range: allowed [-100, 100]");
     EXPECT_EQ(rejection("[impact]\nspeed_m_s = 1000\n"), "");
+    EXPECT_EQ(rejection("[output]\nmap_cell_diameters = 8\n"),
+              "scene.toml:2: output.map_cell_diameters = 8: out of range: allowed [0.0625, 4] grain diameters");
+    EXPECT_EQ(rejection("[output]\nmap_cell_diameters = 4\n"), "");
 }
 
 TEST(SceneRejects, NegativeFriction)
