@@ -3,11 +3,13 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "app/command.h"
 #include "app/validators.h"
@@ -30,6 +32,7 @@ struct AnalyzeOptions {
     std::string run_path;  // RUN.h5
     std::string dem_path;  // --dem FILE
     std::optional<double> pixel_size_m, z_scale_m, impact_x_m, impact_z_m;
+    std::vector<double> center_lonlat_deg;  // --center-lonlat LON,LAT
     double z_offset_m = 0.0;
     double grain_diameter_m = 0.0;
     double threshold_m = 0.0;
@@ -151,10 +154,20 @@ int analyze(const AnalyzeOptions& o)
     read.z_scale_m = o.z_scale_m;
     read.z_offset_m = o.z_offset_m;
     read.max_cells = static_cast<std::uint64_t>(o.max_cells);
-    const morphology::CraterAnalysis a = morphology::analyze(morphology::read_dem(o.dem_path, read), ao);
+    if (!o.center_lonlat_deg.empty()) {
+        read.center_lonlat_deg = std::array<double, 2>{o.center_lonlat_deg[0], o.center_lonlat_deg[1]};
+        // The map is reprojected about that point: the crater sought is at the origin.
+        if (!ao.crater.impact_point) ao.crater.impact_point = morphology::PlanePoint{0.0, 0.0};
+    }
+    morphology::DemInfo info;
+    const ElevationMap map = morphology::read_dem(o.dem_path, read, &info);
+    for (const std::string& n : info.notes) log_info("analyze: " + o.dem_path + ": " + n);
+    if (!info.reprojection.empty()) log_info("analyze: " + o.dem_path + ": " + info.reprojection);
+    const morphology::CraterAnalysis a = morphology::analyze(map, ao);
 
     Report report = morphology::analysis_report(a);
     report.add("source", o.dem_path);
+    report.child("dem").append(morphology::dem_report(info));
     if (!o.out_dir.empty()) write_outputs(a, report, o.out_dir);
     std::fputs(o.json ? report.to_json().c_str() : report.to_text().c_str(), stdout);
     return 0;
@@ -193,6 +206,12 @@ void add_analyze_command(CLI::App& cli, Registry& registry)
         ->check(finite_in(-1e12, 1e12, "m"));
     sub->add_option("--impact-z", o->impact_z_m, "Impact point z, m (default: map centre)")
         ->check(finite_in(-1e12, 1e12, "m"));
+    sub->add_option("--center-lonlat", o->center_lonlat_deg,
+                    "Geographic rasters (degrees): the crater's longitude and latitude, deg; the map is reprojected "
+                    "to metres about it (default: about the raster's centre) and the crater there is measured")
+        ->delimiter(',')
+        ->expected(2)
+        ->check(finite_in(-360.0, 360.0, "deg"));
     sub->add_option("--max-cells", o->max_cells,
                     "Largest external raster read, cells (rows x cols; about 35 bytes each in the analysis)")
         ->check(finite_in(1.0, 1e10, "cells"))

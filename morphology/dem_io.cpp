@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <climits>
 #include <cmath>
 #include <cstdint>
@@ -11,11 +12,13 @@
 #include <fstream>
 #include <iterator>
 #include <limits>
+#include <memory>
 #include <sstream>
 
 #include <cpl_conv.h>
 #include <cpl_error.h>
 #include <gdal_priv.h>
+#include <gdalwarper.h>
 #include <ogr_spatialref.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -181,7 +184,82 @@ void write_geotiff(const ElevationMap& map, const std::string& path)
     if (err != CE_None) throw IoError("cannot write " + path + ": " + QuietGdal::last());
 }
 
-ElevationMap read_geotiff(const std::string& path, const DemReadOptions& options)
+namespace {
+
+/// Metres per unit of a band's vertical unit (GDAL's unit type); 0 for a unit not known here.
+double vertical_unit_m(std::string u)
+{
+    std::transform(u.begin(), u.end(), u.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    while (!u.empty() && std::isspace(static_cast<unsigned char>(u.back()))) u.pop_back();
+    while (!u.empty() && std::isspace(static_cast<unsigned char>(u.front()))) u.erase(u.begin());
+    if (u.empty() || u == "m" || u == "metre" || u == "meter" || u == "metres" || u == "meters") return 1.0;
+    if (u == "km" || u == "kilometre" || u == "kilometer" || u == "kilometres" || u == "kilometers") return 1000.0;
+    if (u == "cm" || u == "centimetre" || u == "centimeter" || u == "centimetres" || u == "centimeters") return 0.01;
+    if (u == "mm" || u == "millimetre" || u == "millimeter" || u == "millimetres" || u == "millimeters") return 1e-3;
+    if (u == "ft" || u == "foot" || u == "feet" || u == "international foot") return 0.3048;
+    if (u == "us survey foot" || u == "us_survey_foot" || u == "ftus" || u == "us-ft") return 1200.0 / 3937.0;
+    return 0.0;
+}
+
+/// The no-data value of a warped copy of a band with no no-data of its own: NaN for floating
+/// types, the type's lowest value for integers (read back as no-data, not as an elevation).
+double fill_value(GDALDataType type)
+{
+    if (GDALDataTypeIsFloating(type)) return std::numeric_limits<double>::quiet_NaN();
+    if (!GDALDataTypeIsSigned(type)) return 0.0;
+    return -std::ldexp(1.0, GDALGetDataTypeSizeBits(type) - 1);
+}
+
+struct DatasetCloser {
+    void operator()(GDALDataset* d) const { GDALClose(d); }
+};
+
+/// A geographic raster as a warped VRT in an azimuthal equidistant projection centred on
+/// (lon0, lat0) on a sphere of radius R (GDAL: bilinear, no-data kept).
+std::unique_ptr<GDALDataset, DatasetCloser> warped_to_metres(const std::string& path, GDALDataset* ds, double lon0,
+                                                             double lat0, double radius_m, DemInfo& info)
+{
+    OGRSpatialReference dst;
+    const std::string proj = detail::sformat(
+        "+proj=aeqd +lat_0=%.12g +lon_0=%.12g +x_0=0 +y_0=0 +R=%.12g +units=m "
+        "+no_defs",
+        lat0, lon0, radius_m);
+    if (dst.importFromProj4(proj.c_str()) != OGRERR_NONE)
+        refuse(path, "cannot build the local projection " + proj + ": " + QuietGdal::last());
+    char* wkt = nullptr;
+    dst.exportToWkt(&wkt);
+    const std::string dst_wkt = wkt ? wkt : "";
+    CPLFree(wkt);
+    GDALRasterBand* band = ds->GetRasterBand(1);
+    int has_nodata = 0;
+    const double nodata = band->GetNoDataValue(&has_nodata);
+    GDALWarpOptions* wo = GDALCreateWarpOptions();
+    wo->nBandCount = 1;
+    wo->panSrcBands = static_cast<int*>(CPLMalloc(sizeof(int)));
+    wo->panDstBands = static_cast<int*>(CPLMalloc(sizeof(int)));
+    wo->panSrcBands[0] = wo->panDstBands[0] = 1;
+    wo->padfDstNoDataReal = static_cast<double*>(CPLMalloc(sizeof(double)));
+    wo->padfDstNoDataReal[0] = has_nodata ? nodata : fill_value(band->GetRasterDataType());
+    if (has_nodata) {
+        wo->padfSrcNoDataReal = static_cast<double*>(CPLMalloc(sizeof(double)));
+        wo->padfSrcNoDataReal[0] = nodata;
+    }
+    wo->papszWarpOptions = CSLSetNameValue(wo->papszWarpOptions, "INIT_DEST", "NO_DATA");
+    GDALDatasetH vrt = GDALAutoCreateWarpedVRT(ds, nullptr, dst_wkt.c_str(), GRA_Bilinear, 0.125, wo);
+    GDALDestroyWarpOptions(wo);
+    if (!vrt)
+        refuse(path, "geographic raster (degrees): GDAL could not reproject it to metres (" + QuietGdal::last() +
+                         "); reproject it first, e.g. gdalwarp -t_srs \"" + proj + "\" IN OUT.tif");
+    info.reprojection = detail::sformat(
+        "reprojected by GDAL (bilinear) from degrees to an azimuthal equidistant projection centred on lon %.8g, "
+        "lat %.8g deg on a sphere of R = %.10g m",
+        lon0, lat0, radius_m);
+    return std::unique_ptr<GDALDataset, DatasetCloser>(GDALDataset::FromHandle(vrt));
+}
+
+}  // namespace
+
+ElevationMap read_geotiff(const std::string& path, const DemReadOptions& options, DemInfo* info_out)
 {
     if (const std::string reason = unreadable_reason(path); !reason.empty()) refuse(path, reason);
     check_z_scale(path, options);
@@ -193,43 +271,115 @@ ElevationMap read_geotiff(const std::string& path, const DemReadOptions& options
         refuse(path, "not a raster this program reads (GeoTIFF, PNG or another GDAL format)" +
                          (why.empty() ? std::string() : ": " + why));
     }
-    struct Closer {
-        GDALDataset* d;
-        ~Closer() { GDALClose(d); }
-    } closer{ds};
+    const std::unique_ptr<GDALDataset, DatasetCloser> closer(ds);
+    DemInfo info;
+    if (ds->GetDriver()) info.driver = ds->GetDriver()->GetDescription();
     if (ds->GetRasterCount() < 1) refuse(path, "holds no raster band");
     check_size(path, ds->GetRasterYSize(), ds->GetRasterXSize(), options.max_cells);
-    ElevationMap map;
-    map.cols = ds->GetRasterXSize();
-    map.rows = ds->GetRasterYSize();
-    GDALRasterBand* band = ds->GetRasterBand(1);
-    check_band(path, band, ds->GetRasterCount(), options);
+    GDALRasterBand* source_band = ds->GetRasterBand(1);
+    check_band(path, source_band, ds->GetRasterCount(), options);
+
     double gt[6];
-    const bool has_gt = ds->GetGeoTransform(gt) == CE_None;
-    bool flip = true;
-    if (has_gt) {
+    bool has_gt = ds->GetGeoTransform(gt) == CE_None;
+    if (has_gt)
         for (double v : gt)
             if (!std::isfinite(v)) refuse(path, detail::sformat("geotransform holds %g: not a finite number", v));
+    // The coordinate system: metres through a projected CRS's unit; degrees reprojected.
+    GDALDataset* read_from = ds;
+    std::unique_ptr<GDALDataset, DatasetCloser> warped;
+    if (const OGRSpatialReference* srs = ds->GetSpatialRef()) {
+        info.crs = srs->GetName() ? srs->GetName() : "";
+        if (srs->IsGeographic() && has_gt) {
+            info.geographic = true;
+            info.body_radius_m = srs->GetSemiMajor();
+            check_number(path, "the CRS's semi-major axis", info.body_radius_m, 1.0, 1e9, "m");
+            if (options.pixel_size_m) {
+                info.notes.push_back("geographic CRS not reprojected: --pixel-size gives the pixel size");
+            } else {
+                const double lon0 = options.center_lonlat_deg ? (*options.center_lonlat_deg)[0]
+                                                              : gt[0] + gt[1] * 0.5 * ds->GetRasterXSize();
+                const double lat0 = options.center_lonlat_deg ? (*options.center_lonlat_deg)[1]
+                                                              : gt[3] + gt[5] * 0.5 * ds->GetRasterYSize();
+                check_number(path, "centre longitude", lon0, -360.0, 360.0, "deg");
+                check_number(path, "centre latitude", lat0, -90.0, 90.0, "deg");
+                warped = warped_to_metres(path, ds, lon0, lat0, info.body_radius_m, info);
+                read_from = warped.get();
+                check_size(path, read_from->GetRasterYSize(), read_from->GetRasterXSize(), options.max_cells);
+                has_gt = read_from->GetGeoTransform(gt) == CE_None;
+            }
+        } else if (srs->IsProjected()) {
+            info.linear_unit_m = srs->GetLinearUnits();
+            check_number(path, "the CRS's linear unit", info.linear_unit_m, 1e-6, 1e6, "m");
+        }
+    } else if (options.center_lonlat_deg) {
+        refuse(path, "--center-lonlat: the raster has no geographic coordinate system");
+    }
+    if (options.center_lonlat_deg && !info.geographic)
+        info.notes.push_back("--center-lonlat used for a raster in metres: ignored");
+
+    ElevationMap map;
+    map.cols = read_from->GetRasterXSize();
+    map.rows = read_from->GetRasterYSize();
+    bool flip = true;
+    if (has_gt) {
         if (gt[2] != 0.0 || gt[4] != 0.0) refuse(path, "rotated rasters are not supported; warp it first");
-        if (std::abs(std::abs(gt[5]) - gt[1]) > 1e-9 * gt[1] || !(gt[1] > 0))
-            refuse(path, detail::sformat("pixels must be square (%g x %g)", gt[1], gt[5]));
-        map.cell_size_m = gt[1];
-        map.origin_x_m = gt[0];
+        const double u = info.linear_unit_m;
+        info.pixel_width_m = gt[1] * u;
+        info.pixel_height_m = std::abs(gt[5]) * u;
+        if (!(gt[1] > 0) || gt[5] == 0.0)
+            refuse(path,
+                   detail::sformat("geotransform pixel size %g x %g: not a raster of positive width", gt[1], gt[5]));
+        info.pixel_anisotropy = std::abs(info.pixel_height_m - info.pixel_width_m) / info.pixel_width_m;
+        if (!options.pixel_size_m && info.pixel_anisotropy > kMaxPixelAnisotropy)
+            refuse(path, detail::sformat("pixels are %.9g m wide and %.9g m high (%.3g %% apart, more than %.3g %%): "
+                                         "resample them to square pixels (e.g. gdalwarp -tr S S IN OUT.tif) or "
+                                         "give --pixel-size M to take them as square",
+                                         info.pixel_width_m, info.pixel_height_m, 100 * info.pixel_anisotropy,
+                                         100 * kMaxPixelAnisotropy));
+        if (info.pixel_anisotropy > 0 && !options.pixel_size_m)
+            info.notes.push_back(
+                detail::sformat("pixels %.9g x %.9g m (%.2g %% apart) taken as square of %.9g m, their geometric mean",
+                                info.pixel_width_m, info.pixel_height_m, 100 * info.pixel_anisotropy,
+                                std::sqrt(info.pixel_width_m) * std::sqrt(info.pixel_height_m)));
+        map.cell_size_m = std::sqrt(info.pixel_width_m) * std::sqrt(info.pixel_height_m);
+        map.origin_x_m = gt[0] * u;
         flip = gt[5] < 0;
-        map.origin_z_m = flip ? gt[3] + map.rows * gt[5] : gt[3];
+        map.origin_z_m = (flip ? gt[3] + map.rows * gt[5] : gt[3]) * u;
+        info.pixel_size_source = "geotransform";
     }
     map.reference_level_m = metadata_number(path, kLevelKey, ds->GetMetadataItem(kLevelKey), 0.0);
     set_pixel_size(map, options, has_gt, path);
+    if (options.pixel_size_m) info.pixel_size_source = "--pixel-size";
 
+    // The vertical: the source band's scale, offset and unit (the warped copy has the raw values).
+    GDALRasterBand* band = read_from->GetRasterBand(1);
     int has_nodata = 0;
     const double nodata = band->GetNoDataValue(&has_nodata);
+    info.has_no_data = has_nodata != 0;
+    info.no_data = nodata;
     int has_scale = 0, has_offset = 0;
-    double scale = band->GetScale(&has_scale), offset = band->GetOffset(&has_offset);
+    double scale = source_band->GetScale(&has_scale), offset = source_band->GetOffset(&has_offset);
     if (!has_scale) scale = 1.0;
     if (!has_offset) offset = 0.0;
-    if (options.z_scale_m) scale = *options.z_scale_m, offset = options.z_offset_m;
+    info.z_unit = source_band->GetUnitType() ? source_band->GetUnitType() : "";
+    if (options.z_scale_m) {
+        scale = *options.z_scale_m, offset = options.z_offset_m;
+        info.z_source = "--z-scale";
+    } else {
+        const double unit = vertical_unit_m(info.z_unit);
+        if (unit == 0.0)
+            refuse(path, "vertical unit \"" + info.z_unit +
+                             "\" is not one this program knows (m, km, cm, mm, ft, US survey foot): give --z-scale "
+                             "(metres per stored value) and --z-offset");
+        scale *= unit;
+        offset *= unit;
+        info.z_source = has_scale || has_offset || !info.z_unit.empty() ? "band" : "none";
+        if (info.z_unit.empty()) info.notes.push_back("the band names no vertical unit: metres assumed");
+    }
     if (!std::isfinite(scale) || scale == 0.0 || !std::isfinite(offset))
         refuse(path, detail::sformat("band scale %g and offset %g: not finite numbers", scale, offset));
+    info.z_scale = scale;
+    info.z_offset_m = offset;
     map.elevation_m.assign(static_cast<std::size_t>(map.rows) * map.cols, 0.0f);
     std::vector<double> row(static_cast<std::size_t>(map.cols));
     for (int r = 0; r < map.rows; ++r) {
@@ -242,6 +392,7 @@ ElevationMap read_geotiff(const std::string& path, const DemReadOptions& options
             out[c] = missing ? nan_f() : checked_elevation(path, v * scale + offset, r, c);
         }
     }
+    if (info_out) *info_out = std::move(info);
     return map;
 }
 
@@ -375,7 +526,7 @@ void write_png16(const ElevationMap& map, const std::string& path)
     write_bytes(path, with_text_chunk(png, kPngKeyword, text));
 }
 
-ElevationMap read_png16(const std::string& path, const DemReadOptions& options)
+ElevationMap read_png16(const std::string& path, const DemReadOptions& options, DemInfo* info)
 {
     if (const std::string reason = unreadable_reason(path); !reason.empty()) refuse(path, reason);
     if (!has_png_signature(path)) refuse(path, "not a PNG file (no PNG signature)");
@@ -430,13 +581,50 @@ ElevationMap read_png16(const std::string& path, const DemReadOptions& options)
             out[c] = n == 0 ? nan_f() : checked_elevation(path, offset + scale * n, r, c);
         }
     }
+    if (info) {
+        *info = DemInfo{};
+        info->driver = "PNG";
+        info->pixel_width_m = info->pixel_height_m = map.cell_size_m;
+        info->pixel_size_source = options.pixel_size_m ? "--pixel-size" : "png text";
+        info->z_scale = scale;
+        info->z_offset_m = offset;
+        info->z_unit = "m";
+        info->z_source = options.z_scale_m ? "--z-scale" : "png text";
+        info->has_no_data = true;
+        info->no_data = 0;
+    }
     return map;
 }
 
-ElevationMap read_dem(const std::string& path, const DemReadOptions& options)
+Report dem_report(const DemInfo& i)
+{
+    Report r;
+    r.add("driver", i.driver);
+    r.add("pixel_width_m", i.pixel_width_m);
+    r.add("pixel_height_m", i.pixel_height_m);
+    r.add("pixel_anisotropy", i.pixel_anisotropy);
+    r.add("pixel_size_source", i.pixel_size_source);
+    r.add("crs", i.crs);
+    r.add("linear_unit_m", i.linear_unit_m);
+    r.add("geographic", i.geographic);
+    r.add("reprojection", i.reprojection);
+    if (i.geographic) r.add("body_radius_m", i.body_radius_m);
+    r.add("z_scale", i.z_scale);
+    r.add("z_offset_m", i.z_offset_m);
+    r.add("z_unit", i.z_unit);
+    r.add("z_source", i.z_source);
+    r.add("has_no_data", i.has_no_data);
+    if (i.has_no_data) r.add("no_data", i.no_data);
+    std::string notes;
+    for (const std::string& n : i.notes) notes += (notes.empty() ? "" : "; ") + n;
+    r.add("notes", notes);
+    return r;
+}
+
+ElevationMap read_dem(const std::string& path, const DemReadOptions& options, DemInfo* info)
 {
     if (const std::string reason = unreadable_reason(path); !reason.empty()) refuse(path, reason);
-    return has_png_signature(path) ? read_png16(path, options) : read_geotiff(path, options);
+    return has_png_signature(path) ? read_png16(path, options, info) : read_geotiff(path, options, info);
 }
 
 namespace {

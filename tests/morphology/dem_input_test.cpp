@@ -2,6 +2,7 @@
 // External elevation maps from hostile or careless sources: 8-bit images are counts, not metres;
 // every number a file supplies is checked; sizes are bounded from the header; text is not a
 // raster; narrow no-data gaps do not hide a crater.
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -11,6 +12,7 @@
 
 #include <gdal_priv.h>
 #include <gtest/gtest.h>
+#include <ogr_spatialref.h>
 #include <zlib.h>
 #include <opencv2/imgcodecs.hpp>
 
@@ -160,6 +162,168 @@ TEST(DemInput, EveryNumberFromAFlagOrFileIsChecked)
         std::ofstream(dir.file("bad.png"), std::ios::binary) << png_with_text(dir.file("m.png"), text);
         EXPECT_NE(refusal(dir.file("bad.png")).find("not a finite number"), std::string::npos) << text;
     }
+}
+
+TEST(DemInput, NearSquarePixelsAreTakenAsSquareAndOthersRefusedUnlessThePixelSizeIsGiven)
+{
+    TempDir dir;
+    // North-up, y size negative, the sizes differing in the fifth digit (a reprojected product).
+    const double near[6] = {100.0, 1e-3, 0.0, 200.0, 0.0, -1.000004e-3};
+    write_raw_tiff(dir.file("near.tif"), 8, 10, near, GDT_Float32, 0.5);
+    DemInfo info;
+    const ElevationMap m = read_dem(dir.file("near.tif"), {}, &info);
+    EXPECT_NEAR(m.cell_size_m, std::sqrt(1e-3 * 1.000004e-3), 1e-15);
+    EXPECT_NEAR(info.pixel_anisotropy, 4e-6, 1e-9);
+    EXPECT_EQ(info.pixel_size_source, "geotransform");
+    ASSERT_FALSE(info.notes.empty());
+    EXPECT_NE(info.notes.front().find("taken as square"), std::string::npos);
+    EXPECT_NEAR(m.origin_x_m, 100.0, 1e-12);
+    EXPECT_NEAR(m.origin_z_m, 200.0 - 8 * 1.000004e-3, 1e-12);
+
+    const double far[6] = {0.0, 1e-3, 0.0, 0.0, 0.0, -1.01e-3};
+    write_raw_tiff(dir.file("far.tif"), 8, 10, far, GDT_Float32, 0.5);
+    const std::string why = refusal(dir.file("far.tif"));
+    EXPECT_NE(why.find("0.001 m wide and 0.00101 m high"), std::string::npos) << why;
+    EXPECT_NE(why.find("gdalwarp -tr"), std::string::npos) << why;
+    DemReadOptions o;
+    o.pixel_size_m = 1e-3;  // the user's word gets past it
+    EXPECT_EQ(refusal(dir.file("far.tif"), o), "");
+    EXPECT_NEAR(read_dem(dir.file("far.tif"), o, &info).cell_size_m, 1e-3, 0.0);
+    EXPECT_EQ(info.pixel_size_source, "--pixel-size");
+}
+
+/// Writes `map` (metres, a local frame) as a geographic raster on a sphere of radius R around
+/// (lon0, lat0): each pixel holds the map's elevation at the pixel centre's local position.
+void write_lonlat_tiff(const ElevationMap& map, const std::string& path, double lon0, double lat0, double radius)
+{
+    const double deg = 180.0 / M_PI, cell = map.cell_size_m;
+    const double dlat = cell / radius * deg, dlon = dlat / std::cos(lat0 / deg);
+    const int rows = map.rows, cols = map.cols;
+    const double west = lon0 - 0.5 * cols * dlon, north = lat0 + 0.5 * rows * dlat;
+    GDALAllRegister();
+    GDALDataset* ds =
+        GetGDALDriverManager()->GetDriverByName("GTiff")->Create(path.c_str(), cols, rows, 1, GDT_Float32, nullptr);
+    ASSERT_NE(ds, nullptr);
+    double gt[6] = {west, dlon, 0.0, north, 0.0, -dlat};
+    ds->SetGeoTransform(gt);
+    OGRSpatialReference srs;
+    srs.SetGeogCS("Moon 2000", "D_Moon_2000", "Moon_2000_IAU_IAG", radius, 0.0);
+    char* wkt = nullptr;
+    srs.exportToWkt(&wkt);
+    ds->SetProjection(wkt);
+    CPLFree(wkt);
+    std::vector<float> row(static_cast<std::size_t>(cols));
+    for (int r = 0; r < rows; ++r) {
+        const double lat = north - (r + 0.5) * dlat;
+        for (int c = 0; c < cols; ++c) {
+            const double lon = west + (c + 0.5) * dlon;
+            // Local metres (equirectangular about the centre; the crater spans 1e-3 of R).
+            const double x = radius * std::cos(lat0 / deg) * (lon - lon0) / deg, z = radius * (lat - lat0) / deg;
+            const int mc = static_cast<int>(std::floor((x - map.origin_x_m) / cell));
+            const int mr = static_cast<int>(std::floor((z - map.origin_z_m) / cell));
+            row[static_cast<std::size_t>(c)] = mc >= 0 && mc < map.cols && mr >= 0 && mr < map.rows
+                                                   ? map.elevation_m[static_cast<std::size_t>(mr) * map.cols + mc]
+                                                   : 0.0f;
+        }
+        ASSERT_EQ(ds->GetRasterBand(1)->RasterIO(GF_Write, 0, r, cols, 1, row.data(), cols, 1, GDT_Float32, 0, 0),
+                  CE_None);
+    }
+    ds->GetRasterBand(1)->SetUnitType("m");
+    GDALClose(ds);
+}
+
+TEST(DemInput, GeographicRastersAreReprojectedToMetresOnTheBodysRadius)
+{
+    // A 1 km lunar crater, 150 m deep, on 10 m pixels, stored in degrees at 45 E, 30 N.
+    SyntheticCrater c;
+    c.length_m = 1000.0;
+    c.depth_m = 150.0;
+    c.rim_height_m = 20.0;
+    c.grain_diameter_m = 40.0;
+    c.cell_size_m = 10.0;
+    const ElevationMap local = render_synthetic(c);
+    TempDir dir;
+    const double moon = 1737400.0;
+    write_lonlat_tiff(local, dir.file("moon.tif"), 45.0, 30.0, moon);
+    DemInfo info;
+    const ElevationMap m = read_dem(dir.file("moon.tif"), {}, &info);
+    EXPECT_TRUE(info.geographic);
+    EXPECT_DOUBLE_EQ(info.body_radius_m, moon);
+    EXPECT_NE(info.reprojection.find("azimuthal equidistant"), std::string::npos);
+    EXPECT_NEAR(m.cell_size_m, 10.0, 0.5);  // metres now, not degrees
+    AnalysisOptions o;
+    o.crater.grain_diameter_m = c.grain_diameter_m;
+    o.crater.impact_point = PlanePoint{0.0, 0.0};  // the projection's centre
+    const CraterAnalysis a = analyze(m, o);
+    ASSERT_EQ(a.crater.status, CraterStatus::Found) << a.crater.message;
+    const AnalyticMetrics exact = analytic_metrics(c, a.crater.metrics.threshold_m);
+    EXPECT_NEAR(a.crater.metrics.area_m2 / exact.area_m2, 1.0, 0.03);
+    EXPECT_NEAR(a.crater.metrics.l_x_m / exact.l_x_m, 1.0, 0.03);
+    EXPECT_NEAR(a.crater.metrics.max_depth_m / c.depth_m, 1.0, 0.03);
+    EXPECT_NEAR(a.crater.metrics.centroid_x_m, exact.centroid_x_m, 15.0);
+    EXPECT_EQ(a.shape.shape, ShapeClass::Circle);
+
+    // About another centre (the crater then sits off the origin by the offset on the sphere).
+    DemReadOptions off;
+    off.center_lonlat_deg = std::array<double, 2>{45.01, 30.0};
+    const ElevationMap shifted = read_dem(dir.file("moon.tif"), off, &info);
+    EXPECT_NE(info.reprojection.find("lon 45.01"), std::string::npos) << info.reprojection;
+    off.center_lonlat_deg = std::array<double, 2>{45.0, 95.0};
+    EXPECT_NE(refusal(dir.file("moon.tif"), off).find("centre latitude"), std::string::npos);
+    (void)shifted;
+}
+
+TEST(DemInput, VerticalUnitsScaleAndOffsetAndProjectedFeetAreHonoured)
+{
+    TempDir dir;
+    const double gt[6] = {1000.0, 2.0, 0.0, 5000.0, 0.0, -2.0};
+    const auto tiff = [&](const std::string& name, const char* unit, double scale, double offset,
+                          const OGRSpatialReference* srs) {
+        GDALAllRegister();
+        GDALDataset* ds = GetGDALDriverManager()->GetDriverByName("GTiff")->Create(dir.file(name).c_str(), 6, 4, 1,
+                                                                                   GDT_Int16, nullptr);
+        ds->SetGeoTransform(const_cast<double*>(gt));
+        if (srs) {
+            char* wkt = nullptr;
+            srs->exportToWkt(&wkt);
+            ds->SetProjection(wkt);
+            CPLFree(wkt);
+        }
+        GDALRasterBand* b = ds->GetRasterBand(1);
+        b->SetUnitType(unit);
+        b->SetScale(scale);
+        b->SetOffset(offset);
+        std::vector<double> row(6, 100.0);
+        for (int r = 0; r < 4; ++r)
+            EXPECT_EQ(b->RasterIO(GF_Write, 0, r, 6, 1, row.data(), 6, 1, GDT_Float64, 0, 0), CE_None);
+        GDALClose(ds);
+        return dir.file(name);
+    };
+    DemInfo info;
+    // km, scale 0.01, offset -2: (100 x 0.01 - 2) km = -1000 m.
+    const ElevationMap km = read_dem(tiff("km.tif", "km", 0.01, -2.0, nullptr), {}, &info);
+    EXPECT_NEAR(km.elevation_m[0], -1000.0f, 1e-3);
+    EXPECT_EQ(info.z_unit, "km");
+    EXPECT_EQ(info.z_source, "band");
+    EXPECT_NEAR(info.z_scale, 10.0, 1e-12);
+    const ElevationMap ft = read_dem(tiff("ft.tif", "ft", 1.0, 0.0, nullptr), {}, &info);
+    EXPECT_NEAR(ft.elevation_m[0], 30.48f, 1e-4);
+    EXPECT_NE(refusal(tiff("furlong.tif", "furlong", 1.0, 0.0, nullptr)).find("vertical unit \"furlong\""),
+              std::string::npos);
+    DemReadOptions o;  // --z-scale replaces the band's scale, offset and unit
+    o.z_scale_m = 0.5;
+    EXPECT_NEAR(read_dem(dir.file("furlong.tif"), o, &info).elevation_m[0], 50.0f, 1e-4);
+    EXPECT_EQ(info.z_source, "--z-scale");
+    // A projected CRS in international feet: pixels and origin in metres.
+    OGRSpatialReference utm_ft;
+    utm_ft.SetWellKnownGeogCS("WGS84");
+    utm_ft.SetUTM(33, TRUE);
+    utm_ft.SetLinearUnits("Foot", 0.3048);
+    const ElevationMap feet = read_dem(tiff("utm_ft.tif", "m", 1.0, 0.0, &utm_ft), {}, &info);
+    EXPECT_NEAR(feet.cell_size_m, 2.0 * 0.3048, 1e-12);
+    EXPECT_NEAR(feet.origin_x_m, 1000.0 * 0.3048, 1e-9);
+    EXPECT_NEAR(info.linear_unit_m, 0.3048, 1e-12);
+    EXPECT_FALSE(info.geographic);
 }
 
 TEST(DemInput, SizesAreBoundedFromTheHeader)
