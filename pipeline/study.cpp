@@ -272,7 +272,7 @@ StudyResult evaluate_study(const StudyPlan& plan, const SummaryTable& summary)
     const auto opt = [&](const char* name) { return summary.find(name); };
     const auto c_wall = opt("wall_time_s"), c_ps = opt("particle_steps"), c_error = opt("error");
     const auto c_band = opt("suggested_bed_diameter_m"), c_cell = opt("map_cell_size_m"), c_d = opt("grain_diameter_m");
-    const auto c_end = opt("end_reason");
+    const auto c_end = opt("end_reason"), c_margin = opt("crater_margin");
     const std::vector<StudyMetric>& metrics = study_metrics();
     std::vector<std::optional<std::size_t>> c_metric;
     for (const StudyMetric& m : metrics)
@@ -365,7 +365,11 @@ StudyResult evaluate_study(const StudyPlan& plan, const SummaryTable& summary)
                                      format_sig(summary.number(*row, *c_band), 4) + " m)");
             if (c.crater_class.empty() || c.crater_class == "none") c.failures.push_back("no crater found");
             else if (!ref_classes.empty() && !ref_classes.count(c.crater_class))
-                c.failures.push_back("class flip: " + c.crater_class + " (reference: " + c.reference_class + ")");
+                c.failures.push_back("class flip: " + c.crater_class +
+                                     (c_margin && std::isfinite(summary.number(*row, *c_margin))
+                                          ? " (margin " + format_sig(summary.number(*row, *c_margin), 2) + ")"
+                                          : std::string()) +
+                                     ", reference: " + c.reference_class);
             if (!ref_fates.empty() && !ref_fates.count(c.fate))
                 c.failures.push_back("fate flip: " + c.fate + " (reference: " + c.reference_fate + ")");
             if (c_cell && c_d) {
@@ -567,7 +571,7 @@ void write_study_chart(const StudyResult& r, const std::string& path, const std:
         LegendEntry e;
         e.label = s.name + (s.reference ? " (reference)" : "") +
                   (std::isfinite(s.speedup) && !s.reference ? ", " + format_sig(s.speedup, 3) + "x" : "") +
-                  (s.free ? ", free" : "");
+                  (s.free && !s.reference ? ", free" : "");
         e.marker = s.reference           ? Marker::Star
                    : !s.failures.empty() ? Marker::Cross
                                          : markers[(si - 1) % std::size(markers)];

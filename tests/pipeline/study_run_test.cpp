@@ -52,11 +52,15 @@ TEST(StudyRun, ShippedCiStudyEndsWithEverySettingJudgedAndAResumeRunsNothing)
             continue;
         }
         EXPECT_EQ(t.text(row, status), "done") << name;
-        if (name == "faithful") EXPECT_EQ(t.number(row, err), 0.0);
-        if (name == "diameter_m = 0.03") EXPECT_NE(t.text(row, failures).find("wall band"), std::string::npos);
-        if (name == "map_cell_diameters = 1")
+        if (name == "faithful") {
+            EXPECT_EQ(t.number(row, err), 0.0);
+        } else if (name == "diameter_m = 0.03") {
+            EXPECT_NE(t.text(row, failures).find("wall band"), std::string::npos);
+        } else if (name == "map_cell_diameters = 1") {
             EXPECT_NE(t.text(row, failures).find("map too coarse"), std::string::npos);
-        if (name == "map_cell_diameters = 0.125") EXPECT_EQ(t.text(row, failures), "");
+        } else if (name == "map_cell_diameters = 0.125") {
+            EXPECT_EQ(t.text(row, failures), "");
+        }
     }
     EXPECT_EQ(render::read_png_text(dir.file("out/speed_accuracy.png")).size(), 2u);  // title, command
     EXPECT_TRUE(fs::is_regular_file(dir.file("out/speed_accuracy.svg")));

@@ -162,7 +162,7 @@ TEST(Study, ErrorsAgainstTheReferenceOnTheSameSeedWithinTheSeedSpreadOrThreePerc
     EXPECT_FALSE(dt1.pareto);  // failed settings are off the front
     ASSERT_EQ(dt1.failures.size(), 2u);
     EXPECT_NE(dt1.failures[0].find("wall band"), std::string::npos);
-    EXPECT_NE(dt1.failures[1].find("class flip: ellipse (reference: circle)"), std::string::npos);
+    EXPECT_NE(dt1.failures[1].find("class flip: ellipse, reference: circle"), std::string::npos) << dt1.failures[1];
     EXPECT_NEAR(r.cases[4].errors[da].normalized, 0.004 / (0.03 * 0.040), 1e-9);
     const StudySettingResult& dt3 = r.settings[3];
     ASSERT_EQ(dt3.failures.size(), 1u);
