@@ -49,9 +49,11 @@ morphology::CraterAnalysis analyze_run(const io::RunFile& run, const std::string
     if (!options.crater.impact_point) options.crater.impact_point = p;
     if (!options.reference.centre) options.reference.centre = p;
     if (options.crater.grain_diameter_m <= 0.0) options.crater.grain_diameter_m = run.scene.grains.mean_diameter_m();
-    if (options.raster.cell_size_m <= 0.0)
-        options.raster.cell_size_m = run.scene.output.map_cell_diameters * run.scene.grains.mean_diameter_m();
     const GrainField& grains = final_grain_field(run, path);
+    // The cell in diameters of the grains as they are (their mean, as the rasteriser's own default
+    // d/4 takes it), not of the scene's nominal distribution: the default stays that very cell.
+    if (options.raster.cell_size_m <= 0.0 && grains.size() > 0)
+        options.raster.cell_size_m = run.scene.output.map_cell_diameters * morphology::mean_grain_diameter(grains);
     if (const auto w = clipped_window(run, grains); w && !options.raster.x_min_m) {
         options.raster.x_min_m = (*w)[0];
         options.raster.x_max_m = (*w)[1];
