@@ -39,6 +39,7 @@ struct AnalyzeOptions {
     double max_cells = static_cast<double>(morphology::kDefaultMaxDemCells);
     std::string out_dir;
     bool json = false;
+    bool level_only = false;  // --level: a level, not a plane, for --dem
 };
 
 constexpr const char* kOutputs[] = {"elevation.tif", "elevation_16bit.png", "elevation_color.png", "analysis.json"};
@@ -149,6 +150,7 @@ int analyze(const AnalyzeOptions& o)
     }
 
     if (!o.out_dir.empty()) check_out_dir(o.out_dir);
+    ao.reference.fit_plane = !o.level_only;  // real terrain slopes; our beds are level by construction
     morphology::DemReadOptions read;
     read.pixel_size_m = o.pixel_size_m;
     read.z_scale_m = o.z_scale_m;
@@ -218,6 +220,9 @@ void add_analyze_command(CLI::App& cli, Registry& registry)
         ->capture_default_str();
     sub->add_option("--out-dir", o->out_dir,
                     "Write elevation.tif, elevation_16bit.png, elevation_color.png and analysis.json here");
+    sub->add_flag("--level", o->level_only,
+                  "With --dem: take the undisturbed surface as a level (the far field's median), not the default "
+                  "robust plane fitted there (a regional slope removed)");
     sub->add_flag("--json", o->json, "Print one JSON object on stdout");
     registry.push_back({sub, [o] { return analyze(*o); }});
 }

@@ -2,6 +2,8 @@
 // The morphology pipeline (see analyze.h).
 #include "morphology/analyze.h"
 
+#include <cmath>
+
 namespace cratersim::morphology {
 
 CraterAnalysis analyze(const GrainField& grains, const AnalysisOptions& options)
@@ -65,6 +67,14 @@ Report analysis_report(const CraterAnalysis& a)
     map.add("reference_inner_radius_m", a.reference.inner_radius_m);
     map.add("reference_outer_radius_m", a.reference.outer_radius_m);
     map.add("reference_cells", static_cast<std::int64_t>(a.reference.cells));
+    map.add("reference_surface", a.reference.plane ? "plane" : "level");
+    if (a.reference.plane) {
+        map.add("reference_slope_x", a.reference.slope_x);
+        map.add("reference_slope_z", a.reference.slope_z);
+        map.add("reference_slope_percent", 100.0 * std::hypot(a.reference.slope_x, a.reference.slope_z));
+        map.add("reference_plane_cells", static_cast<std::int64_t>(a.reference.plane_inliers));
+        map.add("reference_residual_m", a.reference.roughness_m);
+    }
     if (a.crater.status == CraterStatus::Found) {
         Report& f = r.child("shape_features");
         for (const auto& [k, v] : a.classification().features) f.add(k, v);

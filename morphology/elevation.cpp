@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include <Eigen/Dense>
 #include <opencv2/imgproc.hpp>
 
 #include "core/errors.h"
@@ -107,7 +108,7 @@ ReferenceLevel measure_reference_level(const ElevationMap& input, const Referenc
     const cv::Mat dist = detail::distance_to_invalid(map);
     const double margin = options.wall_margin_m > 0.0 ? options.wall_margin_m : std::max(3.0 * cell, 0.05 * r_avail);
 
-    std::vector<double> values;
+    std::vector<double> values, xs, zs;
     for (double shrink = 1.0; shrink >= 0.25 && values.empty(); shrink *= 0.5) {
         const double r_in = options.inner_fraction * r_avail * shrink;
         const double r_out = options.outer_fraction * r_avail * shrink;
@@ -117,7 +118,8 @@ ReferenceLevel measure_reference_level(const ElevationMap& input, const Referenc
                 if (std::isnan(v) || dist.at<float>(row, col) * cell < margin) continue;
                 const PlanePoint q = cell_centre(map, row, col);
                 const double rr = std::hypot(q.x_m - c.x_m, q.z_m - c.z_m);
-                if (rr >= r_in && rr <= r_out) values.push_back(v);
+                if (rr >= r_in && rr <= r_out)
+                    values.push_back(v), xs.push_back(q.x_m - c.x_m), zs.push_back(q.z_m - c.z_m);
             }
         }
         out.inner_radius_m = r_in;
@@ -129,7 +131,50 @@ ReferenceLevel measure_reference_level(const ElevationMap& input, const Referenc
     }
     out.cells = static_cast<long>(values.size());
     out.level_m = detail::median(values);
-    for (double& v : values) v = std::abs(v - out.level_m);
+    out.centre_x_m = c.x_m;
+    out.centre_z_m = c.z_m;
+    if (options.fit_plane && values.size() >= 10) {
+        // Robust plane: least squares over the inliers, which are the cells within 3 robust
+        // deviations (1.4826 MAD) of the last fit; from the level, until the inliers settle.
+        double a = out.level_m, bx = 0.0, bz = 0.0;
+        std::vector<char> in(values.size(), 1);
+        for (int round = 0; round < 8; ++round) {
+            std::vector<double> dev(values.size());
+            for (std::size_t k = 0; k < values.size(); ++k)
+                dev[k] = std::abs(values[k] - (a + bx * xs[k] + bz * zs[k]));
+            std::vector<double> sorted = dev;
+            const double s = 1.4826 * detail::median(std::move(sorted));
+            const double cut = std::max(3.0 * s, 1e-9 * (1.0 + std::abs(a)));
+            bool changed = false;
+            Eigen::Matrix3d n = Eigen::Matrix3d::Zero();
+            Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+            long used = 0;
+            for (std::size_t k = 0; k < values.size(); ++k) {
+                const char keep = dev[k] <= cut;
+                changed |= keep != in[k];
+                in[k] = keep;
+                if (!keep) continue;
+                const Eigen::Vector3d p(1.0, xs[k], zs[k]);
+                n += p * p.transpose();
+                rhs += p * values[k];
+                ++used;
+            }
+            if (used < 10 || std::abs(n.determinant()) < 1e-30 * std::pow(n.norm(), 3)) break;
+            const Eigen::Vector3d sol = n.ldlt().solve(rhs);
+            a = sol[0], bx = sol[1], bz = sol[2];
+            out.plane_inliers = used;
+            if (!changed && round > 0) break;
+        }
+        out.plane = true;
+        out.level_m = a;
+        out.slope_x = bx;
+        out.slope_z = bz;
+        for (std::size_t k = 0; k < values.size(); ++k) values[k] -= a + bx * xs[k] + bz * zs[k];
+        const double mid = detail::median(values);
+        for (double& v : values) v = std::abs(v - mid);
+    } else {
+        for (double& v : values) v = std::abs(v - out.level_m);
+    }
     out.roughness_m = 1.4826 * detail::median(std::move(values));
     out.valid = true;
     return out;
@@ -138,8 +183,18 @@ ReferenceLevel measure_reference_level(const ElevationMap& input, const Referenc
 void level_map(ElevationMap& map, const ReferenceLevel& level)
 {
     if (!level.valid) return;
-    const auto shift = static_cast<float>(level.level_m);
-    for (float& v : map.elevation_m) v -= shift;  // NaN stays NaN
+    if (level.plane && (level.slope_x != 0.0 || level.slope_z != 0.0)) {
+        for (int row = 0; row < map.rows; ++row)
+            for (int col = 0; col < map.cols; ++col) {
+                const PlanePoint q = cell_centre(map, row, col);
+                float& v = map.elevation_m[static_cast<std::size_t>(row) * map.cols + col];
+                v -= static_cast<float>(level.level_m + level.slope_x * (q.x_m - level.centre_x_m) +
+                                        level.slope_z * (q.z_m - level.centre_z_m));
+            }
+    } else {
+        const auto shift = static_cast<float>(level.level_m);
+        for (float& v : map.elevation_m) v -= shift;  // NaN stays NaN
+    }
     map.reference_level_m += level.level_m;
 }
 

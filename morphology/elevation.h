@@ -44,13 +44,22 @@ struct ReferenceOptions {
     /// Cells closer than this to a no-data cell or the map edge (a container wall) are excluded, m.
     /// 0: the larger of three cells and 5 % of the available radius.
     double wall_margin_m = 0.0;
+    /// Fit a plane to the annulus instead of a level (the pre-impact surface of a real terrain has
+    /// a regional slope; a simulated bed is level by construction): least squares, refitted
+    /// without the cells more than 3 robust deviations off it (rim, ejecta, other craters) until
+    /// they stop changing (at most 8 rounds).
+    bool fit_plane = false;
 };
 
 /// The measured undisturbed surface.
 struct ReferenceLevel {
     bool valid = false;  ///< false when the annulus holds no data
-    double level_m = 0.0;  ///< median elevation of the annulus (robust to rim and ejecta), m
-    double roughness_m = 0.0;  ///< 1.4826 x median absolute deviation in the annulus, m
+    double level_m = 0.0;  ///< median elevation of the annulus (robust to rim and ejecta), m; a plane's at the centre
+    double roughness_m = 0.0;  ///< 1.4826 x median absolute deviation (from the level or plane) in the annulus, m
+    bool plane = false;  ///< a fitted plane (ReferenceOptions::fit_plane) rather than a level
+    double slope_x = 0.0, slope_z = 0.0;  ///< the plane's gradient (dy/dx, dy/dz; 0.02 = 2 %)
+    double centre_x_m = 0.0, centre_z_m = 0.0;  ///< where level_m is the plane's elevation
+    long plane_inliers = 0;  ///< cells of the last fit
     double inner_radius_m = 0.0;  ///< annulus used, m
     double outer_radius_m = 0.0;
     long cells = 0;  ///< cells that entered the median
@@ -62,8 +71,9 @@ struct ReferenceLevel {
 /// quarter of the available radius) before giving up. Never throws on odd data; `valid` says.
 ReferenceLevel measure_reference_level(const ElevationMap& map, const ReferenceOptions& options = {});
 
-/// Subtracts `level.level_m` from every cell and adds it to `map.reference_level_m`, so that cells
-/// hold elevation relative to the undisturbed surface while the absolute level stays recorded.
+/// Subtracts `level.level_m` (or the plane) from every cell and adds level_m to
+/// `map.reference_level_m`, so that cells hold elevation relative to the undisturbed surface while
+/// the absolute level stays recorded.
 void level_map(ElevationMap& map, const ReferenceLevel& level);
 
 /// Mean grain diameter of a field, m (2 x mean radius); 0 for an empty field.

@@ -8,7 +8,9 @@
 #include <gtest/gtest.h>
 
 #include "core/errors.h"
+#include "morphology/analyze.h"
 #include "morphology/elevation.h"
+#include "morphology/synthetic.h"
 
 namespace cratersim::morphology {
 namespace {
@@ -147,6 +149,48 @@ TEST(ReferenceLevel, AllNoDataIsReportedNotThrown)
     EXPECT_FALSE(level.valid);
     EXPECT_FALSE(level.message.empty());
     EXPECT_FALSE(measure_reference_level(ElevationMap{}).valid);
+}
+
+// A crater on a regional slope (2 %, a common pre-impact surface) in a map of unknown grain size
+// (a planetary DEM): with a level, the slope inflates the far field's roughness, hence the depth
+// threshold, and the crater shrinks; the robust plane removes the slope and the crater measures
+// as on a level surface. On a level surface the plane changes nothing.
+TEST(ReferenceLevel, PlaneFitRemovesARegionalSlope)
+{
+    SyntheticCrater c;  // 60 mm circle, 12 mm deep, a rim, d = 2.5 mm
+    c.noise_m = 0.2 * c.grain_diameter_m;
+    ElevationMap flat = render_synthetic(c);
+    ElevationMap tilted = flat;
+    for (int row = 0; row < tilted.rows; ++row)
+        for (int col = 0; col < tilted.cols; ++col) {
+            const PlanePoint q = cell_centre(tilted, row, col);
+            tilted.elevation_m[static_cast<std::size_t>(row) * tilted.cols + col] +=
+                static_cast<float>(0.02 * q.x_m - 0.005 * q.z_m);
+        }
+    AnalysisOptions level;  // no grain diameter: the threshold comes from the far field's roughness
+    AnalysisOptions plane = level;
+    plane.reference.fit_plane = true;
+    const CraterAnalysis on_flat = analyze(flat, level);
+    ASSERT_EQ(on_flat.crater.status, CraterStatus::Found);
+    const double area = on_flat.crater.metrics.area_m2;
+
+    const CraterAnalysis cut = analyze(tilted, level);
+    ASSERT_EQ(cut.crater.status, CraterStatus::Found);
+    EXPECT_LT(cut.crater.metrics.area_m2, 0.95 * area);  // what the slope costs without the plane
+
+    const CraterAnalysis fitted = analyze(tilted, plane);
+    ASSERT_EQ(fitted.crater.status, CraterStatus::Found);
+    EXPECT_TRUE(fitted.reference.plane);
+    EXPECT_NEAR(fitted.reference.slope_x, 0.02, 5e-4);
+    EXPECT_NEAR(fitted.reference.slope_z, -0.005, 5e-4);
+    EXPECT_NEAR(fitted.crater.metrics.area_m2 / area, 1.0, 0.01);
+    EXPECT_NEAR(fitted.crater.metrics.max_depth_m / on_flat.crater.metrics.max_depth_m, 1.0, 0.02);
+    EXPECT_LT(fitted.reference.roughness_m, 2.0 * on_flat.reference.roughness_m);
+
+    const CraterAnalysis flat_plane = analyze(flat, plane);
+    EXPECT_LT(std::hypot(flat_plane.reference.slope_x, flat_plane.reference.slope_z), 5e-4);
+    EXPECT_NEAR(flat_plane.crater.metrics.area_m2 / area, 1.0, 0.005);
+    EXPECT_NE(analysis_report(fitted).to_json().find("\"reference_surface\": \"plane\""), std::string::npos);
 }
 
 }  // namespace
