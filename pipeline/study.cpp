@@ -22,6 +22,7 @@ namespace {
 namespace fs = std::filesystem;
 using detail::at_line;
 using detail::axis_values;
+using detail::csv_field;
 using detail::in_file_order;
 using detail::split_key;
 using detail::value_text;
@@ -75,12 +76,12 @@ std::string settings_text(const std::vector<std::pair<std::string, std::string>>
     return t.empty() ? "(the base scene)" : t;
 }
 
-std::string csv_field(const std::string& s)
+/// The texts joined by "; ".
+std::string joined(const std::vector<std::string>& parts)
 {
-    if (s.find_first_of(",\"\n") == std::string::npos) return s;
-    std::string q = "\"";
-    for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
-    return q + "\"";
+    std::string t;
+    for (const std::string& p : parts) t += (t.empty() ? "" : "; ") + p;
+    return t;
 }
 
 std::string num(double v) { return std::isfinite(v) ? detail::number_text(v) : std::string(); }
@@ -451,8 +452,7 @@ std::string study_csv(const StudyResult& r)
     csv += ",normalized_error,setting_free,failures\n";
     for (const StudyCaseResult& c : r.cases) {
         const StudySettingResult& s = r.settings[c.setting];
-        std::string failures;
-        for (const std::string& f : c.failures) failures += (failures.empty() ? "" : "; ") + f;
+        const std::string failures = joined(c.failures);
         const double speedup = c.wall_time_s > 0 ? r.settings.front().wall_time_s / c.wall_time_s : kNaN;
         std::vector<std::string> f{c.name,
                                    s.name,
@@ -478,8 +478,7 @@ std::string study_csv(const StudyResult& r)
     }
     for (const StudySettingResult& s : r.settings) {  // refused settings: no case, the reason
         if (!s.cases.empty()) continue;
-        std::string failures;
-        for (const std::string& f : s.failures) failures += (failures.empty() ? "" : "; ") + f;
+        const std::string failures = joined(s.failures);
         csv += "," + csv_field(s.name) + ",0,,refused" + std::string(7 + 5 * study_metrics().size() + 3, ',') +
                csv_field(failures) + "\n";
     }
@@ -587,9 +586,8 @@ void write_study_chart(const StudyResult& r, const std::string& path, const std:
                          "; failed settings are crosses (refused ones have no point).");
     for (const StudySettingResult& s : r.settings)
         if (!s.failures.empty()) {
-            std::string f;
-            for (const std::string& x : s.failures) f += (f.empty() ? "" : "; ") + x;
-            for (const std::string& line : wrap("x " + s.name + ": " + f, 130)) fig.footer.push_back(line);
+            for (const std::string& line : wrap("x " + s.name + ": " + joined(s.failures), 130))
+                fig.footer.push_back(line);
         }
     fig.metadata = {{"Title", fig.title}, {"Comment", command}};
     fig.height_px = 960;
@@ -618,9 +616,7 @@ Report study_report(const StudyResult& r)
             e.add(study_metric_groups()[g] + "_error", s.group_error[g]);
         e.add("free", s.free);
         e.add("pareto", s.pareto);
-        std::string f;
-        for (const std::string& x : s.failures) f += (f.empty() ? "" : "; ") + x;
-        e.add("failures", f);
+        e.add("failures", joined(s.failures));
     }
     return rep;
 }

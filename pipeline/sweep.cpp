@@ -43,6 +43,7 @@ namespace fs = std::filesystem;
 
 using detail::at_line;
 using detail::axis_values;
+using detail::csv_field;
 using detail::in_file_order;
 using detail::number_text;
 using detail::split_key;
@@ -119,14 +120,6 @@ bool resumable(const SweepCase& c)
         log_warn("sweep: " + ckpt + " cannot be resumed (" + e.what() + "): the case starts afresh");
     }
     return false;
-}
-
-std::string csv_field(const std::string& s)
-{
-    if (s.find_first_of(",\"\n") == std::string::npos) return s;
-    std::string q = "\"";
-    for (char ch : s) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
-    return q + "\"";
 }
 
 double metric(const Metrics& m, const std::string& name, double otherwise = std::nan(""))

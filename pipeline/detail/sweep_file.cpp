@@ -94,4 +94,12 @@ std::vector<std::pair<std::string, const toml::node*>> in_file_order(const toml:
     return v;
 }
 
+std::string csv_field(const std::string& s)
+{
+    if (s.find_first_of(",\"\n") == std::string::npos) return s;
+    std::string q = "\"";
+    for (char ch : s) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+    return q + "\"";
+}
+
 }  // namespace cratersim::pipeline::detail

@@ -28,6 +28,9 @@ std::pair<std::string, std::string> split_key(const std::string& key, const std:
 std::vector<std::string> axis_values(const std::string& key, const toml::node& n, const std::string& path,
                                      const std::string& section = "[axes]");
 
+/// A CSV field (RFC 4180): quoted, with "" for ", when it holds a comma, a quote or a line break.
+std::string csv_field(const std::string& s);
+
 /// The keys of a table in the order they appear in the file (toml++ keeps them sorted).
 std::vector<std::pair<std::string, const toml::node*>> in_file_order(const toml::table& t);
 

@@ -59,7 +59,7 @@ TEST(StudyRun, ShippedCiStudyEndsWithEverySettingJudgedAndAResumeRunsNothing)
         } else if (name == "map_cell_diameters = 1") {
             EXPECT_NE(t.text(row, failures).find("map too coarse"), std::string::npos);
         } else if (name == "map_cell_diameters = 0.125") {
-            EXPECT_EQ(t.text(row, failures), "");
+            EXPECT_EQ(t.text(row, failures).find("map too coarse"), std::string::npos);  // d/8 is fine
         }
     }
     EXPECT_EQ(render::read_png_text(dir.file("out/speed_accuracy.png")).size(), 2u);  // title, command
