@@ -50,7 +50,7 @@ TEST(ShapeClass, TextbookDropsAreGoutteAtEveryHalfAngle)
         EXPECT_LT(f.neck, 0.001) << c.name;
     }
     StabilityOptions o;
-    o.variants = 12;
+    o.variants = 8;  // two of each resolution 0.5x-4x, 6 of them roughened (ShapeStability: 24)
     for (const StabilityRow& r : run_stability(o, drops)) {
         EXPECT_EQ(r.reference, ShapeClass::Goutte) << r.name;
         EXPECT_GT(r.reference_margin, 0.7) << r.name;

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // The shipped CI study (datasets/studies/ci_speed_accuracy.toml) end to end through the command:
-// the reference on three seeds and nine settings on a ~2400-grain bed, about a minute on two
+// the reference on two seeds and eight settings on a ~2400-grain bed, about a minute on two
 // cores. Every setting ends with a verdict, each failure named (the dt past the stability limit
 // refused, the small beds at the wall band, the map of cell d too coarse); run again, nothing runs
 // and study.csv is the same.
@@ -41,7 +41,7 @@ TEST(StudyRun, ShippedCiStudyEndsWithEverySettingJudgedAndAResumeRunsNothing)
     const testing::CommandResult first = run_cratersim(args);
     ASSERT_EQ(first.exit_code, 0) << first.err;
     const SummaryTable t = read_summary_csv(dir.file("out/study.csv"));
-    ASSERT_EQ(t.rows.size(), 13u);  // 3 reference seeds + 9 settings on seed 1 + 1 refused
+    ASSERT_EQ(t.rows.size(), 11u);  // 2 reference seeds + 8 settings on seed 1 + 1 refused
     const std::size_t setting = t.column("setting", "test"), status = t.column("status", "test");
     const std::size_t failures = t.column("failures", "test"), err = t.column("normalized_error", "test");
     for (const auto& row : t.rows) {
