@@ -5,11 +5,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
-#include <optional>
 #include <string>
 
 #include "app/command.h"
-#include "app/interrupt.h"
 #include "app/sweep_progress.h"
 #include "app/validators.h"
 #include "core/errors.h"
@@ -53,14 +51,7 @@ int study(const StudyOptions& o)
         so.cache_dir = o.cache_dir;
         so.threads = o.threads;
         so.jobs = o.jobs;
-        const pipeline::SweepOptions chosen = pipeline::resolve_jobs(so, pipeline::pending_cases(plan.sweep).size());
-        if (chosen.jobs > 1)
-            log_info("study: " + std::to_string(chosen.jobs) + " cases at once, " + std::to_string(chosen.threads) +
-                     " thread(s) each (--jobs, --threads)");
-        SweepProgress progress(chosen.jobs);
-        std::optional<InterruptGuard> guard;
-        if (chosen.jobs > 1) guard.emplace();
-        const pipeline::SweepResult r = pipeline::run_sweep(plan.sweep, chosen, progress);
+        const pipeline::SweepResult r = run_sweep_with_progress(plan.sweep, so, "study");
         if (r.interrupted) {
             log_warn("study: interrupted; the cases in flight are in their checkpoints: continue with `" +
                      command_line(o, out) + "`");

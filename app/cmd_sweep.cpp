@@ -204,15 +204,7 @@ int sweep(const SweepOptions& o)
     }
     if (o.only_case) return sweep_one_case(plan, so, o.only_case);
     if (pipeline::started_by_mpi_launcher()) return sweep_mpi(o, plan, so, out);
-    const pipeline::SweepOptions chosen = pipeline::resolve_jobs(so, pipeline::pending_cases(plan).size());
-    if (chosen.jobs > 1)
-        log_info("sweep: " + std::to_string(chosen.jobs) + " cases at once, " + std::to_string(chosen.threads) +
-                 " thread(s) each (--jobs, --threads)");
-    SweepProgress progress(chosen.jobs);
-    std::optional<InterruptGuard> guard;
-    if (chosen.jobs > 1) guard.emplace();
-    const pipeline::SweepResult r = pipeline::run_sweep(plan, chosen, progress);
-    return report_sweep(o, out, r);
+    return report_sweep(o, out, run_sweep_with_progress(plan, so, "sweep"));
 }
 
 }  // namespace

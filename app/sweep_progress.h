@@ -68,4 +68,20 @@ private:
     double ran_wall_s_ = 0.0;
 };
 
+/// Runs the plan's pending cases in this process or its jobs, as `cratersim sweep` and `study` do:
+/// the job count chosen (pipeline::resolve_jobs) and said under `who`, a line per case, and with
+/// jobs a SIGINT/SIGTERM at any time checkpointing the cases in flight.
+inline pipeline::SweepResult run_sweep_with_progress(const pipeline::SweepPlan& plan,
+                                                     const pipeline::SweepOptions& options, const std::string& who)
+{
+    const pipeline::SweepOptions chosen = pipeline::resolve_jobs(options, pipeline::pending_cases(plan).size());
+    if (chosen.jobs > 1)
+        log_info(who + ": " + std::to_string(chosen.jobs) + " cases at once, " + std::to_string(chosen.threads) +
+                 " thread(s) each (--jobs, --threads)");
+    SweepProgress progress(chosen.jobs);
+    std::optional<InterruptGuard> guard;
+    if (chosen.jobs > 1) guard.emplace();
+    return pipeline::run_sweep(plan, chosen, progress);
+}
+
 }  // namespace cratersim::app
