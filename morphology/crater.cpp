@@ -123,6 +123,54 @@ WidthProfile width_profile(const detail::Polygon& outline, const detail::Polygon
     return w;
 }
 
+/// The crater's perimeter at the grain scale (CraterMetrics::perimeter_smooth_m): the map averaged
+/// with a Gaussian of sigma = half the closing diameter (normalised over the valid cells), cut at the
+/// same threshold, the cut's region that overlaps the crater most, its contour (through the centres
+/// of its border cells, so pi cell is added: the parallel curve half a cell out, exact when convex)
+/// smoothed along its arc over one closing diameter. -1 when the averaged map leaves no region
+/// there (a crater of a few grains).
+double grain_scale_perimeter(const ElevationMap& map, const cv::Mat& elev, const cv::Mat& valid, const cv::Mat& region,
+                             const Derived& der)
+{
+    const int rows = map.rows, cols = map.cols;
+    const double cell = map.cell_size_m;
+    cv::Mat value(rows, cols, CV_32F), weight(rows, cols, CV_32F);
+    for (int r = 0; r < rows; ++r)
+        for (int c = 0; c < cols; ++c) {
+            const float e = elev.at<float>(r, c);
+            value.at<float>(r, c) = std::isnan(e) ? 0.0f : e;
+            weight.at<float>(r, c) = std::isnan(e) ? 0.0f : 1.0f;
+        }
+    const double sigma = 0.5 * der.closing_cells;
+    cv::GaussianBlur(value, value, cv::Size(0, 0), sigma);
+    cv::GaussianBlur(weight, weight, cv::Size(0, 0), sigma);
+    cv::Mat below = cv::Mat::zeros(rows, cols, CV_8U);
+    for (int r = 0; r < rows; ++r)
+        for (int c = 0; c < cols; ++c) {
+            const float w = weight.at<float>(r, c);
+            if (valid.at<std::uint8_t>(r, c) && w > 0.5f && value.at<float>(r, c) / w < -der.threshold_m)
+                below.at<std::uint8_t>(r, c) = 255;
+        }
+    cv::Mat labels;
+    const int n = cv::connectedComponents(below, labels, 8, CV_32S);
+    std::vector<int> overlap(static_cast<std::size_t>(n), 0);
+    for (int r = 0; r < rows; ++r)
+        for (int c = 0; c < cols; ++c)
+            if (region.at<std::uint8_t>(r, c)) ++overlap[static_cast<std::size_t>(labels.at<int>(r, c))];
+    overlap[0] = 0;
+    const auto best = std::max_element(overlap.begin(), overlap.end());
+    if (*best == 0) return -1.0;
+    std::vector<std::vector<cv::Point>> contours;
+    cv::findContours(labels == static_cast<int>(best - overlap.begin()), contours, cv::RETR_EXTERNAL,
+                     cv::CHAIN_APPROX_NONE);
+    const auto longest = std::max_element(contours.begin(), contours.end(),
+                                          [](const auto& a, const auto& b) { return a.size() < b.size(); });
+    if (longest == contours.end() || longest->size() < 3) return -1.0;
+    detail::Polygon outline;
+    for (const auto& q : *longest) outline.push_back(cell_centre(map, q.y, q.x));
+    return detail::smoothed_perimeter(outline, der.closing_cells * cell) + M_PI * cell;
+}
+
 }  // namespace
 
 CraterMeasurement measure_crater(const ElevationMap& input, const CraterOptions& options)
@@ -242,6 +290,10 @@ CraterMeasurement measure_crater(const ElevationMap& input, const CraterOptions&
     m.area_m2 = mom.area_m2;
     m.perimeter_m = detail::polygon_perimeter(out.outline);
     m.d_eq_m = m.perimeter_m > 0 ? 4.0 * m.area_m2 / m.perimeter_m : 0.0;
+    m.perimeter_smooth_m = grain_scale_perimeter(map, elev, valid, region, der);
+    if (m.perimeter_smooth_m <= 0)
+        m.perimeter_smooth_m = detail::smoothed_perimeter(out.outline, der.closing_cells * cell);
+    m.d_eq_smooth_m = m.perimeter_smooth_m > 0 ? 4.0 * m.area_m2 / m.perimeter_smooth_m : 0.0;
     m.d_area_m = std::sqrt(4.0 * std::max(m.area_m2, 0.0) / std::numbers::pi);
     const auto [x0, x1] = detail::projection_range(out.outline, 1.0, 0.0);
     const auto [z0, z1] = detail::projection_range(out.outline, 0.0, 1.0);
@@ -354,6 +406,8 @@ Metrics to_metrics(const CraterMetrics& m)
         {"mask_area_m2", m.mask_area_m2},
         {"perimeter_m", m.perimeter_m},
         {"d_eq_m", m.d_eq_m},
+        {"perimeter_smooth_m", m.perimeter_smooth_m},
+        {"d_eq_smooth_m", m.d_eq_smooth_m},
         {"d_area_m", m.d_area_m},
         {"l_x_m", m.l_x_m},
         {"l_z_m", m.l_z_m},

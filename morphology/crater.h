@@ -58,7 +58,15 @@ struct CraterMetrics {
     double area_m2 = 0;  ///< area inside the sub-cell outline
     double mask_area_m2 = 0;  ///< cells of the region (holes closed) x cell area
     double perimeter_m = 0;  ///< length of the sub-cell outline
-    double d_eq_m = 0;  ///< 4 area / perimeter (the paper's equivalent diameter)
+    double d_eq_m = 0;  ///< 4 area / perimeter (the paper's equivalent diameter, raw outline)
+    /// Length of the crater's outline at the grain scale, m: the outline of the map averaged over
+    /// half a closing diameter (d, or 3 cells when d is unknown), smoothed along its arc over one
+    /// (morphology/README.md "Metrics"); the raw outline's grain-scale wiggles and the tendrils it
+    /// sends along the gaps between surface grains left out, the crater's shape kept.
+    double perimeter_smooth_m = 0;
+    /// 4 area / perimeter_smooth_m: the equivalent diameter to set beside the paper's D_eq and crater
+    /// laws (within 3 % of d_area for the default scene's circular craters, where d_eq is ~half).
+    double d_eq_smooth_m = 0;
     /// sqrt(4 area / pi): the diameter of the circle of the same area. Unlike d_eq it does not
     /// follow the outline's grain-scale wiggles (on DEM craters they double the perimeter, so d_eq
     /// comes out near half of this); d_eq <= d_area always (isoperimetric), equal for a circle.

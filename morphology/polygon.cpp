@@ -49,6 +49,57 @@ double polygon_perimeter(const Polygon& p)
     return len;
 }
 
+double smoothed_perimeter(const Polygon& p, double window_m)
+{
+    const double raw = polygon_perimeter(p);
+    const double window = std::min(window_m, raw / 8.0);
+    if (p.size() < 3 || !(window > 0.0)) return raw;
+    // Equal arc steps: 16 per window, at most 2^18 points (a planetary outline of many windows).
+    const std::size_t n =
+        std::clamp<std::size_t>(static_cast<std::size_t>(std::ceil(16.0 * raw / window)), 64, std::size_t{1} << 18);
+    const double h = raw / static_cast<double>(n);
+    std::vector<double> x(n), z(n);
+    std::size_t edge = 0;
+    double edge_start = 0.0;  // arc length at vertex `edge`
+    for (std::size_t k = 0; k < n; ++k) {
+        const double s = h * static_cast<double>(k);
+        for (;;) {
+            const PlanePoint& a = p[edge];
+            const PlanePoint& b = p[(edge + 1) % p.size()];
+            const double len = std::hypot(b.x_m - a.x_m, b.z_m - a.z_m);
+            if (s <= edge_start + len || edge + 1 == p.size()) {
+                const double f = len > 0 ? std::clamp((s - edge_start) / len, 0.0, 1.0) : 0.0;
+                x[k] = a.x_m + f * (b.x_m - a.x_m);
+                z[k] = a.z_m + f * (b.z_m - a.z_m);
+                break;
+            }
+            edge_start += len;
+            ++edge;
+        }
+    }
+    // Moving average over 2 half + 1 samples (the window), twice, around the closed curve.
+    const std::size_t half = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(0.5 * window / h)));
+    const auto average = [&](std::vector<double>& v) {
+        std::vector<double> out(n);
+        double sum = 0.0;
+        for (std::size_t j = n - half; j < n; ++j) sum += v[j];
+        for (std::size_t j = 0; j <= half; ++j) sum += v[j % n];
+        const double w = 1.0 / static_cast<double>(2 * half + 1);
+        for (std::size_t k = 0; k < n; ++k) {
+            out[k] = sum * w;
+            sum += v[(k + half + 1) % n] - v[(k + n - half) % n];
+        }
+        v.swap(out);
+    };
+    for (int pass = 0; pass < 2; ++pass) {
+        average(x);
+        average(z);
+    }
+    double len = 0.0;
+    for (std::size_t k = 0; k < n; ++k) len += std::hypot(x[(k + 1) % n] - x[k], z[(k + 1) % n] - z[k]);
+    return len;
+}
+
 EquivalentEllipse equivalent_ellipse(const PolygonMoments& m)
 {
     const double tr = m.cxx_m2 + m.czz_m2;

@@ -372,8 +372,8 @@ std::string summary_text(const JobResult& r, const Scene& scene)
         const morphology::CraterMetrics& m = *r.crater;
         s += ": L_x = " + format_sig(m.l_x_m * 1e3, 3) + " mm, L_z = " + format_sig(m.l_z_m * 1e3, 3) +
              " mm, L_x/L_z = " + format_sig(m.aspect_ratio, 3) + ", D_eq = " + format_sig(m.d_eq_m * 1e3, 3) +
-             " mm (area-equivalent " + format_sig(m.d_area_m * 1e3, 3) +
-             " mm), depth = " + format_sig(m.max_depth_m * 1e3, 3) + " mm";
+             " mm (grain-scale " + format_sig(m.d_eq_smooth_m * 1e3, 3) + " mm, area-equivalent " +
+             format_sig(m.d_area_m * 1e3, 3) + " mm), depth = " + format_sig(m.max_depth_m * 1e3, 3) + " mm";
     } else {
         s += ": " + r.crater_message;
     }

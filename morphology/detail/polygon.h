@@ -22,6 +22,14 @@ PolygonMoments polygon_moments(const Polygon& p);
 /// Length of the closed polygon, m.
 double polygon_perimeter(const Polygon& p);
 
+/// Length of the closed polygon smoothed along its arc over `window_m`: resampled at equal arc
+/// steps, then a moving average over an arc of `window_m` applied twice (a triangle of half-width
+/// `window_m`), m. Wiggles of wavelength `window_m` or shorter are removed (the moving average's
+/// zeros lie at its window and its fractions), shapes larger than it are kept: a circle of radius R
+/// shrinks by a factor sinc^2(window / 2R) (0.4 % at R = 5 windows). The window is at most an eighth
+/// of the perimeter (a tiny outline is not smoothed into a point); 0 or less: the raw perimeter.
+double smoothed_perimeter(const Polygon& p, double window_m);
+
 /// Second-moment equivalent ellipse: the uniform ellipse with the same area-normalised second
 /// moments (semi-axes 2 sqrt(eigenvalue)); orientation of the major axis from +x towards +z in
 /// (-pi/2, pi/2].

@@ -2,11 +2,14 @@
 // Crater metrics against analytic bowls of every class (2 % at the default resolution), and the
 // degenerate maps: flat, a tiny dent, a crater at the map edge or against a wall, several pits.
 #include <cmath>
+#include <random>
 #include <string>
 
 #include <gtest/gtest.h>
 
+#include "morphology/analyze.h"
 #include "morphology/crater.h"
+#include "morphology/detail/polygon.h"
 #include "morphology/elevation.h"
 #include "morphology/synthetic.h"
 
@@ -76,8 +79,83 @@ TEST(CraterMetrics, MatchAnalyticShapesWithinTwoPercent)
             EXPECT_NEAR(m.d_eq_m, 4 * m.area_m2 / m.perimeter_m, 1e-12);
             EXPECT_LT(rel(m.d_area_m, std::sqrt(4 * a.area_m2 / M_PI)), 0.01) << what << " d_area";
             EXPECT_LE(m.d_eq_m, m.d_area_m * (1 + 1e-12)) << what;  // isoperimetric inequality
+            // A smooth outline: the grain-scale outline is the same, but where the shape itself is
+            // thin at the grain scale, which the averaging rounds off: the tadpole's tail (2.7 d wide,
+            // tapering to its tip; the blend's is half of it) comes out up to 5 % shorter.
+            const bool thin_tail = s.name == "tadpole" || s.name == "blend";
+            EXPECT_LT(rel(m.d_eq_smooth_m, a.d_eq_m), thin_tail ? 0.06 : 0.02)
+                << what << " d_eq_smooth " << m.d_eq_smooth_m << " vs " << a.d_eq_m;
+            EXPECT_GE(m.d_eq_smooth_m, a.d_eq_m * 0.99) << what;  // never longer than the outline
         }
     }
+}
+
+/// A circle of radius R with n vertices and, optionally, `lobes` radial wiggles of amplitude `a`.
+detail::Polygon wiggly_circle(double radius, int lobes, double a, int n = 4000)
+{
+    detail::Polygon p;
+    for (int k = 0; k < n; ++k) {
+        const double t = 2 * M_PI * k / n, r = radius + a * std::sin(lobes * t);
+        p.push_back({r * std::cos(t), r * std::sin(t)});
+    }
+    return p;
+}
+
+TEST(SmoothedPerimeter, KeepsACircleAndRemovesGrainScaleWiggles)
+{
+    const double R = 0.02, window = kD;
+    // A smooth circle: shrunk by sinc^2(x), x = window / 2R (the window rounded to whole arc steps,
+    // at most 1/16 longer), 1 - x^2 / 3 = 0.9987 only.
+    const double x = window / (2 * R), shrunk = detail::smoothed_perimeter(wiggly_circle(R, 0, 0), window);
+    EXPECT_LT(shrunk, 2 * M_PI * R * (1 - x * x / 3));
+    EXPECT_GT(shrunk, 2 * M_PI * R * (1 - std::pow(17.0 / 16 * x, 2) / 3 - 1e-5));
+    // Wiggles of one grain's wavelength (50 lobes on 126 mm), 0.3 mm deep: the raw length is 13 %
+    // longer, the smoothed one is the circle's.
+    const detail::Polygon w = wiggly_circle(R, 50, 3e-4);
+    EXPECT_GT(detail::polygon_perimeter(w), 1.12 * 2 * M_PI * R);
+    EXPECT_LT(rel(detail::smoothed_perimeter(w, window), 2 * M_PI * R), 0.005);
+    // Half a grain's wavelength too; a shape larger than the window is kept (a 3-lobed outline).
+    EXPECT_LT(rel(detail::smoothed_perimeter(wiggly_circle(R, 100, 2e-4), window), 2 * M_PI * R), 0.005);
+    const detail::Polygon big = wiggly_circle(R, 3, 4e-3);
+    EXPECT_LT(rel(detail::smoothed_perimeter(big, window), detail::polygon_perimeter(big)), 0.005);
+    // No window, or a degenerate polygon: the raw length.
+    EXPECT_EQ(detail::smoothed_perimeter(w, 0.0), detail::polygon_perimeter(w));
+    EXPECT_EQ(detail::smoothed_perimeter({{0, 0}, {1, 0}}, window), 2.0);
+}
+
+TEST(CraterMetrics, GrainFieldCircleHasSmoothDeqWithinFivePercentOfDarea)
+{
+    // A bed of grains (d 2.1-2.9 mm, jittered hexagonal layers) with a spherical bowl 40 mm across
+    // and 10 mm deep dug out: the outline of its grain-field map wiggles at the grain scale.
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    std::vector<Eigen::Vector3d> x;
+    std::vector<double> r;
+    const double half = 0.05, bowl_r = (0.02 * 0.02 + 0.01 * 0.01) / (2 * 0.01);  // sphere through rim and floor
+    const Eigen::Vector3d bowl_c(0, 0.01 - bowl_r, 0);  // y down: the bowl's floor at y = 10 mm
+    for (int layer = 0; layer < 8; ++layer)
+        for (double zz = -half; zz <= half; zz += kD * std::sqrt(0.75))
+            for (double xx = -half; xx <= half; xx += kD) {
+                const double row_shift = std::fmod(std::round(zz / (kD * std::sqrt(0.75))), 2.0) * 0.5 * kD;
+                const Eigen::Vector3d c(xx + row_shift + 0.2 * kD * u(rng), layer * 0.82 * kD + 0.15 * kD * u(rng),
+                                        zz + 0.2 * kD * u(rng));
+                if ((c - bowl_c).norm() < bowl_r) continue;
+                x.push_back(c);
+                r.push_back(0.5 * kD * (1.0 + 0.16 * u(rng)));
+            }
+    GrainField f;
+    f.resize(x.size());
+    for (std::size_t i = 0; i < x.size(); ++i) {
+        f.position_m.col(static_cast<Eigen::Index>(i)) = x[i];
+        f.radius_m[static_cast<Eigen::Index>(i)] = r[i];
+    }
+    f.material_names = {"sand"};
+    const CraterAnalysis a = analyze(f);
+    ASSERT_EQ(a.crater.status, CraterStatus::Found) << a.crater.message;
+    const CraterMetrics& m = a.crater.metrics;
+    EXPECT_LT(m.d_eq_m, 0.85 * m.d_area_m) << "the raw outline's grain wiggles";
+    EXPECT_LT(rel(m.d_eq_smooth_m, m.d_area_m), 0.05) << m.d_eq_smooth_m << " vs " << m.d_area_m;
+    EXPECT_GT(m.perimeter_m, m.perimeter_smooth_m);
 }
 
 TEST(CraterMetrics, CircleEllipseInvariants)
