@@ -9,7 +9,8 @@ set(CRATERSIM_TEST_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/data")
 # Scratch folders and child-process helpers shared by all suites.
 add_library(cratersim_test_support STATIC support/test_support.cpp)
 target_include_directories(cratersim_test_support PUBLIC "${PROJECT_SOURCE_DIR}")
-target_compile_definitions(cratersim_test_support PRIVATE CRATERSIM_BINARY="$<TARGET_FILE:cratersim>")
+target_compile_definitions(cratersim_test_support PRIVATE CRATERSIM_BINARY="$<TARGET_FILE:cratersim>"
+  CRATERSIM_TEST_CACHE_DIR="${CMAKE_BINARY_DIR}/test-cache")
 target_link_libraries(cratersim_test_support PUBLIC cratersim::flags)
 
 # cratersim_add_test_suite(NAME SOURCES a.cpp b.cpp LIBS lib1 lib2 [LABELS unit] [TIMEOUT s])

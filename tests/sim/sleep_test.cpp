@@ -16,7 +16,9 @@
 #include "sim/bed.h"
 #include "sim/detail/contact_law.h"
 #include "sim/solver.h"
+#include "sim/state_archive.h"
 #include "sim_test_util.h"
+#include "tests/support/test_support.h"
 
 namespace cratersim::sim {
 namespace {
@@ -52,17 +54,29 @@ SolverConfig bed_config(bool sleeping, int threads = 1)
     return c;
 }
 
-/// A settled bed of 500 grains (the same one for every test: settled once, without sleeping).
+/// A settled bed of 500 grains (the same one for every test: settled once, without sleeping, per
+/// build of this binary: the tests below run in processes of their own, and settling it is most of
+/// what they cost, a minute each under the sanitizers).
 const Particles& settled_bed()
 {
     static const Particles bed = [] {
-        PackingSpec ps{0.012, 0.012, 500, {2.1e-3, 2.5e-3, 2.9e-3}, {1, 4, 1}, 2600, 0, 5, 1.02};
+        const std::vector<std::byte> bytes = cratersim::testing::cached_bytes("sleep_test_settled_bed.state", [] {
+            PackingSpec ps{0.012, 0.012, 500, {2.1e-3, 2.5e-3, 2.9e-3}, {1, 4, 1}, 2600, 0, 5, 1.02};
+            Particles p;
+            p.append(lattice_packing(ps));
+            Solver s(bed_config(false), p);
+            settle(s, 1e-11, 1.0);
+            s.step(4000);
+            std::vector<std::byte> out;
+            StateWriter w(out);
+            Particles settled = s.particles();
+            settled.serialize(w);
+            return out;
+        });
         Particles p;
-        p.append(lattice_packing(ps));
-        Solver s(bed_config(false), p);
-        settle(s, 1e-11, 1.0);
-        s.step(4000);
-        return s.particles();
+        StateReader r(bytes.data(), bytes.size(), "settled bed (test cache)");
+        p.serialize(r);
+        return p;
     }();
     return bed;
 }

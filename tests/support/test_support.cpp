@@ -3,17 +3,21 @@
 #include "tests/support/test_support.h"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <random>
 #include <sstream>
 #include <stdexcept>
+#include <system_error>
 
 namespace cratersim::testing {
 
@@ -37,6 +41,53 @@ TempDir::~TempDir()
 {
     std::error_code ec;
     fs::remove_all(path_, ec);
+}
+
+namespace {
+
+/// What identifies this build of the test binary: "size mtime_ns" of /proc/self/exe ("" if unknown).
+std::string executable_key()
+{
+    struct stat st {};
+    if (::stat("/proc/self/exe", &st) != 0) return "";
+    return std::to_string(st.st_size) + " " + std::to_string(st.st_mtim.tv_sec) + "." +
+           std::to_string(st.st_mtim.tv_nsec) + "\n";
+}
+
+}  // namespace
+
+std::vector<std::byte> cached_bytes(const std::string& name, const std::function<std::vector<std::byte>()>& compute)
+{
+    const std::string key = executable_key();
+    const fs::path path = fs::path(CRATERSIM_TEST_CACHE_DIR) / name;
+    if (!key.empty()) {
+        std::ifstream in(path, std::ios::binary);
+        std::string head(key.size(), '\0');
+        if (in && in.read(head.data(), static_cast<std::streamsize>(head.size())) && head == key) {
+            const std::string rest((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+            std::vector<std::byte> out(rest.size());
+            std::memcpy(out.data(), rest.data(), rest.size());
+            if (!out.empty()) return out;
+        }
+    }
+    std::vector<std::byte> bytes = compute();
+    if (key.empty()) return bytes;
+    std::error_code ec;
+    fs::create_directories(path.parent_path(), ec);
+    const fs::path tmp = path.string() + ".tmp." + std::to_string(::getpid());
+    {
+        std::ofstream out(tmp, std::ios::binary);
+        out.write(key.data(), static_cast<std::streamsize>(key.size()));
+        out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+        if (!out) {
+            out.close();
+            fs::remove(tmp, ec);
+            return bytes;
+        }
+    }
+    fs::rename(tmp, path, ec);
+    if (ec) fs::remove(tmp, ec);
+    return bytes;
 }
 
 std::string TempDir::file(const std::string& name) const { return (fs::path(path_) / name).string(); }

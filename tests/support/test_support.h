@@ -2,6 +2,8 @@
 // Helpers shared by the test suites: scratch folders and running the `cratersim` binary.
 #pragma once
 
+#include <cstddef>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -39,6 +41,14 @@ CommandResult run_cratersim(const std::vector<std::string>& args, const std::str
 /// Starts the built `cratersim` binary with `args` without waiting (for tests that signal it);
 /// its stdout and stderr go to `log`.out and `log`.err. Returns the child's pid (waitpid it).
 int spawn_cratersim(const std::vector<std::string>& args, const std::string& log);
+
+/// Bytes that take long to compute (a settled bed), computed once per build of the test binary and
+/// shared by its test processes (ctest runs every test in a process of its own): kept in the build
+/// tree (CRATERSIM_TEST_CACHE_DIR/`name`), keyed by the running executable's size and modification
+/// time, so that a relinked binary computes them afresh. Written to a temporary file and renamed:
+/// two tests may both compute, neither reads half a file. Any failure to read or write the cache
+/// falls back to `compute()`, whose bytes are what the caller gets either way.
+std::vector<std::byte> cached_bytes(const std::string& name, const std::function<std::vector<std::byte>()>& compute);
 
 /// The whole contents of a file (empty when it cannot be read).
 std::string read_file(const std::string& path);
