@@ -7,3 +7,7 @@ target_link_libraries(cratersim PRIVATE cratersim::pipeline cratersim::sweep_mpi
   cratersim::core cratersim::io cratersim::sim cratersim::morphology cratersim::render CLI11::CLI11)
 # `cratersim plot` (sweep charts).
 target_sources(cratersim PRIVATE cmd_plot.cpp cmd_study.cpp)
+# CLI11 is header-only: each command's file compiled alone emits its inline code again (~13 s of
+# each file's ~30 s under the sanitizers, 7 s at -O3). Two unity batches emit it twice, one per
+# core.
+set_target_properties(cratersim PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 7)
