@@ -33,6 +33,8 @@ struct AnalyzeOptions {
     std::string dem_path;  // --dem FILE
     std::optional<double> pixel_size_m, z_scale_m, impact_x_m, impact_z_m;
     std::vector<double> center_lonlat_deg;  // --center-lonlat LON,LAT
+    std::vector<double> center_m;  // --center X,Z
+    std::optional<double> radius_m;  // --radius R
     double z_offset_m = 0.0;
     double grain_diameter_m = 0.0;
     double threshold_m = 0.0;
@@ -128,6 +130,8 @@ int analyze(const AnalyzeOptions& o)
     ao.crater.depth_threshold_m = o.threshold_m;
     if (o.impact_x_m || o.impact_z_m)
         ao.crater.impact_point = morphology::PlanePoint{o.impact_x_m.value_or(0.0), o.impact_z_m.value_or(0.0)};
+    if (!o.center_m.empty()) ao.crater.impact_point = morphology::PlanePoint{o.center_m[0], o.center_m[1]};
+    ao.window_radius_m = o.radius_m;
 
     if (!o.run_path.empty()) {
         if (o.pixel_size_m || o.z_scale_m)
@@ -165,7 +169,12 @@ int analyze(const AnalyzeOptions& o)
     const ElevationMap map = morphology::read_dem(o.dem_path, read, &info);
     for (const std::string& n : info.notes) log_info("analyze: " + o.dem_path + ": " + n);
     if (!info.reprojection.empty()) log_info("analyze: " + o.dem_path + ": " + info.reprojection);
-    const morphology::CraterAnalysis a = morphology::analyze(map, ao);
+    morphology::CraterAnalysis a;
+    try {
+        a = morphology::analyze(map, ao);
+    } catch (const InputError& e) {  // the one refusal analyze has for a read map: a window off it
+        throw InputError("analyze: " + o.dem_path + ": --radius: " + e.what());
+    }
 
     Report report = morphology::analysis_report(a);
     report.add("source", o.dem_path);
@@ -204,16 +213,33 @@ void add_analyze_command(CLI::App& cli, Registry& registry)
         ->check(finite_in(1e-9, 100.0, "m"));
     sub->add_option("--threshold", o->threshold_m, "Depth below the undisturbed level that defines the crater, m")
         ->check(finite_in(1e-12, 1e4, "m"));
-    sub->add_option("--impact-x", o->impact_x_m, "Impact point x, m (default: map centre)")
-        ->check(finite_in(-1e12, 1e12, "m"));
-    sub->add_option("--impact-z", o->impact_z_m, "Impact point z, m (default: map centre)")
-        ->check(finite_in(-1e12, 1e12, "m"));
-    sub->add_option("--center-lonlat", o->center_lonlat_deg,
-                    "Geographic rasters (degrees): the crater's longitude and latitude, deg; the map is reprojected "
-                    "to metres about it (default: about the raster's centre) and the crater there is measured")
-        ->delimiter(',')
-        ->expected(2)
-        ->check(finite_in(-360.0, 360.0, "deg"));
+    CLI::Option* impact_x = sub->add_option("--impact-x", o->impact_x_m, "Impact point x, m (default: map centre)")
+                                ->check(finite_in(-1e12, 1e12, "m"));
+    CLI::Option* impact_z = sub->add_option("--impact-z", o->impact_z_m, "Impact point z, m (default: map centre)")
+                                ->check(finite_in(-1e12, 1e12, "m"));
+    CLI::Option* center =
+        sub->add_option("--center", o->center_m,
+                        "The crater sought: X,Z in the map's frame, m (as --json reports centroid_x_m, "
+                        "centroid_z_m); the region there or nearest it is measured (default: the map's centre)")
+            ->delimiter(',')
+            ->expected(2)
+            ->check(finite_in(-1e12, 1e12, "m"))
+            ->excludes(impact_x)
+            ->excludes(impact_z);
+    sub->add_option("--radius", o->radius_m,
+                    "Analyse only the square of side 2 R about the crater sought (--center, --center-lonlat, "
+                    "else the map's centre), so that one crater of a large tile is measured, m; the level is "
+                    "measured 0.70-0.95 R from it: give two to three crater radii")
+        ->check(finite_in(1e-9, 1e12, "m"));
+    CLI::Option* center_lonlat =
+        sub->add_option(
+               "--center-lonlat", o->center_lonlat_deg,
+               "Geographic rasters (degrees): the crater's longitude and latitude, deg; the map is reprojected "
+               "to metres about it (default: about the raster's centre) and the crater there is measured")
+            ->delimiter(',')
+            ->expected(2)
+            ->check(finite_in(-360.0, 360.0, "deg"));
+    center_lonlat->excludes(center);
     sub->add_option("--max-cells", o->max_cells,
                     "Largest external raster read, cells (rows x cols; about 35 bytes each in the analysis)")
         ->check(finite_in(1.0, 1e10, "cells"))

@@ -16,6 +16,11 @@ CraterAnalysis analyze(const GrainField& grains, const AnalysisOptions& options)
 
 CraterAnalysis analyze(ElevationMap map, const AnalysisOptions& options)
 {
+    if (options.window_radius_m) {
+        const PlanePoint centre = options.crater.impact_point.value_or(PlanePoint{
+            map.origin_x_m + 0.5 * map.cols * map.cell_size_m, map.origin_z_m + 0.5 * map.rows * map.cell_size_m});
+        map = crop_map(map, centre, *options.window_radius_m);
+    }
     CraterAnalysis a;
     ReferenceOptions ro = options.reference;
     if (!ro.centre) ro.centre = options.crater.impact_point;

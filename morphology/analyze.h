@@ -3,6 +3,8 @@
 // crater -> metrics -> shape class. What `cratersim analyze` runs, for run files and external DEMs.
 #pragma once
 
+#include <optional>
+
 #include <string>
 
 #include "core/fields.h"
@@ -18,6 +20,11 @@ struct AnalysisOptions {
     ReferenceOptions reference;  ///< centre unset: the impact point (grain fields: the origin; maps: the centre)
     CraterOptions crater;  ///< grain_diameter_m unset: the field's mean diameter (grain fields)
     ShapeThresholds shape;
+    /// Set: only the square of side 2 R about the impact point (else the map's centre) is analysed
+    /// (`crop_map`), so that one crater of a large tile is measured and no other crater, nor the
+    /// tile's edge, can take the level or the region; the level is then measured 0.70-0.95 R from
+    /// that point: R of two to three crater radii. m.
+    std::optional<double> window_radius_m;
 };
 
 /// Everything the pipeline found. `map` is levelled: cells relative to the measured undisturbed

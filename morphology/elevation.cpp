@@ -198,6 +198,39 @@ void level_map(ElevationMap& map, const ReferenceLevel& level)
     map.reference_level_m += level.level_m;
 }
 
+ElevationMap crop_map(const ElevationMap& map, PlanePoint centre, double radius_m)
+{
+    const double cell = map.cell_size_m;
+    const auto first = [&](double lo, double origin) {
+        return static_cast<int>(std::ceil((lo - origin) / cell - 0.5));
+    };
+    const auto last = [&](double hi, double origin) {
+        return static_cast<int>(std::floor((hi - origin) / cell - 0.5));
+    };
+    const int c0 = std::max(0, first(centre.x_m - radius_m, map.origin_x_m));
+    const int c1 = std::min(map.cols - 1, last(centre.x_m + radius_m, map.origin_x_m));
+    const int r0 = std::max(0, first(centre.z_m - radius_m, map.origin_z_m));
+    const int r1 = std::min(map.rows - 1, last(centre.z_m + radius_m, map.origin_z_m));
+    if (!(radius_m > 0) || !std::isfinite(centre.x_m) || !std::isfinite(centre.z_m) || c1 - c0 + 1 < 16 ||
+        r1 - r0 + 1 < 16)
+        throw InputError(detail::sformat(
+            "window of radius %g m about (%g, %g) m holds %d x %d cells of the map (x %g..%g m, z %g..%g m, cell "
+            "%g m): it needs at least 16 x 16 (a centre on the map, a radius of at least 8 cells)",
+            radius_m, centre.x_m, centre.z_m, std::max(0, c1 - c0 + 1), std::max(0, r1 - r0 + 1), map.origin_x_m,
+            map.origin_x_m + map.cols * cell, map.origin_z_m, map.origin_z_m + map.rows * cell, cell));
+    ElevationMap out;
+    out.rows = r1 - r0 + 1;
+    out.cols = c1 - c0 + 1;
+    out.cell_size_m = cell;
+    out.origin_x_m = map.origin_x_m + c0 * cell;
+    out.origin_z_m = map.origin_z_m + r0 * cell;
+    out.reference_level_m = map.reference_level_m;
+    out.elevation_m.reserve(static_cast<std::size_t>(out.rows) * static_cast<std::size_t>(out.cols));
+    for (int r = r0; r <= r1; ++r)
+        for (int c = c0; c <= c1; ++c) out.elevation_m.push_back(map.at(r, c));
+    return out;
+}
+
 std::string to_string(const ElevationMap& map)
 {
     long valid = 0;

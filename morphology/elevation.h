@@ -85,6 +85,12 @@ inline PlanePoint cell_centre(const ElevationMap& map, int row, int col)
     return {map.origin_x_m + (col + 0.5) * map.cell_size_m, map.origin_z_m + (row + 0.5) * map.cell_size_m};
 }
 
+/// The part of `map` whose cells' centres lie within the square of side 2 `radius_m` about
+/// `centre` (one crater of a large tile), the same cells, origin moved to the square's corner.
+/// \throws InputError when that leaves fewer than 16 x 16 cells (a window off the map, or smaller
+///         than a crater the map can resolve), naming the window and the map's extent.
+ElevationMap crop_map(const ElevationMap& map, PlanePoint centre, double radius_m);
+
 /// One-line description (size, cell, valid fraction, range) for messages and logs.
 std::string to_string(const ElevationMap& map);
 

@@ -67,6 +67,33 @@ TEST_F(AnalyzeCli, JsonSummaryAndOutputs)
     EXPECT_NE(png.out.find("\"shape_class\": \"ellipse\""), std::string::npos);
 }
 
+TEST_F(AnalyzeCli, CenterAndRadiusMeasureOneCraterOfATile)
+{
+    // Two craters 60 mm apart on one map: each is measured alone by its centre and a window.
+    morphology::SyntheticCrater a, b;
+    a.length_m = b.length_m = 0.03;
+    a.map_size_factor = b.map_size_factor = 5.0;  // 150 mm a side, both on the same grid
+    a.centre_x_m = -0.03, b.centre_x_m = 0.03;
+    b.shape.q = 0.6;  // the second an ellipse
+    ElevationMap map = morphology::render_synthetic(a);
+    const ElevationMap other = morphology::render_synthetic(b);
+    for (std::size_t i = 0; i < map.elevation_m.size(); ++i) map.elevation_m[i] += other.elevation_m[i];
+    morphology::write_geotiff(map, (dir_ / "tile.tif").string());
+    const std::string dem = "analyze --dem " + (dir_ / "tile.tif").string() + " --grain-diameter 2.5e-3 --json";
+    const CliResult left = run(dem + " --center -0.03,0 --radius 0.03");
+    const CliResult right = run(dem + " --center 0.03,0 --radius 0.03");
+    ASSERT_EQ(left.code, 0) << left.out;
+    ASSERT_EQ(right.code, 0) << right.out;
+    EXPECT_NE(left.out.find("\"shape_class\": \"circle\""), std::string::npos) << left.out;
+    EXPECT_NE(right.out.find("\"shape_class\": \"ellipse\""), std::string::npos) << right.out;
+    EXPECT_NE(left.out.find("\"pit_count\": 1"), std::string::npos) << left.out;
+    // A window off the map: exit 2, nothing written; --center with --impact-x is refused too.
+    EXPECT_EQ(run(dem + " --center 5,5 --radius 0.03 --out-dir " + (dir_ / "off").string()).code, 2);
+    EXPECT_FALSE(fs::exists(dir_ / "off"));
+    EXPECT_EQ(run(dem + " --center 0,0 --impact-x 0").code, 2);
+    EXPECT_EQ(run(dem + " --radius -1").code, 2);
+}
+
 TEST_F(AnalyzeCli, BadInputExitsTwo)
 {
     EXPECT_EQ(run("analyze").code, 2);  // neither run file nor --dem

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include <gdal_priv.h>
 #include <gtest/gtest.h>
@@ -387,6 +388,77 @@ TEST(DemInput, NarrowNoDataStripesDoNotHideTheCrater)
     EXPECT_NEAR(b.crater.metrics.l_x_m, a.crater.metrics.l_x_m, 0.02 * a.crater.metrics.l_x_m);
     EXPECT_EQ(b.classification().label, a.classification().label);
     EXPECT_NEAR(b.reference.level_m, a.reference.level_m, 1e-5);
+}
+
+/// A 400 m x 400 m tile (1 m cells) on a 1 % regional slope with value noise of 5 cm, holding
+/// paraboloid craters (no rim): {x, z, radius, depth}, m.
+struct TileCrater {
+    double x, z, radius, depth;
+};
+ElevationMap crater_tile(const std::vector<TileCrater>& craters)
+{
+    ElevationMap m;
+    m.rows = m.cols = 400;
+    m.cell_size_m = 1.0;
+    m.origin_x_m = m.origin_z_m = -200.0;
+    m.elevation_m.resize(400 * 400);
+    for (int r = 0; r < 400; ++r)
+        for (int c = 0; c < 400; ++c) {
+            const PlanePoint p = cell_centre(m, r, c);
+            const std::uint32_t h =
+                static_cast<std::uint32_t>(r) * 2654435761u ^ static_cast<std::uint32_t>(c) * 40503u;
+            double e = 1000.0 + 0.01 * p.x_m + 0.05 * (static_cast<double>(h % 1000) / 1000.0 - 0.5);
+            for (const TileCrater& k : craters) {
+                const double rho2 = (std::pow(p.x_m - k.x, 2) + std::pow(p.z_m - k.z, 2)) / (k.radius * k.radius);
+                if (rho2 < 1) e -= k.depth * (1 - rho2);
+            }
+            m.elevation_m[static_cast<std::size_t>(r) * 400 + c] = static_cast<float>(e);
+        }
+    return m;
+}
+
+TEST(CraterSelection, EachCraterOfATileIsMeasuredAloneInItsWindow)
+{
+    // Three craters, one near the tile's edge; each measured by its centre and a window of 2.5 radii.
+    const std::vector<TileCrater> craters = {{-80, -60, 25, 5}, {40, 50, 35, 7}, {165, -150, 20, 4}};
+    const ElevationMap tile = crater_tile(craters);
+    for (const TileCrater& k : craters) {
+        AnalysisOptions o;
+        o.reference.fit_plane = true;
+        o.crater.impact_point = PlanePoint{k.x + 3.0, k.z - 2.0};  // near the centre, as a user would click
+        o.window_radius_m = 2.5 * k.radius;
+        const CraterAnalysis a = analyze(tile, o);
+        ASSERT_EQ(a.crater.status, CraterStatus::Found) << a.crater.message;
+        const CraterMetrics& m = a.crater.metrics;
+        // The paraboloid cut at the threshold: radius R sqrt(1 - t / depth).
+        const double area = M_PI * k.radius * k.radius * (1 - m.threshold_m / k.depth);
+        EXPECT_LT(std::abs(m.area_m2 / area - 1), 0.03) << k.x << ": " << m.area_m2 << " vs " << area;
+        EXPECT_LT(std::hypot(m.centroid_x_m - k.x, m.centroid_z_m - k.z), 1.0) << k.x;
+        EXPECT_NEAR(a.reference.slope_x, 0.01, 1e-3) << k.x;
+        EXPECT_EQ(m.pit_count, 1) << k.x << ": the window holds this crater only";
+        EXPECT_FALSE(m.touches_map_edge) << k.x;
+        EXPECT_LE(a.map.cols, static_cast<int>(5 * k.radius) + 1);
+    }
+    // Without a window, the crater nearest the point is still the one measured, among three pits.
+    AnalysisOptions o;
+    o.reference.fit_plane = true;
+    o.crater.impact_point = PlanePoint{30, 40};
+    const CraterAnalysis whole = analyze(tile, o);
+    ASSERT_EQ(whole.crater.status, CraterStatus::Found);
+    EXPECT_LT(std::hypot(whole.crater.metrics.centroid_x_m - 40, whole.crater.metrics.centroid_z_m - 50), 1.0);
+    EXPECT_EQ(whole.crater.metrics.pit_count, 3);
+    // A window off the tile, or of fewer than 16 cells a side, is refused with the numbers.
+    o.window_radius_m = 30.0;
+    o.crater.impact_point = PlanePoint{500, 0};
+    try {
+        analyze(tile, o);
+        ADD_FAILURE() << "a window off the map was accepted";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("x -200..200 m"), std::string::npos) << e.what();
+    }
+    o.window_radius_m = 7.0;
+    o.crater.impact_point = PlanePoint{0, 0};
+    EXPECT_THROW(analyze(tile, o), InputError);
 }
 
 }  // namespace
