@@ -11,6 +11,7 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_2.h>
 #include <CGAL/convex_hull_2.h>
+#include <Eigen/Dense>
 #include <opencv2/imgproc.hpp>
 
 #include "morphology/detail/cv_adapters.h"
@@ -169,6 +170,53 @@ double grain_scale_perimeter(const ElevationMap& map, const cv::Mat& elev, const
     detail::Polygon outline;
     for (const auto& q : *longest) outline.push_back(cell_centre(map, q.y, q.x));
     return detail::smoothed_perimeter(outline, der.closing_cells * cell) + M_PI * cell;
+}
+
+/// The rim crest as crater databases record it (Robbins & Hynek): the highest point of each of
+/// the rim band's sectors that is raised above the threshold, a circle fitted to them (least
+/// squares, algebraic: Kasa) and an ellipse (OpenCV fitEllipse), their mean height and the depth
+/// from it to the floor. Left at 0 when fewer than a third of the sectors are raised (no rim to
+/// speak of, or a crater cut by the map's edge).
+void measure_rim_crest(const std::vector<double>& height, const std::vector<PlanePoint>& where, double threshold_m,
+                       CraterMetrics& m)
+{
+    std::vector<PlanePoint> crest;
+    double sum = 0.0;
+    for (std::size_t s = 0; s < height.size(); ++s)
+        if (std::isfinite(height[s]) && height[s] > threshold_m) {
+            crest.push_back(where[s]);
+            sum += height[s];
+        }
+    m.rim_crest_sectors = static_cast<int>(crest.size());
+    if (3 * crest.size() < height.size() || crest.size() < 6) return;
+    // Centred on the crater's centroid: well conditioned at planetary coordinates too.
+    const double ox = m.centroid_x_m, oz = m.centroid_z_m;
+    Eigen::MatrixXd a(static_cast<Eigen::Index>(crest.size()), 3);
+    Eigen::VectorXd b(static_cast<Eigen::Index>(crest.size()));
+    std::vector<cv::Point2f> pts;
+    for (std::size_t i = 0; i < crest.size(); ++i) {
+        const double x = crest[i].x_m - ox, z = crest[i].z_m - oz;
+        a.row(static_cast<Eigen::Index>(i)) << x, z, 1.0;
+        b[static_cast<Eigen::Index>(i)] = -(x * x + z * z);
+        pts.emplace_back(static_cast<float>(x), static_cast<float>(z));
+    }
+    const Eigen::Vector3d k = a.colPivHouseholderQr().solve(b);  // x^2 + z^2 + k0 x + k1 z + k2 = 0
+    const double cx = -0.5 * k[0], cz = -0.5 * k[1], r2 = cx * cx + cz * cz - k[2];
+    if (!(r2 > 0)) return;
+    m.rim_crest_diameter_m = 2.0 * std::sqrt(r2);
+    m.rim_crest_x_m = cx + ox;
+    m.rim_crest_z_m = cz + oz;
+    const cv::RotatedRect e = cv::fitEllipse(pts);
+    const bool wide = e.size.width >= e.size.height;
+    m.rim_ellipse_major_m = std::max(e.size.width, e.size.height);
+    m.rim_ellipse_minor_m = std::min(e.size.width, e.size.height);
+    // OpenCV's angle turns the box's width axis from +x towards +y (here +z), in degrees.
+    double angle = (e.angle + (wide ? 0.0 : 90.0)) * M_PI / 180.0;
+    angle = std::remainder(angle, M_PI);
+    if (angle <= -M_PI / 2) angle += M_PI;
+    m.rim_ellipse_angle_rad = angle;
+    m.rim_crest_height_m = sum / static_cast<double>(crest.size());
+    m.rim_to_floor_depth_m = m.rim_crest_height_m + m.max_depth_m;
 }
 
 }  // namespace
@@ -345,6 +393,7 @@ CraterMeasurement measure_crater(const ElevationMap& input, const CraterOptions&
     m.rim_band_m = std::max(0.5 * m.semi_major_m, 2.0 * cell);
     constexpr int kSectors = 72;
     std::vector<double> sector_max(kSectors, -std::numeric_limits<double>::infinity());
+    std::vector<PlanePoint> sector_crest(kSectors);  // where each sector's highest point lies
     cv::Mat raised = cv::Mat::zeros(rows, cols, CV_8U);
     for (int r = 0; r < rows; ++r) {
         for (int c = 0; c < cols; ++c) {
@@ -355,8 +404,10 @@ CraterMeasurement measure_crater(const ElevationMap& input, const CraterOptions&
             const PlanePoint p = cell_centre(map, r, c);
             const double th = std::atan2(p.z_m - m.centroid_z_m, p.x_m - m.centroid_x_m);
             const int s = std::clamp(static_cast<int>((th + M_PI) / (2 * M_PI) * kSectors), 0, kSectors - 1);
-            sector_max[static_cast<std::size_t>(s)] =
-                std::max(sector_max[static_cast<std::size_t>(s)], static_cast<double>(v));
+            if (v > sector_max[static_cast<std::size_t>(s)]) {
+                sector_max[static_cast<std::size_t>(s)] = v;
+                sector_crest[static_cast<std::size_t>(s)] = p;
+            }
             m.rim_height_max_m = std::max(m.rim_height_max_m, static_cast<double>(v));
             if (v > der.threshold_m) {
                 m.rim_area_m2 += cell2;
@@ -368,6 +419,7 @@ CraterMeasurement measure_crater(const ElevationMap& input, const CraterOptions&
     for (double s : sector_max)
         if (std::isfinite(s)) finite.push_back(s);
     m.rim_height_m = detail::median(std::move(finite));
+    measure_rim_crest(sector_max, sector_crest, der.threshold_m, m);
     cv::Mat raised_comp;
     const int n_raised = cv::connectedComponents(raised, raised_comp, 8, CV_32S);
     std::vector<char> touches_rim(static_cast<std::size_t>(n_raised), 0);
@@ -426,6 +478,15 @@ Metrics to_metrics(const CraterMetrics& m)
         {"volume_m3", m.volume_m3},
         {"rim_height_m", m.rim_height_m},
         {"rim_height_max_m", m.rim_height_max_m},
+        {"rim_crest_diameter_m", m.rim_crest_diameter_m},
+        {"rim_crest_x_m", m.rim_crest_x_m},
+        {"rim_crest_z_m", m.rim_crest_z_m},
+        {"rim_ellipse_major_m", m.rim_ellipse_major_m},
+        {"rim_ellipse_minor_m", m.rim_ellipse_minor_m},
+        {"rim_ellipse_angle_rad", m.rim_ellipse_angle_rad},
+        {"rim_crest_height_m", m.rim_crest_height_m},
+        {"rim_to_floor_depth_m", m.rim_to_floor_depth_m},
+        {"rim_crest_sectors", static_cast<double>(m.rim_crest_sectors)},
         {"rim_area_m2", m.rim_area_m2},
         {"rim_band_m", m.rim_band_m},
         {"ejecta_area_m2", m.ejecta_area_m2},

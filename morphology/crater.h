@@ -85,6 +85,15 @@ struct CraterMetrics {
     double volume_m3 = 0;  ///< excavated volume: depth integrated over the region
     double rim_height_m = 0;  ///< median over 72 sectors of the highest point in the rim band
     double rim_height_max_m = 0;  ///< highest point of the rim band
+    /// The rim crest (crater databases, e.g. Robbins & Hynek 2012): the highest point of each of the
+    /// 72 sectors of the rim band raised above the threshold; 0 when fewer than a third are.
+    int rim_crest_sectors = 0;  ///< sectors whose crest is raised (of 72)
+    double rim_crest_diameter_m = 0;  ///< circle fitted to the crest points (least squares)
+    double rim_crest_x_m = 0, rim_crest_z_m = 0;  ///< that circle's centre
+    double rim_ellipse_major_m = 0, rim_ellipse_minor_m = 0;  ///< ellipse fitted to them: full axes
+    double rim_ellipse_angle_rad = 0;  ///< its major axis from +x towards +z, (-pi/2, pi/2]
+    double rim_crest_height_m = 0;  ///< mean height of the crest points above the level
+    double rim_to_floor_depth_m = 0;  ///< rim_crest_height_m + max_depth_m (rim-to-floor depth)
     double rim_area_m2 = 0;  ///< raised cells (above the threshold) in the rim band
     double rim_band_m = 0;  ///< rim band: cells outside the crater within this distance of it
     double ejecta_area_m2 = 0;  ///< raised cells beyond the rim band, connected to the rim

@@ -273,5 +273,35 @@ TEST(CraterDegenerate, EdgeWallAndSeveralPits)
     EXPECT_NEAR(got.metrics.centroid_z_m, -0.03, 1e-3);
 }
 
+TEST(CraterRimCrest, CircleAndEllipseFittedToTheAnalyticCrest)
+{
+    // The synthetic rim's crest lies at (1 + w) R(theta) (w = 0.12), H_rim above the level.
+    SyntheticCrater c;
+    c.centre_x_m = 2e-3, c.centre_z_m = -1e-3;
+    const double crest = 0.06 * 1.12;  // diameter of the circle's crest, m
+    const CraterMetrics m = measure(render_synthetic(c)).metrics;
+    EXPECT_EQ(m.rim_crest_sectors, 72);
+    EXPECT_LT(rel(m.rim_crest_diameter_m, crest), 0.02) << m.rim_crest_diameter_m;
+    EXPECT_LT(std::hypot(m.rim_crest_x_m - 2e-3, m.rim_crest_z_m + 1e-3), 0.5e-3);
+    EXPECT_LT(rel(m.rim_ellipse_major_m / m.rim_ellipse_minor_m, 1.0), 0.02);
+    EXPECT_LT(rel(m.rim_crest_height_m, c.rim_height_m), 0.05) << m.rim_crest_height_m;
+    EXPECT_LT(rel(m.rim_to_floor_depth_m, c.rim_height_m + c.depth_m), 0.02) << m.rim_to_floor_depth_m;
+    // An ellipse b/a = 0.6 turned by 0.4 rad: the crest's ellipse has its axes and angle.
+    c.shape.q = 0.6;
+    c.rotation_rad = 0.4;
+    const CraterMetrics e = measure(render_synthetic(c)).metrics;
+    EXPECT_LT(rel(e.rim_ellipse_major_m, crest), 0.03) << e.rim_ellipse_major_m;
+    EXPECT_LT(rel(e.rim_ellipse_minor_m, 0.6 * crest), 0.03) << e.rim_ellipse_minor_m;
+    EXPECT_NEAR(e.rim_ellipse_angle_rad, 0.4, 0.02);
+    c.rotation_rad = -1.2;  // the angle's range is (-pi/2, pi/2]
+    EXPECT_NEAR(measure(render_synthetic(c)).metrics.rim_ellipse_angle_rad, -1.2, 0.02);
+    // A bowl with no rim: no crest to fit.
+    ElevationMap flat = flat_map(160);
+    dig(flat, 0, 0, 0.012, 0.008);
+    const CraterMetrics none = measure(flat).metrics;
+    EXPECT_LT(none.rim_crest_sectors, 24);
+    EXPECT_EQ(none.rim_crest_diameter_m, 0.0);
+}
+
 }  // namespace
 }  // namespace cratersim::morphology
