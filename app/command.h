@@ -29,6 +29,10 @@ void add_render_command(CLI::App& cli, Registry& registry);
 /// `cratersim analyze [RUN.h5] [--dem FILE --pixel-size M] [--json] [--out-dir DIR]` (cmd_analyze.cpp).
 void add_analyze_command(CLI::App& cli, Registry& registry);
 
+/// `cratersim compare CRATER --sweep SUMMARY [--top K] [--figure FILE]`: the simulated craters of a
+/// sweep most like a given crater (cmd_compare.cpp).
+void add_compare_command(CLI::App& cli, Registry& registry);
+
 /// `cratersim morphology-report [--variants N] [--json] [--out FILE.csv]` (cmd_morphology_report.cpp).
 void add_morphology_report_command(CLI::App& cli, Registry& registry);
 

@@ -78,6 +78,7 @@ int main(int argc, char** argv)
     app::add_info_command(cli, commands);
     app::add_render_command(cli, commands);
     app::add_analyze_command(cli, commands);
+    app::add_compare_command(cli, commands);
     app::add_morphology_report_command(cli, commands);
     app::add_bench_command(cli, commands);
     app::add_bed_command(cli, commands);

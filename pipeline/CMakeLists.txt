@@ -3,7 +3,7 @@
 # analysis (morphology) and standard views (render), and the main job, run_impact() (impact_job.h),
 # which `cratersim run` calls and sweeps, studies and tests call in-process.
 add_library(cratersim_pipeline STATIC bed_cache.cpp impact_job.cpp progress.cpp run_analysis.cpp run_views.cpp sweep.cpp
-  detail/sweep_file.cpp study.cpp)
+  detail/sweep_file.cpp study.cpp compare.cpp)
 add_library(cratersim::pipeline ALIAS cratersim_pipeline)
 target_include_directories(cratersim_pipeline PUBLIC "${PROJECT_SOURCE_DIR}")
 target_link_libraries(cratersim_pipeline

@@ -7,9 +7,11 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
+#include "morphology/analyze.h"
 #include "morphology/dem_io.h"
 #include "morphology/synthetic.h"
 
@@ -92,6 +94,78 @@ TEST_F(AnalyzeCli, CenterAndRadiusMeasureOneCraterOfATile)
     EXPECT_FALSE(fs::exists(dir_ / "off"));
     EXPECT_EQ(run(dem + " --center 0,0 --impact-x 0").code, 2);
     EXPECT_EQ(run(dem + " --radius -1").code, 2);
+}
+
+TEST_F(AnalyzeCli, CompareRanksTheSimulatedCraterItWasMadeFromFirst)
+{
+    // A small summary made of four known craters (their measured metrics, as a sweep writes them),
+    // each with made-up impact conditions; the ellipse exported as GeoTIFF is the query.
+    struct Known {
+        const char* name;
+        morphology::OutlineShape shape;
+        double alpha;
+    };
+    std::vector<Known> known(4);
+    known[0] = {"case-0001", {}, 90};
+    known[1] = {"case-0002", {}, 30};
+    known[1].shape.q = 0.6;
+    known[2] = {"case-0003", {}, 45};
+    known[2].shape.family = morphology::OutlineFamily::Drop, known[2].shape.q = 0.8;
+    known[3] = {"case-0004", {}, 15};
+    known[3].shape.family = morphology::OutlineFamily::Tadpole;
+    std::string csv =
+        "case,status,alpha_deg,froude,packing_fraction,spin_nu,crater_class,fate,ellipticity,feret_max_m,"
+        "d_area_m,max_depth_m,rim_height_m,volume_m3,hu_1\n";
+    for (const Known& k : known) {
+        morphology::SyntheticCrater c;
+        c.shape = k.shape;
+        morphology::AnalysisOptions o;
+        o.crater.grain_diameter_m = 2.5e-3;
+        const morphology::CraterAnalysis a = morphology::analyze(morphology::render_synthetic(c), o);
+        ASSERT_EQ(a.crater.status, morphology::CraterStatus::Found);
+        const morphology::CraterMetrics& m = a.crater.metrics;
+        char row[512];
+        std::snprintf(row, sizeof row,
+                      "%s,done,%g,2,0.559,0,%s,penetration,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", k.name,
+                      k.alpha, a.classification().label.c_str(), m.ellipticity, m.feret_max_m, m.d_area_m,
+                      m.max_depth_m, m.rim_height_m, m.volume_m3, m.hu_moments[0]);
+        csv += row;
+    }
+    csv += "case-0005,failed,10,2,0.559,0,,,,,,,,,\n";  // not a candidate
+    fs::create_directories(dir_ / "sweep");
+    {
+        std::FILE* f = std::fopen((dir_ / "sweep" / "summary.csv").c_str(), "w");
+        std::fputs(csv.c_str(), f);
+        std::fclose(f);
+    }
+    // The query: the ellipse at another size (twice as large: the descriptors are scale-free),
+    // turned by 1 rad (and orientation-free).
+    morphology::SyntheticCrater q;
+    q.shape = known[1].shape;
+    q.length_m = 0.12;
+    q.depth_m = 0.024;
+    q.rim_height_m = 0.004;
+    q.rotation_rad = 1.0;
+    q.grain_diameter_m = 5e-3;
+    morphology::write_geotiff(morphology::render_synthetic(q), (dir_ / "query.tif").string());
+    const std::string cmd = "compare " + (dir_ / "query.tif").string() + " --sweep " +
+                            (dir_ / "sweep" / "summary.csv").string() + " --grain-diameter 5e-3 --top 2";
+    const CliResult r = run(cmd + " --json --figure " + (dir_ / "match.png").string());
+    ASSERT_EQ(r.code, 0) << r.out;
+    const std::size_t first = r.out.find("\"case\": ");
+    ASSERT_NE(first, std::string::npos) << r.out;
+    EXPECT_EQ(r.out.substr(first, 19), "\"case\": \"case-0002\"") << r.out;
+    EXPECT_NE(r.out.find("\"candidates\": 4"), std::string::npos) << r.out;
+    EXPECT_TRUE(fs::exists(dir_ / "match.png"));  // the run files are missing: their panels say so
+    // Bad input: one line, exit 2, no figure.
+    EXPECT_EQ(run(cmd + " --figure " + (dir_ / "m.jpg").string()).code, 2);
+    EXPECT_EQ(run("compare " + (dir_ / "query.tif").string() + " --sweep " + (dir_ / "query.tif").string() +
+                  " --figure " + (dir_ / "bad.png").string())
+                  .code,
+              2);
+    EXPECT_FALSE(fs::exists(dir_ / "bad.png"));
+    EXPECT_EQ(run(cmd + " --center 9,9 --radius 0.05 --figure " + (dir_ / "off.png").string()).code, 2);
+    EXPECT_FALSE(fs::exists(dir_ / "off.png"));
 }
 
 TEST_F(AnalyzeCli, BadInputExitsTwo)
