@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <array>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -20,6 +21,8 @@
 #include "io/run_file.h"
 #include "morphology/analyze.h"
 #include "morphology/dem_io.h"
+#include "morphology/outline_io.h"
+#include "morphology/shape_class.h"
 #include "pipeline/run_analysis.h"
 
 namespace cratersim::app {
@@ -31,6 +34,8 @@ namespace fs = std::filesystem;
 struct AnalyzeOptions {
     std::string run_path;  // RUN.h5
     std::string dem_path;  // --dem FILE
+    std::string outline_path;  // --outline FILE
+    std::optional<std::int64_t> feature;  // --feature FID
     std::optional<double> pixel_size_m, z_scale_m, impact_x_m, impact_z_m;
     std::vector<double> center_lonlat_deg;  // --center-lonlat LON,LAT
     std::vector<double> center_m;  // --center X,Z
@@ -121,10 +126,44 @@ void check_rewritable(const std::string& run_path)
                  " hard links: the rewritten file takes this name only; the other names keep the file as it was");
 }
 
+/// `--outline FILE`: the planform metrics and class of a crater mapped elsewhere.
+int analyze_outline(const AnalyzeOptions& o)
+{
+    if (!o.out_dir.empty())
+        throw InputError("analyze: --out-dir writes maps; an --outline has none (use --json for its metrics)");
+    if (o.z_scale_m || o.threshold_m > 0 || o.radius_m || !o.center_m.empty() || !o.center_lonlat_deg.empty())
+        throw InputError(
+            "analyze: --z-scale, --threshold, --center, --center-lonlat and --radius apply to maps, not to an "
+            "--outline");
+    morphology::OutlineReadOptions read;
+    read.feature = o.feature;
+    read.pixel_size_m = o.pixel_size_m;
+    morphology::OutlineInfo info;
+    const std::vector<morphology::PlanePoint> outline = morphology::read_outline(o.outline_path, read, &info);
+    morphology::CraterAnalysis a;
+    a.crater = morphology::measure_outline(outline, o.grain_diameter_m);
+    if (a.crater.status != morphology::CraterStatus::Found)
+        throw InputError("analyze: " + o.outline_path + ": " + a.crater.message);
+    a.shape = morphology::classify_shape(a.crater.metrics);
+    log_info("analyze: " + o.outline_path + ": " + info.kind + " (" + info.driver + "), " + info.projection);
+    Report report = morphology::analysis_report(a);
+    report.add("source", o.outline_path);
+    Report& src = report.child("outline_source");
+    src.add("kind", info.kind);
+    src.add("driver", info.driver);
+    src.add("crs", info.crs);
+    src.add("feature", static_cast<std::int64_t>(info.feature));
+    src.add("points", static_cast<std::int64_t>(info.points));
+    src.add("projection", info.projection);
+    std::fputs(o.json ? report.to_json().c_str() : report.to_text().c_str(), stdout);
+    return 0;
+}
+
 int analyze(const AnalyzeOptions& o)
 {
-    if (o.run_path.empty() == o.dem_path.empty())
-        throw InputError("analyze: give either a run file (RUN.h5) or --dem FILE");
+    if (!o.run_path.empty() + !o.dem_path.empty() + !o.outline_path.empty() != 1)
+        throw InputError("analyze: give one of a run file (RUN.h5), --dem FILE or --outline FILE");
+    if (!o.outline_path.empty()) return analyze_outline(o);
     morphology::AnalysisOptions ao;
     ao.crater.grain_diameter_m = o.grain_diameter_m;
     ao.crater.depth_threshold_m = o.threshold_m;
@@ -197,6 +236,12 @@ void add_analyze_command(CLI::App& cli, Registry& registry)
     sub->add_option("--dem", o->dem_path,
                     "External elevation map: GeoTIFF (or any GDAL raster) or 16-bit PNG; 8-bit images need --z-scale")
         ->check(readable_file());
+    sub->add_option("--outline", o->outline_path,
+                    "A crater outline mapped elsewhere: a polygon in a GIS vector file (GeoJSON, Shapefile, "
+                    "GeoPackage, ...) or a mask raster (non-zero cells: the crater); planform metrics and class")
+        ->check(readable_file());
+    sub->add_option("--feature", o->feature, "With --outline (vector files): the feature (FID) whose polygon to read")
+        ->check(CLI::Range(std::int64_t{0}, std::int64_t{1} << 52));
     sub->add_option("--pixel-size", o->pixel_size_m, "Pixel size, m (overrides the file's)")
         ->check(finite_in(1e-9, 1e5, "m"));
     CLI::Option* z_scale =

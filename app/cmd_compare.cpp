@@ -21,6 +21,8 @@
 #include "io/run_file.h"
 #include "morphology/analyze.h"
 #include "morphology/dem_io.h"
+#include "morphology/outline_io.h"
+#include "morphology/shape_class.h"
 #include "pipeline/compare.h"
 #include "pipeline/run_analysis.h"
 #include "pipeline/sweep_charts.h"
@@ -38,6 +40,7 @@ struct CompareOptions {
     double grain_diameter_m = 0.0;
     std::vector<double> center_m;
     bool json = false;
+    bool outline = false;  // --outline: CRATER is a GIS polygon or a mask
 };
 
 /// A run file (HDF5's signature) or a raster.
@@ -66,7 +69,12 @@ int compare(const CompareOptions& o)
     if (!o.center_m.empty()) ao.crater.impact_point = morphology::PlanePoint{o.center_m[0], o.center_m[1]};
     ao.window_radius_m = o.radius_m;
     morphology::CraterAnalysis a;
-    if (is_hdf5(o.crater_path)) {
+    if (o.outline) {
+        morphology::OutlineReadOptions read;
+        read.pixel_size_m = o.pixel_size_m;
+        a.crater = morphology::measure_outline(morphology::read_outline(o.crater_path, read), o.grain_diameter_m);
+        if (a.crater.status == morphology::CraterStatus::Found) a.shape = morphology::classify_shape(a.crater.metrics);
+    } else if (is_hdf5(o.crater_path)) {
         if (o.pixel_size_m) throw InputError("compare: --pixel-size applies to elevation maps, not run files");
         io::RunFile run = io::read_run_file(o.crater_path);
         a = pipeline::analyze_run(run, o.crater_path, ao);
@@ -166,6 +174,9 @@ void add_compare_command(CLI::App& cli, Registry& registry)
         ->check(finite_in(-1e12, 1e12, "m"));
     sub->add_option("--radius", o->radius_m, "Analyse only the square of side 2 R about it, m (as in analyze)")
         ->check(finite_in(1e-9, 1e12, "m"));
+    sub->add_flag("--outline", o->outline,
+                  "CRATER is an outline (a GIS polygon or a mask raster, as analyze --outline): only the three "
+                  "planform descriptors are compared");
     sub->add_flag("--json", o->json, "Print the matches, interval and descriptors as one JSON object on stdout");
     registry.push_back({sub, [o] { return compare(*o); }});
 }

@@ -219,6 +219,44 @@ void measure_rim_crest(const std::vector<double>& height, const std::vector<Plan
     m.rim_to_floor_depth_m = m.rim_crest_height_m + m.max_depth_m;
 }
 
+/// The metrics of the outline alone (CraterMetrics' planform part): simplicity and Feret diameter
+/// (CGAL), area, perimeter, D_eq, D_area, extents, moments, ellipse, width profile.
+void planform_metrics(const std::vector<PlanePoint>& outline, int stations, CraterMetrics& m)
+{
+    // Exact predicates (CGAL) for what pixels cannot tell: is the sub-cell outline simple, and its hull.
+    std::vector<Kernel::Point_2> pts;
+    pts.reserve(outline.size());
+    for (const auto& q : outline) pts.emplace_back(q.x_m, q.z_m);
+    m.outline_simple = CGAL::Polygon_2<Kernel>(pts.begin(), pts.end()).is_simple();
+    std::vector<Kernel::Point_2> hull;
+    CGAL::convex_hull_2(pts.begin(), pts.end(), std::back_inserter(hull));
+    for (std::size_t i = 0; i < hull.size(); ++i)
+        for (std::size_t j = i + 1; j < hull.size(); ++j)
+            m.feret_max_m =
+                std::max(m.feret_max_m, std::sqrt(CGAL::to_double(CGAL::squared_distance(hull[i], hull[j]))));
+
+    const detail::PolygonMoments mom = detail::polygon_moments(outline);
+    const detail::EquivalentEllipse ell = detail::equivalent_ellipse(mom);
+    m.area_m2 = mom.area_m2;
+    m.perimeter_m = detail::polygon_perimeter(outline);
+    m.d_eq_m = m.perimeter_m > 0 ? 4.0 * m.area_m2 / m.perimeter_m : 0.0;
+    m.d_area_m = std::sqrt(4.0 * std::max(m.area_m2, 0.0) / std::numbers::pi);
+    const auto [x0, x1] = detail::projection_range(outline, 1.0, 0.0);
+    const auto [z0, z1] = detail::projection_range(outline, 0.0, 1.0);
+    m.l_x_m = x1 - x0;
+    m.l_z_m = z1 - z0;
+    m.aspect_ratio = m.l_z_m > 0 ? m.l_x_m / m.l_z_m : 0.0;
+    m.centroid_x_m = mom.centroid_x_m;
+    m.centroid_z_m = mom.centroid_z_m;
+    m.semi_major_m = ell.semi_major_m;
+    m.semi_minor_m = ell.semi_minor_m;
+    m.orientation_rad = ell.orientation_rad;
+    m.ellipticity = ell.semi_minor_m > 0 ? ell.semi_major_m / ell.semi_minor_m : 0.0;
+    m.eccentricity =
+        ell.semi_major_m > 0 ? std::sqrt(std::max(0.0, 1.0 - std::pow(ell.semi_minor_m / ell.semi_major_m, 2))) : 0.0;
+    m.profile = width_profile(outline, mom, ell.orientation_rad, std::max(4, stations));
+}
+
 }  // namespace
 
 CraterMeasurement measure_crater(const ElevationMap& input, const CraterOptions& options)
@@ -321,42 +359,11 @@ CraterMeasurement measure_crater(const ElevationMap& input, const CraterOptions&
             out.outline.push_back({c0.x_m + dx * cell, c0.z_m + dz * cell});
     }
 
-    // Exact predicates (CGAL) for what pixels cannot tell: is the sub-cell outline simple, and its hull.
-    std::vector<Kernel::Point_2> pts;
-    pts.reserve(out.outline.size());
-    for (const auto& q : out.outline) pts.emplace_back(q.x_m, q.z_m);
-    m.outline_simple = CGAL::Polygon_2<Kernel>(pts.begin(), pts.end()).is_simple();
-    std::vector<Kernel::Point_2> hull;
-    CGAL::convex_hull_2(pts.begin(), pts.end(), std::back_inserter(hull));
-    for (std::size_t i = 0; i < hull.size(); ++i)
-        for (std::size_t j = i + 1; j < hull.size(); ++j)
-            m.feret_max_m =
-                std::max(m.feret_max_m, std::sqrt(CGAL::to_double(CGAL::squared_distance(hull[i], hull[j]))));
-
-    const detail::PolygonMoments mom = detail::polygon_moments(out.outline);
-    const detail::EquivalentEllipse ell = detail::equivalent_ellipse(mom);
-    m.area_m2 = mom.area_m2;
-    m.perimeter_m = detail::polygon_perimeter(out.outline);
-    m.d_eq_m = m.perimeter_m > 0 ? 4.0 * m.area_m2 / m.perimeter_m : 0.0;
+    planform_metrics(out.outline, options.profile_stations, m);
     m.perimeter_smooth_m = grain_scale_perimeter(map, elev, valid, region, der);
     if (m.perimeter_smooth_m <= 0)
         m.perimeter_smooth_m = detail::smoothed_perimeter(out.outline, der.closing_cells * cell);
     m.d_eq_smooth_m = m.perimeter_smooth_m > 0 ? 4.0 * m.area_m2 / m.perimeter_smooth_m : 0.0;
-    m.d_area_m = std::sqrt(4.0 * std::max(m.area_m2, 0.0) / std::numbers::pi);
-    const auto [x0, x1] = detail::projection_range(out.outline, 1.0, 0.0);
-    const auto [z0, z1] = detail::projection_range(out.outline, 0.0, 1.0);
-    m.l_x_m = x1 - x0;
-    m.l_z_m = z1 - z0;
-    m.aspect_ratio = m.l_z_m > 0 ? m.l_x_m / m.l_z_m : 0.0;
-    m.centroid_x_m = mom.centroid_x_m;
-    m.centroid_z_m = mom.centroid_z_m;
-    m.semi_major_m = ell.semi_major_m;
-    m.semi_minor_m = ell.semi_minor_m;
-    m.orientation_rad = ell.orientation_rad;
-    m.ellipticity = ell.semi_minor_m > 0 ? ell.semi_major_m / ell.semi_minor_m : 0.0;
-    m.eccentricity =
-        ell.semi_major_m > 0 ? std::sqrt(std::max(0.0, 1.0 - std::pow(ell.semi_minor_m / ell.semi_major_m, 2))) : 0.0;
-    m.profile = width_profile(out.outline, mom, ell.orientation_rad, std::max(4, options.profile_stations));
     {
         // Hu's invariants are scale-free: take the outline in cells about its first point.
         std::vector<cv::Point2f> rel;
@@ -447,6 +454,41 @@ CraterMeasurement measure_crater(const ElevationMap& input, const CraterOptions&
                                   m.touches_map_edge ? ", touching the map edge" : "",
                                   m.touches_no_data ? ", touching no-data (wall?)" : "",
                                   m.pit_count > 1 ? detail::sformat(", %d separate pits", m.pit_count).c_str() : "");
+    return out;
+}
+
+CraterMeasurement measure_outline(const std::vector<PlanePoint>& outline, double grain_scale_m, int profile_stations)
+{
+    CraterMeasurement out;
+    out.outline = outline;
+    if (outline.size() > 1 && outline.front().x_m == outline.back().x_m && outline.front().z_m == outline.back().z_m)
+        out.outline.pop_back();  // a closed ring repeats its first point
+    if (out.outline.size() < 3) {
+        out.status = CraterStatus::NoCrater;
+        out.message = "an outline needs at least 3 points";
+        return out;
+    }
+    CraterMetrics& m = out.metrics;
+    planform_metrics(out.outline, profile_stations, m);
+    if (!(m.area_m2 > 0)) {
+        out.status = CraterStatus::NoCrater;
+        out.message = "the outline encloses no area";
+        return out;
+    }
+    m.mask_area_m2 = m.area_m2;
+    m.perimeter_smooth_m = detail::smoothed_perimeter(out.outline, grain_scale_m);
+    m.d_eq_smooth_m = m.perimeter_smooth_m > 0 ? 4.0 * m.area_m2 / m.perimeter_smooth_m : 0.0;
+    m.pit_count = 1;
+    // Hu's invariants are scale-free: the outline about its centroid in units of sqrt(area), as floats.
+    const double unit = std::sqrt(m.area_m2);
+    std::vector<cv::Point2f> rel;
+    for (const auto& p : out.outline)
+        rel.emplace_back(static_cast<float>((p.x_m - m.centroid_x_m) / unit),
+                         static_cast<float>((p.z_m - m.centroid_z_m) / unit));
+    cv::HuMoments(cv::moments(rel), m.hu_moments.data());
+    out.status = CraterStatus::Found;
+    out.message = detail::sformat("outline of %g m^2 (D_area %g m, %zu points)%s", m.area_m2, m.d_area_m,
+                                  out.outline.size(), m.outline_simple ? "" : ", not a simple polygon");
     return out;
 }
 

@@ -125,6 +125,14 @@ struct CraterMeasurement {
 /// data: flat maps, tiny dents, all no-data give a status and a message.
 CraterMeasurement measure_crater(const ElevationMap& levelled, const CraterOptions& options = {});
 
+/// The planform metrics of an outline given on its own (a crater mapped in GIS, a mask's contour),
+/// m: area, perimeter, D_eq, D_area, L_x, L_z, Feret diameter, ellipse, width profile, Hu moments
+/// (the relief metrics stay 0: there is no map); perimeter_smooth_m is the outline smoothed over
+/// `grain_scale_m` (0: the raw length). A closed ring's repeated last point is dropped. Status
+/// NoCrater, with why, for fewer than 3 points or no area.
+CraterMeasurement measure_outline(const std::vector<PlanePoint>& outline, double grain_scale_m = 0.0,
+                                  int profile_stations = 48);
+
 /// The metrics as named scalars (`area_m2`, `perimeter_m`, `d_eq_m`, ...), for the run file.
 Metrics to_metrics(const CraterMetrics& m);
 

@@ -56,8 +56,10 @@ const std::array<const char*, kCompareDescriptors>& compare_descriptor_names()
 
 std::array<double, kCompareDescriptors> crater_descriptors(const morphology::CraterMetrics& m)
 {
-    return descriptors(m.ellipticity, m.feret_max_m, m.d_area_m, m.max_depth_m, m.rim_height_m, m.volume_m3,
-                       m.hu_moments[0]);
+    // An outline alone (no map) has no relief: its relief descriptors are unknown, not zero.
+    const bool relief = m.max_depth_m > 0;
+    return descriptors(m.ellipticity, m.feret_max_m, m.d_area_m, relief ? m.max_depth_m : kNaN,
+                       relief ? m.rim_height_m : kNaN, relief ? m.volume_m3 : kNaN, m.hu_moments[0]);
 }
 
 CompareResult compare_with_summary(const std::array<double, kCompareDescriptors>& query, const SummaryTable& summary,

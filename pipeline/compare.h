@@ -20,7 +20,9 @@ namespace cratersim::pipeline {
 inline constexpr int kCompareDescriptors = 6;
 const std::array<const char*, kCompareDescriptors>& compare_descriptor_names();
 
-/// The descriptors of a measured crater (NaN where a metric is missing or not positive).
+/// The descriptors of a measured crater (NaN where a metric is missing or not positive; the three
+/// of relief for an outline without a map, max_depth_m = 0): NaN descriptors of the query are left
+/// out of the distance.
 std::array<double, kCompareDescriptors> crater_descriptors(const morphology::CraterMetrics& m);
 
 /// One simulated crater of the summary, ranked.

@@ -3,6 +3,7 @@
 // exit codes for bad input.
 #include <sys/wait.h>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -166,6 +167,36 @@ TEST_F(AnalyzeCli, CompareRanksTheSimulatedCraterItWasMadeFromFirst)
     EXPECT_FALSE(fs::exists(dir_ / "bad.png"));
     EXPECT_EQ(run(cmd + " --center 9,9 --radius 0.05 --figure " + (dir_ / "off.png").string()).code, 2);
     EXPECT_FALSE(fs::exists(dir_ / "off.png"));
+}
+
+TEST_F(AnalyzeCli, OutlineFromAGisFileHasItsPlanformAndClass)
+{
+    // An ellipse 60 m x 36 m in a GeoJSON whose CRS is a projected one in metres (EPSG:3857).
+    std::string ring;
+    for (int k = 0; k <= 360; ++k) {
+        const double t = 2 * M_PI * (k % 360) / 360;
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "%s[%.6f, %.6f]", k ? ", " : "", 30 * std::cos(t), 18 * std::sin(t));
+        ring += buf;
+    }
+    const std::string path = (dir_ / "outline.geojson").string();
+    {
+        std::FILE* f = std::fopen(path.c_str(), "w");
+        std::fprintf(f,
+                     "{\"type\": \"FeatureCollection\", \"crs\": {\"type\": \"name\", \"properties\": {\"name\": "
+                     "\"urn:ogc:def:crs:EPSG::3857\"}}, \"features\": [{\"type\": \"Feature\", \"properties\": {}, "
+                     "\"geometry\": {\"type\": \"Polygon\", \"coordinates\": [[%s]]}}]}",
+                     ring.c_str());
+        std::fclose(f);
+    }
+    const CliResult r = run("analyze --outline " + path + " --json");
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_NE(r.out.find("\"shape_class\": \"ellipse\""), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("\"l_x_m\": 60"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("\"kind\": \"vector\""), std::string::npos) << r.out;
+    EXPECT_EQ(run("analyze --outline " + path + " --out-dir " + (dir_ / "o").string()).code, 2);
+    EXPECT_EQ(run("analyze --outline " + path + " --dem " + path).code, 2);
+    EXPECT_EQ(run("analyze --outline " + path + " --feature 7").code, 2);
 }
 
 TEST_F(AnalyzeCli, BadInputExitsTwo)

@@ -20,6 +20,8 @@
 #include "core/errors.h"
 #include "morphology/analyze.h"
 #include "morphology/dem_io.h"
+#include "morphology/outline_io.h"
+#include "morphology/shape_class.h"
 #include "morphology/synthetic.h"
 #include "tests/support/test_support.h"
 
@@ -459,6 +461,87 @@ TEST(CraterSelection, EachCraterOfATileIsMeasuredAloneInItsWindow)
     o.window_radius_m = 7.0;
     o.crater.impact_point = PlanePoint{0, 0};
     EXPECT_THROW(analyze(tile, o), InputError);
+}
+
+/// A GeoJSON feature collection: a point, then the polygon `ring` (x y pairs), in `crs` ("" none).
+std::string geojson(const std::vector<std::array<double, 2>>& ring, const std::string& crs)
+{
+    std::string t = "{\"type\": \"FeatureCollection\",";
+    if (!crs.empty()) t += "\"crs\": {\"type\": \"name\", \"properties\": {\"name\": \"" + crs + "\"}},";
+    t += "\"features\": [{\"type\": \"Feature\", \"properties\": {}, \"geometry\": {\"type\": \"Point\", "
+         "\"coordinates\": [0, 0]}}, {\"type\": \"Feature\", \"properties\": {}, \"geometry\": {\"type\": "
+         "\"Polygon\", \"coordinates\": [[";
+    char buf[96];
+    for (std::size_t i = 0; i <= ring.size(); ++i) {
+        const auto& p = ring[i % ring.size()];
+        std::snprintf(buf, sizeof buf, "%s[%.12f, %.12f]", i ? ", " : "", p[0], p[1]);
+        t += buf;
+    }
+    return t + "]]}}]}";
+}
+
+TEST(OutlineInput, GisPolygonsAndMasksGiveThePlanformInMetres)
+{
+    const TempDir dir;
+    // An ellipse of semi-axes 3000 m and 1800 m mapped in UTM (EPSG:32633), then in degrees (GeoJSON's
+    // default CRS, WGS 84) about lon 15, lat 36 on the WGS 84 sphere (R = 6378137 m).
+    const double a = 3000, b = 1800, area = M_PI * a * b, R = 6378137.0, lat0 = 36.0;
+    std::vector<std::array<double, 2>> utm, lonlat;
+    for (int k = 0; k < 720; ++k) {
+        const double t = 2 * M_PI * k / 720;
+        utm.push_back({500000 + a * std::cos(t), 4000000 + b * std::sin(t)});
+        lonlat.push_back({15.0 + a * std::cos(t) / (R * std::cos(lat0 * M_PI / 180)) * 180 / M_PI,
+                          lat0 + b * std::sin(t) / R * 180 / M_PI});
+    }
+    for (const auto& [name, text] : {std::pair{"utm.geojson", geojson(utm, "urn:ogc:def:crs:EPSG::32633")},
+                                     std::pair{"lonlat.geojson", geojson(lonlat, "")}}) {
+        OutlineInfo info;
+        const CraterMeasurement m = measure_outline(read_outline(dir.write(name, text), {}, &info));
+        ASSERT_EQ(m.status, CraterStatus::Found) << name << ": " << m.message;
+        EXPECT_EQ(info.kind, "vector");
+        EXPECT_EQ(info.feature, 1) << name << ": the point before it is no outline";
+        EXPECT_LT(std::abs(m.metrics.area_m2 / area - 1), 0.002) << name << " " << m.metrics.area_m2;
+        EXPECT_LT(std::abs(m.metrics.l_x_m / (2 * a) - 1), 0.002) << name << " " << m.metrics.l_x_m;
+        EXPECT_LT(std::abs(m.metrics.l_z_m / (2 * b) - 1), 0.002) << name << " " << m.metrics.l_z_m;
+        EXPECT_EQ(classify_shape(m.metrics).shape, ShapeClass::Ellipse) << name;
+    }
+    // A feature that is no polygon, and a file with no polygon, are refused.
+    OutlineReadOptions point;
+    point.feature = 0;
+    EXPECT_THROW(read_outline(dir.file("utm.geojson"), point), InputError);
+    EXPECT_THROW(read_outline(dir.write("points.geojson",
+                                        "{\"type\": \"FeatureCollection\", \"features\": [{\"type\": \"Feature\", "
+                                        "\"properties\": {}, \"geometry\": {\"type\": \"Point\", \"coordinates\": "
+                                        "[1, 2]}}]}")),
+                 InputError);
+    // A mask: a byte GeoTIFF of 10 m pixels with a disk of radius 600 m set to 255.
+    GDALAllRegister();
+    const std::string mask = dir.file("mask.tif");
+    GDALDataset* ds =
+        GetGDALDriverManager()->GetDriverByName("GTiff")->Create(mask.c_str(), 200, 200, 1, GDT_Byte, nullptr);
+    ASSERT_NE(ds, nullptr);
+    double gt[6] = {1000.0, 10.0, 0.0, 5000.0, 0.0, -10.0};
+    ds->SetGeoTransform(gt);
+    std::vector<std::uint8_t> cells(200 * 200, 0);
+    for (int r = 0; r < 200; ++r)
+        for (int c = 0; c < 200; ++c)
+            if (std::hypot(c + 0.5 - 100, r + 0.5 - 100) * 10 < 600) cells[static_cast<std::size_t>(r) * 200 + c] = 255;
+    ASSERT_EQ(ds->GetRasterBand(1)->RasterIO(GF_Write, 0, 0, 200, 200, cells.data(), 200, 200, GDT_Byte, 0, 0),
+              CE_None);
+    GDALClose(ds);
+    OutlineInfo info;
+    const CraterMeasurement disk = measure_outline(read_outline(mask, {}, &info));
+    ASSERT_EQ(disk.status, CraterStatus::Found);
+    EXPECT_EQ(info.kind, "mask");
+    EXPECT_LT(std::abs(disk.metrics.area_m2 / (M_PI * 600 * 600) - 1), 0.01) << disk.metrics.area_m2;
+    EXPECT_LT(std::abs(disk.metrics.d_area_m / 1200 - 1), 0.005) << disk.metrics.d_area_m;
+    EXPECT_EQ(classify_shape(disk.metrics).shape, ShapeClass::Circle);
+    // An empty mask has no outline.
+    ds = GetGDALDriverManager()->GetDriverByName("GTiff")->Create(dir.file("empty.tif").c_str(), 50, 50, 1, GDT_Byte,
+                                                                  nullptr);
+    ds->SetGeoTransform(gt);
+    GDALClose(ds);
+    EXPECT_THROW(read_outline(dir.file("empty.tif")), InputError);
 }
 
 }  // namespace
