@@ -544,5 +544,65 @@ TEST(OutlineInput, GisPolygonsAndMasksGiveThePlanformInMetres)
     EXPECT_THROW(read_outline(dir.file("empty.tif")), InputError);
 }
 
+TEST(DemInput, PlanetaryFormatsReadAsTheirGeoTiff)
+{
+    // A lunar crater in a projected CRS (equirectangular on the Moon's sphere, metres), written as
+    // a GeoTIFF and copied by GDAL to ISIS3 (.cub, the USGS cube) and PDS4 (.xml label + image):
+    // each reads to the same cells, pixel size and crater.
+    SyntheticCrater c;
+    c.length_m = 1000.0;
+    c.depth_m = 150.0;
+    c.rim_height_m = 20.0;
+    c.grain_diameter_m = 40.0;
+    c.cell_size_m = 10.0;
+    c.base_level_m = -1200.0;  // below the datum, as lunar elevations often are
+    TempDir dir;
+    const std::string tif = dir.file("crater.tif");
+    write_geotiff(render_synthetic(c), tif);
+    GDALAllRegister();
+    {
+        GDALDataset* src = static_cast<GDALDataset*>(GDALOpen(tif.c_str(), GA_Update));
+        ASSERT_NE(src, nullptr);
+        OGRSpatialReference srs;
+        srs.importFromProj4("+proj=eqc +lat_ts=0 +lon_0=0 +x_0=0 +y_0=0 +R=1737400 +units=m +no_defs");
+        char* wkt = nullptr;
+        srs.exportToWkt(&wkt);
+        src->SetProjection(wkt);
+        CPLFree(wkt);
+        GDALClose(src);
+    }
+    AnalysisOptions o;
+    o.crater.grain_diameter_m = c.grain_diameter_m;
+    DemInfo tif_info;
+    const ElevationMap reference = read_dem(tif, {}, &tif_info);
+    const CraterAnalysis expected = analyze(reference, o);
+    ASSERT_EQ(expected.crater.status, CraterStatus::Found);
+    for (const auto& [driver, name] : {std::pair{"ISIS3", "crater.cub"}, std::pair{"PDS4", "crater.xml"}}) {
+        GDALDriver* d = GetGDALDriverManager()->GetDriverByName(driver);
+        ASSERT_NE(d, nullptr) << driver << " is a driver of Debian's GDAL";
+        GDALDataset* src = static_cast<GDALDataset*>(GDALOpen(tif.c_str(), GA_ReadOnly));
+        GDALDataset* copy = d->CreateCopy(dir.file(name).c_str(), src, FALSE, nullptr, nullptr, nullptr);
+        ASSERT_NE(copy, nullptr) << driver << ": " << CPLGetLastErrorMsg();
+        GDALClose(copy);
+        GDALClose(src);
+        DemInfo info;
+        const ElevationMap m = read_dem(dir.file(name), {}, &info);
+        EXPECT_EQ(info.driver, driver);
+        EXPECT_EQ(m.rows, reference.rows) << driver;
+        EXPECT_EQ(m.cols, reference.cols) << driver;
+        EXPECT_NEAR(m.cell_size_m, 10.0, 1e-9) << driver;
+        EXPECT_NEAR(m.origin_x_m, reference.origin_x_m, 1e-6) << driver;
+        EXPECT_NEAR(m.origin_z_m, reference.origin_z_m, 1e-6) << driver;
+        const CraterAnalysis a = analyze(m, o);
+        ASSERT_EQ(a.crater.status, CraterStatus::Found) << driver << ": " << a.crater.message;
+        EXPECT_NEAR(a.crater.metrics.area_m2, expected.crater.metrics.area_m2, 1e-6 * expected.crater.metrics.area_m2)
+            << driver;
+        EXPECT_NEAR(a.reference.level_m + m.reference_level_m, expected.reference.level_m + reference.reference_level_m,
+                    1e-3)
+            << driver << ": the absolute level (-1200 m)";
+        EXPECT_EQ(a.shape.shape, expected.shape.shape) << driver;
+    }
+}
+
 }  // namespace
 }  // namespace cratersim::morphology
