@@ -226,8 +226,15 @@ ElevationMap crop_map(const ElevationMap& map, PlanePoint centre, double radius_
     out.origin_z_m = map.origin_z_m + r0 * cell;
     out.reference_level_m = map.reference_level_m;
     out.elevation_m.reserve(static_cast<std::size_t>(out.rows) * static_cast<std::size_t>(out.cols));
+    std::size_t valid = 0;
     for (int r = r0; r <= r1; ++r)
-        for (int c = c0; c <= c1; ++c) out.elevation_m.push_back(map.at(r, c));
+        for (int c = c0; c <= c1; ++c) {
+            out.elevation_m.push_back(map.at(r, c));
+            valid += !std::isnan(map.at(r, c));
+        }
+    if (valid == 0)
+        throw InputError(detail::sformat("window of radius %g m about (%g, %g) m holds no data (every cell no-data)",
+                                         radius_m, centre.x_m, centre.z_m));
     return out;
 }
 

@@ -88,7 +88,8 @@ inline PlanePoint cell_centre(const ElevationMap& map, int row, int col)
 /// The part of `map` whose cells' centres lie within the square of side 2 `radius_m` about
 /// `centre` (one crater of a large tile), the same cells, origin moved to the square's corner.
 /// \throws InputError when that leaves fewer than 16 x 16 cells (a window off the map, or smaller
-///         than a crater the map can resolve), naming the window and the map's extent.
+///         than a crater the map can resolve), naming the window and the map's extent, or only
+///         no-data cells.
 ElevationMap crop_map(const ElevationMap& map, PlanePoint centre, double radius_m);
 
 /// One-line description (size, cell, valid fraction, range) for messages and logs.

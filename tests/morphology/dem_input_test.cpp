@@ -461,6 +461,17 @@ TEST(CraterSelection, EachCraterOfATileIsMeasuredAloneInItsWindow)
     o.window_radius_m = 7.0;
     o.crater.impact_point = PlanePoint{0, 0};
     EXPECT_THROW(analyze(tile, o), InputError);
+    ElevationMap holed = tile;  // a window on a no-data patch
+    for (int r = 0; r < 100; ++r)
+        for (int c = 0; c < 100; ++c) holed.elevation_m[static_cast<std::size_t>(r) * 400 + c] = NAN;
+    o.window_radius_m = 30.0;
+    o.crater.impact_point = PlanePoint{-150, -150};
+    try {
+        analyze(holed, o);
+        ADD_FAILURE() << "an all-no-data window was accepted";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("holds no data"), std::string::npos) << e.what();
+    }
 }
 
 /// A GeoJSON feature collection: a point, then the polygon `ring` (x y pairs), in `crs` ("" none).
