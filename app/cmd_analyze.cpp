@@ -47,6 +47,7 @@ struct AnalyzeOptions {
     std::string out_dir;
     bool json = false;
     bool level_only = false;  // --level: a level, not a plane, for --dem
+    bool plane = false;  // --plane: a plane even for a grain-field map (--grain-diameter)
 };
 
 constexpr const char* kOutputs[] = {"elevation.tif", "elevation_16bit.png", "elevation_color.png", "analysis.json"};
@@ -193,7 +194,10 @@ int analyze(const AnalyzeOptions& o)
     }
 
     if (!o.out_dir.empty()) check_out_dir(o.out_dir);
-    ao.reference.fit_plane = !o.level_only;  // real terrain slopes; our beds are level by construction
+    // Real terrain slopes; a grain-field map (its grain size given) is of a bed level by
+    // construction, whose far field a plane would tilt towards the ejecta (3.5 % on the default
+    // scene's crater, which then measures 7 % larger).
+    ao.reference.fit_plane = o.plane || (!o.level_only && !(o.grain_diameter_m > 0));
     morphology::DemReadOptions read;
     read.pixel_size_m = o.pixel_size_m;
     read.z_scale_m = o.z_scale_m;
@@ -274,7 +278,7 @@ void add_analyze_command(CLI::App& cli, Registry& registry)
     sub->add_option("--radius", o->radius_m,
                     "Analyse only the square of side 2 R about the crater sought (--center, --center-lonlat, "
                     "else the map's centre), so that one crater of a large tile is measured, m; the level is "
-                    "measured 0.70-0.95 R from it: give two to three crater radii")
+                    "measured 0.70-0.95 R from it: give three to four crater radii (beyond the continuous ejecta)")
         ->check(finite_in(1e-9, 1e12, "m"));
     CLI::Option* center_lonlat =
         sub->add_option(
@@ -291,9 +295,13 @@ void add_analyze_command(CLI::App& cli, Registry& registry)
         ->capture_default_str();
     sub->add_option("--out-dir", o->out_dir,
                     "Write elevation.tif, elevation_16bit.png, elevation_color.png and analysis.json here");
-    sub->add_flag("--level", o->level_only,
-                  "With --dem: take the undisturbed surface as a level (the far field's median), not the default "
-                  "robust plane fitted there (a regional slope removed)");
+    CLI::Option* level = sub->add_flag(
+        "--level", o->level_only,
+        "With --dem: take the undisturbed surface as a level (the far field's median), not the robust plane "
+        "fitted there (a regional slope removed), which is the default unless --grain-diameter says the map is "
+        "of a grain bed");
+    sub->add_flag("--plane", o->plane, "With --dem: fit the plane even for a grain-field map (--grain-diameter)")
+        ->excludes(level);
     sub->add_flag("--json", o->json, "Print one JSON object on stdout");
     registry.push_back({sub, [o] { return analyze(*o); }});
 }

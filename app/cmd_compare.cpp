@@ -79,7 +79,7 @@ int compare(const CompareOptions& o)
         io::RunFile run = io::read_run_file(o.crater_path);
         a = pipeline::analyze_run(run, o.crater_path, ao);
     } else {
-        ao.reference.fit_plane = true;  // real terrain slopes
+        ao.reference.fit_plane = !(o.grain_diameter_m > 0);  // real terrain slopes; a grain bed is level (analyze)
         morphology::DemReadOptions read;
         read.pixel_size_m = o.pixel_size_m;
         const ElevationMap map = morphology::read_dem(o.crater_path, read);

@@ -23,7 +23,7 @@ struct AnalysisOptions {
     /// Set: only the square of side 2 R about the impact point (else the map's centre) is analysed
     /// (`crop_map`), so that one crater of a large tile is measured and no other crater, nor the
     /// tile's edge, can take the level or the region; the level is then measured 0.70-0.95 R from
-    /// that point: R of two to three crater radii. m.
+    /// that point: R of three to four crater radii (the annulus beyond the continuous ejecta). m.
     std::optional<double> window_radius_m;
 };
 
