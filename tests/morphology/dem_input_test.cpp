@@ -235,15 +235,22 @@ void write_lonlat_tiff(const ElevationMap& map, const std::string& path, double 
     GDALClose(ds);
 }
 
-TEST(DemInput, GeographicRastersAreReprojectedToMetresOnTheBodysRadius)
+/// A 1 km lunar crater, 150 m deep with a 20 m rim, on 10 m pixels.
+SyntheticCrater lunar_crater()
 {
-    // A 1 km lunar crater, 150 m deep, on 10 m pixels, stored in degrees at 45 E, 30 N.
     SyntheticCrater c;
     c.length_m = 1000.0;
     c.depth_m = 150.0;
     c.rim_height_m = 20.0;
     c.grain_diameter_m = 40.0;
     c.cell_size_m = 10.0;
+    return c;
+}
+
+TEST(DemInput, GeographicRastersAreReprojectedToMetresOnTheBodysRadius)
+{
+    // The lunar crater stored in degrees at 45 E, 30 N.
+    const SyntheticCrater c = lunar_crater();
     const ElevationMap local = render_synthetic(c);
     TempDir dir;
     const double moon = 1737400.0;
@@ -560,12 +567,7 @@ TEST(DemInput, PlanetaryFormatsReadAsTheirGeoTiff)
     // A lunar crater in a projected CRS (equirectangular on the Moon's sphere, metres), written as
     // a GeoTIFF and copied by GDAL to ISIS3 (.cub, the USGS cube) and PDS4 (.xml label + image):
     // each reads to the same cells, pixel size and crater.
-    SyntheticCrater c;
-    c.length_m = 1000.0;
-    c.depth_m = 150.0;
-    c.rim_height_m = 20.0;
-    c.grain_diameter_m = 40.0;
-    c.cell_size_m = 10.0;
+    SyntheticCrater c = lunar_crater();
     c.base_level_m = -1200.0;  // below the datum, as lunar elevations often are
     TempDir dir;
     const std::string tif = dir.file("crater.tif");
