@@ -130,10 +130,18 @@ WidthProfile width_profile(const detail::Polygon& outline, const detail::Polygon
 /// of its border cells, so pi cell is added: the parallel curve half a cell out, exact when convex)
 /// smoothed along its arc over one closing diameter. -1 when the averaged map leaves no region
 /// there (a crater of a few grains).
-double grain_scale_perimeter(const ElevationMap& map, const cv::Mat& elev, const cv::Mat& valid, const cv::Mat& region,
-                             const Derived& der)
+double grain_scale_perimeter(const ElevationMap& map, const cv::Mat& elev_full, const cv::Mat& valid_full,
+                             const cv::Mat& region_full, const Derived& der)
 {
-    const int rows = map.rows, cols = map.cols;
+    // Only the crater's surroundings: its bounding box and a margin of the averaging's reach (a
+    // planetary map may hold 1e8 cells for one crater).
+    const double sigma = 0.5 * der.closing_cells;
+    const int margin = static_cast<int>(std::ceil(4.0 * sigma)) + 2;
+    const cv::Rect box = cv::boundingRect(region_full);
+    const cv::Rect roi = cv::Rect(box.x - margin, box.y - margin, box.width + 2 * margin, box.height + 2 * margin) &
+                         cv::Rect(0, 0, map.cols, map.rows);
+    const cv::Mat elev = elev_full(roi), valid = valid_full(roi), region = region_full(roi);
+    const int rows = roi.height, cols = roi.width;
     const double cell = map.cell_size_m;
     cv::Mat value(rows, cols, CV_32F), weight(rows, cols, CV_32F);
     for (int r = 0; r < rows; ++r)
@@ -142,7 +150,6 @@ double grain_scale_perimeter(const ElevationMap& map, const cv::Mat& elev, const
             value.at<float>(r, c) = std::isnan(e) ? 0.0f : e;
             weight.at<float>(r, c) = std::isnan(e) ? 0.0f : 1.0f;
         }
-    const double sigma = 0.5 * der.closing_cells;
     cv::GaussianBlur(value, value, cv::Size(0, 0), sigma);
     cv::GaussianBlur(weight, weight, cv::Size(0, 0), sigma);
     cv::Mat below = cv::Mat::zeros(rows, cols, CV_8U);
@@ -168,7 +175,7 @@ double grain_scale_perimeter(const ElevationMap& map, const cv::Mat& elev, const
                                           [](const auto& a, const auto& b) { return a.size() < b.size(); });
     if (longest == contours.end() || longest->size() < 3) return -1.0;
     detail::Polygon outline;
-    for (const auto& q : *longest) outline.push_back(cell_centre(map, q.y, q.x));
+    for (const auto& q : *longest) outline.push_back(cell_centre(map, q.y + roi.y, q.x + roi.x));
     return detail::smoothed_perimeter(outline, der.closing_cells * cell) + M_PI * cell;
 }
 
