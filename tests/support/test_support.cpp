@@ -3,6 +3,7 @@
 #include "tests/support/test_support.h"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -60,6 +61,18 @@ std::vector<std::byte> cached_bytes(const std::string& name, const std::function
 {
     const std::string key = executable_key();
     const fs::path path = fs::path(CRATERSIM_TEST_CACHE_DIR) / name;
+    // One process computes, the others (ctest -j) wait for it on a lock beside the file.
+    std::error_code ec;
+    fs::create_directories(path.parent_path(), ec);
+    const int lock = key.empty() ? -1 : ::open((path.string() + ".lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (lock >= 0) ::flock(lock, LOCK_EX);
+    struct Unlock {
+        int fd;
+        ~Unlock()
+        {
+            if (fd >= 0) ::close(fd);  // closing releases the lock
+        }
+    } unlock{lock};
     if (!key.empty()) {
         std::ifstream in(path, std::ios::binary);
         std::string head(key.size(), '\0');
@@ -72,8 +85,6 @@ std::vector<std::byte> cached_bytes(const std::string& name, const std::function
     }
     std::vector<std::byte> bytes = compute();
     if (key.empty()) return bytes;
-    std::error_code ec;
-    fs::create_directories(path.parent_path(), ec);
     const fs::path tmp = path.string() + ".tmp." + std::to_string(::getpid());
     {
         std::ofstream out(tmp, std::ios::binary);

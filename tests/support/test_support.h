@@ -45,9 +45,10 @@ int spawn_cratersim(const std::vector<std::string>& args, const std::string& log
 /// Bytes that take long to compute (a settled bed), computed once per build of the test binary and
 /// shared by its test processes (ctest runs every test in a process of its own): kept in the build
 /// tree (CRATERSIM_TEST_CACHE_DIR/`name`), keyed by the running executable's size and modification
-/// time, so that a relinked binary computes them afresh. Written to a temporary file and renamed:
-/// two tests may both compute, neither reads half a file. Any failure to read or write the cache
-/// falls back to `compute()`, whose bytes are what the caller gets either way.
+/// time, so that a relinked binary computes them afresh. One process computes while the others
+/// wait on a lock beside the file (ctest -j starts several at once); the file is written to a
+/// temporary name and renamed, so none reads half of it. Any failure to lock, read or write the
+/// cache falls back to `compute()`, whose bytes are what the caller gets either way.
 std::vector<std::byte> cached_bytes(const std::string& name, const std::function<std::vector<std::byte>()>& compute);
 
 /// The whole contents of a file (empty when it cannot be read).
