@@ -2,7 +2,6 @@
 // `cratersim compare CRATER --sweep SUMMARY.csv [--top K] [--figure FILE]`: the simulated craters
 // of a sweep ranked by their likeness to a crater (an external elevation map or a run file), the
 // impact conditions of the best with a rough interval, and the outlines side by side.
-#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -43,18 +42,6 @@ struct CompareOptions {
     bool outline = false;  // --outline: CRATER is a GIS polygon or a mask
 };
 
-/// A run file (HDF5's signature) or a raster.
-bool is_hdf5(const std::string& path)
-{
-    std::FILE* f = std::fopen(path.c_str(), "rb");
-    if (!f) return false;
-    unsigned char sig[8] = {};
-    const std::size_t n = std::fread(sig, 1, 8, f);
-    std::fclose(f);
-    static const unsigned char kHdf5[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
-    return n == 8 && std::equal(sig, sig + 8, kHdf5);
-}
-
 int compare(const CompareOptions& o)
 {
     const std::string ext = std::filesystem::path(o.figure).extension().string();
@@ -74,7 +61,7 @@ int compare(const CompareOptions& o)
         read.pixel_size_m = o.pixel_size_m;
         a.crater = morphology::measure_outline(morphology::read_outline(o.crater_path, read), o.grain_diameter_m);
         if (a.crater.status == morphology::CraterStatus::Found) a.shape = morphology::classify_shape(a.crater.metrics);
-    } else if (is_hdf5(o.crater_path)) {
+    } else if (io::is_hdf5_file(o.crater_path)) {
         if (o.pixel_size_m) throw InputError("compare: --pixel-size applies to elevation maps, not run files");
         io::RunFile run = io::read_run_file(o.crater_path);
         a = pipeline::analyze_run(run, o.crater_path, ao);

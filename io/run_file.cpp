@@ -530,6 +530,15 @@ std::string not_hdf5_reason(const std::string& path)
 
 std::string xdmf_path(const std::string& run_path) { return fs::path(run_path).replace_extension(".xmf").string(); }
 
+bool is_hdf5_file(const std::string& path)
+{
+    if (!unreadable_reason(path).empty()) return false;
+    const QuietErrors quiet;
+    const bool yes = H5Fis_hdf5(path.c_str()) > 0;
+    take_hdf5_error();  // nothing left on the error stack for the next call to report
+    return yes;
+}
+
 void write_run_file(const std::string& path, const RunFile& run, const WriteOptions& options)
 {
     if (options.compression_level < 0 || options.compression_level > 9)

@@ -114,6 +114,10 @@ struct WriteOptions {
 /// (`out/run.h5` -> `out/run.xmf`).
 std::string xdmf_path(const std::string& run_path);
 
+/// Whether `path` is an HDF5 file (HDF5's own signature test, user blocks included); false for a
+/// file that is not, or cannot be read. For callers that take a run file or something else.
+bool is_hdf5_file(const std::string& path);
+
 /// Writes `run` to `path` (schema above) and its XDMF sidecar to xdmf_path(path), each first to a
 /// temporary name in the same folder (`NAME.tmp-PID`), flushed to disk, then renamed over the
 /// final name: a crash never leaves a file that looks finished, and an existing file stays intact
