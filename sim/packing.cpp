@@ -17,16 +17,38 @@ constexpr double kPi = std::numbers::pi;
 
 /// Area of the intersection of a disc of radius a whose centre is at distance c from the centre of
 /// a disc of radius R.
+/// x - sin x without the cancellation of the two for small x (a segment's area, below).
+double x_minus_sin(double x)
+{
+    if (std::abs(x) >= 0.5) return x - std::sin(x);
+    // The series to x^15 / 15!: below 2e-17 of the sum for |x| < 0.5.
+    const double x2 = x * x;
+    double term = x * x2 / 6.0, sum = 0.0;
+    for (int k = 2; k <= 7; ++k) {
+        sum += term;
+        term *= -x2 / ((2.0 * k) * (2.0 * k + 1.0));
+    }
+    return sum;
+}
+
+/// Area of the overlap of a disc of radius a whose centre is c from the origin with the disc of
+/// radius R at the origin. The lens is two circular segments cut by the common chord; each is
+/// rho^2 / 2 (2 phi - sin 2 phi) with phi half its central angle, taken by atan2 from the chord's
+/// half-length and distance (no acos near 1) and x - sin x by its series for small angles: a
+/// grain's slice against the bed's wide probe cylinder (R / a ~ 100) keeps full precision instead
+/// of the difference of two terms of order R^2.
 double disc_overlap_area(double a, double c, double R)
 {
     if (a <= 0.0) return 0.0;
     if (c + a <= R) return kPi * a * a;
     if (c >= a + R) return 0.0;
     if (c + R <= a) return kPi * R * R;
-    const double ca = std::clamp((c * c + a * a - R * R) / (2.0 * c * a), -1.0, 1.0);
-    const double cr = std::clamp((c * c + R * R - a * a) / (2.0 * c * R), -1.0, 1.0);
     const double k = (-c + a + R) * (c + a - R) * (c - a + R) * (c + a + R);
-    return a * a * std::acos(ca) + R * R * std::acos(cr) - 0.5 * std::sqrt(std::max(k, 0.0));
+    const double h = 0.5 * std::sqrt(std::max(k, 0.0)) / c;  // half the common chord
+    const double da = ((c - R) * (c + R) + a * a) / (2.0 * c);  // chord's distance from the small disc's centre
+    const double dR = c - da;  // ...and from the origin
+    const double pa = std::atan2(h, da), pR = std::atan2(h, dR);
+    return 0.5 * (a * a * x_minus_sin(2.0 * pa) + R * R * x_minus_sin(2.0 * pR));
 }
 
 // `noise`: the round-off floor of the integral. Without it a tolerance halved at every level falls
@@ -77,16 +99,22 @@ double sphere_region_volume(const Eigen::Vector3d& x, double r, const ProbeRegio
         auto prim = [r](double u) { return r * r * u - u * u * u / 3.0; };
         return kPi * (prim(u2) - prim(u1));
     }
-    // Slice areas change regime where a(u) = |R - c|: split there so each piece is smooth inside.
-    std::vector<double> cuts{u1, u2};
+    // Over the slices' angle theta (u = r sin theta, slice radius r cos theta, du = r cos theta
+    // dtheta), which takes away the square-root ends of the slice radius at the poles. Slice areas
+    // change regime where the slice radius is |R - c|: split there so each piece is smooth inside.
+    const auto angle = [r](double u) { return std::asin(std::clamp(u / r, -1.0, 1.0)); };
+    std::vector<double> cuts{angle(u1), angle(u2)};
     const double t = std::abs(R - c);
     if (t < r) {
-        const double ub = std::sqrt(r * r - t * t);
-        for (double u : {-ub, ub})
-            if (u > u1 && u < u2) cuts.push_back(u);
+        const double tb = std::acos(t / r);  // the slice of radius t
+        for (double q : {-tb, tb})
+            if (q > cuts[0] && q < cuts[1]) cuts.push_back(q);
     }
     std::sort(cuts.begin(), cuts.end());
-    const auto area = [&](double u) { return disc_overlap_area(std::sqrt(std::max(0.0, r * r - u * u)), c, R); };
+    const auto area = [&](double q) {
+        const double s = r * std::cos(q);
+        return disc_overlap_area(s, c, R) * s;
+    };
     const double tol = 1e-11 * 4.0 / 3.0 * kPi * r * r * r;
     double v = 0.0;
     for (std::size_t k = 0; k + 1 < cuts.size(); ++k) v += integrate(area, cuts[k], cuts[k + 1], tol);

@@ -4,6 +4,8 @@
 // determinism across thread counts).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <numbers>
@@ -63,6 +65,55 @@ TEST(SphereRegionVolume, CylinderBoundaryAgreesWithPiecesAndLimits)
                 if ((p - x).norm() < r && std::hypot(p.x(), p.z()) < whole.radius_m) mc += step * step * step;
             }
     EXPECT_NEAR(v / ball(r), mc / ball(r), 3e-3);
+}
+
+/// The part of a ball (centre `c` from the cylinder's axis, radius r) inside a cylinder of radius
+/// R, by another route: the textbook lens formula (acos) in long double, on a fixed composite
+/// Simpson rule of many panels over the slices' angle, split where the slices change regime.
+long double reference_cylinder_part(long double c, long double r, long double R)
+{
+    const auto lens = [&](long double a) -> long double {
+        if (a <= 0) return 0;
+        if (c + a <= R) return std::numbers::pi_v<long double> * a * a;
+        if (c >= a + R) return 0;
+        const long double ca = std::clamp((c * c + a * a - R * R) / (2 * c * a), -1.0L, 1.0L);
+        const long double cr = std::clamp((c * c + R * R - a * a) / (2 * c * R), -1.0L, 1.0L);
+        const long double k = (-c + a + R) * (c + a - R) * (c - a + R) * (c + a + R);
+        return a * a * std::acos(ca) + R * R * std::acos(cr) - 0.5L * std::sqrt(std::max(k, 0.0L));
+    };
+    const auto f = [&](long double q) { return lens(r * std::cos(q)) * r * std::cos(q); };
+    const long double half = std::numbers::pi_v<long double> / 2, t = std::abs(R - c);
+    const long double tb = t < r ? std::acos(t / r) : half;
+    const std::array<long double, 4> cuts{-half, -tb, tb, half};
+    long double v = 0;
+    const int n = 20000;
+    for (std::size_t k = 0; k + 1 < cuts.size(); ++k) {
+        const long double a = cuts[k], b = cuts[k + 1], hq = (b - a) / n;
+        if (!(b > a)) continue;
+        long double sum = f(a) + f(b);
+        for (int i = 1; i < n; ++i) sum += f(a + i * hq) * (i % 2 ? 4 : 2);
+        v += sum * hq / 3;
+    }
+    return v;
+}
+
+TEST(SphereRegionVolume, StraddlingAWideCylinderIsExactToRoundOff)
+{
+    // A paper-bed probe (R = 0.19 m) against grains of 2.5 mm crossing its wall at several depths
+    // of the crossing: the lens of a slice with R^2 / a^2 ~ 2e4 used to lose 11 digits to
+    // cancellation, and the integration to chase that noise (minutes for a 10^6-grain bed).
+    const double R = 0.19, r = 1.25e-3;
+    const ProbeRegion g{R, -1.0, 1.0};
+    for (const double off : {-0.99, -0.6, -0.2, 0.0, 0.3, 0.7, 0.999}) {
+        const double c = R + off * r;
+        const double v = sphere_region_volume({c, 0.0, 0.0}, r, g);
+        const long double ref = reference_cylinder_part(c, r, R);
+        EXPECT_NEAR(v / ball(r), static_cast<double>(ref) / ball(r), 1e-10) << "offset " << off << " r";
+    }
+    // The same ball placed off the x axis (same distance): the same volume to round-off.
+    const double c = R + 0.3 * r;
+    EXPECT_NEAR(sphere_region_volume({c * std::cos(0.7), 0.0, c * std::sin(0.7)}, r, g),
+                sphere_region_volume({c, 0.0, 0.0}, r, g), 1e-14 * ball(r));
 }
 
 TEST(PackingFraction, SimpleCubicLatticeIsPiOverSixTimesFillingNotACentreCount)
