@@ -233,6 +233,22 @@ BedSizing estimate_bed_size(const Scene& s)
     return z;
 }
 
+LiveRegion live_region(const Scene& s)
+{
+    LiveRegion z;
+    const BedSizing b = estimate_bed_size(s);
+    const double band = kWallBandDiameters * s.grains.mean_diameter_m();
+    // The capsule from the scene's impact point to the end of the travel, as the auto container
+    // holds it around the centred point: the same circle and depth, moved to where the impact is.
+    z.center_m = {s.impact.point_m[0] + 0.5 * b.travel_m, s.impact.point_m[1]};
+    z.diameter_m = b.diameter_m;
+    z.height_m = b.height_m;
+    const double reach = std::hypot(z.center_m[0], z.center_m[1]) + 0.5 * s.bed.diameter_m;
+    z.radial = reach > 0.5 * z.diameter_m + band;
+    z.floor = s.bed.height_m > z.height_m + band;
+    return z;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Ranges
 
@@ -835,6 +851,7 @@ Scene read_scene(const toml::table& root, const std::vector<std::string>& files,
     r.number("run", "wake_speed_factor", s.run.wake_speed_factor, Range{1.0, 100.0, false, false, ""});
     r.number("run", "wake_force_factor", s.run.wake_force_factor, Range{0.0, 1000.0, true, false, ""});
     r.number("run", "wake_shell_diameters", s.run.wake_shell_diameters, Range{0.0, 2.0, false, false, ""});
+    r.boolean_flag("run", "hold_far_bed", s.run.hold_far_bed);
 
     r.mark_known("", "output");
     r.string("output", "path", s.output.path);
@@ -1184,6 +1201,7 @@ std::string to_toml(const Scene& s)
     w.number("wake_speed_factor", s.run.wake_speed_factor);
     w.number("wake_force_factor", s.run.wake_force_factor);
     w.number("wake_shell_diameters", s.run.wake_shell_diameters);
+    w.raw(std::string("hold_far_bed = ") + (s.run.hold_far_bed ? "true" : "false"));
 
     w.section("output");
     w.string("path", s.output.path);

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -119,6 +120,9 @@ struct RunSpec {
     double wake_speed_factor = 0.0;  ///< wakes when its force change would have set it moving this x the sleep speed...
     double wake_force_factor = 0.0;  ///< ...or a lasting force change exceeds this x its weight m g
     double wake_shell_diameters = 0.0;  ///< a waking grain wakes the sleepers within this x <d> of its surface
+    /// With sleeping: the grains outside the live region (live_region()) start asleep and never
+    /// wake (fixed bodies): the bed beyond what the impact needs costs nothing.
+    bool hold_far_bed = false;
     /// The sleep speed, in m/s: sleep_speed_factor sqrt(g <d>).
     double sleep_speed_m_s(double gravity_m_s2, double mean_diameter_m) const;
     bool operator==(const RunSpec&) const = default;
@@ -220,6 +224,27 @@ inline constexpr double kMinMapCellDiameters = 0.0625, kMaxMapCellDiameters = 4.
 
 /// Sizes the container for `scene`'s impact (whatever its bed.diameter_m / height_m say).
 BedSizing estimate_bed_size(const Scene& scene);
+
+/// The part of the bed an impact needs (run.hold_far_bed): the container that bed.diameter_m =
+/// height_m = "auto" would choose for it (estimate_bed_size), placed around the scene's own impact
+/// point (the capsule from the point to the end of the estimated travel, centred). Grains whose
+/// centre lies outside it are held when the bed reaches beyond it by more than the wall band
+/// (kWallBandDiameters <d>) sideways (`radial`) or downwards (`floor`); a thinner far bed is live.
+struct LiveRegion {
+    bool radial = false;  ///< the bed reaches beyond the live circle by more than the band
+    bool floor = false;  ///< the bed is deeper than the live depth by more than the band
+    std::array<double, 2> center_m{0.0, 0.0};  ///< (x, z) of the live circle's centre
+    double diameter_m = 0.0;  ///< the live circle
+    double height_m = 0.0;  ///< the live depth below the surface (y = 0)
+    bool holds() const { return radial || floor; }
+    /// Whether a grain centred at (x, y, z) lies in the held far bed.
+    bool held(double x, double y, double z) const
+    {
+        return (radial && std::hypot(x - center_m[0], z - center_m[1]) > 0.5 * diameter_m) || (floor && y > height_m);
+    }
+};
+/// `scene`'s live region (whatever run.hold_far_bed says; holds() false where nothing is held).
+LiveRegion live_region(const Scene& scene);
 
 /// Reads, resolves and validates a scene file. Resolution order: the embedded paper defaults,
 /// then each file of the scene's top-level `include = [...]` (relative to the scene's folder, else

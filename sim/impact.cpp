@@ -190,6 +190,11 @@ ImpactRun::ImpactRun(const Scene& scene, const GrainField& bed)
     path_end_ = Eigen::Vector2d(launch_.contact_position_m.x(), launch_.contact_position_m.z());
     // The prepared bed has been settled to rest: its quiet grains start asleep.
     solver_.sleep_quiet_grains();
+    // The bed beyond what this impact needs (run.hold_far_bed, core/scene.h live_region): held.
+    const LiveRegion live = live_region(scene);
+    if (scene.run.hold_far_bed && live.holds())
+        held_grains_ =
+            solver_.hold_sleepers([&live](const Eigen::Vector3d& x) { return live.held(x.x(), x.y(), x.z()); });
     sample();  // the launch: first trajectory sample (and snapshot 0 when snapshots are on)
 }
 

@@ -113,6 +113,8 @@ public:
     void save(StateWriter& out) const;
     /// Half-width of the rest region around the projectile's path, in m.
     double rest_region_m() const { return rest_region_m_; }
+    /// Grains of the far bed held at the start (run.hold_far_bed; 0 when nothing is held).
+    std::size_t held_grains() const { return held_grains_; }
 
     /// Loads a state saved by save() from a run built on the same scene and bed.
     /// \throws InputError when it does not fit (other grain count, truncated, other layout).
@@ -136,6 +138,7 @@ private:
     std::vector<GrainField> snapshots_;
     std::vector<double> awake_time_s_, awake_grains_, listed_grains_;
     double rest_region_m_ = 0.0;
+    std::size_t held_grains_ = 0;
     Eigen::Vector2d path_end_ = Eigen::Vector2d::Zero();  ///< (x, z) of the projectile, last seen in the bed
 };
 

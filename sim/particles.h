@@ -47,8 +47,10 @@ struct Particles {
     std::vector<std::uint32_t> id;
     // Sleeping grains (SolverConfig::sleep; all zero when it is off).
     /// 0 awake; 1 asleep, held at rest (v = omega = 0), not integrated, woken against sleep_force_n;
-    /// 2 asleep, its wake reference taken at its next force evaluation (what to set from outside).
+    /// 2 asleep, its wake reference taken at its next force evaluation (what to set from outside);
+    /// kHeld (3) asleep for good: never woken (a fixed body; Solver::hold_sleepers).
     std::vector<std::uint8_t> asleep;
+    static constexpr std::uint8_t kHeld = 3;
     std::vector<std::uint32_t> quiet_steps;  ///< consecutive steps below the sleep speed (saturates)
     Eigen::Matrix3Xd sleep_force_n;  ///< contact force when it fell asleep (its wake reference), in N
     Eigen::Matrix3Xd wake_impulse_n_s;  ///< sum of (force - sleep_force) dt while asleep, in N s

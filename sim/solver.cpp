@@ -1400,18 +1400,20 @@ void Solver::wake_pass()
     const std::uint32_t* quiet = p.quiet_steps.data();
     const double dt = config_.dt_s;
     const auto moving = [&](std::size_t j) { return !asleep[j] && quiet[j] == 0; };
+    // Asleep and free to wake (not held for good).
+    const auto wakeable = [&](std::size_t j) { return asleep[j] != 0 && asleep[j] != Particles::kHeld; };
     woken_.clear();
     // A moving large body (the projectile) wakes the sleepers it touches.
     for (std::size_t l = 0; l < L.large_count(); ++l) {
         if (!moving(ns + l)) continue;
         for (std::uint32_t k = L.large_offsets[l]; k < L.large_offsets[l + 1]; ++k) {
             const std::size_t j = L.large_j[k];
-            if (j < act && asleep[j] && within_gap(x, rad, ns + l, j, 0.0))
+            if (j < act && wakeable(j) && within_gap(x, rad, ns + l, j, 0.0))
                 woken_.push_back(static_cast<std::uint32_t>(j));
         }
     }
     for (const std::uint32_t s : halo_) {
-        if (!asleep[s]) continue;  // woken since the lists were made
+        if (!wakeable(s)) continue;  // woken since the lists were made, or held
         if (asleep[s] == 2) {
             // A neighbour (or itself) fell asleep at the last sleep pass: the damping of that
             // contact is gone, so the force it sleeps with is taken again now.
@@ -1439,7 +1441,7 @@ void Solver::wake_pass()
         if (!moving(i)) continue;
         for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k) {
             const std::size_t j = L.pair_j[k];
-            if (j < act && asleep[j] && live[k] == PairLive::Maybe) {
+            if (j < act && wakeable(j) && live[k] == PairLive::Maybe) {
                 woken_.push_back(static_cast<std::uint32_t>(j));
                 ++wakes_by_touch_;
             }
@@ -1447,7 +1449,7 @@ void Solver::wake_pass()
         for (std::uint32_t q = L.rev_offsets[i]; q < L.rev_offsets[i + 1]; ++q) {
             const std::uint32_t k = L.rev_pair[q];
             const std::size_t r = sched_->pair_row[k];
-            if (asleep[r] && live[k] == PairLive::Maybe) {
+            if (wakeable(r) && live[k] == PairLive::Maybe) {
                 woken_.push_back(static_cast<std::uint32_t>(r));
                 ++wakes_by_touch_;
             }
@@ -1469,13 +1471,13 @@ void Solver::wake_pass()
                 need_rebuild_ = true;
                 continue;
             }
-            if (shell > 0.0 && asleep[j] && within_gap(x, rad, s, j, shell))
+            if (shell > 0.0 && wakeable(j) && within_gap(x, rad, s, j, shell))
                 woken_.push_back(static_cast<std::uint32_t>(j));
         }
         if (shell > 0.0)
             for (std::uint32_t r = L.rev_offsets[s]; r < L.rev_offsets[s + 1]; ++r) {
                 const std::size_t i = sched_->pair_row[L.rev_pair[r]];
-                if (asleep[i] && within_gap(x, rad, i, s, shell)) woken_.push_back(static_cast<std::uint32_t>(i));
+                if (wakeable(i) && within_gap(x, rad, i, s, shell)) woken_.push_back(static_cast<std::uint32_t>(i));
             }
     }
     std::sort(woken_.begin(), woken_.end());
@@ -1574,6 +1576,27 @@ std::size_t Solver::sleep_quiet_grains()
     if (need_rebuild_) rebuild_lists();
     need_rebuild_ = false;
     return n;
+}
+
+std::size_t Solver::hold_sleepers(const std::function<bool(const Eigen::Vector3d&)>& hold)
+{
+    if (!sleeping()) return 0;
+    if (dirty_) setup();
+    Particles& p = particles_;
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < lists_.small_count(); ++i) {
+        if (!p.asleep[i] || !hold(p.position_m.col(static_cast<Eigen::Index>(i)))) continue;
+        p.asleep[i] = Particles::kHeld;
+        ++n;
+    }
+    return n;
+}
+
+std::size_t Solver::held_grains() const
+{
+    const auto& a = particles_.asleep;
+    return static_cast<std::size_t>(
+        std::count(a.begin(), a.begin() + static_cast<std::ptrdiff_t>(lists_.small_count()), Particles::kHeld));
 }
 
 std::size_t Solver::memory_bytes() const

@@ -164,8 +164,15 @@ public:
     /// quiet bodies, as if each had been quiet for the hold time (for a bed known to be settled).
     /// Returns how many fell asleep. No effect when sleeping is off.
     std::size_t sleep_quiet_grains();
+    /// Sleeping grains: every sleeping small particle whose position `hold` picks is held asleep
+    /// for good (Particles::kHeld): nothing wakes it, it is a fixed body to the grains that touch
+    /// it and costs nothing beyond their contacts. Returns how many are held (0 when sleeping is
+    /// off). The lists are unchanged: a held grain was asleep already.
+    std::size_t hold_sleepers(const std::function<bool(const Eigen::Vector3d&)>& hold);
     /// Small particles awake now (without sleeping: all of them).
     std::size_t awake_grains() const;
+    /// Small particles held asleep for good (hold_sleepers).
+    std::size_t held_grains() const;
     const NeighborLists& neighbor_lists() const { return lists_; }
 
     /// Appends the whole evolving state (particles with their last forces, lists, contact history,

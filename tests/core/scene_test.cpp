@@ -417,6 +417,48 @@ TEST(SceneDerived, DimensionlessGroups)
     EXPECT_NEAR(d.expected_grain_count, 0.559 * M_PI * 0.2 * 0.2 * 0.12 / s.grains.mean_volume_m3(), 1e-6);
 }
 
+TEST(SceneSizing, LiveRegionIsTheAutoContainerPlacedAroundTheImpact)
+{
+    // The paper's 400 mm x 120 mm bed hit at 60 deg and 4 m/s (fig4b), and the same impact on the
+    // container bed.diameter_m = height_m = "auto" chooses: the live region is that container,
+    // moved with the impact point (auto centres the capsule by moving the point upstream).
+    const std::string impact = "[impact]\nalpha_deg = 60.0\nspeed_m_s = 4.0\n";
+    const Scene paper = load_scene_text(impact, "paper.toml");
+    const Scene sized = load_scene_text("[bed]\ndiameter_m = \"auto\"\nheight_m = \"auto\"\n" + impact, "sized.toml");
+    ASSERT_EQ(paper.bed.diameter_m, 0.4);
+    const LiveRegion z = live_region(paper);
+    EXPECT_TRUE(z.radial && z.floor && z.holds());
+    EXPECT_EQ(z.diameter_m, sized.bed.diameter_m);
+    EXPECT_EQ(z.height_m, sized.bed.height_m);
+    EXPECT_DOUBLE_EQ(z.center_m[0] - paper.impact.point_m[0], -sized.impact.point_m[0]);
+    EXPECT_EQ(z.center_m[1], 0.0);
+    EXPECT_GT(z.center_m[0], 0.0);  // downrange of the impact point
+    // Held: centres beyond the circle or below the live depth; the surface over the crater is live.
+    const double r = 0.5 * z.diameter_m;
+    EXPECT_FALSE(z.held(z.center_m[0] + r - 1e-4, 0.001, 0.0));
+    EXPECT_TRUE(z.held(z.center_m[0] + r + 1e-4, 0.001, 0.0));
+    EXPECT_TRUE(z.held(z.center_m[0], 0.0, r + 1e-4));
+    EXPECT_FALSE(z.held(0.0, z.height_m - 1e-4, 0.0));
+    EXPECT_TRUE(z.held(0.0, z.height_m + 1e-4, 0.0));
+    // A bed reaching beyond it by no more than the wall band (5 <d>) is all live: the default
+    // scene's 100 mm x 30 mm bed (auto would choose 95 mm x 40 mm), and a bed of the live size.
+    EXPECT_FALSE(live_region(load_default_scene()).holds());
+    EXPECT_FALSE(live_region(sized).holds());
+    // Deeper only: the floor is held, the side not.
+    const Scene deep =
+        load_scene_text("[bed]\ndiameter_m = " + std::to_string(sized.bed.diameter_m) + "\nheight_m = 0.12\n" + impact +
+                            "point_m = [" + std::to_string(sized.impact.point_m[0]) + ", 0.0]\n",
+                        "deep.toml");
+    const LiveRegion zd = live_region(deep);
+    EXPECT_FALSE(zd.radial);
+    EXPECT_TRUE(zd.floor);
+    // On by default (datasets/defaults/paper.toml), written back and read again.
+    EXPECT_TRUE(paper.run.hold_far_bed);
+    const Scene off = load_scene_text(impact + "[run]\nhold_far_bed = false\n", "off.toml");
+    EXPECT_FALSE(off.run.hold_far_bed);
+    EXPECT_EQ(off, load_scene_text(to_toml(off), "again.toml"));
+}
+
 TEST(SceneSizing, AutoHoldsTheEstimatedCraterAndTravel)
 {
     const auto sized = [](double alpha, const std::string& extra = "") {

@@ -267,6 +267,47 @@ TEST(Impact, SavedStateContinuesBitForBit)
     EXPECT_TRUE(whole.status().contacted);
 }
 
+TEST(Impact, TheFarBedIsHeldAndNeverMoves)
+{
+    // An 80 mm bed whose live region (margins of 1 <d>: the auto container of this impact) is
+    // narrower and shallower than the bed: the grains outside it start asleep and stay put while
+    // the projectile digs in and the unsettled lattice inside slumps.
+    Scene s = small_scene(90.0, 1.0, "");
+    s.bed.diameter_m = 0.08;
+    s.bed.wall_margin_diameters = 1.0;
+    s.bed.floor_margin_diameters = 1.0;
+    const LiveRegion live = live_region(s);
+    ASSERT_TRUE(live.radial);
+    ASSERT_LT(live.diameter_m, 0.75 * s.bed.diameter_m);
+    const GrainField bed = lattice_bed(s, 2500);
+    std::size_t outside = 0;
+    for (Eigen::Index i = 0; i < bed.position_m.cols(); ++i)
+        outside += live.held(bed.position_m(0, i), bed.position_m(1, i), bed.position_m(2, i));
+    ASSERT_GT(outside, 100u);
+    ImpactRun run(s, bed);
+    EXPECT_EQ(run.held_grains(), outside);
+    EXPECT_EQ(run.solver().held_grains(), outside);
+    run.advance(500);  // 20 ms
+    ASSERT_TRUE(run.status().contacted);
+    const GrainField now = run.grain_field();
+    std::size_t moved_inside = 0;
+    for (Eigen::Index i = 0; i < bed.position_m.cols(); ++i) {
+        const bool held = live.held(bed.position_m(0, i), bed.position_m(1, i), bed.position_m(2, i));
+        const bool moved = now.position_m.col(i) != bed.position_m.col(i);
+        if (held) EXPECT_FALSE(moved) << "held grain " << i << " moved";
+        else moved_inside += moved;
+    }
+    EXPECT_GT(moved_inside, 50u);
+    EXPECT_EQ(run.solver().held_grains(), outside);
+    // Off, or with sleeping off: nothing is held.
+    Scene off = s;
+    off.run.hold_far_bed = false;
+    EXPECT_EQ(ImpactRun(off, bed).held_grains(), 0u);
+    off = s;
+    off.run.sleeping = false;
+    EXPECT_EQ(ImpactRun(off, bed).held_grains(), 0u);
+}
+
 TEST(Impact, StateOfAnotherBedOrTruncatedIsRefused)
 {
     Scene s = small_scene(45.0, 1.5);

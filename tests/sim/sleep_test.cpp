@@ -272,6 +272,50 @@ TEST(Sleep, WithWakingOffSleepersAreFixedBodies)
     EXPECT_LT(s.particles().position_m(1, k), drop.y() + 4e-3 + 2.5e-3);
 }
 
+TEST(Sleep, HeldGrainsNeverWakeWhileTheRestOfTheBedDoes)
+{
+    // The sleeping bed (waking on), half of it held (x < 0: Solver::hold_sleepers, as an impact
+    // holds its far bed), the drop 4 mm off the axis on the other half.
+    Solver s(bed_config(true), settled_bed());
+    s.sleep_quiet_grains();
+    s.step(static_cast<std::uint64_t>(0.05 / kDt));
+    ASSERT_EQ(s.awake_grains(), 0u);
+    std::size_t left = 0;
+    for (std::size_t i = 0; i < s.particles().size(); ++i)
+        left += s.particles().position_m(0, static_cast<Eigen::Index>(i)) < 0.0;
+    const std::size_t held = s.hold_sleepers([](const Vector3d& x) { return x.x() < 0.0; });
+    EXPECT_EQ(held, left);
+    EXPECT_EQ(s.held_grains(), left);
+    EXPECT_EQ(s.awake_grains(), 0u);  // holding wakes nothing
+    std::vector<Vector3d> before(500);
+    for (std::uint32_t id = 0; id < 500; ++id)
+        before[id] = s.particles().position_m.col(static_cast<Eigen::Index>(s.index_of(id)));
+    Vector3d drop;
+    with_dropped_grain(s.particles(), drop);
+    s.modify_particles().append({grain(drop, {0, 2.0, 0})});  // hard enough to reach the held half
+    std::set<std::uint32_t> woke;
+    s.on_step([&](Solver& sv) {
+        const Particles& p = sv.particles();
+        for (std::size_t i = 0; i < sv.neighbor_lists().active_count(); ++i)
+            if (!p.asleep[i] && p.id[i] < 500) woke.insert(p.id[i]);
+    });
+    s.step(static_cast<std::uint64_t>(0.03 / kDt));
+    // The free half woke where the drop hit; not one held grain woke or moved, though the woken
+    // grains beside them pushed on them.
+    EXPECT_GT(woke.size(), 10u);
+    std::size_t woke_next_to_held = 0;
+    for (const std::uint32_t id : woke) {
+        EXPECT_GE(before[id].x(), 0.0) << "held grain " << id << " woke";
+        woke_next_to_held += before[id].x() < 2.9e-3;
+    }
+    EXPECT_GT(woke_next_to_held, 0u);  // the disturbance reached the held half's edge
+    for (std::uint32_t id = 0; id < 500; ++id) {
+        if (before[id].x() >= 0.0) continue;
+        EXPECT_EQ(Vector3d(s.particles().position_m.col(static_cast<Eigen::Index>(s.index_of(id)))), before[id]) << id;
+    }
+    EXPECT_EQ(s.held_grains(), left);
+}
+
 TEST(Sleep, ContactHistorySurvivesSleepAndWakeBitForBit)
 {
     Solver s(bed_config(true), settled_bed());
