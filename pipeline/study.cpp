@@ -274,6 +274,7 @@ StudyResult evaluate_study(const StudyPlan& plan, const SummaryTable& summary)
     const auto c_wall = opt("wall_time_s"), c_ps = opt("particle_steps"), c_error = opt("error");
     const auto c_band = opt("suggested_bed_diameter_m"), c_cell = opt("map_cell_size_m"), c_d = opt("grain_diameter_m");
     const auto c_end = opt("end_reason"), c_margin = opt("crater_margin");
+    const auto c_live = opt("live_clearance_m");
     const std::vector<StudyMetric>& metrics = study_metrics();
     std::vector<std::optional<std::size_t>> c_metric;
     for (const StudyMetric& m : metrics)
@@ -364,6 +365,10 @@ StudyResult evaluate_study(const StudyPlan& plan, const SummaryTable& summary)
             if (c_band && std::isfinite(summary.number(*row, *c_band)))
                 c.failures.push_back("reached the wall band: bed too small (use bed.diameter_m >= " +
                                      format_sig(summary.number(*row, *c_band), 4) + " m)");
+            if (c_live && c_d && summary.number(*row, *c_live) <= kWallBandDiameters * summary.number(*row, *c_d))
+                c.failures.push_back(
+                    "reached the band of the held far bed (live region too small: raise "
+                    "bed.wall_margin_diameters or set run.hold_far_bed = false)");
             if (c.crater_class.empty() || c.crater_class == "none") c.failures.push_back("no crater found");
             else if (!ref_classes.empty() && !ref_classes.count(c.crater_class))
                 c.failures.push_back("class flip: " + c.crater_class +

@@ -374,6 +374,8 @@ CaseRow case_row(const SweepPlan& plan, const SweepCase& c)
     out.tail["steps"] = num(steps);
     out.tail["particle_steps"] = num(steps * metric(rf.run_metrics, "grain_count"));
     out.tail["awake_fraction_mean"] = num(metric(rf.run_metrics, "awake_fraction_mean"));
+    out.tail["held_grains"] = num(metric(rf.run_metrics, "held_grains"));
+    out.tail["live_clearance_m"] = num(metric(rf.run_metrics, "live_clearance_m"));
     out.tail["max_overlap_fraction"] = num(metric(rf.run_metrics, "max_overlap_fraction"));
     out.tail["projectile_wall_clearance_m"] = num(metric(rf.run_metrics, "projectile_wall_clearance_m"));
     out.tail["crater_wall_clearance_m"] = num(metric(rf.run_metrics, "crater_wall_clearance_m"));
@@ -403,6 +405,8 @@ std::string write_summary(const SweepPlan& plan, std::vector<std::optional<CaseR
                                         "steps",
                                         "particle_steps",
                                         "awake_fraction_mean",
+                                        "held_grains",
+                                        "live_clearance_m",
                                         "max_overlap_fraction",
                                         "projectile_wall_clearance_m",
                                         "crater_wall_clearance_m",
