@@ -6,7 +6,9 @@
 // fate flips, failed runs, the wall band and the Pareto front.
 #include <cmath>
 #include <filesystem>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -189,6 +191,37 @@ TEST(Study, ErrorsAgainstTheReferenceOnTheSameSeedWithinTheSeedSpreadOrThreePerc
     const std::string json = study_report(r).to_json();
     EXPECT_NE(json.find("\"fast\""), std::string::npos);
     EXPECT_NE(json.find("\"pareto\": true"), std::string::npos);
+}
+
+TEST(Study, ACaseAtTheHeldFarBedsBandFailsWithTheReasonNamed)
+{
+    // The summary above with a live_clearance_m column (after grain_diameter_m): the fast case
+    // came within 4 mm of the live region's edge (the band is 5 d = 12.5 mm); the others are clear
+    // (30 mm) or held nothing (empty).
+    std::string csv;
+    std::istringstream in(summary_csv());
+    std::string line;
+    int row = 0;
+    while (std::getline(in, line)) {
+        std::vector<std::string> f;
+        std::string::size_type a = 0;
+        for (std::string::size_type b; (b = line.find(',', a)) != std::string::npos; a = b + 1)
+            f.push_back(line.substr(a, b - a));
+        f.push_back(line.substr(a));
+        const std::string v = row == 0 ? "live_clearance_m" : row == 4 ? "0.004" : row == 1 ? "" : "0.03";
+        f.insert(f.begin() + 18, v);
+        for (std::size_t k = 0; k < f.size(); ++k) csv += (k ? "," : "") + f[k];
+        csv += "\n";
+        ++row;
+    }
+    TempDir dir;
+    const StudyPlan plan = load_study(study_file(dir), dir.file("out"));
+    const StudyResult r = evaluate_study(plan, read_summary_csv(dir.write("summary.csv", csv)));
+    ASSERT_EQ(r.cases.size(), 6u);
+    ASSERT_EQ(r.cases[3].failures.size(), 1u);
+    EXPECT_NE(r.cases[3].failures[0].find("held far bed"), std::string::npos) << r.cases[3].failures[0];
+    EXPECT_FALSE(r.settings[1].free);
+    for (const std::size_t k : {0u, 1u, 2u}) EXPECT_TRUE(r.cases[k].failures.empty()) << k;
 }
 
 TEST(Study, EveryShippedStudyLoads)
