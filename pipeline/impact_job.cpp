@@ -337,6 +337,10 @@ JobResult run_impact(Scene scene, const JobOptions& o, JobObserver& observer)
     const std::uint64_t steps0 = impact.status().steps;
     auto last_ckpt = Clock::now();
     double last_ckpt_time_s = -1.0;
+    // The wall time between checkpoints: run.checkpoint_interval_s, and at least
+    // kCheckpointCostRatio times the last write (a 10^6-grain state is 300 MB: seconds to write).
+    constexpr double kCheckpointCostRatio = 50.0;
+    double ckpt_wait_s = scene.run.checkpoint_interval_s;
     try {
         while (!impact.finished()) {
             impact.advance(1);
@@ -350,8 +354,10 @@ JobResult run_impact(Scene scene, const JobOptions& o, JobObserver& observer)
                          ckpt + (o.resume_hint.empty() ? std::string() : ": continue with `" + o.resume_hint + "`"));
                 return result;
             }
-            if (scene.run.checkpoint_interval_s > 0.0 && since(last_ckpt) >= scene.run.checkpoint_interval_s) {
+            if (scene.run.checkpoint_interval_s > 0.0 && since(last_ckpt) >= ckpt_wait_s) {
+                const auto t_write = Clock::now();
                 io::write_checkpoint(ckpt, make_checkpoint(impact, scene, wall_before + since(t_impact)));
+                ckpt_wait_s = std::max(scene.run.checkpoint_interval_s, kCheckpointCostRatio * since(t_write));
                 last_ckpt = Clock::now();
                 last_ckpt_time_s = impact.status().time_s;
                 observer.checkpoint_written(ckpt, last_ckpt_time_s);
