@@ -532,9 +532,8 @@ std::string xdmf_path(const std::string& run_path) { return fs::path(run_path).r
 
 bool is_hdf5_file(const std::string& path)
 {
-    if (!unreadable_reason(path).empty()) return false;
     const QuietErrors quiet;
-    const bool yes = H5Fis_hdf5(path.c_str()) > 0;
+    const bool yes = not_hdf5_reason(path).empty();
     take_hdf5_error();  // nothing left on the error stack for the next call to report
     return yes;
 }

@@ -96,62 +96,43 @@ void add_sleep_figures(const sim::ImpactRun& impact, const sim::SolverStats& ss,
         {"awake_grains", awake}, {"awake_time_s", impact.awake_time_s()}, {"listed_grains", impact.listed_grains()}};
 }
 
-/// With a held far bed: how close the crater and the projectile (in the bed) came to the live
-/// region's edge and floor (`live_clearance_m`); within the wall band of it, a warning.
-/// (check_wall_band below does the same for the container's wall.)
-void check_live_band(const Scene& scene, const morphology::CraterAnalysis& crater, io::RunFile& rf)
+/// How far the projectile (while in the bed) and the crater reach from (cx, cz), horizontally, and
+/// how deep the projectile's bottom went.
+struct Reach {
+    double projectile_m = 0.0, crater_m = 0.0, depth_m = 0.0;
+    bool crater_found = false;
+};
+Reach reach_from(const Scene& scene, const morphology::CraterAnalysis& crater, const io::RunFile& rf, double cx,
+                 double cz)
 {
-    const LiveRegion live = live_region(scene);
-    const double r_p = 0.5 * scene.projectile.diameter_m, band = kWallBandDiameters * scene.grains.mean_diameter_m();
-    const double live_r = 0.5 * live.diameter_m;
-    const auto from_centre = [&](double x, double z) { return std::hypot(x - live.center_m[0], z - live.center_m[1]); };
-    double side = 0.0, depth = 0.0;
+    Reach r;
+    const double r_p = 0.5 * scene.projectile.diameter_m;
     for (Eigen::Index k = 0; k < rf.trajectory->position_m.cols(); ++k) {
         const Eigen::Vector3d x = rf.trajectory->position_m.col(k);
         if (x.y() + r_p < 0.0) continue;  // above the surface
-        side = std::max(side, from_centre(x.x(), x.z()) + r_p);
-        depth = std::max(depth, x.y() + r_p);
+        r.projectile_m = std::max(r.projectile_m, std::hypot(x.x() - cx, x.z() - cz) + r_p);
+        r.depth_m = std::max(r.depth_m, x.y() + r_p);
     }
-    if (crater.crater.status == morphology::CraterStatus::Found) {
+    r.crater_found = crater.crater.status == morphology::CraterStatus::Found;
+    if (r.crater_found) {
         const auto& m = crater.crater.metrics;
-        side = std::max(side, from_centre(m.centroid_x_m, m.centroid_z_m) + 0.5 * std::max(m.l_x_m, m.l_z_m));
+        r.crater_m = std::hypot(m.centroid_x_m - cx, m.centroid_z_m - cz) + 0.5 * std::max(m.l_x_m, m.l_z_m);
     }
-    const double side_clear = live.radial ? live_r - side : HUGE_VAL;
-    const double floor_clear = live.floor ? live.height_m - depth : HUGE_VAL;
-    rf.run_metrics.emplace_back("live_diameter_m", live.diameter_m);
-    rf.run_metrics.emplace_back("live_height_m", live.height_m);
-    rf.run_metrics.emplace_back("live_clearance_m", std::min(side_clear, floor_clear));
-    if (std::min(side_clear, floor_clear) > band) return;
-    log_warn(std::string("run: the ") + (side_clear <= floor_clear ? "crater or projectile" : "projectile") +
-             " reached the band of " + format_sig(band, 3) +
-             " m along the held far bed (run.hold_far_bed: live region " + format_sig(live.diameter_m, 4) +
-             " m across, " + format_sig(live.height_m, 4) +
-             " m deep): the held grains may have shaped it; raise bed.wall_margin_diameters / "
-             "bed.floor_margin_diameters (they size the live region) or set run.hold_far_bed = false");
+    return r;
 }
 
 /// How close the crater and the projectile (in the bed) came to the container wall; past the wall
 /// band, a warning with the bed diameter to use (and `suggested_bed_diameter_m` in the run file).
-/// `held`: the far bed was held, so the live region's edge is checked too.
 void check_wall_band(const Scene& scene, const sim::ImpactStatus& st, const morphology::CraterAnalysis& crater,
-                     io::RunFile& rf, bool held)
+                     io::RunFile& rf)
 {
-    const double r_p = 0.5 * scene.projectile.diameter_m;
     const double wall_r = 0.5 * scene.bed.diameter_m, band = kWallBandDiameters * scene.grains.mean_diameter_m();
-    double projectile_reach = 0.0, crater_reach = 0.0;
-    for (Eigen::Index k = 0; k < rf.trajectory->position_m.cols(); ++k) {
-        const Eigen::Vector3d x = rf.trajectory->position_m.col(k);
-        if (x.y() + r_p >= 0.0) projectile_reach = std::max(projectile_reach, std::hypot(x.x(), x.z()) + r_p);
-    }
-    const bool found = crater.crater.status == morphology::CraterStatus::Found;
-    if (found) {
-        const auto& m = crater.crater.metrics;
-        crater_reach = std::hypot(m.centroid_x_m, m.centroid_z_m) + 0.5 * std::max(m.l_x_m, m.l_z_m);
-        if (m.touches_no_data) crater_reach = std::max(crater_reach, wall_r);
-    }
+    const Reach r = reach_from(scene, crater, rf, 0.0, 0.0);
+    const double projectile_reach = r.projectile_m;
+    const double crater_reach =
+        r.crater_found && crater.crater.metrics.touches_no_data ? std::max(r.crater_m, wall_r) : r.crater_m;
     rf.run_metrics.emplace_back("projectile_wall_clearance_m", wall_r - projectile_reach);
-    rf.run_metrics.emplace_back("crater_wall_clearance_m", found ? wall_r - crater_reach : wall_r);
-    if (held) check_live_band(scene, crater, rf);
+    rf.run_metrics.emplace_back("crater_wall_clearance_m", r.crater_found ? wall_r - crater_reach : wall_r);
     const double reach = std::max(projectile_reach, crater_reach);
     if (reach <= wall_r - band && !st.reached_wall_in_bed) return;
     const double margin = std::max(scene.bed.wall_margin_diameters * scene.grains.mean_diameter_m(), band);
@@ -164,6 +145,28 @@ void check_wall_band(const Scene& scene, const sim::ImpactStatus& st, const morp
              "for this impact and the wall may have shaped it; use bed.diameter_m = " +
              format_sig(suggest, 4) + (scene.bed.diameter_auto ? " (or raise bed.wall_margin_diameters)" : "") +
              " or more");
+}
+
+/// With a held far bed: how close the crater and the projectile (in the bed) came to the live
+/// region's edge and floor (`live_clearance_m`); within the wall band of it, a warning (as
+/// check_wall_band does for the container's wall).
+void check_live_band(const Scene& scene, const LiveRegion& live, const morphology::CraterAnalysis& crater,
+                     io::RunFile& rf)
+{
+    const double band = kWallBandDiameters * scene.grains.mean_diameter_m();
+    const Reach r = reach_from(scene, crater, rf, live.center_m[0], live.center_m[1]);
+    const double side_clear = live.radial ? 0.5 * live.diameter_m - std::max(r.projectile_m, r.crater_m) : HUGE_VAL;
+    const double floor_clear = live.floor ? live.height_m - r.depth_m : HUGE_VAL;
+    rf.run_metrics.emplace_back("live_diameter_m", live.diameter_m);
+    rf.run_metrics.emplace_back("live_height_m", live.height_m);
+    rf.run_metrics.emplace_back("live_clearance_m", std::min(side_clear, floor_clear));
+    if (std::min(side_clear, floor_clear) > band) return;
+    log_warn(std::string("run: the ") + (side_clear <= floor_clear ? "crater or projectile" : "projectile") +
+             " reached the band of " + format_sig(band, 3) +
+             " m along the held far bed (run.hold_far_bed: live region " + format_sig(live.diameter_m, 4) +
+             " m across, " + format_sig(live.height_m, 4) +
+             " m deep): the held grains may have shaped it; raise bed.wall_margin_diameters / "
+             "bed.floor_margin_diameters (they size the live region) or set run.hold_far_bed = false");
 }
 
 /// The run file's contents after the impact: grains, trajectory, fate, crater, run figures.
@@ -307,7 +310,7 @@ JobResult run_impact(Scene scene, const JobOptions& o, JobObserver& observer)
 
     sim::ImpactRun impact(scene, bed.bed);
     if (impact.held_grains() > 0) {
-        const LiveRegion live = live_region(scene);
+        const LiveRegion& live = impact.live_region();
         log_info("run: the far bed is held (run.hold_far_bed): " + std::to_string(impact.held_grains()) + " of " +
                  std::to_string(impact.grain_count()) + " grains outside the live region (" +
                  format_sig(live.diameter_m, 4) + " m across" +
@@ -382,7 +385,8 @@ JobResult run_impact(Scene scene, const JobOptions& o, JobObserver& observer)
     if (st.projectile_end == sim::ImpactEnd::TimeCap || st.run_end == sim::ImpactEnd::TimeCap)
         log_warn("run: the time cap run.end_time_s = " + format_sig(scene.run.end_time_s, 4) +
                  " s came first: the projectile or the bed was still moving (raise it to run to rest)");
-    check_wall_band(scene, st, crater, result.run, impact.held_grains() > 0);
+    check_wall_band(scene, st, crater, result.run);
+    if (impact.held_grains() > 0) check_live_band(scene, impact.live_region(), crater, result.run);
     if (st.stragglers > 0)
         log_info("run: " + std::to_string(st.stragglers) + " grain(s) still moving outside the rest region (within " +
                  format_sig(impact.rest_region_m(), 3) + " m of the projectile's path), up to " +

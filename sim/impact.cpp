@@ -191,10 +191,10 @@ ImpactRun::ImpactRun(const Scene& scene, const GrainField& bed)
     // The prepared bed has been settled to rest: its quiet grains start asleep.
     solver_.sleep_quiet_grains();
     // The bed beyond what this impact needs (run.hold_far_bed, core/scene.h live_region): held.
-    const LiveRegion live = live_region(scene);
-    if (scene.run.hold_far_bed && live.holds())
+    live_ = cratersim::live_region(scene);
+    if (scene.run.hold_far_bed && live_.holds())
         held_grains_ =
-            solver_.hold_sleepers([&live](const Eigen::Vector3d& x) { return live.held(x.x(), x.y(), x.z()); });
+            solver_.hold_sleepers([this](const Eigen::Vector3d& x) { return live_.held(x.x(), x.y(), x.z()); });
     sample();  // the launch: first trajectory sample (and snapshot 0 when snapshots are on)
 }
 

@@ -115,6 +115,8 @@ public:
     double rest_region_m() const { return rest_region_m_; }
     /// Grains of the far bed held at the start (run.hold_far_bed; 0 when nothing is held).
     std::size_t held_grains() const { return held_grains_; }
+    /// The scene's live region (core/scene.h live_region), whether or not anything was held.
+    const LiveRegion& live_region() const { return live_; }
 
     /// Loads a state saved by save() from a run built on the same scene and bed.
     /// \throws InputError when it does not fit (other grain count, truncated, other layout).
@@ -138,6 +140,7 @@ private:
     std::vector<GrainField> snapshots_;
     std::vector<double> awake_time_s_, awake_grains_, listed_grains_;
     double rest_region_m_ = 0.0;
+    LiveRegion live_;
     std::size_t held_grains_ = 0;
     Eigen::Vector2d path_end_ = Eigen::Vector2d::Zero();  ///< (x, z) of the projectile, last seen in the bed
 };

@@ -140,6 +140,16 @@ Particles with_dropped_grain(Particles p, Vector3d& drop)
     return p;
 }
 
+/// From now on, every step adds the bed grains (ids below 500) awake then to `woke`.
+void record_woken_bed_grains(Solver& s, std::set<std::uint32_t>& woke)
+{
+    s.on_step([&woke](Solver& sv) {
+        const Particles& p = sv.particles();
+        for (std::size_t i = 0; i < sv.neighbor_lists().active_count(); ++i)
+            if (!p.asleep[i] && p.id[i] < 500) woke.insert(p.id[i]);
+    });
+}
+
 TEST(Sleep, DroppedGrainWakesTheRegionItDisturbsAndTheBedSleepsAgain)
 {
     // The reference: the same drop on the bed without sleeping (every grain awake, at rest). The
@@ -179,11 +189,7 @@ TEST(Sleep, DroppedGrainWakesTheRegionItDisturbsAndTheBedSleepsAgain)
     ASSERT_EQ(s.awake_grains(), 0u);
     s.modify_particles().append({grain(drop, {0, 0.5, 0})});
     std::set<std::uint32_t> woke;
-    s.on_step([&](Solver& sv) {
-        const Particles& p = sv.particles();
-        for (std::size_t i = 0; i < sv.neighbor_lists().active_count(); ++i)
-            if (!p.asleep[i] && p.id[i] < 500) woke.insert(p.id[i]);
-    });
+    record_woken_bed_grains(s, woke);
     s.step(static_cast<std::uint64_t>(0.02 / kDt));
     // Every grain the drop really moved (faster than 5 x the sleep speed) woke...
     for (std::uint32_t id = 0; id < 500; ++id)
@@ -294,11 +300,7 @@ TEST(Sleep, HeldGrainsNeverWakeWhileTheRestOfTheBedDoes)
     with_dropped_grain(s.particles(), drop);
     s.modify_particles().append({grain(drop, {0, 2.0, 0})});  // hard enough to reach the held half
     std::set<std::uint32_t> woke;
-    s.on_step([&](Solver& sv) {
-        const Particles& p = sv.particles();
-        for (std::size_t i = 0; i < sv.neighbor_lists().active_count(); ++i)
-            if (!p.asleep[i] && p.id[i] < 500) woke.insert(p.id[i]);
-    });
+    record_woken_bed_grains(s, woke);
     s.step(static_cast<std::uint64_t>(0.03 / kDt));
     // The free half woke where the drop hit; not one held grain woke or moved, though the woken
     // grains beside them pushed on them.
