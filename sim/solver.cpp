@@ -265,10 +265,12 @@ void Solver::partition_rows()
 {
     const NeighborLists& L = lists_;
     const std::size_t ns = L.active_count();  // rows: the active block (every small particle without sleeping)
-    // Ranges of about equal work (a pair counts as much as two particles' integration), several per
-    // thread and handed out dynamically: a thread descheduled by other load holds up one range, not
-    // a whole share. More ranges mean more cross pairs (about 10 % of the pairs at 16 ranges on the
-    // 100k-grain bed). The results do not depend on the number of ranges.
+    // Ranges of about equal work (a pair counts as much as two particles' integration), one per
+    // thread, each thread always on its own range in the drift and force passes (sim/README.md,
+    // "Thread scaling"): ranges handed out dynamically, 8 per thread, moved every particle's data
+    // between the cores at every step and made 10 % of the pairs cross pairs; 2 threads ran at
+    // 1.1x one thread on the 100k-grain bed, now 1.9x. The results do not depend on the number of
+    // ranges.
     const std::size_t ranges = parallel() ? detail::kRangesPerThread * static_cast<std::size_t>(threads_) : 1;
     const auto cost = [&](std::size_t i) {
         return static_cast<double>(L.pair_offsets[i]) + 0.5 * static_cast<double>(i);
@@ -404,26 +406,33 @@ NeighborLists::Displacement Solver::initial_integrate()
     // Kick, drift, and the displacement since the last rebuild, in one pass over the active block
     // (every small particle without sleeping; a sleeper is held: no kick, no drift). A small
     // particle's force and torque, used for the last time by the kick, are zeroed here for the
-    // force pass that follows (it adds every contact to them): one pass over them fewer.
+    // force pass that follows (it adds every contact to them): one pass over them fewer. Each
+    // thread drifts the rows of its own force-pass range (both loops are static: thread r, range
+    // r), so that a particle's data stays in the cache of the core that works on it.
+    const std::vector<std::size_t>& row_begin = sched_->row_begin;
+    const auto n_ranges = static_cast<std::int64_t>(row_begin.size() - 1);
+    CRATERSIM_CHECK(row_begin.back() == static_cast<std::size_t>(act), "solver: ranges do not cover the active block");
     // clang-format would break the pragma's clauses over four lines.
     // clang-format off
-#pragma omp parallel for if (parallel()) num_threads(threads_) schedule(dynamic, 4096) reduction(max : small) reduction(|| : bad)
+#pragma omp parallel for if (parallel()) num_threads(threads_) schedule(static) reduction(max : small) reduction(|| : bad)
     // clang-format on
-    for (std::int64_t ii = 0; ii < act; ++ii) {
-        const auto i = static_cast<std::size_t>(ii);
-        if (asleep[i]) {
+    for (std::int64_t r = 0; r < n_ranges; ++r)
+        for (std::size_t i = row_begin[static_cast<std::size_t>(r)]; i < row_begin[static_cast<std::size_t>(r) + 1];
+             ++i) {
+            if (asleep[i]) {
+                for (int d = 0; d < 3; ++d) f[3 * i + d] = t[3 * i + d] = 0.0;
+                continue;
+            }
+            kick(i);
+            for (int d = 0; d < 3; ++d) x[3 * i + d] += dt * v[3 * i + d];
             for (int d = 0; d < 3; ++d) f[3 * i + d] = t[3 * i + d] = 0.0;
-            continue;
+            if (sleep) count_quiet(i);
+            const double d0 = x[3 * i] - ref[3 * i], d1 = x[3 * i + 1] - ref[3 * i + 1],
+                         d2 = x[3 * i + 2] - ref[3 * i + 2];
+            const double d2sum = d0 * d0 + d1 * d1 + d2 * d2;
+            if (!std::isfinite(d2sum)) bad = true;
+            small = std::max(small, d2sum);
         }
-        kick(i);
-        for (int d = 0; d < 3; ++d) x[3 * i + d] += dt * v[3 * i + d];
-        for (int d = 0; d < 3; ++d) f[3 * i + d] = t[3 * i + d] = 0.0;
-        if (sleep) count_quiet(i);
-        const double d0 = x[3 * i] - ref[3 * i], d1 = x[3 * i + 1] - ref[3 * i + 1], d2 = x[3 * i + 2] - ref[3 * i + 2];
-        const double d2sum = d0 * d0 + d1 * d1 + d2 * d2;
-        if (!std::isfinite(d2sum)) bad = true;
-        small = std::max(small, d2sum);
-    }
     NeighborLists::Displacement d{small, 0.0, !bad};
     for (std::size_t i = lists_.small_count(); i < p.size(); ++i) {
         kick(i);
@@ -1005,7 +1014,8 @@ void ForcePass<Law, kStep>::run(bool parallel, int threads)
 #pragma omp for schedule(static)
         for (std::int64_t k = 0; k < n_large; ++k) large_entry(static_cast<std::size_t>(k));
             // Phase 2: each range on its own (it writes only its own particles), the large ones aside.
-#pragma omp for schedule(dynamic, 1) nowait
+        // Static: thread r takes range r, the rows it drifted (initial_integrate).
+#pragma omp for schedule(static) nowait
         for (std::int64_t r = 0; r < n_ranges; ++r) range(static_cast<std::size_t>(r));
 #pragma omp single nowait
         large();

@@ -14,8 +14,8 @@ namespace cratersim::sim::detail {
 
 /// Doubles per evaluated contact slot: force on i, torque on i, torque on j, touching flag.
 inline constexpr std::size_t kSlot = 10;
-/// Ranges of rows per thread (dynamic scheduling evens out the rows' costs).
-inline constexpr std::size_t kRangesPerThread = 8;
+/// Ranges of rows per thread: one, statically assigned, so that each core keeps its particles.
+inline constexpr std::size_t kRangesPerThread = 1;
 
 /// Redone at every full rebuild (partition_rows): the small particles are split into ranges of
 /// rows [row_begin[r], row_begin[r + 1]), one per task; a range writes only its own particles.
