@@ -1013,8 +1013,8 @@ void ForcePass<Law, kStep>::run(bool parallel, int threads)
         }
 #pragma omp for schedule(static)
         for (std::int64_t k = 0; k < n_large; ++k) large_entry(static_cast<std::size_t>(k));
-            // Phase 2: each range on its own (it writes only its own particles), the large ones aside.
-        // Static: thread r takes range r, the rows it drifted (initial_integrate).
+            // Phase 2: each range on its own (it writes only its own particles), the large ones aside;
+            // static: thread r takes range r, the rows it drifted (initial_integrate).
 #pragma omp for schedule(static) nowait
         for (std::int64_t r = 0; r < n_ranges; ++r) range(static_cast<std::size_t>(r));
 #pragma omp single nowait
