@@ -20,6 +20,8 @@
 #include "core/output_file.h"
 #include "core/report.h"
 #include "core/scene.h"
+#include "pipeline/bed_cache.h"
+#include "pipeline/progress.h"
 #include "render/chart.h"
 #include "sim/bed.h"
 #include "sim/impact.h"
@@ -39,6 +41,8 @@ struct BenchOptions {
     double settle_time_s = 0.15;  // simulated settling cap
     std::string moving_fractions;  // with sleeping grains: step cost against the awake fraction
     std::string chart_path;  // with --moving-fraction: that as a PNG chart
+    std::string impact_scene;  // --impact: time this scene's impact instead of the bench bed
+    std::string cache_dir;  // --impact: bed cache folder (empty: default_bed_cache_dir())
 };
 
 /// The bench bed: the default scene's grains in a cylinder as wide as the bed is high.
@@ -125,6 +129,104 @@ void write_liggghts_data(const std::string& dir, const BenchBed& b, const sim::P
     vars << "variable floor equal " << b.floor_y_m << "\nvariable radius equal " << b.radius_m << "\nvariable dt equal "
          << b.scene.run.dt_s << "\n";
     if (!out || !vars) throw IoError("cannot write LIGGGHTS data in " + dir);
+}
+
+/// The impact for LIGGGHTS (bench/impact.in): every body of `p` (grains type 1, the projectile,
+/// id `projectile_id`, type 2; type 3 is the walls' steel) with its velocity and spin, and impact.vars
+/// (container, dt, the projectile's id).
+void write_liggghts_impact(const std::string& dir, const Scene& scene, const sim::Particles& p,
+                           std::uint64_t projectile_id)
+{
+    const std::string path = dir + "/impact.data";
+    std::ofstream out(path);
+    const double r = 0.5 * scene.bed.diameter_m * 1.001;
+    double top = 0.0;
+    for (Eigen::Index i = 0; i < p.position_m.cols(); ++i)
+        top = std::min(top, p.position_m(1, i) - p.radius_m[static_cast<std::size_t>(i)]);
+    out << "LIGGGHTS data file: cratersim bench --impact, " << p.size() - 1 << " grains and the projectile\n\n";
+    out << p.size() << " atoms\n3 atom types\n\n";
+    out.precision(17);
+    out << -r << " " << r << " xlo xhi\n"
+        << top - 0.01 << " " << scene.bed.height_m + 0.001 << " ylo yhi\n"
+        << -r << " " << r << " zlo zhi\n\nAtoms\n\n";
+    // Atom ids from 1 in our id order (the projectile last).
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        const auto c = static_cast<Eigen::Index>(i);
+        out << p.id[i] + 1 << " " << (p.id[i] == projectile_id ? 2 : 1) << " " << 2.0 * p.radius_m[i] << " "
+            << p.mass_kg[i] / (4.0 / 3.0 * std::numbers::pi * std::pow(p.radius_m[i], 3)) << " " << p.position_m(0, c)
+            << " " << p.position_m(1, c) << " " << p.position_m(2, c) << "\n";
+    }
+    out << "\nVelocities\n\n";
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        const auto c = static_cast<Eigen::Index>(i);
+        out << p.id[i] + 1 << " " << p.velocity_m_s(0, c) << " " << p.velocity_m_s(1, c) << " " << p.velocity_m_s(2, c)
+            << " " << p.angular_velocity_rad_s(0, c) << " " << p.angular_velocity_rad_s(1, c) << " "
+            << p.angular_velocity_rad_s(2, c) << "\n";
+    }
+    std::ofstream vars(dir + "/impact.vars");
+    vars.precision(17);
+    vars << "variable floor equal " << scene.bed.height_m << "\nvariable radius equal " << 0.5 * scene.bed.diameter_m
+         << "\nvariable dt equal " << scene.run.dt_s << "\nvariable projectile equal " << projectile_id + 1 << "\n";
+    if (!out || !vars) throw IoError("cannot write LIGGGHTS data in " + dir);
+}
+
+/// `--impact SCENE`: the scene's impact from its launch (the projectile half a grain above the
+/// surface), on its bed from the bed cache (prepared when missing), as `cratersim run` builds it;
+/// one trajectory interval of warm-up, then --steps steps timed at each thread count.
+int bench_impact(const BenchOptions& o, const std::vector<int>& threads)
+{
+    Scene scene = load_scene(o.impact_scene);
+    pipeline::StderrProgress progress;  // the bed's preparation, when it is not cached
+    const pipeline::CachedBed bed =
+        pipeline::prepare_or_load_bed(scene, o.cache_dir.empty() ? pipeline::default_bed_cache_dir() : o.cache_dir,
+                                      [&](const sim::BedProgress& p) { progress.bed_progress(p); });
+    const auto every = static_cast<std::uint64_t>(scene.run.trajectory_every_steps);
+    const std::uint64_t samples = std::max<std::uint64_t>(1, (o.steps + every - 1) / every);
+    const std::size_t bodies = bed.bed.size() + 1;
+    Report r;
+    r.add("scene", o.impact_scene);
+    r.add("grains", static_cast<std::int64_t>(bed.bed.size()));
+    r.add("bed_from_cache", bed.cached);
+    r.add("dt_s", scene.run.dt_s);
+    r.add("sleeping", scene.run.sleeping);
+    r.add("hold_far_bed", scene.run.hold_far_bed);
+    Report& rate = r.child("particle_steps_per_s");
+    Report& awake = r.child("awake_fraction_mean");
+    Report& speed = r.child("projectile_speed_end_m_s");
+    std::int64_t steps_run = 0;
+    for (std::size_t k = 0; k < threads.size(); ++k) {
+        scene.run.threads = threads[k];
+        sim::ImpactRun run(scene, bed.bed);
+        if (k == 0 && !o.liggghts_dir.empty())
+            write_liggghts_impact(o.liggghts_dir, scene, run.solver().particles(), run.grain_count());
+        run.advance(1);  // warm-up: the projectile's lists at size, caches warm
+        const std::uint64_t s0 = run.status().steps;
+        double awake_sum = 0.0;
+        const auto t0 = std::chrono::steady_clock::now();
+        for (std::uint64_t q = 0; q < samples && !run.finished(); ++q) {
+            run.advance(1);
+            awake_sum += static_cast<double>(scene.run.sleeping ? run.solver().awake_grains() : bed.bed.size());
+        }
+        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const std::uint64_t steps = run.status().steps - s0;
+        if (run.finished())
+            throw InputError(o.impact_scene + ": the impact ended after " + std::to_string(steps) +
+                             " timed steps: ask for fewer --steps");
+        steps_run = static_cast<std::int64_t>(steps);
+        const double ps = static_cast<double>(bodies) * static_cast<double>(steps) / wall;
+        const std::string key = "threads_" + std::to_string(threads[k]);
+        rate.add(key, ps);
+        awake.add(key, awake_sum / static_cast<double>(samples) / static_cast<double>(bed.bed.size()));
+        const sim::Particles& p = run.solver().particles();
+        for (std::size_t i = 0; i < p.size(); ++i)
+            if (p.id[i] == run.grain_count()) speed.add(key, p.velocity_m_s.col(static_cast<Eigen::Index>(i)).norm());
+        log_info("bench: impact, " + std::to_string(threads[k]) + " thread(s): " + std::to_string(ps) +
+                 " particle-steps/s over " + std::to_string(steps) + " steps");
+    }
+    r.add("steps", steps_run);
+    if (o.json) std::fputs(r.to_json().c_str(), stdout);
+    else std::fputs(r.to_text().c_str(), stdout);
+    return 0;
 }
 
 std::vector<int> parse_threads(const std::string& s)
@@ -262,6 +364,10 @@ int bench(const BenchOptions& o)
         check_output_file(o.chart_path, "--chart");
     }
     const std::vector<int> threads = parse_threads(o.threads_list);
+    if (!o.impact_scene.empty()) {
+        if (!o.moving_fractions.empty()) throw InputError("--impact and --moving-fraction do not go together");
+        return bench_impact(o, threads);
+    }
     if (o.grains < 10) throw InputError("--grains must be >= 10");
     BenchBed b = bench_bed(o.grains);
     sim::SolverConfig config = sim::scene_solver_config(b.scene);
@@ -362,6 +468,13 @@ void add_bench_command(CLI::App& cli, Registry& registry)
     sub->add_option("--chart", o->chart_path,
                     "With --moving-fraction: draw the step cost against the awake fraction "
                     "into this PNG file");
+    sub->add_option("--impact", o->impact_scene,
+                    "Time this scene's impact instead (its bed from the bed cache, prepared if missing): the "
+                    "first --steps steps after the launch; with --write-liggghts-data, the impact for "
+                    "bench/impact.in (impact.data, impact.vars)")
+        ->check(CLI::ExistingFile);
+    sub->add_option("--cache-dir", o->cache_dir,
+                    "With --impact: bed cache folder (default: $CRATERSIM_BED_CACHE, else ~/.cache/cratersim/beds)");
     registry.push_back({sub, [o] { return bench(*o); }});
 }
 

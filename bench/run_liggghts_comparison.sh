@@ -8,35 +8,62 @@
 # to back, and the JSON gives the median of those ratios (`liggghts_ratio`), each run's ratio
 # (`liggghts_ratio_runs`), and the median throughput of each code.
 # Usage: bench/run_liggghts_comparison.sh [GRAINS] [STEPS]
-#   env CRATERSIM: the binary; REPEATS (default 3); BENCH_WORK, BENCH_BED_CACHE: work folder, bed cache
+#        bench/run_liggghts_comparison.sh --impact [SCENE] [STEPS]
+#   --impact: an impact instead of the bed at rest (`cratersim bench --impact`, bench/impact.in):
+#   SCENE (default datasets/scenes/bench/impact_120x55.toml) on its bed from the bed cache, the
+#   bodies exported with their velocities, STEPS (default 5000) timed after one trajectory interval.
+#   env CRATERSIM: the binary; REPEATS (default 3); BENCH_WORK, BENCH_BED_CACHE: work folder, bed
+#   cache (a file; with --impact, the bed cache folder)
 set -eu
 here=$(cd "$(dirname "$0")" && pwd)
 bin=${CRATERSIM:-$here/../build/release/app/cratersim}
-grains=${1:-100000}
-steps=${2:-500}
+impact=0
+if [ "${1:-}" = "--impact" ]; then
+    impact=1
+    shift
+fi
+if [ "$impact" = 1 ]; then
+    scene=${1:-$here/../datasets/scenes/bench/impact_120x55.toml}
+    steps=${2:-5000}
+else
+    grains=${1:-100000}
+    steps=${2:-500}
+fi
 repeats=${REPEATS:-3}
 work=${BENCH_WORK:-$(mktemp -d)}
-cache=${BENCH_BED_CACHE:-$work/bed-$grains.bin}
+if [ "$impact" = 1 ]; then
+    cache=${BENCH_BED_CACHE:-$work/beds}
+    mkdir -p "$cache"
+else
+    cache=${BENCH_BED_CACHE:-$work/bed-$grains.bin}
+fi
 have_liggghts=1
 command -v liggghts > /dev/null 2>&1 || have_liggghts=0
 [ "$have_liggghts" = 1 ] || echo "run_liggghts_comparison: liggghts not installed; cratersim figures only" >&2
 
 r=1
 while [ "$r" -le "$repeats" ]; do
-    "$bin" -q bench --json --grains "$grains" --steps "$steps" --threads-list 1,2 \
-        --bed-cache "$cache" --write-liggghts-data "$work" > "$work/ours.$r.json"
+    if [ "$impact" = 1 ]; then
+        "$bin" -q bench --json --impact "$scene" --steps "$steps" --threads-list 1,2 \
+            --cache-dir "$cache" --write-liggghts-data "$work" > "$work/ours.$r.json"
+        deck=impact.in data=impact.data vars=impact.vars
+    else
+        "$bin" -q bench --json --grains "$grains" --steps "$steps" --threads-list 1,2 \
+            --bed-cache "$cache" --write-liggghts-data "$work" > "$work/ours.$r.json"
+        deck=bench.in data=bed.data vars=bench.vars
+    fi
     if [ "$have_liggghts" = 1 ]; then
         for np in 1 2; do
             (cd "$work" && mpirun --allow-run-as-root --bind-to core -np "$np" liggghts -echo none -screen none \
-                -log "$work/liggghts.$np.$r.log" -in "$here/bench.in" \
-                -var datafile "$work/bed.data" -var vars "$work/bench.vars" -var steps "$steps") > /dev/null
+                -log "$work/liggghts.$np.$r.log" -in "$here/$deck" \
+                -var datafile "$work/$data" -var vars "$work/$vars" -var steps "$steps") > /dev/null
         done
     fi
     r=$((r + 1))
 done
-python3 - "$work" "$repeats" "$have_liggghts" <<'PY'
+python3 - "$work" "$repeats" "$have_liggghts" "$impact" <<'PY'
 import json, re, statistics, sys
-work, repeats, have = sys.argv[1], int(sys.argv[2]), sys.argv[3] == "1"
+work, repeats, have, impact = sys.argv[1], int(sys.argv[2]), sys.argv[3] == "1", sys.argv[4] == "1"
 runs = [json.load(open(f"{work}/ours.{r}.json")) for r in range(1, repeats + 1)]
 ours = runs[0]
 keys = list(ours["particle_steps_per_s"].keys())
@@ -45,12 +72,18 @@ ours["particle_steps_per_s_runs"] = {k: [run["particle_steps_per_s"][k] for run 
 ours["repeats"] = repeats
 if have:
     theirs = {1: [], 2: []}
+    speed = {}
     for r in range(1, repeats + 1):
         for np in (1, 2):
             text = open(f"{work}/liggghts.{np}.{r}.log").read()
             # Last run: "Loop time of T on P procs for N steps with M atoms"
             t, p, n, m = re.findall(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", text)[-1]
             theirs[np].append(int(m) * int(n) / float(t))
+            if impact:  # the projectile's speed at the end (impact.in's thermo: step atoms v_vp cpu)
+                rows = re.findall(r"^\s*(\d+)\s+(\d+)\s+([0-9.eE+-]+)\s+[0-9.eE+-]+\s*$", text, re.M)
+                speed[f"ranks_{np}"] = float(rows[-1][2])
+    if impact:
+        ours["liggghts_projectile_speed_end_m_s"] = speed
     ours["liggghts_particle_steps_per_s"] = {f"ranks_{np}": statistics.median(v) for np, v in theirs.items()}
     ours["liggghts_particle_steps_per_s_runs"] = {f"ranks_{np}": v for np, v in theirs.items()}
     ratio1 = [run["particle_steps_per_s"]["threads_1"] / theirs[1][i] for i, run in enumerate(runs)]

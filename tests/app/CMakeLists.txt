@@ -11,7 +11,7 @@ cratersim_add_test_suite(app_bed_tests
   TIMEOUT 900)
 # `cratersim run` on a tiny bed: a whole run, SIGKILL and --resume bit for bit, refusals.
 cratersim_add_test_suite(app_run_tests
-  SOURCES run_cli_test.cpp
+  SOURCES bench_cli_test.cpp run_cli_test.cpp
   LIBS cratersim::core cratersim::io
   LABELS physics
   TIMEOUT 900)

@@ -1,0 +1,89 @@
+// SPDX-License-Identifier: MIT
+// `cratersim bench --impact`: the scene's impact timed at two thread counts (the same impact: its
+// projectile ends bit-identical) and exported for LIGGGHTS (bench/impact.in). Prepares a tiny bed.
+#include <cmath>
+#include <regex>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "tests/support/test_support.h"
+
+namespace cratersim {
+namespace {
+
+using testing::read_file;
+using testing::run_cratersim;
+using testing::TempDir;
+
+/// The text of the JSON object under `key` (up to its closing brace; our reports nest one level).
+std::string child(const std::string& json, const std::string& key)
+{
+    const std::size_t at = json.find("\"" + key + "\"");
+    if (at == std::string::npos) return "";
+    return json.substr(at, json.find('}', at) - at);
+}
+
+double number(const std::string& text, const std::string& key)
+{
+    std::smatch m;
+    if (!std::regex_search(text, m, std::regex("\"" + key + "\": ([-0-9.eE+]+)"))) return std::nan("");
+    return std::stod(m[1]);
+}
+
+TEST(BenchCli, ImpactIsTimedAtEachThreadCountAndExportedForLiggghts)
+{
+    TempDir dir;
+    const std::string scene = dir.write("tiny.toml", testing::kTinyRunScene);
+    const auto r = run_cratersim({"bench", "--json", "--impact", scene, "--cache-dir", dir.file("cache"), "--steps",
+                                  "200", "--threads-list", "1,2", "--write-liggghts-data", dir.path()});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const double grains = number(r.out, "grains");
+    EXPECT_GT(grains, 300.0) << r.out;
+    EXPECT_EQ(number(r.out, "steps"), 200.0) << r.out;  // a multiple of the 50-step trajectory interval
+    const std::string rate = child(r.out, "particle_steps_per_s");
+    EXPECT_GT(number(rate, "threads_1"), 0.0) << r.out;
+    EXPECT_GT(number(rate, "threads_2"), 0.0) << r.out;
+    // The same impact at both thread counts, bit for bit (17 digits printed), and slowed by the bed.
+    const std::string speed = child(r.out, "projectile_speed_end_m_s");
+    const double v1 = number(speed, "threads_1"), v2 = number(speed, "threads_2");
+    EXPECT_EQ(v1, v2) << r.out;
+    EXPECT_GT(v1, 0.0);
+    EXPECT_LT(v1, 1.0);
+    // Every body, the projectile as type 2 with its launch position and velocity.
+    const std::string data = read_file(dir.file("impact.data"));
+    EXPECT_NE(data.find(std::to_string(static_cast<long>(grains) + 1) + " atoms\n3 atom types"), std::string::npos);
+    const std::string vars = read_file(dir.file("impact.vars"));
+    const std::string projectile = std::to_string(static_cast<long>(grains) + 1);
+    EXPECT_NE(vars.find("variable projectile equal " + projectile + "\n"), std::string::npos) << vars;
+    std::smatch radius;
+    ASSERT_TRUE(std::regex_search(vars, radius, std::regex("variable radius equal ([0-9.e-]+)\n"))) << vars;
+    EXPECT_DOUBLE_EQ(std::stod(radius[1]), 0.015);  // the container's, 30 mm across
+    std::smatch atom, velocity;
+    ASSERT_TRUE(std::regex_search(data, atom,
+                                  std::regex("\n" + projectile + " 2 ([0-9.e-]+) [0-9.e-]+ [-0-9.e]+ ([-0-9.e]+) ")));
+    EXPECT_NEAR(std::stod(atom[1]), 0.009, 1e-15);
+    const std::string velocities = data.substr(data.find("Velocities"));
+    ASSERT_TRUE(std::regex_search(velocities, velocity,
+                                  std::regex("\n" + projectile + " ([-0-9.e]+) ([-0-9.e]+) ([-0-9.e]+) ")));
+    const double vx = std::stod(velocity[1]), vy = std::stod(velocity[2]), vz = std::stod(velocity[3]);
+    // Launched `gap` above the surface with the speed that falling `gap` turns into V_p.
+    const double gap = -(std::stod(atom[2]) + 0.0045);
+    EXPECT_GT(gap, 0.0);
+    EXPECT_NEAR(vx * vx + vy * vy + vz * vz + 2.0 * 9.81 * gap, 1.0, 1e-12);
+    EXPECT_GT(vy, 0.0);  // downwards (+y)
+}
+
+TEST(BenchCli, ImpactWithTheMovingFractionIsBadInput)
+{
+    TempDir dir;
+    const std::string scene = dir.write("tiny.toml", testing::kTinyRunScene);
+    const auto r = run_cratersim({"bench", "--impact", scene, "--moving-fraction", "0.1"}, dir.path());
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_NE(r.err.find("--impact and --moving-fraction"), std::string::npos) << r.err;
+    EXPECT_EQ(dir.entries(), std::vector<std::string>{"tiny.toml"});
+}
+
+}  // namespace
+}  // namespace cratersim
