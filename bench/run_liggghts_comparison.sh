@@ -65,7 +65,7 @@ python3 - "$work" "$repeats" "$have_liggghts" "$impact" <<'PY'
 import json, re, statistics, sys
 work, repeats, have, impact = sys.argv[1], int(sys.argv[2]), sys.argv[3] == "1", sys.argv[4] == "1"
 runs = [json.load(open(f"{work}/ours.{r}.json")) for r in range(1, repeats + 1)]
-ours = runs[0]
+ours = json.load(open(f"{work}/ours.1.json"))  # a copy: the medians below must not overwrite run 1
 keys = list(ours["particle_steps_per_s"].keys())
 ours["particle_steps_per_s"] = {k: statistics.median(run["particle_steps_per_s"][k] for run in runs) for k in keys}
 ours["particle_steps_per_s_runs"] = {k: [run["particle_steps_per_s"][k] for run in runs] for k in keys}
