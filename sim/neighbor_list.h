@@ -127,6 +127,13 @@ private:
     void freeze_and_thaw(const Particles& p, std::vector<Carry>& unmatched_pairs, std::vector<Carry>& unmatched_walls);
     void build_grid_and_sort(Particles& p, int threads);
     void build_pairs(const Particles& p, int threads);
+    /// Rows [0, rows) of the half list in one pass: each thread scans an equal share of the rows
+    /// into its own buffer, then the shares are copied into pair_j in row order (the lists a count
+    /// pass and a fill pass would give, with half the distance tests). `row(i, out)` appends row
+    /// i's columns to `out`, ascending. Sets pair_offsets[0..rows] and pair_j.
+    /// (Defined in sim/detail/half_list.h, which the two .cpp files of the lists include.)
+    template <class Row>
+    void fill_half_list(std::size_t rows, bool parallel, int threads, const Row& row);
     void build_walls(const Particles& p, const std::vector<Wall>& walls, int threads);
     void build_large(const Particles& p);
     /// Appends the contacts with history of rows [r0, r1) to `out`, keyed by ids.
@@ -164,6 +171,7 @@ private:
     // Scratch, kept between rebuilds so that steady state does not allocate.
     std::vector<ParticleIndex> order_;
     std::vector<std::uint32_t> counts_;
+    std::vector<std::vector<ParticleIndex>> thread_pairs_;  ///< fill_half_list's per-thread rows
     Particles scratch_;
     std::vector<Carry> carry_pairs_, carry_large_, carry_walls_;
     // Sleeping mode. The sleep grid holds every sleeping small grain by id (live entries first in

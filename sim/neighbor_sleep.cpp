@@ -13,6 +13,7 @@
 
 #include "core/errors.h"
 #include "sim/detail/cell_grid.h"
+#include "sim/detail/half_list.h"
 #include "sim/neighbor_list.h"
 
 namespace cratersim::sim {
@@ -290,7 +291,6 @@ void NeighborLists::arrange_blocks(Particles& p)
 void NeighborLists::build_pairs_sleeping(const Particles& p, int threads)
 {
     const std::size_t B = active_count_;
-    const auto nb = static_cast<std::int64_t>(B);
     const double skin = settings_.skin_m;
     const double* x = p.position_m.data();
     const double* rad = p.radius_m.data();
@@ -313,18 +313,13 @@ void NeighborLists::build_pairs_sleeping(const Particles& p, int threads)
         }
         outside_offsets_[i + 1] = static_cast<std::uint32_t>(outside_j_.size());
     }
-    for (int pass = 0; pass < 2; ++pass) {
-#pragma omp parallel for if (B >= settings_.parallel_min_particles) num_threads(threads) schedule(dynamic, 256)
-        for (std::int64_t ii = 0; ii < nb; ++ii) {
-            const auto i = static_cast<std::size_t>(ii);
+    fill_half_list(
+        B, B >= settings_.parallel_min_particles, threads, [&](std::size_t i, std::vector<ParticleIndex>& out) {
             const std::uint32_t c = cell_of_[i];
             const int cx = static_cast<int>(c % static_cast<std::uint32_t>(dims_[0]));
             const int cy =
                 static_cast<int>((c / static_cast<std::uint32_t>(dims_[0])) % static_cast<std::uint32_t>(dims_[1]));
             const int cz = static_cast<int>(c / static_cast<std::uint32_t>(dims_[0] * dims_[1]));
-            std::uint32_t count = 0;
-            const std::uint32_t first = pass == 1 ? pair_offsets[i] : 0;
-            std::uint32_t out = first;
             for (int z = std::max(cz - 1, 0); z <= std::min(cz + 1, dims_[2] - 1); ++z)
                 for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, dims_[1] - 1); ++y)
                     for (int xx = std::max(cx - 1, 0); xx <= std::min(cx + 1, dims_[0] - 1); ++xx) {
@@ -332,26 +327,14 @@ void NeighborLists::build_pairs_sleeping(const Particles& p, int threads)
                         const std::uint32_t jb = std::max(cell_start_[cc], static_cast<std::uint32_t>(i + 1));
                         for (std::uint32_t j = jb; j < cell_start_[cc + 1]; ++j) {
                             const double cut = rad[i] + rad[j] + skin;
-                            if (dist2(x, i, j) < cut * cut) {
-                                if (pass == 0) ++count;
-                                else pair_j[out++] = j;
-                            }
+                            if (dist2(x, i, j) < cut * cut) out.push_back(j);
                         }
                     }
-            // A sleeper of the halo also lists its neighbours outside the active block (found once,
-            // below): its force must be whole, the solver tests it for waking.
-            const std::uint32_t o0 = outside_offsets_[i], o1 = outside_offsets_[i + 1];
-            if (pass == 0) count += o1 - o0;
-            else
-                for (std::uint32_t q = o0; q < o1; ++q) pair_j[out++] = outside_j_[q];
-            if (pass == 0) pair_offsets[i + 1] = count;
-        }
-        if (pass == 0) {
-            for (std::size_t i = 0; i < B; ++i) pair_offsets[i + 1] += pair_offsets[i];
-            std::fill(pair_offsets.begin() + static_cast<std::ptrdiff_t>(B) + 1, pair_offsets.end(), pair_offsets[B]);
-            pair_j.resize(pair_offsets[B]);
-        }
-    }
+            // A sleeper of the halo also lists its neighbours outside the active block
+            // (found once, above): its force must be whole, the solver tests it for waking.
+            for (std::uint32_t q = outside_offsets_[i]; q < outside_offsets_[i + 1]; ++q) out.push_back(outside_j_[q]);
+        });
+    std::fill(pair_offsets.begin() + static_cast<std::ptrdiff_t>(B) + 1, pair_offsets.end(), pair_offsets[B]);
     pair_history.assign(static_cast<std::size_t>(width_) * pair_j.size(), 0.0);
     // Reverse index over the active block (pairs into sleepers outside it are not indexed).
     for (std::size_t j = 0; j <= B; ++j) rev_offsets[j] = 0;
