@@ -338,18 +338,21 @@ void Solver::partition_rows()
     sched_->pair_meff.resize(L.pair_j.size());
     const double* rad = particles_.radius_m.data();
     const double* mass = particles_.mass_kg.data();
-    for (std::size_t i = 0; i < ns; ++i)
+    CRATERSIM_CHECK(L.pair_offsets[ns] == L.pair_j.size(), "solver: pairs outside the active block's rows");
+    const auto rows = static_cast<std::int64_t>(ns);
+#pragma omp parallel for if (parallel()) num_threads(threads_) schedule(static)
+    for (std::int64_t ii = 0; ii < rows; ++ii) {
+        const auto i = static_cast<std::size_t>(ii);
         for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k) {
             const std::size_t j = L.pair_j[k];
             sched_->pair_row[k] = static_cast<std::uint32_t>(i);
             // The expressions of the scalar path (solver's contact setup), so the same bits.
             sched_->pair_reff[k] = rad[i] * rad[j] / (rad[i] + rad[j]);
             sched_->pair_meff[k] = mass[i] * mass[j] / (mass[i] + mass[j]);
+            const double* h = L.pair_history.data() + width * k;
+            sched_->pair_live[k] =
+                std::any_of(h, h + width, [](double v) { return v != 0.0; }) ? PairLive::Maybe : PairLive::Zero;
         }
-    for (std::size_t k = 0; k < L.pair_j.size(); ++k) {
-        const double* h = L.pair_history.data() + width * k;
-        sched_->pair_live[k] =
-            std::any_of(h, h + width, [](double v) { return v != 0.0; }) ? PairLive::Maybe : PairLive::Zero;
     }
     halo_.clear();
     if (sleeping()) {
