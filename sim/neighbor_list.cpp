@@ -93,6 +93,7 @@ void NeighborLists::init(const Particles& p, const NeighborSettings& settings, s
 void NeighborLists::rebuild(Particles& p, const std::vector<Wall>& walls, int threads)
 {
     CRATERSIM_CHECK(p.size() == n_, "particle count changed without re-initialising the neighbour lists");
+    threads_ = threads;
     if (settings_.sleeping) {
         rebuild_sleeping(p, walls, threads);
         return;
@@ -127,14 +128,34 @@ void NeighborLists::carry_out(std::size_t r0, std::size_t r1, const std::vector<
                               const std::vector<Col>& cols, const std::vector<double>& history, RowKey row_key,
                               ColKey col_key, std::vector<Carry>& out) const
 {
-    for (std::size_t r = r0; r < r1; ++r)
+    // Two passes, both parallel over the rows: each row's contacts with history counted, then
+    // written at their place, so `out` gets what a serial walk of the rows would append, in order.
+    const std::size_t rows = r1 > r0 ? r1 - r0 : 0, base = out.size();
+    const bool parallel = n_ >= settings_.parallel_min_particles;
+    const auto nr = static_cast<std::int64_t>(rows);
+    carry_count_.assign(rows + 1, 0);
+#pragma omp parallel for if (parallel) num_threads(threads_) schedule(static)
+    for (std::int64_t rr = 0; rr < nr; ++rr) {
+        const std::size_t r = r0 + static_cast<std::size_t>(rr);
+        std::uint32_t count = 0;
+        for (std::uint32_t k = offsets[r]; k < offsets[r + 1]; ++k)
+            count += any_nonzero(history.data() + static_cast<std::size_t>(width_) * k, width_) ? 1 : 0;
+        carry_count_[static_cast<std::size_t>(rr) + 1] = count;
+    }
+    for (std::size_t r = 0; r < rows; ++r) carry_count_[r + 1] += carry_count_[r];
+    out.resize(base + carry_count_[rows]);
+#pragma omp parallel for if (parallel) num_threads(threads_) schedule(static)
+    for (std::int64_t rr = 0; rr < nr; ++rr) {
+        const std::size_t r = r0 + static_cast<std::size_t>(rr);
+        std::size_t q = base + carry_count_[static_cast<std::size_t>(rr)];
         for (std::uint32_t k = offsets[r]; k < offsets[r + 1]; ++k) {
             const double* h = history.data() + static_cast<std::size_t>(width_) * k;
             if (!any_nonzero(h, width_)) continue;
-            Carry c{row_key(r), col_key(cols[k]), {}};
+            Carry& c = out[q++];
+            c = Carry{row_key(r), col_key(cols[k]), {}};
             std::copy(h, h + width_, c.h);
-            out.push_back(c);
         }
+    }
 }
 
 void NeighborLists::carry_out_all()
@@ -351,12 +372,16 @@ void NeighborLists::build_large(const Particles& p)
 
 void NeighborLists::merge(std::vector<Carry>& carry, const std::vector<std::uint32_t>& offsets,
                           const std::vector<ParticleIndex>& cols, std::vector<double>& history,
-                          std::vector<Carry>* unmatched) const
+                          std::vector<Carry>* unmatched)
 {
     const bool pairs = &offsets == &pair_offsets;
     const std::size_t rows = offsets.size() - 1;
     const auto gone = static_cast<std::uint32_t>(rows);  // a row past the last: dropped below
-    for (Carry& c : carry) {
+    const bool parallel = n_ >= settings_.parallel_min_particles;
+    const auto m = static_cast<std::int64_t>(carry.size());
+#pragma omp parallel for if (parallel) num_threads(threads_) schedule(static)
+    for (std::int64_t qq = 0; qq < m; ++qq) {
+        Carry& c = carry[static_cast<std::size_t>(qq)];
         if (c.row >= n_ || c.col >= n_) {  // an id no longer present
             c.row = gone;
             continue;
@@ -375,21 +400,42 @@ void NeighborLists::merge(std::vector<Carry>& carry, const std::vector<std::uint
             c.col = index_of_id_[c.col];
         }
     }
-    std::sort(carry.begin(), carry.end());
-    // Carries are sorted by row (rows no longer present sort last, as `gone`): each row's carries
-    // are walked against its list, which is sorted by column.
-    for (std::size_t q = 0; q < carry.size();) {
-        const std::uint32_t r = carry[q].row;
-        if (r >= rows) break;  // the rest are gone
+    // Sorted by row (rows no longer present last, as `gone`), then by column: a counting sort by
+    // row and each row's few carries by column (insertion sort). The keys are unique, so this is
+    // the order std::sort gave, in linear time.
+    carry_count_.assign(rows + 2, 0);
+    for (const Carry& c : carry) ++carry_count_[c.row + 1];
+    for (std::size_t r = 0; r <= rows; ++r) carry_count_[r + 1] += carry_count_[r];
+    carry_next_.assign(carry_count_.begin(), carry_count_.end() - 1);
+    carry_sorted_.resize(carry.size());
+    for (const Carry& c : carry) carry_sorted_[carry_next_[c.row]++] = c;
+    carry.swap(carry_sorted_);
+    const auto nr = static_cast<std::int64_t>(rows);
+#pragma omp parallel for if (parallel) num_threads(threads_) schedule(static)
+    for (std::int64_t rr = 0; rr < nr; ++rr) {
+        const auto r = static_cast<std::size_t>(rr);
+        for (std::uint32_t q = carry_count_[r] + 1; q < carry_count_[r + 1]; ++q)
+            for (std::uint32_t p = q; p > carry_count_[r] && carry[p].col < carry[p - 1].col; --p)
+                std::swap(carry[p], carry[p - 1]);
+    }
+    // Each row's carries walked against its list, which is sorted by column: rows in parallel,
+    // unless the unmatched ones are wanted (in row order).
+    const auto walk = [&](std::size_t r, std::vector<Carry>* missed) {
         std::uint32_t k = offsets[r];
         const std::uint32_t end = offsets[r + 1];
-        for (; q < carry.size() && carry[q].row == r; ++q) {
+        for (std::uint32_t q = carry_count_[r]; q < carry_count_[r + 1]; ++q) {
             while (k < end && cols[k] < carry[q].col) ++k;
             if (k < end && cols[k] == carry[q].col)
                 std::copy(carry[q].h, carry[q].h + width_, history.data() + static_cast<std::size_t>(width_) * k);
-            else if (unmatched) unmatched->push_back(carry[q]);
+            else if (missed) missed->push_back(carry[q]);
         }
+    };
+    if (unmatched) {
+        for (std::size_t r = 0; r < rows; ++r) walk(r, unmatched);
+        return;
     }
+#pragma omp parallel for if (parallel) num_threads(threads_) schedule(static)
+    for (std::int64_t rr = 0; rr < nr; ++rr) walk(static_cast<std::size_t>(rr), nullptr);
 }
 
 void NeighborLists::merge_walls(std::vector<Carry>& carry, std::vector<Carry>* unmatched)
@@ -418,9 +464,10 @@ std::size_t NeighborLists::memory_bytes() const
            bytes(large_offsets) + bytes(large_j) + bytes(large_history) + bytes(wall_offsets) + bytes(wall_index) +
            bytes(wall_history) + bytes(is_large_by_id_) + bytes(index_of_id_) + bytes(id_at_rebuild_) +
            bytes(cell_start_) + bytes(cell_of_) + bytes(order_) + bytes(counts_) + bytes(carry_pairs_) +
-           bytes(carry_large_) + bytes(carry_walls_) + frozen_.memory_bytes() + bytes(sg_start_) + bytes(sg_count_) +
-           bytes(sg_block_) + bytes(sg_entries_) + bytes(sg_cell_of_id_) + bytes(mark_) + bytes(marked_) +
-           bytes(moves_) + bytes(joined_) + bytes(sort_next_) + bytes(outside_offsets_) + bytes(outside_j_) +
+           bytes(carry_large_) + bytes(carry_walls_) + bytes(carry_sorted_) + bytes(carry_count_) + bytes(carry_next_) +
+           frozen_.memory_bytes() + bytes(sg_start_) + bytes(sg_count_) + bytes(sg_block_) + bytes(sg_entries_) +
+           bytes(sg_cell_of_id_) + bytes(mark_) + bytes(marked_) + bytes(moves_) + bytes(joined_) + bytes(sort_next_) +
+           bytes(outside_offsets_) + bytes(outside_j_) +
            static_cast<std::size_t>(reference_position_.size()) * sizeof(double);
 }
 

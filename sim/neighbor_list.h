@@ -148,7 +148,7 @@ private:
     /// `unmatched`: when given, receives the carried contacts that found no list entry (ids).
     void merge(std::vector<Carry>& carry, const std::vector<std::uint32_t>& offsets,
                const std::vector<ParticleIndex>& cols, std::vector<double>& history,
-               std::vector<Carry>* unmatched = nullptr) const;
+               std::vector<Carry>* unmatched = nullptr);
     void merge_walls(std::vector<Carry>& carry, std::vector<Carry>* unmatched = nullptr);
 
     NeighborSettings settings_;
@@ -174,6 +174,10 @@ private:
     std::vector<std::vector<ParticleIndex>> thread_pairs_;  ///< fill_half_list's per-thread rows
     Particles scratch_;
     std::vector<Carry> carry_pairs_, carry_large_, carry_walls_;
+    std::vector<Carry> carry_sorted_;  ///< merge's counting sort
+    mutable std::vector<std::uint32_t> carry_count_;  ///< carry_out's and merge's row offsets
+    std::vector<std::uint32_t> carry_next_;
+    int threads_ = 1;  ///< of the current rebuild (for the carry-over, which runs before and after)
     // Sleeping mode. The sleep grid holds every sleeping small grain by id (live entries first in
     // each cell's segment, room to spare); sleepers do not move, so it changes only when grains
     // fall asleep or wake (checked at each rebuild).
