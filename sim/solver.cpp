@@ -269,7 +269,7 @@ void Solver::partition_rows()
     // thread, each thread always on its own range in the drift and force passes (sim/README.md,
     // "Thread scaling"): ranges handed out dynamically, 8 per thread, moved every particle's data
     // between the cores at every step and made 10 % of the pairs cross pairs; 2 threads ran at
-    // 1.1x one thread on the 100k-grain bed, now 1.9x. The results do not depend on the number of
+    // 1.1x one thread on the 100k-grain bed, now 2.0x. The results do not depend on the number of
     // ranges.
     const std::size_t ranges = parallel() ? detail::kRangesPerThread * static_cast<std::size_t>(threads_) : 1;
     const auto cost = [&](std::size_t i) {
