@@ -241,33 +241,11 @@ void NeighborLists::build_grid_and_sort(Particles& p, int threads)
 void NeighborLists::build_pairs(const Particles& p, int threads)
 {
     const std::size_t ns = small_count_;
-    const double skin = settings_.skin_m;
     const double* x = p.position_m.data();
     const double* rad = p.radius_m.data();
     std::fill(pair_offsets.begin(), pair_offsets.end(), 0u);
-    // Rows come out with j ascending because particles are sorted by cell and the stencil visits
-    // cells in ascending order.
-    fill_half_list(
-        ns, n_ >= settings_.parallel_min_particles, threads, [&](std::size_t i, std::vector<ParticleIndex>& out) {
-            const std::uint32_t c = cell_of_[i];
-            const int cx = static_cast<int>(c % static_cast<std::uint32_t>(dims_[0]));
-            const int cy =
-                static_cast<int>((c / static_cast<std::uint32_t>(dims_[0])) % static_cast<std::uint32_t>(dims_[1]));
-            const int cz = static_cast<int>(c / static_cast<std::uint32_t>(dims_[0] * dims_[1]));
-            const double* xi = x + 3 * i;
-            for (int z = std::max(cz - 1, 0); z <= std::min(cz + 1, dims_[2] - 1); ++z)
-                for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, dims_[1] - 1); ++y)
-                    for (int xx = std::max(cx - 1, 0); xx <= std::min(cx + 1, dims_[0] - 1); ++xx) {
-                        const std::size_t cc = static_cast<std::size_t>(xx + dims_[0] * (y + dims_[1] * z));
-                        const std::uint32_t jb = std::max(cell_start_[cc], static_cast<std::uint32_t>(i + 1));
-                        for (std::uint32_t j = jb; j < cell_start_[cc + 1]; ++j) {
-                            const double* xj = x + 3 * static_cast<std::size_t>(j);
-                            const double d0 = xi[0] - xj[0], d1 = xi[1] - xj[1], d2 = xi[2] - xj[2];
-                            const double cut = rad[i] + rad[j] + skin;
-                            if (d0 * d0 + d1 * d1 + d2 * d2 < cut * cut) out.push_back(j);
-                        }
-                    }
-        });
+    fill_half_list(ns, n_ >= settings_.parallel_min_particles, threads,
+                   [&](std::size_t i, std::vector<ParticleIndex>& out) { append_half_row(x, rad, i, out); });
     for (std::size_t i = ns + 1; i < pair_offsets.size(); ++i) pair_offsets[i] = pair_offsets[ns];
     pair_history.assign(static_cast<std::size_t>(width_) * pair_j.size(), 0.0);
     // Reverse index (sequential: ascending pair order within each row).

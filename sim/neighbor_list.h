@@ -134,6 +134,10 @@ private:
     /// (Defined in sim/detail/half_list.h, which the two .cpp files of the lists include.)
     template <class Row>
     void fill_half_list(std::size_t rows, bool parallel, int threads, const Row& row);
+    /// Appends row i of the half list: the grains after i in the 27 cells around its cell, closer
+    /// than R_i + R_j + skin, ascending (particles are sorted by cell, the cells visited in order).
+    /// (Also in sim/detail/half_list.h.)
+    void append_half_row(const double* x, const double* rad, std::size_t i, std::vector<ParticleIndex>& out) const;
     void build_walls(const Particles& p, const std::vector<Wall>& walls, int threads);
     void build_large(const Particles& p);
     /// Appends the contacts with history of rows [r0, r1) to `out`, keyed by ids.

@@ -22,12 +22,6 @@ namespace {
 
 constexpr std::uint32_t kNoCell = std::numeric_limits<std::uint32_t>::max();
 
-double dist2(const double* x, std::size_t i, std::size_t j)
-{
-    const double d0 = x[3 * i] - x[3 * j], d1 = x[3 * i + 1] - x[3 * j + 1], d2 = x[3 * i + 2] - x[3 * j + 2];
-    return d0 * d0 + d1 * d1 + d2 * d2;
-}
-
 /// Room for sleepers that arrive later in a cell of the sleep grid.
 std::uint32_t cell_capacity(std::uint32_t count) { return count + 4 + count / 4; }
 
@@ -313,27 +307,14 @@ void NeighborLists::build_pairs_sleeping(const Particles& p, int threads)
         }
         outside_offsets_[i + 1] = static_cast<std::uint32_t>(outside_j_.size());
     }
-    fill_half_list(
-        B, B >= settings_.parallel_min_particles, threads, [&](std::size_t i, std::vector<ParticleIndex>& out) {
-            const std::uint32_t c = cell_of_[i];
-            const int cx = static_cast<int>(c % static_cast<std::uint32_t>(dims_[0]));
-            const int cy =
-                static_cast<int>((c / static_cast<std::uint32_t>(dims_[0])) % static_cast<std::uint32_t>(dims_[1]));
-            const int cz = static_cast<int>(c / static_cast<std::uint32_t>(dims_[0] * dims_[1]));
-            for (int z = std::max(cz - 1, 0); z <= std::min(cz + 1, dims_[2] - 1); ++z)
-                for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, dims_[1] - 1); ++y)
-                    for (int xx = std::max(cx - 1, 0); xx <= std::min(cx + 1, dims_[0] - 1); ++xx) {
-                        const std::size_t cc = static_cast<std::size_t>(xx + dims_[0] * (y + dims_[1] * z));
-                        const std::uint32_t jb = std::max(cell_start_[cc], static_cast<std::uint32_t>(i + 1));
-                        for (std::uint32_t j = jb; j < cell_start_[cc + 1]; ++j) {
-                            const double cut = rad[i] + rad[j] + skin;
-                            if (dist2(x, i, j) < cut * cut) out.push_back(j);
-                        }
-                    }
-            // A sleeper of the halo also lists its neighbours outside the active block
-            // (found once, above): its force must be whole, the solver tests it for waking.
-            for (std::uint32_t q = outside_offsets_[i]; q < outside_offsets_[i + 1]; ++q) out.push_back(outside_j_[q]);
-        });
+    fill_half_list(B, B >= settings_.parallel_min_particles, threads,
+                   [&](std::size_t i, std::vector<ParticleIndex>& out) {
+                       append_half_row(x, rad, i, out);
+                       // A sleeper of the halo also lists its neighbours outside the active block
+                       // (found once, above): its force must be whole, the solver tests it for waking.
+                       for (std::uint32_t q = outside_offsets_[i]; q < outside_offsets_[i + 1]; ++q)
+                           out.push_back(outside_j_[q]);
+                   });
     std::fill(pair_offsets.begin() + static_cast<std::ptrdiff_t>(B) + 1, pair_offsets.end(), pair_offsets[B]);
     pair_history.assign(static_cast<std::size_t>(width_) * pair_j.size(), 0.0);
     // Reverse index over the active block (pairs into sleepers outside it are not indexed).
