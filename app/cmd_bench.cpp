@@ -104,6 +104,16 @@ void write_cache(const std::string& path, const sim::Particles& p)
     if (!out || std::rename((path + ".tmp").c_str(), path.c_str()) != 0) throw IoError("cannot write " + path);
 }
 
+/// One line of a LIGGGHTS `read_data` Atoms section (atom_style granular: id type diameter density
+/// x y z) for body i of `p`.
+void write_liggghts_atom(std::ostream& out, std::uint64_t atom_id, int type, const sim::Particles& p, std::size_t i)
+{
+    const auto c = static_cast<Eigen::Index>(i);
+    out << atom_id << " " << type << " " << 2.0 * p.radius_m[i] << " "
+        << p.mass_kg[i] / (4.0 / 3.0 * std::numbers::pi * std::pow(p.radius_m[i], 3)) << " " << p.position_m(0, c)
+        << " " << p.position_m(1, c) << " " << p.position_m(2, c) << "\n";
+}
+
 /// LIGGGHTS `read_data` file (atom_style granular: id type diameter density x y z), grains type 1.
 void write_liggghts_data(const std::string& dir, const BenchBed& b, const sim::Particles& p)
 {
@@ -118,12 +128,7 @@ void write_liggghts_data(const std::string& dir, const BenchBed& b, const sim::P
     out << -r << " " << r << " xlo xhi\n"
         << top - 0.01 << " " << b.floor_y_m + 0.001 << " ylo yhi\n"
         << -r << " " << r << " zlo zhi\n\nAtoms\n\n";
-    for (std::size_t i = 0; i < p.size(); ++i) {
-        const auto c = static_cast<Eigen::Index>(i);
-        out << i + 1 << " 1 " << 2.0 * p.radius_m[i] << " "
-            << p.mass_kg[i] / (4.0 / 3.0 * std::numbers::pi * std::pow(p.radius_m[i], 3)) << " " << p.position_m(0, c)
-            << " " << p.position_m(1, c) << " " << p.position_m(2, c) << "\n";
-    }
+    for (std::size_t i = 0; i < p.size(); ++i) write_liggghts_atom(out, i + 1, 1, p, i);
     std::ofstream vars(dir + "/bench.vars");
     vars.precision(17);
     vars << "variable floor equal " << b.floor_y_m << "\nvariable radius equal " << b.radius_m << "\nvariable dt equal "
@@ -150,12 +155,8 @@ void write_liggghts_impact(const std::string& dir, const Scene& scene, const sim
         << top - 0.01 << " " << scene.bed.height_m + 0.001 << " ylo yhi\n"
         << -r << " " << r << " zlo zhi\n\nAtoms\n\n";
     // Atom ids from 1 in our id order (the projectile last).
-    for (std::size_t i = 0; i < p.size(); ++i) {
-        const auto c = static_cast<Eigen::Index>(i);
-        out << p.id[i] + 1 << " " << (p.id[i] == projectile_id ? 2 : 1) << " " << 2.0 * p.radius_m[i] << " "
-            << p.mass_kg[i] / (4.0 / 3.0 * std::numbers::pi * std::pow(p.radius_m[i], 3)) << " " << p.position_m(0, c)
-            << " " << p.position_m(1, c) << " " << p.position_m(2, c) << "\n";
-    }
+    for (std::size_t i = 0; i < p.size(); ++i)
+        write_liggghts_atom(out, p.id[i] + 1, p.id[i] == projectile_id ? 2 : 1, p, i);
     out << "\nVelocities\n\n";
     for (std::size_t i = 0; i < p.size(); ++i) {
         const auto c = static_cast<Eigen::Index>(i);
