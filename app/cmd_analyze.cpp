@@ -41,7 +41,7 @@ struct AnalyzeOptions {
     std::vector<double> center_m;  // --center X,Z
     std::optional<double> radius_m;  // --radius R
     double z_offset_m = 0.0;
-    double grain_diameter_m = 0.0;
+    std::string grain_diameter = "auto";  // --grain-diameter D | auto | none
     double threshold_m = 0.0;
     double max_cells = static_cast<double>(morphology::kDefaultMaxDemCells);
     std::string out_dir;
@@ -142,7 +142,7 @@ int analyze_outline(const AnalyzeOptions& o)
     morphology::OutlineInfo info;
     const std::vector<morphology::PlanePoint> outline = morphology::read_outline(o.outline_path, read, &info);
     morphology::CraterAnalysis a;
-    a.crater = morphology::measure_outline(outline, o.grain_diameter_m);
+    a.crater = morphology::measure_outline(outline, grain_diameter_value(o.grain_diameter));
     if (a.crater.status != morphology::CraterStatus::Found)
         throw InputError("analyze: " + o.outline_path + ": " + a.crater.message);
     a.shape = morphology::classify_shape(a.crater.metrics);
@@ -166,7 +166,7 @@ int analyze(const AnalyzeOptions& o)
         throw InputError("analyze: give one of a run file (RUN.h5), --dem FILE or --outline FILE");
     if (!o.outline_path.empty()) return analyze_outline(o);
     morphology::AnalysisOptions ao;
-    ao.crater.grain_diameter_m = o.grain_diameter_m;
+    ao.crater.grain_diameter_m = grain_diameter_value(o.grain_diameter);
     ao.crater.depth_threshold_m = o.threshold_m;
     if (o.impact_x_m || o.impact_z_m)
         ao.crater.impact_point = morphology::PlanePoint{o.impact_x_m.value_or(0.0), o.impact_z_m.value_or(0.0)};
@@ -197,7 +197,11 @@ int analyze(const AnalyzeOptions& o)
     // Real terrain slopes; a grain-field map (its grain size given) is of a bed level by
     // construction, whose far field a plane would tilt towards the ejecta (3.5 % on the default
     // scene's crater, which then measures 7 % larger).
-    ao.reference.fit_plane = o.plane || (!o.level_only && !(o.grain_diameter_m > 0));
+    // A map of unknown grain size is read for one (`auto`): a grain field found there is levelled
+    // as a bed unless --plane.
+    ao.reference.fit_plane = o.plane || (!o.level_only && !(ao.crater.grain_diameter_m > 0));
+    ao.estimate_grain_diameter = o.grain_diameter == "auto";
+    ao.plane_for_grain_fields = o.plane;
     morphology::DemReadOptions read;
     read.pixel_size_m = o.pixel_size_m;
     read.z_scale_m = o.z_scale_m;
@@ -256,10 +260,13 @@ void add_analyze_command(CLI::App& cli, Registry& registry)
     sub->add_option("--z-offset", o->z_offset_m, "With --z-scale: elevation of count 0, m")
         ->check(finite_in(-1e7, 1e7, "m"))
         ->needs(z_scale);
-    sub->add_option("--grain-diameter", o->grain_diameter_m,
+    sub->add_option("--grain-diameter", o->grain_diameter,
                     "Mean grain diameter d, m (sets the depth threshold d/2, the closing disk d and the minimum "
-                    "area pi d^2); default: unknown, thresholds from the far-field roughness")
-        ->check(finite_in(1e-9, 100.0, "m"));
+                    "area pi d^2); auto: read from the map's far-field grain caps when it is a grain field "
+                    "(reported under grain_diameter), else unknown; none: unknown, thresholds from the far-field "
+                    "roughness (terrain). Run files: the grains' mean")
+        ->check(grain_diameter_choice())
+        ->capture_default_str();
     sub->add_option("--threshold", o->threshold_m, "Depth below the undisturbed level that defines the crater, m")
         ->check(finite_in(1e-12, 1e4, "m"));
     CLI::Option* impact_x = sub->add_option("--impact-x", o->impact_x_m, "Impact point x, m (default: map centre)")
@@ -298,7 +305,7 @@ void add_analyze_command(CLI::App& cli, Registry& registry)
     CLI::Option* level = sub->add_flag(
         "--level", o->level_only,
         "With --dem: take the undisturbed surface as a level (the far field's median), not the robust plane "
-        "fitted there (a regional slope removed), which is the default unless --grain-diameter says the map is "
+        "fitted there (a regional slope removed), which is the default unless --grain-diameter gives or finds (auto) that the map is "
         "of a grain bed");
     sub->add_flag("--plane", o->plane, "With --dem: fit the plane even for a grain-field map (--grain-diameter)")
         ->excludes(level);

@@ -36,7 +36,7 @@ struct CompareOptions {
     int top = 5;
     std::string figure = "compare.png";
     std::optional<double> pixel_size_m, radius_m;
-    double grain_diameter_m = 0.0;
+    std::string grain_diameter = "auto";  // --grain-diameter D | auto | none
     std::vector<double> center_m;
     bool json = false;
     bool outline = false;  // --outline: CRATER is a GIS polygon or a mask
@@ -52,21 +52,23 @@ int compare(const CompareOptions& o)
     const pipeline::SummaryTable summary = pipeline::read_summary_csv(o.summary_path);
 
     morphology::AnalysisOptions ao;
-    ao.crater.grain_diameter_m = o.grain_diameter_m;
+    ao.crater.grain_diameter_m = grain_diameter_value(o.grain_diameter);
+    ao.estimate_grain_diameter = o.grain_diameter == "auto";
     if (!o.center_m.empty()) ao.crater.impact_point = morphology::PlanePoint{o.center_m[0], o.center_m[1]};
     ao.window_radius_m = o.radius_m;
     morphology::CraterAnalysis a;
     if (o.outline) {
         morphology::OutlineReadOptions read;
         read.pixel_size_m = o.pixel_size_m;
-        a.crater = morphology::measure_outline(morphology::read_outline(o.crater_path, read), o.grain_diameter_m);
+        a.crater = morphology::measure_outline(morphology::read_outline(o.crater_path, read), ao.crater.grain_diameter_m);
         if (a.crater.status == morphology::CraterStatus::Found) a.shape = morphology::classify_shape(a.crater.metrics);
     } else if (io::is_hdf5_file(o.crater_path)) {
         if (o.pixel_size_m) throw InputError("compare: --pixel-size applies to elevation maps, not run files");
         io::RunFile run = io::read_run_file(o.crater_path);
         a = pipeline::analyze_run(run, o.crater_path, ao);
     } else {
-        ao.reference.fit_plane = !(o.grain_diameter_m > 0);  // real terrain slopes; a grain bed is level (analyze)
+        // Real terrain slopes; a grain bed, given or found (auto), is level (as in analyze).
+        ao.reference.fit_plane = !(ao.crater.grain_diameter_m > 0);
         morphology::DemReadOptions read;
         read.pixel_size_m = o.pixel_size_m;
         const ElevationMap map = morphology::read_dem(o.crater_path, read);
@@ -152,9 +154,11 @@ void add_compare_command(CLI::App& cli, Registry& registry)
     sub->add_option("--figure", o->figure, "The outlines side by side: .png or .svg")->capture_default_str();
     sub->add_option("--pixel-size", o->pixel_size_m, "Elevation maps: pixel size, m (overrides the file's)")
         ->check(finite_in(1e-9, 1e5, "m"));
-    sub->add_option("--grain-diameter", o->grain_diameter_m,
-                    "Mean grain diameter, m (grain-field maps; default: unknown, thresholds from the roughness)")
-        ->check(finite_in(1e-9, 100.0, "m"));
+    sub->add_option("--grain-diameter", o->grain_diameter,
+                    "Mean grain diameter, m (grain-field maps); auto: read from the map when it is a grain "
+                    "field; none: unknown, thresholds from the roughness (as in analyze)")
+        ->check(grain_diameter_choice())
+        ->capture_default_str();
     sub->add_option("--center", o->center_m, "The crater sought: X,Z in the map's frame, m (as in analyze)")
         ->delimiter(',')
         ->expected(2)

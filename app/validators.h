@@ -34,6 +34,27 @@ inline CLI::Validator finite_in(double lo, double hi, const std::string& unit)
         allowed, "FINITE");
 }
 
+/// `--grain-diameter` of a map: a diameter in [1e-9, 100] m, `auto` (read from the map's caps,
+/// morphology::estimate_grain_scale) or `none` (a terrain: thresholds from its roughness).
+inline CLI::Validator grain_diameter_choice()
+{
+    const CLI::Validator number = finite_in(1e-9, 100.0, "m");
+    return CLI::Validator(
+        [number](std::string& text) -> std::string {
+            if (text == "auto" || text == "none") return "";
+            std::string t = text;
+            const std::string why = number(t);
+            return why.empty() ? why : why.substr(0, why.size() - 1) + ", or auto, or none)";
+        },
+        "D in [1e-09, 100] m, auto or none", "GRAIN_D");
+}
+
+/// The diameter a checked `--grain-diameter` gives, m; 0 for `auto` and `none`.
+inline double grain_diameter_value(const std::string& text)
+{
+    return text == "auto" || text == "none" ? 0.0 : std::strtod(text.c_str(), nullptr);
+}
+
 /// A finite number > 0 and <= hi.
 inline CLI::Validator positive_up_to(double hi, const std::string& unit)
 {

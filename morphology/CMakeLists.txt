@@ -8,6 +8,7 @@ add_library(cratersim_morphology STATIC
   cv_adapters.cpp
   elevation.cpp
   fate.cpp
+  grain_scale.cpp
   outline_io.cpp
   polygon.cpp
   shape_class.cpp

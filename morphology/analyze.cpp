@@ -6,6 +6,16 @@
 
 namespace cratersim::morphology {
 
+std::string to_string(GrainDiameterSource source)
+{
+    switch (source) {
+        case GrainDiameterSource::Given: return "given";
+        case GrainDiameterSource::Estimated: return "estimated";
+        case GrainDiameterSource::Unknown: return "unknown";
+    }
+    return "unknown";
+}
+
 CraterAnalysis analyze(const GrainField& grains, const AnalysisOptions& options)
 {
     AnalysisOptions o = options;
@@ -25,6 +35,21 @@ CraterAnalysis analyze(ElevationMap map, const AnalysisOptions& options)
     ReferenceOptions ro = options.reference;
     if (!ro.centre) ro.centre = options.crater.impact_point;
     a.reference = measure_reference_level(map, ro);
+    CraterOptions co = options.crater;
+    if (co.grain_diameter_m > 0) {
+        a.grain_diameter_source = GrainDiameterSource::Given;
+    } else if (options.estimate_grain_diameter && a.reference.valid) {
+        a.grain_scale = estimate_grain_scale(map, a.reference);
+        if (a.grain_scale->grain_field) {
+            a.grain_diameter_source = GrainDiameterSource::Estimated;
+            co.grain_diameter_m = a.grain_scale->diameter_m;
+            if (ro.fit_plane && !options.plane_for_grain_fields) {
+                ro.fit_plane = false;
+                a.reference = measure_reference_level(map, ro);
+            }
+        }
+    }
+    a.grain_diameter_m = co.grain_diameter_m;
     a.map = std::move(map);
     if (!a.reference.valid) {
         a.crater.status = CraterStatus::NoData;
@@ -32,7 +57,6 @@ CraterAnalysis analyze(ElevationMap map, const AnalysisOptions& options)
         return a;
     }
     level_map(a.map, a.reference);
-    CraterOptions co = options.crater;
     if (!(co.roughness_m > 0)) co.roughness_m = a.reference.roughness_m;
     a.crater = measure_crater(a.map, co);
     if (a.crater.status == CraterStatus::Found) a.shape = classify_shape(a.crater.metrics, options.shape);
@@ -63,6 +87,20 @@ Report analysis_report(const CraterAnalysis& a)
     r.add("shape_margin", a.shape.margin);
     r.add("nearest_boundary", a.shape.nearest_boundary);
     for (const auto& [k, v] : a.metrics()) r.add(k, v);
+    Report& gd = r.child("grain_diameter");
+    gd.add("source", to_string(a.grain_diameter_source));
+    gd.add("diameter_m", a.grain_diameter_m);
+    if (a.grain_scale) {
+        const GrainScale& g = *a.grain_scale;
+        gd.add("grain_field", g.grain_field);
+        gd.add("estimated_m", g.diameter_m);
+        gd.add("caps", static_cast<std::int64_t>(g.caps));
+        gd.add("cap_radius_m", g.cap_radius_m);
+        gd.add("cap_radius_q25_m", g.cap_radius_q25_m);
+        gd.add("cap_radius_q75_m", g.cap_radius_q75_m);
+        gd.add("relief_ratio", g.relief_ratio);
+        gd.add("message", g.message);
+    }
     Report& map = r.child("map");
     map.add("rows", a.map.rows);
     map.add("cols", a.map.cols);

@@ -11,6 +11,7 @@
 #include "core/report.h"
 #include "morphology/crater.h"
 #include "morphology/elevation.h"
+#include "morphology/grain_scale.h"
 #include "morphology/shape_class.h"
 
 namespace cratersim::morphology {
@@ -25,7 +26,21 @@ struct AnalysisOptions {
     /// tile's edge, can take the level or the region; the level is then measured 0.70-0.95 R from
     /// that point: R of three to four crater radii (the annulus beyond the continuous ejecta). m.
     std::optional<double> window_radius_m;
+    /// Maps of unknown grain size (crater.grain_diameter_m 0): read it from the far field's caps
+    /// (estimate_grain_scale). A map judged a grain field is then measured as if its d were given
+    /// (thresholds at the grain scale) and, unless `plane_for_grain_fields`, against a level, as a
+    /// bed is (the plane of a terrain would tilt towards the ejecta); any other map as before.
+    bool estimate_grain_diameter = false;
+    bool plane_for_grain_fields = false;
 };
+
+/// Where the grain diameter the crater was measured with came from.
+enum class GrainDiameterSource {
+    Given,  ///< by the caller (a run's grains, `--grain-diameter D`)
+    Estimated,  ///< from the map (AnalysisOptions::estimate_grain_diameter, a grain field)
+    Unknown,  ///< none: thresholds from the far-field roughness (terrain)
+};
+std::string to_string(GrainDiameterSource source);
 
 /// Everything the pipeline found. `map` is levelled: cells relative to the measured undisturbed
 /// surface, whose absolute elevation is `map.reference_level_m`.
@@ -34,6 +49,9 @@ struct CraterAnalysis {
     ReferenceLevel reference;
     CraterMeasurement crater;
     ShapeDecision shape;
+    GrainDiameterSource grain_diameter_source = GrainDiameterSource::Unknown;
+    double grain_diameter_m = 0.0;  ///< what the thresholds used (0: unknown)
+    std::optional<GrainScale> grain_scale;  ///< the estimate, when one was made
 
     /// Crater metrics plus the reference level, as named scalars (for the run file).
     Metrics metrics() const;

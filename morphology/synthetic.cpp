@@ -221,4 +221,69 @@ AnalyticMetrics analytic_metrics(const SyntheticCrater& c, double threshold_m)
     return out;
 }
 
+GrainField deposit_grains(const DepositedBed& bed)
+{
+    constexpr int kDepositTries = 8;
+    const double h = bed.half_width_m, d = bed.grain_diameter_m;
+    if (!(h > 0) || !(d > 0) || !(bed.size_spread >= 0 && bed.size_spread < 1) || !(bed.layers > 0))
+        throw InputError("deposit_grains: half width, grain diameter and layers must be positive, spread in [0, 1)");
+    const double r_max = 0.5 * d * (1 + bed.size_spread), bin = 2 * r_max;
+    const int nb = std::max(1, static_cast<int>(std::ceil(2 * h / bin)));
+    const auto n = static_cast<std::size_t>(bed.layers * (2 * h / d) * (2 * h / d));
+    std::vector<std::vector<std::uint32_t>> bins(static_cast<std::size_t>(nb) * nb);
+    std::vector<double> x(n), y(n), z(n), r(n);  // y: elevation of the centre while laying
+    std::uint64_t state = 0x9E3779B97F4A7C15ull ^ bed.seed;
+    auto uniform = [&state]() {  // splitmix64: the same beds on every platform
+        std::uint64_t q = (state += 0x9E3779B97F4A7C15ull);
+        q = (q ^ (q >> 30)) * 0xBF58476D1CE4E5B9ull;
+        q = (q ^ (q >> 27)) * 0x94D049BB133111EBull;
+        return static_cast<double>((q ^ (q >> 31)) >> 11) * 0x1.0p-53;
+    };
+    auto bin_of = [&](double v) { return std::clamp(static_cast<int>((v + h) / bin), 0, nb - 1); };
+    auto rest = [&](double px, double pz, double ri) {  // the centre's elevation where it stops
+        double top = ri;  // on the floor
+        const int bx = bin_of(px), bz = bin_of(pz);
+        for (int a = std::max(0, bx - 1); a <= std::min(nb - 1, bx + 1); ++a)
+            for (int b = std::max(0, bz - 1); b <= std::min(nb - 1, bz + 1); ++b)
+                for (const std::uint32_t j : bins[static_cast<std::size_t>(a) * nb + b]) {
+                    const double rho2 = (px - x[j]) * (px - x[j]) + (pz - z[j]) * (pz - z[j]);
+                    const double s = ri + r[j];
+                    if (rho2 < s * s) top = std::max(top, y[j] + std::sqrt(s * s - rho2));
+                }
+        return top;
+    };
+    for (std::size_t i = 0; i < n; ++i) {
+        const double x0 = -h + 2 * h * uniform(), z0 = -h + 2 * h * uniform();
+        r[i] = 0.5 * d * (1 + bed.size_spread * (2 * uniform() - 1));
+        // The lowest of a few resting places within a diameter of the drop: the grain rolls into a
+        // hollow nearby, which keeps the surface about a grain rough (pure ballistic deposition
+        // grows columns several grains high).
+        double best = std::numeric_limits<double>::infinity();
+        for (int t = 0; t < kDepositTries; ++t) {
+            const double px = std::clamp(x0 + d * (2 * uniform() - 1), -h, h);
+            const double pz = std::clamp(z0 + d * (2 * uniform() - 1), -h, h);
+            const double top = rest(px, pz, r[i]);
+            if (top < best) best = top, x[i] = px, z[i] = pz;
+        }
+        y[i] = best;
+        bins[static_cast<std::size_t>(bin_of(x[i])) * nb + bin_of(z[i])].push_back(static_cast<std::uint32_t>(i));
+    }
+    // The bowl, cut below the bed's top: a sphere through its rim circle and its floor.
+    const double top = *std::max_element(y.begin(), y.end());
+    std::vector<std::size_t> kept;
+    const double a = 0.5 * bed.bowl_diameter_m, t = bed.bowl_depth_m;
+    const double br = a > 0 && t > 0 ? (a * a + t * t) / (2 * t) : 0.0, bc = top - t + br;
+    for (std::size_t i = 0; i < n; ++i)
+        if (!(br > 0) || x[i] * x[i] + (y[i] - bc) * (y[i] - bc) + z[i] * z[i] >= br * br) kept.push_back(i);
+    GrainField f;
+    f.resize(kept.size());
+    for (std::size_t k = 0; k < kept.size(); ++k) {
+        const std::size_t i = kept[k];
+        f.position_m.col(static_cast<Eigen::Index>(k)) = Eigen::Vector3d(x[i], -y[i], z[i]);
+        f.radius_m[static_cast<Eigen::Index>(k)] = r[i];
+    }
+    f.material_names = {"sand"};
+    return f;
+}
+
 }  // namespace cratersim::morphology

@@ -73,4 +73,21 @@ struct AnalyticMetrics {
 };
 AnalyticMetrics analytic_metrics(const SyntheticCrater& crater, double threshold_m);
 
+/// A bed of spheres laid one by one, for grain-field maps whose grain size and surface are known
+/// without a DEM run: each sphere is dropped at a random (x, z) of the square, tried at 8 places
+/// within a diameter of it, and laid at the lowest of them where it first touches a sphere (or the
+/// floor, elevation 0): a random surface of exposed caps about a grain rough, like a poured bed. Optionally a
+/// spherical bowl is left empty (the spheres whose centres fall inside it are not laid). Scene
+/// frame: y down, elevation -y; one material "sand". Deterministic for a seed.
+struct DepositedBed {
+    double half_width_m = 0.05;  ///< the square [-h, h]^2 in x and z, m
+    double grain_diameter_m = 2.5e-3;  ///< mean diameter d, m
+    double size_spread = 0.16;  ///< diameters uniform in d (1 +- spread)
+    double layers = 5.0;  ///< grains laid: layers x (2 h / d)^2
+    unsigned seed = 1;
+    double bowl_diameter_m = 0.0;  ///< 0: no bowl; else its diameter at the bed's top, m
+    double bowl_depth_m = 0.0;  ///< below the bed's top, m
+};
+GrainField deposit_grains(const DepositedBed& bed);
+
 }  // namespace cratersim::morphology

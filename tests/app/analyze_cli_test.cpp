@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -14,6 +15,7 @@
 
 #include "morphology/analyze.h"
 #include "morphology/dem_io.h"
+#include "morphology/elevation.h"
 #include "morphology/synthetic.h"
 
 namespace cratersim {
@@ -197,6 +199,48 @@ TEST_F(AnalyzeCli, OutlineFromAGisFileHasItsPlanformAndClass)
     EXPECT_EQ(run("analyze --outline " + path + " --out-dir " + (dir_ / "o").string()).code, 2);
     EXPECT_EQ(run("analyze --outline " + path + " --dem " + path).code, 2);
     EXPECT_EQ(run("analyze --outline " + path + " --feature 7").code, 2);
+}
+
+/// The number after `"key": ` in a JSON text (the first such key), NaN when absent.
+double json_number(const std::string& json, const std::string& key)
+{
+    const std::size_t at = json.find("\"" + key + "\": ");
+    return at == std::string::npos ? std::nan("") : std::strtod(json.c_str() + at + key.size() + 4, nullptr);
+}
+
+TEST_F(AnalyzeCli, AGrainFieldMapOfUnknownGrainSizeIsMeasuredAtItsOwnGrainScale)
+{
+    // A grain field from "another code": a bowl 40 mm across in a bed of 2.5 mm spheres, a GeoTIFF
+    // with no grain size. By default (auto) d is read from the caps and the crater measured as with
+    // the true d; `none` is a terrain's roughness threshold (a tiny crater); a terrain stays one.
+    morphology::DepositedBed b;
+    b.bowl_diameter_m = 0.04;
+    b.bowl_depth_m = 0.01;
+    morphology::RasterOptions ro;
+    ro.cell_size_m = 2.5e-3 / 4;
+    morphology::write_geotiff(morphology::rasterize_top_surface(morphology::deposit_grains(b), ro),
+                              (dir_ / "grains.tif").string());
+    const std::string dem = "analyze --json --dem " + (dir_ / "grains.tif").string();
+    const CliResult given = run(dem + " --grain-diameter 2.5e-3"), found = run(dem), none = run(dem + " --grain-diameter none");
+    ASSERT_EQ(given.code, 0) << given.out;
+    ASSERT_EQ(found.code, 0) << found.out;
+    EXPECT_NE(found.out.find("\"source\": \"estimated\""), std::string::npos) << found.out;
+    EXPECT_NE(found.out.find("\"reference_surface\": \"level\""), std::string::npos) << found.out;
+    EXPECT_NEAR(json_number(found.out, "diameter_m") / 2.5e-3, 1.0, 0.08) << found.out;
+    EXPECT_NEAR(json_number(found.out, "area_m2") / json_number(given.out, "area_m2"), 1.0, 0.03);
+    EXPECT_NE(none.out.find("\"source\": \"unknown\""), std::string::npos) << none.out;
+    EXPECT_EQ(none.out.find("\"estimated_m\""), std::string::npos) << none.out;
+    if (none.code == 0 && !std::isnan(json_number(none.out, "area_m2"))) {
+        EXPECT_LT(json_number(none.out, "area_m2"), 0.8 * json_number(given.out, "area_m2"));
+    }
+    // The smooth synthetic crater of the fixture: not a grain field, its plane fitted as before.
+    const CliResult terrain = run("analyze --json --dem " + (dir_ / "dem.tif").string());
+    ASSERT_EQ(terrain.code, 0) << terrain.out;
+    EXPECT_NE(terrain.out.find("\"source\": \"unknown\""), std::string::npos) << terrain.out;
+    EXPECT_NE(terrain.out.find("\"grain_field\": false"), std::string::npos) << terrain.out;
+    EXPECT_NE(terrain.out.find("\"reference_surface\": \"plane\""), std::string::npos) << terrain.out;
+    // Anything else is bad input, named.
+    for (const char* bad : {"big", "0", "-1", "autoo"}) EXPECT_EQ(run(dem + " --grain-diameter " + bad).code, 2) << bad;
 }
 
 TEST_F(AnalyzeCli, BadInputExitsTwo)
