@@ -35,6 +35,10 @@ namespace {
 
 using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 
+/// Width of the band along no-data and the map's edge kept out of the region's growth, in closing
+/// diameters (d, or 3 cells when d is unknown): a wall's looser grain or so, with room.
+constexpr double kWallBandClosings = 1.5;
+
 struct Derived {
     double threshold_m, closing_cells, min_area_m2;
 };
@@ -305,11 +309,26 @@ CraterMeasurement measure_crater(const ElevationMap& input, const CraterOptions&
     cv::morphologyEx(below, closed, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k}));
     closed &= valid;
 
+    // The band along no-data and the map's edge (a container wall, where the packing is looser and
+    // the surface lower) takes no part in the region's growth: the pits are found without it, and
+    // it joins the chosen one only within one band width of it. A crater that reaches the wall keeps
+    // its cells up to the wall; a low band cannot carry it around the container (and, its holes
+    // filled, over the whole map). A map whose pits all lie in the band is measured without this.
+    const int band_cells = std::max(2, static_cast<int>(std::lround(kWallBandClosings * der.closing_cells)));
+    cv::Mat padded, to_wall;
+    cv::copyMakeBorder(valid, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+    cv::distanceTransform(padded, to_wall, cv::DIST_L2, 3);
+    const cv::Mat band = to_wall(cv::Rect(1, 1, cols, rows)) <= band_cells;
     cv::Mat comp, stats, centroids;
-    const int n_comp = cv::connectedComponentsWithStats(closed, comp, stats, centroids, 8, CV_32S);
     std::vector<int> candidates;
-    for (int i = 1; i < n_comp; ++i)
-        if (stats.at<int>(i, cv::CC_STAT_AREA) * cell2 >= der.min_area_m2) candidates.push_back(i);
+    bool banded = true;
+    for (const cv::Mat& grow : {cv::Mat(closed & ~band), closed}) {
+        const int n_comp = cv::connectedComponentsWithStats(grow, comp, stats, centroids, 8, CV_32S);
+        for (int i = 1; i < n_comp; ++i)
+            if (stats.at<int>(i, cv::CC_STAT_AREA) * cell2 >= der.min_area_m2) candidates.push_back(i);
+        if (!candidates.empty()) break;
+        banded = false;
+    }
     out.metrics.pit_count = static_cast<int>(candidates.size());
     out.metrics.threshold_m = der.threshold_m;
     if (candidates.empty()) {
@@ -335,6 +354,12 @@ CraterMeasurement measure_crater(const ElevationMap& input, const CraterOptions&
         }
     }
     cv::Mat region = (comp == chosen);
+    if (banded) {
+        cv::Mat near;
+        cv::dilate(region, near,
+                   cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * band_cells + 1, 2 * band_cells + 1}));
+        region |= closed & band & near;
+    }
 
     // Outline (OpenCV contours) and holes filled: the crater is everything inside its outer contour.
     std::vector<std::vector<cv::Point>> contours;

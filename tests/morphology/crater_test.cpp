@@ -273,6 +273,41 @@ TEST(CraterDegenerate, EdgeWallAndSeveralPits)
     EXPECT_NEAR(got.metrics.centroid_z_m, -0.03, 1e-3);
 }
 
+TEST(CraterWallBand, ALowBandAlongTheWallDoesNotCarryTheRegionAroundTheContainer)
+{
+    // A grain-field map of a cylinder (no-data outside R = 70 mm) whose surface dips by 0.7 d in
+    // the grain or so along the wall (looser packing there: below the d/2 threshold), and a crater
+    // 24 mm across that reaches the wall. The region takes the crater and the band where it meets
+    // it, not the band around the container (which alone is 2 pi R d ~ 4 times the crater's area);
+    // the crater is flagged as touching no-data. Away from the wall nothing changes.
+    for (const bool at_wall : {true, false}) {
+        ElevationMap m = flat_map(240);
+        const double wall = 0.07;
+        for (int r = 0; r < m.rows; ++r)
+            for (int c = 0; c < m.cols; ++c) {
+                const PlanePoint p = cell_centre(m, r, c);
+                const double rho = std::hypot(p.x_m, p.z_m);
+                float& v = m.elevation_m[static_cast<std::size_t>(r) * m.cols + c];
+                if (rho > wall) v = std::nanf("");
+                else if (rho > wall - kD) v = static_cast<float>(-0.7 * kD);
+            }
+        const double x = at_wall ? wall - 0.012 : 0.0;
+        dig(m, x, 0, 0.012, 8e-3);
+        const CraterMeasurement got = measure(m);
+        ASSERT_EQ(got.status, CraterStatus::Found) << got.message;
+        const double disk = M_PI * 0.012 * 0.012 * (1 - 0.5 * kD / 8e-3);  // the bowl cut at d/2
+        if (at_wall) {
+            EXPECT_TRUE(got.metrics.touches_no_data);
+            EXPECT_LT(got.metrics.area_m2, 1.25 * disk) << "the band around the wall joined the crater";
+            EXPECT_GT(got.metrics.area_m2, 0.9 * disk);
+            EXPECT_LT(got.metrics.l_z_m, 0.035);
+        } else {
+            EXPECT_FALSE(got.metrics.touches_no_data);
+            EXPECT_NEAR(got.metrics.area_m2 / disk, 1.0, 0.02);
+        }
+    }
+}
+
 TEST(CraterRimCrest, CircleAndEllipseFittedToTheAnalyticCrest)
 {
     // The synthetic rim's crest lies at (1 + w) R(theta) (w = 0.12), H_rim above the level.
