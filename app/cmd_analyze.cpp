@@ -212,6 +212,10 @@ int analyze(const AnalyzeOptions& o)
         // The map is reprojected about that point: the crater sought is at the origin.
         if (!ao.crater.impact_point) ao.crater.impact_point = morphology::PlanePoint{0.0, 0.0};
     }
+    // --radius: only the window is read (a mosaic larger than memory), about the crater sought.
+    read.window_radius_m = o.radius_m;
+    if (ao.crater.impact_point)
+        read.window_centre_m = std::array<double, 2>{ao.crater.impact_point->x_m, ao.crater.impact_point->z_m};
     morphology::DemInfo info;
     const ElevationMap map = morphology::read_dem(o.dem_path, read, &info);
     for (const std::string& n : info.notes) log_info("analyze: " + o.dem_path + ": " + n);

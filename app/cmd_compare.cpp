@@ -71,6 +71,9 @@ int compare(const CompareOptions& o)
         ao.reference.fit_plane = !(ao.crater.grain_diameter_m > 0);
         morphology::DemReadOptions read;
         read.pixel_size_m = o.pixel_size_m;
+        read.window_radius_m = o.radius_m;  // only the window is read (as in analyze)
+        if (ao.crater.impact_point)
+            read.window_centre_m = std::array<double, 2>{ao.crater.impact_point->x_m, ao.crater.impact_point->z_m};
         const ElevationMap map = morphology::read_dem(o.crater_path, read);
         try {
             a = morphology::analyze(map, ao);

@@ -275,7 +275,7 @@ ElevationMap read_geotiff(const std::string& path, const DemReadOptions& options
     DemInfo info;
     if (ds->GetDriver()) info.driver = ds->GetDriver()->GetDescription();
     if (ds->GetRasterCount() < 1) refuse(path, "holds no raster band");
-    check_size(path, ds->GetRasterYSize(), ds->GetRasterXSize(), options.max_cells);
+    if (!options.window_radius_m) check_size(path, ds->GetRasterYSize(), ds->GetRasterXSize(), options.max_cells);
     GDALRasterBand* source_band = ds->GetRasterBand(1);
     check_band(path, source_band, ds->GetRasterCount(), options);
 
@@ -304,7 +304,8 @@ ElevationMap read_geotiff(const std::string& path, const DemReadOptions& options
                 check_number(path, "centre latitude", lat0, -90.0, 90.0, "deg");
                 warped = warped_to_metres(path, ds, lon0, lat0, info.body_radius_m, info);
                 read_from = warped.get();
-                check_size(path, read_from->GetRasterYSize(), read_from->GetRasterXSize(), options.max_cells);
+                if (!options.window_radius_m)
+                    check_size(path, read_from->GetRasterYSize(), read_from->GetRasterXSize(), options.max_cells);
                 has_gt = read_from->GetGeoTransform(gt) == CE_None;
             }
         } else if (srs->IsProjected()) {
@@ -380,16 +381,45 @@ ElevationMap read_geotiff(const std::string& path, const DemReadOptions& options
         refuse(path, detail::sformat("band scale %g and offset %g: not finite numbers", scale, offset));
     info.z_scale = scale;
     info.z_offset_m = offset;
+    // The window: map rows run along +z, file rows down the raster when it is north-up (flip).
+    const int file_rows = map.rows;
+    int col0 = 0, row0 = 0;  // the window's first column and first map row
+    if (options.window_radius_m) {
+        const double radius = *options.window_radius_m, cell = map.cell_size_m;
+        check_number(path, "window radius (--radius)", radius, 1e-9, 1e12, "m");
+        const double cx = options.window_centre_m ? (*options.window_centre_m)[0] : map.origin_x_m + 0.5 * map.cols * cell;
+        const double cz = options.window_centre_m ? (*options.window_centre_m)[1] : map.origin_z_m + 0.5 * map.rows * cell;
+        const auto span = [&](double centre, double origin, int n) {
+            const double lo = std::floor((centre - radius - origin) / cell - 0.5) - 1;
+            const double hi = std::ceil((centre + radius - origin) / cell - 0.5) + 1;
+            return std::array<double, 2>{std::max(lo, 0.0), std::min(hi, n - 1.0)};
+        };
+        const auto xs = span(cx, map.origin_x_m, map.cols), zs = span(cz, map.origin_z_m, map.rows);
+        if (!std::isfinite(cx) || !std::isfinite(cz) || xs[1] < xs[0] || zs[1] < zs[0])
+            refuse(path, detail::sformat("--radius: the window of radius %g m about (%g, %g) m lies off the raster "
+                                         "(x %g..%g m, z %g..%g m)",
+                                         radius, cx, cz, map.origin_x_m, map.origin_x_m + map.cols * cell,
+                                         map.origin_z_m, map.origin_z_m + map.rows * cell));
+        col0 = static_cast<int>(xs[0]);
+        row0 = static_cast<int>(zs[0]);
+        map.cols = static_cast<int>(xs[1]) - col0 + 1;
+        map.rows = static_cast<int>(zs[1]) - row0 + 1;
+        map.origin_x_m += col0 * cell;
+        map.origin_z_m += row0 * cell;
+        check_size(path, map.rows, map.cols, options.max_cells);
+    }
     map.elevation_m.assign(static_cast<std::size_t>(map.rows) * map.cols, 0.0f);
     std::vector<double> row(static_cast<std::size_t>(map.cols));
-    for (int r = 0; r < map.rows; ++r) {
-        if (band->RasterIO(GF_Read, 0, r, map.cols, 1, row.data(), map.cols, 1, GDT_Float64, 0, 0) != CE_None)
+    for (int r = 0; r < map.rows; ++r) {  // r: the window's r-th row in file order
+        const int file_row = flip ? file_rows - (row0 + map.rows) + r : row0 + r;
+        if (band->RasterIO(GF_Read, col0, file_row, map.cols, 1, row.data(), map.cols, 1, GDT_Float64, 0, 0) !=
+            CE_None)
             refuse(path, "cannot read its pixels (truncated or corrupt?): " + QuietGdal::last());
         float* out = &map.elevation_m[static_cast<std::size_t>(flip ? map.rows - 1 - r : r) * map.cols];
         for (int c = 0; c < map.cols; ++c) {
             const double v = row[static_cast<std::size_t>(c)];
             const bool missing = std::isnan(v) || (has_nodata && v == nodata);
-            out[c] = missing ? nan_f() : checked_elevation(path, v * scale + offset, r, c);
+            out[c] = missing ? nan_f() : checked_elevation(path, v * scale + offset, file_row, col0 + c);
         }
     }
     if (info_out) *info_out = std::move(info);

@@ -35,8 +35,15 @@ struct DemReadOptions {
     /// or TIFF: counts, not metres) and for PNGs without our text chunk.
     std::optional<double> z_scale_m;
     double z_offset_m = 0.0;
-    /// Largest raster read, cells; checked from the file's header before any pixel is read.
+    /// Largest raster read, cells; checked from the file's header before any pixel is read (of the
+    /// window only, when one is set).
     std::uint64_t max_cells = kDefaultMaxDemCells;
+    /// Read only the square of side 2 R about `window_centre_m` (the map's frame, m; unset: the
+    /// raster's centre), one cell more each side, so that one crater of a mosaic larger than memory
+    /// can be measured (`analyze --radius`; the analysis then crops the same square). Rasters
+    /// read by GDAL; a PNG is read whole.
+    std::optional<double> window_radius_m;
+    std::optional<std::array<double, 2>> window_centre_m;
     /// Geographic rasters (degrees): the centre (longitude, latitude in degrees) of the local
     /// projection they are reprojected to. Unset: the raster's centre.
     std::optional<std::array<double, 2>> center_lonlat_deg;

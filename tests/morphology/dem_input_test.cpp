@@ -481,6 +481,64 @@ TEST(CraterSelection, EachCraterOfATileIsMeasuredAloneInItsWindow)
     }
 }
 
+TEST(CraterSelection, AWindowIsReadAloneFromAMosaicLargerThanTheLimit)
+{
+    // A north-up mosaic of 40 000 x 40 000 one-metre cells (1.6e9: sixteen times the default limit,
+    // 6.4 GB as floats), tiled and sparse on disk, with the crater tile written at x 10 000 m,
+    // z -5 000 m (its lower left corner). Whole, it is refused from its header; a window (--radius)
+    // is read alone, the same cells as the tile's, and its crater measures as in the tile.
+    const TempDir dir;
+    const std::string path = dir.file("mosaic.tif");
+    const std::vector<TileCrater> craters = {{-80, -60, 25, 5}, {40, 50, 35, 7}};
+    const ElevationMap tile = crater_tile(craters);
+    {
+        GDALAllRegister();
+        char** co = CSLSetNameValue(nullptr, "SPARSE_OK", "TRUE");
+        co = CSLSetNameValue(co, "TILED", "YES");
+        GDALDataset* ds = GetGDALDriverManager()->GetDriverByName("GTiff")->Create(path.c_str(), 40000, 40000, 1,
+                                                                                   GDT_Float32, co);
+        CSLDestroy(co);
+        ASSERT_NE(ds, nullptr);
+        double gt[6] = {-20000, 1, 0, 20000, 0, -1};
+        ds->SetGeoTransform(gt);
+        for (int t = 0; t < tile.rows; ++t)  // tile row t at z = -5000 + t + 0.5: file row 24 999 - t
+            ASSERT_EQ(ds->GetRasterBand(1)->RasterIO(GF_Write, 30000, 24999 - t, tile.cols, 1,
+                                                     const_cast<float*>(&tile.elevation_m[static_cast<std::size_t>(t) * tile.cols]),
+                                                     tile.cols, 1, GDT_Float32, 0, 0),
+                      CE_None);
+        GDALClose(ds);
+    }
+    EXPECT_LT(fs::file_size(path), 8u << 20) << "sparse on disk";
+    EXPECT_NE(refusal(path).find("cells"), std::string::npos) << refusal(path);
+
+    const TileCrater& k = craters[1];
+    DemReadOptions o;
+    o.window_radius_m = 2.5 * k.radius;
+    o.window_centre_m = std::array<double, 2>{10200 + k.x, -4800 + k.z};
+    o.max_cells = 40000;  // the window's 90 x 90 cells, not the mosaic's
+    const ElevationMap window = read_dem(path, o);
+    EXPECT_LE(window.cols, static_cast<int>(5 * k.radius) + 4);
+    EXPECT_LE(window.rows, static_cast<int>(5 * k.radius) + 4);
+    for (int r = 0; r < window.rows; ++r)
+        for (int c = 0; c < window.cols; ++c) {
+            const int tr = static_cast<int>(std::lround(window.origin_z_m + 5000 + r)),
+                      tc = static_cast<int>(std::lround(window.origin_x_m - 10000 + c));
+            ASSERT_EQ(window.at(r, c), tile.at(tr, tc)) << r << ", " << c;
+        }
+    AnalysisOptions a;
+    a.reference.fit_plane = true;
+    a.crater.impact_point = PlanePoint{10200 + k.x + 3.0, -4800 + k.z - 2.0};
+    a.window_radius_m = *o.window_radius_m;
+    const CraterAnalysis got = analyze(window, a);
+    ASSERT_EQ(got.crater.status, CraterStatus::Found) << got.crater.message;
+    const double area = M_PI * k.radius * k.radius * (1 - got.crater.metrics.threshold_m / k.depth);
+    EXPECT_LT(std::abs(got.crater.metrics.area_m2 / area - 1), 0.03);
+    EXPECT_EQ(got.crater.metrics.pit_count, 1);
+    // A window off the mosaic: refused with its extent.
+    o.window_centre_m = std::array<double, 2>{50000, 0};
+    EXPECT_NE(refusal(path, o).find("x -20000..20000 m"), std::string::npos) << refusal(path, o);
+}
+
 /// A GeoJSON feature collection: a point, then the polygon `ring` (x y pairs), in `crs` ("" none).
 std::string geojson(const std::vector<std::array<double, 2>>& ring, const std::string& crs)
 {
