@@ -141,11 +141,9 @@ int analyze_outline(const AnalyzeOptions& o)
     read.pixel_size_m = o.pixel_size_m;
     morphology::OutlineInfo info;
     const std::vector<morphology::PlanePoint> outline = morphology::read_outline(o.outline_path, read, &info);
-    morphology::CraterAnalysis a;
-    a.crater = morphology::measure_outline(outline, grain_diameter_value(o.grain_diameter));
+    const morphology::CraterAnalysis a = morphology::analyze(outline, grain_diameter_value(o.grain_diameter));
     if (a.crater.status != morphology::CraterStatus::Found)
         throw InputError("analyze: " + o.outline_path + ": " + a.crater.message);
-    a.shape = morphology::classify_shape(a.crater.metrics);
     log_info("analyze: " + o.outline_path + ": " + info.kind + " (" + info.driver + "), " + info.projection);
     Report report = morphology::analysis_report(a);
     report.add("source", o.outline_path);

@@ -60,8 +60,7 @@ int compare(const CompareOptions& o)
     if (o.outline) {
         morphology::OutlineReadOptions read;
         read.pixel_size_m = o.pixel_size_m;
-        a.crater = morphology::measure_outline(morphology::read_outline(o.crater_path, read), ao.crater.grain_diameter_m);
-        if (a.crater.status == morphology::CraterStatus::Found) a.shape = morphology::classify_shape(a.crater.metrics);
+        a = morphology::analyze(morphology::read_outline(o.crater_path, read), ao.crater.grain_diameter_m);
     } else if (io::is_hdf5_file(o.crater_path)) {
         if (o.pixel_size_m) throw InputError("compare: --pixel-size applies to elevation maps, not run files");
         io::RunFile run = io::read_run_file(o.crater_path);

@@ -63,6 +63,18 @@ CraterAnalysis analyze(ElevationMap map, const AnalysisOptions& options)
     return a;
 }
 
+CraterAnalysis analyze(const std::vector<PlanePoint>& outline, double grain_diameter_m, const ShapeThresholds& shape)
+{
+    CraterAnalysis a;
+    a.crater = measure_outline(outline, grain_diameter_m);
+    if (grain_diameter_m > 0) {
+        a.grain_diameter_source = GrainDiameterSource::Given;
+        a.grain_diameter_m = grain_diameter_m;
+    }
+    if (a.crater.status == CraterStatus::Found) a.shape = classify_shape(a.crater.metrics, shape);
+    return a;
+}
+
 Metrics CraterAnalysis::metrics() const
 {
     Metrics m = {{"reference_level_m", reference.level_m}, {"reference_roughness_m", reference.roughness_m}};

@@ -6,6 +6,7 @@
 #include <optional>
 
 #include <string>
+#include <vector>
 
 #include "core/fields.h"
 #include "core/report.h"
@@ -67,6 +68,12 @@ CraterAnalysis analyze(const GrainField& grains, const AnalysisOptions& options 
 /// Levels the map at its far field and finds, measures and classifies the crater. Degenerate
 /// maps (all no-data, flat, a tiny dent) give a status, never an exception.
 CraterAnalysis analyze(ElevationMap map, const AnalysisOptions& options = {});
+
+/// A crater mapped elsewhere (a GIS polygon, a mask): the planform metrics of its outline
+/// (measure_outline; `grain_diameter_m` > 0 smooths the perimeter over it) and their shape class;
+/// no map, no depth. The status says when the outline is no crater.
+CraterAnalysis analyze(const std::vector<PlanePoint>& outline, double grain_diameter_m,
+                       const ShapeThresholds& shape = {});
 
 /// The result as a report: `status`, `shape_class`, `area_m2`, `perimeter_m`, `d_eq_m`, `l_x_m`,
 /// `l_z_m`, `max_depth_m`, ... at the top level, the profile and features in children.
