@@ -675,5 +675,94 @@ TEST(DemInput, PlanetaryFormatsReadAsTheirGeoTiff)
     }
 }
 
+TEST(DemInput, AKnownCraterOnATiltedNoisySurfaceMeasuresTheSameInEveryFormatAndPixelSize)
+{
+    // A lunar ellipse (1 km long, q 0.6) with 0.5 m of value noise, on a surface sloping 10 % in x and
+    // -4 % in z, a second crater 250 m across 900 m away and a 200 m no-data patch in the far field;
+    // written as GeoTIFF (projected, metres), ISIS3, PDS4 and 16-bit PNG, and at half the pixel
+    // size. Each is read and analysed as `analyze --dem` does (plane, grain size `auto`): the slope
+    // removed, a terrain (no grain caps), the analytic metrics within 2 %, the class right.
+    const auto render = [](double cell) {
+        SyntheticCrater c = lunar_crater();
+        c.shape.q = 0.6;
+        c.noise_m = 0.5;
+        c.cell_size_m = cell;
+        c.map_size_factor = 3.0;
+        ElevationMap m = render_synthetic(c);
+        SyntheticCrater small = c;
+        small.shape.q = 1.0;
+        small.length_m = 250.0;
+        small.depth_m = 40.0;
+        small.rim_height_m = 5.0;
+        small.noise_m = 0.0;
+        small.centre_x_m = 850.0;
+        small.centre_z_m = 300.0;
+        small.map_size_factor = c.map_size_factor * c.length_m / small.length_m;  // the same grid
+        const ElevationMap other = render_synthetic(small);
+        EXPECT_EQ(other.elevation_m.size(), m.elevation_m.size());
+        for (int r = 0; r < m.rows; ++r)
+            for (int col = 0; col < m.cols; ++col) {
+                const PlanePoint p = cell_centre(m, r, col);
+                float& v = m.elevation_m[static_cast<std::size_t>(r) * m.cols + col];
+                v += other.at(r, col) + static_cast<float>(0.10 * p.x_m - 0.04 * p.z_m);
+                if (std::abs(p.x_m + 1000) < 100 && std::abs(p.z_m + 900) < 100) v = NAN;
+            }
+        return std::pair{c, m};
+    };
+    const auto [crater, map] = render(10.0);
+    TempDir dir;
+    const std::string tif = dir.file("crater.tif");
+    write_geotiff(map, tif);
+    GDALAllRegister();
+    {
+        GDALDataset* src = static_cast<GDALDataset*>(GDALOpen(tif.c_str(), GA_Update));
+        ASSERT_NE(src, nullptr);
+        OGRSpatialReference srs;
+        srs.importFromProj4("+proj=eqc +lat_ts=0 +lon_0=0 +x_0=0 +y_0=0 +R=1737400 +units=m +no_defs");
+        char* wkt = nullptr;
+        srs.exportToWkt(&wkt);
+        src->SetProjection(wkt);
+        CPLFree(wkt);
+        GDALClose(src);
+    }
+    std::vector<std::string> files = {tif};
+    for (const auto& [driver, name] : {std::pair{"ISIS3", "crater.cub"}, std::pair{"PDS4", "crater.xml"}}) {
+        GDALDataset* src = static_cast<GDALDataset*>(GDALOpen(tif.c_str(), GA_ReadOnly));
+        GDALDataset* copy =
+            GetGDALDriverManager()->GetDriverByName(driver)->CreateCopy(dir.file(name).c_str(), src, FALSE, nullptr,
+                                                                        nullptr, nullptr);
+        ASSERT_NE(copy, nullptr) << driver << ": " << CPLGetLastErrorMsg();
+        GDALClose(copy);
+        GDALClose(src);
+        files.push_back(dir.file(name));
+    }
+    write_png16(map, dir.file("crater.png"));
+    files.push_back(dir.file("crater.png"));
+    write_geotiff(render(5.0).second, dir.file("fine.tif"));
+    files.push_back(dir.file("fine.tif"));
+
+    AnalysisOptions o;
+    o.reference.fit_plane = true;
+    o.estimate_grain_diameter = true;
+    double first_area = 0;
+    for (const std::string& f : files) {
+        const CraterAnalysis a = analyze(read_dem(f), o);
+        ASSERT_EQ(a.crater.status, CraterStatus::Found) << f << ": " << a.crater.message;
+        EXPECT_EQ(a.grain_diameter_source, GrainDiameterSource::Unknown) << f << ": " << a.grain_scale->message;
+        EXPECT_NEAR(a.reference.slope_x, 0.10, 2e-3) << f;
+        EXPECT_NEAR(a.reference.slope_z, -0.04, 2e-3) << f;
+        const CraterMetrics& m = a.crater.metrics;
+        const AnalyticMetrics exact = analytic_metrics(crater, m.threshold_m);
+        EXPECT_NEAR(m.area_m2 / exact.area_m2, 1.0, 0.02) << f;
+        EXPECT_NEAR(m.l_x_m / exact.l_x_m, 1.0, 0.02) << f;
+        EXPECT_NEAR(m.l_z_m / exact.l_z_m, 1.0, 0.02) << f;
+        EXPECT_NEAR(m.max_depth_m / crater.depth_m, 1.0, 0.02) << f;
+        EXPECT_EQ(a.shape.shape, ShapeClass::Ellipse) << f;
+        EXPECT_FALSE(m.touches_no_data) << f;
+        if (first_area == 0) first_area = m.area_m2;
+        EXPECT_NEAR(m.area_m2 / first_area, 1.0, 0.02) << f << ": the same metres in every file";
+    }
+}
+
 }  // namespace
 }  // namespace cratersim::morphology
