@@ -307,7 +307,8 @@ void add_analyze_command(CLI::App& cli, Registry& registry)
     CLI::Option* level = sub->add_flag(
         "--level", o->level_only,
         "With --dem: take the undisturbed surface as a level (the far field's median), not the robust plane "
-        "fitted there (a regional slope removed), which is the default unless --grain-diameter gives or finds (auto) that the map is "
+        "fitted there (a regional slope removed), which is the default unless --grain-diameter gives or finds (auto) "
+        "that the map is "
         "of a grain bed");
     sub->add_flag("--plane", o->plane, "With --dem: fit the plane even for a grain-field map (--grain-diameter)")
         ->excludes(level);

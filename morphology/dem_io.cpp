@@ -387,8 +387,10 @@ ElevationMap read_geotiff(const std::string& path, const DemReadOptions& options
     if (options.window_radius_m) {
         const double radius = *options.window_radius_m, cell = map.cell_size_m;
         check_number(path, "window radius (--radius)", radius, 1e-9, 1e12, "m");
-        const double cx = options.window_centre_m ? (*options.window_centre_m)[0] : map.origin_x_m + 0.5 * map.cols * cell;
-        const double cz = options.window_centre_m ? (*options.window_centre_m)[1] : map.origin_z_m + 0.5 * map.rows * cell;
+        const double cx =
+            options.window_centre_m ? (*options.window_centre_m)[0] : map.origin_x_m + 0.5 * map.cols * cell;
+        const double cz =
+            options.window_centre_m ? (*options.window_centre_m)[1] : map.origin_z_m + 0.5 * map.rows * cell;
         const auto span = [&](double centre, double origin, int n) {
             const double lo = std::floor((centre - radius - origin) / cell - 0.5) - 1;
             const double hi = std::ceil((centre + radius - origin) / cell - 0.5) + 1;
@@ -412,8 +414,7 @@ ElevationMap read_geotiff(const std::string& path, const DemReadOptions& options
     std::vector<double> row(static_cast<std::size_t>(map.cols));
     for (int r = 0; r < map.rows; ++r) {  // r: the window's r-th row in file order
         const int file_row = flip ? file_rows - (row0 + map.rows) + r : row0 + r;
-        if (band->RasterIO(GF_Read, col0, file_row, map.cols, 1, row.data(), map.cols, 1, GDT_Float64, 0, 0) !=
-            CE_None)
+        if (band->RasterIO(GF_Read, col0, file_row, map.cols, 1, row.data(), map.cols, 1, GDT_Float64, 0, 0) != CE_None)
             refuse(path, "cannot read its pixels (truncated or corrupt?): " + QuietGdal::last());
         float* out = &map.elevation_m[static_cast<std::size_t>(flip ? map.rows - 1 - r : r) * map.cols];
         for (int c = 0; c < map.cols; ++c) {

@@ -15,7 +15,7 @@ namespace {
 constexpr double kMinRadiusCells = 0.5, kMaxRadiusCells = 8.0;
 constexpr double kLossTolerance = 0.005;  ///< of r: the cap's top may sink by this under the opening
 constexpr int kMaxCaps = 256, kMinCaps = 16;
-/// Below this median (bare) cap radius, in cells, the caps are at the grid's limit: beds at cells of
+/// Below this (bare) cap radius, in cells, the caps are at the grid's limit: beds at cells of
 /// d/1.5 and d measure 1.1-1.2 cells whatever their d; at d/2, 1.33-1.42 (grain_scale_test).
 constexpr double kMinResolvedCells = 1.25;
 
@@ -75,7 +75,9 @@ GrainScale estimate_grain_scale(const ElevationMap& map, const ReferenceLevel& r
     for (int i = 0; i < rows; ++i)
         for (int j = 0; j < cols; ++j) {
             const float v = map.at(i, j);
-            if (std::isfinite(v)) z[static_cast<std::size_t>(i + reach) * pc + j + reach] = static_cast<float>(v / cell);
+            if (std::isfinite(v))  // about the level, so that floats keep the grain scale of any datum
+                z[static_cast<std::size_t>(i + reach) * pc + j + reach] =
+                    static_cast<float>((v - reference.level_m) / cell);
         }
 
     // The caps: strict maxima of their 8 neighbours in the annulus.
@@ -96,13 +98,14 @@ GrainScale estimate_grain_scale(const ElevationMap& map, const ReferenceLevel& r
         }
     if (caps.size() > static_cast<std::size_t>(kMaxCaps)) {  // evenly through the annulus
         std::vector<int> kept;
-        for (std::size_t t = 0; t < static_cast<std::size_t>(kMaxCaps); ++t) kept.push_back(caps[t * caps.size() / kMaxCaps]);
+        for (std::size_t t = 0; t < static_cast<std::size_t>(kMaxCaps); ++t)
+            kept.push_back(caps[t * caps.size() / kMaxCaps]);
         caps.swap(kept);
     }
     g.caps = static_cast<int>(caps.size());
     if (g.caps < kMinCaps) {
-        g.message = detail::sformat("%d caps in the far field (at least %d needed): not a grain field", g.caps,
-                                    kMinCaps);
+        g.message =
+            detail::sformat("%d caps in the far field (at least %d needed): not a grain field", g.caps, kMinCaps);
         return g;
     }
 
@@ -117,9 +120,17 @@ GrainScale estimate_grain_scale(const ElevationMap& map, const ReferenceLevel& r
     std::vector<double> cap_r;
     for (const int k : caps) {
         const int i = k / pc, j = k % pc;
-        auto fits = [&](int s) { return ball_fits(z, pc, i, j, balls[s], static_cast<float>(kLossTolerance * radius[s])); };
-        if (!fits(0)) { cap_r.push_back(radius[0]); continue; }
-        if (fits(kSteps)) { cap_r.push_back(radius[kSteps]); continue; }
+        auto fits = [&](int s) {
+            return ball_fits(z, pc, i, j, balls[s], static_cast<float>(kLossTolerance * radius[s]));
+        };
+        if (!fits(0)) {
+            cap_r.push_back(radius[0]);
+            continue;
+        }
+        if (fits(kSteps)) {
+            cap_r.push_back(radius[kSteps]);
+            continue;
+        }
         int lo = 0, hi = kSteps;  // fits(lo), !fits(hi)
         while (hi - lo > 1) {
             const int mid = (lo + hi) / 2;
@@ -128,7 +139,9 @@ GrainScale estimate_grain_scale(const ElevationMap& map, const ReferenceLevel& r
         cap_r.push_back(radius[lo]);
     }
     std::sort(cap_r.begin(), cap_r.end());
-    auto quantile = [&](double f) { return cap_r[static_cast<std::size_t>(std::lround(f * static_cast<double>(cap_r.size() - 1)))] * cell; };
+    auto quantile = [&](double f) {
+        return cap_r[static_cast<std::size_t>(std::lround(f * static_cast<double>(cap_r.size() - 1)))] * cell;
+    };
     // The interquartile mean: robust to the odd spike or smooth patch, and finer than the ladder.
     const std::size_t q1 = cap_r.size() / 4, q3 = cap_r.size() - cap_r.size() / 4;
     double sum = 0.0;
@@ -140,24 +153,24 @@ GrainScale estimate_grain_scale(const ElevationMap& map, const ReferenceLevel& r
     const double r_cells = g.cap_radius_m / cell;
     if (r_cells >= kMaxRadiusCells) {
         g.message = detail::sformat(
-            "the far field's %d caps are smoother than balls of %g cells: not a grain field (or grains finer "
+            "the far field's %d caps admit balls of %g cells: smoother than grains, not a grain field (or grains finer "
             "than d/%g: give --grain-diameter)",
             g.caps, kMaxRadiusCells, 2 * kMaxRadiusCells);
     } else if (r_cells < kMinResolvedCells) {
         g.message = detail::sformat(
-            "the far field's caps have a median radius of %.2f cells, the resolution limit (grains of under "
+            "the far field's caps have a radius of %.2f cells, the resolution limit (grains of under "
             "two cells, or noise at the cell scale): not taken as a grain field (give --grain-diameter)",
             r_cells);
     } else if (g.relief_ratio < kMinReliefRatio) {
         g.message = detail::sformat(
-            "the far field's caps (median radius %.3g m) stand out by a roughness of only %.2f of it (grain "
-            "beds: 0.5-0.8): a terrain, not a grain field",
+            "the far field's caps (radius %.3g m) stand out by a roughness of only %.2f of it (grain beds: 0.5 "
+            "and more): a terrain, not a grain field",
             g.cap_radius_m, g.relief_ratio);
     } else {
         g.grain_field = true;
         g.diameter_m = 2.0 * (g.cap_radius_m - kCapFlatteningCells * cell);
         g.message = detail::sformat(
-            "grain field: %d caps of median radius %.3g m (quartiles %.3g-%.3g m), roughness %.2f of it: "
+            "grain field: %d caps of radius %.3g m (interquartile mean; quartiles %.3g-%.3g m), roughness %.2f of it: "
             "d = %.3g m",
             g.caps, g.cap_radius_m, g.cap_radius_q25_m, g.cap_radius_q75_m, g.relief_ratio, g.diameter_m);
     }

@@ -14,7 +14,7 @@ namespace cratersim::morphology {
 struct GrainScale {
     bool grain_field = false;  ///< the far field is a surface of resolved spherical caps
     double diameter_m = 0.0;  ///< estimated mean grain diameter (set when grain_field), m
-    double cap_radius_m = 0.0;  ///< median over the caps of the largest ball that fits under the cap's top, m
+    double cap_radius_m = 0.0;  ///< interquartile mean over the caps of the largest ball under each cap's top, m
     double cap_radius_q25_m = 0.0, cap_radius_q75_m = 0.0;  ///< its quartiles, m
     int caps = 0;  ///< caps (strict local maxima of the far field) measured
     double relief_ratio = 0.0;  ///< far-field roughness / cap_radius_m: ~0.5-0.8 on grain beds
@@ -25,18 +25,18 @@ struct GrainScale {
 /// was measured): at each local maximum, the radius of the largest ball whose grey-level opening
 /// leaves the top in place (a sphere's cap admits every ball up to its own radius and no larger;
 /// no-data admits none), by bisection on a ladder of 49 radii from half a cell to 8 cells; the
-/// median over up to 256 caps, less `kCapFlatteningCells`, is the grain radius. The map is judged
-/// a grain field when at least 16 caps were measured, their median radius lies between 1.25 and 8
+/// interquartile mean over up to 256 caps, less `kCapFlatteningCells`, is the grain radius. The map is judged
+/// a grain field when at least 16 caps were measured, their radius lies between 1.25 and 8
 /// cells (grains of two cells or more, up to 16), and the far-field roughness is at least `kMinReliefRatio` of it (grains stand out by a
 /// good part of their size; a terrain's bumps of the same curvature are far lower). Deterministic.
 GrainScale estimate_grain_scale(const ElevationMap& map, const ReferenceLevel& reference);
 
 /// A cell holds the highest point over its footprint (rasterize_top_surface, and most "highest
-/// return per cell" DEMs), which flattens each cap's top: the bare median radius comes out
+/// return per cell" DEMs), which flattens each cap's top: the bare radius comes out
 /// 0.24-0.42 cell too large on cratersim's maps of poured beds at cells of d/8 to d/2 (less 0.35 cell:
 /// within -4..+7 % of d; morphology/README.md "Grain size from the map").
 inline constexpr double kCapFlatteningCells = 0.35;
-/// Far-field roughness over the median cap radius below which the caps are a terrain's bumps: poured
+/// Far-field roughness over the cap radius below which the caps are a terrain's bumps: poured
 /// beds 0.5-0.9 at cells of d/8 to d/2, a jittered lattice's flat top layer 0.15-0.27; value noise of
 /// peak 0.2 d on a lattice of d 0.10-0.12.
 inline constexpr double kMinReliefRatio = 0.2;

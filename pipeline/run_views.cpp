@@ -70,8 +70,9 @@ render::CraterOverlay outline_overlay(const io::RunFile& run, const morphology::
     ov.legend.push_back("class: " + a.classification().label + " (margin " + format_sig(a.shape.margin, 2) + ")");
     // D_eq at the grain scale (the one to set beside the paper's and crater laws), the raw
     // outline's beside it (morphology/README.md "Metrics").
-    ov.legend.push_back("Lx/Lz = " + format_sig(m.aspect_ratio, 3) + ", D_eq = " + format_sig(m.d_eq_smooth_m * 1e3, 3) +
-                        " mm (raw outline " + format_sig(m.d_eq_m * 1e3, 3) + " mm)");
+    ov.legend.push_back("Lx/Lz = " + format_sig(m.aspect_ratio, 3) +
+                        ", D_eq = " + format_sig(m.d_eq_smooth_m * 1e3, 3) + " mm (raw outline " +
+                        format_sig(m.d_eq_m * 1e3, 3) + " mm)");
     ov.legend.push_back("max depth = " + format_sig(m.max_depth_m * 1e3, 3) + " mm");
     if (run.fate) ov.legend.push_back("fate: " + run.fate->label);
     return ov;

@@ -4,6 +4,7 @@
 #include "render/views.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -290,45 +291,74 @@ double largest_grain_radius(const SphereBatch& b)
     return r;
 }
 
-// Colour range: the options' bounds, else the range of the surface that matters. The 1st and
-// 99th percentiles of the elevation-coloured pixels, extended towards the extremes through values
-// that follow one another within two grain diameters (`grain_radius_m` the largest radius): a
-// packed surface (rim, crater floor, its layers) has no larger gap; a grain in flight or on the
-// wall, separated from the surface by more, stays out and is marked instead.
-void colour_range(const SurfaceBuffer& buf, const ViewOptions& o, double grain_radius_m, RenderInfo& info)
+// The range of the surface that matters among `v` (consumed): the 1st and 99th percentiles,
+// extended towards the extremes through values that follow one another within two grain diameters
+// (`grain_radius_m` the largest radius): a packed surface (rim, crater floor, its layers) has no
+// larger gap; a grain in flight or on the wall, separated from the surface by more, stays out.
+std::array<double, 2> surface_range(std::vector<float>& v, double grain_radius_m)
 {
-    std::vector<float> v;
-    v.reserve(buf.hit.size() / 2);
-    for (std::size_t i = 0; i < buf.hit.size(); ++i)
-        if (buf.hit[i] && buf.material[i] == 0) v.push_back(buf.elevation_m[i]);
-    double lo = -1e-3, hi = 1e-3;
-    if (!v.empty() && v.size() < 200) {
+    if (v.empty()) return {-1e-3, 1e-3};
+    if (v.size() < 200) {
         const auto [mn, mx] = std::minmax_element(v.begin(), v.end());
-        lo = *mn, hi = *mx;
-    } else if (!v.empty()) {
-        const auto at = [&](double q) {
-            return v.begin() + static_cast<std::ptrdiff_t>(q * static_cast<double>(v.size() - 1));
-        };
-        const auto p01 = at(0.01), p99 = at(0.99);
-        std::nth_element(v.begin(), p01, v.end());
-        const float q_lo = *p01;  // read now: the next partition moves what lies at p01
-        std::nth_element(p01 + 1, p99, v.end());
-        const float q_hi = *p99;
-        // The tails, sorted away from the middle.
-        std::vector<float> upper(p99, v.end()), lower(v.begin(), p01);
-        std::sort(upper.begin(), upper.end());
-        std::sort(lower.begin(), lower.end(), std::greater<>());
-        const double gap = std::max({4.0 * grain_radius_m, 0.05 * (double(q_hi) - q_lo), 1e-6});
-        double top = q_hi, bottom = q_lo;
-        for (float e : upper) {
-            if (e - top > gap) break;
-            top = std::max(top, double(e));
-        }
-        for (float e : lower) {
-            if (bottom - e > gap) break;
-            bottom = std::min(bottom, double(e));
-        }
-        lo = bottom, hi = top;
+        return {*mn, *mx};
+    }
+    const auto at = [&](double q) {
+        return v.begin() + static_cast<std::ptrdiff_t>(q * static_cast<double>(v.size() - 1));
+    };
+    const auto p01 = at(0.01), p99 = at(0.99);
+    std::nth_element(v.begin(), p01, v.end());
+    const float q_lo = *p01;  // read now: the next partition moves what lies at p01
+    std::nth_element(p01 + 1, p99, v.end());
+    const float q_hi = *p99;
+    // The tails, sorted away from the middle.
+    std::vector<float> upper(p99, v.end()), lower(v.begin(), p01);
+    std::sort(upper.begin(), upper.end());
+    std::sort(lower.begin(), lower.end(), std::greater<>());
+    const double gap = std::max({4.0 * grain_radius_m, 0.05 * (double(q_hi) - q_lo), 1e-6});
+    double top = q_hi, bottom = q_lo;
+    for (float e : upper) {
+        if (e - top > gap) break;
+        top = std::max(top, double(e));
+    }
+    for (float e : lower) {
+        if (bottom - e > gap) break;
+        bottom = std::min(bottom, double(e));
+    }
+    return {bottom, top};
+}
+
+// Colour range: the options' bounds, else `surface_range` of the elevation-coloured pixels; what
+// falls outside is marked. With `edge_band_px` > 0 (top views: two grain diameters in pixels), the
+// pixels that close to the edge of the drawn bed may widen the range of the others by one grain
+// diameter at most: down the gap between the container's wall and its outermost grains one sees
+// grains at every depth, without a gap (a 400 mm bed's bar ran to -119 mm for a crater 44 mm deep).
+void colour_range(const SurfaceBuffer& buf, const ViewOptions& o, double grain_radius_m, RenderInfo& info,
+                  double edge_band_px = 0.0)
+{
+    cv::Mat near_edge;
+    if (edge_band_px > 0.0 && buf.width > 0 && buf.height > 0) {
+        cv::Mat drawn(buf.height, buf.width, CV_8U), padded, to_edge;
+        for (int y = 0; y < buf.height; ++y)
+            for (int x = 0; x < buf.width; ++x)
+                drawn.at<std::uint8_t>(y, x) = buf.hit[static_cast<std::size_t>(y) * buf.width + x] ? 255 : 0;
+        cv::copyMakeBorder(drawn, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+        cv::distanceTransform(padded, to_edge, cv::DIST_L2, 3);
+        near_edge = to_edge(cv::Rect(1, 1, buf.width, buf.height)) <= edge_band_px;
+    }
+    std::vector<float> all, inner;
+    all.reserve(buf.hit.size() / 2);
+    for (std::size_t i = 0; i < buf.hit.size(); ++i) {
+        if (!buf.hit[i] || buf.material[i] != 0) continue;
+        all.push_back(buf.elevation_m[i]);
+        if (!near_edge.empty() &&
+            !near_edge.at<std::uint8_t>(static_cast<int>(i / buf.width), static_cast<int>(i % buf.width)))
+            inner.push_back(buf.elevation_m[i]);
+    }
+    auto [lo, hi] = surface_range(all, grain_radius_m);
+    if (!inner.empty()) {
+        const auto [in_lo, in_hi] = surface_range(inner, grain_radius_m);
+        lo = std::max(lo, in_lo - 2.0 * grain_radius_m);
+        hi = std::min(hi, in_hi + 2.0 * grain_radius_m);
     }
     if (hi - lo < 1e-9) lo -= 5e-4, hi += 5e-4;
     info.elevation_min_m = o.elevation_min_m.value_or(lo);
@@ -546,7 +576,9 @@ Rendered ortho_view(const SphereBatch& batch, std::size_t total, const std::arra
     r.info.grains_drawn = batch.size();
     const int ss = supersample_factor(o, l.frame);
     const SurfaceBuffer buf = ortho_pass(batch, l.frame, ss, side, r.info.render_s);
-    colour_range(buf, o, largest_grain_radius(batch), r.info);
+    // Top views: the band along the bed's drawn edge (the wall gap) leaves the colour range alone.
+    const double px_m = (region[1] - region[0]) / (static_cast<double>(l.frame.width) * ss);
+    colour_range(buf, o, largest_grain_radius(batch), r.info, side ? 0.0 : 4.0 * largest_grain_radius(batch) / px_m);
     compose(buf, ss, o.relief_shading.value_or(default_relief), fade, r.image, r.info);
     cv::Mat m = as_mat(r.image);
     cv::rectangle(m, cv::Point(l.frame.x0 - 1, l.frame.y0 - 1),

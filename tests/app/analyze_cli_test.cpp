@@ -221,7 +221,8 @@ TEST_F(AnalyzeCli, AGrainFieldMapOfUnknownGrainSizeIsMeasuredAtItsOwnGrainScale)
     morphology::write_geotiff(morphology::rasterize_top_surface(morphology::deposit_grains(b), ro),
                               (dir_ / "grains.tif").string());
     const std::string dem = "analyze --json --dem " + (dir_ / "grains.tif").string();
-    const CliResult given = run(dem + " --grain-diameter 2.5e-3"), found = run(dem), none = run(dem + " --grain-diameter none");
+    const CliResult given = run(dem + " --grain-diameter 2.5e-3"), found = run(dem),
+                    none = run(dem + " --grain-diameter none");
     ASSERT_EQ(given.code, 0) << given.out;
     ASSERT_EQ(found.code, 0) << found.out;
     EXPECT_NE(found.out.find("\"source\": \"estimated\""), std::string::npos) << found.out;

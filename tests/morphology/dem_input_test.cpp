@@ -495,16 +495,17 @@ TEST(CraterSelection, AWindowIsReadAloneFromAMosaicLargerThanTheLimit)
         GDALAllRegister();
         char** co = CSLSetNameValue(nullptr, "SPARSE_OK", "TRUE");
         co = CSLSetNameValue(co, "TILED", "YES");
-        GDALDataset* ds = GetGDALDriverManager()->GetDriverByName("GTiff")->Create(path.c_str(), 40000, 40000, 1,
-                                                                                   GDT_Float32, co);
+        GDALDataset* ds =
+            GetGDALDriverManager()->GetDriverByName("GTiff")->Create(path.c_str(), 40000, 40000, 1, GDT_Float32, co);
         CSLDestroy(co);
         ASSERT_NE(ds, nullptr);
         double gt[6] = {-20000, 1, 0, 20000, 0, -1};
         ds->SetGeoTransform(gt);
         for (int t = 0; t < tile.rows; ++t)  // tile row t at z = -5000 + t + 0.5: file row 24 999 - t
-            ASSERT_EQ(ds->GetRasterBand(1)->RasterIO(GF_Write, 30000, 24999 - t, tile.cols, 1,
-                                                     const_cast<float*>(&tile.elevation_m[static_cast<std::size_t>(t) * tile.cols]),
-                                                     tile.cols, 1, GDT_Float32, 0, 0),
+            ASSERT_EQ(ds->GetRasterBand(1)->RasterIO(
+                          GF_Write, 30000, 24999 - t, tile.cols, 1,
+                          const_cast<float*>(&tile.elevation_m[static_cast<std::size_t>(t) * tile.cols]), tile.cols, 1,
+                          GDT_Float32, 0, 0),
                       CE_None);
         GDALClose(ds);
     }
@@ -620,6 +621,33 @@ TEST(OutlineInput, GisPolygonsAndMasksGiveThePlanformInMetres)
     EXPECT_THROW(read_outline(dir.file("empty.tif")), InputError);
 }
 
+/// Gives a GeoTIFF the lunar equirectangular CRS (projected, metres, on the Moon's sphere).
+void set_lunar_projection(const std::string& tif)
+{
+    GDALAllRegister();
+    GDALDataset* src = static_cast<GDALDataset*>(GDALOpen(tif.c_str(), GA_Update));
+    ASSERT_NE(src, nullptr);
+    OGRSpatialReference srs;
+    srs.importFromProj4("+proj=eqc +lat_ts=0 +lon_0=0 +x_0=0 +y_0=0 +R=1737400 +units=m +no_defs");
+    char* wkt = nullptr;
+    srs.exportToWkt(&wkt);
+    src->SetProjection(wkt);
+    CPLFree(wkt);
+    GDALClose(src);
+}
+
+/// GDAL's copy of `tif` in another format (driver), written to `out`.
+void copy_raster(const std::string& tif, const char* driver, const std::string& out)
+{
+    GDALDriver* d = GetGDALDriverManager()->GetDriverByName(driver);
+    ASSERT_NE(d, nullptr) << driver << " is a driver of Debian's GDAL";
+    GDALDataset* src = static_cast<GDALDataset*>(GDALOpen(tif.c_str(), GA_ReadOnly));
+    GDALDataset* copy = d->CreateCopy(out.c_str(), src, FALSE, nullptr, nullptr, nullptr);
+    ASSERT_NE(copy, nullptr) << driver << ": " << CPLGetLastErrorMsg();
+    GDALClose(copy);
+    GDALClose(src);
+}
+
 TEST(DemInput, PlanetaryFormatsReadAsTheirGeoTiff)
 {
     // A lunar crater in a projected CRS (equirectangular on the Moon's sphere, metres), written as
@@ -630,18 +658,7 @@ TEST(DemInput, PlanetaryFormatsReadAsTheirGeoTiff)
     TempDir dir;
     const std::string tif = dir.file("crater.tif");
     write_geotiff(render_synthetic(c), tif);
-    GDALAllRegister();
-    {
-        GDALDataset* src = static_cast<GDALDataset*>(GDALOpen(tif.c_str(), GA_Update));
-        ASSERT_NE(src, nullptr);
-        OGRSpatialReference srs;
-        srs.importFromProj4("+proj=eqc +lat_ts=0 +lon_0=0 +x_0=0 +y_0=0 +R=1737400 +units=m +no_defs");
-        char* wkt = nullptr;
-        srs.exportToWkt(&wkt);
-        src->SetProjection(wkt);
-        CPLFree(wkt);
-        GDALClose(src);
-    }
+    set_lunar_projection(tif);
     AnalysisOptions o;
     o.crater.grain_diameter_m = c.grain_diameter_m;
     DemInfo tif_info;
@@ -649,13 +666,7 @@ TEST(DemInput, PlanetaryFormatsReadAsTheirGeoTiff)
     const CraterAnalysis expected = analyze(reference, o);
     ASSERT_EQ(expected.crater.status, CraterStatus::Found);
     for (const auto& [driver, name] : {std::pair{"ISIS3", "crater.cub"}, std::pair{"PDS4", "crater.xml"}}) {
-        GDALDriver* d = GetGDALDriverManager()->GetDriverByName(driver);
-        ASSERT_NE(d, nullptr) << driver << " is a driver of Debian's GDAL";
-        GDALDataset* src = static_cast<GDALDataset*>(GDALOpen(tif.c_str(), GA_ReadOnly));
-        GDALDataset* copy = d->CreateCopy(dir.file(name).c_str(), src, FALSE, nullptr, nullptr, nullptr);
-        ASSERT_NE(copy, nullptr) << driver << ": " << CPLGetLastErrorMsg();
-        GDALClose(copy);
-        GDALClose(src);
+        copy_raster(tif, driver, dir.file(name));
         DemInfo info;
         const ElevationMap m = read_dem(dir.file(name), {}, &info);
         EXPECT_EQ(info.driver, driver);
@@ -713,27 +724,10 @@ TEST(DemInput, AKnownCraterOnATiltedNoisySurfaceMeasuresTheSameInEveryFormatAndP
     TempDir dir;
     const std::string tif = dir.file("crater.tif");
     write_geotiff(map, tif);
-    GDALAllRegister();
-    {
-        GDALDataset* src = static_cast<GDALDataset*>(GDALOpen(tif.c_str(), GA_Update));
-        ASSERT_NE(src, nullptr);
-        OGRSpatialReference srs;
-        srs.importFromProj4("+proj=eqc +lat_ts=0 +lon_0=0 +x_0=0 +y_0=0 +R=1737400 +units=m +no_defs");
-        char* wkt = nullptr;
-        srs.exportToWkt(&wkt);
-        src->SetProjection(wkt);
-        CPLFree(wkt);
-        GDALClose(src);
-    }
+    set_lunar_projection(tif);
     std::vector<std::string> files = {tif};
     for (const auto& [driver, name] : {std::pair{"ISIS3", "crater.cub"}, std::pair{"PDS4", "crater.xml"}}) {
-        GDALDataset* src = static_cast<GDALDataset*>(GDALOpen(tif.c_str(), GA_ReadOnly));
-        GDALDataset* copy =
-            GetGDALDriverManager()->GetDriverByName(driver)->CreateCopy(dir.file(name).c_str(), src, FALSE, nullptr,
-                                                                        nullptr, nullptr);
-        ASSERT_NE(copy, nullptr) << driver << ": " << CPLGetLastErrorMsg();
-        GDALClose(copy);
-        GDALClose(src);
+        copy_raster(tif, driver, dir.file(name));
         files.push_back(dir.file(name));
     }
     write_png16(map, dir.file("crater.png"));
