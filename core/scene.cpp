@@ -852,6 +852,7 @@ Scene read_scene(const toml::table& root, const std::vector<std::string>& files,
     r.number("run", "wake_force_factor", s.run.wake_force_factor, Range{0.0, 1000.0, true, false, ""});
     r.number("run", "wake_shell_diameters", s.run.wake_shell_diameters, Range{0.0, 2.0, false, false, ""});
     r.boolean_flag("run", "hold_far_bed", s.run.hold_far_bed);
+    r.number("run", "max_overlap_fraction", s.run.max_overlap_fraction, Range{0.0, 1.0, false, false, ""});
 
     r.mark_known("", "output");
     r.string("output", "path", s.output.path);
@@ -1202,6 +1203,7 @@ std::string to_toml(const Scene& s)
     w.number("wake_force_factor", s.run.wake_force_factor);
     w.number("wake_shell_diameters", s.run.wake_shell_diameters);
     w.raw(std::string("hold_far_bed = ") + (s.run.hold_far_bed ? "true" : "false"));
+    w.number("max_overlap_fraction", s.run.max_overlap_fraction);
 
     w.section("output");
     w.string("path", s.output.path);

@@ -123,6 +123,9 @@ struct RunSpec {
     /// With sleeping: the grains outside the live region (live_region()) start asleep and never
     /// wake (fixed bodies): the bed beyond what the impact needs costs nothing.
     bool hold_far_bed = false;
+    /// Overlap / smaller radius above which the run stops; 0: from the impact (the solver's 0.3, or
+    /// 1.5 x the Hertz overlap of two small grains struck at (1 + e) V_p, whichever is larger).
+    double max_overlap_fraction = 0.0;
     /// The sleep speed, in m/s: sleep_speed_factor sqrt(g <d>).
     double sleep_speed_m_s(double gravity_m_s2, double mean_diameter_m) const;
     bool operator==(const RunSpec&) const = default;

@@ -106,7 +106,9 @@ SolverConfig impact_config(const Scene& scene)
 {
     SolverConfig c = scene_solver_config(scene);
     c.reference_speed_m_s = scene.impact_speed_m_s();
-    c.stability.max_overlap_fraction = overlap_limit(scene, c.stability.max_overlap_fraction);
+    c.stability.max_overlap_fraction = scene.run.max_overlap_fraction > 0.0
+                                           ? scene.run.max_overlap_fraction
+                                           : overlap_limit(scene, c.stability.max_overlap_fraction);
     c.sleep = scene_sleep_settings(scene);
     return c;
 }

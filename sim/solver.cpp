@@ -1151,11 +1151,20 @@ void Solver::check_stability()
     max_overlap_seen_ = std::max(max_overlap_seen_, m.max_overlap_fraction);
     const double total = m.energy.total_j();
     if (!std::isfinite(total) || !std::isfinite(m.max_overlap_fraction)) fail("non-finite state (NaN or inf)");
+    const double allowance = config_.stability.energy_growth_fraction * energy_scale_j_ +
+                             config_.stability.energy_floor_j * static_cast<double>(particles_.size());
     if (m.max_overlap_fraction > config_.stability.max_overlap_fraction) {
         const std::string other = m.id_b == kWallId ? "a wall" : "particle " + std::to_string(m.id_b);
-        fail("overlap of " + fmt("%.3g", m.max_overlap_fraction) + " of the smaller radius between particle " +
-             std::to_string(m.id_a) + " and " + other + " (limit " +
-             fmt("%.3g", config_.stability.max_overlap_fraction) + ")");
+        const std::string cause = "overlap of " + fmt("%.3g", m.max_overlap_fraction) +
+                                  " of the smaller radius between particle " + std::to_string(m.id_a) + " and " +
+                                  other + " (limit " + fmt("%.3g", config_.stability.max_overlap_fraction) + ")";
+        // At a resolved dt that gained no energy the overlap is not the integrator's: a smaller dt
+        // gives the same one (fig3d on its dense bed: 0.302 at 0.9 ms with dt 2e-6 and 1e-6 s). Say
+        // so rather than ask for a dt that cannot help.
+        const bool resolved = min_rayleigh_s_ > 0.0 && config_.dt_s <= kMaxDtOverRayleigh * min_rayleigh_s_;
+        const bool no_gain = !have_reference_ || total - energy_min_j_ <= allowance;
+        if (resolved && no_gain) fail_overlap(cause);
+        fail(cause);
     }
     const double internal = m.energy.kinetic_j + m.energy.elastic_j;
     if (!have_reference_ || total < energy_min_j_) {
@@ -1163,8 +1172,6 @@ void Solver::check_stability()
         energy_min_j_ = total;
         energy_scale_j_ = internal;
     } else {
-        const double allowance = config_.stability.energy_growth_fraction * energy_scale_j_ +
-                                 config_.stability.energy_floor_j * static_cast<double>(particles_.size());
         if (total - energy_min_j_ > allowance)
             fail("mechanical energy grew by " + fmt("%.3g", total - energy_min_j_) + " J without a source (from " +
                  fmt("%.6g", energy_min_j_) + " J; kinetic + elastic was " + fmt("%.3g", energy_scale_j_) + " J)");
@@ -1176,6 +1183,17 @@ void Solver::check_stability()
         vmax2 = std::max(vmax2, particles_.velocity_m_s.col(static_cast<Eigen::Index>(i)).squaredNorm());
     }
     last_max_speed_m_s_ = std::sqrt(vmax2);
+}
+
+void Solver::fail_overlap(const std::string& cause) const
+{
+    throw NumericalError(
+        "contact overlap beyond the limit at step " + std::to_string(step_) + " (t = " + fmt("%.6g", time_s_) +
+        " s): " + cause + ", with dt = " + fmt("%.3g", config_.dt_s / min_rayleigh_s_) +
+        " T_R resolved and no energy gained: not an integration failure, so a smaller dt will not remove it; "
+        "a physical overlap, of grains too soft for this load or one the state already held. Stiffer grains (the "
+        "grain material's youngs_modulus_pa), a slower impact, or a higher limit (run.max_overlap_fraction; "
+        "Hertz's law is then far outside its small-strain range)");
 }
 
 void Solver::fail(const std::string& cause) const

@@ -210,6 +210,8 @@ private:
     /// Freezes or thaws the pairs of grains that changed state, and retakes the sums concerned.
     void refreeze(const std::vector<std::uint32_t>& changed);
     [[noreturn]] void fail(const std::string& cause) const;
+    /// An overlap above the limit at a resolved dt with no energy gained: physics, not numerics.
+    [[noreturn]] void fail_overlap(const std::string& cause) const;
     struct Measure {
         Energy energy;
         double max_overlap_fraction = 0.0;
