@@ -298,8 +298,10 @@ void add_analyze_command(CLI::App& cli, Registry& registry)
             ->expected(2)
             ->check(finite_in(-360.0, 360.0, "deg"));
     center_lonlat->excludes(center);
-    sub->add_option("--max-cells", o->max_cells,
-                    "Largest external raster read, cells (rows x cols; about 35 bytes each in the analysis)")
+    sub->add_option(
+           "--max-cells", o->max_cells,
+           "Largest external raster read, cells (rows x cols; about 35 bytes each in the analysis; with --radius, "
+           "the window's)")
         ->check(finite_in(1.0, 1e10, "cells"))
         ->capture_default_str();
     sub->add_option("--out-dir", o->out_dir,
@@ -307,9 +309,8 @@ void add_analyze_command(CLI::App& cli, Registry& registry)
     CLI::Option* level = sub->add_flag(
         "--level", o->level_only,
         "With --dem: take the undisturbed surface as a level (the far field's median), not the robust plane "
-        "fitted there (a regional slope removed), which is the default unless --grain-diameter gives or finds (auto) "
-        "that the map is "
-        "of a grain bed");
+        "fitted there (a regional slope removed), which is the default unless --grain-diameter gives, or finds "
+        "(auto), that the map is of a grain bed");
     sub->add_flag("--plane", o->plane, "With --dem: fit the plane even for a grain-field map (--grain-diameter)")
         ->excludes(level);
     sub->add_flag("--json", o->json, "Print one JSON object on stdout");
