@@ -315,10 +315,7 @@ CraterMeasurement measure_crater(const ElevationMap& input, const CraterOptions&
     // its cells up to the wall; a low band cannot carry it around the container (and, its holes
     // filled, over the whole map). A map whose pits all lie in the band is measured without this.
     const int band_cells = std::max(2, static_cast<int>(std::lround(kWallBandClosings * der.closing_cells)));
-    cv::Mat padded, to_wall;
-    cv::copyMakeBorder(valid, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
-    cv::distanceTransform(padded, to_wall, cv::DIST_L2, 3);
-    const cv::Mat band = to_wall(cv::Rect(1, 1, cols, rows)) <= band_cells;
+    const cv::Mat band = detail::distance_to_invalid(map) <= band_cells;
     cv::Mat comp, stats, centroids;
     std::vector<int> candidates;
     bool banded = true;

@@ -236,12 +236,17 @@ TEST(Solver, APhysicalOverlapIsToldFromABlowUp)
     // Two sand grains (E = 1e8 Pa) meeting at 30 m/s: Hertz's overlap passes 0.3 of the radius
     // (about 0.38) at a resolved dt (2e-6 s = 0.07 T_R), energy lost, not gained. The run stops
     // saying so, without the dt advice that cannot help; at half the dt it stops the same way.
-    for (const double dt : {2e-6, 1e-6}) {
+    // The two grains head on, at a dt and an overlap limit.
+    const auto collision = [](double dt, double limit) {
         Particles p;
         p.append({grain({-1.3e-3, 0, 0}, {15, 0, 0}), grain({1.3e-3, 0, 0}, {-15, 0, 0})});
         SolverConfig c = basic_config(0.9, 0.5, 0.0, RollingModel::None, dt);
         c.stability.check_interval_steps = 1;
-        Solver s(c, p);
+        c.stability.max_overlap_fraction = limit;
+        return Solver(c, p);
+    };
+    for (const double dt : {2e-6, 1e-6}) {
+        Solver s = collision(dt, 0.3);
         try {
             s.step(200);
             FAIL() << "the overlap passed the limit unnoticed";
@@ -253,12 +258,7 @@ TEST(Solver, APhysicalOverlapIsToldFromABlowUp)
         }
     }
     // Under the limit raised to 0.5 the same collision runs through.
-    Particles p;
-    p.append({grain({-1.3e-3, 0, 0}, {15, 0, 0}), grain({1.3e-3, 0, 0}, {-15, 0, 0})});
-    SolverConfig c = basic_config(0.9, 0.5, 0.0, RollingModel::None, 2e-6);
-    c.stability.check_interval_steps = 1;
-    c.stability.max_overlap_fraction = 0.5;
-    Solver s(c, p);
+    Solver s = collision(2e-6, 0.5);
     EXPECT_NO_THROW(s.step(200));
     EXPECT_GT(s.stats().max_overlap_fraction, 0.3);
 }
