@@ -46,6 +46,9 @@ void NeighborLists::init(const Particles& p, const NeighborSettings& settings, s
                          int history_width)
 {
     CRATERSIM_CHECK(settings.skin_m > 0.0, "neighbour skin must be positive");
+    CRATERSIM_CHECK(settings.skin_min_m <= settings.skin_m &&
+                        (settings.skin_max_m == 0.0 || settings.skin_m <= settings.skin_max_m),
+                    "neighbour skin outside its range");
     CRATERSIM_CHECK(wall_count <= 255, "at most 255 walls");
     // Lists of an earlier init (particles were added since): keep their history for rebuild().
     carry_out_all();
@@ -183,19 +186,42 @@ void NeighborLists::carry_out_large()
         carry_large_);
 }
 
+void NeighborLists::set_skin(double skin_m)
+{
+    const double lo = settings_.skin_min_m > 0.0 ? settings_.skin_min_m : settings_.skin_m;
+    const double hi = settings_.skin_max_m > 0.0 ? settings_.skin_max_m : settings_.skin_m;
+    CRATERSIM_CHECK(skin_m >= lo && skin_m <= hi, "neighbour skin outside its range");
+    settings_.skin_m = skin_m;
+}
+
 void NeighborLists::build_grid_and_sort(Particles& p, int threads)
 {
-    (void)threads;
-    Eigen::Vector3d lo = Eigen::Vector3d::Constant(HUGE_VAL), hi = Eigen::Vector3d::Constant(-HUGE_VAL);
-    for (std::size_t i = 0; i < n_; ++i) {
-        const auto c = static_cast<Eigen::Index>(i);
-        if (!p.position_m.col(c).allFinite())
-            throw NumericalError("non-finite position of particle " + std::to_string(p.id[i]) +
-                                 " at a neighbour-list rebuild");
+    const bool parallel = n_ >= settings_.parallel_min_particles;
+    const auto n = static_cast<std::int64_t>(n_);
+    const double* x = p.position_m.data();
+    double lo0 = HUGE_VAL, lo1 = HUGE_VAL, lo2 = HUGE_VAL, hi0 = -HUGE_VAL, hi1 = -HUGE_VAL, hi2 = -HUGE_VAL;
+    bool finite = true;
+    // clang-format off
+#pragma omp parallel for if (parallel) num_threads(threads) schedule(static) reduction(min : lo0, lo1, lo2) reduction(max : hi0, hi1, hi2) reduction(&& : finite)
+    // clang-format on
+    for (std::int64_t k = 0; k < n; ++k) {
+        const auto i = static_cast<std::size_t>(k);
+        const double* xi = x + 3 * i;
+        if (!(std::isfinite(xi[0]) && std::isfinite(xi[1]) && std::isfinite(xi[2]))) finite = false;
         if (is_large_by_id_[p.id[i]]) continue;
-        lo = lo.cwiseMin(p.position_m.col(c));
-        hi = hi.cwiseMax(p.position_m.col(c));
+        lo0 = std::min(lo0, xi[0]);
+        lo1 = std::min(lo1, xi[1]);
+        lo2 = std::min(lo2, xi[2]);
+        hi0 = std::max(hi0, xi[0]);
+        hi1 = std::max(hi1, xi[1]);
+        hi2 = std::max(hi2, xi[2]);
     }
+    if (!finite)
+        for (std::size_t i = 0; i < n_; ++i)
+            if (!p.position_m.col(static_cast<Eigen::Index>(i)).allFinite())
+                throw NumericalError("non-finite position of particle " + std::to_string(p.id[i]) +
+                                     " at a neighbour-list rebuild");
+    Eigen::Vector3d lo(lo0, lo1, lo2), hi(hi0, hi1, hi2);
     if (small_count_ == 0) lo = hi = Eigen::Vector3d::Zero();
     cell_m_ = 2.0 * small_radius_max_ + settings_.skin_m;
     const double max_cells = std::max(64.0, 4.0 * static_cast<double>(small_count_));
@@ -204,20 +230,21 @@ void NeighborLists::build_grid_and_sort(Particles& p, int threads)
     const std::size_t n_cells = static_cast<std::size_t>(dims_[0]) * dims_[1] * dims_[2];
     cell_start_.assign(n_cells + 1, 0);
     cell_of_.resize(n_);
-    for (std::size_t i = 0; i < n_; ++i) {
+#pragma omp parallel for if (parallel) num_threads(threads) schedule(static)
+    for (std::int64_t k = 0; k < n; ++k) {
+        const auto i = static_cast<std::size_t>(k);
         if (is_large_by_id_[p.id[i]]) {
             cell_of_[i] = static_cast<std::uint32_t>(n_cells);  // after every cell
             continue;
         }
         int ix[3];
         for (int d = 0; d < 3; ++d)
-            ix[d] = std::clamp(
-                static_cast<int>(std::floor((p.position_m(d, static_cast<Eigen::Index>(i)) - lo[d]) / cell_m_)), 0,
-                dims_[d] - 1);
-        const std::uint32_t c = static_cast<std::uint32_t>(ix[0] + dims_[0] * (ix[1] + dims_[1] * ix[2]));
-        cell_of_[i] = c;
-        ++cell_start_[c + 1];
+            ix[d] = std::clamp(static_cast<int>(std::floor((x[3 * i + static_cast<std::size_t>(d)] - lo[d]) / cell_m_)),
+                               0, dims_[d] - 1);
+        cell_of_[i] = static_cast<std::uint32_t>(ix[0] + dims_[0] * (ix[1] + dims_[1] * ix[2]));
     }
+    for (std::size_t i = 0; i < n_; ++i)
+        if (cell_of_[i] != n_cells) ++cell_start_[cell_of_[i] + 1];
     prefix_sum(cell_start_);
     // Counting sort, stable: small by cell, then large in their current (id) order.
     counts_.assign(cell_start_.begin(), cell_start_.end() - 1);
@@ -231,11 +258,17 @@ void NeighborLists::build_grid_and_sort(Particles& p, int threads)
     // Large particles in id order (stable slots for their lists).
     std::sort(order_.begin() + static_cast<std::ptrdiff_t>(small_count_), order_.end(),
               [&](ParticleIndex a, ParticleIndex b) { return p.id[a] < p.id[b]; });
-    p.permute(order_, scratch_);
-    for (std::size_t i = 0; i < n_; ++i) index_of_id_[p.id[i]] = static_cast<ParticleIndex>(i);
+    p.permute(order_, scratch_, parallel ? threads : 1);
+    const std::uint32_t* id = p.id.data();
+#pragma omp parallel for if (parallel) num_threads(threads) schedule(static)
+    for (std::int64_t k = 0; k < n; ++k) index_of_id_[id[k]] = static_cast<ParticleIndex>(k);
     // cell_of_ in the new order.
-    for (std::size_t c = 0; c < n_cells; ++c)
-        for (std::uint32_t i = cell_start_[c]; i < cell_start_[c + 1]; ++i) cell_of_[i] = static_cast<std::uint32_t>(c);
+    const auto cells = static_cast<std::int64_t>(n_cells);
+#pragma omp parallel for if (parallel) num_threads(threads) schedule(static)
+    for (std::int64_t c = 0; c < cells; ++c)
+        for (std::uint32_t i = cell_start_[static_cast<std::size_t>(c)];
+             i < cell_start_[static_cast<std::size_t>(c) + 1]; ++i)
+            cell_of_[i] = static_cast<std::uint32_t>(c);
 }
 
 void NeighborLists::build_pairs(const Particles& p, int threads)
@@ -247,7 +280,12 @@ void NeighborLists::build_pairs(const Particles& p, int threads)
     fill_half_list(ns, n_ >= settings_.parallel_min_particles, threads,
                    [&](std::size_t i, std::vector<ParticleIndex>& out) { append_half_row(x, rad, i, out); });
     for (std::size_t i = ns + 1; i < pair_offsets.size(); ++i) pair_offsets[i] = pair_offsets[ns];
-    pair_history.assign(static_cast<std::size_t>(width_) * pair_j.size(), 0.0);
+    // Zeroed in parallel (megabytes at every rebuild); merge() then writes the carried history.
+    pair_history.resize(static_cast<std::size_t>(width_) * pair_j.size());
+    const auto hist_n = static_cast<std::int64_t>(pair_history.size());
+    double* hist = pair_history.data();
+#pragma omp parallel for if (n_ >= settings_.parallel_min_particles) num_threads(threads) schedule(static)
+    for (std::int64_t k = 0; k < hist_n; ++k) hist[k] = 0.0;
     // Reverse index (sequential: ascending pair order within each row).
     std::fill(rev_offsets.begin(), rev_offsets.end(), 0u);
     for (const ParticleIndex j : pair_j) ++rev_offsets[j + 1];

@@ -27,6 +27,9 @@ struct NeighborSettings {
     bool sleeping = false;
     double halo_m = 0.0;  ///< halo width beyond the list cutoff, in m
     double large_halo_m = 0.0;  ///< further reach of a large body's halo (its travel between full rebuilds), in m
+    /// The range the solver may move the skin in (set_skin, at a full rebuild); 0: skin_m. The
+    /// sleep grid is sized for the largest.
+    double skin_min_m = 0.0, skin_max_m = 0.0;
 };
 
 /// Counters for reports.
@@ -73,6 +76,10 @@ public:
     void rescan() { rescan_ = true; }
     std::size_t large_count() const { return large_count_; }
     double skin_m() const { return settings_.skin_m; }
+    const NeighborSettings& settings() const { return settings_; }
+    /// The skin of the next full rebuild (call it just before rebuild()), within
+    /// [skin_min_m, skin_max_m]; the lists and the rebuild trigger use it from that rebuild on.
+    void set_skin(double skin_m);
     const NeighborStats& stats() const { return stats_; }
     /// Bytes held by the lists, the grid and the history (capacity).
     std::size_t memory_bytes() const;

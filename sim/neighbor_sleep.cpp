@@ -44,9 +44,9 @@ void NeighborLists::build_sleep_grid(const Particles& p)
         hi = hi.cwiseMax(p.position_m.col(c));
     }
     if (small_count_ == 0) lo = hi = Eigen::Vector3d::Zero();
-    // As wide as the farthest query of a small grain (the halo's): every query then spans at most
-    // the 3 x 3 x 3 cells around its point.
-    sg_cell_m_ = 2.0 * small_radius_max_ + settings_.skin_m + settings_.halo_m;
+    // As wide as the farthest query of a small grain (the halo's) at the largest skin: every query
+    // then spans at most the 3 x 3 x 3 cells around its point.
+    sg_cell_m_ = 2.0 * small_radius_max_ + std::max(settings_.skin_m, settings_.skin_max_m) + settings_.halo_m;
     const double max_cells = std::max(64.0, 2.0 * static_cast<double>(small_count_));
     detail::fit_cell_grid(lo, hi, max_cells, sg_cell_m_, sg_dims_);
     sg_lo_ = lo;

@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
+#include <utility>
 
 #include "core/check.h"
 #include "core/errors.h"
@@ -14,17 +16,28 @@ namespace cratersim::sim {
 namespace {
 
 template <class T>
-void permute_vector(std::vector<T>& v, const std::vector<ParticleIndex>& order, std::vector<T>& scratch)
+void permute_vector(std::vector<T>& v, const std::vector<ParticleIndex>& order, std::vector<T>& scratch, bool parallel,
+                    int threads)
 {
     scratch.resize(v.size());
-    for (std::size_t k = 0; k < order.size(); ++k) scratch[k] = v[order[k]];
+    const auto n = static_cast<std::int64_t>(order.size());
+#pragma omp parallel for if (parallel) num_threads(threads) schedule(static)
+    for (std::int64_t k = 0; k < n; ++k) scratch[static_cast<std::size_t>(k)] = v[order[static_cast<std::size_t>(k)]];
     v.swap(scratch);
 }
 
-void permute_matrix(Eigen::Matrix3Xd& m, const std::vector<ParticleIndex>& order, Eigen::Matrix3Xd& scratch)
+void permute_matrix(Eigen::Matrix3Xd& m, const std::vector<ParticleIndex>& order, Eigen::Matrix3Xd& scratch,
+                    bool parallel, int threads)
 {
     if (scratch.cols() != m.cols()) scratch.resize(3, m.cols());
-    for (std::size_t k = 0; k < order.size(); ++k) scratch.col(static_cast<Eigen::Index>(k)) = m.col(order[k]);
+    const auto n = static_cast<std::int64_t>(order.size());
+    const double* from = m.data();
+    double* to = scratch.data();
+#pragma omp parallel for if (parallel) num_threads(threads) schedule(static)
+    for (std::int64_t k = 0; k < n; ++k) {
+        const std::size_t o = order[static_cast<std::size_t>(k)];
+        for (int d = 0; d < 3; ++d) to[3 * k + d] = from[3 * o + d];
+    }
     m.swap(scratch);
 }
 
@@ -77,24 +90,27 @@ std::uint32_t Particles::add(const Sphere& sphere)
     return static_cast<std::uint32_t>(size() - 1);
 }
 
-void Particles::permute(const std::vector<ParticleIndex>& order, Particles& s)
+void Particles::permute(const std::vector<ParticleIndex>& order, Particles& s, int threads)
 {
-    permute_matrix(position_m, order, s.position_m);
-    permute_matrix(velocity_m_s, order, s.velocity_m_s);
-    permute_matrix(angular_velocity_rad_s, order, s.angular_velocity_rad_s);
-    permute_matrix(force_n, order, s.force_n);
-    permute_matrix(torque_n_m, order, s.torque_n_m);
-    permute_vector(radius_m, order, s.radius_m);
-    permute_vector(mass_kg, order, s.mass_kg);
-    permute_vector(inv_mass_1_kg, order, s.inv_mass_1_kg);
-    permute_vector(inv_inertia_1_kg_m2, order, s.inv_inertia_1_kg_m2);
-    permute_vector(type, order, s.type);
-    permute_vector(id, order, s.id);
-    permute_vector(asleep, order, s.asleep);
-    permute_vector(quiet_steps, order, s.quiet_steps);
-    permute_matrix(sleep_force_n, order, s.sleep_force_n);
-    permute_matrix(wake_impulse_n_s, order, s.wake_impulse_n_s);
-    permute_matrix(quiet_anchor_m, order, s.quiet_anchor_m);
+    // Below a few thousand particles a thread team costs more than the copies.
+    const bool par = threads > 1 && order.size() >= 4096;
+    for (auto [m, t] : {std::pair{&position_m, &s.position_m},
+                        {&velocity_m_s, &s.velocity_m_s},
+                        {&angular_velocity_rad_s, &s.angular_velocity_rad_s},
+                        {&force_n, &s.force_n},
+                        {&torque_n_m, &s.torque_n_m},
+                        {&sleep_force_n, &s.sleep_force_n},
+                        {&wake_impulse_n_s, &s.wake_impulse_n_s},
+                        {&quiet_anchor_m, &s.quiet_anchor_m}})
+        permute_matrix(*m, order, *t, par, threads);
+    permute_vector(radius_m, order, s.radius_m, par, threads);
+    permute_vector(mass_kg, order, s.mass_kg, par, threads);
+    permute_vector(inv_mass_1_kg, order, s.inv_mass_1_kg, par, threads);
+    permute_vector(inv_inertia_1_kg_m2, order, s.inv_inertia_1_kg_m2, par, threads);
+    permute_vector(type, order, s.type, par, threads);
+    permute_vector(id, order, s.id, par, threads);
+    permute_vector(asleep, order, s.asleep, par, threads);
+    permute_vector(quiet_steps, order, s.quiet_steps, par, threads);
 }
 
 namespace {

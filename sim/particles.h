@@ -69,8 +69,9 @@ struct Particles {
     std::uint32_t add(const Sphere& sphere);
 
     /// Reorders every column: new particle k is old particle `order[k]`. `scratch` avoids
-    /// allocation when reused.
-    void permute(const std::vector<ParticleIndex>& order, Particles& scratch);
+    /// allocation when reused. `threads` > 1: the copies are split over that many threads (the
+    /// same result).
+    void permute(const std::vector<ParticleIndex>& order, Particles& scratch, int threads = 1);
     /// Moves some particles only: new particle k (k < order.size()) is old particle `order[k]`, and
     /// new particle moves[m].first is old particle moves[m].second; every other slot keeps its
     /// particle. The sources must be a permutation of the destinations. O(order + moves), with

@@ -162,6 +162,11 @@ void Solver::setup()
     for (double r : particles_.radius_m) r_min = std::min(r_min, r);
     NeighborSettings ns;
     ns.skin_m = config_.skin_m > 0.0 ? config_.skin_m : (particles_.size() > 0 ? 0.2 * r_min : 1e-3);
+    // The adaptive skin's range (sim/README.md, "Adaptive skin"): from the fixed skin up to 5x it.
+    ns.skin_min_m = ns.skin_m;
+    ns.skin_max_m = !config_.adaptive_skin     ? ns.skin_m
+                    : config_.skin_max_m > 0.0 ? std::max(ns.skin_m, config_.skin_max_m)
+                                               : 5.0 * ns.skin_m;
     ns.large_radius_factor = config_.large_radius_factor;
     ns.parallel_min_particles = config_.parallel_min_particles;
     if (sleeping()) {
@@ -334,21 +339,13 @@ void Solver::partition_rows()
     const auto width = static_cast<std::size_t>(L.history_width());
     sched_->pair_live.resize(L.pair_j.size());
     sched_->pair_row.resize(L.pair_j.size());
-    sched_->pair_reff.resize(L.pair_j.size());
-    sched_->pair_meff.resize(L.pair_j.size());
-    const double* rad = particles_.radius_m.data();
-    const double* mass = particles_.mass_kg.data();
     CRATERSIM_CHECK(L.pair_offsets[ns] == L.pair_j.size(), "solver: pairs outside the active block's rows");
     const auto rows = static_cast<std::int64_t>(ns);
 #pragma omp parallel for if (parallel()) num_threads(threads_) schedule(static)
     for (std::int64_t ii = 0; ii < rows; ++ii) {
         const auto i = static_cast<std::size_t>(ii);
         for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k) {
-            const std::size_t j = L.pair_j[k];
             sched_->pair_row[k] = static_cast<std::uint32_t>(i);
-            // The expressions of the scalar path (solver's contact setup), so the same bits.
-            sched_->pair_reff[k] = rad[i] * rad[j] / (rad[i] + rad[j]);
-            sched_->pair_meff[k] = mass[i] * mass[j] / (mass[i] + mass[j]);
             const double* h = L.pair_history.data() + width * k;
             sched_->pair_live[k] =
                 std::any_of(h, h + width, [](double v) { return v != 0.0; }) ? PairLive::Maybe : PairLive::Zero;
@@ -452,8 +449,9 @@ NeighborLists::Displacement Solver::initial_integrate()
 void Solver::step(std::uint64_t n)
 {
     if (dirty_) setup();
-    const double half_skin2 = 0.25 * lists_.skin_m() * lists_.skin_m();
     for (std::uint64_t s = 0; s < n; ++s) {
+        const double skin = lists_.skin_m();
+        const double half_skin2 = 0.25 * skin * skin;
         const NeighborLists::Displacement d = initial_integrate();
         if (!d.finite) fail("non-finite position (NaN or inf)");
         // Lists are rebuilt at skin/2, so more than 10 skins since the last rebuild means one step
@@ -462,8 +460,21 @@ void Solver::step(std::uint64_t n)
         if (d.small_m2 > jump2 || d.large_m2 > jump2)
             fail("a particle moved " + fmt("%.3g", std::sqrt(std::max(d.small_m2, d.large_m2))) +
                  " m in one step (speed above " + fmt("%.3g", 9.5 * lists_.skin_m() / config_.dt_s) + " m/s)");
-        if (d.small_m2 > half_skin2 || (d.large_m2 > half_skin2 && large_left_halo())) rebuild_lists();
-        else if (d.large_m2 > half_skin2) lists_.rebuild_large(particles_);
+        const std::uint64_t moves = step_ - last_rebuild_step_;
+        const NeighborSettings& ls = lists_.settings();
+        const bool adaptive = ls.skin_max_m > ls.skin_min_m;
+        if (d.small_m2 > half_skin2 || (d.large_m2 > half_skin2 && large_left_halo())) {
+            if (adaptive) lists_.set_skin(adapted_skin(d.small_m2, moves));
+            rebuild_lists();
+        } else if (adaptive && skin > ls.skin_min_m && moves >= 2 * static_cast<std::uint64_t>(kSkinTargetSteps) &&
+                   adapted_skin(d.small_m2, moves) < 0.5 * skin) {
+            // The grains have slowed: a smaller skin lists fewer pairs (a rebuild now and then, at
+            // least halving the skin each time, until it is back at its smallest).
+            lists_.set_skin(adapted_skin(d.small_m2, moves));
+            rebuild_lists();
+        } else if (d.large_m2 > half_skin2) {
+            lists_.rebuild_large(particles_);
+        }
         compute_forces(true);  // and the second half kick
         ++step_;
         time_s_ += config_.dt_s;
@@ -484,6 +495,15 @@ void Solver::step(std::uint64_t n)
             if (dirty_) setup();
         }
     }
+}
+
+double Solver::adapted_skin(double moved2, std::uint64_t steps) const
+{
+    const NeighborSettings& ls = lists_.settings();
+    const double per_step = std::sqrt(moved2) / static_cast<double>(std::max<std::uint64_t>(steps, 1));
+    // The fastest grain moved per_step on average: a skin of 2 kSkinTargetSteps per_step lasts
+    // kSkinTargetSteps steps at that speed (the lists are rebuilt at half the skin).
+    return std::clamp(2.0 * kSkinTargetSteps * per_step, ls.skin_min_m, ls.skin_max_m);
 }
 
 bool Solver::large_left_halo() const
@@ -537,8 +557,6 @@ struct ForcePass {
     std::size_t ns;  ///< small particles
     bool uniform_small_type;  ///< every small particle has the same type
     double* history;  ///< the pair list's history
-    const double* pair_reff;
-    const double* pair_meff;
 
     ForcePass(const SolverConfig& c, Particles& p, NeighborLists& lists_in, ForceSchedule& sched, const double* frozen,
               bool uniform)
@@ -562,9 +580,7 @@ struct ForcePass {
           frozen_ft(frozen),
           ns(lists_in.small_count()),
           uniform_small_type(uniform),
-          history(lists_in.pair_history.data()),
-          pair_reff(sched.pair_reff.data()),
-          pair_meff(sched.pair_meff.data())
+          history(lists_in.pair_history.data())
     {
     }
 
@@ -703,8 +719,8 @@ struct ForcePass {
             }
             bt.ri[q] = rad[i];
             bt.rj[q] = rad[j];
-            bt.reff[q] = pair_reff[bt.pair[q]];
-            bt.meff[q] = pair_meff[bt.pair[q]];
+            bt.mi[q] = mass[i];
+            bt.mj[q] = mass[j];
             if (!uniform_small_type) detail::set_lane_params(bt, q, params[type[i] * n_types + type[j]]);
             const double* h = history + static_cast<std::size_t>(kWidth) * bt.pair[q];
             for (int k = 0; k < kWidth; ++k) bt.hist[k][q] = h[k];
@@ -1345,8 +1361,8 @@ void Solver::frozen_sum_t(std::size_t i)
         c.deltan = rsum - r;
         c.ri = rad[a];
         c.rj = rad[b];
-        c.reff = sched_->pair_reff[k];
-        c.meff = sched_->pair_meff[k];
+        c.reff = rad[a] * rad[b] / (rad[a] + rad[b]);
+        c.meff = p.mass_kg[a] * p.mass_kg[b] / (p.mass_kg[a] + p.mass_kg[b]);
         double h[6];
         std::copy(L.pair_history.data() + static_cast<std::size_t>(width) * k,
                   L.pair_history.data() + static_cast<std::size_t>(width) * (k + 1), h);
@@ -1641,7 +1657,6 @@ std::size_t Solver::memory_bytes() const
            sched_->cross.capacity() * sizeof(detail::ForceSchedule::CrossPair) +
            (sched_->cross_in.capacity() + sched_->cross_fill.capacity()) * sizeof(std::uint32_t) +
            sched_->pair_live.capacity() + sched_->pair_row.capacity() * sizeof(std::uint32_t) +
-           (sched_->pair_reff.capacity() + sched_->pair_meff.capacity()) * sizeof(double) +
            (row_energy_.capacity() + row_ratio_.capacity()) * sizeof(double);
 }
 

@@ -76,6 +76,11 @@ struct SolverConfig {
     Eigen::Vector3d gravity_m_s2{0.0, 9.81, 0.0};  ///< +g y: y points down
     double dt_s = 0.0;
     double skin_m = 0.0;  ///< Verlet skin; 0: 0.1 x the smallest diameter
+    /// The skin follows the grains' speed (sim/README.md, "Adaptive skin"): at each full rebuild
+    /// it is set so that the fastest grain's travel would take kSkinTargetSteps steps to trigger
+    /// the next, between skin_m and skin_max_m; false: skin_m always.
+    bool adaptive_skin = true;
+    double skin_max_m = 0.0;  ///< the largest adaptive skin; 0: 5 x skin_m
     double large_radius_factor = 2.0;  ///< radius above this x the median: own neighbour lists
     int threads = 0;  ///< OpenMP threads; 0: all available
     /// Fewer particles than this: loops run on one thread (thread start-up and barriers would cost
@@ -256,6 +261,12 @@ private:
     std::size_t sleepers_since_rebuild_ = 0;
     std::uint64_t last_rebuild_step_ = 0;
     static constexpr std::uint64_t kTransitionRebuildSteps = 16;
+    /// The adaptive skin's aim: this many steps between full rebuilds at the fastest grain's speed.
+    static constexpr double kSkinTargetSteps = 32.0;
+    /// The skin for the next full rebuild, from the largest squared displacement `moved2` over the
+    /// `steps` steps since the last one (a function of the state alone: the same for any thread
+    /// count, and after a resume).
+    double adapted_skin(double moved2, std::uint64_t steps) const;
     Eigen::Matrix3Xd large_full_ref_;  ///< large particles' positions at the last full rebuild
     double large_halo_m_ = 0.0;
     std::vector<std::uint32_t> halo_;  ///< listed sleepers (indices), derived at partition_rows()

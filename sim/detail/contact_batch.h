@@ -33,10 +33,10 @@ struct ContactBatch {
     double wi[3][kCapacity];
     double wj[3][kCapacity];
     double ri[kCapacity], rj[kCapacity];
-    /// R* = R_i R_j / (R_i + R_j) and m* = m_i m_j / (m_i + m_j), computed exactly so: constants of
-    /// the pair, so the solver computes them once per list build (two divisions fewer per contact
-    /// in the law, which is bound by its divisions and square roots).
-    double reff[kCapacity], meff[kCapacity];
+    /// The bodies' masses. R* = R_i R_j / (R_i + R_j) and m* = m_i m_j / (m_i + m_j) are computed
+    /// per lane (two vector divisions a batch): stored per pair, they were 16 bytes of every listed
+    /// pair streamed from memory at each step, and the force pass is bound by memory, not by the law.
+    double mi[kCapacity], mj[kCapacity];
     /// The pair's coefficients: row k holds PairParams field kLaneCoefficients[k].
     double coef[kLaneCoefficientCount][kCapacity];
     double hist[6][kCapacity];  ///< history in, updated history out (the law's kHistory rows used)

@@ -35,9 +35,9 @@ struct ForceSchedule {
     /// pairs that have just separated. Derived from the history at every partition (nothing to
     /// save). An enum rather than a char type: its stores do not alias every other object.
     std::vector<PairLive> pair_live;
-    /// Per small pair, derived at every partition as pair_live: its first body, R* and m*.
+    /// Per small pair, derived at every partition as pair_live: its first body (the AVX-512
+    /// distance pass walks pairs across rows).
     std::vector<std::uint32_t> pair_row;
-    std::vector<double> pair_reff, pair_meff;
     DistancePassFn distance_pass = nullptr;  ///< scalar or AVX-512 (the same bits)
 };
 

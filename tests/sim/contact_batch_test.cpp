@@ -70,8 +70,8 @@ TEST(ContactBatch, EveryLaneGivesTheScalarLawBitForBit)
                 b.ri[l] = ri;
                 b.rj[l] = rj;
                 const double mi = 2600.0 * 4.18879 * ri * ri * ri, mj = 2600.0 * 4.18879 * rj * rj * rj;
-                b.reff[l] = ri * rj / (ri + rj);
-                b.meff[l] = mi * mj / (mi + mj);
+                b.mi[l] = mi;
+                b.mj[l] = mj;
                 detail::set_lane_params(b, l, p);
                 // Small and large springs: sticking and sliding, capped and uncapped rolling.
                 const double scale = l % 3 == 0 ? 1e-5 : 1e-8;
@@ -99,7 +99,7 @@ TEST(ContactBatch, EveryLaneGivesTheScalarLawBitForBit)
                 c.ri = b.ri[l];
                 c.rj = b.rj[l];
                 c.reff = c.ri * c.rj / (c.ri + c.rj);
-                c.meff = b.meff[l];
+                c.meff = b.mi[l] * b.mj[l] / (b.mi[l] + b.mj[l]);
                 double hist[6];
                 std::copy_n(hist_in.data() + 6 * l, 6, hist);
                 detail::ContactOutput o;

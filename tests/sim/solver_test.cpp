@@ -13,6 +13,7 @@
 #include "sim/bed.h"
 #include "sim/detail/distance_pass.h"
 #include "sim/solver.h"
+#include "sim/state_archive.h"
 #include "sim_test_util.h"
 
 namespace cratersim::sim {
@@ -211,6 +212,80 @@ TEST(Solver, ProjectileHasItsOwnListsAndFindsEveryContact)
     EXPECT_GT(s.stats().large_rebuilds, 2u);
     // The projectile's radius did not set the grid: small-small lists stay short.
     EXPECT_LT(static_cast<double>(L.pair_j.size()) / static_cast<double>(L.small_count()), 12.0);
+}
+
+/// A cluster of four touching grains at rest and one grain flying from `x` at `v` (no gravity):
+/// the fastest grain sets how often the lists must be rebuilt.
+Solver fly_past(bool adaptive, const Vector3d& x, const Vector3d& v)
+{
+    SolverConfig c = basic_config(0.6, 0.5, 0.3, RollingModel::Epsd2, 2e-6);
+    c.adaptive_skin = adaptive;
+    Particles p;
+    p.append({grain({0, 0, 0}, Vector3d::Zero()), grain({2.5e-3, 0, 0}, Vector3d::Zero()),
+              grain({0, 2.5e-3, 0}, Vector3d::Zero()), grain({0, 0, 2.5e-3}, Vector3d::Zero()), grain(x, v)});
+    return Solver(c, p);
+}
+
+TEST(Solver, TheSkinFollowsTheFastestGrainAndComesBackAtRest)
+{
+    // r_min 1.25 mm: the fixed skin is 0.25 mm; at 10 m/s and 2 us a step the grain moves 20 um, so a
+    // fixed skin is rebuilt every 0.125 mm / 20 um ~ 6 steps, and the adaptive one grows to its
+    // largest (1.25 mm, the 64 steps' travel capped), rebuilt every ~31 steps.
+    const Vector3d x(-0.02, 0.01, 0), v(10, 0, 0);
+    Solver fixed = fly_past(false, x, v), adaptive = fly_past(true, x, v);
+    const double skin_min = 0.25e-3;
+    EXPECT_DOUBLE_EQ(fixed.neighbor_lists().skin_m(), skin_min);
+    EXPECT_DOUBLE_EQ(adaptive.neighbor_lists().skin_m(), skin_min);
+    fixed.step(1000);
+    adaptive.step(1000);
+    EXPECT_DOUBLE_EQ(fixed.neighbor_lists().skin_m(), skin_min);
+    EXPECT_DOUBLE_EQ(adaptive.neighbor_lists().skin_m(), 5.0 * skin_min);
+    EXPECT_GT(fixed.stats().full_rebuilds, 1000u / 7);
+    EXPECT_LT(adaptive.stats().full_rebuilds, 1000u / 25);
+    // The grain stops: within 2 x 32 steps the skin is back at its smallest, by one rebuild.
+    const std::uint64_t before = adaptive.stats().full_rebuilds;
+    adaptive.kinematics().velocity_m_s.col(static_cast<Eigen::Index>(adaptive.index_of(4))).setZero();
+    adaptive.step(100);
+    EXPECT_DOUBLE_EQ(adaptive.neighbor_lists().skin_m(), skin_min);
+    EXPECT_LE(adaptive.stats().full_rebuilds - before, 2u);
+}
+
+TEST(Solver, AnAdaptiveSkinFindsTheSameCollisionAndResumesBitForBit)
+{
+    // The flying grain hits the cluster head on (its centre line through grain 1): the same
+    // outcome with the fixed skin and the adaptive one, whose lists hold more pairs.
+    const Vector3d x(0.0125, 0, 0), v(-10, 0, 0);
+    Solver fixed = fly_past(false, x, v), adaptive = fly_past(true, x, v);
+    fixed.step(400);
+    adaptive.step(400);  // the skin has grown and the grains touch
+    EXPECT_GT(adaptive.neighbor_lists().skin_m(), fixed.neighbor_lists().skin_m());
+    std::vector<std::byte> bytes;
+    StateWriter w(bytes);
+    adaptive.save_state(w);
+    fixed.step(600);
+    adaptive.step(600);
+    for (std::uint32_t id = 0; id < 5; ++id) {
+        const auto a = static_cast<Eigen::Index>(adaptive.index_of(id)),
+                   f = static_cast<Eigen::Index>(fixed.index_of(id));
+        EXPECT_NEAR((adaptive.particles().velocity_m_s.col(a) - fixed.particles().velocity_m_s.col(f)).norm(), 0.0,
+                    1e-12)
+            << "grain " << id;
+    }
+    // A collision happened (the struck grain moves off) and kept the momentum (equal grains, no
+    // gravity or walls).
+    const Particles& q = adaptive.particles();
+    EXPECT_LT(q.velocity_m_s(0, static_cast<Eigen::Index>(adaptive.index_of(1))), -1.0);
+    Vector3d momentum = Vector3d::Zero();
+    for (std::size_t i = 0; i < q.size(); ++i) momentum += q.velocity_m_s.col(static_cast<Eigen::Index>(i));
+    EXPECT_NEAR((momentum - v).norm(), 0.0, 1e-12);
+    // Resumed from the saved state: the skin and the run as they were, bit for bit.
+    Solver resumed = fly_past(true, x, Vector3d::Zero());
+    StateReader r(bytes.data(), bytes.size(), "state");
+    resumed.load_state(r);
+    resumed.step(600);
+    EXPECT_EQ(resumed.neighbor_lists().skin_m(), adaptive.neighbor_lists().skin_m());
+    const Eigen::Matrix3Xd xa = adaptive.particles().position_m, xb = resumed.particles().position_m;
+    EXPECT_EQ(std::memcmp(xa.data(), xb.data(), sizeof(double) * xa.size()), 0);
 }
 
 TEST(Solver, BlowUpIsDetectedWithCauseAndStableDt)
