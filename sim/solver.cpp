@@ -1459,49 +1459,74 @@ void Solver::wake_pass()
                 woken_.push_back(static_cast<std::uint32_t>(j));
         }
     }
-    for (const std::uint32_t s : halo_) {
-        if (!wakeable(s)) continue;  // woken since the lists were made, or held
-        if (asleep[s] == 2) {
-            // A neighbour (or itself) fell asleep at the last sleep pass: the damping of that
-            // contact is gone, so the force it sleeps with is taken again now.
-            p.sleep_force_n.col(s) = p.force_n.col(s);
-            p.wake_impulse_n_s.col(s).setZero();
-            asleep[s] = 1;
-            continue;
-        }
-        // The impulse of the force change, forgotten over wake_memory_s_: awake, it would be
-        // moving this fast by now (a short push), or it is pushed harder than the wake force (a
-        // lasting one: the impulse then levels off at the force times the memory).
-        const double* f0 = p.sleep_force_n.data() + 3 * static_cast<std::size_t>(s);
-        double* j = p.wake_impulse_n_s.data() + 3 * static_cast<std::size_t>(s);
-        for (int d = 0; d < 3; ++d) j[d] = j[d] * wake_decay_ + (f[3 * s + d] - f0[d]) * dt;
-        const double limit = wake_speed_m_s_ * p.mass_kg[s];
-        if (j[0] * j[0] + j[1] * j[1] + j[2] * j[2] > limit * limit) {
-            woken_.push_back(s);
-            ++wakes_by_force_;
-        }
-    }
-    // Touched by a moving body: the sleepers in contact (the pair's touching flag of this step's
-    // force pass) with an awake grain moving faster than the sleep speed.
+    // The listed sleepers' force test and the touch test, split over the threads: each thread
+    // collects its candidates apart, and the sorted, unique union below does not depend on the split
+    // (the counters are sums). The touch loop reads every active row's pairs: serial, it was 9 % of
+    // a 2-thread step of a paper bed with 190 000 grains awake.
     const PairLive* live = sched_->pair_live.data();
-    for (std::size_t i = 0; i < act; ++i) {
-        if (!moving(i)) continue;
-        for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k) {
-            const std::size_t j = L.pair_j[k];
-            if (j < act && wakeable(j) && live[k] == PairLive::Maybe) {
-                woken_.push_back(static_cast<std::uint32_t>(j));
-                ++wakes_by_touch_;
+    const auto n_halo = static_cast<std::int64_t>(halo_.size());
+    const auto rows = static_cast<std::int64_t>(act);
+    std::uint64_t by_force = 0, by_touch = 0;
+    const int team = parallel() ? threads_ : 1;
+    if (woken_by_thread_.size() < static_cast<std::size_t>(team))
+        woken_by_thread_.resize(static_cast<std::size_t>(team));
+    for (std::vector<std::uint32_t>& out : woken_by_thread_) out.clear();
+#pragma omp parallel if (parallel()) num_threads(threads_)
+    {
+        std::vector<std::uint32_t>& out = woken_by_thread_[static_cast<std::size_t>(omp_get_thread_num())];
+#pragma omp for schedule(static) reduction(+ : by_force) nowait
+        for (std::int64_t h = 0; h < n_halo; ++h) {
+            const std::uint32_t s = halo_[static_cast<std::size_t>(h)];
+            if (!wakeable(s)) continue;  // woken since the lists were made, or held
+            if (asleep[s] == 2) {
+                // A neighbour (or itself) fell asleep at the last sleep pass: the damping of that
+                // contact is gone, so the force it sleeps with is taken again now.
+                p.sleep_force_n.col(s) = p.force_n.col(s);
+                p.wake_impulse_n_s.col(s).setZero();
+                asleep[s] = 1;
+                continue;
+            }
+            // The impulse of the force change, forgotten over wake_memory_s_: awake, it would be
+            // moving this fast by now (a short push), or it is pushed harder than the wake force (a
+            // lasting one: the impulse then levels off at the force times the memory).
+            const double* f0 = p.sleep_force_n.data() + 3 * static_cast<std::size_t>(s);
+            double* j = p.wake_impulse_n_s.data() + 3 * static_cast<std::size_t>(s);
+            for (int d = 0; d < 3; ++d) j[d] = j[d] * wake_decay_ + (f[3 * s + d] - f0[d]) * dt;
+            const double limit = wake_speed_m_s_ * p.mass_kg[s];
+            if (j[0] * j[0] + j[1] * j[1] + j[2] * j[2] > limit * limit) {
+                out.push_back(s);
+                ++by_force;
             }
         }
-        for (std::uint32_t q = L.rev_offsets[i]; q < L.rev_offsets[i + 1]; ++q) {
-            const std::uint32_t k = L.rev_pair[q];
-            const std::size_t r = sched_->pair_row[k];
-            if (wakeable(r) && live[k] == PairLive::Maybe) {
-                woken_.push_back(static_cast<std::uint32_t>(r));
-                ++wakes_by_touch_;
+        // Touched by a moving body: the sleepers in contact (the pair's touching flag of this
+        // step's force pass) with an awake grain moving faster than the sleep speed. (The force
+        // test above changes a sleeper's state from 2 to 1 only: wakeable either way.)
+#pragma omp for schedule(static) reduction(+ : by_touch)
+        for (std::int64_t ii = 0; ii < rows; ++ii) {
+            const auto i = static_cast<std::size_t>(ii);
+            if (!moving(i)) continue;
+            for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k) {
+                const std::size_t j = L.pair_j[k];
+                if (j < act && wakeable(j) && live[k] == PairLive::Maybe) {
+                    out.push_back(static_cast<std::uint32_t>(j));
+                    ++by_touch;
+                }
+            }
+            for (std::uint32_t q = L.rev_offsets[i]; q < L.rev_offsets[i + 1]; ++q) {
+                const std::uint32_t k = L.rev_pair[q];
+                const std::size_t r = sched_->pair_row[k];
+                if (wakeable(r) && live[k] == PairLive::Maybe) {
+                    out.push_back(static_cast<std::uint32_t>(r));
+                    ++by_touch;
+                }
             }
         }
     }
+    wakes_by_force_ += by_force;
+    wakes_by_touch_ += by_touch;
+    for (int t = 0; t < team; ++t)
+        woken_.insert(woken_.end(), woken_by_thread_[static_cast<std::size_t>(t)].begin(),
+                      woken_by_thread_[static_cast<std::size_t>(t)].end());
     if (woken_.empty()) return;
     std::sort(woken_.begin(), woken_.end());
     woken_.erase(std::unique(woken_.begin(), woken_.end()), woken_.end());

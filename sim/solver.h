@@ -271,6 +271,7 @@ private:
     double large_halo_m_ = 0.0;
     std::vector<std::uint32_t> halo_;  ///< listed sleepers (indices), derived at partition_rows()
     std::vector<std::uint32_t> woken_, sleepers_, affected_;  ///< scratch of the wake and sleep passes
+    std::vector<std::vector<std::uint32_t>> woken_by_thread_;  ///< the wake pass's candidates, per thread
     std::vector<double> frozen_ft_;  ///< per listed sleeper: force and torque of its frozen contacts
     std::vector<std::uint8_t> blocked_;  ///< scratch of the sleep pass
     std::uint64_t wakes_ = 0, sleeps_ = 0;
