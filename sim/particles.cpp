@@ -15,8 +15,30 @@ namespace cratersim::sim {
 
 namespace {
 
+/// Calls f(column of a, the same column of b) for every per-particle column.
+template <class F>
+void for_each_column(Particles& a, Particles& b, F&& f)
+{
+    f(a.position_m, b.position_m);
+    f(a.velocity_m_s, b.velocity_m_s);
+    f(a.angular_velocity_rad_s, b.angular_velocity_rad_s);
+    f(a.force_n, b.force_n);
+    f(a.torque_n_m, b.torque_n_m);
+    f(a.sleep_force_n, b.sleep_force_n);
+    f(a.wake_impulse_n_s, b.wake_impulse_n_s);
+    f(a.quiet_anchor_m, b.quiet_anchor_m);
+    f(a.radius_m, b.radius_m);
+    f(a.mass_kg, b.mass_kg);
+    f(a.inv_mass_1_kg, b.inv_mass_1_kg);
+    f(a.inv_inertia_1_kg_m2, b.inv_inertia_1_kg_m2);
+    f(a.type, b.type);
+    f(a.id, b.id);
+    f(a.asleep, b.asleep);
+    f(a.quiet_steps, b.quiet_steps);
+}
+
 template <class T>
-void permute_vector(std::vector<T>& v, const std::vector<ParticleIndex>& order, std::vector<T>& scratch, bool parallel,
+void permute_column(std::vector<T>& v, const std::vector<ParticleIndex>& order, std::vector<T>& scratch, bool parallel,
                     int threads)
 {
     scratch.resize(v.size());
@@ -26,7 +48,7 @@ void permute_vector(std::vector<T>& v, const std::vector<ParticleIndex>& order, 
     v.swap(scratch);
 }
 
-void permute_matrix(Eigen::Matrix3Xd& m, const std::vector<ParticleIndex>& order, Eigen::Matrix3Xd& scratch,
+void permute_column(Eigen::Matrix3Xd& m, const std::vector<ParticleIndex>& order, Eigen::Matrix3Xd& scratch,
                     bool parallel, int threads)
 {
     if (scratch.cols() != m.cols()) scratch.resize(3, m.cols());
@@ -94,23 +116,8 @@ void Particles::permute(const std::vector<ParticleIndex>& order, Particles& s, i
 {
     // Below a few thousand particles a thread team costs more than the copies.
     const bool par = threads > 1 && order.size() >= 4096;
-    for (auto [m, t] : {std::pair{&position_m, &s.position_m},
-                        {&velocity_m_s, &s.velocity_m_s},
-                        {&angular_velocity_rad_s, &s.angular_velocity_rad_s},
-                        {&force_n, &s.force_n},
-                        {&torque_n_m, &s.torque_n_m},
-                        {&sleep_force_n, &s.sleep_force_n},
-                        {&wake_impulse_n_s, &s.wake_impulse_n_s},
-                        {&quiet_anchor_m, &s.quiet_anchor_m}})
-        permute_matrix(*m, order, *t, par, threads);
-    permute_vector(radius_m, order, s.radius_m, par, threads);
-    permute_vector(mass_kg, order, s.mass_kg, par, threads);
-    permute_vector(inv_mass_1_kg, order, s.inv_mass_1_kg, par, threads);
-    permute_vector(inv_inertia_1_kg_m2, order, s.inv_inertia_1_kg_m2, par, threads);
-    permute_vector(type, order, s.type, par, threads);
-    permute_vector(id, order, s.id, par, threads);
-    permute_vector(asleep, order, s.asleep, par, threads);
-    permute_vector(quiet_steps, order, s.quiet_steps, par, threads);
+    for_each_column(*this, s,
+                    [&](auto& column, auto& scratch) { permute_column(column, order, scratch, par, threads); });
 }
 
 namespace {
@@ -118,7 +125,7 @@ namespace {
 // rearrange(): the sources of the changed slots are copied out first (a slot may be both a
 // source and a destination), then written to their destinations.
 template <class T>
-void rearrange_vector(std::vector<T>& v, const std::vector<ParticleIndex>& order,
+void rearrange_column(std::vector<T>& v, const std::vector<ParticleIndex>& order,
                       const std::vector<std::pair<ParticleIndex, ParticleIndex>>& moves, std::vector<T>& scratch)
 {
     scratch.resize(order.size() + moves.size());
@@ -128,7 +135,7 @@ void rearrange_vector(std::vector<T>& v, const std::vector<ParticleIndex>& order
     for (std::size_t m = 0; m < moves.size(); ++m) v[moves[m].first] = scratch[order.size() + m];
 }
 
-void rearrange_matrix(Eigen::Matrix3Xd& a, const std::vector<ParticleIndex>& order,
+void rearrange_column(Eigen::Matrix3Xd& a, const std::vector<ParticleIndex>& order,
                       const std::vector<std::pair<ParticleIndex, ParticleIndex>>& moves, Eigen::Matrix3Xd& scratch)
 {
     const auto need = static_cast<Eigen::Index>(order.size() + moves.size());
@@ -147,23 +154,7 @@ void rearrange_matrix(Eigen::Matrix3Xd& a, const std::vector<ParticleIndex>& ord
 void Particles::rearrange(const std::vector<ParticleIndex>& order,
                           const std::vector<std::pair<ParticleIndex, ParticleIndex>>& moves, Particles& s)
 {
-    for (auto [m, sm] : {std::pair{&position_m, &s.position_m},
-                         {&velocity_m_s, &s.velocity_m_s},
-                         {&angular_velocity_rad_s, &s.angular_velocity_rad_s},
-                         {&force_n, &s.force_n},
-                         {&torque_n_m, &s.torque_n_m},
-                         {&sleep_force_n, &s.sleep_force_n},
-                         {&wake_impulse_n_s, &s.wake_impulse_n_s},
-                         {&quiet_anchor_m, &s.quiet_anchor_m}})
-        rearrange_matrix(*m, order, moves, *sm);
-    rearrange_vector(radius_m, order, moves, s.radius_m);
-    rearrange_vector(mass_kg, order, moves, s.mass_kg);
-    rearrange_vector(inv_mass_1_kg, order, moves, s.inv_mass_1_kg);
-    rearrange_vector(inv_inertia_1_kg_m2, order, moves, s.inv_inertia_1_kg_m2);
-    rearrange_vector(type, order, moves, s.type);
-    rearrange_vector(id, order, moves, s.id);
-    rearrange_vector(asleep, order, moves, s.asleep);
-    rearrange_vector(quiet_steps, order, moves, s.quiet_steps);
+    for_each_column(*this, s, [&](auto& column, auto& scratch) { rearrange_column(column, order, moves, scratch); });
 }
 
 double Particles::kinetic_energy_j() const
