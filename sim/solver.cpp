@@ -162,7 +162,7 @@ void Solver::setup()
     for (double r : particles_.radius_m) r_min = std::min(r_min, r);
     NeighborSettings ns;
     ns.skin_m = config_.skin_m > 0.0 ? config_.skin_m : (particles_.size() > 0 ? 0.2 * r_min : 1e-3);
-    // The adaptive skin's range (sim/README.md, "Adaptive skin"): from the fixed skin up to 5x it.
+    // The adaptive skin's range (sim/README.md, "Thread scaling": the adaptive skin): from the fixed skin up to 5x it.
     ns.skin_min_m = ns.skin_m;
     ns.skin_max_m = !config_.adaptive_skin     ? ns.skin_m
                     : config_.skin_max_m > 0.0 ? std::max(ns.skin_m, config_.skin_max_m)
