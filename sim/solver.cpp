@@ -162,7 +162,8 @@ void Solver::setup()
     for (double r : particles_.radius_m) r_min = std::min(r_min, r);
     NeighborSettings ns;
     ns.skin_m = config_.skin_m > 0.0 ? config_.skin_m : (particles_.size() > 0 ? 0.2 * r_min : 1e-3);
-    // The adaptive skin's range (sim/README.md, "Thread scaling": the adaptive skin): from the fixed skin up to 5x it.
+    // The adaptive skin's range (sim/README.md, "Thread scaling": the adaptive skin): from the
+    // fixed skin up to 5x it.
     ns.skin_min_m = ns.skin_m;
     ns.skin_max_m = !config_.adaptive_skin     ? ns.skin_m
                     : config_.skin_max_m > 0.0 ? std::max(ns.skin_m, config_.skin_max_m)
@@ -456,21 +457,21 @@ void Solver::step(std::uint64_t n)
         if (!d.finite) fail("non-finite position (NaN or inf)");
         // Lists are rebuilt at skin/2, so more than 10 skins since the last rebuild means one step
         // moved a particle by over 9.5 skins: no physical DEM state does that.
-        const double jump2 = 100.0 * lists_.skin_m() * lists_.skin_m();
+        const double jump2 = 100.0 * skin * skin;
         if (d.small_m2 > jump2 || d.large_m2 > jump2)
             fail("a particle moved " + fmt("%.3g", std::sqrt(std::max(d.small_m2, d.large_m2))) +
-                 " m in one step (speed above " + fmt("%.3g", 9.5 * lists_.skin_m() / config_.dt_s) + " m/s)");
+                 " m in one step (speed above " + fmt("%.3g", 9.5 * skin / config_.dt_s) + " m/s)");
         const std::uint64_t moves = step_ - last_rebuild_step_;
         const NeighborSettings& ls = lists_.settings();
         const bool adaptive = ls.skin_max_m > ls.skin_min_m;
+        const double wanted = adaptive ? adapted_skin(d.small_m2, moves) : skin;
         if (d.small_m2 > half_skin2 || (d.large_m2 > half_skin2 && large_left_halo())) {
-            if (adaptive) lists_.set_skin(adapted_skin(d.small_m2, moves));
+            if (adaptive) lists_.set_skin(wanted);
             rebuild_lists();
-        } else if (adaptive && skin > ls.skin_min_m && moves >= 2 * static_cast<std::uint64_t>(kSkinTargetSteps) &&
-                   adapted_skin(d.small_m2, moves) < 0.5 * skin) {
+        } else if (adaptive && moves >= 2 * static_cast<std::uint64_t>(kSkinTargetSteps) && wanted < 0.5 * skin) {
             // The grains have slowed: a smaller skin lists fewer pairs (a rebuild now and then, at
             // least halving the skin each time, until it is back at its smallest).
-            lists_.set_skin(adapted_skin(d.small_m2, moves));
+            lists_.set_skin(wanted);
             rebuild_lists();
         } else if (d.large_m2 > half_skin2) {
             lists_.rebuild_large(particles_);
@@ -614,8 +615,8 @@ struct ForcePass {
         const double rj = rad[j];
         const double vr[3] = {bi.v[0] - v[3 * j], bi.v[1] - v[3 * j + 1], bi.v[2] - v[3 * j + 2]};
         const double mj = mass[j];
-        const detail::ContactInput c =
-            detail::pair_input(dv, r2, bi.r, rj, vr, bi.w, w + 3 * j, bi.r * rj / (bi.r + rj), bi.m * mj / (bi.m + mj));
+        const detail::ContactInput c = detail::pair_input(dv, r2, bi.r, rj, vr, bi.w, w + 3 * j,
+                                                          detail::reduced(bi.r, rj), detail::reduced(bi.m, mj));
         detail::contact_law<Law, false, kStep>(bi.params[type[j]], c, hist, dt, o);
     }
     /// One pair: false (and its history cleared) when not touching, as LIGGGHTS resets it.
@@ -1361,8 +1362,8 @@ void Solver::frozen_sum_t(std::size_t i)
         c.deltan = rsum - r;
         c.ri = rad[a];
         c.rj = rad[b];
-        c.reff = rad[a] * rad[b] / (rad[a] + rad[b]);
-        c.meff = p.mass_kg[a] * p.mass_kg[b] / (p.mass_kg[a] + p.mass_kg[b]);
+        c.reff = detail::reduced(rad[a], rad[b]);
+        c.meff = detail::reduced(p.mass_kg[a], p.mass_kg[b]);
         double h[6];
         std::copy(L.pair_history.data() + static_cast<std::size_t>(width) * k,
                   L.pair_history.data() + static_cast<std::size_t>(width) * (k + 1), h);

@@ -75,10 +75,11 @@ struct SolverConfig {
     std::vector<Wall> walls;
     Eigen::Vector3d gravity_m_s2{0.0, 9.81, 0.0};  ///< +g y: y points down
     double dt_s = 0.0;
-    double skin_m = 0.0;  ///< Verlet skin (with adaptive_skin: the smallest); 0: 0.1 x the smallest diameter
-    /// The skin follows the grains' speed (sim/README.md, "Thread scaling": the adaptive skin): at each full rebuild
-    /// it is set so that the fastest grain's travel would take kSkinTargetSteps steps to trigger
-    /// the next, between skin_m and skin_max_m; false: skin_m always.
+    /// Verlet skin (with adaptive_skin: the smallest); 0: 0.1 x the smallest diameter.
+    double skin_m = 0.0;
+    /// The skin follows the grains' speed (sim/README.md, "Thread scaling": the adaptive skin): at
+    /// each full rebuild it is set so that the fastest grain's travel would take kSkinTargetSteps
+    /// steps to trigger the next, between skin_m and skin_max_m; false: skin_m always.
     bool adaptive_skin = true;
     double skin_max_m = 0.0;  ///< the largest adaptive skin; 0: 5 x skin_m
     double large_radius_factor = 2.0;  ///< radius above this x the median: own neighbour lists

@@ -25,10 +25,8 @@ template <class Law, bool kUpdate>
         const double vr[3] = {b.vr[0][l], b.vr[1][l], b.vr[2][l]};
         const double wi[3] = {b.wi[0][l], b.wi[1][l], b.wi[2][l]};
         const double wj[3] = {b.wj[0][l], b.wj[1][l], b.wj[2][l]};
-        // R* and m* as the solver's scalar path computes them (the same bits).
-        const double reff = b.ri[l] * b.rj[l] / (b.ri[l] + b.rj[l]);
-        const double meff = b.mi[l] * b.mj[l] / (b.mi[l] + b.mj[l]);
-        const ContactInput c = pair_input(dx, b.r2[l], b.ri[l], b.rj[l], vr, wi, wj, reff, meff);
+        const ContactInput c =
+            pair_input(dx, b.r2[l], b.ri[l], b.rj[l], vr, wi, wj, reduced(b.ri[l], b.rj[l]), reduced(b.mi[l], b.mj[l]));
         const PairParams p = lane_params(b, l);
         double hist[kWidth];
         for (int k = 0; k < kWidth; ++k) hist[k] = b.hist[k][l];

@@ -36,6 +36,11 @@ struct ContactOutput {
 
 inline double dot3(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
+/// The reduced value a b / (a + b) of two radii (R*) or masses (m*), in this one order of operations
+/// wherever a contact's R* or m* is formed (batch lanes, scalar pairs, frozen sums), so that all
+/// give the same bits.
+[[gnu::always_inline]] inline double reduced(double a, double b) { return a * b / (a + b); }
+
 /// The input of a touching pair: the one setup of the solver's scalar path and of the batch lanes,
 /// so that a contact gives the same bits in either. d = x_i - x_j, r2 = |d|^2 < (R_i + R_j)^2,
 /// vr = v_i - v_j; R* and m* of the pair, computed as R_i R_j / (R_i + R_j) and m_i m_j / (m_i + m_j).
@@ -244,7 +249,7 @@ template <bool kWall>
 inline double contact_elastic_energy(const ContactModel& m, const PairParams& p, double ri, double rj, double meff,
                                      double deltan, const double* hist)
 {
-    const double reff = kWall ? ri : ri * rj / (ri + rj);
+    const double reff = kWall ? ri : reduced(ri, rj);
     // The law's own stiffnesses (normal_stiffness), and the integral of its normal spring force.
     const bool hertz = m.normal == NormalModel::Hertz;
     const Stiffness k = hertz ? normal_stiffness<NormalModel::Hertz>(p, reff, meff, deltan)
