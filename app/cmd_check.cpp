@@ -35,20 +35,17 @@ Report sizing_report(const Scene& scene)
 }
 
 /// The live region of a held far bed (run.hold_far_bed), or nothing when the whole bed is live.
-std::optional<Report> live_report(const Scene& scene, const SceneDerived& derived)
+std::optional<Report> live_report(const Scene& scene)
 {
     const LiveRegion z = live_region(scene);
-    if (!scene.run.hold_far_bed || !scene.run.sleeping || !z.holds()) return std::nullopt;
+    if (!holds_far_bed(scene)) return std::nullopt;
     Report r;
     r.add("diameter_m", z.diameter_m);
     r.add("height_m", z.height_m);
     r.add("center_m", std::vector<double>{z.center_m[0], z.center_m[1]});
     r.add("holds_side", z.radial);
     r.add("holds_floor", z.floor);
-    // The live share of the bed's volume (circle inside the container, as sized).
-    const double a = std::min(1.0, z.radial ? z.diameter_m / scene.bed.diameter_m : 1.0);
-    const double h = std::min(1.0, z.floor ? z.height_m / scene.bed.height_m : 1.0);
-    r.add("live_grains_estimate", std::round(derived.expected_grain_count * a * a * h));
+    r.add("live_grains_estimate", std::round(live_grain_estimate(scene)));
     return r;
 }
 
@@ -76,7 +73,7 @@ int check(const CheckOptions& o)
         d = derived_report(derived);
         d.add("bed_memory_bytes", memory.bytes);
         if (scene.bed.diameter_auto || scene.bed.height_auto) r.child("sizing") = sizing_report(scene);
-        if (auto live = live_report(scene, derived)) r.child("live_region") = std::move(*live);
+        if (auto live = live_report(scene)) r.child("live_region") = std::move(*live);
         r.child("scene") = scene_report(scene);
         std::fputs(r.to_json().c_str(), stdout);
         return 0;
@@ -95,7 +92,7 @@ int check(const CheckOptions& o)
                     scene.bed.diameter_m, scene.bed.height_m, scene.impact.point_m[0], scene.impact.point_m[1],
                     derived.expected_grain_count);
     }
-    if (auto live = live_report(scene, derived))
+    if (auto live = live_report(scene))
         std::printf("\n# live region (run.hold_far_bed: the grains outside it start asleep and never wake)\n%s",
                     live->to_text().c_str());
     return 0;

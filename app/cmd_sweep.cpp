@@ -20,6 +20,7 @@
 #include "core/format.h"
 #include "core/log.h"
 #include "core/report.h"
+#include "core/scene.h"
 #include "pipeline/bed_cache.h"
 #include "pipeline/sweep.h"
 #include "pipeline/sweep_mpi.h"
@@ -130,14 +131,26 @@ int report_sweep(const SweepOptions& o, const std::string& out, const pipeline::
 int print_plan(const SweepOptions& o, const pipeline::SweepPlan& plan)
 {
     std::set<std::string> beds;
-    double grain_steps = 0.0, grains_max = 0.0;
+    double grain_steps = 0.0, grains_max = 0.0, live_max = 0.0;
+    bool any_held = false;
     Report report;
     std::vector<std::string> lines;
     for (const pipeline::SweepCase& c : plan.cases) {
         const SceneDerived d = derive(c.scene);
         const double steps = c.scene.run.end_time_s / c.scene.run.dt_s;
-        grain_steps += d.expected_grain_count * steps;
+        // A held far bed's grains never wake (run.hold_far_bed): the work is the live region's.
+        const bool held = holds_far_bed(c.scene);
+        const double live = live_grain_estimate(c.scene);
+        any_held = any_held || held;
+        grain_steps += live * steps;
         grains_max = std::max(grains_max, d.expected_grain_count);
+        live_max = std::max(live_max, live);
+        char live_note[160] = "";
+        if (held) {
+            const LiveRegion z = live_region(c.scene);
+            std::snprintf(live_note, sizeof live_note, " (live %.3f m x %.3f m, ~%.0f grains)", z.diameter_m,
+                          z.height_m, live);
+        }
         std::string bed = std::to_string(c.scene.run.seed);
         try {
             bed = pipeline::bed_cache_file(c.scene,
@@ -146,28 +159,30 @@ int print_plan(const SweepOptions& o, const pipeline::SweepPlan& plan)
         }
         beds.insert(bed);
         char line[512];
-        std::snprintf(line, sizeof line, "%s  %-48s bed %.3f m x %.3f m, ~%.0f grains, %.0f steps%s", c.name.c_str(),
-                      c.label().c_str(), c.scene.bed.diameter_m, c.scene.bed.height_m, d.expected_grain_count, steps,
-                      std::filesystem::exists(bed) ? " (bed cached)" : "");
+        std::snprintf(line, sizeof line, "%s  %-48s bed %.3f m x %.3f m, ~%.0f grains%s, %.0f steps%s", c.name.c_str(),
+                      c.label().c_str(), c.scene.bed.diameter_m, c.scene.bed.height_m, d.expected_grain_count,
+                      live_note, steps, std::filesystem::exists(bed) ? " (bed cached)" : "");
         lines.emplace_back(line);
     }
     report.add("sweep_file", o.sweep_path);
     report.add("cases", static_cast<std::int64_t>(plan.cases.size()));
     report.add("distinct_beds", static_cast<std::int64_t>(beds.size()));
     report.add("grains_max", grains_max);
+    report.add("live_grains_max", live_max);
     report.add("grain_steps_upper_bound", grain_steps);
     if (o.json) {
         std::fputs(report.to_json().c_str(), stdout);
         return 0;
     }
     for (const std::string& l : lines) std::printf("%s\n", l.c_str());
-    std::printf("cases:        %zu, %zu distinct beds, up to ~%.0f grains\n", plan.cases.size(), beds.size(),
-                grains_max);
+    std::printf("cases:        %zu, %zu distinct beds, up to ~%.0f grains", plan.cases.size(), beds.size(), grains_max);
+    if (any_held) std::printf(" (~%.0f in a live region: the far bed held, run.hold_far_bed)", live_max);
+    std::printf("\n");
     std::printf(
-        "grain-steps:  %.3g at most (every grain every step to run.end_time_s; a run ends at rest "
+        "grain-steps:  %.3g at most (every grain %severy step to run.end_time_s; a run ends at rest "
         "before that, and sleeping grains cost little): divide by the rate of `cratersim bench` for an "
         "upper bound of the wall time\n",
-        grain_steps);
+        grain_steps, any_held ? "of the live regions " : "");
     return 0;
 }
 

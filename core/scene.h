@@ -248,6 +248,12 @@ struct LiveRegion {
 };
 /// `scene`'s live region (whatever run.hold_far_bed says; holds() false where nothing is held).
 LiveRegion live_region(const Scene& scene);
+/// Whether a run of `scene` holds part of its bed (run.hold_far_bed with sleeping on, and a live
+/// region smaller than the bed).
+bool holds_far_bed(const Scene& scene);
+/// The grains a run of `scene` may move: the expected grain count times the live region's share of
+/// the bed's volume where the far bed is held, else the whole expected count.
+double live_grain_estimate(const Scene& scene);
 
 /// Reads, resolves and validates a scene file. Resolution order: the embedded paper defaults,
 /// then each file of the scene's top-level `include = [...]` (relative to the scene's folder, else

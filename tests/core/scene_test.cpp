@@ -457,6 +457,18 @@ TEST(SceneSizing, LiveRegionIsTheAutoContainerPlacedAroundTheImpact)
     const Scene off = load_scene_text(impact + "[run]\nhold_far_bed = false\n", "off.toml");
     EXPECT_FALSE(off.run.hold_far_bed);
     EXPECT_EQ(off, load_scene_text(to_toml(off), "again.toml"));
+    // The grains it may move: the live cylinder's share of the bed's expected grains (the bed's
+    // when nothing is held: hold_far_bed or sleeping off, or a bed no larger than the region).
+    EXPECT_TRUE(holds_far_bed(paper));
+    const double all = derive(paper).expected_grain_count;
+    EXPECT_NEAR(live_grain_estimate(paper),
+                all * (z.diameter_m / 0.4) * (z.diameter_m / 0.4) * (z.height_m / paper.bed.height_m), 1e-6 * all);
+    EXPECT_LT(live_grain_estimate(paper), 0.2 * all);
+    EXPECT_FALSE(holds_far_bed(off));
+    EXPECT_EQ(live_grain_estimate(off), derive(off).expected_grain_count);
+    const Scene awake = load_scene_text(impact + "[run]\nsleeping = false\n", "awake.toml");
+    EXPECT_FALSE(holds_far_bed(awake));
+    EXPECT_EQ(live_grain_estimate(sized), derive(sized).expected_grain_count);
 }
 
 TEST(SceneSizing, AutoHoldsTheEstimatedCraterAndTravel)
