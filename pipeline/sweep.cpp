@@ -375,6 +375,8 @@ CaseRow case_row(const SweepPlan& plan, const SweepCase& c)
     out.tail["particle_steps"] = num(steps * metric(rf.run_metrics, "grain_count"));
     out.tail["awake_fraction_mean"] = num(metric(rf.run_metrics, "awake_fraction_mean"));
     out.tail["held_grains"] = num(metric(rf.run_metrics, "held_grains"));
+    out.tail["live_diameter_m"] = num(metric(rf.run_metrics, "live_diameter_m"));
+    out.tail["live_height_m"] = num(metric(rf.run_metrics, "live_height_m"));
     out.tail["live_clearance_m"] = num(metric(rf.run_metrics, "live_clearance_m"));
     out.tail["max_overlap_fraction"] = num(metric(rf.run_metrics, "max_overlap_fraction"));
     out.tail["projectile_wall_clearance_m"] = num(metric(rf.run_metrics, "projectile_wall_clearance_m"));
@@ -406,6 +408,8 @@ std::string write_summary(const SweepPlan& plan, std::vector<std::optional<CaseR
                                         "particle_steps",
                                         "awake_fraction_mean",
                                         "held_grains",
+                                        "live_diameter_m",
+                                        "live_height_m",
                                         "live_clearance_m",
                                         "max_overlap_fraction",
                                         "projectile_wall_clearance_m",

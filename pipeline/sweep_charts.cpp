@@ -845,14 +845,129 @@ SweepChart chart_penetration(const SummaryTable& t)
     return out;
 }
 
+// ---- Convergence in bed size ----------------------------------------------------------------
+
+/// The tolerance of the speed-accuracy study (pipeline/study.h) where no seed spread is known: a
+/// metric within 3 % of the largest bed's is taken as converged.
+constexpr double kConvergedShare = 0.03;
+/// The wall band, in grain diameters (kWallBandDiameters of core/scene.h): a crater or projectile
+/// within it of the held bed's edge was shaped by it.
+constexpr double kBandDiameters = 5.0;
+
+SweepChart chart_bed_size(const SummaryTable& t)
+{
+    SweepChart out;
+    out.name = "bed-size";
+    const Cases cases(t, out.name);
+    const std::size_t cb = cases.need("bed_diameter_m"), cdp = cases.need("projectile_diameter_m"),
+                      cc = cases.need("crater_class"), cf = cases.need("fate");
+    const std::size_t csize[3] = {cases.need("l_x_m"), cases.need("l_z_m"), cases.need("d_area_m")};
+    const std::size_t cdepth[3] = {cases.need("max_depth_m"), cases.need("delta_y_over_dp"),
+                                   cases.need("delta_x_over_dp")};
+    // Optional: the live region of a held far bed, and how close the crater came to its band.
+    const std::optional<std::size_t> clive = t.find("live_diameter_m"), cclear = t.find("live_clearance_m"),
+                                     cgrain = t.find("grain_diameter_m");
+    struct Point {
+        double size_mm;
+        double v[6];  // L_x, L_z, D_area, depth, delta_y, delta_x (mm)
+        int cls, fate;
+        bool band;
+    };
+    std::vector<Point> pts;
+    std::size_t left_out = 0;
+    for (const SummaryTable::Row* r : cases.done()) {
+        const double live = clive ? cases.number(*r, *clive) : NAN;
+        const double size = std::isfinite(live) && live > 0 ? live : cases.number(*r, cb);
+        const double dp = cases.number(*r, cdp);
+        Point p{
+            1e3 * size, {}, cases.category(*r, cc, crater_class_names()), cases.category(*r, cf, fate_names()), false};
+        bool ok = std::isfinite(size) && size > 0 && std::isfinite(dp);
+        for (int k = 0; k < 3; ++k) {
+            p.v[k] = 1e3 * cases.number(*r, csize[k]);
+            p.v[3 + k] = 1e3 * cases.number(*r, cdepth[k]) * (k == 0 ? 1.0 : dp);
+        }
+        for (double v : p.v) ok = ok && std::isfinite(v);
+        if (!ok) {
+            ++left_out;
+            continue;
+        }
+        if (cclear && cgrain) {
+            const double clear = cases.number(*r, *cclear), d = cases.number(*r, *cgrain);
+            p.band = std::isfinite(clear) && std::isfinite(d) && clear <= kBandDiameters * d;
+        }
+        pts.push_back(p);
+    }
+    note_left_out(out, left_out, "a bed size, L_x, L_z, D_area, max depth or the displacements");
+    std::stable_sort(pts.begin(), pts.end(), [](const Point& a, const Point& b) { return a.size_mm < b.size_mm; });
+    out.cases = pts.size();
+    const std::string x_label = clive ? "live region diameter, else bed diameter (mm)" : "bed diameter (mm)";
+    const char* const names[6] = {"L_{x}", "L_{z}", "D_{area}", "max depth", "δ_{y} (down)", "δ_{x} (downrange)"};
+    std::vector<FigurePanel> panels(4);
+    panels[0].title = "Crater size (bands: ±3 % of the largest bed's)";
+    panels[1].title = "Depth and the projectile's travel (bands: ±3 %)";
+    for (int g = 0; g < 2; ++g) {
+        FigurePanel& panel = panels[static_cast<std::size_t>(g)];
+        panel.x_label = x_label;
+        panel.y_label = g == 0 ? "length (mm)" : "depth, displacement (mm)";
+        FigureSeries band{"reached the band of the held bed", {}, {}, Marker::Cross, false, false, -2, 1.6};
+        for (int k = 0; k < 3; ++k) {
+            FigureSeries s{names[3 * g + k], {}, {}, kSeriesMarkers[k], true, false, 3 * g + k, 1.0};
+            for (const Point& p : pts) {
+                s.x.push_back(p.size_mm);
+                s.y.push_back(p.v[3 * g + k]);
+                if (p.band) {
+                    band.x.push_back(p.size_mm);
+                    band.y.push_back(p.v[3 * g + k]);
+                }
+            }
+            if (!pts.empty()) {
+                const double ref = pts.back().v[3 * g + k], tol = kConvergedShare * std::abs(ref);
+                panel.y_bands.emplace_back(ref - tol, ref + tol);
+            }
+            panel.series.push_back(std::move(s));
+        }
+        if (!band.x.empty()) panel.series.push_back(std::move(band));
+    }
+    const auto category_panel = [&](FigurePanel& panel, const std::vector<std::string>& names_of, bool cls) {
+        panel.x_label = x_label;
+        panel.y_categories = names_of;
+        for (std::string& c : panel.y_categories) c = spaced(c);
+        FigureSeries s{"", {}, {}, Marker::Circle, true, false, cls ? 6 : 7, 1.2};
+        for (const Point& p : pts) {
+            const int v = cls ? p.cls : p.fate;
+            if (v < 0) continue;
+            s.x.push_back(p.size_mm);
+            s.y.push_back(v);
+        }
+        panel.series.push_back(std::move(s));
+    };
+    panels[2].title = "Crater class";
+    category_panel(panels[2], crater_class_names(), true);
+    panels[3].title = "Projectile fate";
+    category_panel(panels[3], fate_names(), false);
+    std::size_t at_band = 0;
+    for (const Point& p : pts) at_band += p.band ? 1 : 0;
+    if (at_band > 0)
+        out.notes.push_back(std::to_string(at_band) + " case" + (at_band == 1 ? "" : "s") +
+                            " reached the band of the held bed (live_clearance_m within " + sig(kBandDiameters) +
+                            " grain diameters): marked x");
+    if (pts.size() < 3) out.notes.push_back("too few cases: a convergence series wants at least three sizes");
+    out.figure.panels = std::move(panels);
+    out.figure.title = "Convergence in bed size: the crater and the projectile against the bed (or live region) size";
+    size_for_panels(out.figure);
+    finish(out, cases, "done cases with bed_diameter_m, L_x, L_z, D_area, max depth and the displacements");
+    return out;
+}
+
 struct ChartEntry {
     const char* name;
     SweepChart (*build)(const SummaryTable&);
 };
-constexpr ChartEntry kCharts[] = {
-    {"alpha-fr", chart_alpha_fr},   {"phi-fr", chart_phi_fr},         {"alpha-nu", chart_alpha_nu},
-    {"spin-nu", chart_spin_nu},     {"aspect-fr", chart_aspect_fr},   {"deq-h", chart_deq_h},
-    {"deltas-nu", chart_deltas_nu}, {"shape-fate", chart_shape_fate}, {"penetration", chart_penetration}};
+constexpr ChartEntry kCharts[] = {{"alpha-fr", chart_alpha_fr},       {"phi-fr", chart_phi_fr},
+                                  {"alpha-nu", chart_alpha_nu},       {"spin-nu", chart_spin_nu},
+                                  {"aspect-fr", chart_aspect_fr},     {"deq-h", chart_deq_h},
+                                  {"deltas-nu", chart_deltas_nu},     {"shape-fate", chart_shape_fate},
+                                  {"penetration", chart_penetration}, {"bed-size", chart_bed_size}};
 
 }  // namespace
 

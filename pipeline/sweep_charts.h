@@ -3,7 +3,8 @@
 // shape and fate maps over the impact parameters (alpha, Fr, phi, nu, spin axis), the crater's
 // aspect and size (against the Uehara et al. law, paper eq. 4), the projectile's displacements
 // under spin (the granular Magnus effect), the shape x fate matrix and the penetration scaling
-// delta_y phi^n ~ D_p^(2/3) H^(1/3) with n fitted. Only `done` rows are plotted; columns are read
+// delta_y phi^n ~ D_p^(2/3) H^(1/3) with n fitted, and a convergence series in bed size (the crater
+// against the bed's, or its live region's, diameter). Only `done` rows are plotted; columns are read
 // by header name, so summaries with other varied keys or more metrics read the same.
 #pragma once
 

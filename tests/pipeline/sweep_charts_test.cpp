@@ -100,6 +100,8 @@ std::string synthetic_summary()
                            {"d_area_m", num(d)},
                            {"l_x_m", num(d * (1.0 + 0.1 * (k % 4)))},
                            {"l_z_m", num(d)},
+                           {"max_depth_m", num(0.4 * d)},
+                           {"bed_diameter_m", num(0.1 + 0.02 * (k % 4))},
                            {"error", ""}});
                 }
     b.row({{"case", "case-99"}, {"status", "failed"}, {"error", "\"unstable, \"\"dt\"\" too large\""}});
@@ -192,7 +194,7 @@ TEST(SweepCharts, EveryChartIsWrittenAsPngAndSvg)
 {
     TempDir dir;
     const SummaryTable t = read_summary_csv(dir.write("summary.csv", synthetic_summary()));
-    ASSERT_EQ(sweep_chart_names().size(), 9u);
+    ASSERT_EQ(sweep_chart_names().size(), 10u);
     for (const std::string& name : sweep_chart_names()) {
         SweepChart c = build_sweep_chart(t, name);
         EXPECT_TRUE(c.drawable) << name;
@@ -321,6 +323,65 @@ TEST(SweepCharts, TooFewCasesAreSaidNotFatal)
         render::write_figure(c.figure, dir.file(name + ".png"));
         EXPECT_GT(colour_count(render::read_png(dir.file(name + ".png"))), 3u);
     }
+}
+
+// A convergence series in bed size (datasets/sweeps/convergence_fig4b.toml): the live region's
+// diameter where the far bed is held, the bed's otherwise; the cases in size order, ±3 % bands
+// around the largest bed's values, and the cases whose crater reached the held bed's band marked.
+TEST(SweepCharts, BedSizeChartFollowsTheLiveRegion)
+{
+    SummaryBuilder b;
+    const double live[3] = {0.205, 0.125, 0.155};  // out of order: the chart sorts
+    const double lx[3] = {0.080, 0.0769, 0.0785}, clear[3] = {0.03, 0.004, 0.02};
+    for (int k = 0; k < 3; ++k)
+        b.row({{"case", "case-" + std::to_string(k + 1)},
+               {"status", "done"},
+               {"bed_diameter_m", "0.4"},
+               {"live_diameter_m", num(live[k])},
+               {"live_clearance_m", num(clear[k])},
+               {"grain_diameter_m", "0.0025"},
+               {"projectile_diameter_m", num(kDp_m)},
+               {"l_x_m", num(lx[k])},
+               {"l_z_m", "0.076"},
+               {"d_area_m", "0.072"},
+               {"max_depth_m", "0.040"},
+               {"delta_x_over_dp", "1.4"},
+               {"delta_y_over_dp", "1.5"},
+               {"crater_class", "circle"},
+               {"fate", k == 1 ? "partial_burying" : "penetration"}});
+    b.row({{"case", "case-4"}, {"status", "done"}, {"bed_diameter_m", "0.1"}});  // no metrics: left out
+    TempDir dir;
+    const SweepChart c = build_sweep_chart(read_summary_csv(dir.write("s.csv", b.csv())), "bed-size");
+    ASSERT_TRUE(c.drawable);
+    EXPECT_EQ(c.cases, 3u);
+    ASSERT_EQ(c.figure.panels.size(), 4u);
+    const render::FigurePanel& size = c.figure.panels[0];
+    ASSERT_GE(size.series.size(), 4u);
+    EXPECT_EQ(size.series[0].x, (std::vector<double>{125.0, 155.0, 205.0}));
+    EXPECT_NEAR(size.series[0].y[0], 76.9, 1e-9);
+    EXPECT_NEAR(size.series[0].y[2], 80.0, 1e-9);
+    ASSERT_EQ(size.y_bands.size(), 3u);
+    EXPECT_NEAR(size.y_bands[0].first, 80.0 * 0.97, 1e-9);  // L_x of the largest region, -3 %
+    EXPECT_NEAR(size.y_bands[0].second, 80.0 * 1.03, 1e-9);
+    // The 125 mm case came within 5 grain diameters (12.5 mm) of the held bed: marked.
+    const render::FigureSeries& marked = size.series.back();
+    EXPECT_EQ(marked.marker, render::Marker::Cross);
+    EXPECT_EQ(marked.x, (std::vector<double>{125.0, 125.0, 125.0}));
+    // delta_y and delta_x in mm (over D_p in the summary).
+    EXPECT_NEAR(c.figure.panels[1].series[1].y[0], 1.5 * kDp_m * 1e3, 1e-9);
+    // Fate as a category: partial burying (index 0) at 125 mm, penetration after.
+    const render::FigureSeries& fate = c.figure.panels[3].series[0];
+    EXPECT_EQ(fate.y[0], 0.0);
+    EXPECT_EQ(fate.y[1], 1.0);
+    bool band_note = false, left_note = false;
+    for (const std::string& n : c.notes) {
+        band_note = band_note || n.find("1 case reached the band") != std::string::npos;
+        left_note = left_note || n.find("1 done case without") != std::string::npos;
+    }
+    EXPECT_TRUE(band_note);
+    EXPECT_TRUE(left_note);
+    render::write_figure(c.figure, dir.file("bed-size.png"));
+    EXPECT_GT(colour_count(render::read_png(dir.file("bed-size.png"))), 5u);
 }
 
 TEST(SweepCharts, PngCarriesTheCommandLine)
