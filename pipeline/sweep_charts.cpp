@@ -14,6 +14,7 @@
 
 #include "core/errors.h"
 #include "core/format.h"
+#include "core/scene.h"
 
 namespace cratersim::pipeline {
 
@@ -850,9 +851,6 @@ SweepChart chart_penetration(const SummaryTable& t)
 /// The tolerance of the speed-accuracy study (pipeline/study.h) where no seed spread is known: a
 /// metric within 3 % of the largest bed's is taken as converged.
 constexpr double kConvergedShare = 0.03;
-/// The wall band, in grain diameters (kWallBandDiameters of core/scene.h): a crater or projectile
-/// within it of the held bed's edge was shaped by it.
-constexpr double kBandDiameters = 5.0;
 
 SweepChart chart_bed_size(const SummaryTable& t)
 {
@@ -893,7 +891,7 @@ SweepChart chart_bed_size(const SummaryTable& t)
         }
         if (cclear && cgrain) {
             const double clear = cases.number(*r, *cclear), d = cases.number(*r, *cgrain);
-            p.band = std::isfinite(clear) && std::isfinite(d) && clear <= kBandDiameters * d;
+            p.band = std::isfinite(clear) && std::isfinite(d) && clear <= kWallBandDiameters * d;
         }
         pts.push_back(p);
     }
@@ -949,7 +947,7 @@ SweepChart chart_bed_size(const SummaryTable& t)
     for (const Point& p : pts) at_band += p.band ? 1 : 0;
     if (at_band > 0)
         out.notes.push_back(std::to_string(at_band) + " case" + (at_band == 1 ? "" : "s") +
-                            " reached the band of the held bed (live_clearance_m within " + sig(kBandDiameters) +
+                            " reached the band of the held bed (live_clearance_m within " + sig(kWallBandDiameters) +
                             " grain diameters): marked x");
     if (pts.size() < 3) out.notes.push_back("too few cases: a convergence series wants at least three sizes");
     out.figure.panels = std::move(panels);
