@@ -357,7 +357,7 @@ StudyResult evaluate_study(const StudyPlan& plan, const SummaryTable& summary)
                 e.error = e.value - e.reference;
                 e.relative = std::abs(e.reference) > 0 ? e.error / std::abs(e.reference) : kNaN;
                 const double scale = metrics[m].per_dp ? std::max(std::abs(e.reference), 1.0) : std::abs(e.reference);
-                e.tolerance = std::max(std::isfinite(out.spread[m]) ? out.spread[m] : 0.0, 0.03 * scale);
+                e.tolerance = std::max(std::isfinite(out.spread[m]) ? out.spread[m] : 0.0, kRelativeTolerance * scale);
                 e.normalized = e.tolerance > 0 ? std::abs(e.error) / e.tolerance : kNaN;
                 if (std::isfinite(e.normalized)) worst = std::max(worst, e.normalized), any = true;
             }

@@ -848,10 +848,6 @@ SweepChart chart_penetration(const SummaryTable& t)
 
 // ---- Convergence in bed size ----------------------------------------------------------------
 
-/// The tolerance of the speed-accuracy study (pipeline/study.h) where no seed spread is known: a
-/// metric within 3 % of the largest bed's is taken as converged.
-constexpr double kConvergedShare = 0.03;
-
 SweepChart chart_bed_size(const SummaryTable& t)
 {
     SweepChart out;
@@ -901,28 +897,57 @@ SweepChart chart_bed_size(const SummaryTable& t)
     const std::string x_label = clive ? "live region diameter, else bed diameter (mm)" : "bed diameter (mm)";
     const char* const names[6] = {"L_{x}", "L_{z}", "D_{area}", "max depth", "δ_{y} (down)", "δ_{x} (downrange)"};
     std::vector<FigurePanel> panels(4);
-    panels[0].title = "Crater size (bands: ±3 % of the largest bed's)";
-    panels[1].title = "Depth and the projectile's travel (bands: ±3 %)";
+    // Cases of one size (bed seeds) make the spread: the band around the largest size's mean is
+    // max(the widest max - min at any size, 3 %) wide each side, as the speed-accuracy study's
+    // tolerance; the line joins the means of the sizes.
+    std::vector<std::pair<std::size_t, std::size_t>> groups;  // [first, last) of pts per size
+    for (std::size_t a = 0; a < pts.size();) {
+        std::size_t e = a;
+        while (e < pts.size() && pts[e].size_mm == pts[a].size_mm) ++e;
+        groups.emplace_back(a, e);
+        a = e;
+    }
+    bool replicated = false;
+    for (const auto& [a, e] : groups) replicated = replicated || e - a > 1;
+    const std::string band_text =
+        replicated ? "bands: the largest bed's mean ± max(seed spread, 3 %)" : "bands: ±3 % of the largest bed's value";
+    panels[0].title = "Crater size (" + band_text + ")";
+    panels[1].title = "Depth and the projectile's travel";
     for (int g = 0; g < 2; ++g) {
         FigurePanel& panel = panels[static_cast<std::size_t>(g)];
         panel.x_label = x_label;
         panel.y_label = g == 0 ? "length (mm)" : "depth, displacement (mm)";
         FigureSeries band{"reached the band of the held bed", {}, {}, Marker::Cross, false, false, -2, 1.6};
         for (int k = 0; k < 3; ++k) {
-            FigureSeries s{names[3 * g + k], {}, {}, kSeriesMarkers[k], true, false, 3 * g + k, 1.0};
-            for (const Point& p : pts) {
-                s.x.push_back(p.size_mm);
-                s.y.push_back(p.v[3 * g + k]);
-                if (p.band) {
-                    band.x.push_back(p.size_mm);
-                    band.y.push_back(p.v[3 * g + k]);
+            const int m = 3 * g + k;
+            FigureSeries points{names[m], {}, {}, kSeriesMarkers[k], !replicated, false, m, 1.0};
+            FigureSeries means{"", {}, {}, Marker::None, true, false, m, 1.0};
+            double spread = 0.0, mean = 0.0;
+            for (const auto& [a, e] : groups) {
+                double lo = HUGE_VAL, hi = -HUGE_VAL, sum = 0.0;
+                for (std::size_t q = a; q < e; ++q) {
+                    const Point& p = pts[q];
+                    points.x.push_back(p.size_mm);
+                    points.y.push_back(p.v[m]);
+                    if (p.band) {
+                        band.x.push_back(p.size_mm);
+                        band.y.push_back(p.v[m]);
+                    }
+                    lo = std::min(lo, p.v[m]);
+                    hi = std::max(hi, p.v[m]);
+                    sum += p.v[m];
                 }
+                mean = sum / static_cast<double>(e - a);
+                spread = std::max(spread, hi - lo);
+                means.x.push_back(pts[a].size_mm);
+                means.y.push_back(mean);
             }
             if (!pts.empty()) {
-                const double ref = pts.back().v[3 * g + k], tol = kConvergedShare * std::abs(ref);
-                panel.y_bands.emplace_back(ref - tol, ref + tol);
+                const double tol = std::max(spread, kRelativeTolerance * std::abs(mean));  // mean: the largest size's
+                panel.y_bands.emplace_back(mean - tol, mean + tol);
             }
-            panel.series.push_back(std::move(s));
+            panel.series.push_back(std::move(points));
+            if (replicated) panel.series.push_back(std::move(means));
         }
         if (!band.x.empty()) panel.series.push_back(std::move(band));
     }
@@ -951,7 +976,7 @@ SweepChart chart_bed_size(const SummaryTable& t)
                             " grain diameters): marked x");
     if (pts.size() < 3) out.notes.push_back("too few cases: a convergence series wants at least three sizes");
     out.figure.panels = std::move(panels);
-    out.figure.title = "Convergence in bed size: the crater and the projectile against the bed (or live region) size";
+    out.figure.title = "Convergence in bed size: crater and projectile against the bed (or live region) diameter";
     size_for_panels(out.figure);
     finish(out, cases, "done cases with bed_diameter_m, L_x, L_z, D_area, max depth and the displacements");
     return out;

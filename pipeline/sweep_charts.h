@@ -18,6 +18,11 @@
 
 namespace cratersim::pipeline {
 
+/// The least tolerance of a crater metric, as a share of its reference value: a difference within
+/// max(seed spread, this share) is free (the speed-accuracy study's tolerance, pipeline/study.h;
+/// the bands of the bed-size chart).
+inline constexpr double kRelativeTolerance = 0.03;
+
 /// A CSV file read by column name: RFC 4180 fields ("..." with "" escapes, commas and newlines
 /// inside quotes); an empty field is no value.
 struct SummaryTable {

@@ -351,7 +351,8 @@ TEST(SweepCharts, BedSizeChartFollowsTheLiveRegion)
                {"fate", k == 1 ? "partial_burying" : "penetration"}});
     b.row({{"case", "case-4"}, {"status", "done"}, {"bed_diameter_m", "0.1"}});  // no metrics: left out
     TempDir dir;
-    const SweepChart c = build_sweep_chart(read_summary_csv(dir.write("s.csv", b.csv())), "bed-size");
+    const std::string single = b.csv();
+    const SweepChart c = build_sweep_chart(read_summary_csv(dir.write("s.csv", single)), "bed-size");
     ASSERT_TRUE(c.drawable);
     EXPECT_EQ(c.cases, 3u);
     ASSERT_EQ(c.figure.panels.size(), 4u);
@@ -382,6 +383,39 @@ TEST(SweepCharts, BedSizeChartFollowsTheLiveRegion)
     EXPECT_TRUE(left_note);
     render::write_figure(c.figure, dir.file("bed-size.png"));
     EXPECT_GT(colour_count(render::read_png(dir.file("bed-size.png"))), 5u);
+
+    // A second bed at 205 mm and one at 125 mm (bed seeds): every case a point, the line through
+    // each size's mean, the band the largest size's mean ± max(the widest seed spread, 3 %).
+    SummaryBuilder r;
+    const double lx2[5] = {0.080, 0.0769, 0.0785, 0.084, 0.0749};  // 205, 125, 155, 205, 125 mm
+    const double live2[5] = {0.205, 0.125, 0.155, 0.205, 0.125};
+    for (int k = 0; k < 5; ++k)
+        r.row({{"case", "case-" + std::to_string(k + 1)},
+               {"status", "done"},
+               {"bed_diameter_m", "0.4"},
+               {"live_diameter_m", num(live2[k])},
+               {"projectile_diameter_m", num(kDp_m)},
+               {"l_x_m", num(lx2[k])},
+               {"l_z_m", "0.076"},
+               {"d_area_m", "0.072"},
+               {"max_depth_m", "0.040"},
+               {"delta_x_over_dp", "1.4"},
+               {"delta_y_over_dp", "1.5"},
+               {"crater_class", "circle"},
+               {"fate", "penetration"}});
+    const SweepChart seeds = build_sweep_chart(read_summary_csv(dir.write("seeds.csv", r.csv())), "bed-size");
+    EXPECT_EQ(seeds.cases, 5u);
+    const render::FigurePanel& sp = seeds.figure.panels[0];
+    EXPECT_EQ(sp.series[0].x, (std::vector<double>{125.0, 125.0, 155.0, 205.0, 205.0}));
+    EXPECT_FALSE(sp.series[0].line);  // the points
+    EXPECT_EQ(sp.series[1].x, (std::vector<double>{125.0, 155.0, 205.0}));  // the means
+    EXPECT_NEAR(sp.series[1].y[0], 0.5 * (76.9 + 74.9), 1e-9);
+    EXPECT_TRUE(sp.series[1].line);
+    // L_x: mean 82 mm at 205, widest spread 4 mm (there; 2 mm at 125) > 3 % (2.46 mm).
+    EXPECT_NEAR(sp.y_bands[0].first, 82.0 - 4.0, 1e-9);
+    EXPECT_NEAR(sp.y_bands[0].second, 82.0 + 4.0, 1e-9);
+    // L_z: no spread, 3 % of 76 mm.
+    EXPECT_NEAR(sp.y_bands[1].second - sp.y_bands[1].first, 2 * 0.03 * 76.0, 1e-9);
 }
 
 TEST(SweepCharts, PngCarriesTheCommandLine)
