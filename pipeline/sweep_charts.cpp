@@ -910,7 +910,7 @@ SweepChart chart_bed_size(const SummaryTable& t)
     bool replicated = false;
     for (const auto& [a, e] : groups) replicated = replicated || e - a > 1;
     const std::string band_text =
-        replicated ? "bands: the largest bed's mean ± max(seed spread, 3 %)" : "bands: ±3 % of the largest bed's value";
+        replicated ? "bands: largest's mean ± max(seed spread, 3 %)" : "bands: largest's value ± 3 %";
     panels[0].title = "Crater size (" + band_text + ")";
     panels[1].title = "Depth and the projectile's travel";
     for (int g = 0; g < 2; ++g) {
