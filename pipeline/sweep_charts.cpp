@@ -974,7 +974,7 @@ SweepChart chart_bed_size(const SummaryTable& t)
         out.notes.push_back(std::to_string(at_band) + " case" + (at_band == 1 ? "" : "s") +
                             " reached the band of the held bed (live_clearance_m within " + sig(kWallBandDiameters) +
                             " grain diameters): marked x");
-    if (pts.size() < 3) out.notes.push_back("too few cases: a convergence series wants at least three sizes");
+    if (groups.size() < 3) out.notes.push_back("too few cases: fewer than three bed sizes for a convergence series");
     out.figure.panels = std::move(panels);
     out.figure.title = "Convergence in bed size: crater and projectile against the bed (or live region) diameter";
     size_for_panels(out.figure);

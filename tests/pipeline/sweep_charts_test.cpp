@@ -330,29 +330,34 @@ TEST(SweepCharts, TooFewCasesAreSaidNotFatal)
 // around the largest bed's values, and the cases whose crater reached the held bed's band marked.
 TEST(SweepCharts, BedSizeChartFollowsTheLiveRegion)
 {
+    // A done case of the 400 mm bed with live region `live` (m) and crater length `lx` (m).
+    const auto convergence_row = [](int k, double live, double lx, const std::string& fate) {
+        return std::map<std::string, std::string>{{"case", "case-" + std::to_string(k)},
+                                                  {"status", "done"},
+                                                  {"bed_diameter_m", "0.4"},
+                                                  {"live_diameter_m", num(live)},
+                                                  {"projectile_diameter_m", num(kDp_m)},
+                                                  {"l_x_m", num(lx)},
+                                                  {"l_z_m", "0.076"},
+                                                  {"d_area_m", "0.072"},
+                                                  {"max_depth_m", "0.040"},
+                                                  {"delta_x_over_dp", "1.4"},
+                                                  {"delta_y_over_dp", "1.5"},
+                                                  {"crater_class", "circle"},
+                                                  {"fate", fate}};
+    };
     SummaryBuilder b;
     const double live[3] = {0.205, 0.125, 0.155};  // out of order: the chart sorts
     const double lx[3] = {0.080, 0.0769, 0.0785}, clear[3] = {0.03, 0.004, 0.02};
-    for (int k = 0; k < 3; ++k)
-        b.row({{"case", "case-" + std::to_string(k + 1)},
-               {"status", "done"},
-               {"bed_diameter_m", "0.4"},
-               {"live_diameter_m", num(live[k])},
-               {"live_clearance_m", num(clear[k])},
-               {"grain_diameter_m", "0.0025"},
-               {"projectile_diameter_m", num(kDp_m)},
-               {"l_x_m", num(lx[k])},
-               {"l_z_m", "0.076"},
-               {"d_area_m", "0.072"},
-               {"max_depth_m", "0.040"},
-               {"delta_x_over_dp", "1.4"},
-               {"delta_y_over_dp", "1.5"},
-               {"crater_class", "circle"},
-               {"fate", k == 1 ? "partial_burying" : "penetration"}});
+    for (int k = 0; k < 3; ++k) {
+        auto row = convergence_row(k + 1, live[k], lx[k], k == 1 ? "partial_burying" : "penetration");
+        row["live_clearance_m"] = num(clear[k]);
+        row["grain_diameter_m"] = "0.0025";
+        b.row(row);
+    }
     b.row({{"case", "case-4"}, {"status", "done"}, {"bed_diameter_m", "0.1"}});  // no metrics: left out
     TempDir dir;
-    const std::string single = b.csv();
-    const SweepChart c = build_sweep_chart(read_summary_csv(dir.write("s.csv", single)), "bed-size");
+    const SweepChart c = build_sweep_chart(read_summary_csv(dir.write("s.csv", b.csv())), "bed-size");
     ASSERT_TRUE(c.drawable);
     EXPECT_EQ(c.cases, 3u);
     ASSERT_EQ(c.figure.panels.size(), 4u);
@@ -389,22 +394,19 @@ TEST(SweepCharts, BedSizeChartFollowsTheLiveRegion)
     SummaryBuilder r;
     const double lx2[5] = {0.080, 0.0769, 0.0785, 0.084, 0.0749};  // 205, 125, 155, 205, 125 mm
     const double live2[5] = {0.205, 0.125, 0.155, 0.205, 0.125};
-    for (int k = 0; k < 5; ++k)
-        r.row({{"case", "case-" + std::to_string(k + 1)},
-               {"status", "done"},
-               {"bed_diameter_m", "0.4"},
-               {"live_diameter_m", num(live2[k])},
-               {"projectile_diameter_m", num(kDp_m)},
-               {"l_x_m", num(lx2[k])},
-               {"l_z_m", "0.076"},
-               {"d_area_m", "0.072"},
-               {"max_depth_m", "0.040"},
-               {"delta_x_over_dp", "1.4"},
-               {"delta_y_over_dp", "1.5"},
-               {"crater_class", "circle"},
-               {"fate", "penetration"}});
+    for (int k = 0; k < 5; ++k) r.row(convergence_row(k + 1, live2[k], lx2[k], "penetration"));
     const SweepChart seeds = build_sweep_chart(read_summary_csv(dir.write("seeds.csv", r.csv())), "bed-size");
     EXPECT_EQ(seeds.cases, 5u);
+    // Five cases at three sizes: enough for a series; four cases at two sizes are not.
+    for (const std::string& n : seeds.notes) EXPECT_EQ(n.find("fewer than three bed sizes"), std::string::npos) << n;
+    SummaryBuilder two;
+    for (int k : {1, 2, 4, 5}) two.row(convergence_row(k, live2[k - 1], lx2[k - 1], "penetration"));
+    const SweepChart pair = build_sweep_chart(read_summary_csv(dir.write("two.csv", two.csv())), "bed-size");
+    EXPECT_EQ(pair.cases, 4u);
+    bool too_few = false;
+    for (const std::string& n : pair.notes)
+        too_few = too_few || n.find("fewer than three bed sizes") != std::string::npos;
+    EXPECT_TRUE(too_few);
     const render::FigurePanel& sp = seeds.figure.panels[0];
     EXPECT_EQ(sp.series[0].x, (std::vector<double>{125.0, 125.0, 155.0, 205.0, 205.0}));
     EXPECT_FALSE(sp.series[0].line);  // the points
