@@ -249,13 +249,19 @@ LiveRegion live_region(const Scene& s)
     return z;
 }
 
-bool holds_far_bed(const Scene& s) { return s.run.hold_far_bed && s.run.sleeping && live_region(s).holds(); }
+namespace {
+
+bool holds_far_bed(const Scene& s, const LiveRegion& z) { return s.run.hold_far_bed && s.run.sleeping && z.holds(); }
+
+}  // namespace
+
+bool holds_far_bed(const Scene& s) { return holds_far_bed(s, live_region(s)); }
 
 double live_grain_estimate(const Scene& s)
 {
     const double all = derive(s).expected_grain_count;
-    if (!holds_far_bed(s)) return all;
     const LiveRegion z = live_region(s);
+    if (!holds_far_bed(s, z)) return all;
     // The live share of the bed's volume (the live circle inside the container, as sized).
     const double a = std::min(1.0, z.radial ? z.diameter_m / s.bed.diameter_m : 1.0);
     const double h = std::min(1.0, z.floor ? z.height_m / s.bed.height_m : 1.0);
