@@ -249,11 +249,7 @@ LiveRegion live_region(const Scene& s)
     return z;
 }
 
-namespace {
-
 bool holds_far_bed(const Scene& s, const LiveRegion& z) { return s.run.hold_far_bed && s.run.sleeping && z.holds(); }
-
-}  // namespace
 
 bool holds_far_bed(const Scene& s) { return holds_far_bed(s, live_region(s)); }
 

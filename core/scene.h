@@ -251,6 +251,8 @@ LiveRegion live_region(const Scene& scene);
 /// Whether a run of `scene` holds part of its bed (run.hold_far_bed with sleeping on, and a live
 /// region smaller than the bed).
 bool holds_far_bed(const Scene& scene);
+/// The same for `scene`'s live region `region` (live_region(scene)), already derived.
+bool holds_far_bed(const Scene& scene, const LiveRegion& region);
 /// The grains a run of `scene` may move: the expected grain count times the live region's share of
 /// the bed's volume where the far bed is held, else the whole expected count.
 double live_grain_estimate(const Scene& scene);

@@ -194,7 +194,7 @@ ImpactRun::ImpactRun(const Scene& scene, const GrainField& bed)
     solver_.sleep_quiet_grains();
     // The bed beyond what this impact needs (run.hold_far_bed, core/scene.h live_region): held.
     live_ = cratersim::live_region(scene);
-    if (scene.run.hold_far_bed && live_.holds())
+    if (holds_far_bed(scene, live_))
         held_grains_ =
             solver_.hold_sleepers([this](const Eigen::Vector3d& x) { return live_.held(x.x(), x.y(), x.z()); });
     sample();  // the launch: first trajectory sample (and snapshot 0 when snapshots are on)
