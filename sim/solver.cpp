@@ -1265,6 +1265,10 @@ void Solver::serialize_state(Archive& a)
     a.value(sleeps_);
     a.value(sleepers_since_rebuild_);
     a.value(last_rebuild_step_);
+    // The sleepers listed at the last partition: grains that fell asleep since join it at the next
+    // one, so it is state, not derived from the particles (a resume derived it once: a different
+    // wake test, and the resumed run left the uninterrupted one at the first step).
+    a.vector(halo_);
     a.tag(0x454E4453u);  // "ENDS"
 }
 
@@ -1278,8 +1282,11 @@ void Solver::load_state(StateReader& in)
 {
     serialize_state(in);
     // The force schedule follows from the lists (and the thread count, which results do not
-    // depend on); the last forces came with the particles.
+    // depend on); the last forces came with the particles. The halo is the saved one.
+    std::vector<std::uint32_t> halo;
+    halo.swap(halo_);
     partition_rows();
+    halo_.swap(halo);
     sched_->large_out.resize(detail::kSlot * lists_.large_j.size());
     dirty_ = false;
 }

@@ -270,7 +270,7 @@ private:
     double adapted_skin(double moved2, std::uint64_t steps) const;
     Eigen::Matrix3Xd large_full_ref_;  ///< large particles' positions at the last full rebuild
     double large_halo_m_ = 0.0;
-    std::vector<std::uint32_t> halo_;  ///< listed sleepers (indices), derived at partition_rows()
+    std::vector<std::uint32_t> halo_;  ///< sleepers listed at the last partition_rows() (checkpointed)
     std::vector<std::uint32_t> woken_, sleepers_, affected_;  ///< scratch of the wake and sleep passes
     std::vector<std::vector<std::uint32_t>> woken_by_thread_;  ///< the wake pass's candidates, per thread
     std::vector<double> frozen_ft_;  ///< per listed sleeper: force and torque of its frozen contacts

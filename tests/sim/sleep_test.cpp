@@ -418,6 +418,43 @@ TEST(Sleep, SavedStateContinuesBitForBit)
     EXPECT_EQ(std::memcmp(xa.data(), xb.data(), sizeof(double) * xa.size()), 0);
 }
 
+TEST(Sleep, StateSavedAtAnyStepContinuesBitForBit)
+{
+    // Saved at every third step while the bed around the struck spot falls asleep and wakes
+    // (grains fall asleep between list rebuilds, and the wake test covers the sleepers listed at the
+    // last one: that set is state; a load that derived it again left the run at steps 4641-4652,
+    // 5637-5660, 5875-5913 of this one), each continued 60 steps against the uninterrupted run.
+    constexpr int kFrom = 4500, kTo = 6000, kEvery = 3, kAhead = 60;
+    Solver a = impact(1);
+    a.step(kFrom);
+    std::map<int, std::vector<std::byte>> saved;
+    std::map<int, std::pair<Eigen::Matrix3Xd, std::vector<std::uint8_t>>> want;
+    for (int k = kFrom; k <= kTo + kAhead; ++k) {
+        if (k <= kTo && (k - kFrom) % kEvery == 0) {
+            StateWriter w(saved[k]);
+            a.save_state(w);
+        }
+        if (k >= kFrom + kAhead && (k - kFrom - kAhead) % kEvery == 0)
+            want[k] = {a.particles().position_m, a.particles().asleep};
+        a.step(1);
+    }
+    int differ = 0;
+    for (const auto& [k, bytes] : saved) {
+        Solver b = impact(1);
+        StateReader r(bytes.data(), bytes.size(), "state");
+        b.load_state(r);
+        b.step(kAhead);
+        const auto& [x, asleep] = want.at(k + kAhead);
+        const bool same = b.particles().position_m == x && b.particles().asleep == asleep;
+        differ += same ? 0 : 1;
+        if (!same && differ <= 5)
+            ADD_FAILURE() << "saved at step " << k << ": not the same run " << kAhead << " steps on";
+    }
+    EXPECT_EQ(differ, 0);
+    EXPECT_GT(a.stats().sleeps, 0u);
+    EXPECT_GT(a.stats().wakes, 0u);
+}
+
 }  // namespace
 }  // namespace cratersim::sim
 
