@@ -5,17 +5,19 @@
 # particle-steps/s per binary. On a shared machine whose speed drifts by tens of per cent from
 # minute to minute, only alternating runs separate differences of a few per cent.
 # Usage: bench/compare_binaries.sh GRAINS STEPS ROUNDS BINARY...   (env BENCH_BED_CACHE: the bed file,
-#        default /tmp/cratersim-bench-bed-GRAINS.bin; the first run settles and caches it)
+#        default /tmp/cratersim-bench-bed-GRAINS.bin; the first run settles and caches it;
+#        env BENCH_THREADS: the threads of every run, default 1)
 set -eu
 [ $# -ge 4 ] || { echo "usage: $0 GRAINS STEPS ROUNDS BINARY..." >&2; exit 2; }
 grains=$1 steps=$2 rounds=$3
 shift 3
 cache=${BENCH_BED_CACHE:-/tmp/cratersim-bench-bed-$grains.bin}
+threads=${BENCH_THREADS:-1}
 k=1
 while [ "$k" -le "$rounds" ]; do
     for bin in "$@"; do
-        v=$("$bin" -q bench --grains "$grains" --steps "$steps" --threads-list 1 --bed-cache "$cache" |
-            awk '/threads_1/ {print $2; exit}')
+        v=$("$bin" -q bench --grains "$grains" --steps "$steps" --threads-list "$threads" --bed-cache "$cache" |
+            awk -v key="threads_$threads" '$0 ~ key {print $2; exit}')
         echo "$bin $v"
     done
     k=$((k + 1))

@@ -24,7 +24,7 @@
 namespace cratersim::io {
 
 inline constexpr std::uint32_t kCheckpointFormatVersion =
-    6;  // 2: sleeping-grain state; 3: rest region; 4: quiet anchors; 5: the skin's range; 6: halo
+    7;  // 2: sleeping-grain state; 3: rest region; 4: quiet anchors; 5: the skin's range; 6: halo; 7: PairHistory
 
 struct Checkpoint {
     std::string program_version;

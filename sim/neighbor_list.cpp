@@ -26,7 +26,8 @@ double dist2(const Eigen::Matrix3Xd& x, std::size_t i, std::size_t j)
     return d0 * d0 + d1 * d1 + d2 * d2;
 }
 
-bool any_nonzero(const double* h, int w)
+template <class H>
+bool any_nonzero(const H* h, int w)
 {
     for (int k = 0; k < w; ++k)
         if (h[k] != 0.0) return true;
@@ -126,9 +127,9 @@ void NeighborLists::rebuild_large(const Particles& p)
     ++stats_.large_rebuilds;
 }
 
-template <class Col, class RowKey, class ColKey>
+template <class Col, class H, class RowKey, class ColKey>
 void NeighborLists::carry_out(std::size_t r0, std::size_t r1, const std::vector<std::uint32_t>& offsets,
-                              const std::vector<Col>& cols, const std::vector<double>& history, RowKey row_key,
+                              const std::vector<Col>& cols, const std::vector<H>& history, RowKey row_key,
                               ColKey col_key, std::vector<Carry>& out) const
 {
     // Two passes, both parallel over the rows: each row's contacts with history counted, then
@@ -152,7 +153,7 @@ void NeighborLists::carry_out(std::size_t r0, std::size_t r1, const std::vector<
         const std::size_t r = r0 + static_cast<std::size_t>(rr);
         std::size_t q = base + carry_count_[static_cast<std::size_t>(rr)];
         for (std::uint32_t k = offsets[r]; k < offsets[r + 1]; ++k) {
-            const double* h = history.data() + static_cast<std::size_t>(width_) * k;
+            const H* h = history.data() + static_cast<std::size_t>(width_) * k;
             if (!any_nonzero(h, width_)) continue;
             Carry& c = out[q++];
             c = Carry{row_key(r), col_key(cols[k]), {}};
@@ -283,9 +284,9 @@ void NeighborLists::build_pairs(const Particles& p, int threads)
     // Zeroed in parallel (megabytes at every rebuild); merge() then writes the carried history.
     pair_history.resize(static_cast<std::size_t>(width_) * pair_j.size());
     const auto hist_n = static_cast<std::int64_t>(pair_history.size());
-    double* hist = pair_history.data();
+    PairHistory* hist = pair_history.data();
 #pragma omp parallel for if (n_ >= settings_.parallel_min_particles) num_threads(threads) schedule(static)
-    for (std::int64_t k = 0; k < hist_n; ++k) hist[k] = 0.0;
+    for (std::int64_t k = 0; k < hist_n; ++k) hist[k] = 0;
     // Reverse index (sequential: ascending pair order within each row).
     std::fill(rev_offsets.begin(), rev_offsets.end(), 0u);
     for (const ParticleIndex j : pair_j) ++rev_offsets[j + 1];
@@ -386,8 +387,9 @@ void NeighborLists::build_large(const Particles& p)
     large_history.assign(static_cast<std::size_t>(width_) * large_j.size(), 0.0);
 }
 
+template <class H>
 void NeighborLists::merge(std::vector<Carry>& carry, const std::vector<std::uint32_t>& offsets,
-                          const std::vector<ParticleIndex>& cols, std::vector<double>& history,
+                          const std::vector<ParticleIndex>& cols, std::vector<H>& history,
                           std::vector<Carry>* unmatched)
 {
     const bool pairs = &offsets == &pair_offsets;
@@ -441,9 +443,10 @@ void NeighborLists::merge(std::vector<Carry>& carry, const std::vector<std::uint
         const std::uint32_t end = offsets[r + 1];
         for (std::uint32_t q = carry_count_[r]; q < carry_count_[r + 1]; ++q) {
             while (k < end && cols[k] < carry[q].col) ++k;
-            if (k < end && cols[k] == carry[q].col)
-                std::copy(carry[q].h, carry[q].h + width_, history.data() + static_cast<std::size_t>(width_) * k);
-            else if (missed) missed->push_back(carry[q]);
+            if (k < end && cols[k] == carry[q].col) {
+                H* h = history.data() + static_cast<std::size_t>(width_) * k;
+                for (int c = 0; c < width_; ++c) h[c] = static_cast<H>(carry[q].h[c]);
+            } else if (missed) missed->push_back(carry[q]);
         }
     };
     if (unmatched) {
@@ -453,6 +456,11 @@ void NeighborLists::merge(std::vector<Carry>& carry, const std::vector<std::uint
 #pragma omp parallel for if (parallel) num_threads(threads_) schedule(static)
     for (std::int64_t rr = 0; rr < nr; ++rr) walk(static_cast<std::size_t>(rr), nullptr);
 }
+
+template void NeighborLists::merge(std::vector<Carry>&, const std::vector<std::uint32_t>&,
+                                   const std::vector<ParticleIndex>&, std::vector<PairHistory>&, std::vector<Carry>*);
+template void NeighborLists::merge(std::vector<Carry>&, const std::vector<std::uint32_t>&,
+                                   const std::vector<ParticleIndex>&, std::vector<double>&, std::vector<Carry>*);
 
 void NeighborLists::merge_walls(std::vector<Carry>& carry, std::vector<Carry>* unmatched)
 {

@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 
 #include "sim/detail/frozen_history.h"
+#include "sim/pair_history.h"
 #include "sim/particles.h"
 #include "sim/walls.h"
 
@@ -91,7 +92,10 @@ public:
     // outside the active block are empty.
     std::vector<std::uint32_t> pair_offsets;
     std::vector<ParticleIndex> pair_j;
-    std::vector<double> pair_history;  ///< history_width per pair
+    /// history_width per pair, in single precision (PairHistory): the bulk of the step's memory
+    /// traffic on a bed at rest (sim/README.md, "Contact history in floats"); the law itself
+    /// computes in double. The large particles' and the walls' contacts keep doubles.
+    std::vector<PairHistory> pair_history;
     // Reverse index: pairs where particle j is the second body, in ascending pair order (for j in
     // the active block; pairs into sleepers outside it are not indexed).
     std::vector<std::uint32_t> rev_offsets;
@@ -148,17 +152,19 @@ private:
     void build_walls(const Particles& p, const std::vector<Wall>& walls, int threads);
     void build_large(const Particles& p);
     /// Appends the contacts with history of rows [r0, r1) to `out`, keyed by ids.
-    template <class Col, class RowKey, class ColKey>
+    template <class Col, class H, class RowKey, class ColKey>
     void carry_out(std::size_t r0, std::size_t r1, const std::vector<std::uint32_t>& offsets,
-                   const std::vector<Col>& cols, const std::vector<double>& history, RowKey row_key, ColKey col_key,
+                   const std::vector<Col>& cols, const std::vector<H>& history, RowKey row_key, ColKey col_key,
                    std::vector<Carry>& out) const;
     /// Saves the history of every contact of the current lists, keyed by the ids of the last rebuild.
     void carry_out_all();
     void carry_out_large();
     /// Copies carried history into the CSR list (rows ascending, cols ascending per row).
     /// `unmatched`: when given, receives the carried contacts that found no list entry (ids).
+    /// (A carry holds doubles: a PairHistory value goes there and back unchanged.)
+    template <class H>
     void merge(std::vector<Carry>& carry, const std::vector<std::uint32_t>& offsets,
-               const std::vector<ParticleIndex>& cols, std::vector<double>& history,
+               const std::vector<ParticleIndex>& cols, std::vector<H>& history,
                std::vector<Carry>* unmatched = nullptr);
     void merge_walls(std::vector<Carry>& carry, std::vector<Carry>* unmatched = nullptr);
 

@@ -316,7 +316,7 @@ void NeighborLists::build_pairs_sleeping(const Particles& p, int threads)
                            out.push_back(outside_j_[q]);
                    });
     std::fill(pair_offsets.begin() + static_cast<std::ptrdiff_t>(B) + 1, pair_offsets.end(), pair_offsets[B]);
-    pair_history.assign(static_cast<std::size_t>(width_) * pair_j.size(), 0.0);
+    pair_history.assign(static_cast<std::size_t>(width_) * pair_j.size(), PairHistory{0});
     // Reverse index over the active block (pairs into sleepers outside it are not indexed).
     for (std::size_t j = 0; j <= B; ++j) rev_offsets[j] = 0;
     for (const ParticleIndex j : pair_j)
@@ -367,8 +367,8 @@ void NeighborLists::freeze_and_thaw(const Particles& p, std::vector<Carry>& unma
             const std::uint32_t idj = p.id[j];
             if (!frozen_.take(detail::FrozenHistory::pair_key(idi, idj), e)) continue;
             const double sign = idi < idj ? 1.0 : -1.0;
-            double* h = pair_history.data() + static_cast<std::size_t>(width_) * k;
-            for (int q = 0; q < width_; ++q) h[q] = sign * e.h[q];
+            PairHistory* h = pair_history.data() + static_cast<std::size_t>(width_) * k;
+            for (int q = 0; q < width_; ++q) h[q] = static_cast<PairHistory>(sign * e.h[q]);
         }
         if (!joined_[i]) continue;
         for (std::uint32_t k = wall_offsets[i]; k < wall_offsets[i + 1]; ++k) {

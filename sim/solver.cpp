@@ -347,9 +347,9 @@ void Solver::partition_rows()
         const auto i = static_cast<std::size_t>(ii);
         for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k) {
             sched_->pair_row[k] = static_cast<std::uint32_t>(i);
-            const double* h = L.pair_history.data() + width * k;
+            const PairHistory* h = L.pair_history.data() + width * k;
             sched_->pair_live[k] =
-                std::any_of(h, h + width, [](double v) { return v != 0.0; }) ? PairLive::Maybe : PairLive::Zero;
+                std::any_of(h, h + width, [](PairHistory v) { return v != 0; }) ? PairLive::Maybe : PairLive::Zero;
         }
     }
     halo_.clear();
@@ -557,7 +557,7 @@ struct ForcePass {
     const double* frozen_ft;  ///< per listed sleeper: force and torque of its frozen contacts
     std::size_t ns;  ///< small particles
     bool uniform_small_type;  ///< every small particle has the same type
-    double* history;  ///< the pair list's history
+    PairHistory* history;  ///< the pair list's history (stored in floats, evaluated in doubles)
 
     ForcePass(const SolverConfig& c, Particles& p, NeighborLists& lists_in, ForceSchedule& sched, const double* frozen,
               bool uniform)
@@ -723,7 +723,7 @@ struct ForcePass {
             bt.mi[q] = mass[i];
             bt.mj[q] = mass[j];
             if (!uniform_small_type) detail::set_lane_params(bt, q, params[type[i] * n_types + type[j]]);
-            const double* h = history + static_cast<std::size_t>(kWidth) * bt.pair[q];
+            const PairHistory* h = history + static_cast<std::size_t>(kWidth) * bt.pair[q];
             for (int k = 0; k < kWidth; ++k) bt.hist[k][q] = h[k];
         }
     }
@@ -792,8 +792,8 @@ void ForcePass<Law, kStep>::cross_chunk(std::size_t c0, std::size_t c1) const
         detail::evaluate_contact_batch(kModel, kStep, cb, n, dt);
         for (int q = 0; q < n; ++q) {
             if constexpr (kStep) {
-                double* h = history + static_cast<std::size_t>(kWidth) * cb.pair[q];
-                for (int k = 0; k < kWidth; ++k) h[k] = cb.hist[k][q];
+                PairHistory* h = history + static_cast<std::size_t>(kWidth) * cb.pair[q];
+                for (int k = 0; k < kWidth; ++k) h[k] = static_cast<PairHistory>(cb.hist[k][q]);
             }
             double* out = s.cross_out.data() + detail::kSlot * slot[q];
             for (int d = 0; d < 3; ++d) {
@@ -819,7 +819,7 @@ void ForcePass<Law, kStep>::cross_chunk(std::size_t c0, std::size_t c1) const
             double* out = s.cross_out.data() + detail::kSlot * c;
             std::fill(out, out + detail::kSlot, 0.0);
             std::fill(history + static_cast<std::size_t>(kWidth) * k,
-                      history + static_cast<std::size_t>(kWidth) * (k + 1), 0.0);
+                      history + static_cast<std::size_t>(kWidth) * (k + 1), PairHistory{0});
             s.pair_live[k] = PairLive::Zero;
             continue;
         }
@@ -895,8 +895,8 @@ void ForcePass<Law, kStep>::flush(Range& g, int n, std::size_t upto) const
     for (int q = 0; q < n; ++q) {
         const std::size_t i = batch.row[q], j = batch.col[q];
         if constexpr (kStep) {
-            double* h = history + static_cast<std::size_t>(kWidth) * batch.pair[q];
-            for (int k = 0; k < kWidth; ++k) h[k] = batch.hist[k][q];
+            PairHistory* h = history + static_cast<std::size_t>(kWidth) * batch.pair[q];
+            for (int k = 0; k < kWidth; ++k) h[k] = static_cast<PairHistory>(batch.hist[k][q]);
         }
         for (int d = 0; d < 3; ++d) {
             f[3 * i + d] += batch.f[d][q];
@@ -1075,7 +1075,10 @@ Solver::Measure Solver::measure() const
     row_energy_.assign(n, 0.0);
     row_ratio_.assign(n, 0.0);
     // Per pair: elastic energy and overlap / smaller radius.
-    auto pair = [&](std::size_t i, std::size_t j, const double* hist, double& e, double& ratio) {
+    // (`stored`: a pair's PairHistory or a large particle's doubles, widened to the law's doubles.)
+    auto pair = [&](std::size_t i, std::size_t j, const auto* stored, double& e, double& ratio) {
+        double hist[6] = {};
+        for (int c = 0; c < width; ++c) hist[c] = stored[c];
         const double d0 = x[3 * i] - x[3 * j], d1 = x[3 * i + 1] - x[3 * j + 1], d2 = x[3 * i + 2] - x[3 * j + 2];
         const double r2 = d0 * d0 + d1 * d1 + d2 * d2;
         const double rsum = rad[i] + rad[j];

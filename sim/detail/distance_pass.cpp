@@ -32,8 +32,8 @@ constexpr std::uint32_t kPrefetchPairs = 16;
 
 [[gnu::always_inline]] inline void reset_history(const DistanceRows& q, std::uint32_t k)
 {
-    double* h = q.history + static_cast<std::size_t>(q.width) * k;
-    for (int c = 0; c < q.width; ++c) h[c] = 0.0;
+    PairHistory* h = q.history + static_cast<std::size_t>(q.width) * k;
+    for (int c = 0; c < q.width; ++c) h[c] = 0;
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include <cstdint>
 
 #include "sim/detail/contact_batch.h"
+#include "sim/pair_history.h"
 
 namespace cratersim::sim::detail {
 
@@ -30,7 +31,7 @@ struct DistanceRows {
     const double* radius = nullptr;
     const double* v = nullptr;  ///< velocities and angular velocities: only prefetched
     const double* w = nullptr;
-    double* history = nullptr;  ///< `width` doubles per pair
+    PairHistory* history = nullptr;  ///< `width` values per pair
     PairLive* live = nullptr;  ///< one flag per pair
     int width = 0;
     /// Pairs whose second body is at or after this index are another range's ("cross" pairs): they

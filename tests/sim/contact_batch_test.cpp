@@ -223,7 +223,7 @@ TEST(DistancePass, VectorPassGivesTheScalarPassBitForBit)
     for (std::size_t r = 10; r < 600; r += 97)
         if (offsets[r + 1] > offsets[r] && cols[offsets[r]] < 560) x[3 * cols[offsets[r]] + 1] = std::nan("");
     const int width = 6;
-    std::vector<double> history(width * cols.size());
+    std::vector<PairHistory> history(width * cols.size());
     std::vector<detail::PairLive> live(cols.size());
     for (std::size_t k = 0; k < cols.size(); ++k) {
         // A tenth frozen (two sleeping grains): skipped, flag and history kept, touching or not.
@@ -231,10 +231,11 @@ TEST(DistancePass, VectorPassGivesTheScalarPassBitForBit)
         live[k] = draw < 0.1    ? detail::PairLive::Frozen
                   : draw < 0.45 ? detail::PairLive::Maybe
                                 : detail::PairLive::Zero;
-        for (int c = 0; c < width; ++c) history[width * k + c] = live[k] != detail::PairLive::Zero ? u(rng) : 0.0;
+        for (int c = 0; c < width; ++c)
+            history[width * k + c] = live[k] != detail::PairLive::Zero ? static_cast<PairHistory>(u(rng)) : 0.0f;
     }
     struct Run {
-        std::vector<double> history;
+        std::vector<PairHistory> history;
         std::vector<detail::PairLive> live;
         std::vector<std::uint32_t> row, col, pair, stops;
         std::vector<double> d0, d1, d2, r2;
@@ -289,7 +290,7 @@ TEST(DistancePass, VectorPassGivesTheScalarPassBitForBit)
         EXPECT_LT(a.col[l], range_end);
     }
     EXPECT_TRUE(a.live == b.live);
-    EXPECT_EQ(std::memcmp(a.history.data(), b.history.data(), a.history.size() * sizeof(double)), 0);
+    EXPECT_EQ(std::memcmp(a.history.data(), b.history.data(), a.history.size() * sizeof(PairHistory)), 0);
     // The passes did something to check: pairs reset, and cross pairs' flags and history kept.
     std::size_t reset = 0, kept_cross = 0, kept_frozen = 0;
     for (std::size_t k = offsets[3]; k < cols.size(); ++k) {

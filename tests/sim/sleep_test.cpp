@@ -90,7 +90,7 @@ std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<double>> histories
     const int w = L.history_width();
     for (std::size_t i = 0; i < L.active_count(); ++i)
         for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k) {
-            const double* h = L.pair_history.data() + static_cast<std::size_t>(w) * k;
+            const PairHistory* h = L.pair_history.data() + static_cast<std::size_t>(w) * k;
             bool any = false;
             for (int q = 0; q < w; ++q) any = any || h[q] != 0.0;
             if (!any) continue;
@@ -447,8 +447,7 @@ TEST(Sleep, StateSavedAtAnyStepContinuesBitForBit)
         const auto& [x, asleep] = want.at(k + kAhead);
         const bool same = b.particles().position_m == x && b.particles().asleep == asleep;
         differ += same ? 0 : 1;
-        if (!same && differ <= 5)
-            ADD_FAILURE() << "saved at step " << k << ": not the same run " << kAhead << " steps on";
+        if (!same && differ <= 5) ADD_FAILURE() << "saved at step " << k << ": not the same run " << kAhead << " steps on";
     }
     EXPECT_EQ(differ, 0);
     EXPECT_GT(a.stats().sleeps, 0u);
@@ -522,7 +521,7 @@ TEST(Sleep, ListedSleeperForceIsTheSumOfItsContacts)
         for (std::size_t i = 0; i < L.active_count(); ++i) {
             if (!p.asleep[i] || L.wall_offsets[i + 1] > L.wall_offsets[i]) continue;  // walls: not summed here
             Vector3d f = Vector3d::Zero();
-            auto add = [&](std::size_t a, std::size_t b, const double* h, double sign) {
+            auto add = [&](std::size_t a, std::size_t b, const PairHistory* h, double sign) {
                 const Vector3d d =
                     p.position_m.col(static_cast<Eigen::Index>(a)) - p.position_m.col(static_cast<Eigen::Index>(b));
                 const double r = d.norm();

@@ -44,7 +44,8 @@ TEST(NeighborLists, TangentialHistorySurvivesRebuildAndResort)
     auto value = [](std::uint32_t a, std::uint32_t b) { return static_cast<double>(a) * 10.0 + b - (b * 10.0 + a); };
     for (std::size_t i = 0; i < p.size(); ++i)
         for (std::uint32_t k = lists.pair_offsets[i]; k < lists.pair_offsets[i + 1]; ++k)
-            for (int c = 0; c < 6; ++c) lists.pair_history[6 * k + c] = value(p.id[i], p.id[lists.pair_j[k]]) + c * 0.0;
+            for (int c = 0; c < 6; ++c)
+                lists.pair_history[6 * k + c] = static_cast<PairHistory>(value(p.id[i], p.id[lists.pair_j[k]]));
     // Move everything (new grid), swap two grains' order by moving one, rebuild.
     for (Eigen::Index c = 0; c < p.position_m.cols(); ++c) p.position_m(0, c) = -p.position_m(0, c) + 1e-2;
     lists.rebuild(p, {}, 1);
@@ -70,7 +71,7 @@ TEST(NeighborLists, HistorySurvivesAddingParticles)
         for (std::uint32_t k = lists.pair_offsets[i]; k < lists.pair_offsets[i + 1]; ++k) {
             const double v = 10.0 * p.id[i] + p.id[lists.pair_j[k]];
             before[{p.id[i], p.id[lists.pair_j[k]]}] = v;
-            for (int c = 0; c < 6; ++c) lists.pair_history[6 * k + c] = v + c;
+            for (int c = 0; c < 6; ++c) lists.pair_history[6 * k + c] = static_cast<PairHistory>(v + c);
         }
         for (std::uint32_t k = lists.wall_offsets[i]; k < lists.wall_offsets[i + 1]; ++k)
             lists.wall_history[6 * k] = 100.0 + p.id[i];
