@@ -119,7 +119,11 @@ TEST(TiledBed, TheBlockRepeatsSeamlesslyAndTheBedIsContainedFlatAndAtRest)
     EXPECT_EQ(m.outside_container, 0u);
     EXPECT_LT(m.max_overlap_over_diameter, 0.005);  // across the seams too: the images made them
     EXPECT_LE(t.bed.wall_rattlers, static_cast<std::size_t>(kWallRattlerFraction * static_cast<double>(g.size())));
-    EXPECT_GT(m.phi, 0.54);
+    // phi of this tiny tiled bed (settling friction 0.5) scatters from seed to seed: `cratersim bed`
+    // on it gave 0.5416, 0.5296, 0.5570, 0.5512 for seeds 1-4 (and 0.5385, 0.5329, 0.5576, 0.5436
+    // with the contact history in floats): the bounds hold the scatter around the calibration's
+    // loose beds (0.558 poured at mu 0.45, datasets/calibration/packing_fraction.csv), not one draw.
+    EXPECT_GT(m.phi, 0.52);
     EXPECT_LT(m.phi, 0.60);
     const SurfaceStats s = top_surface(g.position_m, g.radius_m, R - d, 2.0 * d);
     EXPECT_LT(s.std_m, 0.3 * d);
