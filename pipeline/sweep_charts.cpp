@@ -909,9 +909,8 @@ SweepChart chart_bed_size(const SummaryTable& t)
     }
     bool replicated = false;
     for (const auto& [a, e] : groups) replicated = replicated || e - a > 1;
-    const std::string band_text =
-        replicated ? "bands: largest's mean ± max(seed spread, 3 %)" : "bands: largest's value ± 3 %";
-    panels[0].title = "Crater size (" + band_text + ")";
+    // (The title fits its panel: the bands are the largest size's mean, or its one value, ± that.)
+    panels[0].title = replicated ? "Crater size (bands ± max(seed spread, 3 %))" : "Crater size (bands ± 3 %)";
     panels[1].title = "Depth and the projectile's travel";
     for (int g = 0; g < 2; ++g) {
         FigurePanel& panel = panels[static_cast<std::size_t>(g)];
