@@ -447,7 +447,8 @@ TEST(Sleep, StateSavedAtAnyStepContinuesBitForBit)
         const auto& [x, asleep] = want.at(k + kAhead);
         const bool same = b.particles().position_m == x && b.particles().asleep == asleep;
         differ += same ? 0 : 1;
-        if (!same && differ <= 5) ADD_FAILURE() << "saved at step " << k << ": not the same run " << kAhead << " steps on";
+        if (!same && differ <= 5)
+            ADD_FAILURE() << "saved at step " << k << ": not the same run " << kAhead << " steps on";
     }
     EXPECT_EQ(differ, 0);
     EXPECT_GT(a.stats().sleeps, 0u);
