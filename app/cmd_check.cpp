@@ -46,6 +46,7 @@ std::optional<Report> live_report(const Scene& scene)
     r.add("holds_side", z.radial);
     r.add("holds_floor", z.floor);
     r.add("live_grains_estimate", std::round(live_grain_estimate(scene)));
+    r.add("grows_with_projectile", scene.run.grow_live_region);
     return r;
 }
 

@@ -233,19 +233,50 @@ BedSizing estimate_bed_size(const Scene& s)
     return z;
 }
 
+namespace {
+
+/// Whether the bed reaches beyond `z` by more than the wall band, sideways and downwards.
+void set_hold_flags(const Scene& s, LiveRegion& z)
+{
+    const double band = kWallBandDiameters * s.grains.mean_diameter_m();
+    const double reach = std::hypot(z.center_m[0], z.center_m[1]) + 0.5 * s.bed.diameter_m;
+    z.radial = reach > 0.5 * z.diameter_m + band;
+    z.floor = s.bed.height_m > z.height_m + band;
+}
+
+}  // namespace
+
 LiveRegion live_region(const Scene& s)
 {
     LiveRegion z;
     const BedSizing b = estimate_bed_size(s);
-    const double band = kWallBandDiameters * s.grains.mean_diameter_m();
     // The capsule from the scene's impact point to the end of the travel, as the auto container
     // holds it around the centred point: the same circle and depth, moved to where the impact is.
     z.center_m = {s.impact.point_m[0] + 0.5 * b.travel_m, s.impact.point_m[1]};
     z.diameter_m = b.diameter_m;
     z.height_m = b.height_m;
-    const double reach = std::hypot(z.center_m[0], z.center_m[1]) + 0.5 * s.bed.diameter_m;
-    z.radial = reach > 0.5 * z.diameter_m + band;
-    z.floor = s.bed.height_m > z.height_m + band;
+    set_hold_flags(s, z);
+    return z;
+}
+
+LiveRegion grown_live_region(const Scene& s, const LiveRegion& region, std::array<double, 2> point_m, double radius_m,
+                             double depth_m)
+{
+    LiveRegion z = region;
+    const double cx = region.center_m[0], cz = region.center_m[1], big_r = 0.5 * region.diameter_m;
+    const double dx = point_m[0] - cx, dz = point_m[1] - cz, dist = std::hypot(dx, dz);
+    if (dist + radius_m > big_r) {
+        if (dist + big_r <= radius_m) {  // the disk holds the old circle
+            z.center_m = point_m;
+            z.diameter_m = 2.0 * radius_m;
+        } else {  // the circle tangent to both from outside, its centre on the line between them
+            const double r_new = 0.5 * (dist + big_r + radius_m);
+            z.center_m = {cx + (r_new - big_r) * dx / dist, cz + (r_new - big_r) * dz / dist};
+            z.diameter_m = 2.0 * r_new;
+        }
+    }
+    z.height_m = std::max(region.height_m, depth_m);
+    set_hold_flags(s, z);
     return z;
 }
 
@@ -867,6 +898,7 @@ Scene read_scene(const toml::table& root, const std::vector<std::string>& files,
     r.number("run", "wake_force_factor", s.run.wake_force_factor, Range{0.0, 1000.0, true, false, ""});
     r.number("run", "wake_shell_diameters", s.run.wake_shell_diameters, Range{0.0, 2.0, false, false, ""});
     r.boolean_flag("run", "hold_far_bed", s.run.hold_far_bed);
+    r.boolean_flag("run", "grow_live_region", s.run.grow_live_region);
     r.number("run", "max_overlap_fraction", s.run.max_overlap_fraction, Range{0.0, 1.0, false, false, ""});
 
     r.mark_known("", "output");
@@ -1218,6 +1250,7 @@ std::string to_toml(const Scene& s)
     w.number("wake_force_factor", s.run.wake_force_factor);
     w.number("wake_shell_diameters", s.run.wake_shell_diameters);
     w.raw(std::string("hold_far_bed = ") + (s.run.hold_far_bed ? "true" : "false"));
+    w.raw(std::string("grow_live_region = ") + (s.run.grow_live_region ? "true" : "false"));
     w.number("max_overlap_fraction", s.run.max_overlap_fraction);
 
     w.section("output");

@@ -123,6 +123,10 @@ struct RunSpec {
     /// With sleeping: the grains outside the live region (live_region()) start asleep and never
     /// wake (fixed bodies): the bed beyond what the impact needs costs nothing.
     bool hold_far_bed = false;
+    /// With a held far bed: when the projectile travels further than the live region was sized for
+    /// (its crater disk, the capsule radius about it, or its depth plus the floor margin reaching
+    /// out), the region grows around it and the held grains inside become sleepers that can wake.
+    bool grow_live_region = false;
     /// Overlap / smaller radius above which the run stops; 0: from the impact (the solver's 0.3, or
     /// 1.5 x the Hertz overlap of two small grains struck at (1 + e) V_p, whichever is larger).
     double max_overlap_fraction = 0.0;
@@ -248,6 +252,13 @@ struct LiveRegion {
 };
 /// `scene`'s live region (whatever run.hold_far_bed says; holds() false where nothing is held).
 LiveRegion live_region(const Scene& scene);
+/// `region` grown to hold a disk of `radius_m` about `point_m` (x, z) and a depth of `depth_m`
+/// (run.grow_live_region: the projectile travelled further than the estimate): the smallest circle
+/// around the old one and the disk, and the deeper of the two floors; where both already fit,
+/// `region` itself. The hold flags are set again as live_region() sets them (a region grown past
+/// the bed holds nothing more on that side).
+LiveRegion grown_live_region(const Scene& scene, const LiveRegion& region, std::array<double, 2> point_m,
+                             double radius_m, double depth_m);
 /// Whether a run of `scene` holds part of its bed (run.hold_far_bed with sleeping on, and a live
 /// region smaller than the bed).
 bool holds_far_bed(const Scene& scene);

@@ -23,8 +23,9 @@
 
 namespace cratersim::io {
 
-inline constexpr std::uint32_t kCheckpointFormatVersion =
-    7;  // 2: sleeping-grain state; 3: rest region; 4: quiet anchors; 5: the skin's range; 6: halo; 7: PairHistory
+// 2: sleeping-grain state; 3: rest region; 4: quiet anchors; 5: the skin's range; 6: halo; 7: PairHistory;
+// 8: the grown live region.
+inline constexpr std::uint32_t kCheckpointFormatVersion = 8;
 
 struct Checkpoint {
     std::string program_version;

@@ -91,6 +91,10 @@ void add_sleep_figures(const sim::ImpactRun& impact, const sim::SolverStats& ss,
     rf.run_metrics.emplace_back("sleeps", static_cast<double>(ss.sleeps));
     rf.run_metrics.emplace_back("listed_fraction_mean", mean(impact.listed_grains()));
     rf.run_metrics.emplace_back("held_grains", static_cast<double>(impact.held_grains()));
+    if (!impact.live_growths().empty()) {
+        rf.run_metrics.emplace_back("live_growths", static_cast<double>(impact.live_growths().size()));
+        rf.run_metrics.emplace_back("released_grains", static_cast<double>(impact.released_grains()));
+    }
     // Name order, as read back.
     rf.run_series = {
         {"awake_grains", awake}, {"awake_time_s", impact.awake_time_s()}, {"listed_grains", impact.listed_grains()}};
@@ -386,7 +390,17 @@ JobResult run_impact(Scene scene, const JobOptions& o, JobObserver& observer)
         log_warn("run: the time cap run.end_time_s = " + format_sig(scene.run.end_time_s, 4) +
                  " s came first: the projectile or the bed was still moving (raise it to run to rest)");
     check_wall_band(scene, st, crater, result.run);
-    if (impact.held_grains() > 0) check_live_band(scene, impact.live_region(), crater, result.run);
+    if (impact.held_grains() > 0) {
+        if (!impact.live_growths().empty()) {
+            const sim::LiveGrowth& g = impact.live_growths().back();
+            log_info("run: the projectile went further than the live region was sized for: it grew " +
+                     std::to_string(impact.live_growths().size()) + " time(s) (run.grow_live_region), last at t = " +
+                     format_sig(g.time_s, 4) + " s, to " + format_sig(g.diameter_m, 4) + " m across, " +
+                     format_sig(g.height_m, 4) + " m deep, centred at x = " + format_sig(g.center_m[0], 4) + " m; " +
+                     std::to_string(impact.released_grains()) + " held grains released");
+        }
+        check_live_band(scene, impact.live_region(), crater, result.run);
+    }
     if (st.stragglers > 0)
         log_info("run: " + std::to_string(st.stragglers) + " grain(s) still moving outside the rest region (within " +
                  format_sig(impact.rest_region_m(), 3) + " m of the projectile's path), up to " +

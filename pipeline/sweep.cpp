@@ -378,6 +378,7 @@ CaseRow case_row(const SweepPlan& plan, const SweepCase& c)
     out.tail["live_diameter_m"] = num(metric(rf.run_metrics, "live_diameter_m"));
     out.tail["live_height_m"] = num(metric(rf.run_metrics, "live_height_m"));
     out.tail["live_clearance_m"] = num(metric(rf.run_metrics, "live_clearance_m"));
+    out.tail["live_growths"] = num(metric(rf.run_metrics, "live_growths"));
     out.tail["max_overlap_fraction"] = num(metric(rf.run_metrics, "max_overlap_fraction"));
     out.tail["projectile_wall_clearance_m"] = num(metric(rf.run_metrics, "projectile_wall_clearance_m"));
     out.tail["crater_wall_clearance_m"] = num(metric(rf.run_metrics, "crater_wall_clearance_m"));
@@ -411,6 +412,7 @@ std::string write_summary(const SweepPlan& plan, std::vector<std::optional<CaseR
                                         "live_diameter_m",
                                         "live_height_m",
                                         "live_clearance_m",
+                                        "live_growths",
                                         "max_overlap_fraction",
                                         "projectile_wall_clearance_m",
                                         "crater_wall_clearance_m",

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <type_traits>
 
 #include "core/check.h"
 #include "core/errors.h"
@@ -174,6 +175,34 @@ void serialize_status(Archive& a, ImpactStatus& s)
     a.value(s.reached_wall_in_bed);
 }
 
+/// The live region as it grew (run.grow_live_region) and its growths.
+template <class Archive>
+void serialize_live(Archive& a, LiveRegion& z, std::vector<LiveGrowth>& growths)
+{
+    a.tag(0x4C495645u);  // "LIVE"
+    a.value(z.radial);
+    a.value(z.floor);
+    a.value(z.center_m[0]);
+    a.value(z.center_m[1]);
+    a.value(z.diameter_m);
+    a.value(z.height_m);
+    auto n = static_cast<std::uint64_t>(growths.size());
+    a.value(n);
+    if constexpr (std::is_same_v<Archive, StateReader>) {
+        if (n > a.remaining()) throw InputError("checkpoint: state is truncated");
+        growths.assign(static_cast<std::size_t>(n), LiveGrowth{});
+    }
+    for (LiveGrowth& g : growths) {
+        a.value(g.time_s);
+        serialize_vec3(a, g.projectile_m);
+        a.value(g.center_m[0]);
+        a.value(g.center_m[1]);
+        a.value(g.diameter_m);
+        a.value(g.height_m);
+        a.value(g.released);
+    }
+}
+
 }  // namespace
 
 ImpactRun::ImpactRun(const Scene& scene, const GrainField& bed)
@@ -194,9 +223,15 @@ ImpactRun::ImpactRun(const Scene& scene, const GrainField& bed)
     solver_.sleep_quiet_grains();
     // The bed beyond what this impact needs (run.hold_far_bed, core/scene.h live_region): held.
     live_ = cratersim::live_region(scene);
-    if (holds_far_bed(scene, live_))
+    if (holds_far_bed(scene, live_)) {
         held_grains_ =
             solver_.hold_sleepers([this](const Eigen::Vector3d& x) { return live_.held(x.x(), x.y(), x.z()); });
+        const BedSizing z = estimate_bed_size(scene);
+        grow_live_ = scene.run.grow_live_region && held_grains_ > 0;
+        live_disk_m_ = z.capsule_radius_m;
+        live_floor_margin_m_ = z.floor_margin_m;
+        live_step_m_ = kWallBandDiameters * scene.grains.mean_diameter_m();
+    }
     sample();  // the launch: first trajectory sample (and snapshot 0 when snapshots are on)
 }
 
@@ -266,6 +301,36 @@ void ImpactRun::park_projectile(ImpactEnd why)
     p.inv_mass_1_kg[k] = 0.0;
     p.inv_inertia_1_kg_m2[k] = 0.0;
     solver_.step(0);  // lists rebuilt now, so that the state can be saved at once
+}
+
+void ImpactRun::grow_live_region(const Eigen::Vector3d& x, double lowest)
+{
+    // The region was sized to hold the crater's disk about the end of the estimated travel, and
+    // the projectile's depth plus the floor margin: where the projectile, in the bed, has gone
+    // further, it grows around it (a wall band more, so that it grows in steps, not every sample).
+    const bool side = live_.radial && std::hypot(x.x() - live_.center_m[0], x.z() - live_.center_m[1]) + live_disk_m_ >
+                                          0.5 * live_.diameter_m;
+    const bool floor = live_.floor && lowest + live_floor_margin_m_ > live_.height_m;
+    if (!side && !floor) return;
+    const LiveRegion grown =
+        cratersim::grown_live_region(scene_, live_, {x.x(), x.z()}, side ? live_disk_m_ + live_step_m_ : 0.0,
+                                     floor ? lowest + live_floor_margin_m_ + live_step_m_ : 0.0);
+    LiveGrowth g;
+    g.time_s = solver_.time_s();
+    g.projectile_m = x;
+    g.center_m = grown.center_m;
+    g.diameter_m = grown.diameter_m;
+    g.height_m = grown.height_m;
+    g.released = solver_.release_held([&](const Eigen::Vector3d& q) { return !grown.held(q.x(), q.y(), q.z()); });
+    live_ = grown;
+    live_growths_.push_back(g);
+}
+
+std::size_t ImpactRun::released_grains() const
+{
+    std::size_t n = 0;
+    for (const LiveGrowth& g : live_growths_) n += static_cast<std::size_t>(g.released);
+    return n;
 }
 
 void ImpactRun::sample()
@@ -364,6 +429,7 @@ void ImpactRun::sample()
         const bool at_wall =
             std::hypot(x.x(), x.z()) + r >= 0.5 * scene_.bed.diameter_m - 0.5 * scene_.grains.mean_diameter_m();
         if (lowest >= 0.0) status_.contacted = true;
+        if (lowest >= 0.0 && grow_live_) grow_live_region(x, lowest);
         if (lowest >= 0.0 && at_wall) status_.reached_wall_in_bed = true;
         const bool at_rest = status_.projectile_speed_m_s < scene_.run.rest_speed_m_s && grains_quiet;
         status_.rest_held_s = at_rest ? status_.rest_held_s + sample_dt_s_ : 0.0;
@@ -427,6 +493,7 @@ void ImpactRun::save(StateWriter& out) const
     out.vector(listed_grains_);
     out.value(self->path_end_(0));
     out.value(self->path_end_(1));
+    serialize_live(out, self->live_, self->live_growths_);
     auto count = static_cast<std::uint64_t>(snapshots_.size());
     out.value(count);
     for (GrainField& f : self->snapshots_) serialize_field(out, f);
@@ -454,6 +521,7 @@ void ImpactRun::load(StateReader& in)
     in.vector(listed_grains_);
     in.value(path_end_(0));
     in.value(path_end_(1));
+    serialize_live(in, live_, live_growths_);
     std::uint64_t count = 0;
     in.value(count);
     if (count > in.remaining()) throw InputError("checkpoint: state is truncated");

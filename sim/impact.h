@@ -6,6 +6,7 @@
 // can be saved and loaded (checkpoints): a loaded run continues bit for bit.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -79,6 +80,16 @@ struct ImpactStatus {
     bool reached_wall_in_bed = false;  ///< it met the wall region inside the bed: the bed is too small
 };
 
+/// A growth of the live region (run.grow_live_region): when, what it became, what it released.
+struct LiveGrowth {
+    double time_s = 0.0;
+    Eigen::Vector3d projectile_m = Eigen::Vector3d::Zero();  ///< where the projectile was
+    std::array<double, 2> center_m{0.0, 0.0};  ///< the grown circle's (x, z)
+    double diameter_m = 0.0;
+    double height_m = 0.0;
+    std::uint64_t released = 0;  ///< held grains inside it that became sleepers
+};
+
 class ImpactRun {
 public:
     /// Builds the solver on `bed` (grains only, ids 0..N-1 in field order) plus the projectile
@@ -115,8 +126,13 @@ public:
     double rest_region_m() const { return rest_region_m_; }
     /// Grains of the far bed held at the start (run.hold_far_bed; 0 when nothing is held).
     std::size_t held_grains() const { return held_grains_; }
-    /// The scene's live region (core/scene.h live_region), whether or not anything was held.
+    /// The live region now: the scene's (core/scene.h live_region), whether or not anything was
+    /// held, grown where the projectile went further than it was sized for (run.grow_live_region).
     const LiveRegion& live_region() const { return live_; }
+    /// Each growth of the live region (run.grow_live_region), in order; empty when it never grew.
+    const std::vector<LiveGrowth>& live_growths() const { return live_growths_; }
+    /// Held grains released by those growths (sleepers that can wake since).
+    std::size_t released_grains() const;
 
     /// Loads a state saved by save() from a run built on the same scene and bed.
     /// \throws InputError when it does not fit (other grain count, truncated, other layout).
@@ -126,6 +142,7 @@ private:
     void sample();
     void record_trajectory();
     void park_projectile(ImpactEnd why);
+    void grow_live_region(const Eigen::Vector3d& projectile_m, double lowest_m);
 
     Scene scene_;
     Launch launch_;
@@ -142,6 +159,11 @@ private:
     double rest_region_m_ = 0.0;
     LiveRegion live_;
     std::size_t held_grains_ = 0;
+    // run.grow_live_region: the projectile's crater disk (the capsule radius the region was sized
+    // with) and its floor margin must stay inside; each growth adds the wall band beyond them.
+    bool grow_live_ = false;
+    double live_disk_m_ = 0.0, live_floor_margin_m_ = 0.0, live_step_m_ = 0.0;
+    std::vector<LiveGrowth> live_growths_;
     Eigen::Vector2d path_end_ = Eigen::Vector2d::Zero();  ///< (x, z) of the projectile, last seen in the bed
 };
 

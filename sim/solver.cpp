@@ -1675,6 +1675,21 @@ std::size_t Solver::hold_sleepers(const std::function<bool(const Eigen::Vector3d
     return n;
 }
 
+std::size_t Solver::release_held(const std::function<bool(const Eigen::Vector3d&)>& release)
+{
+    if (!sleeping()) return 0;
+    if (dirty_) setup();
+    Particles& p = particles_;
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < lists_.small_count(); ++i) {
+        if (p.asleep[i] != Particles::kHeld || !release(p.position_m.col(static_cast<Eigen::Index>(i)))) continue;
+        p.asleep[i] = 2;
+        p.wake_impulse_n_s.col(static_cast<Eigen::Index>(i)).setZero();
+        ++n;
+    }
+    return n;
+}
+
 std::size_t Solver::held_grains() const
 {
     const auto& a = particles_.asleep;

@@ -175,6 +175,10 @@ public:
     /// it and costs nothing beyond their contacts. Returns how many are held (0 when sleeping is
     /// off). The lists are unchanged: a held grain was asleep already.
     std::size_t hold_sleepers(const std::function<bool(const Eigen::Vector3d&)>& hold);
+    /// The held grains whose position `release` picks become sleepers again, as if they had just
+    /// fallen asleep (their wake reference taken at their next force evaluation): touch and force
+    /// change wake them from then on. Returns how many. The lists are unchanged (asleep either way).
+    std::size_t release_held(const std::function<bool(const Eigen::Vector3d&)>& release);
     /// Small particles awake now (without sleeping: all of them).
     std::size_t awake_grains() const;
     /// Small particles held asleep for good (hold_sleepers).

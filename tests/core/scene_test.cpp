@@ -471,6 +471,58 @@ TEST(SceneSizing, LiveRegionIsTheAutoContainerPlacedAroundTheImpact)
     EXPECT_EQ(live_grain_estimate(sized), derive(sized).expected_grain_count);
 }
 
+TEST(SceneSizing, AGrownLiveRegionIsTheSmallestCircleAroundTheOldOneAndTheDisk)
+{
+    // fig4b's live region on the paper's bed (run.grow_live_region on by default), and a
+    // projectile whose crater disk reaches out of it downrange.
+    const Scene paper = load_scene_text("[impact]\nalpha_deg = 60.0\nspeed_m_s = 4.0\n", "paper.toml");
+    EXPECT_TRUE(paper.run.grow_live_region);
+    const LiveRegion z = live_region(paper);
+    const double big_r = 0.5 * z.diameter_m, rho = 0.06;
+    // Inside already (the disk and the depth): the region itself.
+    const LiveRegion same = grown_live_region(paper, z, z.center_m, big_r - 1e-3, 0.5 * z.height_m);
+    EXPECT_EQ(same.center_m, z.center_m);
+    EXPECT_EQ(same.diameter_m, z.diameter_m);
+    EXPECT_EQ(same.height_m, z.height_m);
+    // Out by 30 mm downrange and 10 mm sideways: the circle tangent to both, holding both.
+    const std::array<double, 2> q{z.center_m[0] + big_r - rho + 0.03, z.center_m[1] + 0.01};
+    const LiveRegion g = grown_live_region(paper, z, q, rho, 0.0);
+    const double dist = std::hypot(q[0] - z.center_m[0], q[1] - z.center_m[1]);
+    const double r_new = 0.5 * g.diameter_m;
+    EXPECT_NEAR(r_new, 0.5 * (dist + big_r + rho), 1e-15);
+    EXPECT_NEAR(std::hypot(g.center_m[0] - z.center_m[0], g.center_m[1] - z.center_m[1]) + big_r, r_new, 1e-15);
+    EXPECT_NEAR(std::hypot(g.center_m[0] - q[0], g.center_m[1] - q[1]) + rho, r_new, 1e-15);
+    EXPECT_EQ(g.height_m, z.height_m);
+    EXPECT_TRUE(g.radial && g.floor);
+    // Nothing that was live is held now, and the disk is live.
+    for (int k = 0; k < 72; ++k) {
+        const double a = k * std::numbers::pi / 36.0, c = std::cos(a), sn = std::sin(a);
+        const double x0 = z.center_m[0] + (big_r - 1e-9) * c, z0 = z.center_m[1] + (big_r - 1e-9) * sn;
+        EXPECT_FALSE(g.held(x0, 0.001, z0)) << k;
+        EXPECT_FALSE(g.held(q[0] + (rho - 1e-9) * c, 0.001, q[1] + (rho - 1e-9) * sn)) << k;
+    }
+    // Deeper: only the floor moves.
+    const LiveRegion d = grown_live_region(paper, z, z.center_m, 0.0, z.height_m + 0.01);
+    EXPECT_EQ(d.diameter_m, z.diameter_m);
+    EXPECT_EQ(d.height_m, z.height_m + 0.01);
+    EXPECT_TRUE(d.held(0.0, z.height_m + 0.011, 0.0));
+    EXPECT_FALSE(d.held(0.0, z.height_m + 0.009, 0.0));
+    // Grown past the bed (within the wall band of its wall, and its floor): nothing held there.
+    const LiveRegion all = grown_live_region(paper, z, {0.0, 0.0}, 0.2, paper.bed.height_m);
+    EXPECT_FALSE(all.radial);
+    EXPECT_FALSE(all.floor);
+    EXPECT_FALSE(all.holds());
+    // A disk that holds the old circle replaces it.
+    const LiveRegion over = grown_live_region(paper, z, z.center_m, big_r + 0.01, 0.0);
+    EXPECT_EQ(over.center_m, z.center_m);
+    EXPECT_EQ(over.diameter_m, 2.0 * (big_r + 0.01));
+    // Off, written back and read again.
+    const Scene off =
+        load_scene_text("[impact]\nalpha_deg = 60.0\nspeed_m_s = 4.0\n[run]\ngrow_live_region = false\n", "off.toml");
+    EXPECT_FALSE(off.run.grow_live_region);
+    EXPECT_EQ(off, load_scene_text(to_toml(off), "again.toml"));
+}
+
 TEST(SceneSizing, AutoHoldsTheEstimatedCraterAndTravel)
 {
     const auto sized = [](double alpha, const std::string& extra = "") {

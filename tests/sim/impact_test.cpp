@@ -276,6 +276,7 @@ TEST(Impact, TheFarBedIsHeldAndNeverMoves)
     s.bed.diameter_m = 0.08;
     s.bed.wall_margin_diameters = 1.0;
     s.bed.floor_margin_diameters = 1.0;
+    s.run.grow_live_region = false;  // the region as sized (growing: the test below)
     const LiveRegion live = live_region(s);
     ASSERT_TRUE(live.radial);
     ASSERT_LT(live.diameter_m, 0.75 * s.bed.diameter_m);
@@ -306,6 +307,102 @@ TEST(Impact, TheFarBedIsHeldAndNeverMoves)
     off = s;
     off.run.sleeping = false;
     EXPECT_EQ(ImpactRun(off, bed).held_grains(), 0u);
+}
+
+bool same_circle(const LiveRegion& a, const LiveRegion& b)
+{
+    return a.center_m == b.center_m && a.diameter_m == b.diameter_m && a.height_m == b.height_m &&
+           a.radial == b.radial && a.floor == b.floor;
+}
+
+TEST(Impact, TheLiveRegionGrowsWhereTheProjectileGoesFurtherThanItWasSizedFor)
+{
+    // 60 deg, 2 m/s on an 80 mm bed of an unsettled lattice, the live region sized with margins of
+    // 1 <d>: the projectile runs further downrange than the estimate, and its crater disk (the
+    // capsule radius about it) would reach out of the region; the region grows around it.
+    Scene s = small_scene(60.0, 2.0, "");
+    s.bed.diameter_m = 0.08;
+    s.bed.wall_margin_diameters = 1.0;
+    s.bed.floor_margin_diameters = 1.0;
+    ASSERT_TRUE(s.run.grow_live_region);  // the default
+    const LiveRegion start = live_region(s);
+    ASSERT_TRUE(start.radial);
+    const double disk = estimate_bed_size(s).capsule_radius_m, r_p = 0.5 * s.projectile.diameter_m;
+    const GrainField bed = lattice_bed(s, 2500);
+    const auto disk_out = [&](const ImpactRun& run) {
+        const Eigen::Vector3d x = run.status().projectile_position_m;
+        const LiveRegion& z = run.live_region();
+        return x.y() + r_p >= 0.0 && z.radial &&
+               std::hypot(x.x() - z.center_m[0], x.z() - z.center_m[1]) + disk > 0.5 * z.diameter_m + 1e-12;
+    };
+    // As sized (off): the disk leaves the region, nothing is released.
+    Scene off = s;
+    off.run.grow_live_region = false;
+    ImpactRun fixed(off, bed);
+    bool left = false;
+    for (int k = 0; k < 500; ++k) {
+        fixed.advance(1);
+        left = left || disk_out(fixed);
+    }
+    EXPECT_TRUE(left);
+    EXPECT_TRUE(fixed.live_growths().empty());
+    EXPECT_EQ(fixed.solver().held_grains(), fixed.held_grains());
+
+    // Grown: at every sample the disk is inside; each growth holds the region before it.
+    ImpactRun run(s, bed);
+    const std::size_t held = run.held_grains();
+    ASSERT_GT(held, 100u);
+    std::int64_t first_growth = -1;
+    LiveRegion before = start;
+    for (int k = 0; k < 500; ++k) {
+        run.advance(1);
+        EXPECT_FALSE(disk_out(run)) << "t = " << run.status().time_s;
+        const LiveRegion& z = run.live_region();
+        if (!same_circle(z, before)) {
+            if (first_growth < 0) first_growth = k;
+            const double shift = std::hypot(z.center_m[0] - before.center_m[0], z.center_m[1] - before.center_m[1]);
+            EXPECT_LE(shift + 0.5 * before.diameter_m, 0.5 * z.diameter_m + 1e-12);
+            EXPECT_GE(z.height_m, before.height_m);
+            before = z;
+        }
+    }
+    ASSERT_GE(first_growth, 0);
+    ASSERT_FALSE(run.live_growths().empty());
+    const LiveGrowth& g = run.live_growths().back();
+    EXPECT_TRUE(same_circle(run.live_region(), before));
+    EXPECT_EQ(g.diameter_m, before.diameter_m);
+    EXPECT_GT(run.released_grains(), 50u);
+    EXPECT_EQ(run.solver().held_grains(), held - run.released_grains());
+    EXPECT_EQ(run.held_grains(), held);  // as held at the start
+    // The grains still held never moved; released ones woke and moved.
+    const GrainField now = run.grain_field();
+    std::size_t moved_released = 0;
+    for (Eigen::Index i = 0; i < bed.position_m.cols(); ++i) {
+        const Eigen::Vector3d x0 = bed.position_m.col(i);
+        const bool moved = now.position_m.col(i) != bed.position_m.col(i);
+        if (!start.held(x0.x(), x0.y(), x0.z())) continue;
+        if (run.live_region().held(x0.x(), x0.y(), x0.z())) EXPECT_FALSE(moved) << "held grain " << i << " moved";
+        else moved_released += moved;
+    }
+    EXPECT_GT(moved_released, 10u);
+
+    // A state saved just before the first growth continues bit for bit (the region, its growths).
+    ImpactRun head(s, bed);
+    head.advance(static_cast<std::uint64_t>(first_growth));
+    ASSERT_TRUE(head.live_growths().empty());
+    std::vector<std::byte> state;
+    StateWriter w(state);
+    head.save(w);
+    ImpactRun resumed(s, bed);
+    StateReader r(state.data(), state.size(), "state");
+    resumed.load(r);
+    EXPECT_EQ(r.remaining(), 0u);
+    resumed.advance(static_cast<std::uint64_t>(500 - first_growth));
+    EXPECT_TRUE(same_field(resumed.grain_field(), now));
+    EXPECT_TRUE(same_circle(resumed.live_region(), run.live_region()));
+    ASSERT_EQ(resumed.live_growths().size(), run.live_growths().size());
+    EXPECT_EQ(resumed.released_grains(), run.released_grains());
+    EXPECT_EQ(resumed.solver().held_grains(), run.solver().held_grains());
 }
 
 TEST(Impact, StateOfAnotherBedOrTruncatedIsRefused)
