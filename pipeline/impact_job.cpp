@@ -349,8 +349,18 @@ JobResult run_impact(Scene scene, const JobOptions& o, JobObserver& observer)
     constexpr double kCheckpointCostRatio = 50.0;
     double ckpt_wait_s = scene.run.checkpoint_interval_s;
     try {
+        std::size_t growths = impact.live_growths().size();
         while (!impact.finished()) {
             impact.advance(1);
+            if (impact.live_growths().size() > growths) {
+                growths = impact.live_growths().size();
+                const sim::LiveGrowth& g = impact.live_growths().back();
+                log_info("run: t = " + format_sig(g.time_s, 4) + " s: the projectile (x = " +
+                         format_sig(g.projectile_m.x(), 4) + " m) went further than the live region was sized for; " +
+                         "it grows to " + format_sig(g.diameter_m, 4) + " m across, " + format_sig(g.height_m, 4) +
+                         " m deep, centred at x = " + format_sig(g.center_m[0], 4) + " m (" +
+                         std::to_string(g.released) + " held grains released; run.grow_live_region)");
+            }
             observer.impact_advanced(impact);
             if (observer.stop_requested()) {
                 io::write_checkpoint(ckpt, make_checkpoint(impact, scene, wall_before + since(t_impact)));
@@ -393,10 +403,9 @@ JobResult run_impact(Scene scene, const JobOptions& o, JobObserver& observer)
     if (impact.held_grains() > 0) {
         if (!impact.live_growths().empty()) {
             const sim::LiveGrowth& g = impact.live_growths().back();
-            log_info("run: the projectile went further than the live region was sized for: it grew " +
-                     std::to_string(impact.live_growths().size()) + " time(s) (run.grow_live_region), last at t = " +
-                     format_sig(g.time_s, 4) + " s, to " + format_sig(g.diameter_m, 4) + " m across, " +
-                     format_sig(g.height_m, 4) + " m deep, centred at x = " + format_sig(g.center_m[0], 4) + " m; " +
+            log_info("run: the live region grew " + std::to_string(impact.live_growths().size()) +
+                     " time(s) round the projectile (run.grow_live_region), to " + format_sig(g.diameter_m, 4) +
+                     " m across, " + format_sig(g.height_m, 4) + " m deep; " +
                      std::to_string(impact.released_grains()) + " held grains released");
         }
         check_live_band(scene, impact.live_region(), crater, result.run);
