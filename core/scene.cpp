@@ -249,7 +249,11 @@ void set_hold_flags(const Scene& s, LiveRegion& z)
 LiveRegion live_region(const Scene& s)
 {
     LiveRegion z;
-    const BedSizing b = estimate_bed_size(s);
+    // Sized as for an impact at the origin (the capsule centred): a scene's own point off centre
+    // moves the region, it does not widen it (the auto container there would reach the origin).
+    Scene centred = s;
+    centred.impact.point_m = {0.0, 0.0};
+    const BedSizing b = estimate_bed_size(centred);
     // The capsule from the scene's impact point to the end of the travel, as the auto container
     // holds it around the centred point: the same circle and depth, moved to where the impact is.
     z.center_m = {s.impact.point_m[0] + 0.5 * b.travel_m, s.impact.point_m[1]};

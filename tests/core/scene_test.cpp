@@ -440,6 +440,13 @@ TEST(SceneSizing, LiveRegionIsTheAutoContainerPlacedAroundTheImpact)
     EXPECT_TRUE(z.held(z.center_m[0], 0.0, r + 1e-4));
     EXPECT_FALSE(z.held(0.0, z.height_m - 1e-4, 0.0));
     EXPECT_TRUE(z.held(0.0, z.height_m + 1e-4, 0.0));
+    // An impact point off centre moves the region with it and does not widen it.
+    const Scene up = load_scene_text(impact + "point_m = [-0.1, 0.02]\n", "up.toml");
+    const LiveRegion zu = live_region(up);
+    EXPECT_EQ(zu.diameter_m, z.diameter_m);
+    EXPECT_EQ(zu.height_m, z.height_m);
+    EXPECT_DOUBLE_EQ(zu.center_m[0], z.center_m[0] - 0.1);
+    EXPECT_DOUBLE_EQ(zu.center_m[1], 0.02);
     // A bed reaching beyond it by no more than the wall band (5 <d>) is all live: the default
     // scene's 100 mm x 30 mm bed (auto would choose 95 mm x 40 mm), and a bed of the live size.
     EXPECT_FALSE(live_region(load_default_scene()).holds());
