@@ -11,6 +11,7 @@
 #include "app/command.h"
 #include "app/validators.h"
 #include "core/capacity.h"
+#include "core/log.h"
 #include "core/report.h"
 #include "core/scene.h"
 
@@ -50,6 +51,22 @@ std::optional<Report> live_report(const Scene& scene)
     return r;
 }
 
+/// Whether a fixed container holds the impact as estimated (container_fit), with what to change.
+Report fit_report(const Scene& scene)
+{
+    const ContainerFit f = container_fit(scene);
+    Report r;
+    r.add("reach_m", f.reach_m);
+    r.add("wall_radius_m", f.wall_radius_m);
+    r.add("fits", f.fits);
+    if (!f.fits) {
+        r.add("centred_point_m", std::vector<double>{f.centred_point_m[0], f.centred_point_m[1]});
+        r.add("centred_reach_m", f.centred_reach_m);
+        r.add("suggested_bed_diameter_m", f.diameter_m);
+    }
+    return r;
+}
+
 struct CheckOptions {
     std::string scene_path;  // empty: the embedded default scene
     bool json = false;
@@ -61,6 +78,8 @@ int check(const CheckOptions& o)
     const SceneDerived derived = derive(scene);
     const std::string name = o.scene_path.empty() ? "<default>" : o.scene_path;
     check_bed_fits(scene, name);
+    const bool fixed = !scene.bed.diameter_auto;
+    if (const std::string w = container_fit_warning(scene, name); fixed && !w.empty()) log_warn("check: " + w);
     const MemoryNeed memory = bed_memory_need(scene);
     std::string sources;
     for (const auto& f : scene.sources) sources += (sources.empty() ? "" : ", ") + f;
@@ -74,6 +93,7 @@ int check(const CheckOptions& o)
         d = derived_report(derived);
         d.add("bed_memory_bytes", memory.bytes);
         if (scene.bed.diameter_auto || scene.bed.height_auto) r.child("sizing") = sizing_report(scene);
+        if (fixed) r.child("container_fit") = fit_report(scene);
         if (auto live = live_report(scene)) r.child("live_region") = std::move(*live);
         r.child("scene") = scene_report(scene);
         std::fputs(r.to_json().c_str(), stdout);
@@ -93,6 +113,9 @@ int check(const CheckOptions& o)
                     scene.bed.diameter_m, scene.bed.height_m, scene.impact.point_m[0], scene.impact.point_m[1],
                     derived.expected_grain_count);
     }
+    if (fixed)
+        std::printf("\n# container fit (the estimated crater, bed.wall_margin_diameters included, inside the wall)\n%s",
+                    fit_report(scene).to_text().c_str());
     if (auto live = live_report(scene))
         std::printf("\n# live region (run.hold_far_bed: the grains outside it start asleep and never wake)\n%s",
                     live->to_text().c_str());

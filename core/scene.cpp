@@ -233,6 +233,42 @@ BedSizing estimate_bed_size(const Scene& s)
     return z;
 }
 
+ContainerFit container_fit(const Scene& s)
+{
+    ContainerFit f;
+    const BedSizing b = estimate_bed_size(s);
+    const auto reach_from = [&](std::array<double, 2> p) {
+        return std::max(std::hypot(p[0], p[1]), std::hypot(p[0] + b.travel_m, p[1])) + b.capsule_radius_m;
+    };
+    f.wall_radius_m = 0.5 * s.bed.diameter_m;
+    f.reach_m = reach_from(s.impact.point_m);
+    f.centred_point_m = {-0.5 * b.travel_m, 0.0};
+    f.centred_reach_m = reach_from(f.centred_point_m);
+    f.diameter_m = std::ceil(2.0 * f.reach_m / kBedSizeStep_m - 1e-9) * kBedSizeStep_m;
+    // An auto container is this size (rounded up); a fixed one may be short of it.
+    f.fits = f.reach_m <= f.wall_radius_m + 1e-9;
+    return f;
+}
+
+std::string container_fit_warning(const Scene& s, const std::string& scene_name)
+{
+    const ContainerFit f = container_fit(s);
+    if (f.fits) return {};
+    std::string w = scene_name + ": bed.diameter_m = " + format_number(s.bed.diameter_m) +
+                    ": the impact's estimated crater (with bed.wall_margin_diameters) reaches " +
+                    format_sig(f.reach_m, 3) + " m from the bed's axis, past its wall at " +
+                    format_sig(f.wall_radius_m, 3) + " m, so the wall would shape the crater: ";
+    if (f.centred_reach_m <= f.wall_radius_m + 1e-9)
+        w += "set impact.point_m = [" + format_sig(f.centred_point_m[0], 3) +
+             ", 0.0] (the estimate centred; low-angle impacts often run further still) or bed.diameter_m >= " +
+             format_number(f.diameter_m);
+    else
+        w += "use bed.diameter_m >= " + format_number(f.diameter_m) + " (or " +
+             format_number(std::ceil(2.0 * f.centred_reach_m / kBedSizeStep_m - 1e-9) * kBedSizeStep_m) +
+             " with impact.point_m = [" + format_sig(f.centred_point_m[0], 3) + ", 0.0], the estimate centred)";
+    return w;
+}
+
 namespace {
 
 /// Whether the bed reaches beyond `z` by more than the wall band, sideways and downwards.
@@ -293,10 +329,22 @@ double live_grain_estimate(const Scene& s)
     const double all = derive(s).expected_grain_count;
     const LiveRegion z = live_region(s);
     if (!holds_far_bed(s, z)) return all;
-    // The live share of the bed's volume (the live circle inside the container, as sized).
-    const double a = std::min(1.0, z.radial ? z.diameter_m / s.bed.diameter_m : 1.0);
+    // The live share of the bed's volume: the part of the live circle inside the container (a
+    // lens where it reaches past the wall), times the live share of the depth.
+    double a = 1.0;
+    if (z.radial) {
+        const double r1 = 0.5 * z.diameter_m, r2 = 0.5 * s.bed.diameter_m;
+        const double d = std::hypot(z.center_m[0], z.center_m[1]);
+        double lens = 0.0;
+        if (d <= std::abs(r1 - r2)) lens = std::numbers::pi * std::min(r1, r2) * std::min(r1, r2);
+        else if (d < r1 + r2)
+            lens = r1 * r1 * std::acos(std::clamp((d * d + r1 * r1 - r2 * r2) / (2.0 * d * r1), -1.0, 1.0)) +
+                   r2 * r2 * std::acos(std::clamp((d * d + r2 * r2 - r1 * r1) / (2.0 * d * r2), -1.0, 1.0)) -
+                   0.5 * std::sqrt(std::max(0.0, (r1 + r2 - d) * (d + r1 - r2) * (d - r1 + r2) * (d + r1 + r2)));
+        a = std::min(1.0, lens / (std::numbers::pi * r2 * r2));
+    }
     const double h = std::min(1.0, z.floor ? z.height_m / s.bed.height_m : 1.0);
-    return all * a * a * h;
+    return all * a * h;
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -232,6 +232,24 @@ inline constexpr double kMinMapCellDiameters = 0.0625, kMaxMapCellDiameters = 4.
 /// Sizes the container for `scene`'s impact (whatever its bed.diameter_m / height_m say).
 BedSizing estimate_bed_size(const Scene& scene);
 
+/// Whether `scene`'s container holds its impact as estimated (estimate_bed_size): the capsule of
+/// radius rho (the crater disk and its wall margin) from the scene's impact point to the end of the
+/// estimated travel, inside the wall. Where it reaches past it, the crater is expected to meet the
+/// wall: the impact point that centres the capsule (the auto container's placement) and the bed
+/// diameter that would hold it where it is (`cratersim check` and the run say both).
+struct ContainerFit {
+    bool fits = true;
+    double reach_m = 0.0;  ///< the capsule's farthest point from the container's axis
+    double wall_radius_m = 0.0;  ///< bed.diameter_m / 2
+    std::array<double, 2> centred_point_m{0.0, 0.0};  ///< the impact point that centres the capsule
+    double centred_reach_m = 0.0;  ///< the capsule's reach from that point
+    double diameter_m = 0.0;  ///< the container that holds the capsule from the scene's point
+};
+ContainerFit container_fit(const Scene& scene);
+/// The warning for a scene whose container does not hold its impact (container_fit), naming the
+/// keys to change; empty where it fits.
+std::string container_fit_warning(const Scene& scene, const std::string& scene_name);
+
 /// The part of the bed an impact needs (run.hold_far_bed): the container that bed.diameter_m =
 /// height_m = "auto" would choose for it (estimate_bed_size), placed around the scene's own impact
 /// point (the capsule from the point to the end of the estimated travel, centred). Grains whose

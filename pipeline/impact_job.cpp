@@ -308,6 +308,9 @@ JobResult run_impact(Scene scene, const JobOptions& o, JobObserver& observer)
              " deg, V_p = " + format_sig(d.impact_speed_m_s, 4) + " m/s (h = " + format_sig(d.fall_height_m, 4) +
              " m), Fr = " + format_sig(d.froude, 4) + ", nu = " + format_sig(d.spin_nu, 4) + " (" + d.spin_sense + ")");
 
+    if (!scene.bed.diameter_auto)
+        if (const std::string w = container_fit_warning(scene, o.scene_name); !w.empty()) log_warn("run: " + w);
+
     const CachedBed bed = prepare_or_load_bed(scene, o.cache_dir.empty() ? default_bed_cache_dir() : o.cache_dir,
                                               [&](const sim::BedProgress& p) { observer.bed_progress(p); });
     observer.bed_ready(bed);

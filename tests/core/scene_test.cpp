@@ -478,6 +478,66 @@ TEST(SceneSizing, LiveRegionIsTheAutoContainerPlacedAroundTheImpact)
     EXPECT_EQ(live_grain_estimate(sized), derive(sized).expected_grain_count);
 }
 
+TEST(SceneSizing, AContainerThatCannotHoldTheImpactSaysWhereToPutItAndWhatSizeToUse)
+{
+    // The paper's 400 mm bed hit at its centre at 15 deg and 8 m/s (fig4f): the estimated travel
+    // carries the crater past the wall; at 60 deg and 4 m/s (fig4b) it fits.
+    const Scene grazing = load_scene_text("[impact]\nalpha_deg = 15.0\nspeed_m_s = 8.0\n", "fig4f.toml");
+    const ContainerFit f = container_fit(grazing);
+    const BedSizing b = estimate_bed_size(grazing);
+    EXPECT_FALSE(f.fits);
+    EXPECT_EQ(f.wall_radius_m, 0.2);
+    EXPECT_DOUBLE_EQ(f.reach_m, b.travel_m + b.capsule_radius_m);  // from the centre to the travel's end
+    EXPECT_GT(f.reach_m, f.wall_radius_m);
+    EXPECT_DOUBLE_EQ(f.centred_point_m[0], -0.5 * b.travel_m);
+    EXPECT_DOUBLE_EQ(f.centred_reach_m, 0.5 * b.travel_m + b.capsule_radius_m);
+    const std::string w = container_fit_warning(grazing, "fig4f.toml");
+    EXPECT_NE(w.find("fig4f.toml"), std::string::npos) << w;
+    EXPECT_NE(w.find("impact.point_m = ["), std::string::npos) << w;  // centred, it fits
+    EXPECT_NE(w.find("bed.diameter_m >= " + format_number(f.diameter_m)), std::string::npos) << w;
+    // Moved to the suggested point, it fits; so does the suggested diameter at the centre, and
+    // one step (5 mm) less does not.
+    const auto with = [](const std::string& extra) {
+        return load_scene_text("[impact]\nalpha_deg = 15.0\nspeed_m_s = 8.0\n" + extra, "s.toml");
+    };
+    const ContainerFit moved = container_fit(with("point_m = [" + format_number(f.centred_point_m[0]) + ", 0.0]\n"));
+    EXPECT_TRUE(moved.fits);
+    EXPECT_TRUE(
+        container_fit_warning(with("point_m = [" + format_number(f.centred_point_m[0]) + ", 0.0]\n"), "s").empty());
+    const std::string wider = "[bed]\ndiameter_m = " + format_number(f.diameter_m) + "\n";
+    EXPECT_TRUE(container_fit(with(wider)).fits);
+    EXPECT_FALSE(
+        container_fit(with("[bed]\ndiameter_m = " + format_number(f.diameter_m - kBedSizeStep_m) + "\n")).fits);
+    // Where even the centred estimate is wider than the bed, only a larger bed is offered.
+    const Scene narrow = with("[bed]\ndiameter_m = 0.2\n");
+    const std::string wn = container_fit_warning(narrow, "narrow.toml");
+    EXPECT_EQ(wn.find("set impact.point_m"), std::string::npos) << wn;
+    EXPECT_NE(wn.find("use bed.diameter_m >= "), std::string::npos) << wn;
+    // fig4b fits at the centre; an auto container holds its impact by construction.
+    EXPECT_TRUE(container_fit(load_scene_text("[impact]\nalpha_deg = 60.0\nspeed_m_s = 4.0\n", "fig4b.toml")).fits);
+    EXPECT_TRUE(container_fit(with("[bed]\ndiameter_m = \"auto\"\n")).fits);
+    EXPECT_TRUE(container_fit(load_default_scene()).fits);
+
+    // The grains it may move where the live circle reaches past the wall: the lens inside the
+    // container, counted here on a grid.
+    const LiveRegion z = live_region(grazing);
+    ASSERT_TRUE(z.radial && z.floor);
+    ASSERT_GT(std::hypot(z.center_m[0], z.center_m[1]) + 0.5 * z.diameter_m, 0.2);
+    const int n = 800;
+    long inside_bed = 0, inside_both = 0;
+    for (int i = 0; i < n; ++i)
+        for (int k = 0; k < n; ++k) {
+            const double x = -0.2 + 0.4 * (i + 0.5) / n, zz = -0.2 + 0.4 * (k + 0.5) / n;
+            if (std::hypot(x, zz) > 0.2) continue;
+            ++inside_bed;
+            if (!z.held(x, 0.0, zz)) ++inside_both;
+        }
+    const double share = static_cast<double>(inside_both) / static_cast<double>(inside_bed);
+    const double all = derive(grazing).expected_grain_count;
+    EXPECT_NEAR(live_grain_estimate(grazing), all * share * z.height_m / grazing.bed.height_m, 2e-3 * all);
+    EXPECT_LT(share, 0.9 * (z.diameter_m / 0.4) * (z.diameter_m / 0.4));  // not the whole circle's area
+}
+
 TEST(SceneSizing, AGrownLiveRegionIsTheSmallestCircleAroundTheOldOneAndTheDisk)
 {
     // fig4b's live region on the paper's bed (run.grow_live_region on by default), and a
