@@ -49,6 +49,9 @@ using detail::number_text;
 using detail::split_key;
 using detail::value_text;
 
+/// A [[case]]'s own scene file (instead of the sweep's base scene for that case).
+constexpr const char* kCaseSceneKey = "scene";
+
 /// A case's scene file: the base included, the case's keys by section, the run file named.
 std::string case_scene_text(const SweepPlan& plan, const SweepCase& c, const std::string& include)
 {
@@ -56,13 +59,15 @@ std::string case_scene_text(const SweepPlan& plan, const SweepCase& c, const std
     t += "include = [\"" + include + "\"]\n";
     std::vector<std::string> sections;
     for (const auto& [key, value] : c.settings) {
+        if (key == kCaseSceneKey) continue;  // the included scene itself
         const std::string s = split_key(key, plan.path).first;
         if (std::find(sections.begin(), sections.end(), s) == sections.end()) sections.push_back(s);
     }
     for (const std::string& s : sections) {
         t += "\n[" + s + "]\n";
         for (const auto& [key, value] : c.settings)
-            if (split_key(key, plan.path).first == s) t += split_key(key, plan.path).second + " = " + value + "\n";
+            if (key != kCaseSceneKey && split_key(key, plan.path).first == s)
+                t += split_key(key, plan.path).second + " = " + value + "\n";
         if (s == "output") t += "path = \"" + c.run_path + "\"\n";  // a table is opened once
     }
     if (std::find(sections.begin(), sections.end(), "output") == sections.end())
@@ -185,18 +190,22 @@ SweepPlan plan_from_table(const toml::table& root, const std::string& path, cons
         if (k != "scene" && k != "axes" && k != "case")
             throw InputError(at_line(path, n) + ": unknown key \"" + std::string(k.str()) +
                              "\" (a sweep has scene, [axes] or [[case]])");
+    // A scene file named in the sweep (relative to it), as the absolute path a case includes.
+    const auto scene_file = [&](const toml::node& s, const std::string& where, const char* what) {
+        if (!s.is_string()) throw InputError(where + ": give the " + what + "'s file name");
+        const std::string name = s.as_string()->get();
+        fs::path f = name;
+        if (f.is_relative()) f = fs::path(path).parent_path() / f;
+        if (!fs::is_regular_file(f)) throw InputError(where + " = \"" + name + "\": no such file (" + f.string() + ")");
+        std::string abs = fs::absolute(f).lexically_normal().string();
+        if (abs.find_first_of("\"\\") != std::string::npos)
+            throw InputError(where + ": a path with quotes or backslashes");
+        return abs;
+    };
     std::string include = "scenes/default.toml";  // the embedded default scene
     if (const toml::node* s = root.get("scene")) {
-        if (!s->is_string()) throw InputError(at_line(path, *s) + ": scene: give the base scene's file name");
+        include = scene_file(*s, at_line(path, *s) + ": scene", "base scene");
         plan.base_scene = s->as_string()->get();
-        fs::path base = plan.base_scene;
-        if (base.is_relative()) base = fs::path(path).parent_path() / base;
-        if (!fs::is_regular_file(base))
-            throw InputError(at_line(path, *s) + ": scene = \"" + plan.base_scene + "\": no such file (" +
-                             base.string() + ")");
-        include = fs::absolute(base).lexically_normal().string();
-        if (include.find_first_of("\"\\") != std::string::npos)
-            throw InputError(at_line(path, *s) + ": scene: a path with quotes or backslashes");
     }
     const toml::node* axes = root.get("axes");
     const toml::node* table = root.get("case");
@@ -204,6 +213,7 @@ SweepPlan plan_from_table(const toml::table& root, const std::string& path, cons
     if (!axes && !table) throw InputError(path + ": nothing to vary: give [axes] or [[case]] tables");
 
     std::vector<std::vector<std::pair<std::string, std::string>>> settings;
+    std::vector<std::string> includes;  // per case: the base scene, or the case's own
     if (axes) {
         if (!axes->is_table()) throw InputError(at_line(path, *axes) + ": axes: give a table [axes]");
         std::vector<std::pair<std::string, std::vector<std::string>>> ax;
@@ -227,6 +237,7 @@ SweepPlan plan_from_table(const toml::table& root, const std::string& path, cons
                 rest %= stride;
             }
             settings.push_back(std::move(c));
+            includes.push_back(include);
         }
     } else {
         const toml::array* cases = table->as_array();
@@ -234,13 +245,17 @@ SweepPlan plan_from_table(const toml::table& root, const std::string& path, cons
             throw InputError(at_line(path, *table) + ": case: give [[case]] tables");
         for (const toml::node& t : *cases) {
             std::vector<std::pair<std::string, std::string>> c;
+            std::string own = include;
             for (const auto& [key, node] : in_file_order(*t.as_table())) {
                 const std::string where = at_line(path, *node) + ": [[case]] \"" + key + "\"";
-                split_key(key, where);
+                if (key == kCaseSceneKey)  // this case's scene file, in place of the base scene
+                    own = scene_file(*node, at_line(path, *node) + ": [[case]] scene", "case's scene");
+                else split_key(key, where);
                 c.emplace_back(key, value_text(*node, where));
                 if (std::find(plan.keys.begin(), plan.keys.end(), key) == plan.keys.end()) plan.keys.push_back(key);
             }
             settings.push_back(std::move(c));
+            includes.push_back(own);
         }
     }
     const fs::path dir = fs::absolute(out_dir).lexically_normal();
@@ -255,7 +270,7 @@ SweepPlan plan_from_table(const toml::table& root, const std::string& path, cons
         c.settings = std::move(settings[k]);
         c.scene_path = (dir / "cases" / (c.name + ".toml")).string();
         c.run_path = (dir / "runs" / (c.name + ".h5")).string();
-        c.scene_text = case_scene_text(plan, c, include);
+        c.scene_text = case_scene_text(plan, c, includes[k]);
         try {
             c.scene = load_scene_text(c.scene_text, c.scene_path);
         } catch (const InputError& e) {

@@ -13,6 +13,8 @@
 //     [[case]]                   # instead of [axes]
 //     "impact.alpha_deg" = 60
 //     "impact.speed_m_s" = 4.0
+//     [[case]]
+//     scene = "fig4e.toml"       # a case's own scene file (relative to the sweep) in place of the base
 //
 // Any scene key can vary (dotted: section.key, e.g. "bed.packing_fraction", "impact.spin.nu",
 // "run.sleeping"); values are numbers, strings or booleans. Each case is a scene file written to

@@ -133,6 +133,32 @@ TEST(Sweep, AxesMakeTheCrossProductOfValidatedScenes)
     EXPECT_EQ(table.cases[0].scene.impact.alpha_deg, 30.0);
     EXPECT_EQ(table.cases[1].scene.run.seed, 2u);
     EXPECT_EQ(table.cases[1].scene.impact.alpha_deg, 60.0);
+
+    // A case may name its own scene file (relative to the sweep file) in place of the base, and
+    // set keys over it; the other cases keep the base.
+    fs::create_directories(dir.file("scenes"));
+    dir.write("scenes/grazing.toml", std::string(kBase) + "point_m = [-0.005, 0.001]\n[run]\nseed = 7\n");
+    const SweepPlan own = load_sweep(dir.write("own.toml",
+                                               "scene = \"base.toml\"\n[[case]]\nscene = "
+                                               "\"scenes/grazing.toml\"\n\"impact.alpha_deg\" = "
+                                               "15\n[[case]]\n\"impact.alpha_deg\" = 30\n"),
+                                     dir.file("out"));
+    ASSERT_EQ(own.cases.size(), 2u);
+    EXPECT_EQ(own.cases[0].scene.impact.point_m[0], -0.005);  // the case's scene file
+    EXPECT_EQ(own.cases[0].scene.run.seed, 7u);
+    EXPECT_EQ(own.cases[0].scene.impact.alpha_deg, 15.0);  // with the case's key over it
+    EXPECT_EQ(own.cases[0].scene.output.path, own.cases[0].run_path);  // the sweep names the run file
+    EXPECT_EQ(own.cases[1].scene.impact.point_m[0], 0.0);  // the base
+    EXPECT_EQ(own.cases[1].scene.impact.alpha_deg, 30.0);
+    EXPECT_EQ(own.keys, (std::vector<std::string>{"scene", "impact.alpha_deg"}));
+    EXPECT_EQ(own.cases[0].label(), "scene = \"scenes/grazing.toml\", alpha_deg = 15");
+    // Without a base scene at all: each case's file, or the embedded default scene.
+    const SweepPlan no_base =
+        load_sweep(dir.write("nb.toml", "[[case]]\nscene = \"scenes/grazing.toml\"\n[[case]]\n\"run.seed\" = 3\n"),
+                   dir.file("out"));
+    EXPECT_EQ(no_base.cases[0].scene.bed.diameter_m, 0.03);
+    EXPECT_EQ(no_base.cases[1].scene.run.seed, 3u);
+    EXPECT_FALSE(fs::exists(dir.file("out")));
 }
 
 TEST(Sweep, BadSweepFilesAreRefusedWithFileLineAndKey)
@@ -157,6 +183,10 @@ TEST(Sweep, BadSweepFilesAreRefusedWithFileLineAndKey)
     refused("scene = \"base.toml\"\n", "nothing to vary");
     refused("scene = \"base.toml\"\n[axes]\n\"output.path\" = [\"x.h5\"]\n", "output.path");
     refused("scene = \"base.toml\"\nfoo = 1\n[axes]\n\"impact.alpha_deg\" = [45]\n", "unknown key \"foo\"");
+    refused("[[case]]\nscene = \"nope.toml\"\n", "bad.toml:2: [[case]] scene = \"nope.toml\": no such file");
+    refused("[[case]]\nscene = 3\n", "bad.toml:2: [[case]] scene: give the case's scene's file name");
+    dir.write("wrong.toml", "[impact]\nalpha_deg = 120.0\n");
+    refused("[[case]]\nscene = \"wrong.toml\"\n", "alpha_deg");  // the case's scene is validated
     EXPECT_FALSE(fs::exists(dir.file("out")));
 }
 
