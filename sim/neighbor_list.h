@@ -132,7 +132,7 @@ private:
     std::uint32_t sleep_cell(const double* x) const;
     template <class F>
     void for_sleepers_near(const double* x, double reach, F&& f) const;
-    void mark_halo(const Particles& p);
+    void mark_halo(const Particles& p, int threads);
     void arrange_blocks(Particles& p);
     void build_pairs_sleeping(const Particles& p, int threads);
     void freeze_and_thaw(const Particles& p, std::vector<Carry>& unmatched_pairs, std::vector<Carry>& unmatched_walls);
@@ -218,6 +218,7 @@ private:
     std::vector<ParticleIndex> outside_j_;
     std::vector<std::uint8_t> mark_;  ///< by index, scratch: 1 halo, 2 stays/leaves...
     std::vector<ParticleIndex> marked_;  ///< indices with a mark
+    std::vector<std::vector<ParticleIndex>> thread_marked_;  ///< mark_halo's and the halo rows' per-thread finds
     std::vector<std::pair<ParticleIndex, ParticleIndex>> moves_;
     std::vector<std::uint8_t> joined_;  ///< by new index: came from outside the active block
     std::vector<Carry> unmatched_pairs_, unmatched_walls_;

@@ -7,9 +7,12 @@
 // A sleep grid (cells of sleeping grains, by id) finds the sleepers near awake bodies. Contacts
 // between two grains outside the lists keep their history by id in a FrozenHistory table.
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <string>
+
+#include <omp.h>
 
 #include "core/errors.h"
 #include "sim/detail/cell_grid.h"
@@ -172,22 +175,18 @@ void NeighborLists::for_sleepers_near(const double* x, double reach, F&& f) cons
     }
 }
 
-void NeighborLists::mark_halo(const Particles& p)
+void NeighborLists::mark_halo(const Particles& p, int threads)
 {
     // The new active block: every awake grain, and every sleeper within the list cutoff plus the
     // halo width of an awake grain (plus the large bodies' extra reach of theirs). A superset of
-    // the sleepers that an awake body can touch before the next full rebuild.
+    // the sleepers that an awake body can touch before the next full rebuild. The awake grains
+    // are shared among the threads; a grain is claimed by the first thread to mark it (an atomic
+    // byte), so each is found once; the union is sorted, the same set for any split.
     if (mark_.size() != small_count_) mark_.assign(small_count_, 0);
     marked_.clear();
     const double* x = p.position_m.data();
     const double* rad = p.radius_m.data();
-    auto mark = [&](std::size_t j) {
-        if (!mark_[j]) {
-            mark_[j] = 1;
-            marked_.push_back(static_cast<ParticleIndex>(j));
-        }
-    };
-    auto halo_of = [&](std::size_t i, double extra) {
+    const auto halo_of = [&](std::size_t i, double extra, auto&& mark) {
         const double* xi = x + 3 * i;
         for_sleepers_near(xi, rad[i] + small_radius_max_ + extra, [&](const SleepEntry& e) {
             const double d0 = xi[0] - e.x[0], d1 = xi[1] - e.x[1], d2 = xi[2] - e.x[2];
@@ -196,14 +195,43 @@ void NeighborLists::mark_halo(const Particles& p)
         });
     };
     const double extra = settings_.skin_m + settings_.halo_m;
-    for (std::size_t i = 0; i < active_count_; ++i)
-        if (!p.asleep[i]) {
-            mark(i);
-            halo_of(i, extra);
+    const bool parallel = active_count_ >= settings_.parallel_min_particles;
+    const int requested = parallel ? std::max(threads, 1) : 1;
+    if (thread_marked_.size() < static_cast<std::size_t>(requested))
+        thread_marked_.resize(static_cast<std::size_t>(requested));
+    int team = 1;
+    const auto rows = static_cast<std::int64_t>(active_count_);
+#pragma omp parallel if (parallel) num_threads(requested)
+    {
+        const auto t = static_cast<std::size_t>(omp_get_thread_num());
+#pragma omp single nowait
+        team = omp_get_num_threads();
+        std::vector<ParticleIndex>& out = thread_marked_[t];
+        out.clear();
+        const auto claim = [&](std::size_t j) {
+            std::atomic_ref<std::uint8_t> m(mark_[j]);
+            if (m.load(std::memory_order_relaxed) == 0 && m.exchange(1, std::memory_order_relaxed) == 0)
+                out.push_back(static_cast<ParticleIndex>(j));
+        };
+#pragma omp for schedule(static)
+        for (std::int64_t ii = 0; ii < rows; ++ii) {
+            const auto i = static_cast<std::size_t>(ii);
+            if (p.asleep[i]) continue;
+            claim(i);
+            halo_of(i, extra, claim);
         }
+    }
+    for (std::size_t t = 0; t < static_cast<std::size_t>(team); ++t)
+        marked_.insert(marked_.end(), thread_marked_[t].begin(), thread_marked_[t].end());
+    const auto mark = [&](std::size_t j) {
+        if (!mark_[j]) {
+            mark_[j] = 1;
+            marked_.push_back(static_cast<ParticleIndex>(j));
+        }
+    };
     const double large_extra = 1.5 * settings_.skin_m + settings_.halo_m + settings_.large_halo_m;
-    for (std::size_t b = small_count_; b < n_; ++b) halo_of(b, large_extra);
-    // Canonical order (the sleep grid's internal order depends on its history).
+    for (std::size_t b = small_count_; b < n_; ++b) halo_of(b, large_extra, mark);
+    // Canonical order (the sleep grid's internal order and the threads' split do not show).
     std::sort(marked_.begin(), marked_.end());
 }
 
@@ -289,24 +317,43 @@ void NeighborLists::build_pairs_sleeping(const Particles& p, int threads)
     const double* x = p.position_m.data();
     const double* rad = p.radius_m.data();
     for (std::size_t i = 0; i <= B; ++i) pair_offsets[i] = 0;
-    // The halo's neighbours outside the active block, by row, ascending (all after the block).
+    // The halo's neighbours outside the active block, by row, ascending (all after the block): a
+    // share of the rows per thread, then copied in row order (as fill_half_list does).
     outside_offsets_.assign(B + 1, 0);
-    outside_j_.clear();
-    for (std::size_t i = 0; i < B; ++i) {
-        if (p.asleep[i]) {
+    const bool parallel = B >= settings_.parallel_min_particles;
+    const int requested = parallel ? std::max(threads, 1) : 1;
+    if (thread_marked_.size() < static_cast<std::size_t>(requested))
+        thread_marked_.resize(static_cast<std::size_t>(requested));
+    int team = 1;
+#pragma omp parallel if (parallel) num_threads(requested)
+    {
+        const auto t = static_cast<std::size_t>(omp_get_thread_num());
+        const auto nt = static_cast<std::size_t>(omp_get_num_threads());
+#pragma omp single nowait
+        team = static_cast<int>(nt);
+        std::vector<ParticleIndex>& out = thread_marked_[t];
+        out.clear();
+        for (std::size_t i = B * t / nt; i < B * (t + 1) / nt; ++i) {
+            if (!p.asleep[i]) continue;
             const double* xi = x + 3 * i;
-            const std::size_t tail = outside_j_.size();
+            const std::size_t tail = out.size();
             for_sleepers_near(xi, rad[i] + small_radius_max_ + skin, [&](const SleepEntry& e) {
                 const double d0 = xi[0] - e.x[0], d1 = xi[1] - e.x[1], d2 = xi[2] - e.x[2];
                 const double cut = rad[i] + e.r + skin;
                 if (!(d0 * d0 + d1 * d1 + d2 * d2 < cut * cut)) return;
                 const std::size_t j = index_of_id_[e.id];
-                if (j >= B) outside_j_.push_back(static_cast<ParticleIndex>(j));
+                if (j >= B) out.push_back(static_cast<ParticleIndex>(j));
             });
-            std::sort(outside_j_.begin() + static_cast<std::ptrdiff_t>(tail), outside_j_.end());
+            std::sort(out.begin() + static_cast<std::ptrdiff_t>(tail), out.end());
+            outside_offsets_[i + 1] = static_cast<std::uint32_t>(out.size() - tail);
         }
-        outside_offsets_[i + 1] = static_cast<std::uint32_t>(outside_j_.size());
     }
+    for (std::size_t i = 0; i < B; ++i) outside_offsets_[i + 1] += outside_offsets_[i];
+    outside_j_.resize(outside_offsets_[B]);
+    for (std::size_t t = 0; t < static_cast<std::size_t>(team); ++t)
+        std::copy(
+            thread_marked_[t].begin(), thread_marked_[t].end(),
+            outside_j_.begin() + static_cast<std::ptrdiff_t>(outside_offsets_[B * t / static_cast<std::size_t>(team)]));
     fill_half_list(B, B >= settings_.parallel_min_particles, threads,
                    [&](std::size_t i, std::vector<ParticleIndex>& out) {
                        append_half_row(x, rad, i, out);
@@ -401,7 +448,7 @@ void NeighborLists::rebuild_sleeping(Particles& p, const std::vector<Wall>& wall
     } else {
         update_sleep_grid(p);
     }
-    mark_halo(p);
+    mark_halo(p, threads);
     arrange_blocks(p);
     if (rescan_) std::fill(joined_.begin(), joined_.end(), 1);
     rescan_ = false;

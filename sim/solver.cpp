@@ -356,14 +356,19 @@ void Solver::partition_rows()
     if (sleeping()) {
         // Pairs of two sleepers are frozen: left out of the force pass, summed once per sleeper.
         const std::uint8_t* asleep = particles_.asleep.data();
-        for (std::size_t i = 0; i < ns; ++i) {
-            if (!asleep[i]) continue;
-            halo_.push_back(static_cast<std::uint32_t>(i));
+        for (std::size_t i = 0; i < ns; ++i)
+            if (asleep[i]) halo_.push_back(static_cast<std::uint32_t>(i));
+        // Each sleeper's row marks its own pairs, then each sum reads its row's and its reverse
+        // pairs' marks (all set by then) and writes its own six values: any split, the same sums.
+        const auto halo = static_cast<std::int64_t>(halo_.size());
+#pragma omp parallel for if (parallel()) num_threads(threads_) schedule(static)
+        for (std::int64_t q = 0; q < halo; ++q) {
+            const std::size_t i = halo_[static_cast<std::size_t>(q)];
             for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k)
                 if (asleep[L.pair_j[k]]) sched_->pair_live[k] = PairLive::Frozen;
         }
         frozen_ft_.assign(6 * ns, 0.0);
-        for (const std::uint32_t i : halo_) frozen_sum(i);
+        frozen_sums(halo_);
     }
 }
 
@@ -1409,9 +1414,15 @@ void Solver::frozen_sum_t(std::size_t i)
     }
 }
 
-void Solver::frozen_sum(std::size_t i)
+void Solver::frozen_sums(const std::vector<std::uint32_t>& sleepers)
 {
-    with_contact_model(config_.contacts.model(), [&](auto law) { frozen_sum_t<decltype(law)>(i); });
+    // Each sum writes only its sleeper's six values: the team shares them when there are many.
+    const auto n = static_cast<std::int64_t>(sleepers.size());
+    with_contact_model(config_.contacts.model(), [&](auto law) {
+#pragma omp parallel for if (parallel() && sleepers.size() >= config_.parallel_min_particles / 4) \
+    num_threads(threads_) schedule(static)
+        for (std::int64_t q = 0; q < n; ++q) frozen_sum_t<decltype(law)>(sleepers[static_cast<std::size_t>(q)]);
+    });
 }
 
 void Solver::refreeze(const std::vector<std::uint32_t>& changed)
@@ -1443,7 +1454,7 @@ void Solver::refreeze(const std::vector<std::uint32_t>& changed)
     }
     std::sort(affected_.begin(), affected_.end());
     affected_.erase(std::unique(affected_.begin(), affected_.end()), affected_.end());
-    for (const std::uint32_t i : affected_) frozen_sum(i);
+    frozen_sums(affected_);
 }
 
 void Solver::wake_pass()

@@ -213,8 +213,9 @@ private:
     void wake_pass();
     /// Puts to sleep the grains quiet for the hold time among quiet bodies (sleeping only).
     std::size_t sleep_pass();
-    /// The frozen sum of listed sleeper i: its contacts with sleepers and walls (sleeping only).
-    void frozen_sum(std::size_t i);
+    /// The frozen sum of each listed sleeper of `sleepers`: its contacts with sleepers and walls
+    /// (sleeping only), shared by the team when there are many.
+    void frozen_sums(const std::vector<std::uint32_t>& sleepers);
     template <class Law>
     void frozen_sum_t(std::size_t i);
     /// Freezes or thaws the pairs of grains that changed state, and retakes the sums concerned.
