@@ -51,6 +51,10 @@ using detail::value_text;
 
 /// A [[case]]'s own scene file (instead of the sweep's base scene for that case).
 constexpr const char* kCaseSceneKey = "scene";
+/// A [[case]]'s free text for the summary (its `label` column: the paper's label, say).
+constexpr const char* kCaseLabelKey = "label";
+/// Keys of a [[case]] that are not scene keys.
+bool case_only_key(const std::string& key) { return key == kCaseSceneKey || key == kCaseLabelKey; }
 
 /// A case's scene file: the base included, the case's keys by section, the run file named.
 std::string case_scene_text(const SweepPlan& plan, const SweepCase& c, const std::string& include)
@@ -59,14 +63,14 @@ std::string case_scene_text(const SweepPlan& plan, const SweepCase& c, const std
     t += "include = [\"" + include + "\"]\n";
     std::vector<std::string> sections;
     for (const auto& [key, value] : c.settings) {
-        if (key == kCaseSceneKey) continue;  // the included scene itself
+        if (case_only_key(key)) continue;  // the included scene itself, the summary's label
         const std::string s = split_key(key, plan.path).first;
         if (std::find(sections.begin(), sections.end(), s) == sections.end()) sections.push_back(s);
     }
     for (const std::string& s : sections) {
         t += "\n[" + s + "]\n";
         for (const auto& [key, value] : c.settings)
-            if (key != kCaseSceneKey && split_key(key, plan.path).first == s)
+            if (!case_only_key(key) && split_key(key, plan.path).first == s)
                 t += split_key(key, plan.path).second + " = " + value + "\n";
         if (s == "output") t += "path = \"" + c.run_path + "\"\n";  // a table is opened once
     }
@@ -250,7 +254,9 @@ SweepPlan plan_from_table(const toml::table& root, const std::string& path, cons
                 const std::string where = at_line(path, *node) + ": [[case]] \"" + key + "\"";
                 if (key == kCaseSceneKey)  // this case's scene file, in place of the base scene
                     own = scene_file(*node, at_line(path, *node) + ": [[case]] scene", "case's scene");
-                else split_key(key, where);
+                else if (key == kCaseLabelKey) {
+                    if (!node->is_string()) throw InputError(where + ": give the label as a string");
+                } else split_key(key, where);
                 c.emplace_back(key, value_text(*node, where));
                 if (std::find(plan.keys.begin(), plan.keys.end(), key) == plan.keys.end()) plan.keys.push_back(key);
             }

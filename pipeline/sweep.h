@@ -15,6 +15,7 @@
 //     "impact.speed_m_s" = 4.0
 //     [[case]]
 //     scene = "fig4e.toml"       # a case's own scene file (relative to the sweep) in place of the base
+//     label = "fig4e"            # free text for the summary's label column
 //
 // Any scene key can vary (dotted: section.key, e.g. "bed.packing_fraction", "impact.spin.nu",
 // "run.sleeping"); values are numbers, strings or booleans. Each case is a scene file written to

@@ -158,6 +158,12 @@ TEST(Sweep, AxesMakeTheCrossProductOfValidatedScenes)
                    dir.file("out"));
     EXPECT_EQ(no_base.cases[0].scene.bed.diameter_m, 0.03);
     EXPECT_EQ(no_base.cases[1].scene.run.seed, 3u);
+    // A label is free text for the summary, not a scene key.
+    const SweepPlan labelled = load_sweep(
+        dir.write("lb.toml", "[[case]]\nlabel = \"fig4e: retained ricochet\"\n\"run.seed\" = 3\n"), dir.file("out"));
+    EXPECT_EQ(labelled.keys, (std::vector<std::string>{"label", "run.seed"}));
+    EXPECT_EQ(labelled.cases[0].scene.run.seed, 3u);
+    EXPECT_EQ(labelled.cases[0].scene_text.find("\nlabel"), std::string::npos) << labelled.cases[0].scene_text;
     EXPECT_FALSE(fs::exists(dir.file("out")));
 }
 
@@ -185,6 +191,7 @@ TEST(Sweep, BadSweepFilesAreRefusedWithFileLineAndKey)
     refused("scene = \"base.toml\"\nfoo = 1\n[axes]\n\"impact.alpha_deg\" = [45]\n", "unknown key \"foo\"");
     refused("[[case]]\nscene = \"nope.toml\"\n", "bad.toml:2: [[case]] scene = \"nope.toml\": no such file");
     refused("[[case]]\nscene = 3\n", "bad.toml:2: [[case]] scene: give the case's scene's file name");
+    refused("[[case]]\nlabel = 3\n", "bad.toml:2: [[case]] \"label\": give the label as a string");
     dir.write("wrong.toml", "[impact]\nalpha_deg = 120.0\n");
     refused("[[case]]\nscene = \"wrong.toml\"\n", "alpha_deg");  // the case's scene is validated
     EXPECT_FALSE(fs::exists(dir.file("out")));
