@@ -138,13 +138,20 @@ private:
     void freeze_and_thaw(const Particles& p, std::vector<Carry>& unmatched_pairs, std::vector<Carry>& unmatched_walls);
     void build_grid_and_sort(Particles& p, int threads);
     void build_pairs(const Particles& p, int threads);
-    /// Rows [0, rows) of the half list in one pass: each thread scans an equal share of the rows
-    /// into its own buffer, then the shares are copied into pair_j in row order (the lists a count
-    /// pass and a fill pass would give, with half the distance tests). `row(i, out)` appends row
-    /// i's columns to `out`, ascending. Sets pair_offsets[0..rows] and pair_j.
+    /// Rows [0, rows) of a CSR list in one pass: each thread scans an equal share of the rows into
+    /// its own buffer (`buffers`), then the shares are copied into `cols` in row order (the lists a
+    /// count pass and a fill pass would give, with half the distance tests). `row(i, out)` appends
+    /// row i's columns to `out`. Sets offsets[0..rows] and cols. The same lists for any split.
     /// (Defined in sim/detail/half_list.h, which the two .cpp files of the lists include.)
     template <class Row>
-    void fill_half_list(std::size_t rows, bool parallel, int threads, const Row& row);
+    void fill_rows(std::size_t rows, bool parallel, int threads, std::vector<std::vector<ParticleIndex>>& buffers,
+                   std::vector<std::uint32_t>& offsets, std::vector<ParticleIndex>& cols, const Row& row);
+    /// The half list's rows [0, rows) by fill_rows: pair_offsets and pair_j.
+    template <class Row>
+    void fill_half_list(std::size_t rows, bool parallel, int threads, const Row& row)
+    {
+        fill_rows(rows, parallel, threads, thread_pairs_, pair_offsets, pair_j, row);
+    }
     /// Appends row i of the half list: the grains after i in the 27 cells around its cell, closer
     /// than R_i + R_j + skin, ascending (particles are sorted by cell, the cells visited in order).
     /// (Also in sim/detail/half_list.h.)

@@ -317,43 +317,22 @@ void NeighborLists::build_pairs_sleeping(const Particles& p, int threads)
     const double* x = p.position_m.data();
     const double* rad = p.radius_m.data();
     for (std::size_t i = 0; i <= B; ++i) pair_offsets[i] = 0;
-    // The halo's neighbours outside the active block, by row, ascending (all after the block): a
-    // share of the rows per thread, then copied in row order (as fill_half_list does).
-    outside_offsets_.assign(B + 1, 0);
-    const bool parallel = B >= settings_.parallel_min_particles;
-    const int requested = parallel ? std::max(threads, 1) : 1;
-    if (thread_marked_.size() < static_cast<std::size_t>(requested))
-        thread_marked_.resize(static_cast<std::size_t>(requested));
-    int team = 1;
-#pragma omp parallel if (parallel) num_threads(requested)
-    {
-        const auto t = static_cast<std::size_t>(omp_get_thread_num());
-        const auto nt = static_cast<std::size_t>(omp_get_num_threads());
-#pragma omp single nowait
-        team = static_cast<int>(nt);
-        std::vector<ParticleIndex>& out = thread_marked_[t];
-        out.clear();
-        for (std::size_t i = B * t / nt; i < B * (t + 1) / nt; ++i) {
-            if (!p.asleep[i]) continue;
-            const double* xi = x + 3 * i;
-            const std::size_t tail = out.size();
-            for_sleepers_near(xi, rad[i] + small_radius_max_ + skin, [&](const SleepEntry& e) {
-                const double d0 = xi[0] - e.x[0], d1 = xi[1] - e.x[1], d2 = xi[2] - e.x[2];
-                const double cut = rad[i] + e.r + skin;
-                if (!(d0 * d0 + d1 * d1 + d2 * d2 < cut * cut)) return;
-                const std::size_t j = index_of_id_[e.id];
-                if (j >= B) out.push_back(static_cast<ParticleIndex>(j));
-            });
-            std::sort(out.begin() + static_cast<std::ptrdiff_t>(tail), out.end());
-            outside_offsets_[i + 1] = static_cast<std::uint32_t>(out.size() - tail);
-        }
-    }
-    for (std::size_t i = 0; i < B; ++i) outside_offsets_[i + 1] += outside_offsets_[i];
-    outside_j_.resize(outside_offsets_[B]);
-    for (std::size_t t = 0; t < static_cast<std::size_t>(team); ++t)
-        std::copy(
-            thread_marked_[t].begin(), thread_marked_[t].end(),
-            outside_j_.begin() + static_cast<std::ptrdiff_t>(outside_offsets_[B * t / static_cast<std::size_t>(team)]));
+    // The halo's neighbours outside the active block, by row, ascending (all after the block).
+    outside_offsets_.resize(B + 1);
+    fill_rows(B, B >= settings_.parallel_min_particles, threads, thread_marked_, outside_offsets_, outside_j_,
+              [&](std::size_t i, std::vector<ParticleIndex>& out) {
+                  if (!p.asleep[i]) return;
+                  const double* xi = x + 3 * i;
+                  const std::size_t tail = out.size();
+                  for_sleepers_near(xi, rad[i] + small_radius_max_ + skin, [&](const SleepEntry& e) {
+                      const double d0 = xi[0] - e.x[0], d1 = xi[1] - e.x[1], d2 = xi[2] - e.x[2];
+                      const double cut = rad[i] + e.r + skin;
+                      if (!(d0 * d0 + d1 * d1 + d2 * d2 < cut * cut)) return;
+                      const std::size_t j = index_of_id_[e.id];
+                      if (j >= B) out.push_back(static_cast<ParticleIndex>(j));
+                  });
+                  std::sort(out.begin() + static_cast<std::ptrdiff_t>(tail), out.end());
+              });
     fill_half_list(B, B >= settings_.parallel_min_particles, threads,
                    [&](std::size_t i, std::vector<ParticleIndex>& out) {
                        append_half_row(x, rad, i, out);
