@@ -78,8 +78,8 @@ int check(const CheckOptions& o)
     const SceneDerived derived = derive(scene);
     const std::string name = o.scene_path.empty() ? "<default>" : o.scene_path;
     check_bed_fits(scene, name);
-    const bool fixed = !scene.bed.diameter_auto;
-    if (const std::string w = container_fit_warning(scene, name); fixed && !w.empty()) log_warn("check: " + w);
+    if (const std::string w = container_fit_warning(scene, name); !w.empty()) log_warn("check: " + w);
+    const bool fixed = !scene.bed.diameter_auto;  // an auto container holds the estimate by construction
     const MemoryNeed memory = bed_memory_need(scene);
     std::string sources;
     for (const auto& f : scene.sources) sources += (sources.empty() ? "" : ", ") + f;

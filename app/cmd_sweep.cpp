@@ -158,13 +158,13 @@ int print_plan(const SweepOptions& o, const pipeline::SweepPlan& plan)
         } catch (const InputError&) {
         }
         beds.insert(bed);
-        const bool past_wall = !c.scene.bed.diameter_auto && !container_fit(c.scene).fits;
-        if (past_wall) log_warn("sweep: " + c.name + ": " + container_fit_warning(c.scene, o.sweep_path));
+        const std::string past_wall = container_fit_warning(c.scene, o.sweep_path);
+        if (!past_wall.empty()) log_warn("sweep: " + c.name + ": " + past_wall);
         char line[512];
         std::snprintf(line, sizeof line, "%s  %-48s bed %.3f m x %.3f m, ~%.0f grains%s, %.0f steps%s%s",
                       c.name.c_str(), c.label().c_str(), c.scene.bed.diameter_m, c.scene.bed.height_m,
                       d.expected_grain_count, live_note, steps, std::filesystem::exists(bed) ? " (bed cached)" : "",
-                      past_wall ? " (the crater would reach the wall)" : "");
+                      past_wall.empty() ? "" : " (the crater would reach the wall)");
         lines.emplace_back(line);
     }
     report.add("sweep_file", o.sweep_path);

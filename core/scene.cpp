@@ -226,10 +226,9 @@ BedSizing estimate_bed_size(const Scene& s)
     z.point_m = s.impact.point_m;
     if (z.point_m[0] == 0.0 && z.point_m[1] == 0.0 && z.travel_m > 0.0) z.point_m[0] = -0.5 * z.travel_m;
     const double r0 = std::hypot(z.point_m[0], z.point_m[1]), r1 = std::hypot(z.point_m[0] + z.travel_m, z.point_m[1]);
-    const auto step_up = [](double v) { return std::ceil(v / kBedSizeStep_m - 1e-9) * kBedSizeStep_m; };
-    z.diameter_m = step_up(2.0 * (std::max(r0, r1) + z.capsule_radius_m));
+    z.diameter_m = step_up_bed_size(2.0 * (std::max(r0, r1) + z.capsule_radius_m));
     const double dmax = s.grains.diameters_m.empty() ? dmean : s.grains.max_diameter_m();
-    z.height_m = step_up(std::max(depth + z.floor_margin_m, dp + 2.0 * dmax));
+    z.height_m = step_up_bed_size(std::max(depth + z.floor_margin_m, dp + 2.0 * dmax));
     return z;
 }
 
@@ -244,7 +243,7 @@ ContainerFit container_fit(const Scene& s)
     f.reach_m = reach_from(s.impact.point_m);
     f.centred_point_m = {-0.5 * b.travel_m, 0.0};
     f.centred_reach_m = reach_from(f.centred_point_m);
-    f.diameter_m = std::ceil(2.0 * f.reach_m / kBedSizeStep_m - 1e-9) * kBedSizeStep_m;
+    f.diameter_m = step_up_bed_size(2.0 * f.reach_m);
     // An auto container is this size (rounded up); a fixed one may be short of it.
     f.fits = f.reach_m <= f.wall_radius_m + 1e-9;
     return f;
@@ -264,8 +263,8 @@ std::string container_fit_warning(const Scene& s, const std::string& scene_name)
              format_number(f.diameter_m);
     else
         w += "use bed.diameter_m >= " + format_number(f.diameter_m) + " (or " +
-             format_number(std::ceil(2.0 * f.centred_reach_m / kBedSizeStep_m - 1e-9) * kBedSizeStep_m) +
-             " with impact.point_m = [" + format_sig(f.centred_point_m[0], 3) + ", 0.0], the estimate centred)";
+             format_number(step_up_bed_size(2.0 * f.centred_reach_m)) + " with impact.point_m = [" +
+             format_sig(f.centred_point_m[0], 3) + ", 0.0], the estimate centred)";
     return w;
 }
 

@@ -221,6 +221,8 @@ struct BedSizing {
     double height_m = 0.0;  ///< d + floor margin (at least D_p + 2 largest grains)
 };
 inline constexpr double kBedSizeStep_m = 0.005;
+/// A bed size rounded up to the next kBedSizeStep_m (a size already on a step stays).
+inline double step_up_bed_size(double m) { return std::ceil(m / kBedSizeStep_m - 1e-9) * kBedSizeStep_m; }
 /// The wall band: packing next to a wall differs within a few grains (and a tiled bed relaxes a
 /// band of 3 <d> along its wall): a crater or a projectile in the bed coming this close (in <d>)
 /// to the wall is flagged by the run, with the diameter to use instead.
@@ -247,7 +249,7 @@ struct ContainerFit {
 };
 ContainerFit container_fit(const Scene& scene);
 /// The warning for a scene whose container does not hold its impact (container_fit), naming the
-/// keys to change; empty where it fits.
+/// keys to change; empty where it fits (an auto container always does: it is sized to).
 std::string container_fit_warning(const Scene& scene, const std::string& scene_name);
 
 /// The part of the bed an impact needs (run.hold_far_bed): the container that bed.diameter_m =

@@ -140,8 +140,7 @@ void check_wall_band(const Scene& scene, const sim::ImpactStatus& st, const morp
     const double reach = std::max(projectile_reach, crater_reach);
     if (reach <= wall_r - band && !st.reached_wall_in_bed) return;
     const double margin = std::max(scene.bed.wall_margin_diameters * scene.grains.mean_diameter_m(), band);
-    const double suggest =
-        std::ceil((2.0 * (std::max(reach, wall_r) + margin)) / kBedSizeStep_m - 1e-9) * kBedSizeStep_m;
+    const double suggest = step_up_bed_size(2.0 * (std::max(reach, wall_r) + margin));
     rf.run_metrics.emplace_back("suggested_bed_diameter_m", suggest);
     log_warn(std::string("run: the ") + (crater_reach >= projectile_reach ? "crater" : "projectile (in the bed)") +
              " reached the wall band (within " + format_sig(band, 3) +
@@ -308,8 +307,7 @@ JobResult run_impact(Scene scene, const JobOptions& o, JobObserver& observer)
              " deg, V_p = " + format_sig(d.impact_speed_m_s, 4) + " m/s (h = " + format_sig(d.fall_height_m, 4) +
              " m), Fr = " + format_sig(d.froude, 4) + ", nu = " + format_sig(d.spin_nu, 4) + " (" + d.spin_sense + ")");
 
-    if (!scene.bed.diameter_auto)
-        if (const std::string w = container_fit_warning(scene, o.scene_name); !w.empty()) log_warn("run: " + w);
+    if (const std::string w = container_fit_warning(scene, o.scene_name); !w.empty()) log_warn("run: " + w);
 
     const CachedBed bed = prepare_or_load_bed(scene, o.cache_dir.empty() ? default_bed_cache_dir() : o.cache_dir,
                                               [&](const sim::BedProgress& p) { observer.bed_progress(p); });
