@@ -9,6 +9,7 @@
 #include <fstream>
 #include <memory>
 #include <numbers>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -20,12 +21,14 @@
 #include "core/output_file.h"
 #include "core/report.h"
 #include "core/scene.h"
+#include "io/checkpoint.h"
 #include "pipeline/bed_cache.h"
 #include "pipeline/progress.h"
 #include "render/chart.h"
 #include "sim/bed.h"
 #include "sim/impact.h"
 #include "sim/solver.h"
+#include "sim/state_archive.h"
 
 namespace cratersim::app {
 
@@ -42,7 +45,8 @@ struct BenchOptions {
     std::string moving_fractions;  // with sleeping grains: step cost against the awake fraction
     std::string chart_path;  // with --moving-fraction: that as a PNG chart
     std::string impact_scene;  // --impact: time this scene's impact instead of the bench bed
-    std::string cache_dir;  // --impact: bed cache folder (empty: default_bed_cache_dir())
+    std::string checkpoint;  // --checkpoint: time the run saved there, from where it stopped
+    std::string cache_dir;  // --impact, --checkpoint: bed cache folder (empty: default_bed_cache_dir())
 };
 
 /// The bench bed: the default scene's grains in a cylinder as wide as the bed is high.
@@ -174,9 +178,14 @@ void write_liggghts_impact(const std::string& dir, const Scene& scene, const sim
 /// `--impact SCENE`: the scene's impact from its launch (the projectile half a grain above the
 /// surface), on its bed from the bed cache (prepared when missing), as `cratersim run` builds it;
 /// one trajectory interval of warm-up, then --steps steps timed at each thread count.
+/// `--checkpoint FILE`: the same from the state an interrupted run saved (its scene, its bed from
+/// the cache), so that a real moment of a long run (a paper case's settling) can be timed.
 int bench_impact(const BenchOptions& o, const std::vector<int>& threads)
 {
-    Scene scene = load_scene(o.impact_scene);
+    std::optional<io::Checkpoint> ckpt;
+    if (!o.checkpoint.empty()) ckpt = io::read_checkpoint(o.checkpoint);
+    const std::string what = ckpt ? o.checkpoint : o.impact_scene;
+    Scene scene = ckpt ? load_scene_text(ckpt->scene_toml, o.checkpoint + ":scene") : load_scene(o.impact_scene);
     pipeline::StderrProgress progress;  // the bed's preparation, when it is not cached
     const pipeline::CachedBed bed =
         pipeline::prepare_or_load_bed(scene, o.cache_dir.empty() ? pipeline::default_bed_cache_dir() : o.cache_dir,
@@ -185,19 +194,26 @@ int bench_impact(const BenchOptions& o, const std::vector<int>& threads)
     const std::uint64_t samples = std::max<std::uint64_t>(1, (o.steps + every - 1) / every);
     const std::size_t bodies = bed.bed.size() + 1;
     Report r;
-    r.add("scene", o.impact_scene);
+    if (ckpt) r.add("checkpoint", o.checkpoint);
+    else r.add("scene", o.impact_scene);
     r.add("grains", static_cast<std::int64_t>(bed.bed.size()));
     r.add("bed_from_cache", bed.cached);
     r.add("dt_s", scene.run.dt_s);
     r.add("sleeping", scene.run.sleeping);
     r.add("hold_far_bed", scene.run.hold_far_bed);
     Report& rate = r.child("particle_steps_per_s");
+    Report& step_rate = r.child("steps_per_s");
     Report& awake = r.child("awake_fraction_mean");
     Report& speed = r.child("projectile_speed_end_m_s");
     std::int64_t steps_run = 0;
     for (std::size_t k = 0; k < threads.size(); ++k) {
         scene.run.threads = threads[k];
         sim::ImpactRun run(scene, bed.bed);
+        if (ckpt) {
+            sim::StateReader in(ckpt->payload.data(), ckpt->payload.size(), o.checkpoint);
+            run.load(in);
+            if (k == 0) r.add("start_time_s", run.status().time_s);
+        }
         if (k == 0 && !o.liggghts_dir.empty())
             write_liggghts_impact(o.liggghts_dir, scene, run.solver().particles(), run.grain_count());
         run.advance(1);  // warm-up: the projectile's lists at size, caches warm
@@ -211,12 +227,13 @@ int bench_impact(const BenchOptions& o, const std::vector<int>& threads)
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const std::uint64_t steps = run.status().steps - s0;
         if (run.finished())
-            throw InputError(o.impact_scene + ": the impact ended after " + std::to_string(steps) +
+            throw InputError(what + ": the impact ended after " + std::to_string(steps) +
                              " timed steps: ask for fewer --steps");
         steps_run = static_cast<std::int64_t>(steps);
         const double ps = static_cast<double>(bodies) * static_cast<double>(steps) / wall;
         const std::string key = "threads_" + std::to_string(threads[k]);
         rate.add(key, ps);
+        step_rate.add(key, static_cast<double>(steps) / wall);
         awake.add(key, awake_sum / static_cast<double>(samples) / static_cast<double>(bed.bed.size()));
         const sim::Particles& p = run.solver().particles();
         for (std::size_t i = 0; i < p.size(); ++i)
@@ -365,8 +382,14 @@ int bench(const BenchOptions& o)
         check_output_file(o.chart_path, "--chart");
     }
     const std::vector<int> threads = parse_threads(o.threads_list);
-    if (!o.impact_scene.empty()) {
-        if (!o.moving_fractions.empty()) throw InputError("--impact and --moving-fraction do not go together");
+    if (!o.impact_scene.empty() || !o.checkpoint.empty()) {
+        if (!o.impact_scene.empty() && !o.checkpoint.empty())
+            throw InputError("--impact and --checkpoint do not go together (a checkpoint holds its scene)");
+        if (!o.moving_fractions.empty())
+            throw InputError(std::string(o.checkpoint.empty() ? "--impact" : "--checkpoint") +
+                             " and --moving-fraction do not go together");
+        if (!o.checkpoint.empty() && !o.liggghts_dir.empty())
+            throw InputError("--write-liggghts-data goes with --impact or the bench bed, not --checkpoint");
         return bench_impact(o, threads);
     }
     if (o.grains < 10) throw InputError("--grains must be >= 10");
@@ -474,8 +497,13 @@ void add_bench_command(CLI::App& cli, Registry& registry)
                     "first --steps steps after the launch; with --write-liggghts-data, the impact for "
                     "bench/impact.in (impact.data, impact.vars)")
         ->check(CLI::ExistingFile);
+    sub->add_option("--checkpoint", o->checkpoint,
+                    "Time the run saved in this checkpoint (RUN.h5.checkpoint of an interrupted or running "
+                    "`cratersim run`) from where it stands: its scene, its bed from the bed cache, --steps steps")
+        ->check(CLI::ExistingFile);
     sub->add_option("--cache-dir", o->cache_dir,
-                    "With --impact: bed cache folder (default: $CRATERSIM_BED_CACHE, else ~/.cache/cratersim/beds)");
+                    "With --impact or --checkpoint: bed cache folder (default: $CRATERSIM_BED_CACHE, else "
+                    "~/.cache/cratersim/beds)");
     registry.push_back({sub, [o] { return bench(*o); }});
 }
 

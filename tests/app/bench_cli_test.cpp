@@ -1,13 +1,22 @@
 // SPDX-License-Identifier: MIT
 // `cratersim bench --impact`: the scene's impact timed at two thread counts (the same impact: its
-// projectile ends bit-identical) and exported for LIGGGHTS (bench/impact.in). Prepares a tiny bed.
+// projectile ends bit-identical) and exported for LIGGGHTS (bench/impact.in); `--checkpoint`: the
+// same from where an interrupted run stood. Prepares a tiny bed.
+#include <chrono>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <regex>
 #include <sstream>
 #include <string>
+#include <thread>
+
+#include <signal.h>
+#include <sys/wait.h>
 
 #include <gtest/gtest.h>
 
+#include "io/checkpoint.h"
 #include "tests/support/test_support.h"
 
 namespace cratersim {
@@ -15,6 +24,7 @@ namespace {
 
 using testing::read_file;
 using testing::run_cratersim;
+using testing::spawn_cratersim;
 using testing::TempDir;
 
 /// The text of the JSON object under `key` (up to its closing brace; our reports nest one level).
@@ -83,6 +93,50 @@ TEST(BenchCli, ImpactWithTheMovingFractionIsBadInput)
     EXPECT_EQ(r.exit_code, 2) << r.err;
     EXPECT_NE(r.err.find("--impact and --moving-fraction"), std::string::npos) << r.err;
     EXPECT_EQ(dir.entries(), std::vector<std::string>{"tiny.toml"});
+}
+
+// A run stopped by SIGTERM leaves its checkpoint; the bench times it from there: the state loaded
+// (its time, not the launch), the same steps at both thread counts with the same projectile at the
+// end, and the run's own scene (no scene argument). A damaged checkpoint, or one with --impact, is
+// refused with exit 2.
+TEST(BenchCli, ACheckpointIsTimedFromWhereItsRunStood)
+{
+    TempDir dir;
+    const std::string scene = dir.write("tiny.toml", testing::kTinyRunScene);
+    const std::string out = dir.file("stopped.h5"), cache = dir.file("cache");
+    const int pid = spawn_cratersim(
+        {"run", scene, "--out", out, "--cache-dir", cache, "--no-render", "--checkpoint-every", "0"}, dir.file("run"));
+    const auto t0 = std::chrono::steady_clock::now();
+    // The first progress line comes after the loop's signal handlers are in place.
+    while (read_file(dir.file("run.err")).find("run: [") == std::string::npos &&
+           std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120))
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    ::kill(pid, SIGTERM);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 130) << read_file(dir.file("run.err"));
+    const std::string ckpt = io::checkpoint_path(out);
+    ASSERT_TRUE(std::filesystem::exists(ckpt));
+
+    const auto r = run_cratersim(
+        {"bench", "--json", "--checkpoint", ckpt, "--cache-dir", cache, "--steps", "100", "--threads-list", "1,2"});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_GT(number(r.out, "start_time_s"), 0.0) << r.out;  // not the launch
+    EXPECT_EQ(number(r.out, "steps"), 100.0) << r.out;
+    EXPECT_GT(number(child(r.out, "steps_per_s"), "threads_2"), 0.0) << r.out;
+    const std::string speed = child(r.out, "projectile_speed_end_m_s");
+    EXPECT_EQ(number(speed, "threads_1"), number(speed, "threads_2")) << r.out;
+    EXPECT_GT(number(speed, "threads_1"), 0.0) << r.out;
+
+    std::string bytes = read_file(ckpt);
+    bytes[bytes.size() / 2] ^= 0x5A;
+    std::ofstream(dir.file("damaged.checkpoint"), std::ios::binary) << bytes;
+    const auto damaged = run_cratersim({"bench", "--checkpoint", dir.file("damaged.checkpoint"), "--cache-dir", cache});
+    EXPECT_EQ(damaged.exit_code, 2) << damaged.err;
+    EXPECT_NE(damaged.err.find("corrupt"), std::string::npos) << damaged.err;
+    const auto both = run_cratersim({"bench", "--checkpoint", ckpt, "--impact", scene});
+    EXPECT_EQ(both.exit_code, 2) << both.err;
+    EXPECT_NE(both.err.find("--impact and --checkpoint"), std::string::npos) << both.err;
 }
 
 }  // namespace
