@@ -134,6 +134,13 @@ __attribute__((target("avx512f,avx512vl,avx512bw,avx512dq"))) int distance_pass_
         // Frozen pairs (two sleepers) are left as cross pairs are: not kept, flag and history alone.
         const __m128i was = _mm_maskz_loadu_epi8(local, live + k);
         local = static_cast<__mmask8>(local & ~_mm_mask_cmpeq_epi8_mask(local, was, frozen));
+        // Eight pairs none of which is kept (all frozen or cross: the deep halo of a sleeping bed,
+        // rows of two sleepers side by side) cost no gathers. Never taken with every grain awake
+        // at one thread; nothing below is stored for them either way.
+        if (local == 0) {
+            k += 8;
+            continue;
+        }
         const __m256i j3 = _mm256_add_epi32(j, _mm256_add_epi32(j, j));
         // Unmasked gathers (no mask register to copy, no merge source): every lane's index is a
         // particle (0 past the range's end), and the lanes not kept are masked off below.

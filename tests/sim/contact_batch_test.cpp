@@ -186,7 +186,8 @@ TEST(ContactBatch, EveryWallLaneGivesTheScalarWallLawBitForBit)
 // The AVX-512 distance pass against the scalar one: the same touching pairs appended in the same
 // order with the same bits, the same flags, the same histories reset, and the cursor stopping only
 // where the batch is full, over a random half list with rows of 0 to 12 pairs, a share of pairs
-// from another range (left alone by both), pairs that just separated, and NaN positions.
+// from another range (left alone by both), frozen pairs (scattered, and whole rows of them), pairs
+// that just separated, and NaN positions.
 TEST(DistancePass, VectorPassGivesTheScalarPassBitForBit)
 {
     const detail::DistancePassFn fast = detail::distance_pass_avx512();
@@ -234,6 +235,10 @@ TEST(DistancePass, VectorPassGivesTheScalarPassBitForBit)
         for (int c = 0; c < width; ++c)
             history[width * k + c] = live[k] != detail::PairLive::Zero ? static_cast<PairHistory>(u(rng)) : 0.0f;
     }
+    // Rows wholly frozen, as in the deep halo of a sleeping bed: whole blocks of eight pairs that
+    // the vector pass skips, one of them the pass's last, partial block (rows 590-599).
+    for (const auto& [first, last] : {std::pair<std::size_t, std::size_t>{200, 260}, {590, 600}})
+        for (std::uint32_t k = offsets[first]; k < offsets[last]; ++k) live[k] = detail::PairLive::Frozen;
     struct Run {
         std::vector<PairHistory> history;
         std::vector<detail::PairLive> live;
@@ -310,7 +315,7 @@ TEST(DistancePass, VectorPassGivesTheScalarPassBitForBit)
     }
     EXPECT_GT(reset, 10u);
     EXPECT_GT(kept_cross, 5u);
-    EXPECT_GT(kept_frozen, 50u);
+    EXPECT_GT(kept_frozen, 400u);
     for (std::size_t l = 0; l < a.pair.size(); ++l)
         EXPECT_NE(live[a.pair[l]], detail::PairLive::Frozen) << "contact " << l;
     // Rows 0-2 are outside the range: untouched.
