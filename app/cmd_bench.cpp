@@ -204,6 +204,8 @@ int bench_impact(const BenchOptions& o, const std::vector<int>& threads)
     Report& rate = r.child("particle_steps_per_s");
     Report& step_rate = r.child("steps_per_s");
     Report& awake = r.child("awake_fraction_mean");
+    Report& listed = r.child("listed_fraction_mean");
+    Report& rebuilds = r.child("full_rebuilds");
     Report& speed = r.child("projectile_speed_end_m_s");
     std::int64_t steps_run = 0;
     for (std::size_t k = 0; k < threads.size(); ++k) {
@@ -218,11 +220,15 @@ int bench_impact(const BenchOptions& o, const std::vector<int>& threads)
             write_liggghts_impact(o.liggghts_dir, scene, run.solver().particles(), run.grain_count());
         run.advance(1);  // warm-up: the projectile's lists at size, caches warm
         const std::uint64_t s0 = run.status().steps;
-        double awake_sum = 0.0;
+        const std::uint64_t rebuilds0 = run.solver().stats().full_rebuilds;
+        double awake_sum = 0.0, listed_sum = 0.0;
         const auto t0 = std::chrono::steady_clock::now();
         for (std::uint64_t q = 0; q < samples && !run.finished(); ++q) {
             run.advance(1);
-            awake_sum += static_cast<double>(scene.run.sleeping ? run.solver().awake_grains() : bed.bed.size());
+            const sim::SolverStats st = run.solver().stats();
+            const double awake_now = static_cast<double>(scene.run.sleeping ? st.awake_grains : bed.bed.size());
+            awake_sum += awake_now;
+            listed_sum += awake_now + static_cast<double>(st.listed_sleepers);
         }
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const std::uint64_t steps = run.status().steps - s0;
@@ -235,6 +241,8 @@ int bench_impact(const BenchOptions& o, const std::vector<int>& threads)
         rate.add(key, ps);
         step_rate.add(key, static_cast<double>(steps) / wall);
         awake.add(key, awake_sum / static_cast<double>(samples) / static_cast<double>(bed.bed.size()));
+        listed.add(key, listed_sum / static_cast<double>(samples) / static_cast<double>(bed.bed.size()));
+        rebuilds.add(key, static_cast<std::int64_t>(run.solver().stats().full_rebuilds - rebuilds0));
         const sim::Particles& p = run.solver().particles();
         for (std::size_t i = 0; i < p.size(); ++i)
             if (p.id[i] == run.grain_count()) speed.add(key, p.velocity_m_s.col(static_cast<Eigen::Index>(i)).norm());

@@ -124,6 +124,13 @@ TEST(BenchCli, ACheckpointIsTimedFromWhereItsRunStood)
     EXPECT_GT(number(r.out, "start_time_s"), 0.0) << r.out;  // not the launch
     EXPECT_EQ(number(r.out, "steps"), 100.0) << r.out;
     EXPECT_GT(number(child(r.out, "steps_per_s"), "threads_2"), 0.0) << r.out;
+    // What a step costs: the listed grains (the awake ones and the sleepers around them), rebuilds.
+    const double awake = number(child(r.out, "awake_fraction_mean"), "threads_1");
+    const double listed = number(child(r.out, "listed_fraction_mean"), "threads_1");
+    EXPECT_GT(awake, 0.0) << r.out;
+    EXPECT_GE(listed, awake) << r.out;
+    EXPECT_LE(listed, 1.0) << r.out;
+    EXPECT_GE(number(child(r.out, "full_rebuilds"), "threads_1"), 0.0) << r.out;
     const std::string speed = child(r.out, "projectile_speed_end_m_s");
     EXPECT_EQ(number(speed, "threads_1"), number(speed, "threads_2")) << r.out;
     EXPECT_GT(number(speed, "threads_1"), 0.0) << r.out;
