@@ -6,7 +6,10 @@
 # minute to minute, only alternating runs separate differences of a few per cent.
 # Usage: bench/compare_binaries.sh GRAINS STEPS ROUNDS BINARY...   (env BENCH_BED_CACHE: the bed file,
 #        default /tmp/cratersim-bench-bed-GRAINS.bin; the first run settles and caches it;
-#        env BENCH_THREADS: the threads of every run, default 1)
+#        env BENCH_THREADS: the threads of every run, default 1;
+#        env BENCH_CHECKPOINT: time STEPS steps from the state in that RUN.h5.checkpoint instead of
+#        the bench bed (`cratersim bench --checkpoint`; GRAINS is then ignored), its bed from the
+#        cache folder BENCH_CACHE_DIR; the figure is still particle-steps/s, live and held grains)
 set -eu
 [ $# -ge 4 ] || { echo "usage: $0 GRAINS STEPS ROUNDS BINARY..." >&2; exit 2; }
 grains=$1 steps=$2 rounds=$3
@@ -16,8 +19,13 @@ threads=${BENCH_THREADS:-1}
 k=1
 while [ "$k" -le "$rounds" ]; do
     for bin in "$@"; do
-        v=$("$bin" -q bench --grains "$grains" --steps "$steps" --threads-list "$threads" --bed-cache "$cache" |
-            awk -v key="threads_$threads" '$0 ~ key {print $2; exit}')
+        if [ -n "${BENCH_CHECKPOINT:-}" ]; then
+            v=$("$bin" -q bench --checkpoint "$BENCH_CHECKPOINT" ${BENCH_CACHE_DIR:+--cache-dir "$BENCH_CACHE_DIR"} \
+                --steps "$steps" --threads-list "$threads" | awk -v key="threads_$threads" '$0 ~ key {print $2; exit}')
+        else
+            v=$("$bin" -q bench --grains "$grains" --steps "$steps" --threads-list "$threads" --bed-cache "$cache" |
+                awk -v key="threads_$threads" '$0 ~ key {print $2; exit}')
+        fi
         echo "$bin $v"
     done
     k=$((k + 1))
