@@ -455,6 +455,7 @@ NeighborLists::Displacement Solver::initial_integrate()
 void Solver::step(std::uint64_t n)
 {
     if (dirty_) setup();
+    const std::function<void()> wake_scan_fn = [this] { wake_scan(); };  // fits in place: no allocation
     for (std::uint64_t s = 0; s < n; ++s) {
         const double skin = lists_.skin_m();
         const double half_skin2 = 0.25 * skin * skin;
@@ -481,11 +482,19 @@ void Solver::step(std::uint64_t n)
         } else if (d.large_m2 > half_skin2) {
             lists_.rebuild_large(particles_);
         }
-        compute_forces(true);  // and the second half kick
+        // And the second half kick; with sleeping grains, the wake pass's scans on the same team
+        // (a fork-join fewer a step: with the passive wait each costs kernel wake-ups).
+        const bool wake = sleeping() && config_.sleep.wake;
+        if (wake) {
+            wake_begin();
+            compute_forces(true, &wake_scan_fn);
+        } else {
+            compute_forces(true);
+        }
         ++step_;
         time_s_ += config_.dt_s;
         if (sleeping()) {
-            if (config_.sleep.wake) wake_pass();
+            if (wake) wake_end();
             if (step_ % sleep_check_every_ == 0) sleep_pass();
             // Grains changed state: the active block follows, at most every kTransitionRebuildSteps
             // (a woken grain's neighbours outside the lists act as fixed bodies until then: it
@@ -591,7 +600,9 @@ struct ForcePass {
     }
 
     /// Every pass, on the threads of the calling parallel region's team (or alone).
-    void run(bool parallel, int threads);
+    /// `in_team`, when given: called by every thread of the pass's team after its last barrier
+    /// (orphaned worksharing inside it binds to this team).
+    void run(bool parallel, int threads, const std::function<void()>* in_team = nullptr);
 
     // ---- Scalar pairs (the large particles' lists) ----
 
@@ -1022,7 +1033,7 @@ void ForcePass<Law, kStep>::large() const
 }
 
 template <class Law, bool kStep>
-void ForcePass<Law, kStep>::run(bool parallel, int threads)
+void ForcePass<Law, kStep>::run(bool parallel, int threads, const std::function<void()>* in_team)
 {
     constexpr std::size_t kCrossChunk = 1024;
     const auto n_cross_chunks = static_cast<std::int64_t>((s.cross.size() + kCrossChunk - 1) / kCrossChunk);
@@ -1044,18 +1055,22 @@ void ForcePass<Law, kStep>::run(bool parallel, int threads)
         for (std::int64_t r = 0; r < n_ranges; ++r) range(static_cast<std::size_t>(r));
 #pragma omp single nowait
         large();
+        if (in_team != nullptr) {
+#pragma omp barrier
+            (*in_team)();
+        }
     }
 }
 
 }  // namespace
 
-void Solver::compute_forces(bool step)
+void Solver::compute_forces(bool step, const std::function<void()>* in_team)
 {
     sched_->large_out.resize(detail::kSlot * lists_.large_j.size());
     with_contact_model(config_.contacts.model(), [&](auto law) {
         if (step)
             ForcePass<decltype(law), true>(config_, particles_, lists_, *sched_, frozen_ft_.data(), uniform_small_type_)
-                .run(parallel(), threads_);
+                .run(parallel(), threads_, in_team);
         else
             ForcePass<decltype(law), false>(config_, particles_, lists_, *sched_, frozen_ft_.data(),
                                             uniform_small_type_)
@@ -1457,22 +1472,20 @@ void Solver::refreeze(const std::vector<std::uint32_t>& changed)
     frozen_sums(affected_);
 }
 
-void Solver::wake_pass()
+void Solver::wake_begin()
 {
-    Particles& p = particles_;
+    const Particles& p = particles_;
     const NeighborLists& L = lists_;
     const std::size_t act = L.active_count(), ns = L.small_count();
     const double* x = p.position_m.data();
     const double* rad = p.radius_m.data();
-    const double* f = p.force_n.data();
-    std::uint8_t* asleep = p.asleep.data();
+    const std::uint8_t* asleep = p.asleep.data();
     const std::uint32_t* quiet = p.quiet_steps.data();
-    const double dt = config_.dt_s;
     const auto moving = [&](std::size_t j) { return !asleep[j] && quiet[j] == 0; };
-    // Asleep and free to wake (not held for good).
     const auto wakeable = [&](std::size_t j) { return asleep[j] != 0 && asleep[j] != Particles::kHeld; };
     woken_.clear();
-    // A moving large body (the projectile) wakes the sleepers it touches.
+    // A moving large body (the projectile) wakes the sleepers it touches (positions and states of
+    // the drift pass: the force pass changes neither).
     for (std::size_t l = 0; l < L.large_count(); ++l) {
         if (!moving(ns + l)) continue;
         for (std::uint32_t k = L.large_offsets[l]; k < L.large_offsets[l + 1]; ++k) {
@@ -1481,74 +1494,102 @@ void Solver::wake_pass()
                 woken_.push_back(static_cast<std::uint32_t>(j));
         }
     }
+    // A buffer and two counters per thread of the team to come (every buffer is merged: the
+    // union below does not depend on how many there were).
+    const auto team = static_cast<std::size_t>(std::max(threads_, 1));
+    if (woken_by_thread_.size() < team) woken_by_thread_.resize(team);
+    for (std::vector<std::uint32_t>& out : woken_by_thread_) out.clear();
+    wake_counts_.assign(2 * woken_by_thread_.size(), 0);
+}
+
+void Solver::wake_scan()
+{
+    // Run by every thread of the enclosing team: the loops below are orphaned worksharing.
+    Particles& p = particles_;
+    const NeighborLists& L = lists_;
+    const std::size_t act = L.active_count();
+    const double* f = p.force_n.data();
+    std::uint8_t* asleep = p.asleep.data();
+    const std::uint32_t* quiet = p.quiet_steps.data();
+    const double dt = config_.dt_s;
+    const auto moving = [&](std::size_t j) { return !asleep[j] && quiet[j] == 0; };
+    // Asleep and free to wake (not held for good).
+    const auto wakeable = [&](std::size_t j) { return asleep[j] != 0 && asleep[j] != Particles::kHeld; };
     // The listed sleepers' force test and the touch test, split over the threads: each thread
-    // collects its candidates apart, and the sorted, unique union below does not depend on the split
-    // (the counters are sums). The touch loop reads every active row's pairs: serial, it was 9 % of
-    // a 2-thread step of a paper bed with 190 000 grains awake.
+    // collects its candidates apart, and the sorted, unique union in wake_end does not depend on
+    // the split (the counters are sums). The touch loop reads every active row's pairs: serial, it
+    // was 9 % of a 2-thread step of a paper bed with 190 000 grains awake.
     const PairLive* live = sched_->pair_live.data();
     const auto n_halo = static_cast<std::int64_t>(halo_.size());
     const auto rows = static_cast<std::int64_t>(act);
+    const auto t = static_cast<std::size_t>(omp_get_thread_num());
+    std::vector<std::uint32_t>& out = woken_by_thread_[t];
     std::uint64_t by_force = 0, by_touch = 0;
-    const int team = parallel() ? threads_ : 1;
-    if (woken_by_thread_.size() < static_cast<std::size_t>(team))
-        woken_by_thread_.resize(static_cast<std::size_t>(team));
-    for (std::vector<std::uint32_t>& out : woken_by_thread_) out.clear();
-#pragma omp parallel if (parallel()) num_threads(threads_)
-    {
-        std::vector<std::uint32_t>& out = woken_by_thread_[static_cast<std::size_t>(omp_get_thread_num())];
-#pragma omp for schedule(static) reduction(+ : by_force) nowait
-        for (std::int64_t h = 0; h < n_halo; ++h) {
-            const std::uint32_t s = halo_[static_cast<std::size_t>(h)];
-            if (!wakeable(s)) continue;  // woken since the lists were made, or held
-            if (asleep[s] == 2) {
-                // A neighbour (or itself) fell asleep at the last sleep pass: the damping of that
-                // contact is gone, so the force it sleeps with is taken again now.
-                p.sleep_force_n.col(s) = p.force_n.col(s);
-                p.wake_impulse_n_s.col(s).setZero();
-                asleep[s] = 1;
-                continue;
-            }
-            // The impulse of the force change, forgotten over wake_memory_s_: awake, it would be
-            // moving this fast by now (a short push), or it is pushed harder than the wake force (a
-            // lasting one: the impulse then levels off at the force times the memory).
-            const double* f0 = p.sleep_force_n.data() + 3 * static_cast<std::size_t>(s);
-            double* j = p.wake_impulse_n_s.data() + 3 * static_cast<std::size_t>(s);
-            for (int d = 0; d < 3; ++d) j[d] = j[d] * wake_decay_ + (f[3 * s + d] - f0[d]) * dt;
-            const double limit = wake_speed_m_s_ * p.mass_kg[s];
-            if (j[0] * j[0] + j[1] * j[1] + j[2] * j[2] > limit * limit) {
-                out.push_back(s);
-                ++by_force;
+#pragma omp for schedule(static) nowait
+    for (std::int64_t h = 0; h < n_halo; ++h) {
+        const std::uint32_t s = halo_[static_cast<std::size_t>(h)];
+        if (!wakeable(s)) continue;  // woken since the lists were made, or held
+        if (asleep[s] == 2) {
+            // A neighbour (or itself) fell asleep at the last sleep pass: the damping of that
+            // contact is gone, so the force it sleeps with is taken again now.
+            p.sleep_force_n.col(s) = p.force_n.col(s);
+            p.wake_impulse_n_s.col(s).setZero();
+            asleep[s] = 1;
+            continue;
+        }
+        // The impulse of the force change, forgotten over wake_memory_s_: awake, it would be
+        // moving this fast by now (a short push), or it is pushed harder than the wake force (a
+        // lasting one: the impulse then levels off at the force times the memory).
+        const double* f0 = p.sleep_force_n.data() + 3 * static_cast<std::size_t>(s);
+        double* j = p.wake_impulse_n_s.data() + 3 * static_cast<std::size_t>(s);
+        for (int d = 0; d < 3; ++d) j[d] = j[d] * wake_decay_ + (f[3 * s + d] - f0[d]) * dt;
+        const double limit = wake_speed_m_s_ * p.mass_kg[s];
+        if (j[0] * j[0] + j[1] * j[1] + j[2] * j[2] > limit * limit) {
+            out.push_back(s);
+            ++by_force;
+        }
+    }
+    // Touched by a moving body: the sleepers in contact (the pair's touching flag of this
+    // step's force pass) with an awake grain moving faster than the sleep speed. (The force
+    // test above changes a sleeper's state from 2 to 1 only: wakeable either way.)
+#pragma omp for schedule(static) nowait
+    for (std::int64_t ii = 0; ii < rows; ++ii) {
+        const auto i = static_cast<std::size_t>(ii);
+        if (!moving(i)) continue;
+        for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k) {
+            const std::size_t j = L.pair_j[k];
+            if (j < act && wakeable(j) && live[k] == PairLive::Maybe) {
+                out.push_back(static_cast<std::uint32_t>(j));
+                ++by_touch;
             }
         }
-        // Touched by a moving body: the sleepers in contact (the pair's touching flag of this
-        // step's force pass) with an awake grain moving faster than the sleep speed. (The force
-        // test above changes a sleeper's state from 2 to 1 only: wakeable either way.)
-#pragma omp for schedule(static) reduction(+ : by_touch)
-        for (std::int64_t ii = 0; ii < rows; ++ii) {
-            const auto i = static_cast<std::size_t>(ii);
-            if (!moving(i)) continue;
-            for (std::uint32_t k = L.pair_offsets[i]; k < L.pair_offsets[i + 1]; ++k) {
-                const std::size_t j = L.pair_j[k];
-                if (j < act && wakeable(j) && live[k] == PairLive::Maybe) {
-                    out.push_back(static_cast<std::uint32_t>(j));
-                    ++by_touch;
-                }
-            }
-            for (std::uint32_t q = L.rev_offsets[i]; q < L.rev_offsets[i + 1]; ++q) {
-                const std::uint32_t k = L.rev_pair[q];
-                const std::size_t r = sched_->pair_row[k];
-                if (wakeable(r) && live[k] == PairLive::Maybe) {
-                    out.push_back(static_cast<std::uint32_t>(r));
-                    ++by_touch;
-                }
+        for (std::uint32_t q = L.rev_offsets[i]; q < L.rev_offsets[i + 1]; ++q) {
+            const std::uint32_t k = L.rev_pair[q];
+            const std::size_t r = sched_->pair_row[k];
+            if (wakeable(r) && live[k] == PairLive::Maybe) {
+                out.push_back(static_cast<std::uint32_t>(r));
+                ++by_touch;
             }
         }
     }
-    wakes_by_force_ += by_force;
-    wakes_by_touch_ += by_touch;
-    for (int t = 0; t < team; ++t)
-        woken_.insert(woken_.end(), woken_by_thread_[static_cast<std::size_t>(t)].begin(),
-                      woken_by_thread_[static_cast<std::size_t>(t)].end());
+    wake_counts_[2 * t] = by_force;
+    wake_counts_[2 * t + 1] = by_touch;
+}
+
+void Solver::wake_end()
+{
+    Particles& p = particles_;
+    const NeighborLists& L = lists_;
+    const std::size_t act = L.active_count();
+    const double* x = p.position_m.data();
+    const double* rad = p.radius_m.data();
+    std::uint8_t* asleep = p.asleep.data();
+    const auto wakeable = [&](std::size_t j) { return asleep[j] != 0 && asleep[j] != Particles::kHeld; };
+    for (std::size_t t = 0; t < woken_by_thread_.size(); ++t) {
+        wakes_by_force_ += wake_counts_[2 * t];
+        wakes_by_touch_ += wake_counts_[2 * t + 1];
+        woken_.insert(woken_.end(), woken_by_thread_[t].begin(), woken_by_thread_[t].end());
+    }
     if (woken_.empty()) return;
     std::sort(woken_.begin(), woken_.end());
     woken_.erase(std::unique(woken_.begin(), woken_.end()), woken_.end());

@@ -204,13 +204,18 @@ private:
     NeighborLists::Displacement initial_integrate();
     /// Forces and torques; `step`: also updates the contact history and gives the second half kick
     /// (the passes of solver.cpp's ForcePass, for the configured law).
-    void compute_forces(bool step);
+    void compute_forces(bool step, const std::function<void()>* in_team = nullptr);
     void check_stability();
     bool sleeping() const { return config_.sleep.enabled; }
     /// A large particle has moved beyond the sleepers listed around it (sleeping only).
     bool large_left_halo() const;
-    /// Wakes the listed sleepers that a step has disturbed (sleeping only).
-    void wake_pass();
+    /// The wake pass, which wakes the listed sleepers a step has disturbed (sleeping only), in three
+    /// parts, so that its scans need no fork-join of their own: the large bodies' touches (before
+    /// the force pass), the listed sleepers' force test and the touch test (orphaned worksharing,
+    /// run by the force pass's team after its barrier), the union and the waking (after it).
+    void wake_begin();
+    void wake_scan();
+    void wake_end();
     /// Puts to sleep the grains quiet for the hold time among quiet bodies (sleeping only).
     std::size_t sleep_pass();
     /// The frozen sum of each listed sleeper of `sleepers`: its contacts with sleepers and walls
@@ -278,6 +283,7 @@ private:
     std::vector<std::uint32_t> halo_;  ///< sleepers listed at the last partition_rows() (checkpointed)
     std::vector<std::uint32_t> woken_, sleepers_, affected_;  ///< scratch of the wake and sleep passes
     std::vector<std::vector<std::uint32_t>> woken_by_thread_;  ///< the wake pass's candidates, per thread
+    std::vector<std::uint64_t> wake_counts_;  ///< per thread: wakes by force, by touch (the wake scan's)
     std::vector<double> frozen_ft_;  ///< per listed sleeper: force and torque of its frozen contacts
     std::vector<std::uint8_t> blocked_;  ///< scratch of the sleep pass
     std::uint64_t wakes_ = 0, sleeps_ = 0;
