@@ -374,8 +374,23 @@ void Solver::partition_rows()
 
 NeighborLists::Displacement Solver::initial_integrate()
 {
+    drift_begin();
+#pragma omp parallel if (parallel()) num_threads(threads_)
+    drift_rows();
+    return drift_large();
+}
+
+void Solver::drift_begin()
+{
+    CRATERSIM_CHECK(sched_->row_begin.back() == lists_.active_count(), "solver: ranges do not cover the active block");
+    const auto team = static_cast<std::size_t>(std::max(threads_, 1));
+    drift_max_.assign(team, 0.0);
+    drift_bad_.assign(team, 0);
+}
+
+void Solver::drift_rows()
+{
     Particles& p = particles_;
-    const auto act = static_cast<std::int64_t>(lists_.active_count());
     const double dt = config_.dt_s;
     double* x = p.position_m.data();
     const double* v = p.velocity_m_s.data();
@@ -407,21 +422,19 @@ NeighborLists::Displacement Solver::initial_integrate()
         }
         quiet[i] = q ? (quiet[i] < UINT32_MAX ? quiet[i] + 1 : quiet[i]) : 0;
     };
-    double small = 0.0;
-    bool bad = false;
     // Kick, drift, and the displacement since the last rebuild, in one pass over the active block
     // (every small particle without sleeping; a sleeper is held: no kick, no drift). A small
     // particle's force and torque, used for the last time by the kick, are zeroed here for the
     // force pass that follows (it adds every contact to them): one pass over them fewer. Each
     // thread drifts the rows of its own force-pass range (both loops are static: thread r, range
     // r), so that a particle's data stays in the cache of the core that works on it.
+    // Run by every thread of the enclosing team (orphaned worksharing); each keeps its largest
+    // displacement apart (drift_large takes the largest: the same for any split).
     const std::vector<std::size_t>& row_begin = sched_->row_begin;
     const auto n_ranges = static_cast<std::int64_t>(row_begin.size() - 1);
-    CRATERSIM_CHECK(row_begin.back() == static_cast<std::size_t>(act), "solver: ranges do not cover the active block");
-    // clang-format would break the pragma's clauses over four lines.
-    // clang-format off
-#pragma omp parallel for if (parallel()) num_threads(threads_) schedule(static) reduction(max : small) reduction(|| : bad)
-    // clang-format on
+    double small = 0.0;
+    std::uint8_t bad = 0;
+#pragma omp for schedule(static) nowait
     for (std::int64_t r = 0; r < n_ranges; ++r)
         for (std::size_t i = row_begin[static_cast<std::size_t>(r)]; i < row_begin[static_cast<std::size_t>(r) + 1];
              ++i) {
@@ -436,10 +449,49 @@ NeighborLists::Displacement Solver::initial_integrate()
             const double d0 = x[3 * i] - ref[3 * i], d1 = x[3 * i + 1] - ref[3 * i + 1],
                          d2 = x[3 * i + 2] - ref[3 * i + 2];
             const double d2sum = d0 * d0 + d1 * d1 + d2 * d2;
-            if (!std::isfinite(d2sum)) bad = true;
+            if (!std::isfinite(d2sum)) bad = 1;
             small = std::max(small, d2sum);
         }
-    NeighborLists::Displacement d{small, 0.0, !bad};
+    const auto me = static_cast<std::size_t>(omp_get_thread_num());
+    drift_max_[me] = small;
+    drift_bad_[me] = bad;
+    // Every row drifted and every maximum written before any thread goes on.
+#pragma omp barrier
+}
+
+NeighborLists::Displacement Solver::drift_large()
+{
+    Particles& p = particles_;
+    const double dt = config_.dt_s;
+    double* x = p.position_m.data();
+    const double* v = p.velocity_m_s.data();
+    const double* w = p.angular_velocity_rad_s.data();
+    const double* rad = p.radius_m.data();
+    const double* ref = lists_.reference_positions();
+    const HalfKick kick(p, dt, config_.gravity_m_s2);
+    std::uint32_t* quiet = p.quiet_steps.data();
+    const bool sleep = sleeping();
+    const double s2 = sleep_speed2_, drift2 = sleep_drift2_;
+    double* anchor = p.quiet_anchor_m.data();
+    auto count_quiet = [&](std::size_t i) {
+        const double v2 = v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2];
+        const double w2 =
+            (w[3 * i] * w[3 * i] + w[3 * i + 1] * w[3 * i + 1] + w[3 * i + 2] * w[3 * i + 2]) * rad[i] * rad[i];
+        bool q = v2 < s2 && w2 < s2;
+        if (drift2 > 0.0) {
+            const double a0 = x[3 * i] - anchor[3 * i], a1 = x[3 * i + 1] - anchor[3 * i + 1],
+                         a2 = x[3 * i + 2] - anchor[3 * i + 2];
+            q = q && a0 * a0 + a1 * a1 + a2 * a2 < drift2;
+            if (!q)
+                for (int d = 0; d < 3; ++d) anchor[3 * i + d] = x[3 * i + d];
+        }
+        quiet[i] = q ? (quiet[i] < UINT32_MAX ? quiet[i] + 1 : quiet[i]) : 0;
+    };
+    NeighborLists::Displacement d{0.0, 0.0, true};
+    for (std::size_t t = 0; t < drift_max_.size(); ++t) {
+        d.small_m2 = std::max(d.small_m2, drift_max_[t]);
+        if (drift_bad_[t]) d.finite = false;
+    }
     for (std::size_t i = lists_.small_count(); i < p.size(); ++i) {
         kick(i);
         for (int k = 0; k < 3; ++k) x[3 * i + k] += dt * v[3 * i + k];
@@ -452,6 +504,19 @@ NeighborLists::Displacement Solver::initial_integrate()
     return d;
 }
 
+bool Solver::needs_full_rebuild(const NeighborLists::Displacement& d, double skin) const
+{
+    // step()'s tests, in its order: a failure, a rebuild at half the skin (or a large body past its
+    // halo), a smaller skin once the grains have slowed.
+    const double half_skin2 = 0.25 * skin * skin, jump2 = 100.0 * skin * skin;
+    if (!d.finite || d.small_m2 > jump2 || d.large_m2 > jump2) return true;
+    if (d.small_m2 > half_skin2 || (d.large_m2 > half_skin2 && large_left_halo())) return true;
+    const NeighborSettings& ls = lists_.settings();
+    const std::uint64_t moves = step_ - last_rebuild_step_;
+    return ls.skin_max_m > ls.skin_min_m && moves >= 2 * static_cast<std::uint64_t>(kSkinTargetSteps) &&
+           adapted_skin(d.small_m2, moves) < 0.5 * skin;
+}
+
 void Solver::step(std::uint64_t n)
 {
     if (dirty_) setup();
@@ -459,37 +524,38 @@ void Solver::step(std::uint64_t n)
     for (std::uint64_t s = 0; s < n; ++s) {
         const double skin = lists_.skin_m();
         const double half_skin2 = 0.25 * skin * skin;
-        const NeighborLists::Displacement d = initial_integrate();
-        if (!d.finite) fail("non-finite position (NaN or inf)");
-        // Lists are rebuilt at skin/2, so more than 10 skins since the last rebuild means one step
-        // moved a particle by over 9.5 skins: no physical DEM state does that.
-        const double jump2 = 100.0 * skin * skin;
-        if (d.small_m2 > jump2 || d.large_m2 > jump2)
-            fail("a particle moved " + fmt("%.3g", std::sqrt(std::max(d.small_m2, d.large_m2))) +
-                 " m in one step (speed above " + fmt("%.3g", 9.5 * skin / config_.dt_s) + " m/s)");
-        const std::uint64_t moves = step_ - last_rebuild_step_;
-        const NeighborSettings& ls = lists_.settings();
-        const bool adaptive = ls.skin_max_m > ls.skin_min_m;
-        const double wanted = adaptive ? adapted_skin(d.small_m2, moves) : skin;
-        if (d.small_m2 > half_skin2 || (d.large_m2 > half_skin2 && large_left_halo())) {
-            if (adaptive) lists_.set_skin(wanted);
-            rebuild_lists();
-        } else if (adaptive && moves >= 2 * static_cast<std::uint64_t>(kSkinTargetSteps) && wanted < 0.5 * skin) {
-            // The grains have slowed: a smaller skin lists fewer pairs (a rebuild now and then, at
-            // least halving the skin each time, until it is back at its smallest).
-            lists_.set_skin(wanted);
-            rebuild_lists();
-        } else if (d.large_m2 > half_skin2) {
-            lists_.rebuild_large(particles_);
-        }
-        // And the second half kick; with sleeping grains, the wake pass's scans on the same team
-        // (a fork-join fewer a step: with the passive wait each costs kernel wake-ups).
         const bool wake = sleeping() && config_.sleep.wake;
-        if (wake) {
-            wake_begin();
-            compute_forces(true, &wake_scan_fn);
-        } else {
-            compute_forces(true);
+        const std::function<void()>* scan = wake ? &wake_scan_fn : nullptr;
+        // The usual step: drift, force pass and wake scan on one team (one fork-join: with the
+        // passive wait each costs kernel wake-ups). A step that needs a full rebuild between the
+        // drift and the forces (or fails) goes on here, from the drift.
+        NeighborLists::Displacement d;
+        if (!step_on_one_team(skin, d, scan)) {
+            if (!d.finite) fail("non-finite position (NaN or inf)");
+            // Lists are rebuilt at skin/2, so more than 10 skins since the last rebuild means one
+            // step moved a particle by over 9.5 skins: no physical DEM state does that.
+            const double jump2 = 100.0 * skin * skin;
+            if (d.small_m2 > jump2 || d.large_m2 > jump2)
+                fail("a particle moved " + fmt("%.3g", std::sqrt(std::max(d.small_m2, d.large_m2))) +
+                     " m in one step (speed above " + fmt("%.3g", 9.5 * skin / config_.dt_s) + " m/s)");
+            const std::uint64_t moves = step_ - last_rebuild_step_;
+            const NeighborSettings& ls = lists_.settings();
+            const bool adaptive = ls.skin_max_m > ls.skin_min_m;
+            const double wanted = adaptive ? adapted_skin(d.small_m2, moves) : skin;
+            if (d.small_m2 > half_skin2 || (d.large_m2 > half_skin2 && large_left_halo())) {
+                if (adaptive) lists_.set_skin(wanted);
+                rebuild_lists();
+            } else if (adaptive && moves >= 2 * static_cast<std::uint64_t>(kSkinTargetSteps) && wanted < 0.5 * skin) {
+                // The grains have slowed: a smaller skin lists fewer pairs (a rebuild now and then,
+                // at least halving the skin each time, until it is back at its smallest).
+                lists_.set_skin(wanted);
+                rebuild_lists();
+            } else if (d.large_m2 > half_skin2) {
+                lists_.rebuild_large(particles_);
+            }
+            // And the second half kick; with sleeping grains, the wake pass's scans on its team.
+            if (wake) wake_begin();
+            compute_forces(true, scan);
         }
         ++step_;
         time_s_ += config_.dt_s;
@@ -603,6 +669,8 @@ struct ForcePass {
     /// `in_team`, when given: called by every thread of the pass's team after its last barrier
     /// (orphaned worksharing inside it binds to this team).
     void run(bool parallel, int threads, const std::function<void()>* in_team = nullptr);
+    /// run's body: orphaned worksharing, called by every thread of the enclosing team.
+    void run_in_team(const std::function<void()>* in_team);
 
     // ---- Scalar pairs (the large particles' lists) ----
 
@@ -1035,30 +1103,34 @@ void ForcePass<Law, kStep>::large() const
 template <class Law, bool kStep>
 void ForcePass<Law, kStep>::run(bool parallel, int threads, const std::function<void()>* in_team)
 {
+#pragma omp parallel if (parallel) num_threads(threads)
+    run_in_team(in_team);
+}
+
+template <class Law, bool kStep>
+void ForcePass<Law, kStep>::run_in_team(const std::function<void()>* in_team)
+{
     constexpr std::size_t kCrossChunk = 1024;
     const auto n_cross_chunks = static_cast<std::int64_t>((s.cross.size() + kCrossChunk - 1) / kCrossChunk);
     const auto n_large = static_cast<std::int64_t>(lists.large_j.size());
     const auto n_ranges = static_cast<std::int64_t>(s.row_begin.size() - 1);
-#pragma omp parallel if (parallel) num_threads(threads)
-    {
-        // Phase 1: pairs whose two bodies are in different ranges, and the large particles' lists.
+    // Phase 1: pairs whose two bodies are in different ranges, and the large particles' lists.
 #pragma omp for schedule(dynamic, 1) nowait
-        for (std::int64_t c = 0; c < n_cross_chunks; ++c) {
-            const auto c0 = static_cast<std::size_t>(c) * kCrossChunk;
-            cross_chunk(c0, std::min(s.cross.size(), c0 + kCrossChunk));
-        }
+    for (std::int64_t c = 0; c < n_cross_chunks; ++c) {
+        const auto c0 = static_cast<std::size_t>(c) * kCrossChunk;
+        cross_chunk(c0, std::min(s.cross.size(), c0 + kCrossChunk));
+    }
 #pragma omp for schedule(static)
-        for (std::int64_t k = 0; k < n_large; ++k) large_entry(static_cast<std::size_t>(k));
-            // Phase 2: each range on its own (it writes only its own particles), the large ones aside;
-            // static: thread r takes range r, the rows it drifted (initial_integrate).
+    for (std::int64_t k = 0; k < n_large; ++k) large_entry(static_cast<std::size_t>(k));
+        // Phase 2: each range on its own (it writes only its own particles), the large ones aside;
+        // static: thread r takes range r, the rows it drifted (drift_rows).
 #pragma omp for schedule(static) nowait
-        for (std::int64_t r = 0; r < n_ranges; ++r) range(static_cast<std::size_t>(r));
+    for (std::int64_t r = 0; r < n_ranges; ++r) range(static_cast<std::size_t>(r));
 #pragma omp single nowait
-        large();
-        if (in_team != nullptr) {
+    large();
+    if (in_team != nullptr) {
 #pragma omp barrier
-            (*in_team)();
-        }
+        (*in_team)();
     }
 }
 
@@ -1076,6 +1148,33 @@ void Solver::compute_forces(bool step, const std::function<void()>* in_team)
                                             uniform_small_type_)
                 .run(parallel(), threads_);
     });
+}
+
+bool Solver::step_on_one_team(double skin, NeighborLists::Displacement& d, const std::function<void()>* in_team)
+{
+    drift_begin();
+    bool serial = false;  // set by one thread, read by all after its barrier
+    with_contact_model(config_.contacts.model(), [&](auto law) {
+        ForcePass<decltype(law), true> pass(config_, particles_, lists_, *sched_, frozen_ft_.data(),
+                                            uniform_small_type_);
+#pragma omp parallel if (parallel()) num_threads(threads_)
+        {
+            drift_rows();
+#pragma omp single
+            {
+                d = drift_large();
+                // A large body's own rebuild goes the serial way too (nothing that can throw runs on
+                // the team outside the passes themselves).
+                serial = needs_full_rebuild(d, skin) || d.large_m2 > 0.25 * skin * skin;
+                if (!serial) {
+                    sched_->large_out.resize(detail::kSlot * lists_.large_j.size());
+                    if (in_team != nullptr) wake_begin();
+                }
+            }
+            if (!serial) pass.run_in_team(in_team);
+        }
+    });
+    return !serial;
 }
 
 Solver::Measure Solver::measure() const

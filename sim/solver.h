@@ -202,6 +202,19 @@ private:
     void partition_rows();
     /// First half kick and drift; returns the largest displacement since the last rebuild.
     NeighborLists::Displacement initial_integrate();
+    /// initial_integrate in parts: the per-thread maxima sized (drift_begin), the active block's
+    /// rows (drift_rows: orphaned worksharing, run by every thread of the enclosing team, each
+    /// keeping its largest displacement apart), then the large particles and the combined
+    /// displacement (drift_large, one thread).
+    void drift_begin();
+    void drift_rows();
+    NeighborLists::Displacement drift_large();
+    /// A step's drift, force pass and (`in_team`) wake scan on one team, one fork-join: true when
+    /// done so; false, with the drift done and `d` set, when the step needs what one thread does
+    /// between them (a full rebuild, a failure) and the caller goes on from the drift.
+    bool step_on_one_team(double skin, NeighborLists::Displacement& d, const std::function<void()>* in_team);
+    /// The full rebuild (or a failure) the displacement `d` since the last one calls for.
+    bool needs_full_rebuild(const NeighborLists::Displacement& d, double skin) const;
     /// Forces and torques; `step`: also updates the contact history and gives the second half kick
     /// (the passes of solver.cpp's ForcePass, for the configured law).
     void compute_forces(bool step, const std::function<void()>* in_team = nullptr);
@@ -284,6 +297,8 @@ private:
     std::vector<std::uint32_t> woken_, sleepers_, affected_;  ///< scratch of the wake and sleep passes
     std::vector<std::vector<std::uint32_t>> woken_by_thread_;  ///< the wake pass's candidates, per thread
     std::vector<std::uint64_t> wake_counts_;  ///< per thread: wakes by force, by touch (the wake scan's)
+    std::vector<double> drift_max_;  ///< per thread: the largest squared displacement (drift_rows)
+    std::vector<std::uint8_t> drift_bad_;  ///< per thread: a non-finite displacement seen
     std::vector<double> frozen_ft_;  ///< per listed sleeper: force and torque of its frozen contacts
     std::vector<std::uint8_t> blocked_;  ///< scratch of the sleep pass
     std::uint64_t wakes_ = 0, sleeps_ = 0;
