@@ -236,6 +236,46 @@ struct HalfKick {
     }
 };
 
+/// A particle's quiet-step count after its drift: speed and |omega| R below the sleep speed (after
+/// the first half kick) and, with a drift limit, the position within it of where the quiet steps
+/// began (re-anchored at every step that is not quiet).
+struct QuietCount {
+    const double* x;
+    const double* v;
+    const double* w;
+    const double* rad;
+    double* anchor;
+    std::uint32_t* quiet;
+    double s2, drift2;  ///< sleep speed and drift limit, squared
+
+    QuietCount(Particles& p, double sleep_speed2, double drift_limit2)
+        : x(p.position_m.data()),
+          v(p.velocity_m_s.data()),
+          w(p.angular_velocity_rad_s.data()),
+          rad(p.radius_m.data()),
+          anchor(p.quiet_anchor_m.data()),
+          quiet(p.quiet_steps.data()),
+          s2(sleep_speed2),
+          drift2(drift_limit2)
+    {
+    }
+    void operator()(std::size_t i) const
+    {
+        const double v2 = v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2];
+        const double w2 =
+            (w[3 * i] * w[3 * i] + w[3 * i + 1] * w[3 * i + 1] + w[3 * i + 2] * w[3 * i + 2]) * rad[i] * rad[i];
+        bool q = v2 < s2 && w2 < s2;
+        if (drift2 > 0.0) {
+            const double a0 = x[3 * i] - anchor[3 * i], a1 = x[3 * i + 1] - anchor[3 * i + 1],
+                         a2 = x[3 * i + 2] - anchor[3 * i + 2];
+            q = q && a0 * a0 + a1 * a1 + a2 * a2 < drift2;
+            if (!q)
+                for (int d = 0; d < 3; ++d) anchor[3 * i + d] = x[3 * i + d];
+        }
+        quiet[i] = q ? (quiet[i] < UINT32_MAX ? quiet[i] + 1 : quiet[i]) : 0;
+    }
+};
+
 }  // namespace
 
 bool Solver::parallel() const { return threads_ > 1 && particles_.size() >= config_.parallel_min_particles; }
@@ -394,34 +434,13 @@ void Solver::drift_rows()
     const double dt = config_.dt_s;
     double* x = p.position_m.data();
     const double* v = p.velocity_m_s.data();
-    const double* w = p.angular_velocity_rad_s.data();
-    const double* rad = p.radius_m.data();
     const double* ref = lists_.reference_positions();
     const HalfKick kick(p, dt, config_.gravity_m_s2);
     double* f = p.force_n.data();
     double* t = p.torque_n_m.data();
     const std::uint8_t* asleep = p.asleep.data();
-    std::uint32_t* quiet = p.quiet_steps.data();
     const bool sleep = sleeping();
-    const double s2 = sleep_speed2_, drift2 = sleep_drift2_;
-    double* anchor = p.quiet_anchor_m.data();
-    // Quiet: speed and |omega| R below the sleep speed (after the first half kick) and, with a
-    // drift limit, the position within it of where the quiet steps began (re-anchored here at
-    // every step that is not quiet).
-    auto count_quiet = [&](std::size_t i) {
-        const double v2 = v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2];
-        const double w2 =
-            (w[3 * i] * w[3 * i] + w[3 * i + 1] * w[3 * i + 1] + w[3 * i + 2] * w[3 * i + 2]) * rad[i] * rad[i];
-        bool q = v2 < s2 && w2 < s2;
-        if (drift2 > 0.0) {
-            const double a0 = x[3 * i] - anchor[3 * i], a1 = x[3 * i + 1] - anchor[3 * i + 1],
-                         a2 = x[3 * i + 2] - anchor[3 * i + 2];
-            q = q && a0 * a0 + a1 * a1 + a2 * a2 < drift2;
-            if (!q)
-                for (int d = 0; d < 3; ++d) anchor[3 * i + d] = x[3 * i + d];
-        }
-        quiet[i] = q ? (quiet[i] < UINT32_MAX ? quiet[i] + 1 : quiet[i]) : 0;
-    };
+    const QuietCount count_quiet(p, sleep_speed2_, sleep_drift2_);
     // Kick, drift, and the displacement since the last rebuild, in one pass over the active block
     // (every small particle without sleeping; a sleeper is held: no kick, no drift). A small
     // particle's force and torque, used for the last time by the kick, are zeroed here for the
@@ -465,28 +484,10 @@ NeighborLists::Displacement Solver::drift_large()
     const double dt = config_.dt_s;
     double* x = p.position_m.data();
     const double* v = p.velocity_m_s.data();
-    const double* w = p.angular_velocity_rad_s.data();
-    const double* rad = p.radius_m.data();
     const double* ref = lists_.reference_positions();
     const HalfKick kick(p, dt, config_.gravity_m_s2);
-    std::uint32_t* quiet = p.quiet_steps.data();
     const bool sleep = sleeping();
-    const double s2 = sleep_speed2_, drift2 = sleep_drift2_;
-    double* anchor = p.quiet_anchor_m.data();
-    auto count_quiet = [&](std::size_t i) {
-        const double v2 = v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2];
-        const double w2 =
-            (w[3 * i] * w[3 * i] + w[3 * i + 1] * w[3 * i + 1] + w[3 * i + 2] * w[3 * i + 2]) * rad[i] * rad[i];
-        bool q = v2 < s2 && w2 < s2;
-        if (drift2 > 0.0) {
-            const double a0 = x[3 * i] - anchor[3 * i], a1 = x[3 * i + 1] - anchor[3 * i + 1],
-                         a2 = x[3 * i + 2] - anchor[3 * i + 2];
-            q = q && a0 * a0 + a1 * a1 + a2 * a2 < drift2;
-            if (!q)
-                for (int d = 0; d < 3; ++d) anchor[3 * i + d] = x[3 * i + d];
-        }
-        quiet[i] = q ? (quiet[i] < UINT32_MAX ? quiet[i] + 1 : quiet[i]) : 0;
-    };
+    const QuietCount count_quiet(p, sleep_speed2_, sleep_drift2_);
     NeighborLists::Displacement d{0.0, 0.0, true};
     for (std::size_t t = 0; t < drift_max_.size(); ++t) {
         d.small_m2 = std::max(d.small_m2, drift_max_[t]);
