@@ -505,17 +505,22 @@ NeighborLists::Displacement Solver::drift_large()
     return d;
 }
 
-bool Solver::needs_full_rebuild(const NeighborLists::Displacement& d, double skin) const
+Solver::ListAction Solver::list_action(const NeighborLists::Displacement& d, double skin) const
 {
-    // step()'s tests, in its order: a failure, a rebuild at half the skin (or a large body past its
-    // halo), a smaller skin once the grains have slowed.
-    const double half_skin2 = 0.25 * skin * skin, jump2 = 100.0 * skin * skin;
-    if (!d.finite || d.small_m2 > jump2 || d.large_m2 > jump2) return true;
-    if (d.small_m2 > half_skin2 || (d.large_m2 > half_skin2 && large_left_halo())) return true;
+    const double half_skin2 = 0.25 * skin * skin;
+    // Lists are rebuilt at skin/2, so more than 10 skins since the last rebuild means one step
+    // moved a particle by over 9.5 skins: no physical DEM state does that.
+    const double jump2 = 100.0 * skin * skin;
+    if (!d.finite || d.small_m2 > jump2 || d.large_m2 > jump2) return ListAction::Fail;
+    if (d.small_m2 > half_skin2 || (d.large_m2 > half_skin2 && large_left_halo())) return ListAction::Full;
+    // The grains have slowed: a smaller skin lists fewer pairs (a rebuild now and then, at least
+    // halving the skin each time, until it is back at its smallest).
     const NeighborSettings& ls = lists_.settings();
     const std::uint64_t moves = step_ - last_rebuild_step_;
-    return ls.skin_max_m > ls.skin_min_m && moves >= 2 * static_cast<std::uint64_t>(kSkinTargetSteps) &&
-           adapted_skin(d.small_m2, moves) < 0.5 * skin;
+    if (ls.skin_max_m > ls.skin_min_m && moves >= 2 * static_cast<std::uint64_t>(kSkinTargetSteps) &&
+        adapted_skin(d.small_m2, moves) < 0.5 * skin)
+        return ListAction::Shrink;
+    return d.large_m2 > half_skin2 ? ListAction::Large : ListAction::None;
 }
 
 void Solver::step(std::uint64_t n)
@@ -524,35 +529,27 @@ void Solver::step(std::uint64_t n)
     const std::function<void()> wake_scan_fn = [this] { wake_scan(); };  // fits in place: no allocation
     for (std::uint64_t s = 0; s < n; ++s) {
         const double skin = lists_.skin_m();
-        const double half_skin2 = 0.25 * skin * skin;
         const bool wake = sleeping() && config_.sleep.wake;
         const std::function<void()>* scan = wake ? &wake_scan_fn : nullptr;
         // The usual step: drift, force pass and wake scan on one team (one fork-join: with the
-        // passive wait each costs kernel wake-ups). A step that needs a full rebuild between the
-        // drift and the forces (or fails) goes on here, from the drift.
+        // passive wait each costs kernel wake-ups). A step whose lists need work between the drift
+        // and the forces (list_action), or that fails, goes on here, from the drift.
         NeighborLists::Displacement d;
-        if (!step_on_one_team(skin, d, scan)) {
-            if (!d.finite) fail("non-finite position (NaN or inf)");
-            // Lists are rebuilt at skin/2, so more than 10 skins since the last rebuild means one
-            // step moved a particle by over 9.5 skins: no physical DEM state does that.
-            const double jump2 = 100.0 * skin * skin;
-            if (d.small_m2 > jump2 || d.large_m2 > jump2)
-                fail("a particle moved " + fmt("%.3g", std::sqrt(std::max(d.small_m2, d.large_m2))) +
-                     " m in one step (speed above " + fmt("%.3g", 9.5 * skin / config_.dt_s) + " m/s)");
-            const std::uint64_t moves = step_ - last_rebuild_step_;
+        if (const ListAction action = step_on_one_team(skin, d, scan); action != ListAction::None) {
             const NeighborSettings& ls = lists_.settings();
             const bool adaptive = ls.skin_max_m > ls.skin_min_m;
-            const double wanted = adaptive ? adapted_skin(d.small_m2, moves) : skin;
-            if (d.small_m2 > half_skin2 || (d.large_m2 > half_skin2 && large_left_halo())) {
-                if (adaptive) lists_.set_skin(wanted);
-                rebuild_lists();
-            } else if (adaptive && moves >= 2 * static_cast<std::uint64_t>(kSkinTargetSteps) && wanted < 0.5 * skin) {
-                // The grains have slowed: a smaller skin lists fewer pairs (a rebuild now and then,
-                // at least halving the skin each time, until it is back at its smallest).
-                lists_.set_skin(wanted);
-                rebuild_lists();
-            } else if (d.large_m2 > half_skin2) {
-                lists_.rebuild_large(particles_);
+            switch (action) {
+                case ListAction::Fail:
+                    if (!d.finite) fail("non-finite position (NaN or inf)");
+                    fail("a particle moved " + fmt("%.3g", std::sqrt(std::max(d.small_m2, d.large_m2))) +
+                         " m in one step (speed above " + fmt("%.3g", 9.5 * skin / config_.dt_s) + " m/s)");
+                case ListAction::Full:
+                case ListAction::Shrink:
+                    if (adaptive) lists_.set_skin(adapted_skin(d.small_m2, step_ - last_rebuild_step_));
+                    rebuild_lists();
+                    break;
+                case ListAction::Large: lists_.rebuild_large(particles_); break;
+                case ListAction::None: break;
             }
             // And the second half kick; with sleeping grains, the wake pass's scans on its team.
             if (wake) wake_begin();
@@ -1151,10 +1148,11 @@ void Solver::compute_forces(bool step, const std::function<void()>* in_team)
     });
 }
 
-bool Solver::step_on_one_team(double skin, NeighborLists::Displacement& d, const std::function<void()>* in_team)
+Solver::ListAction Solver::step_on_one_team(double skin, NeighborLists::Displacement& d,
+                                            const std::function<void()>* in_team)
 {
     drift_begin();
-    bool serial = false;  // set by one thread, read by all after its barrier
+    ListAction action = ListAction::None;  // set by one thread, read by all after its barrier
     with_contact_model(config_.contacts.model(), [&](auto law) {
         ForcePass<decltype(law), true> pass(config_, particles_, lists_, *sched_, frozen_ft_.data(),
                                             uniform_small_type_);
@@ -1164,18 +1162,18 @@ bool Solver::step_on_one_team(double skin, NeighborLists::Displacement& d, const
 #pragma omp single
             {
                 d = drift_large();
-                // A large body's own rebuild goes the serial way too (nothing that can throw runs on
-                // the team outside the passes themselves).
-                serial = needs_full_rebuild(d, skin) || d.large_m2 > 0.25 * skin * skin;
-                if (!serial) {
+                // Any list work (a large body's own rebuild too) goes the caller's way: nothing that
+                // can throw runs on the team outside the passes themselves.
+                action = list_action(d, skin);
+                if (action == ListAction::None) {
                     sched_->large_out.resize(detail::kSlot * lists_.large_j.size());
                     if (in_team != nullptr) wake_begin();
                 }
             }
-            if (!serial) pass.run_in_team(in_team);
+            if (action == ListAction::None) pass.run_in_team(in_team);
         }
     });
-    return !serial;
+    return action;
 }
 
 Solver::Measure Solver::measure() const

@@ -209,12 +209,16 @@ private:
     void drift_begin();
     void drift_rows();
     NeighborLists::Displacement drift_large();
-    /// A step's drift, force pass and (`in_team`) wake scan on one team, one fork-join: true when
-    /// done so; false, with the drift done and `d` set, when the step needs what one thread does
-    /// between them (a full rebuild, a failure) and the caller goes on from the drift.
-    bool step_on_one_team(double skin, NeighborLists::Displacement& d, const std::function<void()>* in_team);
-    /// The full rebuild (or a failure) the displacement `d` since the last one calls for.
-    bool needs_full_rebuild(const NeighborLists::Displacement& d, double skin) const;
+    /// What the lists need after a drift with displacement `d` (skin: the lists' skin before it):
+    /// nothing; the large bodies' lists; a full rebuild (at half the skin, or a large body past
+    /// its halo); a full rebuild with a smaller skin (the grains have slowed); or the step fails
+    /// (a non-finite position, a jump of over 9.5 skins).
+    enum class ListAction { None, Large, Full, Shrink, Fail };
+    ListAction list_action(const NeighborLists::Displacement& d, double skin) const;
+    /// A step's drift, force pass and (`in_team`) wake scan on one team, one fork-join, where the
+    /// lists need nothing (returns None); otherwise, with the drift done and `d` set, the action
+    /// the caller takes before the force pass (what one thread does between them).
+    ListAction step_on_one_team(double skin, NeighborLists::Displacement& d, const std::function<void()>* in_team);
     /// Forces and torques; `step`: also updates the contact history and gives the second half kick
     /// (the passes of solver.cpp's ForcePass, for the configured law).
     void compute_forces(bool step, const std::function<void()>* in_team = nullptr);
