@@ -2,6 +2,7 @@
 // `cratersim study speed-accuracy STUDY.toml [--out DIR]`: the reference on several bed seeds and
 // the settings that trade accuracy for speed (pipeline/study.h), run as a sweep (resumable, side by
 // side), then DIR/study.csv and the chart DIR/speed_accuracy.png / .svg.
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -79,7 +80,18 @@ int study(const StudyOptions& o)
         std::printf("%-28s %10s %8s %10s  %s\n", "setting", "wall (s)", "speedup", "err/tol", "verdict");
         for (const pipeline::StudySettingResult& s : result.settings) {
             std::string verdict = s.reference ? "reference" : s.free ? "free (inside the tolerance)" : "";
-            if (!s.reference && !s.free && s.failures.empty()) verdict = "outside the tolerance";
+            if (!s.reference && !s.free && s.failures.empty()) {
+                verdict = "outside the tolerance";
+                // The metric whose mean is furthest outside.
+                std::size_t worst = s.errors.size();
+                for (std::size_t m = 0; m < s.errors.size(); ++m)
+                    if (std::isfinite(s.errors[m].normalized) &&
+                        (worst == s.errors.size() || s.errors[m].normalized > s.errors[worst].normalized))
+                        worst = m;
+                if (worst < s.errors.size())
+                    verdict += " (" + pipeline::study_metrics()[worst].column + ": mean off by " +
+                               format_sig(s.errors[worst].normalized, 3) + " x its tolerance)";
+            }
             for (const std::string& f : s.failures) verdict += (verdict.empty() ? "" : "; ") + f;
             if (s.pareto) verdict += " [Pareto]";
             std::printf("%-28s %10s %8s %10s  %s\n", s.name.c_str(), format_sig(s.wall_time_s, 4).c_str(),

@@ -299,7 +299,7 @@ StudyResult evaluate_study(const StudyPlan& plan, const SummaryTable& summary)
     std::map<std::uint64_t, std::vector<double>> ref_values;
     std::map<std::uint64_t, std::pair<std::string, std::string>> ref_labels;  // fate, class
     std::set<std::string> ref_fates, ref_classes;
-    std::string ref_end;
+    std::map<std::uint64_t, std::string> ref_ends;  // how the reference's run on each seed ended
     for (std::size_t k = 0; k < plan.cases.size(); ++k) {
         if (plan.cases[k].setting != 0) continue;
         const auto it = by_name.find(plan.sweep.cases[k].name);
@@ -311,7 +311,7 @@ StudyResult evaluate_study(const StudyPlan& plan, const SummaryTable& summary)
         ref_labels[plan.cases[k].seed] = {fate, cls};
         ref_fates.insert(fate);
         ref_classes.insert(cls);
-        if (c_end) ref_end = summary.text(*it->second, *c_end);
+        if (c_end) ref_ends[plan.cases[k].seed] = summary.text(*it->second, *c_end);
     }
     out.spread.assign(nm, kNaN);
     out.reference_mean.assign(nm, kNaN);
@@ -383,10 +383,16 @@ StudyResult evaluate_study(const StudyPlan& plan, const SummaryTable& summary)
                 if (cell > 0.5 * d)
                     c.failures.push_back("map too coarse: cell " + format_sig(cell / d, 3) + " d > d/2");
             }
-            if (c_end && !ref_end.empty()) {
-                const std::string end = summary.text(*row, *c_end);
-                if (end != ref_end && (end == "time_cap" || ref_end == "time_cap"))
-                    c.failures.push_back("ended by " + end + " (reference: " + ref_end + ")");
+            // Never at rest: a reference case at the time cap, or a setting's where the reference
+            // on its bed came to rest (a setting that rests where the reference did not is no worse).
+            if (c_end && summary.text(*row, *c_end) == "time_cap") {
+                const auto end_it = ref_ends.find(c.seed);
+                if (c.setting == 0) c.failures.push_back("never came to rest (ended at the time cap, run.end_time_s)");
+                else if (end_it == ref_ends.end() || end_it->second != "time_cap")
+                    c.failures.push_back(
+                        "never came to rest (ended at the time cap, run.end_time_s; the reference "
+                        "on this seed: " +
+                        (end_it == ref_ends.end() ? std::string("not run") : end_it->second) + ")");
             }
         }
         out.cases.push_back(std::move(c));
@@ -402,7 +408,9 @@ StudyResult evaluate_study(const StudyPlan& plan, const SummaryTable& summary)
         if (!plan.settings[si].refused.empty()) s.failures.push_back("refused: " + plan.settings[si].refused);
         double wall = 0;
         int done = 0;
-        bool within = true;
+        // Per metric: the sums of its cases' values and of the reference's on the same seeds.
+        std::vector<double> sum(nm, 0.0), ref_sum(nm, 0.0);
+        std::vector<int> count(nm, 0);
         for (std::size_t k = 0; k < out.cases.size(); ++k) {
             const StudyCaseResult& c = out.cases[k];
             if (c.setting != si) continue;
@@ -411,18 +419,31 @@ StudyResult evaluate_study(const StudyPlan& plan, const SummaryTable& summary)
                 if (std::find(s.failures.begin(), s.failures.end(), f) == s.failures.end()) s.failures.push_back(f);
             if (c.status != "done") continue;
             if (std::isfinite(c.wall_time_s)) wall += c.wall_time_s, ++done;
-            if (std::isfinite(c.normalized_error))
-                s.normalized_error = std::isfinite(s.normalized_error)
-                                         ? std::max(s.normalized_error, c.normalized_error)
-                                         : c.normalized_error;
-            for (std::size_t m = 0; m < nm; ++m) {
-                const double e = c.errors[m].normalized;
-                if (!std::isfinite(e)) continue;
-                if (e > 1.0) within = false;
-                const std::size_t g = static_cast<std::size_t>(
-                    std::find(groups.begin(), groups.end(), metrics[m].group) - groups.begin());
-                s.group_error[g] = std::isfinite(s.group_error[g]) ? std::max(s.group_error[g], e) : e;
-            }
+            for (std::size_t m = 0; m < nm; ++m)
+                if (std::isfinite(c.errors[m].value) && std::isfinite(c.errors[m].reference))
+                    sum[m] += c.errors[m].value, ref_sum[m] += c.errors[m].reference, ++count[m];
+        }
+        bool within = true;
+        s.errors.resize(nm);
+        for (std::size_t m = 0; m < nm; ++m) {
+            MetricError& e = s.errors[m];
+            e.value = e.reference = e.error = e.relative = e.tolerance = e.normalized = kNaN;
+            if (count[m] == 0) continue;
+            e.value = sum[m] / count[m];
+            e.reference = ref_sum[m] / count[m];
+            e.error = e.value - e.reference;
+            e.relative = std::abs(e.reference) > 0 ? e.error / std::abs(e.reference) : kNaN;
+            const double scale = metrics[m].per_dp ? std::max(std::abs(e.reference), 1.0) : std::abs(e.reference);
+            e.tolerance = std::max(std::isfinite(out.spread[m]) ? out.spread[m] : 0.0, kRelativeTolerance * scale);
+            e.normalized = e.tolerance > 0 ? std::abs(e.error) / e.tolerance : kNaN;
+            if (!std::isfinite(e.normalized)) continue;
+            if (e.normalized > 1.0) within = false;
+            s.normalized_error =
+                std::isfinite(s.normalized_error) ? std::max(s.normalized_error, e.normalized) : e.normalized;
+            const std::size_t g =
+                static_cast<std::size_t>(std::find(groups.begin(), groups.end(), metrics[m].group) - groups.begin());
+            s.group_error[g] =
+                std::isfinite(s.group_error[g]) ? std::max(s.group_error[g], e.normalized) : e.normalized;
         }
         s.wall_time_s = done ? wall / done : kNaN;
         s.free = within && s.failures.empty() && std::isfinite(s.normalized_error);
@@ -587,8 +608,10 @@ void write_study_chart(const StudyResult& r, const std::string& path, const std:
     fig.footer.push_back(
         "tolerance: the reference's seed spread (max - min over its seeds) or 3 % (of D_{p} for δ), "
         "whichever is larger; shaded: inside it.");
-    fig.footer.push_back("Errors below " + format_sig(kErrorFloor, 2) + " are drawn at " + format_sig(kErrorFloor, 2) +
-                         "; failed settings are crosses (refused ones have no point).");
+    fig.footer.push_back(
+        "A setting's error: its mean over its seeds against the reference's over the same seeds. Errors below " +
+        format_sig(kErrorFloor, 2) + " are drawn at " + format_sig(kErrorFloor, 2) +
+        "; failed settings are crosses (refused ones have no point).");
     for (const StudySettingResult& s : r.settings)
         if (!s.failures.empty()) {
             for (const std::string& line : wrap("x " + s.name + ": " + joined(s.failures), 130))
@@ -617,6 +640,10 @@ Report study_report(const StudyResult& r)
         e.add("wall_time_s", s.wall_time_s);
         e.add("speedup", s.speedup);
         e.add("normalized_error", s.normalized_error);
+        // Each metric's mean over the setting's seeds against the reference's on the same seeds.
+        Report& per_metric = e.child("mean_error_over_tolerance");
+        for (std::size_t m = 0; m < study_metrics().size() && m < s.errors.size(); ++m)
+            per_metric.add(study_metrics()[m].column, s.errors[m].normalized);
         for (std::size_t g = 0; g < study_metric_groups().size(); ++g)
             e.add(study_metric_groups()[g] + "_error", s.group_error[g]);
         e.add("free", s.free);

@@ -23,10 +23,12 @@
 // Errors (docs/studies.md): each metric of a case against the reference's on the same bed seed
 // (the reference's mean where it did not run on that seed). Its tolerance is the larger of the
 // reference's seed spread (max - min over its seeds) and 3 % (of the reference's value; of D_p for
-// the projectile's displacements over D_p). An error inside its tolerance is free. A case fails,
+// the projectile's displacements over D_p). A setting's error is its mean over its seeds against
+// the reference's mean over the same seeds; inside its tolerance it is free. A case fails,
 // with the reason named, when its run failed (the sweep's note: unstable integration and its
 // cause, refused), the crater or the projectile reached the wall band, no crater was found, its
-// class or fate is none the reference took on any seed, or the map's cell is coarser than d/2.
+// class or fate is none the reference took on any seed, the map's cell is coarser than d/2, or it
+// ended at the time cap where the reference on its seed came to rest (a reference case: at all).
 #pragma once
 
 #include <cstddef>
@@ -111,7 +113,12 @@ struct StudySettingResult {
     std::vector<std::size_t> cases;  ///< into StudyResult::cases
     double wall_time_s = 0;  ///< mean over its done cases
     double speedup = 0;  ///< the reference's mean wall time / this one's
-    double normalized_error = 0;  ///< the largest over its cases (NaN without metrics)
+    /// Per metric: the mean over its done cases against the reference's mean over the same seeds
+    /// (one seed: the pair on that bed), with the metric's tolerance. Two runs on one bed are no
+    /// closer than runs on two beds once the impact's chaos has set in, so the mean over several
+    /// seeds, not each seed's pair, is what compares a setting with the reference.
+    std::vector<MetricError> errors;
+    double normalized_error = 0;  ///< the largest of errors[].normalized (NaN without metrics)
     std::vector<double> group_error;  ///< the largest per study_metric_groups()
     bool free = false;  ///< no failure and every metric within its tolerance
     bool pareto = false;  ///< no other usable setting is both faster and more accurate

@@ -193,6 +193,63 @@ TEST(Study, ErrorsAgainstTheReferenceOnTheSameSeedWithinTheSeedSpreadOrThreePerc
     EXPECT_NE(json.find("\"pareto\": true"), std::string::npos);
 }
 
+TEST(Study, ASettingOnSeveralSeedsIsJudgedByItsMeanAndATimeCapOnlyWhereItsSeedsReferenceRested)
+{
+    // Settings on the reference's three beds. "scattered": every seed's L_x 0.003-0.006 off its
+    // pair (1.5x the tolerance on two of them) but its mean 0.001 off the reference's (0.25x): free.
+    // "biased": 0.005 above on every seed, mean 0.005 (1.25x): outside. The reference on seed 3
+    // ended at the time cap: its own case is flagged, a setting resting there is not; "biased" on
+    // seed 2 at the time cap where the reference rested is.
+    const std::string study =
+        "scene = \"base.toml\"\nseeds = [1, 2, 3]\nsetting_seeds = [1, 2, 3]\n[reference]\n\"run.sleeping\" = false\n"
+        "[[setting]]\nname = \"scattered\"\n[[setting]]\nname = \"biased\"\n\"run.dt_s\" = 3e-6\n";
+    const std::string head =
+        "case,status,fate,crater_class,wall_time_s,particle_steps,delta_x_over_dp,delta_y_over_dp,delta_z_over_dp,"
+        "l_x_m,l_z_m,d_area_m,max_depth_m,volume_m3,rim_height_m,suggested_bed_diameter_m,map_cell_size_m,"
+        "grain_diameter_m,end_reason,error\n";
+    const auto row = [](int k, double wall, double lx, const char* end) {
+        return "case-000" + std::to_string(k) + ",done,partial_burying,circle," + std::to_string(wall) +
+               ",1e9,0.5,0.6,0," + std::to_string(lx) + ",0.040,0.040,0.010,1e-6,0.002,,6e-4,2.5e-3," + end + ",\n";
+    };
+    const std::string csv = head + row(1, 100, 0.040, "rest") + row(2, 100, 0.044, "rest") +
+                            row(3, 100, 0.042, "time_cap") + row(4, 20, 0.046, "rest") + row(5, 20, 0.038, "rest") +
+                            row(6, 20, 0.045, "rest") + row(7, 10, 0.045, "rest") + row(8, 10, 0.049, "time_cap") +
+                            row(9, 10, 0.047, "rest");
+    TempDir dir;
+    const StudyPlan plan = load_study(study_file(dir, study), dir.file("out"));
+    ASSERT_EQ(plan.cases.size(), 9u);
+    const StudyResult r = evaluate_study(plan, read_summary_csv(dir.write("summary.csv", csv)));
+    std::size_t lx = 0;
+    while (study_metrics()[lx].column != "l_x_m") ++lx;
+    ASSERT_EQ(r.settings.size(), 3u);
+    // Each case against its seed's pair, as before.
+    EXPECT_NEAR(r.cases[3].errors[lx].normalized, 1.5, 1e-9);
+    EXPECT_NEAR(r.cases[4].errors[lx].normalized, 1.5, 1e-9);
+    EXPECT_NEAR(r.cases[5].errors[lx].normalized, 0.75, 1e-9);
+    // The setting by its mean.
+    const StudySettingResult& scattered = r.settings[1];
+    EXPECT_NEAR(scattered.errors[lx].value, 0.043, 1e-12);
+    EXPECT_NEAR(scattered.errors[lx].reference, 0.042, 1e-12);
+    EXPECT_NEAR(scattered.errors[lx].normalized, 0.25, 1e-9);
+    EXPECT_NEAR(scattered.normalized_error, 0.25, 1e-9);
+    EXPECT_TRUE(scattered.failures.empty()) << scattered.failures.front();
+    EXPECT_TRUE(scattered.free);
+    EXPECT_NEAR(scattered.speedup, 5.0, 1e-9);
+    const StudySettingResult& biased = r.settings[2];
+    EXPECT_NEAR(biased.errors[lx].normalized, 1.25, 1e-9);
+    EXPECT_FALSE(biased.free);
+    ASSERT_EQ(biased.failures.size(), 1u);
+    EXPECT_NE(biased.failures[0].find("never came to rest"), std::string::npos) << biased.failures[0];
+    EXPECT_NE(biased.failures[0].find("the reference on this seed: rest"), std::string::npos) << biased.failures[0];
+    // The reference's own case at the time cap.
+    ASSERT_EQ(r.cases[2].failures.size(), 1u);
+    EXPECT_NE(r.cases[2].failures[0].find("never came to rest"), std::string::npos);
+    EXPECT_TRUE(r.cases[0].failures.empty());
+    EXPECT_NEAR(r.settings[0].normalized_error, 0.0, 1e-15);
+    const std::string json = study_report(r).to_json();
+    EXPECT_NE(json.find("mean_error_over_tolerance"), std::string::npos);
+}
+
 TEST(Study, ACaseAtTheHeldFarBedsBandFailsWithTheReasonNamed)
 {
     // The summary above with a live_clearance_m column (after grain_diameter_m): the fast case
