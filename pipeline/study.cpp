@@ -265,6 +265,21 @@ const std::vector<std::string>& study_metric_groups()
     return g;
 }
 
+namespace {
+
+/// An error's fields from its value and reference: the difference, relative and over its tolerance
+/// (the reference's seed spread or 3 % of the reference, of D_p for a displacement over D_p).
+void judge(MetricError& e, const StudyMetric& metric, double spread)
+{
+    e.error = e.value - e.reference;
+    e.relative = std::abs(e.reference) > 0 ? e.error / std::abs(e.reference) : kNaN;
+    const double scale = metric.per_dp ? std::max(std::abs(e.reference), 1.0) : std::abs(e.reference);
+    e.tolerance = std::max(std::isfinite(spread) ? spread : 0.0, kRelativeTolerance * scale);
+    e.normalized = e.tolerance > 0 ? std::abs(e.error) / e.tolerance : kNaN;
+}
+
+}  // namespace
+
 StudyResult evaluate_study(const StudyPlan& plan, const SummaryTable& summary)
 {
     const std::string why = "the study's errors";
@@ -354,11 +369,7 @@ StudyResult evaluate_study(const StudyPlan& plan, const SummaryTable& summary)
                 MetricError& e = c.errors[m];
                 e.value = value(*row, m);
                 e.reference = ref_it != ref_values.end() ? ref_it->second[m] : out.reference_mean[m];
-                e.error = e.value - e.reference;
-                e.relative = std::abs(e.reference) > 0 ? e.error / std::abs(e.reference) : kNaN;
-                const double scale = metrics[m].per_dp ? std::max(std::abs(e.reference), 1.0) : std::abs(e.reference);
-                e.tolerance = std::max(std::isfinite(out.spread[m]) ? out.spread[m] : 0.0, kRelativeTolerance * scale);
-                e.normalized = e.tolerance > 0 ? std::abs(e.error) / e.tolerance : kNaN;
+                judge(e, metrics[m], out.spread[m]);
                 if (std::isfinite(e.normalized)) worst = std::max(worst, e.normalized), any = true;
             }
             if (any) c.normalized_error = worst;
@@ -431,11 +442,7 @@ StudyResult evaluate_study(const StudyPlan& plan, const SummaryTable& summary)
             if (count[m] == 0) continue;
             e.value = sum[m] / count[m];
             e.reference = ref_sum[m] / count[m];
-            e.error = e.value - e.reference;
-            e.relative = std::abs(e.reference) > 0 ? e.error / std::abs(e.reference) : kNaN;
-            const double scale = metrics[m].per_dp ? std::max(std::abs(e.reference), 1.0) : std::abs(e.reference);
-            e.tolerance = std::max(std::isfinite(out.spread[m]) ? out.spread[m] : 0.0, kRelativeTolerance * scale);
-            e.normalized = e.tolerance > 0 ? std::abs(e.error) / e.tolerance : kNaN;
+            judge(e, metrics[m], out.spread[m]);
             if (!std::isfinite(e.normalized)) continue;
             if (e.normalized > 1.0) within = false;
             s.normalized_error =
