@@ -412,14 +412,6 @@ void Solver::partition_rows()
     }
 }
 
-NeighborLists::Displacement Solver::initial_integrate()
-{
-    drift_begin();
-#pragma omp parallel if (parallel()) num_threads(threads_)
-    drift_rows();
-    return drift_large();
-}
-
 void Solver::drift_begin()
 {
     CRATERSIM_CHECK(sched_->row_begin.back() == lists_.active_count(), "solver: ranges do not cover the active block");
@@ -1000,7 +992,7 @@ void ForcePass<Law, kStep>::range(std::size_t r) const
     g.a = s.row_begin[r];
     g.b = s.row_begin[r + 1];
     const std::size_t a = g.a, b = g.b;
-    if constexpr (!kStep) {  // a step's drift pass zeroed them (initial_integrate)
+    if constexpr (!kStep) {  // a step's drift pass zeroed them (drift_rows)
         std::fill(f + 3 * a, f + 3 * b, 0.0);
         std::fill(t + 3 * a, t + 3 * b, 0.0);
     }

@@ -200,12 +200,10 @@ private:
     bool parallel() const;
     void rebuild_lists();
     void partition_rows();
-    /// First half kick and drift; returns the largest displacement since the last rebuild.
-    NeighborLists::Displacement initial_integrate();
-    /// initial_integrate in parts: the per-thread maxima sized (drift_begin), the active block's
-    /// rows (drift_rows: orphaned worksharing, run by every thread of the enclosing team, each
-    /// keeping its largest displacement apart), then the large particles and the combined
-    /// displacement (drift_large, one thread).
+    /// First half kick and drift, in parts: the per-thread maxima sized (drift_begin), the active
+    /// block's rows (drift_rows: orphaned worksharing, run by every thread of the enclosing team,
+    /// each keeping its largest displacement apart), then the large particles and the largest
+    /// displacement since the last rebuild (drift_large, one thread).
     void drift_begin();
     void drift_rows();
     NeighborLists::Displacement drift_large();
