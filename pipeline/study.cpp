@@ -615,10 +615,12 @@ void write_study_chart(const StudyResult& r, const std::string& path, const std:
     fig.footer.push_back(
         "tolerance: the reference's seed spread (max - min over its seeds) or 3 % (of D_{p} for δ), "
         "whichever is larger; shaded: inside it.");
-    fig.footer.push_back(
-        "A setting's error: its mean over its seeds against the reference's over the same seeds. Errors below " +
-        format_sig(kErrorFloor, 2) + " are drawn at " + format_sig(kErrorFloor, 2) +
-        "; failed settings are crosses (refused ones have no point).");
+    for (const std::string& line :
+         wrap("A setting's error: its mean over its seeds against the reference's over the same seeds. Errors below " +
+                  format_sig(kErrorFloor, 2) + " are drawn at " + format_sig(kErrorFloor, 2) +
+                  "; failed settings are crosses (refused ones have no point).",
+              130))
+        fig.footer.push_back(line);
     for (const StudySettingResult& s : r.settings)
         if (!s.failures.empty()) {
             for (const std::string& line : wrap("x " + s.name + ": " + joined(s.failures), 130))

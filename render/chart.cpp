@@ -274,6 +274,36 @@ struct Axes {
     Range x, y;
 };
 
+/// Entries whose label is longer than `max_chars` shown characters, broken at spaces: the entry
+/// with the first line, then each further line as a heading (no key) under it, indented.
+std::vector<LegendEntry> wrapped_legend(const std::vector<LegendEntry>& entries, std::size_t max_chars)
+{
+    std::vector<LegendEntry> out;
+    for (const LegendEntry& e : entries) {
+        if (shown_length(e.label) <= max_chars) {
+            out.push_back(e);
+            continue;
+        }
+        LegendEntry line = e;
+        line.label.clear();
+        std::size_t start = 0;
+        while (start <= e.label.size()) {
+            std::size_t end = e.label.find(' ', start);
+            if (end == std::string::npos) end = e.label.size();
+            const std::string word = e.label.substr(start, end - start);
+            const auto fresh = [&] { return line.label.empty() || line.label == "  "; };
+            if (!fresh() && shown_length(line.label) + 1 + shown_length(word) > max_chars) {
+                out.push_back(line);
+                line = LegendEntry{"  ", Marker::None, false, false, e.color};  // a heading: no key
+            }
+            line.label += (fresh() ? "" : " ") + word;
+            start = end + 1;
+        }
+        out.push_back(line);
+    }
+    return out;
+}
+
 Axes panel_axes(const FigurePanel& p)
 {
     Axes a;
@@ -624,7 +654,7 @@ void write_figure(const Figure& f, const std::string& path)
             if (s.x.size() != s.y.size())
                 throw InputError("figure " + path + ": series '" + s.label + "' has " + std::to_string(s.x.size()) +
                                  " x and " + std::to_string(s.y.size()) + " y values");
-    const std::vector<LegendEntry> legend = f.legend.empty() ? series_legend(f) : f.legend;
+    const std::vector<LegendEntry> entries = f.legend.empty() ? series_legend(f) : f.legend;
 
     const auto palette = [](plstream& pls) {
         pls.scmap0n(16);
@@ -641,12 +671,17 @@ void write_figure(const Figure& f, const std::string& path)
         pls.col0(kBlack);
 
         // The page: title on top, panels in a grid, the legend on the right, the footer below.
-        // The legend's column: as wide as its longest line (about 9.5 px a character, 120 px of key and margins).
+        // The legend's column: as wide as its longest line (about 9.5 px a character, 120 px of key and
+        // margins), at most 0.4 of the page; longer labels go on over lines of their own.
+        const double legend_max_w = 0.4;
+        const auto max_chars = static_cast<std::size_t>(std::max(8.0, (legend_max_w * f.width_px - 120.0) / 9.5));
+        const std::vector<LegendEntry> legend = wrapped_legend(entries, max_chars);
         std::size_t legend_chars = 0;
         for (const LegendEntry& e : legend) legend_chars = std::max(legend_chars, shown_length(e.label));
         const double legend_w =
-            legend.empty() ? 0.0
-                           : std::clamp((120.0 + 9.5 * static_cast<double>(legend_chars)) / f.width_px, 0.14, 0.4);
+            legend.empty()
+                ? 0.0
+                : std::clamp((120.0 + 9.5 * static_cast<double>(legend_chars)) / f.width_px, 0.14, legend_max_w);
         const double bottom = 0.03 + 0.026 * static_cast<double>(f.footer.size());
         const double top = f.title.empty() ? 0.98 : 0.93;
         const int n = static_cast<int>(f.panels.size());

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Charts through PLplot: the PNG has the asked size, a series is drawn where its data says (rising
 // data rises on the page, on linear and log axes), and bad input is refused with nothing written.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <string>
@@ -88,6 +89,54 @@ TEST(Chart, BadInputIsRefusedAndNothingWritten)
     EXPECT_THROW(write_chart_png(c, path), InputError);  // nothing positive on a log axis
     EXPECT_FALSE(std::filesystem::exists(path));
     EXPECT_TRUE(std::filesystem::is_empty(dir.path()));
+}
+
+// Dark (text, axes) pixels in columns [x0, x1) of the image.
+std::size_t dark_pixels(const Image& im, int x0, int x1)
+{
+    std::size_t n = 0;
+    for (int y = 0; y < im.height; ++y)
+        for (int x = x0; x < x1; ++x) {
+            const Rgb c = im.pixel(x, y);
+            if (c[0] < 100 && c[1] < 100 && c[2] < 100) ++n;
+        }
+    return n;
+}
+
+TEST(Figure, ALongLegendLabelGoesOnOverLinesInsideThePage)
+{
+    // A study's setting names run to 60 characters and more: the legend's column holds about 41
+    // at 1280 px. Written on one line, the label ran past the legend's box and off the page.
+    testing::TempDir dir;
+    const auto figure = [](const std::string& label) {
+        Figure f;
+        FigurePanel p;
+        p.x_label = "x (m)";
+        p.y_label = "y (s)";
+        p.series.push_back(FigureSeries{label, {1.0, 2.0, 3.0}, {1.0, 4.0, 9.0}});
+        f.panels = {p};
+        f.legend = {{"settings", Marker::None, false, false, -2}, {label, Marker::Circle, false, false, 0}};
+        return f;
+    };
+    const std::string path = dir.path() + "/f.png";
+    write_figure(figure("short"), path);
+    const Image plain = read_png(path);
+    // The legend's box ends at 0.995 of the width: the last 4 columns are the page's margin.
+    ASSERT_EQ(plain.width, 1280);
+    EXPECT_EQ(dark_pixels(plain, plain.width - 4, plain.width), 0u);
+    std::string label = "default shortcuts (dt 4e-6 s, sleeping grains, the far bed held),";
+    label += " measured on three beds of the paper's fig4a scene";
+    write_figure(figure(label), path);
+    const Image im = read_png(path);
+    EXPECT_EQ(dark_pixels(im, im.width - 4, im.width), 0u) << "the label runs off the page";
+    // Its words are all there, over more lines: the legend's box (its right border: the last
+    // column from the right with a run of dark pixels) is taller than with the short label.
+    const auto box_height = [](const Image& m) {
+        for (int x = m.width - 1; x > m.width / 2; --x)
+            if (const std::size_t n = dark_pixels(m, x, x + 1); n >= 20) return n;
+        return std::size_t{0};
+    };
+    EXPECT_GT(box_height(im), box_height(plain) + 30);
 }
 
 }  // namespace
