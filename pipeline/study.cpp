@@ -523,24 +523,6 @@ namespace {
 /// Where a setting's point sits on the log error axis: errors below the floor at the floor.
 constexpr double kErrorFloor = 0.01;
 
-/// `text` in lines of at most about `width` characters, broken at spaces.
-std::vector<std::string> wrap(const std::string& text, std::size_t width)
-{
-    std::vector<std::string> lines;
-    std::string line;
-    std::size_t start = 0;
-    while (start <= text.size()) {
-        std::size_t end = text.find(' ', start);
-        if (end == std::string::npos) end = text.size();
-        const std::string word = text.substr(start, end - start);
-        if (!line.empty() && line.size() + 1 + word.size() > width) lines.push_back(line), line = "    ";
-        line += (line.empty() || line == "    " ? "" : " ") + word;
-        start = end + 1;
-    }
-    if (!line.empty()) lines.push_back(line);
-    return lines;
-}
-
 }  // namespace
 
 void write_study_chart(const StudyResult& r, const std::string& path, const std::string& command)
@@ -615,15 +597,15 @@ void write_study_chart(const StudyResult& r, const std::string& path, const std:
     fig.footer.push_back(
         "tolerance: the reference's seed spread (max - min over its seeds) or 3 % (of D_{p} for δ), "
         "whichever is larger; shaded: inside it.");
-    for (const std::string& line :
-         wrap("A setting's error: its mean over its seeds against the reference's over the same seeds. Errors below " +
-                  format_sig(kErrorFloor, 2) + " are drawn at " + format_sig(kErrorFloor, 2) +
-                  "; failed settings are crosses (refused ones have no point).",
-              130))
+    for (const std::string& line : render::wrap_text(
+             "A setting's error: its mean over its seeds against the reference's over the same seeds. Errors below " +
+                 format_sig(kErrorFloor, 2) + " are drawn at " + format_sig(kErrorFloor, 2) +
+                 "; failed settings are crosses (refused ones have no point).",
+             130, "    "))
         fig.footer.push_back(line);
     for (const StudySettingResult& s : r.settings)
         if (!s.failures.empty()) {
-            for (const std::string& line : wrap("x " + s.name + ": " + joined(s.failures), 130))
+            for (const std::string& line : render::wrap_text("x " + s.name + ": " + joined(s.failures), 130, "    "))
                 fig.footer.push_back(line);
         }
     fig.metadata = {{"Title", fig.title}, {"Comment", command}};

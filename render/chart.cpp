@@ -280,26 +280,12 @@ std::vector<LegendEntry> wrapped_legend(const std::vector<LegendEntry>& entries,
 {
     std::vector<LegendEntry> out;
     for (const LegendEntry& e : entries) {
-        if (shown_length(e.label) <= max_chars) {
-            out.push_back(e);
-            continue;
-        }
-        LegendEntry line = e;
-        line.label.clear();
-        std::size_t start = 0;
-        while (start <= e.label.size()) {
-            std::size_t end = e.label.find(' ', start);
-            if (end == std::string::npos) end = e.label.size();
-            const std::string word = e.label.substr(start, end - start);
-            const auto fresh = [&] { return line.label.empty() || line.label == "  "; };
-            if (!fresh() && shown_length(line.label) + 1 + shown_length(word) > max_chars) {
-                out.push_back(line);
-                line = LegendEntry{"  ", Marker::None, false, false, e.color};  // a heading: no key
-            }
-            line.label += (fresh() ? "" : " ") + word;
-            start = end + 1;
-        }
-        out.push_back(line);
+        const std::vector<std::string> lines = wrap_text(e.label, max_chars, "  ");
+        LegendEntry first = e;
+        first.label = lines.front();
+        out.push_back(first);
+        for (std::size_t k = 1; k < lines.size(); ++k)
+            out.push_back(LegendEntry{lines[k], Marker::None, false, false, e.color});  // a heading: no key
     }
     return out;
 }
@@ -641,6 +627,29 @@ std::vector<std::pair<std::string, std::string>> read_png_text(const std::string
         at += 12 + length;
     }
     return out;
+}
+
+std::vector<std::string> wrap_text(const std::string& text, std::size_t width, const std::string& indent)
+{
+    std::vector<std::string> lines;
+    std::string line;
+    bool fresh = true;  // nothing but the indent on the line yet
+    std::size_t start = 0;
+    while (start <= text.size()) {
+        std::size_t end = text.find(' ', start);
+        if (end == std::string::npos) end = text.size();
+        const std::string word = text.substr(start, end - start);
+        if (!fresh && shown_length(line) + 1 + shown_length(word) > width) {
+            lines.push_back(line);
+            line = indent;
+            fresh = true;
+        }
+        line += (fresh ? "" : " ") + word;
+        fresh = false;
+        start = end + 1;
+    }
+    lines.push_back(line);
+    return lines;
 }
 
 void write_figure(const Figure& f, const std::string& path)

@@ -98,6 +98,11 @@ struct Figure {
     int width_px = 1280, height_px = 800;
 };
 
+/// `text` broken at spaces into lines of at most `width` shown characters (the marks `_{`, `^{`,
+/// `}` and UTF-8 continuation bytes not counted); every line after the first begins with `indent`.
+/// A word longer than `width` keeps a line of its own. For legend labels and footer notes.
+std::vector<std::string> wrap_text(const std::string& text, std::size_t width, const std::string& indent);
+
 /// Draws `figure` into `path`, PNG or SVG by its extension (.png, .svg), written whole or not at
 /// all (through a temporary file beside it).
 /// \throws InputError for a figure without panels, series of unequal lengths or another extension;
