@@ -31,6 +31,25 @@ struct GrainField {
     bool operator==(const GrainField& o) const;
 };
 
+/// The contacts of a grain field with their history (the tangential spring, and the rolling
+/// spring of EPSD2), so that a settled bed handed to a new solver keeps the frictional forces that
+/// hold it up: without them a loose bed slips and compacts as soon as it moves (sim/README.md,
+/// "The bed's contacts"). Grains by their index in the field; each contact's `width` values are
+/// those of the first grain with the second, in the solver's frame (world axes).
+struct ContactField {
+    int width = 0;  ///< history values per contact (3: tangential; 6: with the EPSD2 rolling spring)
+    std::vector<GrainIndex> pair_grains;  ///< 2 per grain-grain contact: first, second
+    std::vector<float> pair_history;  ///< width per grain-grain contact (the solver keeps these in floats)
+    std::vector<GrainIndex> wall_grains;  ///< 1 per grain-wall contact
+    std::vector<std::uint8_t> wall_index;  ///< the wall, in the container's order (floor, cylinder)
+    std::vector<double> wall_history;  ///< width per grain-wall contact
+
+    std::size_t pair_count() const { return pair_grains.size() / 2; }
+    std::size_t wall_count() const { return wall_grains.size(); }
+    bool empty() const { return pair_grains.empty() && wall_grains.empty(); }
+    bool operator==(const ContactField& o) const = default;
+};
+
 /// The projectile's path, sampled every few steps.
 struct Trajectory {
     std::vector<double> time_s;

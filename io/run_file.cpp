@@ -116,6 +116,36 @@ void check_vectors(const Eigen::Matrix3Xd& m, const std::string& object, const c
     }
 }
 
+constexpr const char* kBedContactsGroup = "bed_contacts";
+
+/// Throws unless the contact field is consistent: a width of 0-6 (0 only without contacts), as
+/// many values as contacts x width, every grain index below `grains` (the bed's size), the two
+/// grains of a pair different, finite history.
+void check_contacts(const ContactField& c, std::size_t grains, const std::string& object)
+{
+    if (c.width < 0 || c.width > 6 || (c.width == 0 && !c.empty()))
+        throw Failure(object, "width " + std::to_string(c.width) + ": allowed 1-6 values per contact (corrupt file)");
+    const auto w = static_cast<std::size_t>(c.width);
+    if (c.pair_grains.size() % 2 != 0 || c.pair_history.size() != c.pair_count() * w ||
+        c.wall_index.size() != c.wall_count() || c.wall_history.size() != c.wall_count() * w)
+        throw Failure(object, "the contact datasets do not agree in length (corrupt file)");
+    for (std::size_t k = 0; k < c.pair_count(); ++k)
+        if (c.pair_grains[2 * k] >= grains || c.pair_grains[2 * k + 1] >= grains ||
+            c.pair_grains[2 * k] == c.pair_grains[2 * k + 1])
+            throw Failure(object, "contact " + std::to_string(k) + " joins grains " +
+                                      std::to_string(c.pair_grains[2 * k]) + " and " +
+                                      std::to_string(c.pair_grains[2 * k + 1]) + " of a bed of " +
+                                      std::to_string(grains) + " (corrupt file)");
+    for (const GrainIndex g : c.wall_grains)
+        if (g >= grains)
+            throw Failure(object, "a wall contact names grain " + std::to_string(g) + " of a bed of " +
+                                      std::to_string(grains) + " (corrupt file)");
+    for (const float h : c.pair_history)
+        if (!std::isfinite(h)) throw Failure(object, "pair_history holds a value that is not finite (corrupt file)");
+    for (const double h : c.wall_history)
+        if (!std::isfinite(h)) throw Failure(object, "wall_history holds a value that is not finite (corrupt file)");
+}
+
 void check_grain_values(const GrainField& g, const std::string& object)
 {
     if (!std::isfinite(g.time_s)) throw Failure(object, "time_s is not a finite number (corrupt file)");
@@ -191,6 +221,7 @@ public:
         done("/scene");
 
         if (run.bed) write_grain_field(root, "bed", *run.bed);
+        if (run.bed_contacts) write_contacts(root, *run.bed_contacts, run.bed ? run.bed->size() : 0);
         if (run.grains) write_grain_field(root, "grains", *run.grains);
         if (!run.snapshots.empty()) {
             const Handle snapshots = create_group(root, "snapshots");
@@ -275,6 +306,22 @@ private:
         write_vectors(group, g, kGrainVectors, rows);
         dataset(group, kRadiusDataset, g.radius_m.data(), {rows});
         dataset(group, kMaterialIdDataset, g.material_id.data(), {rows});
+    }
+
+    void write_contacts(hid_t parent, const ContactField& c, std::size_t grains)
+    {
+        const std::string object = child_path(parent, kBedContactsGroup);
+        check_contacts(c, grains, object);
+        const Handle group = create_group(parent, kBedContactsGroup);
+        write_attribute(group, "width", std::int64_t{c.width});
+        const auto pairs = static_cast<hsize_t>(c.pair_count()), walls = static_cast<hsize_t>(c.wall_count());
+        const auto w = static_cast<hsize_t>(c.width);
+        dataset(group, "pair_grains", c.pair_grains.data(), {pairs, 2});
+        dataset(group, "pair_history", c.pair_history.data(), {pairs, w});
+        dataset(group, "wall_grains", c.wall_grains.data(), {walls});
+        dataset(group, "wall_index", c.wall_index.data(), {walls});
+        dataset(group, "wall_history", c.wall_history.data(), {walls, w});
+        done("/" + std::string(kBedContactsGroup));
     }
 
     void write_trajectory(hid_t parent, const Trajectory& t)
@@ -390,6 +437,37 @@ GrainField read_grain_field(hid_t parent, const std::string& name)
     return g;
 }
 
+ContactField read_contacts(hid_t parent, std::size_t grains)
+{
+    const Handle group = open_group(parent, kBedContactsGroup);
+    ContactField c;
+    const std::int64_t width = read_int_attribute(group, "width");
+    if (width < 0 || width > 6)
+        throw Failure(path_of(group),
+                      "width " + std::to_string(width) + ": allowed 1-6 values per contact (corrupt file)");
+    c.width = static_cast<int>(width);
+    const auto w = static_cast<hsize_t>(width);
+    const Handle pairs = open_numeric_dataset(group, "pair_grains");
+    const auto dims = dims_of(pairs);
+    if (dims.size() != 2 || dims[1] != 2)
+        throw Failure(path_of(pairs), "has shape " + shape_text(dims) + ", expected contacts x 2");
+    const hsize_t p = dims[0];
+    c.pair_grains.resize(static_cast<std::size_t>(2 * p));
+    read_dataset(pairs, c.pair_grains.data());
+    c.pair_history.resize(static_cast<std::size_t>(p * w));
+    read_dataset(open_shaped(group, "pair_history", {p, w}, "contact"), c.pair_history.data());
+    const Handle walls = open_numeric_dataset(group, "wall_grains");
+    const hsize_t n = length_of(walls);
+    c.wall_grains.resize(static_cast<std::size_t>(n));
+    read_dataset(walls, c.wall_grains.data());
+    c.wall_index.resize(static_cast<std::size_t>(n));
+    read_dataset(open_shaped(group, "wall_index", {n}, "contact"), c.wall_index.data());
+    c.wall_history.resize(static_cast<std::size_t>(n * w));
+    read_dataset(open_shaped(group, "wall_history", {n, w}, "contact"), c.wall_history.data());
+    check_contacts(c, grains, path_of(group));
+    return c;
+}
+
 Trajectory read_trajectory(hid_t parent)
 {
     const Handle group = open_group(parent, "trajectory");
@@ -474,6 +552,7 @@ RunFile read_hdf5(const std::string& path)
     run.scene = load_scene_text(scene_toml, path + ":/scene_toml");
 
     if (has_child(root, "bed")) run.bed = read_grain_field(root, "bed");
+    if (has_child(root, kBedContactsGroup)) run.bed_contacts = read_contacts(root, run.bed ? run.bed->size() : 0);
     if (has_child(root, "grains")) run.grains = read_grain_field(root, "grains");
     if (has_child(root, "snapshots")) {
         const Handle snapshots = open_group(root, "snapshots");

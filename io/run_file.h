@@ -36,6 +36,11 @@
 //                                  radius_m                N     float64
 //                                  material_id             N     uint8, index into material_names
 //                                attributes: time_s (float64), material_names (string[M])
+// /bed_contacts                  the prepared bed's contacts with their history (bed files of the
+//                                cache only; absent elsewhere), P grain pairs and W grain-wall:
+//                                  pair_grains  P x 2 uint32 (indices into /bed), pair_history
+//                                  P x width float32, wall_grains W uint32, wall_index W uint8,
+//                                  wall_history W x width float64; attribute width (int64)
 // /trajectory                    projectile path, T samples (absent when not stored):
 //                                  time_s T, position_m T x 3, velocity_m_s T x 3,
 //                                  angular_velocity_rad_s T x 3 (float64)
@@ -85,6 +90,8 @@ struct RunFile {
     int schema_version = kRunSchemaVersion;  ///< as read; files are always written at kRunSchemaVersion
 
     std::optional<GrainField> bed;  ///< prepared bed before the impact
+    /// the prepared bed's contacts (bed files: the history a new solver starts from)
+    std::optional<ContactField> bed_contacts;
     std::optional<GrainField> grains;  ///< final grain field
     std::vector<GrainField> snapshots;  ///< grain fields during the run, in time order
     std::optional<Trajectory> trajectory;  ///< projectile path

@@ -143,6 +143,11 @@ struct Element<float> {
     static hid_t memory() { return H5T_NATIVE_FLOAT; }
 };
 template <>
+struct Element<std::uint32_t> {
+    static hid_t file() { return H5T_STD_U32LE; }
+    static hid_t memory() { return H5T_NATIVE_UINT32; }
+};
+template <>
 struct Element<std::uint8_t> {
     static hid_t file() { return H5T_STD_U8LE; }
     static hid_t memory() { return H5T_NATIVE_UINT8; }

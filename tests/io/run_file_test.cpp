@@ -194,6 +194,58 @@ TEST(RunFile, InconsistentSizesAreRefusedWithoutWritingAnything)
     EXPECT_EQ(dir.entries().size(), 0u);
 }
 
+/// Contacts of the sample run's 40-grain bed: 5 pairs and 2 wall contacts, 6 values each.
+ContactField sample_contacts()
+{
+    ContactField c;
+    c.width = 6;
+    for (GrainIndex k = 0; k < 5; ++k) {
+        c.pair_grains.push_back(3 * k + 1);
+        c.pair_grains.push_back(39 - k);
+        for (int q = 0; q < 6; ++q) c.pair_history.push_back(static_cast<float>(-1e-6 * (k + 1) + 3e-7 * q));
+    }
+    c.pair_history[7] = -0.0f;
+    c.pair_history[8] = 1e-40f;  // subnormal
+    c.wall_grains = {0, 17};
+    c.wall_index = {0, 1};
+    for (int q = 0; q < 12; ++q) c.wall_history.push_back(2.5e-7 * (q - 6));
+    return c;
+}
+
+TEST(RunFile, BedContactsRoundTripBitForBitAndBadOnesAreRefused)
+{
+    const TempDir dir;
+    io::RunFile run = test::sample_run();
+    run.bed_contacts = sample_contacts();
+    io::write_run_file(dir.file("bed.h5"), run);
+    const io::RunFile back = io::read_run_file(dir.file("bed.h5"));
+    ASSERT_TRUE(back.bed_contacts);
+    EXPECT_TRUE(*back.bed_contacts == *run.bed_contacts);
+    EXPECT_TRUE(std::signbit(back.bed_contacts->pair_history[7]));
+    EXPECT_EQ(back.bed_contacts->pair_history[8], 1e-40f);
+    // A run file without them reads without them.
+    io::write_run_file(dir.file("run.h5"), test::sample_run());
+    EXPECT_FALSE(io::read_run_file(dir.file("run.h5")).bed_contacts);
+    // A grain beyond the bed, a pair of one grain, lengths that disagree: refused, nothing written.
+    const TempDir bad;
+    run.bed_contacts->pair_grains[3] = 40;
+    try {
+        io::write_run_file(bad.file("bed.h5"), run);
+        FAIL() << "expected IoError";
+    } catch (const IoError& e) {
+        EXPECT_EQ(
+            std::string(e.what()),
+            bad.file("bed.h5") + ": /bed_contacts: contact 1 joins grains 4 and 40 of a bed of 40 (corrupt file)");
+    }
+    run.bed_contacts = sample_contacts();
+    run.bed_contacts->pair_grains[1] = run.bed_contacts->pair_grains[0];
+    EXPECT_THROW(io::write_run_file(bad.file("bed.h5"), run), IoError);
+    run.bed_contacts = sample_contacts();
+    run.bed_contacts->wall_history.pop_back();
+    EXPECT_THROW(io::write_run_file(bad.file("bed.h5"), run), IoError);
+    EXPECT_EQ(bad.entries().size(), 0u);
+}
+
 TEST(RunFile, DuplicateKeysAreRefused)
 {
     const TempDir dir;
