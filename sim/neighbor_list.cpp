@@ -177,6 +177,40 @@ void NeighborLists::carry_out_all()
     carry_out_large();
 }
 
+void NeighborLists::export_history(std::vector<Carry>& pairs, std::vector<Carry>& walls) const
+{
+    if (carried_) {  // init() has taken the lists out already: they are the carries
+        for (const Carry& c : carry_pairs_)
+            if (c.row < n_ && c.col < n_ && !is_large_by_id_[c.row] && !is_large_by_id_[c.col]) pairs.push_back(c);
+        for (const Carry& c : carry_walls_)
+            if (c.row < n_ && !is_large_by_id_[c.row]) walls.push_back(c);
+    } else if (id_at_rebuild_.size() == n_) {
+        auto id = [&](std::size_t i) { return id_at_rebuild_[i]; };
+        auto wall = [](std::uint8_t w) { return static_cast<std::uint32_t>(w); };
+        carry_out(0, active_count_, pair_offsets, pair_j, pair_history, id, id, pairs);
+        carry_out(0, active_count_, wall_offsets, wall_index, wall_history, id, wall, walls);
+    }
+    for (const detail::FrozenHistory::Entry& e : frozen_.sorted()) {
+        Carry c{};
+        // FrozenHistory's keys: (lower id, higher id) for a pair, stored with the lower id as the
+        // first body; (0xFFFFFF00 | wall, id) for a wall, the high half above any particle id.
+        const auto high = static_cast<std::uint32_t>(e.key >> 32), low = static_cast<std::uint32_t>(e.key);
+        std::copy(e.h, e.h + width_, c.h);
+        const bool wall = (high & 0xFFFFFF00u) == 0xFFFFFF00u;
+        c.row = wall ? low : high;
+        c.col = wall ? (high & 0xFFu) : low;
+        (wall ? walls : pairs).push_back(c);
+    }
+}
+
+void NeighborLists::seed_history(const std::vector<Carry>& pairs, const std::vector<Carry>& walls)
+{
+    if (!carried_) carry_out_all();
+    carried_ = true;
+    carry_pairs_.insert(carry_pairs_.end(), pairs.begin(), pairs.end());
+    carry_walls_.insert(carry_walls_.end(), walls.begin(), walls.end());
+}
+
 void NeighborLists::carry_out_large()
 {
     const std::size_t rows = id_at_rebuild_.size() == n_ ? large_count_ : 0;

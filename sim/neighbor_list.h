@@ -111,17 +111,28 @@ public:
 
     int history_width() const { return width_; }
 
+    /// A contact with history keyed by particle ids: grain `row` with grain `col` (pairs; the
+    /// history as `row` sees it, antisymmetric under a swap) or with wall `col` (walls).
+    struct Carry {
+        std::uint32_t row, col;
+        double h[6];
+        bool operator<(const Carry& o) const { return row != o.row ? row < o.row : col < o.col; }
+    };
+    /// Appends every small particle's contacts with history to `pairs` and `walls`: the listed ones
+    /// and the frozen ones of sleepers (canonical order: listed by row, then frozen by key). The
+    /// large particles' contacts are left out.
+    void export_history(std::vector<Carry>& pairs, std::vector<Carry>& walls) const;
+    /// Contacts handed in by id (a prepared bed's): the next rebuild() takes them as carried
+    /// history, as if they had been in the lists (a contact that finds no list entry and is not
+    /// between two sleepers outside the lists is dropped, as a carried one is).
+    void seed_history(const std::vector<Carry>& pairs, const std::vector<Carry>& walls);
+
     /// Every member that a later step or rebuild reads (not the scratch), for checkpoints:
     /// StateWriter or StateReader (sim/state_archive.h).
     template <class Archive>
     void serialize(Archive& a);
 
 private:
-    struct Carry {
-        std::uint32_t row, col;
-        double h[6];
-        bool operator<(const Carry& o) const { return row != o.row ? row < o.row : col < o.col; }
-    };
     // Sleeping mode (neighbor_sleep.cpp).
     void rebuild_sleeping(Particles& p, const std::vector<Wall>& walls, int threads);
     void update_sleep_grid(const Particles& p);

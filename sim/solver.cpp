@@ -1781,6 +1781,56 @@ std::size_t Solver::sleep_pass()
     return sleepers_.size();
 }
 
+ContactField Solver::contact_history() const
+{
+    CRATERSIM_CHECK(!dirty_, "solver: contacts read between modify_particles() and the next step");
+    std::vector<NeighborLists::Carry> pairs, walls;
+    lists_.export_history(pairs, walls);
+    ContactField c;
+    c.width = lists_.history_width();
+    const auto w = static_cast<std::size_t>(c.width);
+    c.pair_grains.reserve(2 * pairs.size());
+    c.pair_history.reserve(w * pairs.size());
+    for (const NeighborLists::Carry& k : pairs) {
+        c.pair_grains.push_back(k.row);
+        c.pair_grains.push_back(k.col);
+        // The lists hold grain pairs' history in floats: the values are floats already.
+        for (std::size_t q = 0; q < w; ++q) c.pair_history.push_back(static_cast<float>(k.h[q]));
+    }
+    c.wall_grains.reserve(walls.size());
+    c.wall_history.reserve(w * walls.size());
+    for (const NeighborLists::Carry& k : walls) {
+        c.wall_grains.push_back(k.row);
+        c.wall_index.push_back(static_cast<std::uint8_t>(k.col));
+        c.wall_history.insert(c.wall_history.end(), k.h, k.h + w);
+    }
+    return c;
+}
+
+void Solver::seed_contact_history(const ContactField& contacts)
+{
+    if (contacts.empty()) return;
+    CRATERSIM_CHECK(contacts.width == lists_.history_width(), "solver: contacts of " + std::to_string(contacts.width) +
+                                                                  " history values for a law of " +
+                                                                  std::to_string(lists_.history_width()));
+    const auto w = static_cast<std::size_t>(contacts.width);
+    std::vector<NeighborLists::Carry> pairs(contacts.pair_count()), walls(contacts.wall_count());
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+        pairs[k] = NeighborLists::Carry{contacts.pair_grains[2 * k], contacts.pair_grains[2 * k + 1], {}};
+        for (std::size_t q = 0; q < w; ++q) pairs[k].h[q] = contacts.pair_history[w * k + q];
+    }
+    for (std::size_t k = 0; k < walls.size(); ++k) {
+        CRATERSIM_CHECK(contacts.wall_index[k] < config_.walls.size(), "solver: a contact with a wall not present");
+        walls[k] = NeighborLists::Carry{contacts.wall_grains[k], contacts.wall_index[k], {}};
+        std::copy(contacts.wall_history.begin() + static_cast<std::ptrdiff_t>(w * k),
+                  contacts.wall_history.begin() + static_cast<std::ptrdiff_t>(w * (k + 1)), walls[k].h);
+    }
+    if (dirty_) setup();
+    lists_.seed_history(pairs, walls);
+    dirty_ = true;
+    setup();
+}
+
 std::size_t Solver::sleep_quiet_grains()
 {
     if (!sleeping()) return 0;

@@ -166,6 +166,15 @@ public:
     SolverStats stats() const;
     /// Bytes of particle arrays, lists, history and per-contact buffers.
     std::size_t memory_bytes() const;
+    /// The contacts with history of the small particles (grain pairs and grain-wall), by particle
+    /// id: the listed ones and the frozen ones of sleepers; the large particles' are left out. What
+    /// a prepared bed hands to the impact run (sim/README.md, "The bed's contacts").
+    ContactField contact_history() const;
+    /// Takes contacts by particle id (ContactField's grain indices read as ids: a bed's grains
+    /// have ids 0..N-1 in the impact run) as if they had been carried: the lists are rebuilt and
+    /// the forces taken with them at once. Contacts of particles not present, or no longer
+    /// touching, are dropped as at any rebuild. \throws LogicError for a width other than the law's.
+    void seed_contact_history(const ContactField& contacts);
     /// Sleeping grains: puts to sleep at once every small particle that is quiet and touches only
     /// quiet bodies, as if each had been quiet for the hold time (for a bed known to be settled).
     /// Returns how many fell asleep. No effect when sleeping is off.

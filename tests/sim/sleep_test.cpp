@@ -335,6 +335,81 @@ TEST(Sleep, ContactHistorySurvivesSleepAndWakeBitForBit)
     EXPECT_TRUE(histories(s) == thawed);
 }
 
+/// A ContactField's grain contacts by (lower id, higher id), the history seen from the lower id,
+/// and its wall contacts by (grain, wall).
+struct ContactMaps {
+    std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<double>> pairs, walls;
+};
+ContactMaps maps_of(const ContactField& c)
+{
+    ContactMaps m;
+    const auto w = static_cast<std::size_t>(c.width);
+    for (std::size_t k = 0; k < c.pair_count(); ++k) {
+        std::uint32_t a = c.pair_grains[2 * k], b = c.pair_grains[2 * k + 1];
+        const double sign = a < b ? 1.0 : -1.0;
+        if (a > b) std::swap(a, b);
+        std::vector<double>& v = m.pairs[{a, b}];
+        EXPECT_TRUE(v.empty()) << "contact " << a << "-" << b << " twice";
+        for (std::size_t q = 0; q < w; ++q) v.push_back(sign * c.pair_history[w * k + q]);
+    }
+    for (std::size_t k = 0; k < c.wall_count(); ++k)
+        m.walls[{c.wall_grains[k], c.wall_index[k]}] =
+            std::vector<double>(c.wall_history.begin() + static_cast<std::ptrdiff_t>(w * k),
+                                c.wall_history.begin() + static_cast<std::ptrdiff_t>(w * (k + 1)));
+    return m;
+}
+
+TEST(Sleep, ContactsHandedToANewSolverComeBackWholeAsleepAndAwake)
+{
+    // A settled bed's contacts (what a prepared bed hands to the impact run), read out...
+    Solver a(bed_config(false), settled_bed());
+    a.step(200);
+    const ContactField c = a.contact_history();
+    ASSERT_EQ(c.width, 6);  // tangential + EPSD2 rolling
+    const ContactMaps want = maps_of(c);
+    EXPECT_GT(want.pairs.size(), 600u);
+    EXPECT_GT(want.walls.size(), 50u);
+    EXPECT_TRUE(histories(a) == want.pairs);
+    // ...taken by a new solver on the same grains: the same contacts, the same bits.
+    Solver b(bed_config(false), a.particles());
+    EXPECT_TRUE(histories(b).empty());  // a new solver starts every contact unloaded
+    b.seed_contact_history(c);
+    EXPECT_TRUE(histories(b) == want.pairs);
+    const ContactMaps got = maps_of(b.contact_history());
+    EXPECT_TRUE(got.pairs == want.pairs);
+    EXPECT_TRUE(got.walls == want.walls);
+    // A sleeping solver: every grain asleep at once, every contact frozen, and all of them read out
+    // and given back when the grains wake.
+    Solver z(bed_config(true), a.particles());
+    z.seed_contact_history(c);
+    EXPECT_EQ(z.sleep_quiet_grains(), a.particles().size());
+    z.step(0);
+    ASSERT_EQ(z.neighbor_lists().active_count(), 0u);
+    const ContactMaps frozen = maps_of(z.contact_history());
+    EXPECT_TRUE(frozen.pairs == want.pairs);
+    EXPECT_TRUE(frozen.walls == want.walls);
+    set_all_asleep(z, 0);
+    z.step(0);
+    EXPECT_TRUE(histories(z) == want.pairs);
+    // With the history the grains' forces are the settled bed's; without it they are not (a bed
+    // held up by friction: sim/README.md, "The bed's contacts"). The median net force per weight:
+    const auto median_unbalance = [](const Solver& s) {
+        std::vector<double> u;
+        const Particles& p = s.particles();
+        for (std::size_t i = 0; i < p.size(); ++i) {
+            const double mg = p.mass_kg[i] * 9.81;
+            u.push_back((p.force_n.col(static_cast<Eigen::Index>(i)) + Vector3d(0, mg, 0)).norm() / mg);
+        }
+        std::nth_element(u.begin(), u.begin() + static_cast<std::ptrdiff_t>(u.size() / 2), u.end());
+        return u[u.size() / 2];
+    };
+    Solver fresh(bed_config(false), a.particles());
+    const double settled = median_unbalance(a), seeded = median_unbalance(b), unloaded = median_unbalance(fresh);
+    // Measured: 0.239 m g settled (this bed still rings), 0.243 seeded, 1.2 unloaded.
+    EXPECT_NEAR(seeded, settled, 0.05 * settled);
+    EXPECT_GT(unloaded, 3.0 * settled);
+}
+
 TEST(Sleep, CollisionWithASleepingGrainIsTheCollisionWithARestingOne)
 {
     // No gravity: grain 0 at rest (asleep in the first run), grain 1 hits it off-centre.
