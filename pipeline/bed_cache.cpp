@@ -72,8 +72,9 @@ CachedBed prepare_or_load_bed(const Scene& scene, const std::string& cache_dir,
     if (fs::exists(out.path)) {
         try {
             io::RunFile f = io::read_run_file(out.path);
-            if (f.bed && note(f, kKeyNote) == out.key_text) {
+            if (f.bed && f.bed_contacts && note(f, kKeyNote) == out.key_text) {
                 out.bed = std::move(*f.bed);
+                out.contacts = std::move(*f.bed_contacts);
                 out.cached = true;
                 out.inserted_grains = static_cast<std::size_t>(metric(f, "inserted_grains"));
                 out.simulated_time_s = metric(f, "simulated_time_s");
@@ -84,7 +85,10 @@ CachedBed prepare_or_load_bed(const Scene& scene, const std::string& cache_dir,
                 out.measurement = sim::measure_bed(particles_of(out.bed, scene), scene, out.protocol);
                 return out;
             }
-            log_warn("bed cache: " + out.path + " holds another bed (key collision); preparing it again");
+            log_warn("bed cache: " + out.path +
+                     (f.bed && note(f, kKeyNote) == out.key_text
+                          ? " holds no contacts (written by an older cratersim); preparing it again"
+                          : " holds another bed (key collision); preparing it again"));
         } catch (const InputError& e) {
             log_warn("bed cache: " + out.path + " unreadable (" + e.what() + "); preparing it again");
         }
@@ -111,10 +115,12 @@ CachedBed prepare_or_load_bed(const Scene& scene, const std::string& cache_dir,
     const std::vector<std::string> names{scene.grain_material().name, scene.projectile_material().name,
                                          scene.wall_material().name};
     out.bed = sim::to_grain_field(p.grains, names, p.simulated_time_s);
+    out.contacts = std::move(p.contacts);
 
     io::RunFile f;
     f.scene = scene;
     f.bed = out.bed;
+    f.bed_contacts = out.contacts;
     f.run_notes = {{kKeyNote, out.key_text}, {kHashNote, out.key_hash}, {"bed_method", to_string(out.protocol.method)}};
     f.run_metrics = {{"phi", out.measurement.phi},
                      {"settling_friction", out.protocol.settling_friction},

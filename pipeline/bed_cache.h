@@ -17,6 +17,8 @@ std::string default_bed_cache_dir();
 
 struct CachedBed {
     GrainField bed;  ///< the prepared bed (grains in id order)
+    /// its contacts with their history (indices into `bed`), for the impact run to start from
+    ContactField contacts;
     sim::BedProtocol protocol;  ///< as resolved for the scene
     sim::BedMeasurement measurement;  ///< measured on `bed`
     std::string path;  ///< the bed file

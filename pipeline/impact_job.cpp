@@ -313,7 +313,7 @@ JobResult run_impact(Scene scene, const JobOptions& o, JobObserver& observer)
                                               [&](const sim::BedProgress& p) { observer.bed_progress(p); });
     observer.bed_ready(bed);
 
-    sim::ImpactRun impact(scene, bed.bed);
+    sim::ImpactRun impact(scene, bed.bed, bed.contacts);
     if (impact.held_grains() > 0) {
         const LiveRegion& live = impact.live_region();
         log_info("run: the far bed is held (run.hold_far_bed): " + std::to_string(impact.held_grains()) + " of " +

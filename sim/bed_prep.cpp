@@ -238,9 +238,12 @@ SleepSettings relax_sleep_settings(const Scene& scene, const BedProtocol& protoc
     r.run.wake_force_factor = protocol.relax_wake_force_factor;
     r.run.wake_shell_diameters = 0.0;
     SleepSettings z = scene_sleep_settings(r);
-    // The interior holds still: a woken grain would start without the tangential history of its
-    // contacts (the block's is not carried over), slip, and wake its neighbours in turn, through
-    // the whole bed (seen: 640 000 of 990 000 grains awake 5 ms into the relaxation of a 400 mm bed).
+    // The interior holds still: a fixed body to the band along the wall, whose grains settle
+    // against it (and, once asleep, hold still too). It starts from the block's contacts with their
+    // history, so that an impact that wakes it later finds it held by friction as in the block. The
+    // band and the interior next to it are not at rest together, though (sim/README.md, "The bed's
+    // contacts": with the whole bed live, the bed settles along the wall); letting the interior
+    // wake here brought a 200 mm bed to rest but woke the whole of a 400 mm one: not done.
     z.wake = false;
     return z;
 }
@@ -507,6 +510,7 @@ PreparedBed prepare_bed(const Scene& scene, const BedProtocol& protocol, const B
     settled &= stage.run(relax, "relax", scene.bed.relax_time_s);
     out.grains = Particles{};
     out.grains.append(spheres_of(relax.particles(), rho, [](std::size_t) { return true; }));
+    out.contacts = relax.contact_history();  // ids 0..N-1: the cut's order, which out.grains keeps
     out.simulated_time_s = stage.time_offset_s;
     out.settled = settled;
     out.solver_memory_bytes = stage.memory_bytes;

@@ -94,7 +94,9 @@ struct BedProtocol {
         ///< surface and bottom
     double profile_slab_diameters = 1.0;  ///< slab thickness of the phi profile
     double surface_cell_diameters = 2.0;  ///< top surface: highest grain top per cell of this side
-    int version = 1;  ///< bumped whenever the protocol's code changes its beds
+    /// bumped whenever the protocol's code changes its beds (2: the bed's contacts and their history
+    /// kept in the bed file)
+    int version = 2;
     // Tiled beds (prepare_tiled_bed).
     BedMethod method = BedMethod::Poured;  ///< resolved: never Auto
     double tile_width_m = 0.0;  ///< the periodic block's side: a whole number of insertion cells
@@ -106,7 +108,9 @@ struct BedProtocol {
     double relax_sleep_hold_s = 0.002;
     double relax_wake_speed_factor = 2.0;
     double relax_wake_force_factor = 5.0;
-    int tiled_version = 3;  ///< bumped whenever the tiling's code changes its beds (2: fixed interior; 3: rattlers)
+    /// bumped whenever the tiling's code changes its beds (2: fixed interior; 3: rattlers; 4: the
+    /// tiles start from the block's contacts with their history)
+    int tiled_version = 4;
 };
 
 struct SleepSettings;
@@ -156,6 +160,9 @@ using BedProgressCallback = std::function<void(const BedProgress&)>;
 
 struct PreparedBed {
     Particles grains;
+    /// the grains' contacts with their history at the end (indices into `grains`): the impact run
+    /// starts from them (sim/README.md, "The bed's contacts")
+    ContactField contacts;
     BedMeasurement measurement;
     std::size_t inserted_grains = 0;
     double simulated_time_s = 0.0;

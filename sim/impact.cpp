@@ -205,7 +205,7 @@ void serialize_live(Archive& a, LiveRegion& z, std::vector<LiveGrowth>& growths)
 
 }  // namespace
 
-ImpactRun::ImpactRun(const Scene& scene, const GrainField& bed)
+ImpactRun::ImpactRun(const Scene& scene, const GrainField& bed, const ContactField& contacts)
     : scene_(scene),
       launch_(scene_launch(scene)),
       grain_count_(bed.size()),
@@ -216,6 +216,26 @@ ImpactRun::ImpactRun(const Scene& scene, const GrainField& bed)
     // The scene validator refuses it first.
     CRATERSIM_CHECK(scene.run.trajectory_every_steps >= 1, "impact: run.trajectory_every_steps must be >= 1");
     next_snapshot_s_ = 0.0;
+    if (!contacts.empty()) {
+        const int width = history_width(solver_.config().contacts.model());
+        if (contacts.width != width)
+            throw InputError("impact: the bed's contacts hold " + std::to_string(contacts.width) +
+                             " history values each, the scene's contact law " + std::to_string(width) +
+                             " (a bed prepared with another rolling model)");
+        for (const GrainIndex g : contacts.pair_grains)
+            if (g >= grain_count_)
+                throw InputError("impact: a contact of the bed names grain " + std::to_string(g) + " of " +
+                                 std::to_string(grain_count_) + " (contacts of another bed)");
+        for (const GrainIndex g : contacts.wall_grains)
+            if (g >= grain_count_)
+                throw InputError("impact: a wall contact of the bed names grain " + std::to_string(g) + " of " +
+                                 std::to_string(grain_count_) + " (contacts of another bed)");
+        for (const std::uint8_t w : contacts.wall_index)
+            if (w >= solver_.config().walls.size())
+                throw InputError("impact: a contact of the bed names wall " + std::to_string(w) + " of " +
+                                 std::to_string(solver_.config().walls.size()));
+        solver_.seed_contact_history(contacts);
+    }
     rest_region_m_ = std::max(scene.run.rest_region_factor * derive(scene).uehara_crater_diameter_m,
                               2.0 * scene.projectile.diameter_m);
     path_end_ = Eigen::Vector2d(launch_.contact_position_m.x(), launch_.contact_position_m.z());

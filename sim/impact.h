@@ -93,8 +93,11 @@ struct LiveGrowth {
 class ImpactRun {
 public:
     /// Builds the solver on `bed` (grains only, ids 0..N-1 in field order) plus the projectile
-    /// (id N) at scene_launch(scene). \throws InputError for an inconsistent scene or bed.
-    ImpactRun(const Scene& scene, const GrainField& bed);
+    /// (id N) at scene_launch(scene), its grains' contacts starting from `contacts` (the prepared
+    /// bed's, with their history: sim/README.md, "The bed's contacts"; empty: every contact starts
+    /// unloaded tangentially). \throws InputError for an inconsistent scene or bed, or contacts of
+    /// another contact law or bed.
+    ImpactRun(const Scene& scene, const GrainField& bed, const ContactField& contacts = {});
 
     /// Advances by up to `samples` trajectory intervals (run.trajectory_every_steps steps each),
     /// stopping early when the run finishes. \throws NumericalError from the solver.

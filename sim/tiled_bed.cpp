@@ -1,13 +1,15 @@
 // SPDX-License-Identifier: MIT
 // Tiled beds (sim/README.md, "Tiled beds"): the paper's protocol in a periodic block (a square box
 // with a floor, periodic in x and z through images of the grains near its faces), the block
-// tiled to the container, the grains crossing its wall removed, and the band along the wall
-// relaxed with sleeping grains (the tiled interior is at rest and sleeps from the start).
+// tiled to the container with its contacts' history, the grains crossing its wall removed, and the
+// band along the wall relaxed with sleeping grains (the tiled interior starts asleep and wakes where
+// the band disturbs it: sim/README.md, "The bed's contacts").
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <tuple>
 
 #include "core/errors.h"
 #include "core/log.h"
@@ -125,6 +127,72 @@ std::vector<Sphere> grains_of(const Particles& p, std::size_t reals, double rho,
     return out;
 }
 
+/// A contact of the periodic block: grain `a` with grain `b` of the tile (sx, sz) sides away (0, 0:
+/// the same tile; a grain's contact with an image), `h` as `a` sees it; or, with b = kFloor, with
+/// the floor.
+struct BlockContact {
+    static constexpr std::uint32_t kFloor = UINT32_MAX;
+    std::uint32_t a = 0, b = 0;
+    int sx = 0, sz = 0;
+    double h[6] = {0, 0, 0, 0, 0, 0};
+};
+
+/// The block solver's contacts between its grains (images read as their grain in the next tile),
+/// each once: a contact across a face appears twice in the block (each grain with the other's
+/// image, mirrored), and the first in (a, b, sx, sz) order is kept.
+std::vector<BlockContact> block_contacts(const Solver& s, const Images& im)
+{
+    const ContactField c = s.contact_history();
+    const auto w = static_cast<std::size_t>(c.width);
+    const auto real = [&](std::uint32_t id, std::uint32_t& g, int& sx, int& sz) {
+        if (id < im.reals) {
+            g = id;
+            sx = sz = 0;
+            return;
+        }
+        const std::size_t k = id - im.reals;
+        g = im.real_id[k];
+        sx = im.sx[k];
+        sz = im.sz[k];
+    };
+    std::vector<BlockContact> out;
+    out.reserve(c.pair_count() + c.wall_count());
+    for (std::size_t k = 0; k < c.pair_count(); ++k) {
+        BlockContact b;
+        int ax = 0, az = 0, bx = 0, bz = 0;
+        real(c.pair_grains[2 * k], b.a, ax, az);
+        real(c.pair_grains[2 * k + 1], b.b, bx, bz);
+        if ((ax || az) && (bx || bz)) continue;  // two images: each has its grains' contact
+        b.sx = bx - ax;
+        b.sz = bz - az;
+        double sign = 1.0;
+        if (b.a > b.b) {  // the lower grain first: the history is antisymmetric
+            std::swap(b.a, b.b);
+            b.sx = -b.sx;
+            b.sz = -b.sz;
+            sign = -1.0;
+        }
+        for (std::size_t q = 0; q < w; ++q) b.h[q] = sign * c.pair_history[w * k + q];
+        out.push_back(b);
+    }
+    for (std::size_t k = 0; k < c.wall_count(); ++k) {
+        if (c.wall_grains[k] >= im.reals) continue;  // an image's: its grain has its own
+        BlockContact b;
+        b.a = c.wall_grains[k];
+        b.b = BlockContact::kFloor;
+        std::copy(c.wall_history.begin() + static_cast<std::ptrdiff_t>(w * k),
+                  c.wall_history.begin() + static_cast<std::ptrdiff_t>(w * (k + 1)), b.h);
+        out.push_back(b);
+    }
+    const auto key = [](const BlockContact& x) { return std::tuple(x.a, x.b, x.sx, x.sz); };
+    std::stable_sort(out.begin(), out.end(),
+                     [&](const BlockContact& x, const BlockContact& y) { return key(x) < key(y); });
+    out.erase(std::unique(out.begin(), out.end(),
+                          [&](const BlockContact& x, const BlockContact& y) { return key(x) == key(y); }),
+              out.end());
+    return out;
+}
+
 using Clock = std::chrono::steady_clock;
 
 /// One stage of the protocol in the periodic block: steps until the mean kinetic energy per grain
@@ -140,6 +208,7 @@ struct BlockStage {
     double time_offset_s = 0.0;
     std::size_t memory_bytes = 0;
     int image_rebuilds = 0;
+    std::vector<BlockContact> contacts{};  ///< of the last stage's end, grains indexed as `grains`
 
     bool run(std::vector<Sphere>& grains, const std::string& phase, double min_time_s)
     {
@@ -190,6 +259,7 @@ struct BlockStage {
         }
         time_offset_s += t;
         grains = grains_of(solver->particles(), im.reals, rho, [](std::size_t) { return true; });
+        contacts = block_contacts(*solver, im);
         return done;
     }
 };
@@ -241,19 +311,58 @@ PreparedBed prepare_tiled_bed(const Scene& scene, const BedProtocol& protocol, c
     // Tiles over the container; grains crossing its wall are left out.
     std::vector<Sphere> bed;
     const int n = static_cast<int>(std::ceil(R / W + 0.5));
+    const int side = 2 * n + 1;
+    // Bed index of block grain g in tile (ix, iz): copy[(iz + n) side + ix + n) reals + g], or -1.
+    const std::size_t reals = grains.size();
+    std::vector<std::int64_t> copy(static_cast<std::size_t>(side) * static_cast<std::size_t>(side) * reals, -1);
     for (int iz = -n; iz <= n; ++iz)
         for (int ix = -n; ix <= n; ++ix)
-            for (const Sphere& g : grains) {
-                Sphere t = g;
+            for (std::size_t k = 0; k < reals; ++k) {
+                Sphere t = grains[k];
                 t.position_m += Eigen::Vector3d(ix * W, 0.0, iz * W);
                 t.velocity_m_s.setZero();
                 t.angular_velocity_rad_s.setZero();
-                if (std::hypot(t.position_m.x(), t.position_m.z()) + t.radius_m <= R) bed.push_back(t);
+                if (std::hypot(t.position_m.x(), t.position_m.z()) + t.radius_m > R) continue;
+                copy[(static_cast<std::size_t>((iz + n) * side + ix + n)) * reals + k] =
+                    static_cast<std::int64_t>(bed.size());
+                bed.push_back(t);
             }
-    // The band along the wall relaxes; the tiled interior is at rest (its contacts are those of
-    // the periodic block) and sleeps from the start.
+    // The block's contacts in every tile, with the history they had there (sim/README.md, "The
+    // bed's contacts"): the tiled interior is at rest in them.
+    ContactField tiled_contacts;
+    {
+        const int width = history_width(base.contacts.model());
+        const auto w = static_cast<std::size_t>(width);
+        tiled_contacts.width = width;
+        const auto at = [&](int ix, int iz, std::uint32_t g) -> std::int64_t {
+            if (ix < -n || ix > n || iz < -n || iz > n) return -1;
+            return copy[(static_cast<std::size_t>((iz + n) * side + ix + n)) * reals + g];
+        };
+        for (int iz = -n; iz <= n; ++iz)
+            for (int ix = -n; ix <= n; ++ix)
+                for (const BlockContact& b : stage.contacts) {
+                    const std::int64_t i = at(ix, iz, b.a);
+                    if (i < 0) continue;
+                    if (b.b == BlockContact::kFloor) {
+                        tiled_contacts.wall_grains.push_back(static_cast<GrainIndex>(i));
+                        tiled_contacts.wall_index.push_back(0);  // the floor: the container's first wall
+                        tiled_contacts.wall_history.insert(tiled_contacts.wall_history.end(), b.h, b.h + w);
+                        continue;
+                    }
+                    const std::int64_t j = at(ix + b.sx, iz + b.sz, b.b);
+                    if (j < 0) continue;
+                    tiled_contacts.pair_grains.push_back(static_cast<GrainIndex>(i));
+                    tiled_contacts.pair_grains.push_back(static_cast<GrainIndex>(j));
+                    for (std::size_t q = 0; q < w; ++q)
+                        tiled_contacts.pair_history.push_back(static_cast<float>(b.h[q]));
+                }
+    }
+    std::vector<std::int64_t>().swap(copy);
+    // The band along the wall relaxes; the tiled interior is at rest in the contacts of the
+    // periodic block, which it starts from, and sleeps from the start, pinned (the grains of the
+    // band settle against it).
     SolverConfig wall = base;
-    wall.sleep = relax_sleep_settings(scene, protocol);  // the interior never wakes
+    wall.sleep = relax_sleep_settings(scene, protocol);
     Particles tiled;
     tiled.append(bed);
     const double band = R - protocol.wall_band_diameters * d;
@@ -262,6 +371,8 @@ PreparedBed prepare_tiled_bed(const Scene& scene, const BedProtocol& protocol, c
                        tiled.position_m(2, static_cast<Eigen::Index>(i))) < band)
             tiled.asleep[i] = 2;
     Solver relax(wall, std::move(tiled));
+    relax.seed_contact_history(tiled_contacts);
+    tiled_contacts = ContactField{};
     const auto steps = static_cast<std::uint64_t>(std::max(1.0, std::round(protocol.check_interval_s / wall.dt_s)));
     double t = 0.0, rattlers_since = -1.0;
     bool wall_done = false;
@@ -310,6 +421,7 @@ PreparedBed prepare_tiled_bed(const Scene& scene, const BedProtocol& protocol, c
         }
         out.grains.append(final_grains);
     }
+    out.contacts = relax.contact_history();
     out.simulated_time_s = stage.time_offset_s + t;
     out.settled = settled;
     out.solver_memory_bytes = stage.memory_bytes;

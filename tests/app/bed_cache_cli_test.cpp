@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // `cratersim bed`: --json report, the bed cache (reused for the same scene, a new bed for a changed
-// parameter, key inputs stored in the file). Prepares two tiny beds: labelled physics.
+// parameter, key inputs and the bed's contacts stored in the file). Prepares two tiny beds: labelled physics.
 #include <filesystem>
 #include <string>
 
@@ -59,6 +59,12 @@ TEST(BedCli, PreparesCachesReusesAndRebuildsOnAChangedParameter)
     for (const auto& [k, v] : f.run_notes)
         if (k == "bed_key") has_key = v.find("run.seed = 1\n") != std::string::npos;
     EXPECT_TRUE(has_key);
+    // ...and its contacts with their history, for the impact run to start from (every grain of a
+    // settled bed touches another).
+    ASSERT_TRUE(f.bed_contacts.has_value());
+    EXPECT_EQ(f.bed_contacts->width, 6);  // the paper's EPSD2 rolling model: tangential + rolling
+    EXPECT_GT(f.bed_contacts->pair_count(), f.bed->size() / 2);
+    EXPECT_GT(f.bed_contacts->wall_count(), 0u);
 
     const std::string changed = dir.write("seed2.toml", std::string(kTinyScene) + "[run]\nseed = 2\n");
     const auto third = run_cratersim({"bed", changed, "--json", "--cache-dir", cache});

@@ -4,12 +4,15 @@
 // labelled physics.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
 #include "core/scene.h"
+#include "sim/bed.h"
 #include "sim/bed_prep.h"
 #include "sim/packing.h"
+#include "sim/solver.h"
 
 namespace cratersim::sim {
 namespace {
@@ -151,6 +154,90 @@ TEST(TiledBed, TheBlockRepeatsSeamlesslyAndTheBedIsContainedFlatAndAtRest)
         EXPECT_GE(g.position_m(1, static_cast<Eigen::Index>(i)) - g.radius_m[i], -0.5 * d);
     }
     EXPECT_LE(moving, t.bed.wall_rattlers);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The bed's contacts (sim/README.md, "The bed's contacts"): a settled bed handed to a new solver
+// with its contacts' history keeps the friction that holds it up, and stays where it was.
+
+/// Every pair of grains that touch has a contact with history, once, and nothing else does; some
+/// grains rest on the floor.
+void expect_contacts_of_every_touching_pair(const Particles& g, const ContactField& c, const Scene& scene)
+{
+    ASSERT_EQ(c.width, history_width(scene_solver_config(scene).contacts.model()));
+    ASSERT_EQ(c.pair_history.size(), c.pair_count() * static_cast<std::size_t>(c.width));
+    std::vector<std::uint64_t> keys;
+    for (std::size_t k = 0; k < c.pair_count(); ++k) {
+        const GrainIndex a = c.pair_grains[2 * k], b = c.pair_grains[2 * k + 1];
+        ASSERT_LT(a, g.size());
+        ASSERT_LT(b, g.size());
+        ASSERT_NE(a, b);
+        EXPECT_LT((g.position_m.col(a) - g.position_m.col(b)).norm(), g.radius_m[a] + g.radius_m[b]) << "contact " << k;
+        keys.push_back((std::uint64_t{std::min(a, b)} << 32) | std::max(a, b));
+    }
+    std::sort(keys.begin(), keys.end());
+    EXPECT_EQ(std::adjacent_find(keys.begin(), keys.end()), keys.end()) << "a contact listed twice";
+    std::size_t touching = 0;
+    for (Eigen::Index a = 0; a < g.position_m.cols(); ++a)
+        for (Eigen::Index b = a + 1; b < g.position_m.cols(); ++b)
+            touching += (g.position_m.col(a) - g.position_m.col(b)).norm() <
+                                g.radius_m[static_cast<std::size_t>(a)] + g.radius_m[static_cast<std::size_t>(b)]
+                            ? 1
+                            : 0;
+    EXPECT_EQ(c.pair_count(), touching);
+    std::size_t floor = 0;
+    for (std::size_t k = 0; k < c.wall_count(); ++k) {
+        ASSERT_LT(c.wall_grains[k], g.size());
+        floor += c.wall_index[k] == 0 ? 1 : 0;
+    }
+    EXPECT_GT(floor, 0u);
+}
+
+/// The grains' displacements after `time_s` of a new solver on the bed (no projectile, nothing
+/// sleeping) that starts from `contacts` (or from none), in mean grain diameters, sorted.
+std::vector<double> drifts_after(const Scene& scene, const BedProtocol& protocol, const Particles& grains,
+                                 const ContactField* contacts, double time_s)
+{
+    SolverConfig c = scene_solver_config(scene);
+    c.dt_s = protocol.dt_s;
+    Solver s(c, grains);
+    if (contacts) s.seed_contact_history(*contacts);
+    s.step(static_cast<std::uint64_t>(std::round(time_s / c.dt_s)));
+    std::vector<double> out;
+    for (std::size_t i = 0; i < s.particles().size(); ++i) {
+        const auto at = static_cast<Eigen::Index>(s.particles().id[i]);
+        out.push_back((s.particles().position_m.col(static_cast<Eigen::Index>(i)) - grains.position_m.col(at)).norm() /
+                      scene.grains.mean_diameter_m());
+    }
+    std::sort(out.begin(), out.end());
+    return out;
+}
+
+double quantile(const std::vector<double>& sorted, double q)
+{
+    return sorted.empty() ? 0.0 : sorted[static_cast<std::size_t>(q * static_cast<double>(sorted.size() - 1))];
+}
+
+TEST(BedContacts, APouredBedKeepsItsContactsAndWithThemStaysWhereItWas)
+{
+    const TinyBed& t = tiny_bed();
+    expect_contacts_of_every_touching_pair(t.bed.grains, t.bed.contacts, t.scene);
+    // 20 ms of the bed alone. Measured: the median grain moves 8.2e-7 d with its contacts, 3.4e-5
+    // d without them (every tangential spring unloaded: the grains slip until friction holds again).
+    const auto with = drifts_after(t.scene, t.protocol, t.bed.grains, &t.bed.contacts, 0.02);
+    const auto without = drifts_after(t.scene, t.protocol, t.bed.grains, nullptr, 0.02);
+    EXPECT_LT(quantile(with, 0.99), 1e-4);
+    EXPECT_GT(quantile(without, 0.5), 10.0 * quantile(with, 0.5));
+}
+
+TEST(BedContacts, ATiledBedHoldsAContactWithHistoryForEveryTouchingPair)
+{
+    // The block's contacts copied into every tile (an image's contact being the one with the next
+    // tile's grain), the band's made in its relaxation: every touching pair has one, once. (The
+    // bed is not at rest as a whole, though: left alone for 20 ms with every grain live, its 99th
+    // percentile grain moves 0.5 d, along the wall: sim/README.md, "The bed's contacts".)
+    const SmallTiledBed& t = small_tiled_bed();
+    expect_contacts_of_every_touching_pair(t.bed.grains, t.bed.contacts, t.scene);
 }
 
 }  // namespace
