@@ -10,10 +10,13 @@
 
 namespace cratersim {
 
-/// Memory the bed preparation takes per grain of the finished bed, bytes: 1083 bytes of solver
-/// state per inserted grain plus ~0.2 kB of stage copies (sim/README.md, "Cost"), and about 1.5
-/// grains inserted per grain kept (23 139 for 15 078 on the calibration bed), rounded up.
-inline constexpr double kBedBytesPerGrain = 2000.0;
+/// Memory a run takes per grain of its bed, bytes. The bed preparation: 1083 bytes of solver state
+/// per inserted grain plus ~0.2 kB of stage copies (sim/README.md, "Cost"), and about 1.5 grains
+/// inserted per grain kept (23 139 for 15 078 on the calibration bed): ~2000. The impact run with
+/// the bed's contacts (sim/README.md, "The bed's contacts": about three a grain, in the bed file's
+/// copy and, asleep, in the solver's frozen table): fig4b on the paper's 400 mm bed peaked at
+/// 3.0 GB resident for 992 799 grains, 3030 a grain; rounded up.
+inline constexpr double kBedBytesPerGrain = 3200.0;
 
 /// Memory of this machine, bytes: the physical memory, or the control group's limit if smaller.
 std::uint64_t available_memory_bytes();

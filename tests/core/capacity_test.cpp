@@ -35,7 +35,7 @@ TEST(Capacity, DefaultSceneFitsInAGigabyte)
 TEST(Capacity, AKilometreBedIsRefusedWithWhatItNeeds)
 {
     Scene s = load_default_scene();
-    s.bed.diameter_m = 2.0;  // ~1e7 grains, ~20 GiB
+    s.bed.diameter_m = 2.0;  // ~1e7 grains, ~30 GiB
     const std::string msg = refusal(s, kGiB);
     EXPECT_EQ(msg.rfind("scene.toml: bed.diameter_m = 2, bed.height_m = ", 0), 0u) << msg;
     EXPECT_NE(msg.find("GiB of memory"), std::string::npos) << msg;
