@@ -2,8 +2,8 @@
 // Tiled beds (sim/README.md, "Tiled beds"): the paper's protocol in a periodic block (a square box
 // with a floor, periodic in x and z through images of the grains near its faces), the block
 // tiled to the container with its contacts' history, the grains crossing its wall removed, and the
-// band along the wall relaxed with sleeping grains (the tiled interior starts asleep and wakes where
-// the band disturbs it: sim/README.md, "The bed's contacts").
+// band along the wall relaxed with sleeping grains (the tiled interior asleep from the start and
+// pinned: sim/README.md, "The bed's contacts").
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -208,7 +208,8 @@ struct BlockStage {
     double time_offset_s = 0.0;
     std::size_t memory_bytes = 0;
     int image_rebuilds = 0;
-    std::vector<BlockContact> contacts{};  ///< of the last stage's end, grains indexed as `grains`
+    bool keep_contacts = false;  ///< run() reads the block's contacts at its end into `contacts`
+    std::vector<BlockContact> contacts{};  ///< grains indexed as `grains`
 
     bool run(std::vector<Sphere>& grains, const std::string& phase, double min_time_s)
     {
@@ -259,7 +260,7 @@ struct BlockStage {
         }
         time_offset_s += t;
         grains = grains_of(solver->particles(), im.reals, rho, [](std::size_t) { return true; });
-        contacts = block_contacts(*solver, im);
+        if (keep_contacts) contacts = block_contacts(*solver, im);
         return done;
     }
 };
@@ -306,6 +307,7 @@ PreparedBed prepare_tiled_bed(const Scene& scene, const BedProtocol& protocol, c
                                  " m with a margin: insert more grains (the packing came out looser than expected)");
     }
     std::erase_if(grains, [](const Sphere& g) { return g.position_m.y() - g.radius_m < 0.0; });  // the flat cut
+    stage.keep_contacts = true;  // the tiles start from this stage's
     settled &= stage.run(grains, "block: relax", scene.bed.relax_time_s);
 
     // Tiles over the container; grains crossing its wall are left out.
