@@ -309,11 +309,12 @@ JobResult run_impact(Scene scene, const JobOptions& o, JobObserver& observer)
 
     if (const std::string w = container_fit_warning(scene, o.scene_name); !w.empty()) log_warn("run: " + w);
 
-    const CachedBed bed = prepare_or_load_bed(scene, o.cache_dir.empty() ? default_bed_cache_dir() : o.cache_dir,
-                                              [&](const sim::BedProgress& p) { observer.bed_progress(p); });
+    CachedBed bed = prepare_or_load_bed(scene, o.cache_dir.empty() ? default_bed_cache_dir() : o.cache_dir,
+                                        [&](const sim::BedProgress& p) { observer.bed_progress(p); });
     observer.bed_ready(bed);
 
     sim::ImpactRun impact(scene, bed.bed, bed.contacts);
+    bed.contacts = ContactField{};  // the solver holds them now (~100 bytes a grain)
     if (impact.held_grains() > 0) {
         const LiveRegion& live = impact.live_region();
         log_info("run: the far bed is held (run.hold_far_bed): " + std::to_string(impact.held_grains()) + " of " +

@@ -203,12 +203,18 @@ void NeighborLists::export_history(std::vector<Carry>& pairs, std::vector<Carry>
     }
 }
 
-void NeighborLists::seed_history(const std::vector<Carry>& pairs, const std::vector<Carry>& walls)
+void NeighborLists::seed_history(std::vector<Carry> pairs, std::vector<Carry> walls)
 {
     if (!carried_) carry_out_all();
     carried_ = true;
-    carry_pairs_.insert(carry_pairs_.end(), pairs.begin(), pairs.end());
-    carry_walls_.insert(carry_walls_.end(), walls.begin(), walls.end());
+    // Taken over whole where nothing is carried yet (a new solver: a bed's million contacts are
+    // not copied once more).
+    const auto take = [](std::vector<Carry>& into, std::vector<Carry>& from) {
+        if (into.empty()) into.swap(from);
+        else into.insert(into.end(), from.begin(), from.end());
+    };
+    take(carry_pairs_, pairs);
+    take(carry_walls_, walls);
 }
 
 void NeighborLists::carry_out_large()

@@ -125,7 +125,7 @@ public:
     /// Contacts handed in by id (a prepared bed's): the next rebuild() takes them as carried
     /// history, as if they had been in the lists (a contact that finds no list entry and is not
     /// between two sleepers outside the lists is dropped, as a carried one is).
-    void seed_history(const std::vector<Carry>& pairs, const std::vector<Carry>& walls);
+    void seed_history(std::vector<Carry> pairs, std::vector<Carry> walls);
 
     /// Every member that a later step or rebuild reads (not the scratch), for checkpoints:
     /// StateWriter or StateReader (sim/state_archive.h).

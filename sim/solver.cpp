@@ -1826,7 +1826,7 @@ void Solver::seed_contact_history(const ContactField& contacts)
                   contacts.wall_history.begin() + static_cast<std::ptrdiff_t>(w * (k + 1)), walls[k].h);
     }
     if (dirty_) setup();
-    lists_.seed_history(pairs, walls);
+    lists_.seed_history(std::move(pairs), std::move(walls));
     dirty_ = true;
     setup();
 }
