@@ -5,6 +5,7 @@
 // h_bed deleted, a short relaxation. The packing fraction is measured in a central probe region.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -109,8 +110,9 @@ struct BedProtocol {
     double relax_wake_speed_factor = 2.0;
     double relax_wake_force_factor = 5.0;
     /// bumped whenever the tiling's code changes its beds (2: fixed interior; 3: rattlers; 4: the
-    /// tiles start from the block's contacts with their history)
-    int tiled_version = 4;
+    /// tiles start from the block's contacts with their history; 5: at least 3 rattlers, for
+    /// small beds)
+    int tiled_version = 5;
 };
 
 struct SleepSettings;
@@ -189,9 +191,17 @@ SolverConfig with_settling_friction(SolverConfig config, const Scene& scene, con
 /// grains crossing its wall left out, and the band of protocol.wall_band_diameters along the wall
 /// relaxed (sleeping grains: the tiled interior is at rest) for bed.relax_time_s and to rest: the
 /// awake grains' mean kinetic energy below bed.settle_kinetic_energy_j, or only rattlers left awake
-/// (at most kWallRattlerFraction of the grains, for bed.relax_time_s: grains that slide round the
-/// wall without settling; they stay in the bed, counted in wall_rattlers).
+/// (at most wall_rattler_limit() grains, for bed.relax_time_s: grains that slide round the wall
+/// without settling, or spin about the vertical on one contact, which no torque of the rolling
+/// model resists; they stay in the bed, counted in wall_rattlers).
 inline constexpr double kWallRattlerFraction = 1e-4;
+/// The most grains left awake that count as rattlers: kWallRattlerFraction of the bed's grains, and
+/// at least 3 (a 3 000-grain bed's band ended with one grain at rest but for its spin, 15.6 rad/s
+/// about the vertical: without the floor it ran to the stage's 4 s cap).
+inline std::size_t wall_rattler_limit(std::size_t grains)
+{
+    return std::max<std::size_t>(3, static_cast<std::size_t>(kWallRattlerFraction * static_cast<double>(grains)));
+}
 PreparedBed prepare_tiled_bed(const Scene& scene, const BedProtocol& protocol,
                               const BedProgressCallback& progress = {});
 

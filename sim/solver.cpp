@@ -278,8 +278,6 @@ struct QuietCount {
 
 }  // namespace
 
-bool Solver::parallel() const { return threads_ > 1 && particles_.size() >= config_.parallel_min_particles; }
-
 void Solver::rebuild_lists()
 {
     // With sleeping, a rebuild moves grains into and out of the lists, so the energy the monitor
@@ -311,6 +309,11 @@ void Solver::partition_rows()
 {
     const NeighborLists& L = lists_;
     const std::size_t ns = L.active_count();  // rows: the active block (every small particle without sleeping)
+    // A team only where there is work for it: a bed asleep but for a few grains stepped on two
+    // threads spent most of its time in the team's barriers (a 3 000-grain tiled bed's wall stage,
+    // one grain awake: 3.6x slower than on one thread, and 20x slower again beside another such
+    // process on 2 cores). The results do not depend on it.
+    parallel_ = threads_ > 1 && ns + L.large_count() >= config_.parallel_min_particles;
     // Ranges of about equal work (a pair counts as much as two particles' integration), one per
     // thread, each thread always on its own range in the drift and force passes (sim/README.md,
     // "Thread scaling"): ranges handed out dynamically, 8 per thread, moved every particle's data

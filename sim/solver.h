@@ -84,8 +84,9 @@ struct SolverConfig {
     double skin_max_m = 0.0;  ///< the largest adaptive skin; 0: 5 x skin_m
     double large_radius_factor = 2.0;  ///< radius above this x the median: own neighbour lists
     int threads = 0;  ///< OpenMP threads; 0: all available
-    /// Fewer particles than this: loops run on one thread (thread start-up and barriers would cost
-    /// more than the work). Results do not depend on it: they are thread-count independent.
+    /// Fewer particles than this (awake and listed, with sleeping): loops run on one thread (thread
+    /// start-up and barriers would cost more than the work). Results do not depend on it: they are
+    /// thread-count independent.
     std::size_t parallel_min_particles = 2048;
     StabilityLimits stability;
     double reference_speed_m_s = 0.0;  ///< for the Hertz times reported; 0: max(1 m/s, 2 max |v|)
@@ -206,7 +207,9 @@ private:
     template <class Archive>
     void serialize_state(Archive& a);
     void setup();
-    bool parallel() const;
+    /// Whether the passes of a step run on the team: set by partition_rows() from the rows the
+    /// force pass works on (the active block and the large bodies), not from every particle.
+    bool parallel() const { return parallel_; }
     void rebuild_lists();
     void partition_rows();
     /// First half kick and drift, in parts: the per-thread maxima sized (drift_begin), the active
@@ -265,6 +268,7 @@ private:
     Particles particles_;
     NeighborLists lists_;
     int threads_ = 1;
+    bool parallel_ = false;  ///< see parallel()
     double time_s_ = 0.0;
     std::uint64_t step_ = 0;
     bool dirty_ = true;

@@ -378,8 +378,7 @@ PreparedBed prepare_tiled_bed(const Scene& scene, const BedProtocol& protocol, c
     const auto steps = static_cast<std::uint64_t>(std::max(1.0, std::round(protocol.check_interval_s / wall.dt_s)));
     double t = 0.0, rattlers_since = -1.0;
     bool wall_done = false;
-    const auto rattler_limit =
-        static_cast<std::size_t>(kWallRattlerFraction * static_cast<double>(relax.particles().size()));
+    const std::size_t rattler_limit = wall_rattler_limit(relax.particles().size());
     for (;;) {
         relax.step(steps);
         t += static_cast<double>(steps) * wall.dt_s;

@@ -28,8 +28,12 @@ function(cratersim_add_test_suite name)
   target_compile_definitions(${name} PRIVATE
     CRATERSIM_TEST_DATA_DIR="${CRATERSIM_TEST_DATA_DIR}"
     CRATERSIM_BINARY="$<TARGET_FILE:cratersim>")
+  # OpenMP threads wait asleep, as cratersim itself makes them (app/main.cpp): ctest runs two
+  # tests at once on 2 cores, and two processes of spinning 2-thread teams took the cores from
+  # each other (the small tiled bed's test: 6 s alone, 79 s beside its twin spinning, 12-14 s
+  # asleep; past 1200 s in CI while its wall stage also ran to the 4 s cap).
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-    PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT})
+    PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT} ENVIRONMENT "OMP_WAIT_POLICY=passive")
 endfunction()
 
 foreach(module core io sim morphology render pipeline app fuzz)

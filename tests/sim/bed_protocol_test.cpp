@@ -121,7 +121,7 @@ TEST(TiledBed, TheBlockRepeatsSeamlesslyAndTheBedIsContainedFlatAndAtRest)
     ASSERT_GT(g.size(), 1000u);
     EXPECT_EQ(m.outside_container, 0u);
     EXPECT_LT(m.max_overlap_over_diameter, 0.005);  // across the seams too: the images made them
-    EXPECT_LE(t.bed.wall_rattlers, static_cast<std::size_t>(kWallRattlerFraction * static_cast<double>(g.size())));
+    EXPECT_LE(t.bed.wall_rattlers, wall_rattler_limit(g.size()));
     // phi of this tiny tiled bed (settling friction 0.5) scatters from seed to seed: `cratersim bed`
     // on it gave 0.5416, 0.5296, 0.5570, 0.5512 for seeds 1-4 (and 0.5385, 0.5329, 0.5576, 0.5436
     // with the contact history in floats): the bounds hold the scatter around the calibration's
