@@ -103,6 +103,16 @@ ContactModel Scene::contact_model() const
     return m;
 }
 
+const char* to_string(TiledRelax m)
+{
+    switch (m) {
+        case TiledRelax::Auto: return "auto";
+        case TiledRelax::Band: return "band";
+        case TiledRelax::Whole: return "whole";
+    }
+    return "?";
+}
+
 const char* to_string(BedMethod m)
 {
     switch (m) {
@@ -712,6 +722,8 @@ private:
 
 const std::vector<std::pair<std::string, BedMethod>> kBedMethodNames = {
     {"auto", BedMethod::Auto}, {"poured", BedMethod::Poured}, {"tiled", BedMethod::Tiled}};
+const std::vector<std::pair<std::string, TiledRelax>> kTiledRelaxNames = {
+    {"auto", TiledRelax::Auto}, {"band", TiledRelax::Band}, {"whole", TiledRelax::Whole}};
 const std::vector<std::pair<std::string, SpinAxis>> kSpinNames = {{"vector", SpinAxis::Vector},
                                                                   {"transverse", SpinAxis::Transverse},
                                                                   {"vertical", SpinAxis::Vertical},
@@ -906,6 +918,7 @@ Scene read_scene(const toml::table& root, const std::vector<std::string>& files,
     r.number("bed", "repose_angle_deg", s.bed.repose_angle_deg, kRepose);
     r.enumeration("bed", "method", s.bed.method, kBedMethodNames);
     r.number("bed", "tile_width_m", s.bed.tile_width_m, positive("m"));
+    r.enumeration("bed", "tiled_relax", s.bed.tiled_relax, kTiledRelaxNames);
     r.number("bed", "wall_margin_diameters", s.bed.wall_margin_diameters,
              Range{0.0, 1000.0, false, false, "grain diameters"});
     r.number("bed", "floor_margin_diameters", s.bed.floor_margin_diameters,
@@ -1268,6 +1281,7 @@ std::string to_toml(const Scene& s)
     w.number("repose_angle_deg", s.bed.repose_angle_deg);
     w.string("method", to_string(s.bed.method));
     w.number("tile_width_m", s.bed.tile_width_m);
+    w.string("tiled_relax", to_string(s.bed.tiled_relax));
     w.number("wall_margin_diameters", s.bed.wall_margin_diameters);
     w.number("floor_margin_diameters", s.bed.floor_margin_diameters);
 

@@ -32,6 +32,12 @@ struct ContactCoefficients {
 /// block prepared by that protocol and tiled to the container (large beds); auto: tiled when the
 /// container is at least 3 tile widths across.
 enum class BedMethod { Auto, Poured, Tiled };
+/// How a tiled bed comes to rest after the tiling (sim/README.md, "Tiled beds"): only the band along
+/// the wall relaxes, against the interior held fixed; or the whole bed, the interior free to wake;
+/// auto: the whole bed up to kWholeRelaxMaxGrains grains (estimated from the scene), else the band.
+enum class TiledRelax { Auto, Band, Whole };
+/// The largest tiled bed (grains, estimated) that `bed.tiled_relax = "auto"` relaxes whole.
+inline constexpr double kWholeRelaxMaxGrains = 300000.0;
 
 /// The granular bed and its preparation protocol (paper, section II).
 struct BedSpec {
@@ -45,6 +51,7 @@ struct BedSpec {
     double repose_angle_deg = 0.0;  ///< macroscopic friction mu_rep = tan(angle), for the Uehara law
     BedMethod method = BedMethod::Auto;
     double tile_width_m = 0.0;  ///< side of the periodic block of a tiled bed
+    TiledRelax tiled_relax = TiledRelax::Auto;  ///< how a tiled bed comes to rest
     /// diameter_m / height_m = "auto" in the scene: sized from the impact (estimate_bed_size);
     /// the numbers above then hold the chosen size.
     bool diameter_auto = false;
@@ -313,6 +320,7 @@ Report scene_report(const Scene& scene);
 Report derived_report(const SceneDerived& d);
 
 const char* to_string(BedMethod m);
+const char* to_string(TiledRelax m);
 const char* to_string(SpinAxis a);
 
 }  // namespace cratersim

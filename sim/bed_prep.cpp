@@ -220,6 +220,16 @@ BedProtocol resolve_bed_protocol(const Scene& scene, const PackingCalibration& t
                    ? scene.bed.method
                    : (scene.bed.diameter_m >= 3.0 * tile ? BedMethod::Tiled : BedMethod::Poured);
     if (p.method == BedMethod::Tiled) {
+        const double grains =
+            scene.bed.packing_fraction * std::numbers::pi * R * R * scene.bed.height_m / scene.grains.mean_volume_m3();
+        if (scene.bed.tiled_relax == TiledRelax::Whole ||
+            (scene.bed.tiled_relax == TiledRelax::Auto && grains <= kWholeRelaxMaxGrains)) {
+            p.relax_interior_wakes = true;
+            p.relax_sleep_speed_factor = kWholeSleepSpeedFactor;
+            p.relax_sleep_hold_s = kWholeSleepHoldS;
+            p.relax_wake_force_factor = kWholeWakeForceFactor;
+            p.block_rest_time_s = kWholeBlockRestS;
+        }
         p.tile_width_m = tile;
         p.block_inserted_grains = static_cast<std::size_t>(
             std::ceil((scene.bed.packing_fraction + 0.005) * tile * tile * h / scene.grains.mean_volume_m3()));
@@ -238,13 +248,12 @@ SleepSettings relax_sleep_settings(const Scene& scene, const BedProtocol& protoc
     r.run.wake_force_factor = protocol.relax_wake_force_factor;
     r.run.wake_shell_diameters = 0.0;
     SleepSettings z = scene_sleep_settings(r);
-    // The interior holds still: a fixed body to the band along the wall, whose grains settle
-    // against it (and, once asleep, hold still too). It starts from the block's contacts with their
-    // history, so that an impact that wakes it later finds it held by friction as in the block. The
-    // band and the interior next to it are not at rest together, though (sim/README.md, "The bed's
-    // contacts": with the whole bed live, the bed settles along the wall); letting the interior
-    // wake here brought a 200 mm bed to rest but woke the whole of a 400 mm one: not done.
-    z.wake = false;
+    // "band": the interior holds still, a fixed body to the band along the wall, whose grains settle
+    // against it (and, once asleep, hold still too); the band and the interior next to it are not
+    // at rest together (with every grain live they settle). "whole": the interior may wake, and the
+    // whole bed comes to rest (sim/README.md, "Tiled beds"). Either way it starts from the block's
+    // contacts with their history.
+    z.wake = protocol.relax_interior_wakes;
     return z;
 }
 
@@ -306,6 +315,7 @@ std::string bed_key_text(const Scene& s, const BedProtocol& p)
         line("protocol.wake_force_fraction", num(z.wake_force_fraction));
         line("protocol.wake_shell_m", num(z.wake_shell_m));
         line("protocol.interior_wakes", z.wake ? "true" : "false");
+        if (p.block_rest_time_s > 0.0) line("protocol.block_rest_time_s", num(p.block_rest_time_s));
     }
     return t;
 }

@@ -109,16 +109,32 @@ struct BedProtocol {
     double relax_sleep_hold_s = 0.002;
     double relax_wake_speed_factor = 2.0;
     double relax_wake_force_factor = 5.0;
+    /// true (bed.tiled_relax resolved to "whole"): the tiled interior may wake during that
+    /// relaxation, which then goes on until the whole bed is at rest, and the thresholds are
+    /// strict (kWhole* below); false ("band"): the interior is pinned, a fixed body
+    bool relax_interior_wakes = false;
+    /// the block's last relaxation lasts at least this long (and bed.relax_time_s): "whole" only
+    double block_rest_time_s = 0.0;
     /// bumped whenever the tiling's code changes its beds (2: fixed interior; 3: rattlers; 4: the
     /// tiles start from the block's contacts with their history; 5: at least 3 rattlers, for
-    /// small beds)
+    /// small beds, and bed.tiled_relax)
     int tiled_version = 5;
 };
 
 struct SleepSettings;
 struct SolverConfig;
+/// A tiled bed relaxed whole (sim/README.md, "Tiled beds"): a grain sleeps after 10 ms below
+/// 0.02 sqrt(g <d>) (not while it still falls), a sleeper wakes at 0.5 m g of force change, and the
+/// block rests 0.3 s after its cut (its median net force 0.16 m g at the kinetic-energy criterion,
+/// 0.003 m g after 0.3 s: a woken interior stays where it is).
+inline constexpr double kWholeSleepSpeedFactor = 0.02;
+inline constexpr double kWholeSleepHoldS = 0.01;
+inline constexpr double kWholeWakeForceFactor = 0.5;
+inline constexpr double kWholeBlockRestS = 0.3;
+
 /// The sleeping thresholds of a tiled bed's wall relaxation (BedProtocol::relax_*); its sleepers
-/// never wake (the interior is held fixed while the band along the wall relaxes against it).
+/// wake only with relax_interior_wakes (else the interior is held fixed while the band along the
+/// wall relaxes against it).
 SleepSettings relax_sleep_settings(const Scene& scene, const BedProtocol& protocol);
 
 /// Resolves the protocol: the scene's bed.settling_friction, else the calibration table's friction

@@ -2,8 +2,8 @@
 // Tiled beds (sim/README.md, "Tiled beds"): the paper's protocol in a periodic block (a square box
 // with a floor, periodic in x and z through images of the grains near its faces), the block
 // tiled to the container with its contacts' history, the grains crossing its wall removed, and the
-// band along the wall relaxed with sleeping grains (the tiled interior asleep from the start and
-// pinned: sim/README.md, "The bed's contacts").
+// band along the wall relaxed with sleeping grains (the tiled interior asleep from the start,
+// pinned or, with bed.tiled_relax "whole", free to wake until the whole bed is at rest).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -308,7 +308,7 @@ PreparedBed prepare_tiled_bed(const Scene& scene, const BedProtocol& protocol, c
     }
     std::erase_if(grains, [](const Sphere& g) { return g.position_m.y() - g.radius_m < 0.0; });  // the flat cut
     stage.keep_contacts = true;  // the tiles start from this stage's
-    settled &= stage.run(grains, "block: relax", scene.bed.relax_time_s);
+    settled &= stage.run(grains, "block: relax", std::max(scene.bed.relax_time_s, protocol.block_rest_time_s));
 
     // Tiles over the container; grains crossing its wall are left out.
     std::vector<Sphere> bed;

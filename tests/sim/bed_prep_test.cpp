@@ -227,5 +227,30 @@ TEST(BedKey, ChangesWithEveryBedParameterNotWithThreads)
     EXPECT_TRUE(differs([](Scene& u) { u.rolling_model = RollingModel::Cdt; }));
 }
 
+TEST(BedProtocol, ATiledBedRelaxesWholeUpToItsGrainLimitAndEachChoiceHasItsOwnKey)
+{
+    // A 200 mm x 60 mm bed (about 120 000 grains) relaxes whole under "auto", the paper's 400 mm x
+    // 120 mm one (about 10^6) its band only; "whole" and "band" choose either, each with its key.
+    const auto scene = [](double diameter, double height, const char* relax) {
+        return load_scene_text("[bed]\ndiameter_m = " + std::to_string(diameter) + "\nheight_m = " +
+                                   std::to_string(height) + "\nsettling_friction = 0.5\nmethod = \"tiled\"\n" +
+                                   "tiled_relax = \"" + relax + "\"\n[output]\npath = \"x.h5\"\n",
+                               "tiled.toml");
+    };
+    const BedProtocol mid = resolve_bed_protocol(scene(0.2, 0.06, "auto"), {});
+    const BedProtocol paper = resolve_bed_protocol(scene(0.4, 0.12, "auto"), {});
+    EXPECT_TRUE(mid.relax_interior_wakes);
+    EXPECT_EQ(mid.relax_sleep_speed_factor, kWholeSleepSpeedFactor);
+    EXPECT_EQ(mid.block_rest_time_s, kWholeBlockRestS);
+    EXPECT_FALSE(paper.relax_interior_wakes);
+    EXPECT_EQ(paper.block_rest_time_s, 0.0);
+    EXPECT_TRUE(resolve_bed_protocol(scene(0.4, 0.12, "whole"), {}).relax_interior_wakes);
+    EXPECT_FALSE(resolve_bed_protocol(scene(0.2, 0.06, "band"), {}).relax_interior_wakes);
+    const Scene a = scene(0.2, 0.06, "auto"), b = scene(0.2, 0.06, "band"), w = scene(0.2, 0.06, "whole");
+    EXPECT_EQ(bed_key_text(a, resolve_bed_protocol(a, {})), bed_key_text(w, resolve_bed_protocol(w, {})));
+    EXPECT_NE(bed_key_text(a, resolve_bed_protocol(a, {})), bed_key_text(b, resolve_bed_protocol(b, {})));
+    EXPECT_THROW(scene(0.2, 0.06, "all"), InputError);
+}
+
 }  // namespace
 }  // namespace cratersim::sim

@@ -96,24 +96,39 @@ TEST(PrepareBed, SameSeedSameBedBitForBitAnyThreadCount)
 // A small tiled bed: a 24 mm periodic block (8 insertion cells) tiled over a 60 mm container.
 
 struct SmallTiledBed {
-    Scene scene = load_scene_text(
-        "[bed]\ndiameter_m = 0.06\nheight_m = 0.02\nsettling_friction = 0.5\nmethod = \"tiled\"\n"
-        "tile_width_m = 0.02\n[projectile]\ndiameter_m = 0.009\n[output]\npath = \"x.h5\"\n",
-        "tiled.toml");
-    BedProtocol protocol = resolve_bed_protocol(scene, {});
-    PreparedBed bed = prepare_bed(scene, protocol);
+    explicit SmallTiledBed(const std::string& relax)
+        : scene(load_scene_text("[bed]\ndiameter_m = 0.06\nheight_m = 0.02\nsettling_friction = 0.5\nmethod = "
+                                "\"tiled\"\ntile_width_m = 0.02\ntiled_relax = \"" +
+                                    relax + "\"\n[projectile]\ndiameter_m = 0.009\n[output]\npath = \"x.h5\"\n",
+                                "tiled.toml")),
+          protocol(resolve_bed_protocol(scene, {})),
+          bed(prepare_bed(scene, protocol))
+    {
+    }
+    Scene scene;
+    BedProtocol protocol;
+    PreparedBed bed;
 };
 
+/// As the scene leaves it ("auto": this small bed relaxes whole).
 const SmallTiledBed& small_tiled_bed()
 {
-    static const SmallTiledBed b;
+    static const SmallTiledBed b("auto");
+    return b;
+}
+
+/// Only the band along the wall relaxed: the interior is the block, copied exactly.
+const SmallTiledBed& small_band_relaxed_bed()
+{
+    static const SmallTiledBed b("band");
     return b;
 }
 
 TEST(TiledBed, TheBlockRepeatsSeamlesslyAndTheBedIsContainedFlatAndAtRest)
 {
-    const SmallTiledBed& t = small_tiled_bed();
+    const SmallTiledBed& t = small_band_relaxed_bed();
     ASSERT_EQ(t.protocol.method, BedMethod::Tiled);
+    ASSERT_FALSE(t.protocol.relax_interior_wakes);
     const double W = t.protocol.tile_width_m, d = t.scene.grains.mean_diameter_m(), R = 0.5 * t.scene.bed.diameter_m;
     EXPECT_GE(W, 8 * 1.05 * t.scene.grains.max_diameter_m() - 1e-12);  // whole cells, at least 8
     const Particles& g = t.bed.grains;
@@ -230,14 +245,19 @@ TEST(BedContacts, APouredBedKeepsItsContactsAndWithThemStaysWhereItWas)
     EXPECT_GT(quantile(without, 0.5), 10.0 * quantile(with, 0.5));
 }
 
-TEST(BedContacts, ATiledBedHoldsAContactWithHistoryForEveryTouchingPair)
+TEST(BedContacts, ATiledBedHoldsAContactWithHistoryForEveryTouchingPairAndIsAtRestAsAWhole)
 {
     // The block's contacts copied into every tile (an image's contact being the one with the next
-    // tile's grain), the band's made in its relaxation: every touching pair has one, once. (The
-    // bed is not at rest as a whole, though: left alone for 20 ms with every grain live, its 99th
-    // percentile grain moves 0.5 d, along the wall: sim/README.md, "The bed's contacts".)
+    // tile's grain), the band's made in its relaxation: every touching pair has one, once.
     const SmallTiledBed& t = small_tiled_bed();
     expect_contacts_of_every_touching_pair(t.bed.grains, t.bed.contacts, t.scene);
+    // Relaxed whole (bed.tiled_relax "auto" on this small bed), it is at rest as a whole: left alone
+    // for 20 ms with every grain live, the 99th percentile grain moves 0.002 d (measured; relaxing
+    // the band only against the pinned interior, 0.52 d, along the wall: sim/README.md, "Tiled
+    // beds").
+    ASSERT_TRUE(t.protocol.relax_interior_wakes);
+    const auto drift = drifts_after(t.scene, t.protocol, t.bed.grains, &t.bed.contacts, 0.02);
+    EXPECT_LT(quantile(drift, 0.99), 0.01);
 }
 
 }  // namespace
