@@ -310,9 +310,9 @@ void Solver::partition_rows()
     const NeighborLists& L = lists_;
     const std::size_t ns = L.active_count();  // rows: the active block (every small particle without sleeping)
     // A team only where there is work for it: a bed asleep but for a few grains stepped on two
-    // threads spent most of its time in the team's barriers (a 3 000-grain tiled bed's wall stage,
-    // one grain awake: 3.6x slower than on one thread, and 20x slower again beside another such
-    // process on 2 cores). The results do not depend on it.
+    // threads spent most of its time in the team's barriers (a 3 000-grain tiled bed, its wall stage
+    // stepping one grain awake: 53.5 s on two threads, 15 s on one; now 8.5 s). The results do not
+    // depend on it.
     parallel_ = threads_ > 1 && ns + L.large_count() >= config_.parallel_min_particles;
     // Ranges of about equal work (a pair counts as much as two particles' integration), one per
     // thread, each thread always on its own range in the drift and force passes (sim/README.md,
