@@ -26,6 +26,7 @@ Report sizing_report(const Scene& scene)
     r.add("crater_diameter_m", z.crater_diameter_m);
     r.add("penetration_m", z.penetration_m);
     r.add("travel_m", z.travel_m);
+    r.add("crater_capsule_radius_m", z.crater_capsule_radius_m);
     r.add("capsule_radius_m", z.capsule_radius_m);
     r.add("wall_margin_m", z.wall_margin_m);
     r.add("floor_margin_m", z.floor_margin_m);

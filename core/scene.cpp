@@ -232,7 +232,8 @@ BedSizing estimate_bed_size(const Scene& s)
     z.travel_m = s.impact.alpha_deg >= 90.0 ? 0.0 : depth / std::tan(alpha);
     z.wall_margin_m = s.bed.wall_margin_diameters * dmean;
     z.floor_margin_m = s.bed.floor_margin_diameters * dmean;
-    z.capsule_radius_m = 0.5 * std::max(z.crater_diameter_m, dp) + z.wall_margin_m;
+    z.crater_capsule_radius_m = 0.5 * std::max(z.crater_diameter_m, dp) + z.wall_margin_m;
+    z.capsule_radius_m = std::max(z.crater_capsule_radius_m, s.bed.wall_distance_projectile_diameters * dp);
     z.point_m = s.impact.point_m;
     if (z.point_m[0] == 0.0 && z.point_m[1] == 0.0 && z.travel_m > 0.0) z.point_m[0] = -0.5 * z.travel_m;
     const double r0 = std::hypot(z.point_m[0], z.point_m[1]), r1 = std::hypot(z.point_m[0] + z.travel_m, z.point_m[1]);
@@ -247,7 +248,7 @@ ContainerFit container_fit(const Scene& s)
     ContainerFit f;
     const BedSizing b = estimate_bed_size(s);
     const auto reach_from = [&](std::array<double, 2> p) {
-        return std::max(std::hypot(p[0], p[1]), std::hypot(p[0] + b.travel_m, p[1])) + b.capsule_radius_m;
+        return std::max(std::hypot(p[0], p[1]), std::hypot(p[0] + b.travel_m, p[1])) + b.crater_capsule_radius_m;
     };
     f.wall_radius_m = 0.5 * s.bed.diameter_m;
     f.reach_m = reach_from(s.impact.point_m);
@@ -923,6 +924,8 @@ Scene read_scene(const toml::table& root, const std::vector<std::string>& files,
              Range{0.0, 1000.0, false, false, "grain diameters"});
     r.number("bed", "floor_margin_diameters", s.bed.floor_margin_diameters,
              Range{0.0, 1000.0, false, false, "grain diameters"});
+    r.number("bed", "wall_distance_projectile_diameters", s.bed.wall_distance_projectile_diameters,
+             Range{0.0, 100.0, false, false, "projectile diameters"});
 
     r.mark_known("", "impact");
     r.number("impact", "alpha_deg", s.impact.alpha_deg, kAlpha);
@@ -1284,6 +1287,7 @@ std::string to_toml(const Scene& s)
     w.string("tiled_relax", to_string(s.bed.tiled_relax));
     w.number("wall_margin_diameters", s.bed.wall_margin_diameters);
     w.number("floor_margin_diameters", s.bed.floor_margin_diameters);
+    w.number("wall_distance_projectile_diameters", s.bed.wall_distance_projectile_diameters);
 
     w.section("impact");
     w.number("alpha_deg", s.impact.alpha_deg);

@@ -58,6 +58,9 @@ struct BedSpec {
     bool height_auto = false;
     double wall_margin_diameters = 0.0;  ///< auto sizing: estimated crater edge to wall, in <d>
     double floor_margin_diameters = 0.0;  ///< auto sizing: projectile's estimated lowest point to floor, in <d>
+    /// Auto sizing and the live region: the wall (or the held far bed) at least this many projectile
+    /// diameters from the projectile's estimated path, whatever the crater's size (0: off).
+    double wall_distance_projectile_diameters = 0.0;
     bool operator==(const BedSpec&) const = default;
 };
 
@@ -212,8 +215,10 @@ SceneDerived derive(const Scene& scene);
 ///   d = (0.14 / mu_rep) (rho_p / rho_bulk)^(1/2) D_p^(2/3) H^(1/3), H = h + d, rho_bulk = phi rho_grain;
 /// - downrange travel: a straight path at alpha down to that depth, t = d / tan(alpha) (long at low
 ///   alpha; the run flags a crater or projectile that reaches the wall band anyway).
-/// The crater is held as a capsule: disks of radius rho = max(D_c, D_p) / 2 + wall margin around the
-/// impact point and the end of the travel; the container is the circle around it. An impact point
+/// The crater is held as a capsule: disks of radius rho = max(D_c, D_p) / 2 + wall margin, and at
+/// least bed.wall_distance_projectile_diameters D_p (a rigid wall or held bed closer than that
+/// stops a slow ball shallower), around the impact point and the end of the travel; the container
+/// is the circle around it. An impact point
 /// of (0, 0) moves upstream by t / 2 (the capsule centred); any other is kept and sized around.
 /// Both sizes are rounded up to kBedSizeStep_m, so that nearby impacts share cached beds.
 struct BedSizing {
@@ -222,7 +227,8 @@ struct BedSizing {
     double travel_m = 0.0;  ///< t (downrange, +x)
     double wall_margin_m = 0.0;
     double floor_margin_m = 0.0;
-    double capsule_radius_m = 0.0;  ///< rho
+    double crater_capsule_radius_m = 0.0;  ///< max(D_c, D_p) / 2 + wall margin: the crater's reach
+    double capsule_radius_m = 0.0;  ///< rho: that, and at least the wall distance in D_p
     std::array<double, 2> point_m{0.0, 0.0};  ///< the impact point it sizes around
     double diameter_m = 0.0;  ///< the container that holds the capsule
     double height_m = 0.0;  ///< d + floor margin (at least D_p + 2 largest grains)
@@ -242,8 +248,9 @@ inline constexpr double kMinMapCellDiameters = 0.0625, kMaxMapCellDiameters = 4.
 BedSizing estimate_bed_size(const Scene& scene);
 
 /// Whether `scene`'s container holds its impact as estimated (estimate_bed_size): the capsule of
-/// radius rho (the crater disk and its wall margin) from the scene's impact point to the end of the
-/// estimated travel, inside the wall. Where it reaches past it, the crater is expected to meet the
+/// the crater's reach (the crater disk and its wall margin, not the D_p floor of the wall distance:
+/// a fixed container is checked for where its crater goes) from the scene's impact point to the end
+/// of the estimated travel, inside the wall. Where it reaches past it, the crater is expected to meet the
 /// wall: the impact point that centres the capsule (the auto container's placement) and the bed
 /// diameter that would hold it where it is (`cratersim check` and the run say both).
 struct ContainerFit {

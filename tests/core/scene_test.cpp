@@ -487,10 +487,10 @@ TEST(SceneSizing, AContainerThatCannotHoldTheImpactSaysWhereToPutItAndWhatSizeTo
     const BedSizing b = estimate_bed_size(grazing);
     EXPECT_FALSE(f.fits);
     EXPECT_EQ(f.wall_radius_m, 0.2);
-    EXPECT_DOUBLE_EQ(f.reach_m, b.travel_m + b.capsule_radius_m);  // from the centre to the travel's end
+    EXPECT_DOUBLE_EQ(f.reach_m, b.travel_m + b.crater_capsule_radius_m);  // from the centre to the travel's end
     EXPECT_GT(f.reach_m, f.wall_radius_m);
     EXPECT_DOUBLE_EQ(f.centred_point_m[0], -0.5 * b.travel_m);
-    EXPECT_DOUBLE_EQ(f.centred_reach_m, 0.5 * b.travel_m + b.capsule_radius_m);
+    EXPECT_DOUBLE_EQ(f.centred_reach_m, 0.5 * b.travel_m + b.crater_capsule_radius_m);
     const std::string w = container_fit_warning(grazing, "fig4f.toml");
     EXPECT_NE(w.find("fig4f.toml"), std::string::npos) << w;
     EXPECT_NE(w.find("impact.point_m = ["), std::string::npos) << w;  // centred, it fits
@@ -607,10 +607,15 @@ TEST(SceneSizing, AutoHoldsTheEstimatedCraterAndTravel)
     EXPECT_NEAR(z.penetration_m, 0.0366, 5e-4);  // 1.5 D_p for the paper's 4 m/s ball
     EXPECT_DOUBLE_EQ(z.crater_diameter_m, derive(v).uehara_crater_diameter_m);
     EXPECT_EQ(z.travel_m, 0.0);
-    // Normal impact: centred, the crater plus 10 <d> each side, rounded up to 5 mm.
+    // Normal impact: centred, the crater plus 10 <d> each side and at least 3 D_p from the ball's
+    // path (bed.wall_distance_projectile_diameters; here 10 <d> past this crater's edge is 2.7 D_p,
+    // so the D_p floor sets it), rounded up to 5 mm.
     EXPECT_EQ(v.impact.point_m, (std::array<double, 2>{0.0, 0.0}));
-    const double rho = 0.5 * z.crater_diameter_m + 10.0 * v.grains.mean_diameter_m();
-    EXPECT_GE(v.bed.diameter_m, 2.0 * rho);
+    const double by_crater = 0.5 * z.crater_diameter_m + 10.0 * v.grains.mean_diameter_m();
+    EXPECT_LT(by_crater, 3.0 * 0.025);
+    const double rho = 3.0 * 0.025;
+    EXPECT_DOUBLE_EQ(z.capsule_radius_m, rho);
+    EXPECT_GE(v.bed.diameter_m, 2.0 * rho - 1e-12);
     EXPECT_LT(v.bed.diameter_m, 2.0 * rho + kBedSizeStep_m);
     EXPECT_NEAR(std::remainder(v.bed.diameter_m, kBedSizeStep_m), 0.0, 1e-12);
     EXPECT_GE(v.bed.height_m, z.penetration_m + 10.0 * v.grains.mean_diameter_m());
@@ -629,16 +634,52 @@ TEST(SceneSizing, AutoHoldsTheEstimatedCraterAndTravel)
     const Scene p = sized(15.0, "point_m = [0.02, 0.01]\n");
     EXPECT_EQ(p.impact.point_m, (std::array<double, 2>{0.02, 0.01}));
     EXPECT_GE(0.5 * p.bed.diameter_m, std::hypot(0.02 + zl.travel_m, 0.01) + rho);
-    // Wider margins, a larger bed; a given height stays.
+    // Wider margins, a larger bed (the crater's margin now past the D_p floor); a given height stays.
     const Scene m = load_scene_text(
         "[bed]\ndiameter_m = \"auto\"\nheight_m = 0.05\nwall_margin_diameters = 30.0\n"
         "[impact]\nalpha_deg = 90.0\nspeed_m_s = 4.0\n",
         "margin.toml");
-    EXPECT_GE(m.bed.diameter_m, v.bed.diameter_m + 2.0 * 20.0 * v.grains.mean_diameter_m() - kBedSizeStep_m);
+    const double rho_m = 0.5 * z.crater_diameter_m + 30.0 * v.grains.mean_diameter_m();
+    EXPECT_GT(rho_m, rho);
+    EXPECT_GE(m.bed.diameter_m, 2.0 * rho_m);
+    EXPECT_LT(m.bed.diameter_m, 2.0 * rho_m + kBedSizeStep_m);
     EXPECT_EQ(m.bed.height_m, 0.05);
     EXPECT_FALSE(m.bed.height_auto);
     // Written back as "auto", it resolves to the same scene.
     for (const Scene* s : {&v, &l, &p}) EXPECT_EQ(*s, load_scene_text(to_toml(*s), "again.toml")) << to_toml(*s);
+}
+
+TEST(SceneSizing, TheWallStaysThreeProjectileDiametersFromTheBallWhateverTheCrater)
+{
+    const auto sized = [](double speed, const std::string& extra = "") {
+        return load_scene_text("[bed]\ndiameter_m = \"auto\"\nheight_m = \"auto\"\n" + extra +
+                                   "[impact]\nalpha_deg = 90.0\nspeed_m_s = " + std::to_string(speed) + "\n",
+                               "auto.toml");
+    };
+    const double dp = 0.025;
+    // A slow impact (fig4a's 0.5 m/s): its 30 mm crater with 10 <d> of margin would put the wall
+    // 1.6 D_p from the ball; the floor of 3 D_p (the paper defaults) sets the container instead.
+    const Scene slow = sized(0.5);
+    const BedSizing zs = estimate_bed_size(slow);
+    const double by_crater = 0.5 * std::max(zs.crater_diameter_m, dp) + 10.0 * slow.grains.mean_diameter_m();
+    EXPECT_LT(by_crater, 2.0 * dp);
+    EXPECT_DOUBLE_EQ(zs.capsule_radius_m, 3.0 * dp);
+    EXPECT_GE(slow.bed.diameter_m, 6.0 * dp - 1e-12);
+    EXPECT_LT(slow.bed.diameter_m, 6.0 * dp + kBedSizeStep_m);
+    // Off (0), the crater's margin alone, as before the floor.
+    const Scene off = sized(0.5, "wall_distance_projectile_diameters = 0.0\n");
+    EXPECT_DOUBLE_EQ(estimate_bed_size(off).capsule_radius_m, by_crater);
+    EXPECT_LT(off.bed.diameter_m, slow.bed.diameter_m - 0.03);
+    // A fast impact's crater (9 m/s) reaches past the floor: the floor changes nothing there.
+    const Scene fast = sized(9.0), fast_off = sized(9.0, "wall_distance_projectile_diameters = 0.0\n");
+    EXPECT_GT(estimate_bed_size(fast).capsule_radius_m, 3.0 * dp);
+    EXPECT_EQ(fast.bed.diameter_m, fast_off.bed.diameter_m);
+    // The live region on the paper's 400 mm bed follows it: the slow impact's region is its container.
+    Scene held = load_scene_text("[impact]\nalpha_deg = 90.0\nspeed_m_s = 0.5\n", "held.toml");
+    const LiveRegion live = live_region(held);
+    EXPECT_TRUE(live.radial);
+    EXPECT_DOUBLE_EQ(live.diameter_m, slow.bed.diameter_m);
+    EXPECT_EQ(slow, load_scene_text(to_toml(slow), "again.toml"));
 }
 
 TEST(SceneRejects, SizeThatIsNeitherANumberNorAuto)
@@ -647,6 +688,9 @@ TEST(SceneRejects, SizeThatIsNeitherANumberNorAuto)
               "scene.toml:2: bed.diameter_m = \"big\": expected a number in m or \"auto\"");
     EXPECT_EQ(rejection("[bed]\nwall_margin_diameters = -1.0\n"),
               "scene.toml:2: bed.wall_margin_diameters = -1.0: out of range: allowed [0, 1000] grain diameters");
+    EXPECT_EQ(rejection("[bed]\nwall_distance_projectile_diameters = 200.0\n"),
+              "scene.toml:2: bed.wall_distance_projectile_diameters = 200.0: out of range: allowed [0, 100] "
+              "projectile diameters");
 }
 
 TEST(SceneDerived, TransverseSpinSense)

@@ -318,12 +318,14 @@ bool same_circle(const LiveRegion& a, const LiveRegion& b)
 TEST(Impact, TheLiveRegionGrowsWhereTheProjectileGoesFurtherThanItWasSizedFor)
 {
     // 60 deg, 2 m/s on an 80 mm bed of an unsettled lattice, the live region sized with margins of
-    // 1 <d>: the projectile runs further downrange than the estimate, and its crater disk (the
-    // capsule radius about it) would reach out of the region; the region grows around it.
+    // 1 <d> (and no D_p floor): the projectile runs further downrange than the estimate, and its
+    // crater disk (the capsule radius about it) would reach out of the region; the region grows
+    // around it.
     Scene s = small_scene(60.0, 2.0, "");
     s.bed.diameter_m = 0.08;
     s.bed.wall_margin_diameters = 1.0;
     s.bed.floor_margin_diameters = 1.0;
+    s.bed.wall_distance_projectile_diameters = 0.0;
     ASSERT_TRUE(s.run.grow_live_region);  // the default
     const LiveRegion start = live_region(s);
     ASSERT_TRUE(start.radial);
