@@ -322,6 +322,11 @@ JobResult run_impact(Scene scene, const JobOptions& o, JobObserver& observer)
                  format_sig(live.diameter_m, 4) + " m across" +
                  (live.floor ? ", " + format_sig(live.height_m, 4) + " m deep" : "") +
                  ", the container bed.diameter_m = height_m = \"auto\" would choose) never wake");
+    } else if (scene.run.hold_far_bed && !scene.run.sleeping && live_region(scene).holds()) {
+        log_info(
+            "run: nothing is held: run.hold_far_bed holds the far bed asleep and needs run.sleeping = true; "
+            "all " +
+            std::to_string(impact.grain_count()) + " grains are live");
     }
     double wall_before = 0.0;  // wall time of the interrupted part, when resuming
     const bool resumed = resume_from.has_value();

@@ -41,6 +41,26 @@ TEST(Cli, CheckValidSceneExitsZero)
     EXPECT_NE(r.out.find("uehara_crater_diameter_m"), std::string::npos);
 }
 
+TEST(Cli, CheckSaysWhatTheFarBedDoes)
+{
+    // The paper's 400 mm bed hit at 60 deg and 4 m/s: the far bed held outside the live region, and
+    // with sleeping off nothing held, said rather than left to the reader.
+    TempDir dir;
+    const std::string held = dir.write("held.toml", "[impact]\nalpha_deg = 60.0\nspeed_m_s = 4.0\n");
+    const std::string live =
+        dir.write("live.toml", "[impact]\nalpha_deg = 60.0\nspeed_m_s = 4.0\n[run]\nsleeping = false\n");
+    const auto h = run_cratersim({"check", held}), l = run_cratersim({"check", live});
+    ASSERT_EQ(h.exit_code, 0) << h.err;
+    ASSERT_EQ(l.exit_code, 0) << l.err;
+    EXPECT_NE(h.out.find("# live region (run.hold_far_bed"), std::string::npos) << h.out;
+    EXPECT_NE(h.out.find("holds_side: yes"), std::string::npos) << h.out;
+    EXPECT_EQ(l.out.find("holds_side"), std::string::npos) << l.out;
+    EXPECT_NE(l.out.find("# live region: none (run.hold_far_bed holds the far bed asleep, so it needs "
+                         "run.sleeping = true: every grain is live)"),
+              std::string::npos)
+        << l.out;
+}
+
 TEST(Cli, CheckBadSceneExitsTwoWritesNothing)
 {
     TempDir dir;
