@@ -75,7 +75,8 @@ int bed(const BedOptions& o)
     r.add("grain_count", static_cast<std::int64_t>(c.bed.size()));
     r.add("inserted_grains", static_cast<std::int64_t>(c.inserted_grains));
     r.add("method", to_string(c.protocol.method));
-    if (c.protocol.method == BedMethod::Tiled) r.add("tiled_relax", c.protocol.relax_interior_wakes ? "whole" : "band");
+    if (c.protocol.method == BedMethod::Tiled)
+        r.add("tiled_relax", to_string(c.protocol.relax_interior_wakes ? TiledRelax::Whole : TiledRelax::Band));
     r.add("settled", c.settled);
     r.add("simulated_time_s", c.simulated_time_s);
     r.add("dt_s", c.protocol.dt_s);

@@ -103,36 +103,34 @@ ContactModel Scene::contact_model() const
     return m;
 }
 
-const char* to_string(TiledRelax m)
+namespace {
+
+// The scene files' names of each enumeration: read by the scene reader, written by to_string.
+const std::vector<std::pair<std::string, BedMethod>> kBedMethodNames = {
+    {"auto", BedMethod::Auto}, {"poured", BedMethod::Poured}, {"tiled", BedMethod::Tiled}};
+const std::vector<std::pair<std::string, TiledRelax>> kTiledRelaxNames = {
+    {"auto", TiledRelax::Auto}, {"band", TiledRelax::Band}, {"whole", TiledRelax::Whole}};
+const std::vector<std::pair<std::string, SpinAxis>> kSpinNames = {{"vector", SpinAxis::Vector},
+                                                                  {"transverse", SpinAxis::Transverse},
+                                                                  {"vertical", SpinAxis::Vertical},
+                                                                  {"impact_direction", SpinAxis::ImpactDirection}};
+
+/// `v`'s name in `names` ("?" for a value it lacks).
+template <class E>
+const char* name_in(const std::vector<std::pair<std::string, E>>& names, E v)
 {
-    switch (m) {
-        case TiledRelax::Auto: return "auto";
-        case TiledRelax::Band: return "band";
-        case TiledRelax::Whole: return "whole";
-    }
+    for (const auto& [name, value] : names)
+        if (value == v) return name.c_str();
     return "?";
 }
 
-const char* to_string(BedMethod m)
-{
-    switch (m) {
-        case BedMethod::Auto: return "auto";
-        case BedMethod::Poured: return "poured";
-        case BedMethod::Tiled: return "tiled";
-    }
-    return "?";
-}
+}  // namespace
 
-const char* to_string(SpinAxis a)
-{
-    switch (a) {
-        case SpinAxis::Vector: return "vector";
-        case SpinAxis::Transverse: return "transverse";
-        case SpinAxis::Vertical: return "vertical";
-        case SpinAxis::ImpactDirection: return "impact_direction";
-    }
-    return "?";
-}
+const char* to_string(TiledRelax m) { return name_in(kTiledRelaxNames, m); }
+
+const char* to_string(BedMethod m) { return name_in(kBedMethodNames, m); }
+
+const char* to_string(SpinAxis a) { return name_in(kSpinNames, a); }
 
 // ---------------------------------------------------------------------------------------------
 // Derived numbers
@@ -720,15 +718,6 @@ private:
     std::map<std::string, std::set<std::string>> known_;
     std::set<std::string> open_;  // sections whose keys are names (materials)
 };
-
-const std::vector<std::pair<std::string, BedMethod>> kBedMethodNames = {
-    {"auto", BedMethod::Auto}, {"poured", BedMethod::Poured}, {"tiled", BedMethod::Tiled}};
-const std::vector<std::pair<std::string, TiledRelax>> kTiledRelaxNames = {
-    {"auto", TiledRelax::Auto}, {"band", TiledRelax::Band}, {"whole", TiledRelax::Whole}};
-const std::vector<std::pair<std::string, SpinAxis>> kSpinNames = {{"vector", SpinAxis::Vector},
-                                                                  {"transverse", SpinAxis::Transverse},
-                                                                  {"vertical", SpinAxis::Vertical},
-                                                                  {"impact_direction", SpinAxis::ImpactDirection}};
 
 void read_contact(Reader& r, const std::string& role, ContactCoefficients& c)
 {
