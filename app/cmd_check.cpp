@@ -120,7 +120,7 @@ int check(const CheckOptions& o)
     if (auto live = live_report(scene))
         std::printf("\n# live region (run.hold_far_bed: the grains outside it start asleep and never wake)\n%s",
                     live->to_text().c_str());
-    else if (scene.run.hold_far_bed && !scene.run.sleeping && live_region(scene).holds())
+    else if (far_bed_hold_needs_sleeping(scene))
         std::printf(
             "\n# live region: none (run.hold_far_bed holds the far bed asleep, so it needs "
             "run.sleeping = true: every grain is live)\n");

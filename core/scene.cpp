@@ -332,6 +332,11 @@ bool holds_far_bed(const Scene& s, const LiveRegion& z) { return s.run.hold_far_
 
 bool holds_far_bed(const Scene& s) { return holds_far_bed(s, live_region(s)); }
 
+bool far_bed_hold_needs_sleeping(const Scene& s)
+{
+    return s.run.hold_far_bed && !s.run.sleeping && live_region(s).holds();
+}
+
 double live_grain_estimate(const Scene& s)
 {
     const double all = derive(s).expected_grain_count;

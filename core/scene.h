@@ -298,6 +298,9 @@ LiveRegion grown_live_region(const Scene& scene, const LiveRegion& region, std::
 bool holds_far_bed(const Scene& scene);
 /// The same for `scene`'s live region `region` (live_region(scene)), already derived.
 bool holds_far_bed(const Scene& scene, const LiveRegion& region);
+/// Whether `scene` asks to hold its far bed (run.hold_far_bed, a live region smaller than the bed)
+/// but holds nothing, sleeping being off: `cratersim check` and the run say so.
+bool far_bed_hold_needs_sleeping(const Scene& scene);
 /// The grains a run of `scene` may move: the expected grain count times the live region's share of
 /// the bed's volume where the far bed is held, else the whole expected count.
 double live_grain_estimate(const Scene& scene);

@@ -322,7 +322,7 @@ JobResult run_impact(Scene scene, const JobOptions& o, JobObserver& observer)
                  format_sig(live.diameter_m, 4) + " m across" +
                  (live.floor ? ", " + format_sig(live.height_m, 4) + " m deep" : "") +
                  ", the container bed.diameter_m = height_m = \"auto\" would choose) never wake");
-    } else if (scene.run.hold_far_bed && !scene.run.sleeping && live_region(scene).holds()) {
+    } else if (far_bed_hold_needs_sleeping(scene)) {
         log_info(
             "run: nothing is held: run.hold_far_bed holds the far bed asleep and needs run.sleeping = true; "
             "all " +
