@@ -220,10 +220,8 @@ BedProtocol resolve_bed_protocol(const Scene& scene, const PackingCalibration& t
                    ? scene.bed.method
                    : (scene.bed.diameter_m >= 3.0 * tile ? BedMethod::Tiled : BedMethod::Poured);
     if (p.method == BedMethod::Tiled) {
-        const double grains =
-            scene.bed.packing_fraction * std::numbers::pi * R * R * scene.bed.height_m / scene.grains.mean_volume_m3();
         if (scene.bed.tiled_relax == TiledRelax::Whole ||
-            (scene.bed.tiled_relax == TiledRelax::Auto && grains <= kWholeRelaxMaxGrains)) {
+            (scene.bed.tiled_relax == TiledRelax::Auto && derive(scene).expected_grain_count <= kWholeRelaxMaxGrains)) {
             p.relax_interior_wakes = true;
             p.relax_sleep_speed_factor = kWholeSleepSpeedFactor;
             p.relax_sleep_hold_s = kWholeSleepHoldS;
