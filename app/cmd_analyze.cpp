@@ -182,10 +182,13 @@ int analyze(const AnalyzeOptions& o)
         const morphology::CraterAnalysis a = pipeline::analyze_run(run, o.run_path, ao);
         Report report = morphology::analysis_report(a);
         report.add("source", o.run_path);
+        const std::optional<morphology::FateDecision> fate = pipeline::run_fate(run);
+        if (fate) report.child("fate") = morphology::fate_report(*fate);
         if (!o.out_dir.empty()) write_outputs(a, report, o.out_dir);
         run.elevation = a.map;
         run.crater_metrics = a.metrics();
         run.crater_class = a.classification();
+        if (fate) run.fate = fate->classification();
         io::write_run_file(o.run_path, run);  // atomic: the old file stays whole until the new one is
         std::fputs(o.json ? report.to_json().c_str() : report.to_text().c_str(), stdout);
         return 0;
@@ -242,7 +245,9 @@ void add_analyze_command(CLI::App& cli, Registry& registry)
         "analyze",
         "Elevation map, crater region, metrics (area, perimeter, D_eq, L_x, L_z, depth, volume, rim, "
         "ellipse, width profile) and shape class of a run file or an external elevation map");
-    sub->add_option("run", o->run_path, "Run file (HDF5): the map, metrics and class are written back into it");
+    sub->add_option("run", o->run_path,
+                    "Run file (HDF5): the map, metrics, class and the projectile's fate (by this build's rules) are "
+                    "written back into it");
     sub->add_option("--dem", o->dem_path,
                     "External elevation map: GeoTIFF (or any GDAL raster) or 16-bit PNG; 8-bit images need --z-scale")
         ->check(readable_file());

@@ -29,8 +29,8 @@ std::string to_string(Fate f)
 
 namespace {
 
-// The six threshold tests of the tree, in the order of FateThresholds.
-enum Test { kLeaves, kMigrated, kBuriedAtEnd, kSubmergedAtDeepest, kRises, kRebounds, kTestCount };
+// The five threshold tests of the tree, in the order of FateThresholds.
+enum Test { kLeaves, kMigrated, kBuriedAtEnd, kSubmergedAtDeepest, kRises, kTestCount };
 using Outcomes = std::array<bool, kTestCount>;
 
 Fate decide(const Outcomes& o, bool left_by_run)
@@ -38,7 +38,7 @@ Fate decide(const Outcomes& o, bool left_by_run)
     if (left_by_run || o[kLeaves]) return Fate::Ricochet;
     if (!o[kMigrated]) return o[kBuriedAtEnd] ? Fate::Penetration : Fate::PartialBurying;
     if (o[kSubmergedAtDeepest]) return o[kRises] ? Fate::SubsurfaceRise : Fate::SubsurfaceGlide;
-    return o[kRebounds] ? Fate::RetainedRicochet : Fate::PartialBurying;
+    return Fate::RetainedRicochet;  // migrated along the surface, never wholly under
 }
 
 // Upward speed (-v_y) at sample k: the recorded velocity, else a backward difference.
@@ -113,7 +113,6 @@ FateDecision classify_fate(const Trajectory& t, double projectile_radius_m, cons
     s[kBuriedAtEnd] = (f.final_depth_top_m - th.submerged_top_dp * dp) / (th.depth_scale_dp * dp);
     s[kSubmergedAtDeepest] = (f.max_depth_top_m - th.submerged_top_dp * dp) / (th.depth_scale_dp * dp);
     s[kRises] = (f.rise_after_deepest_m - th.rise_dp * dp) / (th.rise_scale_dp * dp);
-    s[kRebounds] = (f.rise_after_deepest_m - th.rebound_rise_dp * dp) / (th.rise_scale_dp * dp);
     Outcomes o{};
     for (int i = 0; i < kTestCount; ++i) o[i] = i == kMigrated ? s[i] >= 0 : s[i] > 0;
     d.fate = decide(o, left_by_run);

@@ -30,8 +30,8 @@ std::string to_string(Fate f);
 /// 1. `ended_by` is "left_domain" or "rebounding", or h > leave_clearance: **ricochet**;
 /// 2. else s < travel: b > submerged_top: **penetration**, else **partial burying**;
 /// 3. else (migrated) m > submerged_top: r > rise: **subsurface rise**, else **subsurface glide**;
-///    m <= submerged_top (never wholly under): r > rebound_rise: **retained ricochet**, else
-///    **partial burying**.
+///    m <= submerged_top (never wholly under: it ran along the surface and stopped there, held by
+///    the grains it bulldozed): **retained ricochet**.
 /// Margin: the smallest change of one feature, in units of its scale, that crosses a threshold and
 /// changes the fate (1 = one transition width away; below about 0.25 the fate is unsure).
 struct FateThresholds {
@@ -46,13 +46,10 @@ struct FateThresholds {
     double submerged_top_dp = 0.1;
     /// r above which a submerged, migrating projectile rises: its centre climbs a radius.
     double rise_dp = 0.5;
-    /// r above which a shallow, migrating projectile has started a rebound: a quarter diameter
-    /// (2.5 grains), above the grain-scale settling of a projectile that just stops.
-    double rebound_rise_dp = 0.25;
     double clearance_scale_dp = 0.25;  ///< scale of the margin for h
     double travel_scale_dp = 0.5;  ///< for s
     double depth_scale_dp = 0.2;  ///< for b and m (two grains)
-    double rise_scale_dp = 0.2;  ///< for r (both rise thresholds)
+    double rise_scale_dp = 0.2;  ///< for r
     /// Margin of a ricochet decided by `ended_by` alone (no feature bounds it): a clear member.
     double ended_by_margin = 1.0;
 };

@@ -7,6 +7,7 @@
 
 #include "io/run_file.h"
 #include "morphology/analyze.h"
+#include "morphology/fate.h"
 
 namespace cratersim::pipeline {
 
@@ -27,5 +28,10 @@ std::optional<std::array<double, 4>> clipped_window(const io::RunFile& run, cons
 /// Runs the morphology pipeline on the run's grains, centred on its impact point.
 morphology::CraterAnalysis analyze_run(const io::RunFile& run, const std::string& path,
                                        morphology::AnalysisOptions options = {});
+
+/// The projectile's fate by the rules of this build (morphology/README.md, "Projectile fate") from
+/// the run's trajectory and why its projectile stopped (the run note `end_reason`); nothing when the
+/// run file holds no trajectory. A run file written under earlier rules gets today's fate.
+std::optional<morphology::FateDecision> run_fate(const io::RunFile& run);
 
 }  // namespace cratersim::pipeline

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-// `cratersim analyze --dem` and `cratersim morphology-report` end to end: JSON keys, output files,
-// exit codes for bad input.
+// `cratersim analyze` (run files, --dem) and `cratersim morphology-report` end to end: JSON keys,
+// output files, exit codes for bad input.
 #include <sys/wait.h>
 #include <array>
 #include <cmath>
@@ -13,10 +13,12 @@
 
 #include <gtest/gtest.h>
 
+#include "io/run_file.h"
 #include "morphology/analyze.h"
 #include "morphology/dem_io.h"
 #include "morphology/elevation.h"
 #include "morphology/synthetic.h"
+#include "tests/render/synthetic_bed.h"
 
 namespace cratersim {
 namespace {
@@ -70,6 +72,39 @@ TEST_F(AnalyzeCli, JsonSummaryAndOutputs)
         run("analyze --dem " + (dir_ / "out" / "elevation_16bit.png").string() + " --grain-diameter 2.5e-3 --json");
     EXPECT_EQ(png.code, 0);
     EXPECT_NE(png.out.find("\"shape_class\": \"ellipse\""), std::string::npos);
+}
+
+TEST_F(AnalyzeCli, ARunFileGetsTheFateOfTheCurrentRules)
+{
+    // A run file as an earlier build wrote it: a projectile that sank to 0.05 D_p above the surface
+    // (centre) while running 3.7 D_p from where it touched, and stopped, labelled partial burying by
+    // the rule of that build (no climb); analyze re-derives the fate from the trajectory and the
+    // run's end_reason: a retained ricochet.
+    io::RunFile rf;
+    rf.scene = load_default_scene();
+    const double dp = rf.scene.projectile.diameter_m, r = 0.5 * dp;
+    rf.grains = testing::synthetic_bed(0.03, 1.25e-3, 3, 0.012, 0.005);
+    rf.trajectory = testing::straight_trajectory(60, {-0.3 * dp, -r - 0.002, 0.0}, {4.0 * dp, -0.05 * dp, 0.0}, 0.02);
+    rf.fate = Classification{"partial_burying", 0.3, {}};
+    rf.run_notes = {{"end_reason", "rest"}};
+    const std::string path = (dir_ / "run.h5").string();
+    io::write_run_file(path, rf);
+
+    const CliResult a = run("analyze " + path + " --json");
+    ASSERT_EQ(a.code, 0) << a.out;
+    EXPECT_NE(a.out.find("\"fate\": \"retained_ricochet\""), std::string::npos) << a.out;
+    const io::RunFile back = io::read_run_file(path);
+    ASSERT_TRUE(back.fate.has_value());
+    EXPECT_EQ(back.fate->label, "retained_ricochet");
+    // The clearance: its bottom never rose above the surface (the first contact sample, just under it).
+    EXPECT_NEAR(back.fate->margin, 2.0, 0.01);
+    EXPECT_TRUE(back.crater_class.has_value());
+
+    // Without a trajectory there is no fate to derive: the one stored stays.
+    rf.trajectory.reset();
+    io::write_run_file(path, rf);
+    ASSERT_EQ(run("analyze " + path).code, 0);
+    EXPECT_EQ(io::read_run_file(path).fate->label, "partial_burying");
 }
 
 TEST_F(AnalyzeCli, CenterAndRadiusMeasureOneCraterOfATile)

@@ -203,7 +203,7 @@ TEST(FateClassify, RicochetFromEndedByWhileStillLow)
     // Skims at shallow depth for 4 D_p; the last samples are still in the bed.
     const Path p{15, {{1.0, 0.3, 0}, {5.0, 0.3, 0}}, false};
     const FateDecision rest = classify(p, "rest");
-    EXPECT_EQ(rest.fate, Fate::PartialBurying);  // migrated, never under, no rise
+    EXPECT_EQ(rest.fate, Fate::RetainedRicochet);  // migrated along the surface, never under
     EXPECT_FALSE(rest.features.left_surface);
     for (const char* why : {"left_domain", "rebounding"}) {
         const FateDecision d = classify(p, why);
@@ -215,8 +215,8 @@ TEST(FateClassify, RicochetFromEndedByWhileStillLow)
         EXPECT_EQ(d.features.exit_upward_speed_m_s, 0.0);  // moving level at the end
     }
     // time_cap and "" (not recorded) are no evidence of leaving.
-    EXPECT_EQ(classify(p, "time_cap").fate, Fate::PartialBurying);
-    EXPECT_EQ(classify(p, "").fate, Fate::PartialBurying);
+    EXPECT_EQ(classify(p, "time_cap").fate, Fate::RetainedRicochet);
+    EXPECT_EQ(classify(p, "").fate, Fate::RetainedRicochet);
 }
 
 TEST(FateClassify, RicochetExitSpeedAndMargin)
@@ -293,7 +293,7 @@ TEST(FateBoundary, DeepestTopSeparatesShallowFromSubmergedMigration)
         [&](double e) {
             return Path{30, {{4.0, 1.0 + th.submerged_top_dp + e, 0}}};
         },
-        th.depth_scale_dp, Fate::PartialBurying, Fate::SubsurfaceGlide);
+        th.depth_scale_dp, Fate::RetainedRicochet, Fate::SubsurfaceGlide);
     // Migrates and climbs 0.8 D_p after the deepest point, whose top is 0.1 D_p + e.
     sweep(
         "deepest top, rising",
@@ -317,17 +317,35 @@ TEST(FateBoundary, RiseSeparatesGlideFromRise)
         th.rise_scale_dp, Fate::SubsurfaceGlide, Fate::SubsurfaceRise);
 }
 
-TEST(FateBoundary, ReboundRiseSeparatesPartialBuryingFromRetainedRicochet)
+TEST(FateBoundary, TravelSeparatesPartialBuryingFromRetainedRicochet)
 {
     const FateThresholds th;
-    ASSERT_EQ(th.rebound_rise_dp, 0.25);
-    // Shallow (deepest top 0.7 D_p above the surface), then climbs 0.25 D_p + e while moving 3.5 D_p.
+    ASSERT_EQ(th.travel_dp, 2.0);
+    // Shallow all the way (the top 0.7 D_p above the surface at the end), ending 2 D_p + e downrange:
+    // a projectile that stays near the impact point is partly buried, one that ran along the surface
+    // and stopped there is retained.
     sweep(
-        "rebound rise",
+        "shallow travel",
         [&](double e) {
-            return Path{15, {{1.0, 0.3, 0}, {4.5, 0.3 - th.rebound_rise_dp - e, 0}}};
+            return Path{15, {{th.travel_dp + e, 0.3, 0}}};
         },
-        th.rise_scale_dp, Fate::PartialBurying, Fate::RetainedRicochet);
+        th.travel_scale_dp, Fate::PartialBurying, Fate::RetainedRicochet, true);
+}
+
+TEST(FateClassify, ASkimAlongTheSurfaceWithoutAClimbIsARetainedRicochet)
+{
+    // Shaped after fig4e_retained_ricochet.toml as run here (alpha 15 deg, 3 m/s): the centre sinks
+    // to 0.05 D_p above the undisturbed surface and skims there for 8 D_p, neither climbing nor
+    // diving, and stops against the grains it pushed ahead (README, "The paper's example cases").
+    const FateDecision d = classify(Path{15, {{0.5, 0.45, 0}, {8.5, 0.45, 0}}});
+    EXPECT_EQ(d.fate, Fate::RetainedRicochet) << to_string(d.fate);
+    EXPECT_NEAR(d.features.rise_after_deepest_m, 0.0, 1e-12);
+    EXPECT_NEAR(d.features.horizontal_travel_m, 8.5 * 2 * kRadius, 1e-12);
+    // Nearest: the clearance (its bottom stays at the surface, 0.5 D_p under the ricochet's 0.5).
+    EXPECT_EQ(d.nearest_boundary, "retained_ricochet|ricochet");
+    EXPECT_NEAR(d.margin, 0.5 / 0.25, 1e-9);
+    // The same skim cut short at 1.5 D_p stays near the impact point: partial burying.
+    EXPECT_EQ(classify(Path{15, {{0.5, 0.45, 0}, {1.5, 0.45, 0}}}).fate, Fate::PartialBurying);
 }
 
 TEST(FateBoundary, ClearanceSeparatesRetainedRicochetFromRicochet)
