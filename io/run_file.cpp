@@ -607,6 +607,13 @@ std::string not_hdf5_reason(const std::string& path)
 
 }  // namespace
 
+std::string run_note(const RunFile& run, const std::string& key)
+{
+    for (const auto& [k, v] : run.run_notes)
+        if (k == key) return v;
+    return {};
+}
+
 std::string xdmf_path(const std::string& run_path) { return fs::path(run_path).replace_extension(".xmf").string(); }
 
 bool is_hdf5_file(const std::string& path)

@@ -107,6 +107,9 @@ struct RunFile {
     bool operator==(const RunFile&) const = default;
 };
 
+/// The run note `key` of `run` (run_notes), "" when it has none.
+std::string run_note(const RunFile& run, const std::string& key);
+
 /// How write_run_file writes.
 struct WriteOptions {
     /// Deflate level of the grain, trajectory and elevation datasets, 0 (none) to 9.

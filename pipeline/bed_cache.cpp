@@ -28,13 +28,6 @@ double metric(const io::RunFile& f, const std::string& key)
     return 0.0;
 }
 
-std::string note(const io::RunFile& f, const std::string& key)
-{
-    for (const auto& [k, v] : f.run_notes)
-        if (k == key) return v;
-    return {};
-}
-
 sim::Particles particles_of(const GrainField& bed, const Scene& scene)
 {
     const std::vector<double> density(bed.material_names.size(), scene.grain_material().density_kg_m3);
@@ -72,7 +65,7 @@ CachedBed prepare_or_load_bed(const Scene& scene, const std::string& cache_dir,
     if (fs::exists(out.path)) {
         try {
             io::RunFile f = io::read_run_file(out.path);
-            if (f.bed && f.bed_contacts && note(f, kKeyNote) == out.key_text) {
+            if (f.bed && f.bed_contacts && io::run_note(f, kKeyNote) == out.key_text) {
                 out.bed = std::move(*f.bed);
                 out.contacts = std::move(*f.bed_contacts);
                 out.cached = true;
@@ -86,7 +79,7 @@ CachedBed prepare_or_load_bed(const Scene& scene, const std::string& cache_dir,
                 return out;
             }
             log_warn("bed cache: " + out.path +
-                     (f.bed && note(f, kKeyNote) == out.key_text
+                     (f.bed && io::run_note(f, kKeyNote) == out.key_text
                           ? " holds no contacts (written by an older cratersim); preparing it again"
                           : " holds another bed (key collision); preparing it again"));
         } catch (const InputError& e) {

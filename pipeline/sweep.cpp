@@ -138,13 +138,6 @@ double metric(const Metrics& m, const std::string& name, double otherwise = std:
     return otherwise;
 }
 
-std::string note(const io::RunFile& rf, const std::string& name)
-{
-    for (const auto& [k, v] : rf.run_notes)
-        if (k == name) return v;
-    return {};
-}
-
 std::string num(double v) { return std::isfinite(v) ? number_text(v) : std::string(); }
 
 }  // namespace
@@ -387,7 +380,7 @@ CaseRow case_row(const SweepPlan& plan, const SweepCase& c)
     row.push_back(num(penetration));
     row.push_back(num(d.fall_height_m + penetration));
     out.crater = rf.crater_metrics;
-    out.tail["end_reason"] = note(rf, "end_reason");
+    out.tail["end_reason"] = io::run_note(rf, "end_reason");
     out.tail["simulated_time_s"] = num(metric(rf.run_metrics, "simulated_time_s"));
     out.tail["wall_time_s"] = num(metric(rf.run_metrics, "wall_time_s"));
     // What a speed-accuracy study (pipeline/study.h) weighs: the work done and where a method fails.
