@@ -53,13 +53,17 @@ double upward_speed(const Trajectory& t, std::size_t k)
 
 }  // namespace
 
+bool is_fate_end(const std::string& e)
+{
+    return e.empty() || e == "rest" || e == "left_domain" || e == "rebounding" || e == "time_cap";
+}
+
 FateDecision classify_fate(const Trajectory& t, double projectile_radius_m, const std::string& ended_by,
                            const FateThresholds& th)
 {
     if (!(projectile_radius_m > 0) || !std::isfinite(projectile_radius_m))
         throw InputError("classify_fate: projectile radius must be > 0 m, got " + std::to_string(projectile_radius_m));
-    if (ended_by != "rest" && ended_by != "left_domain" && ended_by != "rebounding" && ended_by != "time_cap" &&
-        !ended_by.empty())
+    if (!is_fate_end(ended_by))
         throw InputError("classify_fate: ended_by '" + ended_by +
                          "' is not one of rest, left_domain, rebounding, time_cap");
     if (static_cast<std::size_t>(t.position_m.cols()) != t.size())

@@ -83,6 +83,10 @@ struct FateDecision {
     Classification classification() const;
 };
 
+/// Whether classify_fate reads `ended_by`: "rest", "left_domain", "rebounding", "time_cap", or ""
+/// (not recorded).
+bool is_fate_end(const std::string& ended_by);
+
 /// Classifies the projectile's fate from its sampled path.
 /// \param t the trajectory (scene frame, y down); velocities are used for the exit speed when
 ///        present (else finite differences of the positions).

@@ -70,11 +70,8 @@ morphology::CraterAnalysis analyze_run(const io::RunFile& run, const std::string
 std::optional<morphology::FateDecision> run_fate(const io::RunFile& run)
 {
     if (!run.trajectory || run.trajectory->size() == 0) return std::nullopt;
-    std::string ended_by;  // "" (not recorded) unless the note is one of the ends classify_fate reads
-    for (const auto& [key, value] : run.run_notes)
-        if (key == "end_reason" &&
-            (value == "rest" || value == "left_domain" || value == "rebounding" || value == "time_cap"))
-            ended_by = value;
+    std::string ended_by = io::run_note(run, "end_reason");
+    if (!morphology::is_fate_end(ended_by)) ended_by.clear();  // one classify_fate does not read: not recorded
     return morphology::classify_fate(*run.trajectory, 0.5 * run.scene.projectile.diameter_m, ended_by);
 }
 
