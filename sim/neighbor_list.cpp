@@ -110,6 +110,7 @@ void NeighborLists::rebuild(Particles& p, const std::vector<Wall>& walls, int th
     build_pairs(p, threads);
     build_walls(p, walls, threads);
     build_large(p);
+    find_isolated(p, walls);
     reference_position_ = p.position_m;
     merge(carry_pairs_, pair_offsets, pair_j, pair_history);
     merge(carry_large_, large_offsets, large_j, large_history);
@@ -427,6 +428,73 @@ void NeighborLists::build_large(const Particles& p)
     large_history.assign(static_cast<std::size_t>(width_) * large_j.size(), 0.0);
 }
 
+void NeighborLists::set_isolated_grains(bool on)
+{
+    settings_.isolated_grains = on;
+    if (on) return;
+    std::fill(clearance_.begin(), clearance_.end(), 0.0f);
+    isolated_count_ = 0;
+}
+
+void NeighborLists::find_isolated(const Particles& p, const std::vector<Wall>& walls)
+{
+    clearance_.assign(active_count_, 0.0f);
+    isolated_count_ = 0;
+    if (!settings_.isolated_grains) return;
+    const double skin = settings_.skin_m;
+    const double least = 1.5 * skin;
+    const double* x = p.position_m.data();
+    const double* rad = p.radius_m.data();
+    // A grain lies in its cell's box (the grid spans the block's positions at this rebuild), so a
+    // grid particle outside the 5 x 5 x 5 cells around it has its centre at least 2 cells away.
+    const double beyond_block = 2.0 * cell_m_ - small_radius_max_;
+    // With sleeping, the sleepers outside the active block are farther than the list cutoff plus
+    // the halo from every awake grain (mark_halo): a gap above skin + halo.
+    const double outside = settings_.sleeping ? skin + settings_.halo_m : HUGE_VAL;
+    const auto rows = static_cast<std::int64_t>(active_count_);
+    std::size_t count = 0;
+    // clang-format off
+#pragma omp parallel for if (active_count_ >= settings_.parallel_min_particles) num_threads(threads_) schedule(static) reduction(+ : count)
+    // clang-format on
+    for (std::int64_t ii = 0; ii < rows; ++ii) {
+        const auto i = static_cast<std::size_t>(ii);
+        if (p.asleep[i] || pair_offsets[i + 1] != pair_offsets[i] || rev_offsets[i + 1] != rev_offsets[i]) continue;
+        const double* xi = x + 3 * i;
+        const double ri = rad[i];
+        double g = std::min(beyond_block - ri, outside);
+        for (const Wall& wall : walls) {
+            double en[3];
+            g = std::min(g, wall.distance(xi, en) - ri);
+        }
+        for (std::size_t b = small_count_; b < n_; ++b) {
+            const double d0 = xi[0] - x[3 * b], d1 = xi[1] - x[3 * b + 1], d2 = xi[2] - x[3 * b + 2];
+            g = std::min(g, std::sqrt(d0 * d0 + d1 * d1 + d2 * d2) - ri - rad[b]);
+        }
+        if (!(g > least)) continue;
+        const std::uint32_t c = cell_of_[i];
+        const int cx = static_cast<int>(c % static_cast<std::uint32_t>(dims_[0]));
+        const int cy =
+            static_cast<int>((c / static_cast<std::uint32_t>(dims_[0])) % static_cast<std::uint32_t>(dims_[1]));
+        const int cz = static_cast<int>(c / static_cast<std::uint32_t>(dims_[0] * dims_[1]));
+        for (int z = std::max(cz - 2, 0); z <= std::min(cz + 2, dims_[2] - 1) && g > least; ++z)
+            for (int y = std::max(cy - 2, 0); y <= std::min(cy + 2, dims_[1] - 1) && g > least; ++y)
+                for (int xx = std::max(cx - 2, 0); xx <= std::min(cx + 2, dims_[0] - 1); ++xx) {
+                    const std::size_t cc = static_cast<std::size_t>(xx + dims_[0] * (y + dims_[1] * z));
+                    for (std::uint32_t j = cell_start_[cc]; j < cell_start_[cc + 1]; ++j) {
+                        if (j == i) continue;
+                        const double d0 = xi[0] - x[3 * j], d1 = xi[1] - x[3 * j + 1], d2 = xi[2] - x[3 * j + 2];
+                        g = std::min(g, std::sqrt(d0 * d0 + d1 * d1 + d2 * d2) - ri - rad[j]);
+                    }
+                }
+        if (!(g > least)) continue;
+        float gf = static_cast<float>(g);
+        if (static_cast<double>(gf) > g) gf = std::nextafter(gf, 0.0f);  // a lower bound
+        clearance_[i] = gf;
+        ++count;
+    }
+    isolated_count_ = count;
+}
+
 template <class H>
 void NeighborLists::merge(std::vector<Carry>& carry, const std::vector<std::uint32_t>& offsets,
                           const std::vector<ParticleIndex>& cols, std::vector<H>& history,
@@ -527,11 +595,11 @@ std::size_t NeighborLists::memory_bytes() const
     return bytes(pair_offsets) + bytes(pair_j) + bytes(pair_history) + bytes(rev_offsets) + bytes(rev_pair) +
            bytes(large_offsets) + bytes(large_j) + bytes(large_history) + bytes(wall_offsets) + bytes(wall_index) +
            bytes(wall_history) + bytes(is_large_by_id_) + bytes(index_of_id_) + bytes(id_at_rebuild_) +
-           bytes(cell_start_) + bytes(cell_of_) + bytes(order_) + bytes(counts_) + bytes(carry_pairs_) +
-           bytes(carry_large_) + bytes(carry_walls_) + bytes(carry_sorted_) + bytes(carry_count_) + bytes(carry_next_) +
-           frozen_.memory_bytes() + bytes(sg_start_) + bytes(sg_count_) + bytes(sg_block_) + bytes(sg_entries_) +
-           bytes(sg_cell_of_id_) + bytes(mark_) + bytes(marked_) + bytes(moves_) + bytes(joined_) + bytes(sort_next_) +
-           bytes(outside_offsets_) + bytes(outside_j_) +
+           bytes(cell_start_) + bytes(cell_of_) + bytes(clearance_) + bytes(order_) + bytes(counts_) +
+           bytes(carry_pairs_) + bytes(carry_large_) + bytes(carry_walls_) + bytes(carry_sorted_) +
+           bytes(carry_count_) + bytes(carry_next_) + frozen_.memory_bytes() + bytes(sg_start_) + bytes(sg_count_) +
+           bytes(sg_block_) + bytes(sg_entries_) + bytes(sg_cell_of_id_) + bytes(mark_) + bytes(marked_) +
+           bytes(moves_) + bytes(joined_) + bytes(sort_next_) + bytes(outside_offsets_) + bytes(outside_j_) +
            static_cast<std::size_t>(reference_position_.size()) * sizeof(double);
 }
 
@@ -563,6 +631,8 @@ void NeighborLists::serialize(Archive& a)
     a.value(dims_);
     a.vector(cell_start_);
     a.vector(cell_of_);
+    a.vector(clearance_);
+    a.value(isolated_count_);
     a.vector(carry_pairs_);
     a.vector(carry_large_);
     a.vector(carry_walls_);

@@ -6,6 +6,7 @@
 // on their own trigger, so they do not inflate the cell size for everyone.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -31,6 +32,9 @@ struct NeighborSettings {
     /// The range the solver may move the skin in (set_skin, at a full rebuild); 0: skin_m. The
     /// sleep grid is sized for the largest.
     double skin_min_m = 0.0, skin_max_m = 0.0;
+    /// Isolated grains (clearance()): awake grains far from every other body get a bound of their
+    /// own instead of the skin's (sim/README.md, "Isolated grains").
+    bool isolated_grains = false;
 };
 
 /// Counters for reports.
@@ -57,10 +61,17 @@ public:
 
     /// Largest squared displacement since the last rebuild, for small and large particles, and
     /// whether any position is non-finite (the solver computes it with the drift).
+    /// The isolated grains (clearance()) are not in small_m2: their largest displacement
+    /// (isolated_m) and their least clearance left (isolated_slack_m: clearance minus
+    /// displacement, +inf without any) are apart; large_full_m2: the large particles' largest since
+    /// the last full rebuild.
     struct Displacement {
         double small_m2 = 0.0;
         double large_m2 = 0.0;
         bool finite = true;
+        double isolated_m = 0.0;
+        double isolated_slack_m = HUGE_VAL;
+        double large_full_m2 = 0.0;
     };
     /// Positions at the last rebuild (3 x n, column-major; large particles: at their last rebuild).
     const double* reference_positions() const { return reference_position_.data(); }
@@ -76,6 +87,17 @@ public:
     /// grain's state (after an outside change of Particles::asleep).
     void rescan() { rescan_ = true; }
     std::size_t large_count() const { return large_count_; }
+    /// Isolated grains (sim/README.md, "Isolated grains"), per row of the active block: 0, or,
+    /// for an awake grain that at the last full rebuild had no listed pair and whose surface lay
+    /// farther than 1.5 skins from every other body (grains listed or not, large bodies, walls), a
+    /// lower bound on that gap, in m. Such a grain is exempt from the skin's half: no contact is
+    /// missed while, for each of them, its displacement plus the largest displacement of any body
+    /// stays below its clearance (the solver's rebuild trigger). Empty rows without
+    /// NeighborSettings::isolated_grains.
+    const std::vector<float>& clearance() const { return clearance_; }
+    /// NeighborSettings::isolated_grains from now on (off: no grain is isolated, at once).
+    void set_isolated_grains(bool on);
+    std::size_t isolated_count() const { return isolated_count_; }
     double skin_m() const { return settings_.skin_m; }
     const NeighborSettings& settings() const { return settings_; }
     /// The skin of the next full rebuild (call it just before rebuild()), within
@@ -169,6 +191,8 @@ private:
     void append_half_row(const double* x, const double* rad, std::size_t i, std::vector<ParticleIndex>& out) const;
     void build_walls(const Particles& p, const std::vector<Wall>& walls, int threads);
     void build_large(const Particles& p);
+    /// clearance() of the rows of the active block, after the lists of a full rebuild.
+    void find_isolated(const Particles& p, const std::vector<Wall>& walls);
     /// Appends the contacts with history of rows [r0, r1) to `out`, keyed by ids.
     template <class Col, class H, class RowKey, class ColKey>
     void carry_out(std::size_t r0, std::size_t r1, const std::vector<std::uint32_t>& offsets,
@@ -203,6 +227,8 @@ private:
     int dims_[3] = {1, 1, 1};
     std::vector<std::uint32_t> cell_start_;
     std::vector<std::uint32_t> cell_of_;
+    std::vector<float> clearance_;  ///< clearance() (rounded down to float)
+    std::size_t isolated_count_ = 0;
     // Scratch, kept between rebuilds so that steady state does not allocate.
     std::vector<ParticleIndex> order_;
     std::vector<std::uint32_t> counts_;

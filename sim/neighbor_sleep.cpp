@@ -434,6 +434,7 @@ void NeighborLists::rebuild_sleeping(Particles& p, const std::vector<Wall>& wall
     build_pairs_sleeping(p, threads);
     build_walls(p, walls, threads);
     build_large(p);
+    find_isolated(p, walls);
     for (std::size_t i = 0; i < active_count_; ++i)
         reference_position_.col(static_cast<Eigen::Index>(i)) = p.position_m.col(static_cast<Eigen::Index>(i));
     for (std::size_t i = small_count_; i < n_; ++i)

@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <limits>
 
 #include <omp.h>
@@ -154,6 +156,23 @@ void Solver::on_step(Callback callback, std::uint64_t every)
     callback_every_ = std::max<std::uint64_t>(every, 1);
 }
 
+double Solver::skin_moved2(const NeighborLists::Displacement& d)
+{
+    // The isolated grains count: they are ordinary grains again once they come near the others, and
+    // a skin set without them then had to grow over several rebuilds (and measured slower: the
+    // fig3e checkpoint of sim/README.md, "Isolated grains").
+    return std::max(d.small_m2, d.isolated_m * d.isolated_m);
+}
+
+bool Solver::isolated_grains() const
+{
+    static const bool off = [] {
+        const char* e = std::getenv("CRATERSIM_ISOLATED_GRAINS");
+        return e != nullptr && std::strcmp(e, "off") == 0;
+    }();
+    return config_.isolated_grains && !off;
+}
+
 void Solver::setup()
 {
     have_reference_ = false;  // the energy reference restarts (no shift across a modification)
@@ -170,6 +189,7 @@ void Solver::setup()
                                                : 5.0 * ns.skin_m;
     ns.large_radius_factor = config_.large_radius_factor;
     ns.parallel_min_particles = config_.parallel_min_particles;
+    ns.isolated_grains = isolated_grains();
     if (sleeping()) {
         // Halo width: by default one diameter of the largest grain (the small particles').
         std::vector<double> radii = particles_.radius_m;
@@ -290,6 +310,8 @@ void Solver::rebuild_lists()
     sleepers_since_rebuild_ = 0;
     last_rebuild_step_ = step_;
     need_rebuild_ = false;
+    const std::size_t ns_small = lists_.small_count();
+    large_full_ref_ = particles_.position_m.rightCols(static_cast<Eigen::Index>(particles_.size() - ns_small));
     if (sleeping()) {
         // Sleepers that joined the active block bring the force of their last evaluation; the
         // force pass sums into the active block's forces (zeroed by the drift pass before it), so
@@ -299,8 +321,6 @@ void Solver::rebuild_lists()
                 particles_.force_n.col(static_cast<Eigen::Index>(i)).setZero();
                 particles_.torque_n_m.col(static_cast<Eigen::Index>(i)).setZero();
             }
-        const std::size_t ns = lists_.small_count();
-        large_full_ref_ = particles_.position_m.rightCols(static_cast<Eigen::Index>(particles_.size() - ns));
         if (shift) energy_min_j_ += measure().energy.total_j() - before;
     }
 }
@@ -420,6 +440,8 @@ void Solver::drift_begin()
     CRATERSIM_CHECK(sched_->row_begin.back() == lists_.active_count(), "solver: ranges do not cover the active block");
     const auto team = static_cast<std::size_t>(std::max(threads_, 1));
     drift_max_.assign(team, 0.0);
+    drift_isolated_max_.assign(team, 0.0);
+    drift_isolated_slack_.assign(team, HUGE_VAL);
     drift_bad_.assign(team, 0);
 }
 
@@ -444,9 +466,12 @@ void Solver::drift_rows()
     // r), so that a particle's data stays in the cache of the core that works on it.
     // Run by every thread of the enclosing team (orphaned worksharing); each keeps its largest
     // displacement apart (drift_large takes the largest: the same for any split).
+    // An isolated grain (clearance > 0) keeps its displacement and clearance left apart.
     const std::vector<std::size_t>& row_begin = sched_->row_begin;
     const auto n_ranges = static_cast<std::int64_t>(row_begin.size() - 1);
-    double small = 0.0;
+    const float* clearance = lists_.clearance().data();
+    const bool isolated = lists_.isolated_count() > 0;
+    double small = 0.0, isolated_max = 0.0, isolated_slack = HUGE_VAL;
     std::uint8_t bad = 0;
 #pragma omp for schedule(static) nowait
     for (std::int64_t r = 0; r < n_ranges; ++r)
@@ -464,10 +489,18 @@ void Solver::drift_rows()
                          d2 = x[3 * i + 2] - ref[3 * i + 2];
             const double d2sum = d0 * d0 + d1 * d1 + d2 * d2;
             if (!std::isfinite(d2sum)) bad = 1;
-            small = std::max(small, d2sum);
+            if (isolated && clearance[i] > 0.0f) [[unlikely]] {
+                const double moved = std::sqrt(d2sum);
+                isolated_max = std::max(isolated_max, moved);
+                isolated_slack = std::min(isolated_slack, static_cast<double>(clearance[i]) - moved);
+            } else {
+                small = std::max(small, d2sum);
+            }
         }
     const auto me = static_cast<std::size_t>(omp_get_thread_num());
     drift_max_[me] = small;
+    drift_isolated_max_[me] = isolated_max;
+    drift_isolated_slack_[me] = isolated_slack;
     drift_bad_[me] = bad;
     // Every row drifted and every maximum written before any thread goes on.
 #pragma omp barrier
@@ -486,8 +519,11 @@ NeighborLists::Displacement Solver::drift_large()
     NeighborLists::Displacement d{0.0, 0.0, true};
     for (std::size_t t = 0; t < drift_max_.size(); ++t) {
         d.small_m2 = std::max(d.small_m2, drift_max_[t]);
+        d.isolated_m = std::max(d.isolated_m, drift_isolated_max_[t]);
+        d.isolated_slack_m = std::min(d.isolated_slack_m, drift_isolated_slack_[t]);
         if (drift_bad_[t]) d.finite = false;
     }
+    const std::size_t ns = lists_.small_count();
     for (std::size_t i = lists_.small_count(); i < p.size(); ++i) {
         kick(i);
         for (int k = 0; k < 3; ++k) x[3 * i + k] += dt * v[3 * i + k];
@@ -496,6 +532,12 @@ NeighborLists::Displacement Solver::drift_large()
         for (int k = 0; k < 3; ++k) d2sum += (x[3 * i + k] - ref[3 * i + k]) * (x[3 * i + k] - ref[3 * i + k]);
         if (!std::isfinite(d2sum)) d.finite = false;
         d.large_m2 = std::max(d.large_m2, d2sum);
+        const auto l = static_cast<Eigen::Index>(i - ns);
+        d.large_full_m2 =
+            std::max(d.large_full_m2,
+                     l < large_full_ref_.cols()
+                         ? (p.position_m.col(static_cast<Eigen::Index>(i)) - large_full_ref_.col(l)).squaredNorm()
+                         : d2sum);
     }
     return d;
 }
@@ -505,15 +547,20 @@ Solver::ListAction Solver::list_action(const NeighborLists::Displacement& d, dou
     const double half_skin2 = 0.25 * skin * skin;
     // Lists are rebuilt at skin/2, so more than 10 skins since the last rebuild means one step
     // moved a particle by over 9.5 skins: no physical DEM state does that.
+    // An isolated grain's bound is its clearance (sim/README.md, "Isolated grains"): the lists miss
+    // no contact while its displacement plus the largest of any body, itself included, stays below it.
     const double jump2 = 100.0 * skin * skin;
-    if (!d.finite || d.small_m2 > jump2 || d.large_m2 > jump2) return ListAction::Fail;
-    if (d.small_m2 > half_skin2 || (d.large_m2 > half_skin2 && large_left_halo())) return ListAction::Full;
+    if (!d.finite || d.small_m2 > jump2 || d.large_m2 > jump2 || d.isolated_slack_m < -10.0 * skin)
+        return ListAction::Fail;
+    const double moved_most = std::max({std::sqrt(d.small_m2), d.isolated_m, std::sqrt(d.large_full_m2)});
+    if (d.small_m2 > half_skin2 || d.isolated_slack_m <= moved_most || (d.large_m2 > half_skin2 && large_left_halo()))
+        return ListAction::Full;
     // The grains have slowed: a smaller skin lists fewer pairs (a rebuild now and then, at least
     // halving the skin each time, until it is back at its smallest).
     const NeighborSettings& ls = lists_.settings();
     const std::uint64_t moves = step_ - last_rebuild_step_;
     if (ls.skin_max_m > ls.skin_min_m && moves >= 2 * static_cast<std::uint64_t>(kSkinTargetSteps) &&
-        adapted_skin(d.small_m2, moves) < 0.5 * skin)
+        adapted_skin(skin_moved2(d), moves) < 0.5 * skin)
         return ListAction::Shrink;
     return d.large_m2 > half_skin2 ? ListAction::Large : ListAction::None;
 }
@@ -536,11 +583,12 @@ void Solver::step(std::uint64_t n)
             switch (action) {
                 case ListAction::Fail:
                     if (!d.finite) fail("non-finite position (NaN or inf)");
-                    fail("a particle moved " + fmt("%.3g", std::sqrt(std::max(d.small_m2, d.large_m2))) +
+                    fail("a particle moved " +
+                         fmt("%.3g", std::max(std::sqrt(std::max(d.small_m2, d.large_m2)), d.isolated_m)) +
                          " m in one step (speed above " + fmt("%.3g", 9.5 * skin / config_.dt_s) + " m/s)");
                 case ListAction::Full:
                 case ListAction::Shrink:
-                    if (adaptive) lists_.set_skin(adapted_skin(d.small_m2, step_ - last_rebuild_step_));
+                    if (adaptive) lists_.set_skin(adapted_skin(skin_moved2(d), step_ - last_rebuild_step_));
                     rebuild_lists();
                     break;
                 case ListAction::Large: lists_.rebuild_large(particles_); break;
@@ -1397,6 +1445,8 @@ void Solver::save_state(StateWriter& out) const
 void Solver::load_state(StateReader& in)
 {
     serialize_state(in);
+    // The isolated grains as this process has them (CRATERSIM_ISOLATED_GRAINS): a comparison from one state.
+    lists_.set_isolated_grains(isolated_grains());
     // The force schedule follows from the lists (and the thread count, which results do not
     // depend on); the last forces came with the particles. The halo is the saved one.
     std::vector<std::uint32_t> halo;

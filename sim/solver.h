@@ -82,6 +82,12 @@ struct SolverConfig {
     /// steps to trigger the next, between skin_m and skin_max_m; false: skin_m always.
     bool adaptive_skin = true;
     double skin_max_m = 0.0;  ///< the largest adaptive skin; 0: 5 x skin_m
+    /// Isolated grains (sim/README.md, "Isolated grains"): a grain that at a full rebuild is far
+    /// from every other body (ejecta in flight) triggers the next one by its own clearance, not by
+    /// half the skin (the adaptive skin still follows it). No contact is missed either way; the
+    /// rebuilds come at other steps, so results move by round-off (the particles' order).
+    /// CRATERSIM_ISOLATED_GRAINS=off in the environment turns it off for a whole process.
+    bool isolated_grains = true;
     double large_radius_factor = 2.0;  ///< radius above this x the median: own neighbour lists
     int threads = 0;  ///< OpenMP threads; 0: all available
     /// Fewer particles than this (awake and listed, with sleeping): loops run on one thread (thread
@@ -306,6 +312,10 @@ private:
     /// `steps` steps since the last one (a function of the state alone: the same for any thread
     /// count, and after a resume).
     double adapted_skin(double moved2, std::uint64_t steps) const;
+    /// SolverConfig::isolated_grains, unless CRATERSIM_ISOLATED_GRAINS=off.
+    bool isolated_grains() const;
+    /// The squared displacement the adaptive skin follows: the largest of any small particle.
+    static double skin_moved2(const NeighborLists::Displacement& d);
     Eigen::Matrix3Xd large_full_ref_;  ///< large particles' positions at the last full rebuild
     double large_halo_m_ = 0.0;
     std::vector<std::uint32_t> halo_;  ///< sleepers listed at the last partition_rows() (checkpointed)
@@ -313,6 +323,7 @@ private:
     std::vector<std::vector<std::uint32_t>> woken_by_thread_;  ///< the wake pass's candidates, per thread
     std::vector<std::uint64_t> wake_counts_;  ///< per thread: wakes by force, by touch (the wake scan's)
     std::vector<double> drift_max_;  ///< per thread: the largest squared displacement (drift_rows)
+    std::vector<double> drift_isolated_max_, drift_isolated_slack_;  ///< per thread: isolated grains (Displacement)
     std::vector<std::uint8_t> drift_bad_;  ///< per thread: a non-finite displacement seen
     std::vector<double> frozen_ft_;  ///< per listed sleeper: force and torque of its frozen contacts
     std::vector<std::uint8_t> blocked_;  ///< scratch of the sleep pass

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 // Solver mechanics: history carried across neighbour-list rebuilds, bit-identical results for any
 // thread count (race test), the projectile's own lists, blow-up reports, time-scale reports.
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <map>
 #include <set>
@@ -216,11 +218,13 @@ TEST(Solver, ProjectileHasItsOwnListsAndFindsEveryContact)
 }
 
 /// A cluster of four touching grains at rest and one grain flying from `x` at `v` (no gravity):
-/// the fastest grain sets how often the lists must be rebuilt.
-Solver fly_past(bool adaptive, const Vector3d& x, const Vector3d& v)
+/// the fastest grain sets how often the lists must be rebuilt (the flying grain counted as any
+/// other: `isolated` false), or its own clearance does while it is far from the others.
+Solver fly_past(bool adaptive, const Vector3d& x, const Vector3d& v, bool isolated = false)
 {
     SolverConfig c = basic_config(0.6, 0.5, 0.3, RollingModel::Epsd2, 2e-6);
     c.adaptive_skin = adaptive;
+    c.isolated_grains = isolated;
     Particles p;
     p.append({grain({0, 0, 0}, Vector3d::Zero()), grain({2.5e-3, 0, 0}, Vector3d::Zero()),
               grain({0, 2.5e-3, 0}, Vector3d::Zero()), grain({0, 0, 2.5e-3}, Vector3d::Zero()), grain(x, v)});
@@ -287,6 +291,167 @@ TEST(Solver, AnAdaptiveSkinFindsTheSameCollisionAndResumesBitForBit)
     EXPECT_EQ(resumed.neighbor_lists().skin_m(), adaptive.neighbor_lists().skin_m());
     const Eigen::Matrix3Xd xa = adaptive.particles().position_m, xb = resumed.particles().position_m;
     EXPECT_EQ(std::memcmp(xa.data(), xb.data(), sizeof(double) * xa.size()), 0);
+}
+
+TEST(Solver, AnIsolatedGrainRebuildsByItsClearanceAndHitsTheSame)
+{
+    // The grain flies at 10 m/s (20 um a step) at the cluster, head on. Far from it, nothing lies
+    // within the 5 x 5 x 5 cells around it: its clearance is 2 cells less two radii, 2 x 2.75 - 2 x
+    // 1.25 = 3 mm at the first rebuild (skin 0.25 mm), then 2 x 3.75 - 2.5 = 5 mm once the skin has
+    // grown for it to 1.25 mm, as without isolated grains. With its own travel counted twice (it is
+    // also the fastest body) the lists last 75, then 125 steps, against 31 under the skin's half.
+    // Near the cluster it is an ordinary grain again: the same collision, to round-off (the
+    // particles' order at the rebuilds differs), and the same momentum.
+    const Vector3d x(-0.02, 0, 0), v(10, 0, 0);
+    Solver counted = fly_past(true, x, v, false), isolated = fly_past(true, x, v, true);
+    const double skin_min = 0.25e-3;
+    isolated.step(1);
+    const NeighborLists& L = isolated.neighbor_lists();
+    ASSERT_EQ(L.isolated_count(), 1u);
+    EXPECT_EQ(L.clearance()[isolated.index_of(4)] > 0.0f, true);
+    EXPECT_NEAR(L.clearance()[isolated.index_of(4)], 3.0e-3, 1e-9);
+    counted.step(1);
+    counted.step(699);
+    isolated.step(699);
+    // 700 steps of flight (14 mm; the gap was 17.5 mm): rebuilds at 75, then every 125 steps.
+    EXPECT_DOUBLE_EQ(isolated.neighbor_lists().skin_m(), 5.0 * skin_min);
+    EXPECT_DOUBLE_EQ(counted.neighbor_lists().skin_m(), 5.0 * skin_min);
+    EXPECT_LE(isolated.stats().full_rebuilds, 8u);
+    EXPECT_GE(counted.stats().full_rebuilds, 700u / 33);
+    counted.step(800);
+    isolated.step(800);
+    for (std::uint32_t id = 0; id < 5; ++id) {
+        const auto a = static_cast<Eigen::Index>(isolated.index_of(id)),
+                   b = static_cast<Eigen::Index>(counted.index_of(id));
+        EXPECT_NEAR((isolated.particles().velocity_m_s.col(a) - counted.particles().velocity_m_s.col(b)).norm(), 0.0,
+                    1e-12)
+            << "grain " << id;
+    }
+    const Particles& q = isolated.particles();
+    EXPECT_LT(q.velocity_m_s(0, static_cast<Eigen::Index>(isolated.index_of(4))), 5.0);  // it struck the cluster
+    Vector3d momentum = Vector3d::Zero();
+    for (std::size_t i = 0; i < q.size(); ++i) momentum += q.velocity_m_s.col(static_cast<Eigen::Index>(i));
+    EXPECT_NEAR((momentum - v).norm(), 0.0, 1e-12);
+}
+
+/// A bed of 600 grains in a cylinder and a spray of 21 grains flung down onto it from 20-30 mm above
+/// its surface at 3-8 m/s on parallel paths 5 mm apart (ejecta falling back), under gravity: isolated
+/// grains until they come near the bed (the fastest after about 1 900 steps, most within 3 000).
+Solver spray(int threads, bool isolated)
+{
+    SolverConfig c = basic_config(0.6, 0.5, 0.3, RollingModel::Epsd2, 2e-6);
+    c.gravity_m_s2 = Vector3d(0, 9.81, 0);
+    c.threads = threads;
+    c.parallel_min_particles = 0;
+    c.isolated_grains = isolated;
+    c.walls.push_back(Wall::plane(Vector3d(0, 0.02, 0), -Vector3d::UnitY(), 1));
+    c.walls.push_back(Wall::cylinder(Vector3d::Zero(), Vector3d::UnitY(), 0.015, 1));
+    PackingSpec ps;
+    ps.container_radius_m = 0.015;
+    ps.floor_y_m = 0.02;
+    ps.grain_count = 600;
+    ps.diameters_m = {2.1e-3, 2.5e-3, 2.9e-3};
+    ps.number_weights = {1, 4, 1};
+    ps.density_kg_m3 = 2600;
+    ps.type = 0;
+    Particles p;
+    p.append(lattice_packing(ps));
+    double top = 1.0;
+    for (Eigen::Index i = 0; i < p.position_m.cols(); ++i) top = std::min(top, p.position_m(1, i));
+    std::vector<Sphere> flung;
+    for (int a = -2; a <= 2; ++a)
+        for (int b = -2; b <= 2; ++b) {
+            if (std::abs(a) == 2 && std::abs(b) == 2) continue;  // the corners: too near the wall
+            const auto k = static_cast<double>(flung.size());
+            const Vector3d at(0.005 * a, top - 0.020 - 0.0005 * k, 0.005 * b);
+            const Vector3d dir = Vector3d(-0.1, 1.0, -0.06).normalized();  // down, a little across: parallel paths
+            flung.push_back(grain(at, (3.0 + 0.25 * k) * dir));
+        }
+    p.append(flung);
+    return Solver(c, p);
+}
+
+TEST(Solver, IsolatedGrainsMissNoContact)
+{
+    // At every step, every pair of grains that touch (brute force) is listed, and every grain that
+    // touches a wall has that wall listed: the isolated grains' own bound misses nothing.
+    Solver s = spray(2, true);
+    std::size_t most_isolated = 0;
+    int missing = 0, touching = 0;
+    std::set<std::uint32_t> landed;  // flung grains (ids 600-620) that touched a grain or a wall
+    for (int k = 0; k < 3000; ++k) {
+        s.step(1);
+        const NeighborLists& L = s.neighbor_lists();
+        const Particles& p = s.particles();
+        most_isolated = std::max(most_isolated, L.isolated_count());
+        const auto listed = [&](std::size_t i, std::size_t j) {  // a row's columns ascend
+            return std::binary_search(L.pair_j.begin() + L.pair_offsets[i], L.pair_j.begin() + L.pair_offsets[i + 1],
+                                      static_cast<ParticleIndex>(j));
+        };
+        const double* x = p.position_m.data();
+        for (std::size_t i = 0; i < L.small_count(); ++i) {
+            for (std::size_t j = i + 1; j < L.small_count(); ++j) {
+                const double reach = p.radius_m[i] + p.radius_m[j];
+                const double dx = x[3 * i] - x[3 * j];
+                if (dx >= reach || -dx >= reach) continue;
+                const double dy = x[3 * i + 1] - x[3 * j + 1], dz = x[3 * i + 2] - x[3 * j + 2];
+                if (dx * dx + dy * dy + dz * dz >= reach * reach) continue;
+                ++touching;
+                if (!listed(i, j)) ++missing;
+                for (const std::size_t g : {i, j})
+                    if (p.id[g] >= 600) landed.insert(p.id[g]);
+            }
+            for (std::size_t w = 0; w < s.config().walls.size(); ++w) {
+                double en[3];
+                if (s.config().walls[w].distance(x + 3 * i, en) >= p.radius_m[i]) continue;
+                if (p.id[i] >= 600) landed.insert(p.id[i]);
+                bool found = false;
+                for (std::uint32_t q = L.wall_offsets[i]; q < L.wall_offsets[i + 1]; ++q)
+                    found = found || L.wall_index[q] == w;
+                if (!found) ++missing;
+            }
+        }
+    }
+    EXPECT_GE(most_isolated, 15u);  // most of the spray was isolated at some rebuild
+    EXPECT_GE(landed.size(), 15u);  // and most of it came down among the others
+    EXPECT_GT(touching, 10000);
+    EXPECT_EQ(missing, 0);
+}
+
+TEST(Solver, IsolatedGrainsKeepTheRunBitIdenticalAndResumable)
+{
+    // In flight (1 200 steps), fewer rebuilds than with every grain under the skin's half: the
+    // fastest (8 m/s, 16 um a step) sets the skin's half (about 0.5 mm) at ~32 steps; a clearance of
+    // ~2.5 mm (the neighbours 5 mm apart) lasts ~78 steps with the fastest travel counted twice. For
+    // any thread count the same bits, and a run saved while grains are isolated resumes bit for bit.
+    Solver counted = spray(1, false);
+    counted.step(1200);
+    std::vector<Eigen::Matrix3Xd> x;
+    std::uint64_t rebuilds = 0;
+    for (int threads : {1, 2, 3}) {
+        Solver s = spray(threads, true);
+        s.step(1200);
+        x.push_back(s.particles().position_m);
+        rebuilds = s.stats().full_rebuilds;
+    }
+    for (std::size_t k = 1; k < x.size(); ++k)
+        EXPECT_EQ(std::memcmp(x[0].data(), x[k].data(), sizeof(double) * x[0].size()), 0) << "run " << k;
+    EXPECT_LT(static_cast<double>(rebuilds), 0.6 * static_cast<double>(counted.stats().full_rebuilds));
+    Solver a = spray(2, true);
+    a.step(200);
+    ASSERT_GT(a.neighbor_lists().isolated_count(), 0u);
+    std::vector<std::byte> bytes;
+    StateWriter w(bytes);
+    a.save_state(w);
+    a.step(1000);
+    Solver resumed = spray(1, true);
+    StateReader r(bytes.data(), bytes.size(), "state");
+    resumed.load_state(r);
+    resumed.step(1000);
+    EXPECT_EQ(std::memcmp(a.particles().position_m.data(), resumed.particles().position_m.data(),
+                          sizeof(double) * a.particles().position_m.size()),
+              0);
+    EXPECT_EQ(std::memcmp(a.particles().position_m.data(), x[0].data(), sizeof(double) * x[0].size()), 0);
 }
 
 TEST(Solver, BlowUpIsDetectedWithCauseAndStableDt)
