@@ -122,10 +122,18 @@ TEST(Solver, FixedParticleHoldsItsPlaceAndCarriesAGrain)
     EXPECT_GT(q.force_n(1, b), 0.0);  // the fixed grain feels the load but does not move
 }
 
-/// A small bed in a cylinder with a projectile coming in.
-Solver impact_solver(int threads, double dt = 2e-6)
+/// A small bed: 600 grains on a lattice in a 15 mm cylinder with its floor at y = 20 mm, under
+/// gravity (+y down), and the solver's settings for it; `top`: its highest grain's y.
+struct CylinderBed {
+    SolverConfig config;
+    Particles grains;
+    double top = 1.0;
+};
+CylinderBed cylinder_bed(int threads, double dt)
 {
-    SolverConfig c = basic_config(0.6, 0.5, 0.3, RollingModel::Epsd2, dt);
+    CylinderBed bed;
+    SolverConfig& c = bed.config;
+    c = basic_config(0.6, 0.5, 0.3, RollingModel::Epsd2, dt);
     c.gravity_m_s2 = Vector3d(0, 9.81, 0);
     c.threads = threads;
     c.parallel_min_particles = 0;  // exercise the threads even on this small bed
@@ -139,13 +147,19 @@ Solver impact_solver(int threads, double dt = 2e-6)
     ps.number_weights = {1, 4, 1};
     ps.density_kg_m3 = 2600;
     ps.type = 0;
-    Particles p;
-    p.append(lattice_packing(ps));
-    double top = 1.0;
-    for (Eigen::Index i = 0; i < p.position_m.cols(); ++i) top = std::min(top, p.position_m(1, i));
+    bed.grains.append(lattice_packing(ps));
+    for (Eigen::Index i = 0; i < bed.grains.position_m.cols(); ++i)
+        bed.top = std::min(bed.top, bed.grains.position_m(1, i));
+    return bed;
+}
+
+/// A small bed in a cylinder with a projectile coming in.
+Solver impact_solver(int threads, double dt = 2e-6)
+{
+    CylinderBed bed = cylinder_bed(threads, dt);
     // A 12 mm projectile (large: > 2x the median radius) at 2 m/s, with spin.
-    p.add(Sphere{{0.002, top - 0.0077, 0.001}, {0.3, 2.0, 0}, {0, 0, 50}, 0.006, 7865, 2});
-    return Solver(c, p);
+    bed.grains.add(Sphere{{0.002, bed.top - 0.0077, 0.001}, {0.3, 2.0, 0}, {0, 0, 50}, 0.006, 7865, 2});
+    return Solver(bed.config, bed.grains);
 }
 
 TEST(Solver, BitIdenticalForAnyThreadCount)
@@ -308,10 +322,8 @@ TEST(Solver, AnIsolatedGrainRebuildsByItsClearanceAndHitsTheSame)
     isolated.step(1);
     const NeighborLists& L = isolated.neighbor_lists();
     ASSERT_EQ(L.isolated_count(), 1u);
-    EXPECT_EQ(L.clearance()[isolated.index_of(4)] > 0.0f, true);
     EXPECT_NEAR(L.clearance()[isolated.index_of(4)], 3.0e-3, 1e-9);
-    counted.step(1);
-    counted.step(699);
+    counted.step(700);
     isolated.step(699);
     // 700 steps of flight (14 mm; the gap was 17.5 mm): rebuilds at 75, then every 125 steps.
     EXPECT_DOUBLE_EQ(isolated.neighbor_lists().skin_m(), 5.0 * skin_min);
@@ -339,36 +351,19 @@ TEST(Solver, AnIsolatedGrainRebuildsByItsClearanceAndHitsTheSame)
 /// grains until they come near the bed (the fastest after about 1 900 steps, most within 3 000).
 Solver spray(int threads, bool isolated)
 {
-    SolverConfig c = basic_config(0.6, 0.5, 0.3, RollingModel::Epsd2, 2e-6);
-    c.gravity_m_s2 = Vector3d(0, 9.81, 0);
-    c.threads = threads;
-    c.parallel_min_particles = 0;
-    c.isolated_grains = isolated;
-    c.walls.push_back(Wall::plane(Vector3d(0, 0.02, 0), -Vector3d::UnitY(), 1));
-    c.walls.push_back(Wall::cylinder(Vector3d::Zero(), Vector3d::UnitY(), 0.015, 1));
-    PackingSpec ps;
-    ps.container_radius_m = 0.015;
-    ps.floor_y_m = 0.02;
-    ps.grain_count = 600;
-    ps.diameters_m = {2.1e-3, 2.5e-3, 2.9e-3};
-    ps.number_weights = {1, 4, 1};
-    ps.density_kg_m3 = 2600;
-    ps.type = 0;
-    Particles p;
-    p.append(lattice_packing(ps));
-    double top = 1.0;
-    for (Eigen::Index i = 0; i < p.position_m.cols(); ++i) top = std::min(top, p.position_m(1, i));
+    CylinderBed bed = cylinder_bed(threads, 2e-6);
+    bed.config.isolated_grains = isolated;
     std::vector<Sphere> flung;
     for (int a = -2; a <= 2; ++a)
         for (int b = -2; b <= 2; ++b) {
             if (std::abs(a) == 2 && std::abs(b) == 2) continue;  // the corners: too near the wall
             const auto k = static_cast<double>(flung.size());
-            const Vector3d at(0.005 * a, top - 0.020 - 0.0005 * k, 0.005 * b);
+            const Vector3d at(0.005 * a, bed.top - 0.020 - 0.0005 * k, 0.005 * b);
             const Vector3d dir = Vector3d(-0.1, 1.0, -0.06).normalized();  // down, a little across: parallel paths
             flung.push_back(grain(at, (3.0 + 0.25 * k) * dir));
         }
-    p.append(flung);
-    return Solver(c, p);
+    bed.grains.append(flung);
+    return Solver(bed.config, bed.grains);
 }
 
 TEST(Solver, IsolatedGrainsMissNoContact)
