@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <type_traits>
 
 #include <omp.h>
 
@@ -469,34 +470,40 @@ void Solver::drift_rows()
     // An isolated grain (clearance > 0) keeps its displacement and clearance left apart.
     const std::vector<std::size_t>& row_begin = sched_->row_begin;
     const auto n_ranges = static_cast<std::int64_t>(row_begin.size() - 1);
+    // Two builds of the loop: without isolated grains (the bed at rest) it reads no clearance.
     const float* clearance = lists_.clearance().data();
-    const bool isolated = lists_.isolated_count() > 0;
     double small = 0.0, isolated_max = 0.0, isolated_slack = HUGE_VAL;
     std::uint8_t bad = 0;
+    const auto rows = [&](auto with_isolated) {
 #pragma omp for schedule(static) nowait
-    for (std::int64_t r = 0; r < n_ranges; ++r)
-        for (std::size_t i = row_begin[static_cast<std::size_t>(r)]; i < row_begin[static_cast<std::size_t>(r) + 1];
-             ++i) {
-            if (asleep[i]) {
+        for (std::int64_t r = 0; r < n_ranges; ++r)
+            for (std::size_t i = row_begin[static_cast<std::size_t>(r)]; i < row_begin[static_cast<std::size_t>(r) + 1];
+                 ++i) {
+                if (asleep[i]) {
+                    for (int d = 0; d < 3; ++d) f[3 * i + d] = t[3 * i + d] = 0.0;
+                    continue;
+                }
+                kick(i);
+                for (int d = 0; d < 3; ++d) x[3 * i + d] += dt * v[3 * i + d];
                 for (int d = 0; d < 3; ++d) f[3 * i + d] = t[3 * i + d] = 0.0;
-                continue;
-            }
-            kick(i);
-            for (int d = 0; d < 3; ++d) x[3 * i + d] += dt * v[3 * i + d];
-            for (int d = 0; d < 3; ++d) f[3 * i + d] = t[3 * i + d] = 0.0;
-            if (sleep) count_quiet(i);
-            const double d0 = x[3 * i] - ref[3 * i], d1 = x[3 * i + 1] - ref[3 * i + 1],
-                         d2 = x[3 * i + 2] - ref[3 * i + 2];
-            const double d2sum = d0 * d0 + d1 * d1 + d2 * d2;
-            if (!std::isfinite(d2sum)) bad = 1;
-            if (isolated && clearance[i] > 0.0f) [[unlikely]] {
-                const double moved = std::sqrt(d2sum);
-                isolated_max = std::max(isolated_max, moved);
-                isolated_slack = std::min(isolated_slack, static_cast<double>(clearance[i]) - moved);
-            } else {
+                if (sleep) count_quiet(i);
+                const double d0 = x[3 * i] - ref[3 * i], d1 = x[3 * i + 1] - ref[3 * i + 1],
+                             d2 = x[3 * i + 2] - ref[3 * i + 2];
+                const double d2sum = d0 * d0 + d1 * d1 + d2 * d2;
+                if (!std::isfinite(d2sum)) bad = 1;
+                if constexpr (decltype(with_isolated)::value) {
+                    if (clearance[i] > 0.0f) [[unlikely]] {
+                        const double moved = std::sqrt(d2sum);
+                        isolated_max = std::max(isolated_max, moved);
+                        isolated_slack = std::min(isolated_slack, static_cast<double>(clearance[i]) - moved);
+                        continue;
+                    }
+                }
                 small = std::max(small, d2sum);
             }
-        }
+    };
+    if (lists_.isolated_count() > 0) rows(std::true_type{});
+    else rows(std::false_type{});
     const auto me = static_cast<std::size_t>(omp_get_thread_num());
     drift_max_[me] = small;
     drift_isolated_max_[me] = isolated_max;
