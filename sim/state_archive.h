@@ -99,7 +99,10 @@ public:
     {
         std::uint32_t t = 0;
         value(t);
-        if (t != expected) throw InputError(what_ + ": state layout does not match this program (section tag)");
+        if (t != expected)
+            throw InputError(what_ +
+                             ": state layout does not match this program (section tag): written by another version "
+                             "of cratersim, whose state this one cannot read");
     }
     std::size_t remaining() const { return static_cast<std::size_t>(end_ - p_); }
 
