@@ -471,21 +471,13 @@ void NeighborLists::find_isolated(const Particles& p, const std::vector<Wall>& w
             g = std::min(g, std::sqrt(d0 * d0 + d1 * d1 + d2 * d2) - ri - rad[b]);
         }
         if (!(g > least)) continue;
-        const std::uint32_t c = cell_of_[i];
-        const int cx = static_cast<int>(c % static_cast<std::uint32_t>(dims_[0]));
-        const int cy =
-            static_cast<int>((c / static_cast<std::uint32_t>(dims_[0])) % static_cast<std::uint32_t>(dims_[1]));
-        const int cz = static_cast<int>(c / static_cast<std::uint32_t>(dims_[0] * dims_[1]));
-        for (int z = std::max(cz - 2, 0); z <= std::min(cz + 2, dims_[2] - 1) && g > least; ++z)
-            for (int y = std::max(cy - 2, 0); y <= std::min(cy + 2, dims_[1] - 1) && g > least; ++y)
-                for (int xx = std::max(cx - 2, 0); xx <= std::min(cx + 2, dims_[0] - 1); ++xx) {
-                    const std::size_t cc = static_cast<std::size_t>(xx + dims_[0] * (y + dims_[1] * z));
-                    for (std::uint32_t j = cell_start_[cc]; j < cell_start_[cc + 1]; ++j) {
-                        if (j == i) continue;
-                        const double d0 = xi[0] - x[3 * j], d1 = xi[1] - x[3 * j + 1], d2 = xi[2] - x[3 * j + 2];
-                        g = std::min(g, std::sqrt(d0 * d0 + d1 * d1 + d2 * d2) - ri - rad[j]);
-                    }
-                }
+        for_cells_around(cell_of_[i], 2, [&](std::size_t cc) {
+            for (std::uint32_t j = cell_start_[cc]; j < cell_start_[cc + 1]; ++j) {
+                if (j == i) continue;
+                const double d0 = xi[0] - x[3 * j], d1 = xi[1] - x[3 * j + 1], d2 = xi[2] - x[3 * j + 2];
+                g = std::min(g, std::sqrt(d0 * d0 + d1 * d1 + d2 * d2) - ri - rad[j]);
+            }
+        });
         if (!(g > least)) continue;
         float gf = static_cast<float>(g);
         if (static_cast<double>(gf) > g) gf = std::nextafter(gf, 0.0f);  // a lower bound

@@ -189,6 +189,10 @@ private:
     /// than R_i + R_j + skin, ascending (particles are sorted by cell, the cells visited in order).
     /// (Also in sim/detail/half_list.h.)
     void append_half_row(const double* x, const double* rad, std::size_t i, std::vector<ParticleIndex>& out) const;
+    /// Calls f(cell) for the cells of the grid within `reach` cells of cell c along each axis, in
+    /// cell order (z, then y, then x). (Also in sim/detail/half_list.h.)
+    template <class F>
+    void for_cells_around(std::uint32_t c, int reach, F&& f) const;
     void build_walls(const Particles& p, const std::vector<Wall>& walls, int threads);
     void build_large(const Particles& p);
     /// clearance() of the rows of the active block, after the lists of a full rebuild.

@@ -311,8 +311,8 @@ void Solver::rebuild_lists()
     sleepers_since_rebuild_ = 0;
     last_rebuild_step_ = step_;
     need_rebuild_ = false;
-    const std::size_t ns_small = lists_.small_count();
-    large_full_ref_ = particles_.position_m.rightCols(static_cast<Eigen::Index>(particles_.size() - ns_small));
+    const std::size_t ns = lists_.small_count();
+    large_full_ref_ = particles_.position_m.rightCols(static_cast<Eigen::Index>(particles_.size() - ns));
     if (sleeping()) {
         // Sleepers that joined the active block bring the force of their last evaluation; the
         // force pass sums into the active block's forces (zeroed by the drift pass before it), so
@@ -539,12 +539,9 @@ NeighborLists::Displacement Solver::drift_large()
         for (int k = 0; k < 3; ++k) d2sum += (x[3 * i + k] - ref[3 * i + k]) * (x[3 * i + k] - ref[3 * i + k]);
         if (!std::isfinite(d2sum)) d.finite = false;
         d.large_m2 = std::max(d.large_m2, d2sum);
-        const auto l = static_cast<Eigen::Index>(i - ns);
-        d.large_full_m2 =
-            std::max(d.large_full_m2,
-                     l < large_full_ref_.cols()
-                         ? (p.position_m.col(static_cast<Eigen::Index>(i)) - large_full_ref_.col(l)).squaredNorm()
-                         : d2sum);
+        d.large_full_m2 = std::max(d.large_full_m2, (p.position_m.col(static_cast<Eigen::Index>(i)) -
+                                                     large_full_ref_.col(static_cast<Eigen::Index>(i - ns)))
+                                                        .squaredNorm());
     }
     return d;
 }
@@ -560,7 +557,7 @@ Solver::ListAction Solver::list_action(const NeighborLists::Displacement& d, dou
     if (!d.finite || d.small_m2 > jump2 || d.large_m2 > jump2 || d.isolated_slack_m < -10.0 * skin)
         return ListAction::Fail;
     const double moved_most = std::max({std::sqrt(d.small_m2), d.isolated_m, std::sqrt(d.large_full_m2)});
-    if (d.small_m2 > half_skin2 || d.isolated_slack_m <= moved_most || (d.large_m2 > half_skin2 && large_left_halo()))
+    if (d.small_m2 > half_skin2 || d.isolated_slack_m <= moved_most || (d.large_m2 > half_skin2 && large_left_halo(d)))
         return ListAction::Full;
     // The grains have slowed: a smaller skin lists fewer pairs (a rebuild now and then, at least
     // halving the skin each time, until it is back at its smallest).
@@ -635,19 +632,11 @@ double Solver::adapted_skin(double moved2, std::uint64_t steps) const
     return std::clamp(2.0 * kSkinTargetSteps * per_step, ls.skin_min_m, ls.skin_max_m);
 }
 
-bool Solver::large_left_halo() const
+bool Solver::large_left_halo(const NeighborLists::Displacement& d) const
 {
     // With sleeping, the sleepers listed around a large body reach large_halo_m_ beyond its list
     // cutoff as it was at the last full rebuild: past that, a full rebuild lists the ones ahead.
-    if (!sleeping()) return false;
-    const std::size_t ns = lists_.small_count();
-    const double limit2 = large_halo_m_ * large_halo_m_;
-    for (std::size_t i = ns; i < particles_.size(); ++i)
-        if ((particles_.position_m.col(static_cast<Eigen::Index>(i)) -
-             large_full_ref_.col(static_cast<Eigen::Index>(i - ns)))
-                .squaredNorm() > limit2)
-            return true;
-    return false;
+    return sleeping() && d.large_full_m2 > large_halo_m_ * large_halo_m_;
 }
 
 namespace {

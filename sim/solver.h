@@ -241,7 +241,7 @@ private:
     void check_stability();
     bool sleeping() const { return config_.sleep.enabled; }
     /// A large particle has moved beyond the sleepers listed around it (sleeping only).
-    bool large_left_halo() const;
+    bool large_left_halo(const NeighborLists::Displacement& d) const;
     /// The wake pass, which wakes the listed sleepers a step has disturbed (sleeping only), in three
     /// parts, so that its scans need no fork-join of their own: the large bodies' touches (before
     /// the force pass), the listed sleepers' force test and the touch test (orphaned worksharing,

@@ -49,27 +49,32 @@ void NeighborLists::fill_rows(std::size_t rows, bool parallel, int threads,
     }
 }
 
+template <class F>
+inline void NeighborLists::for_cells_around(std::uint32_t c, int reach, F&& f) const
+{
+    const int cx = static_cast<int>(c % static_cast<std::uint32_t>(dims_[0]));
+    const int cy = static_cast<int>((c / static_cast<std::uint32_t>(dims_[0])) % static_cast<std::uint32_t>(dims_[1]));
+    const int cz = static_cast<int>(c / static_cast<std::uint32_t>(dims_[0] * dims_[1]));
+    for (int z = std::max(cz - reach, 0); z <= std::min(cz + reach, dims_[2] - 1); ++z)
+        for (int y = std::max(cy - reach, 0); y <= std::min(cy + reach, dims_[1] - 1); ++y)
+            for (int xx = std::max(cx - reach, 0); xx <= std::min(cx + reach, dims_[0] - 1); ++xx)
+                f(static_cast<std::size_t>(xx + dims_[0] * (y + dims_[1] * z)));
+}
+
 inline void NeighborLists::append_half_row(const double* x, const double* rad, std::size_t i,
                                            std::vector<ParticleIndex>& out) const
 {
     const double skin = settings_.skin_m;
-    const std::uint32_t c = cell_of_[i];
-    const int cx = static_cast<int>(c % static_cast<std::uint32_t>(dims_[0]));
-    const int cy = static_cast<int>((c / static_cast<std::uint32_t>(dims_[0])) % static_cast<std::uint32_t>(dims_[1]));
-    const int cz = static_cast<int>(c / static_cast<std::uint32_t>(dims_[0] * dims_[1]));
     const double* xi = x + 3 * i;
-    for (int z = std::max(cz - 1, 0); z <= std::min(cz + 1, dims_[2] - 1); ++z)
-        for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, dims_[1] - 1); ++y)
-            for (int xx = std::max(cx - 1, 0); xx <= std::min(cx + 1, dims_[0] - 1); ++xx) {
-                const std::size_t cc = static_cast<std::size_t>(xx + dims_[0] * (y + dims_[1] * z));
-                const std::uint32_t jb = std::max(cell_start_[cc], static_cast<std::uint32_t>(i + 1));
-                for (std::uint32_t j = jb; j < cell_start_[cc + 1]; ++j) {
-                    const double* xj = x + 3 * static_cast<std::size_t>(j);
-                    const double d0 = xi[0] - xj[0], d1 = xi[1] - xj[1], d2 = xi[2] - xj[2];
-                    const double cut = rad[i] + rad[j] + skin;
-                    if (d0 * d0 + d1 * d1 + d2 * d2 < cut * cut) out.push_back(j);
-                }
-            }
+    for_cells_around(cell_of_[i], 1, [&](std::size_t cc) {
+        const std::uint32_t jb = std::max(cell_start_[cc], static_cast<std::uint32_t>(i + 1));
+        for (std::uint32_t j = jb; j < cell_start_[cc + 1]; ++j) {
+            const double* xj = x + 3 * static_cast<std::size_t>(j);
+            const double d0 = xi[0] - xj[0], d1 = xi[1] - xj[1], d2 = xi[2] - xj[2];
+            const double cut = rad[i] + rad[j] + skin;
+            if (d0 * d0 + d1 * d1 + d2 * d2 < cut * cut) out.push_back(j);
+        }
+    });
 }
 
 }  // namespace cratersim::sim
