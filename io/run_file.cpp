@@ -607,11 +607,11 @@ std::string not_hdf5_reason(const std::string& path)
 
 }  // namespace
 
-std::string run_note(const RunFile& run, const std::string& key)
+std::string run_note(const RunFile& run, const std::string& key, const std::string& otherwise)
 {
     for (const auto& [k, v] : run.run_notes)
         if (k == key) return v;
-    return {};
+    return otherwise;
 }
 
 std::string xdmf_path(const std::string& run_path) { return fs::path(run_path).replace_extension(".xmf").string(); }

@@ -107,8 +107,8 @@ struct RunFile {
     bool operator==(const RunFile&) const = default;
 };
 
-/// The run note `key` of `run` (run_notes), "" when it has none.
-std::string run_note(const RunFile& run, const std::string& key);
+/// The run note `key` of `run` (run_notes), `otherwise` when it has none.
+std::string run_note(const RunFile& run, const std::string& key, const std::string& otherwise = {});
 
 /// How write_run_file writes.
 struct WriteOptions {

@@ -438,11 +438,7 @@ std::string summary_text(const JobResult& r, const Scene& scene)
 {
     const double dp = scene.projectile.diameter_m;
     const io::RunFile& rf = r.run;
-    const auto note = [&rf](const char* k) {
-        for (const auto& [name, value] : rf.run_notes)
-            if (name == k) return value;
-        return std::string("?");
-    };
+    const auto note = [&rf](const char* k) { return io::run_note(rf, k, "?"); };
     double wall = 0.0;
     for (const auto& [name, value] : rf.run_metrics)
         if (name == "wall_time_s") wall = value;

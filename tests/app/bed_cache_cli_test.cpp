@@ -55,10 +55,7 @@ TEST(BedCli, PreparesCachesReusesAndRebuildsOnAChangedParameter)
     const io::RunFile f = io::read_run_file(file.substr(1, file.size() - 2));
     ASSERT_TRUE(f.bed.has_value());
     EXPECT_EQ(std::to_string(f.bed->size()), json_value(first.out, "grain_count"));
-    bool has_key = false;
-    for (const auto& [k, v] : f.run_notes)
-        if (k == "bed_key") has_key = v.find("run.seed = 1\n") != std::string::npos;
-    EXPECT_TRUE(has_key);
+    EXPECT_NE(io::run_note(f, "bed_key").find("run.seed = 1\n"), std::string::npos);
     // ...and its contacts with their history, for the impact run to start from (every grain of a
     // settled bed touches another).
     ASSERT_TRUE(f.bed_contacts.has_value());

@@ -121,10 +121,7 @@ TEST(RunCli, SummaryAndRunFileHoldFateCraterAndEndReason)
     const io::RunFile f = io::read_run_file(dir.file("r.h5"));
     ASSERT_TRUE(f.bed && f.grains && f.trajectory && f.fate);
     EXPECT_EQ(f.grains->size(), f.bed->size());  // no grain lost
-    std::string end;
-    for (const auto& [k, v] : f.run_notes)
-        if (k == "end_reason") end = v;
-    EXPECT_EQ(end, "time_cap");  // 40 ms is too short to come to rest
+    EXPECT_EQ(io::run_note(f, "end_reason"), "time_cap");  // 40 ms is too short to come to rest
     bool has_froude = false;
     for (const auto& [k, v] : f.run_metrics) has_froude |= (k == "froude" && std::abs(v - 1.0 / (9.81 * 0.009)) < 1e-9);
     EXPECT_TRUE(has_froude);
