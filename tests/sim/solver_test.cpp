@@ -245,6 +245,21 @@ Solver fly_past(bool adaptive, const Vector3d& x, const Vector3d& v, bool isolat
     return Solver(c, p);
 }
 
+/// Two fly_past runs after the same steps: every grain's velocity the same to 1e-12 m/s, and `a`'s
+/// momentum that of the flying grain at launch, `v` (equal grains, no gravity or walls).
+void expect_same_collision(const Solver& a, const Solver& b, const Vector3d& v)
+{
+    for (std::uint32_t id = 0; id < 5; ++id) {
+        const auto ia = static_cast<Eigen::Index>(a.index_of(id)), ib = static_cast<Eigen::Index>(b.index_of(id));
+        EXPECT_NEAR((a.particles().velocity_m_s.col(ia) - b.particles().velocity_m_s.col(ib)).norm(), 0.0, 1e-12)
+            << "grain " << id;
+    }
+    const Particles& q = a.particles();
+    Vector3d momentum = Vector3d::Zero();
+    for (std::size_t i = 0; i < q.size(); ++i) momentum += q.velocity_m_s.col(static_cast<Eigen::Index>(i));
+    EXPECT_NEAR((momentum - v).norm(), 0.0, 1e-12);
+}
+
 TEST(Solver, TheSkinFollowsTheFastestGrainAndComesBackAtRest)
 {
     // r_min 1.25 mm: the fixed skin is 0.25 mm; at 10 m/s and 2 us a step the grain moves 20 um, so a
@@ -283,20 +298,9 @@ TEST(Solver, AnAdaptiveSkinFindsTheSameCollisionAndResumesBitForBit)
     adaptive.save_state(w);
     fixed.step(600);
     adaptive.step(600);
-    for (std::uint32_t id = 0; id < 5; ++id) {
-        const auto a = static_cast<Eigen::Index>(adaptive.index_of(id)),
-                   f = static_cast<Eigen::Index>(fixed.index_of(id));
-        EXPECT_NEAR((adaptive.particles().velocity_m_s.col(a) - fixed.particles().velocity_m_s.col(f)).norm(), 0.0,
-                    1e-12)
-            << "grain " << id;
-    }
-    // A collision happened (the struck grain moves off) and kept the momentum (equal grains, no
-    // gravity or walls).
-    const Particles& q = adaptive.particles();
-    EXPECT_LT(q.velocity_m_s(0, static_cast<Eigen::Index>(adaptive.index_of(1))), -1.0);
-    Vector3d momentum = Vector3d::Zero();
-    for (std::size_t i = 0; i < q.size(); ++i) momentum += q.velocity_m_s.col(static_cast<Eigen::Index>(i));
-    EXPECT_NEAR((momentum - v).norm(), 0.0, 1e-12);
+    expect_same_collision(adaptive, fixed, v);
+    // A collision happened (the struck grain moves off).
+    EXPECT_LT(adaptive.particles().velocity_m_s(0, static_cast<Eigen::Index>(adaptive.index_of(1))), -1.0);
     // Resumed from the saved state: the skin and the run as they were, bit for bit.
     Solver resumed = fly_past(true, x, Vector3d::Zero());
     StateReader r(bytes.data(), bytes.size(), "state");
@@ -332,18 +336,9 @@ TEST(Solver, AnIsolatedGrainRebuildsByItsClearanceAndHitsTheSame)
     EXPECT_GE(counted.stats().full_rebuilds, 700u / 33);
     counted.step(800);
     isolated.step(800);
-    for (std::uint32_t id = 0; id < 5; ++id) {
-        const auto a = static_cast<Eigen::Index>(isolated.index_of(id)),
-                   b = static_cast<Eigen::Index>(counted.index_of(id));
-        EXPECT_NEAR((isolated.particles().velocity_m_s.col(a) - counted.particles().velocity_m_s.col(b)).norm(), 0.0,
-                    1e-12)
-            << "grain " << id;
-    }
-    const Particles& q = isolated.particles();
-    EXPECT_LT(q.velocity_m_s(0, static_cast<Eigen::Index>(isolated.index_of(4))), 5.0);  // it struck the cluster
-    Vector3d momentum = Vector3d::Zero();
-    for (std::size_t i = 0; i < q.size(); ++i) momentum += q.velocity_m_s.col(static_cast<Eigen::Index>(i));
-    EXPECT_NEAR((momentum - v).norm(), 0.0, 1e-12);
+    expect_same_collision(isolated, counted, v);
+    // It struck the cluster.
+    EXPECT_LT(isolated.particles().velocity_m_s(0, static_cast<Eigen::Index>(isolated.index_of(4))), 5.0);
 }
 
 /// A bed of 600 grains in a cylinder and a spray of 21 grains flung down onto it from 20-30 mm above
