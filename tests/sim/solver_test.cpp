@@ -444,6 +444,37 @@ TEST(Solver, IsolatedGrainsKeepTheRunBitIdenticalAndResumable)
     EXPECT_EQ(std::memcmp(a.particles().position_m.data(), x[0].data(), sizeof(double) * x[0].size()), 0);
 }
 
+// The neighbour lists decide only which pairs are tested, never a force: the impact of a 12 mm
+// projectile into the lattice bed gives the same run with the skin fixed at 0.05, 0.2 or 1 r_min
+// (18x as many rebuilds at the smallest as at the largest) as with the adaptive skin. Only the
+// sums' order moves with the rebuilds (round-off, grown by the collisions: 1e-12 m/s here); a
+// contact history lost at a rebuild moves the projectile by 1e-2 m/s (the projectile's own list
+// history zeroed at its rebuilds, tried). LIGGGHTS 3.8 fails this on the impact benchmark: its
+// skin moves the projectile 0.7 % by 4 ms (sim/README.md, "Thread scaling").
+TEST(Solver, TheImpactDoesNotDependOnTheNeighbourLists)
+{
+    const double r_min = 1.05e-3;  // cylinder_bed's smallest grain
+    std::vector<Vector3d> v, w;
+    std::vector<std::uint64_t> rebuilds;
+    for (const double skin_over_rmin : {0.0, 0.05, 0.2, 1.0}) {  // 0: the adaptive skin (the default)
+        SolverConfig c = impact_solver(1).config();
+        c.adaptive_skin = skin_over_rmin == 0.0;
+        if (!c.adaptive_skin) c.skin_m = skin_over_rmin * r_min;
+        Solver s(c, impact_solver(1).particles());
+        s.step(1500);
+        const auto b = static_cast<Eigen::Index>(s.index_of(600));
+        v.push_back(s.particles().velocity_m_s.col(b));
+        w.push_back(s.particles().angular_velocity_rad_s.col(b));
+        rebuilds.push_back(s.stats().full_rebuilds + s.stats().large_rebuilds);
+    }
+    EXPECT_GT(rebuilds[1], 10 * rebuilds[3]);
+    EXPECT_LT(v[0].norm(), 1.8);  // the projectile (2 m/s at launch) is in the bed, slowed
+    for (std::size_t k = 1; k < v.size(); ++k) {
+        EXPECT_LT((v[k] - v[0]).norm(), 1e-9) << "skin " << k;
+        EXPECT_LT((w[k] - w[0]).norm(), 1e-6) << "skin " << k;  // of 41 rad/s
+    }
+}
+
 TEST(Solver, BlowUpIsDetectedWithCauseAndStableDt)
 {
     // A stiff grain-on-grain impact at a dt far beyond the contact time.
