@@ -7,6 +7,13 @@
 
 namespace cratersim {
 
+double metric(const Metrics& m, const std::string& key, double otherwise)
+{
+    for (const auto& [k, v] : m)
+        if (k == key) return v;
+    return otherwise;
+}
+
 void GrainField::resize(std::size_t n)
 {
     const auto cols = static_cast<Eigen::Index>(n);

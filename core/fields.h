@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -90,5 +91,8 @@ struct Classification {
 
 /// Named scalar results (snake_case keys with SI unit suffixes, e.g. `area_m2`).
 using Metrics = std::vector<std::pair<std::string, double>>;
+
+/// The value named `key` in `m`, `otherwise` (by default NaN: missing) when it has none.
+double metric(const Metrics& m, const std::string& key, double otherwise = std::numeric_limits<double>::quiet_NaN());
 
 }  // namespace cratersim

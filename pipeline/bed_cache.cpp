@@ -21,13 +21,6 @@ namespace fs = std::filesystem;
 constexpr const char* kKeyNote = "bed_key";
 constexpr const char* kHashNote = "bed_key_hash";
 
-double metric(const io::RunFile& f, const std::string& key)
-{
-    for (const auto& [k, v] : f.run_metrics)
-        if (k == key) return v;
-    return 0.0;
-}
-
 sim::Particles particles_of(const GrainField& bed, const Scene& scene)
 {
     const std::vector<double> density(bed.material_names.size(), scene.grain_material().density_kg_m3);
@@ -69,12 +62,12 @@ CachedBed prepare_or_load_bed(const Scene& scene, const std::string& cache_dir,
                 out.bed = std::move(*f.bed);
                 out.contacts = std::move(*f.bed_contacts);
                 out.cached = true;
-                out.inserted_grains = static_cast<std::size_t>(metric(f, "inserted_grains"));
-                out.simulated_time_s = metric(f, "simulated_time_s");
-                out.settled = metric(f, "settled") != 0.0;
-                out.solver_bytes_per_grain = metric(f, "solver_bytes_per_grain");
-                out.preparation_wall_s = metric(f, "preparation_wall_s");
-                out.column_surface_std_m = metric(f, "column_surface_std_m");
+                out.inserted_grains = static_cast<std::size_t>(metric(f.run_metrics, "inserted_grains", 0.0));
+                out.simulated_time_s = metric(f.run_metrics, "simulated_time_s", 0.0);
+                out.settled = metric(f.run_metrics, "settled", 0.0) != 0.0;
+                out.solver_bytes_per_grain = metric(f.run_metrics, "solver_bytes_per_grain", 0.0);
+                out.preparation_wall_s = metric(f.run_metrics, "preparation_wall_s", 0.0);
+                out.column_surface_std_m = metric(f.run_metrics, "column_surface_std_m", 0.0);
                 out.measurement = sim::measure_bed(particles_of(out.bed, scene), scene, out.protocol);
                 return out;
             }

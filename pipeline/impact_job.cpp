@@ -439,9 +439,7 @@ std::string summary_text(const JobResult& r, const Scene& scene)
     const double dp = scene.projectile.diameter_m;
     const io::RunFile& rf = r.run;
     const auto note = [&rf](const char* k) { return io::run_note(rf, k, "?"); };
-    double wall = 0.0;
-    for (const auto& [name, value] : rf.run_metrics)
-        if (name == "wall_time_s") wall = value;
+    const double wall = metric(rf.run_metrics, "wall_time_s", 0.0);
     std::string s = "run file:   " + r.run_path + "\n";
     s += "ended:      " + note("end_reason") + " (run: " + note("run_end") +
          ") at t = " + format_sig(r.simulated_time_s, 4) + " s after " + clock_text(wall) + " of wall time\n";

@@ -131,13 +131,6 @@ bool resumable(const SweepCase& c)
     return false;
 }
 
-double metric(const Metrics& m, const std::string& name, double otherwise = std::nan(""))
-{
-    for (const auto& [k, v] : m)
-        if (k == name) return v;
-    return otherwise;
-}
-
 std::string num(double v) { return std::isfinite(v) ? number_text(v) : std::string(); }
 
 }  // namespace

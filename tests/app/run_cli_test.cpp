@@ -122,19 +122,12 @@ TEST(RunCli, SummaryAndRunFileHoldFateCraterAndEndReason)
     ASSERT_TRUE(f.bed && f.grains && f.trajectory && f.fate);
     EXPECT_EQ(f.grains->size(), f.bed->size());  // no grain lost
     EXPECT_EQ(io::run_note(f, "end_reason"), "time_cap");  // 40 ms is too short to come to rest
-    bool has_froude = false;
-    for (const auto& [k, v] : f.run_metrics) has_froude |= (k == "froude" && std::abs(v - 1.0 / (9.81 * 0.009)) < 1e-9);
-    EXPECT_TRUE(has_froude);
+    EXPECT_NEAR(metric(f.run_metrics, "froude"), 1.0 / (9.81 * 0.009), 1e-9);  // NaN (fails) when missing
     // A 9 mm ball in a 30 mm container reaches its wall band (5 <d> = 12.5 mm): flagged, with the
     // diameter to use (at least the container plus twice the wall margin, 10 <d>).
     EXPECT_NE(r.err.find("reached the wall band"), std::string::npos) << r.err;
-    double suggested = 0.0, clearance = 1.0;
-    for (const auto& [k, v] : f.run_metrics) {
-        if (k == "suggested_bed_diameter_m") suggested = v;
-        if (k == "projectile_wall_clearance_m") clearance = v;
-    }
-    EXPECT_GE(suggested, 0.03 + 2.0 * 10.0 * 0.0025 - 1e-9);
-    EXPECT_LT(clearance, 0.0125);
+    EXPECT_GE(metric(f.run_metrics, "suggested_bed_diameter_m"), 0.03 + 2.0 * 10.0 * 0.0025 - 1e-9);
+    EXPECT_LT(metric(f.run_metrics, "projectile_wall_clearance_m"), 0.0125);
     // The first sample is the launch, `gap` above the surface, with the speed that falling `gap`
     // turns into V_p: |v0|^2 + 2 g gap = V_p^2.
     const auto& t = *f.trajectory;
