@@ -440,10 +440,7 @@ void Solver::drift_begin()
 {
     CRATERSIM_CHECK(sched_->row_begin.back() == lists_.active_count(), "solver: ranges do not cover the active block");
     const auto team = static_cast<std::size_t>(std::max(threads_, 1));
-    drift_max_.assign(team, 0.0);
-    drift_isolated_max_.assign(team, 0.0);
-    drift_isolated_slack_.assign(team, HUGE_VAL);
-    drift_bad_.assign(team, 0);
+    drift_by_thread_.assign(team, DriftRows{});
 }
 
 void Solver::drift_rows()
@@ -505,10 +502,7 @@ void Solver::drift_rows()
     if (lists_.isolated_count() > 0) rows(std::true_type{});
     else rows(std::false_type{});
     const auto me = static_cast<std::size_t>(omp_get_thread_num());
-    drift_max_[me] = small;
-    drift_isolated_max_[me] = isolated_max;
-    drift_isolated_slack_[me] = isolated_slack;
-    drift_bad_[me] = bad;
+    drift_by_thread_[me] = DriftRows{small, isolated_max, isolated_slack, bad != 0};
     // Every row drifted and every maximum written before any thread goes on.
 #pragma omp barrier
 }
@@ -524,11 +518,11 @@ NeighborLists::Displacement Solver::drift_large()
     const bool sleep = sleeping();
     const QuietCount count_quiet(p, sleep_speed2_, sleep_drift2_);
     NeighborLists::Displacement d{0.0, 0.0, true};
-    for (std::size_t t = 0; t < drift_max_.size(); ++t) {
-        d.small_m2 = std::max(d.small_m2, drift_max_[t]);
-        d.isolated_m = std::max(d.isolated_m, drift_isolated_max_[t]);
-        d.isolated_slack_m = std::min(d.isolated_slack_m, drift_isolated_slack_[t]);
-        if (drift_bad_[t]) d.finite = false;
+    for (const DriftRows& t : drift_by_thread_) {
+        d.small_m2 = std::max(d.small_m2, t.small_m2);
+        d.isolated_m = std::max(d.isolated_m, t.isolated_m);
+        d.isolated_slack_m = std::min(d.isolated_slack_m, t.isolated_slack_m);
+        if (t.bad) d.finite = false;
     }
     const std::size_t ns = lists_.small_count();
     for (std::size_t i = lists_.small_count(); i < p.size(); ++i) {

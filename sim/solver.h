@@ -9,6 +9,7 @@
 // for the vectorised law, so results are bit-identical for any number of threads.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -322,9 +323,15 @@ private:
     std::vector<std::uint32_t> woken_, sleepers_, affected_;  ///< scratch of the wake and sleep passes
     std::vector<std::vector<std::uint32_t>> woken_by_thread_;  ///< the wake pass's candidates, per thread
     std::vector<std::uint64_t> wake_counts_;  ///< per thread: wakes by force, by touch (the wake scan's)
-    std::vector<double> drift_max_;  ///< per thread: the largest squared displacement (drift_rows)
-    std::vector<double> drift_isolated_max_, drift_isolated_slack_;  ///< per thread: isolated grains (Displacement)
-    std::vector<std::uint8_t> drift_bad_;  ///< per thread: a non-finite displacement seen
+    /// What one thread's rows of the drift pass found (drift_rows; drift_large reduces them into a
+    /// NeighborLists::Displacement).
+    struct DriftRows {
+        double small_m2 = 0.0;  ///< the largest squared displacement (isolated grains apart)
+        double isolated_m = 0.0;  ///< an isolated grain's largest displacement
+        double isolated_slack_m = HUGE_VAL;  ///< the least clearance left to an isolated grain
+        bool bad = false;  ///< a non-finite displacement seen
+    };
+    std::vector<DriftRows> drift_by_thread_;
     std::vector<double> frozen_ft_;  ///< per listed sleeper: force and torque of its frozen contacts
     std::vector<std::uint8_t> blocked_;  ///< scratch of the sleep pass
     std::uint64_t wakes_ = 0, sleeps_ = 0;
