@@ -14,6 +14,9 @@
 #   bodies exported with their velocities, STEPS (default 5000) timed after one trajectory interval.
 #   env CRATERSIM: the binary; REPEATS (default 3); BENCH_WORK, BENCH_BED_CACHE: work folder, bed
 #   cache (a file; with --impact, the bed cache folder)
+# With --impact the JSON also gives both codes' projectile speed at the end: they agree to 1e-4 for
+# about 1700 steps and part after it, by chaos and because LIGGGHTS's own result moves with its
+# neighbour skin (sim/README.md, "Thread scaling": "Why the two differ").
 set -eu
 here=$(cd "$(dirname "$0")" && pwd)
 bin=${CRATERSIM:-$here/../build/release/app/cratersim}
