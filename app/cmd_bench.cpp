@@ -207,6 +207,10 @@ int bench_impact(const BenchOptions& o, const std::vector<int>& threads)
     Report& listed = r.child("listed_fraction_mean");
     Report& rebuilds = r.child("full_rebuilds");
     Report& speed = r.child("projectile_speed_end_m_s");
+    // The projectile's speed after the warm-up and each trajectory interval, at the first thread
+    // count (the others give the same bits): where two codes' runs of this impact part
+    // (bench/run_liggghts_comparison.sh --impact puts LIGGGHTS's beside it).
+    std::vector<double> series_steps, series_speed;
     std::int64_t steps_run = 0;
     for (std::size_t k = 0; k < threads.size(); ++k) {
         scene.run.threads = threads[k];
@@ -223,8 +227,21 @@ int bench_impact(const BenchOptions& o, const std::vector<int>& threads)
         const std::uint64_t rebuilds0 = run.solver().stats().full_rebuilds;
         double awake_sum = 0.0, listed_sum = 0.0;
         const auto t0 = std::chrono::steady_clock::now();
+        const auto projectile_speed = [&run] {
+            const auto b =
+                static_cast<Eigen::Index>(run.solver().index_of(static_cast<std::uint32_t>(run.grain_count())));
+            return run.solver().particles().velocity_m_s.col(b).norm();
+        };
+        if (k == 0) {
+            series_steps.push_back(static_cast<double>(s0));
+            series_speed.push_back(projectile_speed());
+        }
         for (std::uint64_t q = 0; q < samples && !run.finished(); ++q) {
             run.advance(1);
+            if (k == 0) {
+                series_steps.push_back(static_cast<double>(run.status().steps));
+                series_speed.push_back(projectile_speed());
+            }
             const sim::SolverStats st = run.solver().stats();
             const double awake_now = static_cast<double>(scene.run.sleeping ? st.awake_grains : bed.bed.size());
             awake_sum += awake_now;
@@ -243,13 +260,14 @@ int bench_impact(const BenchOptions& o, const std::vector<int>& threads)
         awake.add(key, awake_sum / static_cast<double>(samples) / static_cast<double>(bed.bed.size()));
         listed.add(key, listed_sum / static_cast<double>(samples) / static_cast<double>(bed.bed.size()));
         rebuilds.add(key, static_cast<std::int64_t>(run.solver().stats().full_rebuilds - rebuilds0));
-        const sim::Particles& p = run.solver().particles();
-        for (std::size_t i = 0; i < p.size(); ++i)
-            if (p.id[i] == run.grain_count()) speed.add(key, p.velocity_m_s.col(static_cast<Eigen::Index>(i)).norm());
+        speed.add(key, projectile_speed());
         log_info("bench: impact, " + std::to_string(threads[k]) + " thread(s): " + std::to_string(ps) +
                  " particle-steps/s over " + std::to_string(steps) + " steps");
     }
     r.add("steps", steps_run);
+    Report& series = r.child("projectile_speed_series");
+    series.add("steps", series_steps);  // steps since the launch
+    series.add("speed_m_s", series_speed);
     if (o.json) std::fputs(r.to_json().c_str(), stdout);
     else std::fputs(r.to_text().c_str(), stdout);
     return 0;

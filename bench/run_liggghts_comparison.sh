@@ -14,9 +14,11 @@
 #   bodies exported with their velocities, STEPS (default 5000) timed after one trajectory interval.
 #   env CRATERSIM: the binary; REPEATS (default 3); BENCH_WORK, BENCH_BED_CACHE: work folder, bed
 #   cache (a file; with --impact, the bed cache folder)
-# With --impact the JSON also gives both codes' projectile speed at the end: they agree to 1e-4 for
-# about 1700 steps and part after it, by chaos and because LIGGGHTS's own result moves with its
-# neighbour skin (sim/README.md, "Thread scaling": "Why the two differ").
+# With --impact the JSON also gives both codes' projectile speed at the end and along the run
+# (`projectile_speed_series`: ours every 50 steps of run 1; `liggghts_projectile_speed_series`:
+# every 500, per rank count): they agree to 1e-4 for about 1700 steps and part after it, by chaos
+# and because LIGGGHTS's own result moves with its neighbour skin (sim/README.md, "Thread scaling":
+# "Why the two differ").
 set -eu
 here=$(cd "$(dirname "$0")" && pwd)
 bin=${CRATERSIM:-$here/../build/release/app/cratersim}
@@ -75,7 +77,7 @@ ours["particle_steps_per_s_runs"] = {k: [run["particle_steps_per_s"][k] for run 
 ours["repeats"] = repeats
 if have:
     theirs = {1: [], 2: []}
-    speed = {}
+    speed, series = {}, {}
     for r in range(1, repeats + 1):
         for np in (1, 2):
             text = open(f"{work}/liggghts.{np}.{r}.log").read()
@@ -85,8 +87,12 @@ if have:
             if impact:  # the projectile's speed at the end (impact.in's thermo: step atoms v_vp cpu)
                 rows = re.findall(r"^\s*(\d+)\s+(\d+)\s+([0-9.eE+-]+)\s+[0-9.eE+-]+\s*$", text, re.M)
                 speed[f"ranks_{np}"] = float(rows[-1][2])
+                if r == 1:  # and along the run, a row per step printed (a run's first row repeats the last)
+                    by_step = {int(row[0]): float(row[2]) for row in rows}
+                    series[f"ranks_{np}"] = {"steps": sorted(by_step), "speed_m_s": [by_step[k] for k in sorted(by_step)]}
     if impact:
         ours["liggghts_projectile_speed_end_m_s"] = speed
+        ours["liggghts_projectile_speed_series"] = series
     ours["liggghts_particle_steps_per_s"] = {f"ranks_{np}": statistics.median(v) for np, v in theirs.items()}
     ours["liggghts_particle_steps_per_s_runs"] = {f"ranks_{np}": v for np, v in theirs.items()}
     ratio1 = [run["particle_steps_per_s"]["threads_1"] / theirs[1][i] for i, run in enumerate(runs)]

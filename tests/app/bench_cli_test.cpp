@@ -10,6 +10,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <signal.h>
 #include <sys/wait.h>
@@ -61,6 +62,26 @@ TEST(BenchCli, ImpactIsTimedAtEachThreadCountAndExportedForLiggghts)
     EXPECT_EQ(v1, v2) << r.out;
     EXPECT_GT(v1, 0.0);
     EXPECT_LT(v1, 1.0);
+    // Its speed along the run: after the warm-up interval and each of the four timed ones, steps
+    // counted from the launch; the last is the end's.
+    const std::string series = child(r.out, "projectile_speed_series");
+    const auto values = [&series](const std::string& key) {
+        std::smatch m;
+        std::vector<double> out;
+        if (!std::regex_search(series, m, std::regex("\"" + key + "\": \\[([^\\]]*)\\]"))) return out;
+        std::stringstream in(m[1].str());
+        for (std::string item; std::getline(in, item, ',');) out.push_back(std::stod(item));
+        return out;
+    };
+    EXPECT_EQ(values("steps"), (std::vector<double>{50, 100, 150, 200, 250})) << series;
+    const std::vector<double> along = values("speed_m_s");
+    ASSERT_EQ(along.size(), 5u) << series;
+    EXPECT_EQ(along.back(), v1);
+    for (const double v : along) {
+        EXPECT_GT(v, 0.0);
+        EXPECT_LT(v, 1.0);  // V_p, reached as it meets the surface
+    }
+    EXPECT_NE(along.front(), along.back());  // a speed per sample, not the end's repeated
     // Every body, the projectile as type 2 with its launch position and velocity.
     const std::string data = read_file(dir.file("impact.data"));
     EXPECT_NE(data.find(std::to_string(static_cast<long>(grains) + 1) + " atoms\n3 atom types"), std::string::npos);
