@@ -227,20 +227,16 @@ int bench_impact(const BenchOptions& o, const std::vector<int>& threads)
         const std::uint64_t rebuilds0 = run.solver().stats().full_rebuilds;
         double awake_sum = 0.0, listed_sum = 0.0;
         const auto t0 = std::chrono::steady_clock::now();
-        const auto projectile_speed = [&run] {
-            const auto b =
-                static_cast<Eigen::Index>(run.solver().index_of(static_cast<std::uint32_t>(run.grain_count())));
-            return run.solver().particles().velocity_m_s.col(b).norm();
-        };
+        // The run's own sample of the projectile's speed, taken after each interval.
         if (k == 0) {
             series_steps.push_back(static_cast<double>(s0));
-            series_speed.push_back(projectile_speed());
+            series_speed.push_back(run.status().projectile_speed_m_s);
         }
         for (std::uint64_t q = 0; q < samples && !run.finished(); ++q) {
             run.advance(1);
             if (k == 0) {
                 series_steps.push_back(static_cast<double>(run.status().steps));
-                series_speed.push_back(projectile_speed());
+                series_speed.push_back(run.status().projectile_speed_m_s);
             }
             const sim::SolverStats st = run.solver().stats();
             const double awake_now = static_cast<double>(scene.run.sleeping ? st.awake_grains : bed.bed.size());
@@ -260,7 +256,7 @@ int bench_impact(const BenchOptions& o, const std::vector<int>& threads)
         awake.add(key, awake_sum / static_cast<double>(samples) / static_cast<double>(bed.bed.size()));
         listed.add(key, listed_sum / static_cast<double>(samples) / static_cast<double>(bed.bed.size()));
         rebuilds.add(key, static_cast<std::int64_t>(run.solver().stats().full_rebuilds - rebuilds0));
-        speed.add(key, projectile_speed());
+        speed.add(key, run.status().projectile_speed_m_s);
         log_info("bench: impact, " + std::to_string(threads[k]) + " thread(s): " + std::to_string(ps) +
                  " particle-steps/s over " + std::to_string(steps) + " steps");
     }

@@ -454,13 +454,14 @@ TEST(Solver, IsolatedGrainsKeepTheRunBitIdenticalAndResumable)
 TEST(Solver, TheImpactDoesNotDependOnTheNeighbourLists)
 {
     const double r_min = 1.05e-3;  // cylinder_bed's smallest grain
+    const Solver launch = impact_solver(1);
     std::vector<Vector3d> v, w;
     std::vector<std::uint64_t> rebuilds;
     for (const double skin_over_rmin : {0.0, 0.05, 0.2, 1.0}) {  // 0: the adaptive skin (the default)
-        SolverConfig c = impact_solver(1).config();
+        SolverConfig c = launch.config();
         c.adaptive_skin = skin_over_rmin == 0.0;
         if (!c.adaptive_skin) c.skin_m = skin_over_rmin * r_min;
-        Solver s(c, impact_solver(1).particles());
+        Solver s(c, launch.particles());
         s.step(1500);
         const auto b = static_cast<Eigen::Index>(s.index_of(600));
         v.push_back(s.particles().velocity_m_s.col(b));
